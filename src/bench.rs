@@ -1,0 +1,277 @@
+//! `furrow bench`: the paper's Table 1 for furrow's planners, and how `astar` scales.
+//!
+//! Every planner runs on the same queries; every plan is checked by the independent
+//! validator; lengths are compared with `astar`'s (which is optimal) and, when given, with a
+//! reference (the paper's own per-query lengths). Times are the planner's own, taken around
+//! each call; the machine is noisy, so compare figures from one run only.
+
+mod plot;
+mod report;
+mod stats;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::batch::timed_plan;
+use crate::field::{Field, RawAlley, RawBlock, RawField};
+use crate::planner::{Goal, Heading, PlannerKind, Pose, Query, validate};
+
+pub use plot::plot_svg;
+pub use report::render_text;
+pub use stats::Summary;
+
+/// Queries drawn as the paper drew them: uniform start lane, y and heading; uniform goal row
+/// and y. Starts that fall inside a blocked segment are drawn again.
+pub fn random_queries(field: &Field, count: usize, seed: u64) -> Vec<Query> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let lanes = field.lanes();
+    let length = field.row_length_m();
+    let mut queries = Vec::with_capacity(count);
+    while queries.len() < count {
+        let lane = rng.random_range(lanes.clone());
+        let y = rng.random_range(0.0..=length);
+        let heading = if rng.random_bool(0.5) { Heading::Up } else { Heading::Down };
+        let goal = Goal { row: rng.random_range(1..=field.rows()), y: rng.random_range(0.0..=length) };
+        if field.block_at(lane, y).is_none() {
+            queries.push(Query { start: Pose { lane, y, heading }, goal });
+        }
+    }
+    queries
+}
+
+/// A field like the paper's (2.38 m spacing, 207 m rows, no outer lanes) with `rows` rows, a
+/// 2 m alley every `alley_every_m` metres, and, when `blocks` is set, a random 2-20 m block in
+/// one lane out of ten.
+pub fn scaled_field(rows: u32, alley_every_m: f64, blocks: bool, seed: u64) -> Field {
+    let length = 207.0;
+    let mut alleys = Vec::new();
+    let mut y = alley_every_m;
+    while y + 1.0 < length {
+        alleys.push(RawAlley { y_m: y, width_m: 2.0 });
+        y += alley_every_m;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut blocked = Vec::new();
+    if blocks {
+        for lane in 1..rows {
+            if rng.random_bool(0.1) {
+                let len = rng.random_range(2.0..20.0);
+                let from = rng.random_range(0.0..length - len);
+                blocked.push(RawBlock { lane: i64::from(lane), from_y_m: from, to_y_m: from + len });
+            }
+        }
+    }
+    let raw = RawField {
+        name: format!("scaled-{rows}{}", if blocks { "-blocked" } else { "" }),
+        rows: i64::from(rows),
+        row_spacing_m: 2.38,
+        row_length_m: length,
+        outer_lanes: Some(false),
+        alleys,
+        blocked,
+    };
+    Field::from_raw(raw).expect("scaled_field builds a valid field")
+}
+
+/// One planner's results on a query set.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlannerRow {
+    pub planner: String,
+    pub queries: usize,
+    /// Plans returned and accepted by the validator.
+    pub succeeded: usize,
+    /// Plans returned but rejected by the validator (a planner bug; should be 0).
+    pub invalid: usize,
+    pub success_rate: f64,
+    pub time_us: Summary,
+    pub mean_length_m: f64,
+    /// Length over `astar`'s, on queries both solved.
+    pub ratio_mean: f64,
+    pub ratio_max: f64,
+    /// Share of queries solved with `astar`'s length (within 1e-6 m).
+    pub optimal_rate: f64,
+    /// Queries whose length matches the reference within 1e-6 m, when a reference is given.
+    pub reference_matches: Option<usize>,
+    /// The first validator complaints, for the report.
+    pub violations: Vec<String>,
+    #[serde(skip)]
+    pub times_us: Vec<f64>,
+    #[serde(skip)]
+    pub lengths_m: Vec<Option<f64>>,
+}
+
+/// `astar` on one synthetic field size.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScaleRow {
+    pub field: String,
+    pub rows: u32,
+    pub alleys: usize,
+    pub blocks: usize,
+    pub queries: usize,
+    pub success_rate: f64,
+    pub time_us: Summary,
+}
+
+/// Everything `furrow bench` measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub field: String,
+    pub rows: u32,
+    pub queries: usize,
+    pub source: String,
+    pub planners: Vec<PlannerRow>,
+    pub scaling: Vec<ScaleRow>,
+}
+
+/// Lengths agree within this.
+const SAME_LENGTH_M: f64 = 1e-6;
+
+/// Runs each planner over `queries`, validating every plan.
+fn run_planner(kind: PlannerKind, field: &Field, queries: &[Query]) -> PlannerRow {
+    let planner = kind.build(field);
+    // Warm caches and branch predictors so the first queries are not an outlier.
+    for q in queries.iter().take(200) {
+        let _ = planner.plan(q);
+    }
+    let mut times_us = Vec::with_capacity(queries.len());
+    let mut lengths_m = Vec::with_capacity(queries.len());
+    let mut invalid = 0;
+    let mut violations = Vec::new();
+    for (i, q) in queries.iter().enumerate() {
+        let (result, us) = timed_plan(planner.as_ref(), q);
+        times_us.push(us);
+        let length = match result {
+            Ok(plan) => match validate(field, q, &plan) {
+                Ok(length) => Some(length),
+                Err(v) => {
+                    invalid += 1;
+                    if violations.len() < 5 {
+                        violations.push(format!("query {}: {v}", i + 1));
+                    }
+                    None
+                }
+            },
+            Err(_) => None,
+        };
+        lengths_m.push(length);
+    }
+    let succeeded = lengths_m.iter().flatten().count();
+    let mean_length_m = lengths_m.iter().flatten().sum::<f64>() / succeeded.max(1) as f64;
+    PlannerRow {
+        planner: kind.name().to_string(),
+        queries: queries.len(),
+        succeeded,
+        invalid,
+        success_rate: succeeded as f64 / queries.len().max(1) as f64,
+        time_us: Summary::of(&times_us),
+        mean_length_m,
+        ratio_mean: f64::NAN,
+        ratio_max: f64::NAN,
+        optimal_rate: f64::NAN,
+        reference_matches: None,
+        violations,
+        times_us,
+        lengths_m,
+    }
+}
+
+/// Fills in each row's comparison with the optimum (`optimum[i]`, astar's length) and with
+/// the reference lengths, when given.
+fn compare(row: &mut PlannerRow, optimum: &[Option<f64>], reference: Option<&[f64]>) {
+    let mut ratios = Vec::new();
+    let mut optimal = 0;
+    for (mine, best) in row.lengths_m.iter().zip(optimum) {
+        if let (Some(mine), Some(best)) = (mine, best) {
+            ratios.push(if *best > 0.0 { mine / best } else { 1.0 + mine });
+            optimal += usize::from((mine - best).abs() <= SAME_LENGTH_M);
+        }
+    }
+    row.ratio_mean = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
+    row.ratio_max = ratios.iter().copied().fold(f64::NAN, f64::max);
+    row.optimal_rate = optimal as f64 / row.queries.max(1) as f64;
+    row.reference_matches = reference.map(|lengths| {
+        row.lengths_m
+            .iter()
+            .zip(lengths)
+            .filter(|(mine, r)| mine.is_some_and(|m| (m - **r).abs() <= SAME_LENGTH_M))
+            .count()
+    });
+}
+
+/// What to measure.
+#[derive(Debug, Clone)]
+pub struct BenchConfig {
+    pub queries: Vec<Query>,
+    /// Where the queries came from, for the report.
+    pub source: String,
+    /// Per-query reference lengths (the paper's), aligned with `queries`.
+    pub reference: Option<Vec<f64>>,
+    /// Queries per synthetic field in the scaling table; 0 skips it.
+    pub scale_queries: usize,
+    pub seed: u64,
+}
+
+/// Runs the benchmark.
+pub fn run(field: &Field, config: &BenchConfig) -> Report {
+    let queries = &config.queries;
+    let mut planners: Vec<PlannerRow> =
+        PlannerKind::ALL.iter().map(|&k| run_planner(k, field, queries)).collect();
+    let optimum = planners
+        .iter()
+        .find(|r| r.planner == PlannerKind::Astar.name())
+        .map(|r| r.lengths_m.clone())
+        .unwrap_or_default();
+    for row in &mut planners {
+        compare(row, &optimum, config.reference.as_deref());
+    }
+    let mut scaling = Vec::new();
+    if config.scale_queries > 0 {
+        for blocks in [false, true] {
+            for rows in [65, 650, 6500] {
+                let field = scaled_field(rows, 50.0, blocks, config.seed);
+                let queries = random_queries(&field, config.scale_queries, config.seed);
+                let row = run_planner(PlannerKind::Astar, &field, &queries);
+                scaling.push(ScaleRow {
+                    field: field.name().to_string(),
+                    rows,
+                    alleys: field.alleys().len(),
+                    blocks: field.blocked().len(),
+                    queries: queries.len(),
+                    success_rate: row.success_rate,
+                    time_us: row.time_us,
+                });
+            }
+        }
+    }
+    Report {
+        field: field.name().to_string(),
+        rows: field.rows(),
+        queries: queries.len(),
+        source: config.source.clone(),
+        planners,
+        scaling,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn random_queries_are_seeded_and_valid() {
+        let field = scaled_field(20, 50.0, true, 3);
+        let a = random_queries(&field, 500, 7);
+        assert_eq!(a, random_queries(&field, 500, 7));
+        assert_ne!(a, random_queries(&field, 500, 8));
+        assert!(a.iter().all(|q| q.check(&field).is_ok()));
+    }
+
+    #[test]
+    fn scaled_fields_have_alleys_and_blocks() {
+        let field = scaled_field(650, 50.0, true, 1);
+        assert_eq!(field.alleys().len(), 4);
+        assert!(field.blocked().len() > 30);
+        assert!(scaled_field(65, 50.0, false, 1).blocked().is_empty());
+    }
+}

@@ -1,0 +1,371 @@
+//! The field: straight parallel crop rows in a local frame, the lanes between them, the
+//! headlands beyond both row ends, cross-alleys and blocked lane segments.
+//!
+//! Frame (`field` frame): rows run along +y from `y = 0` (bottom row end) to `y = L` (top row
+//! end). Row `k` (1..=N) lies at `x = (k-1)·s`; lane `j` (the corridor between rows `j` and
+//! `j+1`) lies at `x = (j-0.5)·s`. Lanes 0 and N (outside the edge rows) exist only with
+//! `outer_lanes: true`.
+//!
+//! A field file is read in two steps, as ripgrep keeps raw flags apart from validated ones:
+//! [`raw::RawField`] is exactly what serde reads from YAML (unknown keys rejected), and
+//! [`Field::from_raw`] checks it into a [`Field`] whose invariants every later stage relies on.
+
+mod field_error;
+mod raw;
+
+use std::ops::RangeInclusive;
+use std::path::Path;
+
+pub use field_error::{FieldError, FieldErrorKind};
+pub use raw::{RawAlley, RawBlock, RawField};
+
+/// A cross-alley: a gap through all rows centred at `y_m`, `width_m` wide, where the robot may
+/// move across lanes and turn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Alley {
+    pub y_m: f64,
+    pub width_m: f64,
+}
+
+/// A stretch `[from_y_m, to_y_m]` of one lane that must not be driven. The robot may stand at
+/// either end of it, but no drive may overlap its interior.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Block {
+    pub lane: u32,
+    pub from_y_m: f64,
+    pub to_y_m: f64,
+}
+
+/// A validated field. Invariants (checked by [`Field::from_raw`]):
+/// - `rows >= 1`, `row_spacing_m > 0`, `row_length_m > 0`, all finite;
+/// - at least one lane exists;
+/// - alleys lie strictly inside `(0, L)`, do not overlap, and are sorted by `y_m`;
+/// - blocks name existing lanes, satisfy `0 <= from < to <= L`, and are sorted by
+///   `(lane, from_y_m)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    name: String,
+    rows: u32,
+    row_spacing_m: f64,
+    row_length_m: f64,
+    outer_lanes: bool,
+    alleys: Vec<Alley>,
+    blocked: Vec<Block>,
+    /// Every y where lanes may be changed: 0, each alley centre, L; ascending.
+    crossings_y_m: Vec<f64>,
+}
+
+impl Field {
+    /// Reads and validates a field file.
+    pub fn load(path: &Path) -> Result<Field, FieldError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| FieldError::io(&origin, source))?;
+        Field::from_yaml_str(&text, &origin)
+    }
+
+    /// Parses and validates field YAML; `origin` names the file in errors.
+    pub fn from_yaml_str(text: &str, origin: &str) -> Result<Field, FieldError> {
+        let raw: RawField =
+            serde_yaml::from_str(text).map_err(|e| FieldError::yaml(origin, text, &e))?;
+        Field::from_raw(raw).map_err(|kind| FieldError::invalid(origin, text, kind))
+    }
+
+    /// Checks a raw field into a [`Field`].
+    pub fn from_raw(raw: RawField) -> Result<Field, FieldErrorKind> {
+        use FieldErrorKind as K;
+        if raw.name.trim().is_empty() {
+            return Err(K::EmptyName);
+        }
+        if raw.rows < 1 {
+            return Err(K::NoRows { rows: raw.rows });
+        }
+        let rows = u32::try_from(raw.rows).map_err(|_| K::TooManyRows { rows: raw.rows })?;
+        for (key, value) in [
+            ("row_spacing_m", raw.row_spacing_m),
+            ("row_length_m", raw.row_length_m),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(K::NotPositive { key, value });
+            }
+        }
+        let outer_lanes = raw.outer_lanes.unwrap_or(true);
+        if rows == 1 && !outer_lanes {
+            return Err(K::NoLanes);
+        }
+        let length = raw.row_length_m;
+
+        let mut alleys = Vec::with_capacity(raw.alleys.len());
+        for (index, a) in raw.alleys.iter().enumerate() {
+            if !(a.width_m.is_finite() && a.width_m > 0.0) {
+                return Err(K::AlleyWidth { index, width_m: a.width_m });
+            }
+            let (lo, hi) = (a.y_m - a.width_m / 2.0, a.y_m + a.width_m / 2.0);
+            if !(a.y_m.is_finite() && lo > 0.0 && hi < length) {
+                return Err(K::AlleyOutside { index, y_m: a.y_m, width_m: a.width_m, length_m: length });
+            }
+            alleys.push((index, Alley { y_m: a.y_m, width_m: a.width_m }));
+        }
+        alleys.sort_by(|a, b| a.1.y_m.total_cmp(&b.1.y_m));
+        for pair in alleys.windows(2) {
+            let ((i, a), (k, b)) = (pair[0], pair[1]);
+            if a.y_m + a.width_m / 2.0 >= b.y_m - b.width_m / 2.0 {
+                return Err(K::AlleysOverlap { first: i.min(k), second: i.max(k) });
+            }
+        }
+        let alleys: Vec<Alley> = alleys.into_iter().map(|(_, a)| a).collect();
+
+        let (first_lane, last_lane) = lane_bounds(rows, outer_lanes);
+        let mut blocked = Vec::with_capacity(raw.blocked.len());
+        for (index, b) in raw.blocked.iter().enumerate() {
+            let lane = u32::try_from(b.lane)
+                .ok()
+                .filter(|l| (first_lane..=last_lane).contains(l))
+                .ok_or(K::BlockLane { index, lane: b.lane, first_lane, last_lane })?;
+            if !(b.from_y_m.is_finite()
+                && b.to_y_m.is_finite()
+                && 0.0 <= b.from_y_m
+                && b.to_y_m <= length)
+            {
+                return Err(K::BlockOutside {
+                    index,
+                    from_y_m: b.from_y_m,
+                    to_y_m: b.to_y_m,
+                    length_m: length,
+                });
+            }
+            if b.from_y_m >= b.to_y_m {
+                return Err(K::BlockEmpty { index, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
+            }
+            blocked.push(Block { lane, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
+        }
+        blocked.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.from_y_m.total_cmp(&b.from_y_m)));
+
+        let mut crossings_y_m = Vec::with_capacity(alleys.len() + 2);
+        crossings_y_m.push(0.0);
+        crossings_y_m.extend(alleys.iter().map(|a| a.y_m));
+        crossings_y_m.push(length);
+
+        Ok(Field {
+            name: raw.name,
+            rows,
+            row_spacing_m: raw.row_spacing_m,
+            row_length_m: length,
+            outer_lanes,
+            alleys,
+            blocked,
+            crossings_y_m,
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn rows(&self) -> u32 {
+        self.rows
+    }
+    pub fn row_spacing_m(&self) -> f64 {
+        self.row_spacing_m
+    }
+    pub fn row_length_m(&self) -> f64 {
+        self.row_length_m
+    }
+    pub fn outer_lanes(&self) -> bool {
+        self.outer_lanes
+    }
+    /// Alleys, ascending by `y_m`.
+    pub fn alleys(&self) -> &[Alley] {
+        &self.alleys
+    }
+    /// Blocked segments, ascending by `(lane, from_y_m)`.
+    pub fn blocked(&self) -> &[Block] {
+        &self.blocked
+    }
+
+    /// The lanes that exist: `1..=N-1`, or `0..=N` with outer lanes.
+    pub fn lanes(&self) -> RangeInclusive<u32> {
+        let (first, last) = lane_bounds(self.rows, self.outer_lanes);
+        first..=last
+    }
+
+    pub fn lane_count(&self) -> u32 {
+        let lanes = self.lanes();
+        lanes.end() - lanes.start() + 1
+    }
+
+    pub fn has_lane(&self, lane: u32) -> bool {
+        self.lanes().contains(&lane)
+    }
+
+    pub fn has_row(&self, row: u32) -> bool {
+        (1..=self.rows).contains(&row)
+    }
+
+    /// x of lane `j`'s centreline in the field frame.
+    pub fn lane_x_m(&self, lane: u32) -> f64 {
+        (f64::from(lane) - 0.5) * self.row_spacing_m
+    }
+
+    /// x of row `k` in the field frame.
+    pub fn row_x_m(&self, row: u32) -> f64 {
+        f64::from(row - 1) * self.row_spacing_m
+    }
+
+    /// Every y at which the robot may change lane or heading (row ends and alley centres),
+    /// ascending. Always starts with 0 and ends with L.
+    pub fn crossings_y_m(&self) -> &[f64] {
+        &self.crossings_y_m
+    }
+
+    /// The blocks of one lane, ascending by `from_y_m`.
+    pub fn blocks_in_lane(&self, lane: u32) -> &[Block] {
+        let lo = self.blocked.partition_point(|b| b.lane < lane);
+        let hi = self.blocked.partition_point(|b| b.lane <= lane);
+        &self.blocked[lo..hi]
+    }
+
+    /// Whether driving lane `lane` between `y0` and `y1` (either order) would overlap the
+    /// interior of a blocked segment.
+    pub fn drive_blocked(&self, lane: u32, y0: f64, y1: f64) -> bool {
+        let (lo, hi) = if y0 <= y1 { (y0, y1) } else { (y1, y0) };
+        self.blocks_in_lane(lane)
+            .iter()
+            .any(|b| lo < b.to_y_m && hi > b.from_y_m)
+    }
+
+    /// The block whose interior contains `(lane, y)`, if any.
+    pub fn block_at(&self, lane: u32, y: f64) -> Option<&Block> {
+        self.blocks_in_lane(lane)
+            .iter()
+            .find(|b| b.from_y_m < y && y < b.to_y_m)
+    }
+}
+
+fn lane_bounds(rows: u32, outer_lanes: bool) -> (u32, u32) {
+    if outer_lanes { (0, rows) } else { (1, rows - 1) }
+}
+
+/// The fields shipped in `fields/`, built into the binary so that `furrow bench` and the
+/// examples run from any directory.
+pub mod builtin {
+    /// `(name, YAML text)` of every shipped field.
+    pub const FIELDS: &[(&str, &str)] = &[
+        ("paper-65", include_str!("../fields/paper-65.yaml")),
+        ("iowa-corn", include_str!("../fields/iowa-corn.yaml")),
+        ("demo-8", include_str!("../fields/demo-8.yaml")),
+    ];
+
+    /// The YAML text of a shipped field, by name.
+    pub fn yaml(name: &str) -> Option<&'static str> {
+        FIELDS.iter().find(|(n, _)| *n == name).map(|(_, text)| *text)
+    }
+}
+
+/// Finds a field by what a user typed: an existing file path, then `fields/NAME.yaml` in the
+/// working directory, then a shipped field of that name.
+pub fn resolve(spec: &str) -> Result<Field, FieldError> {
+    let path = Path::new(spec);
+    if path.is_file() {
+        return Field::load(path);
+    }
+    let local = Path::new("fields").join(format!("{spec}.yaml"));
+    if local.is_file() {
+        return Field::load(&local);
+    }
+    if let Some(text) = builtin::yaml(spec) {
+        return Field::from_yaml_str(text, &format!("<built-in field {spec}>"));
+    }
+    Err(FieldError::not_found(spec))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field(yaml: &str) -> Result<Field, FieldErrorKind> {
+        Field::from_yaml_str(yaml, "test.yaml").map_err(|e| e.kind)
+    }
+
+    const BASE: &str = "name: t\nrows: 5\nrow_spacing_m: 1.0\nrow_length_m: 10.0\n";
+
+    #[test]
+    fn lanes_follow_outer_lanes() {
+        let f = field(BASE).unwrap();
+        assert_eq!(f.lanes(), 0..=5);
+        let f = field(&format!("{BASE}outer_lanes: false\n")).unwrap();
+        assert_eq!(f.lanes(), 1..=4);
+        assert_eq!(f.lane_x_m(1), 0.5);
+        assert_eq!(f.row_x_m(1), 0.0);
+    }
+
+    #[test]
+    fn crossings_are_row_ends_and_alley_centres() {
+        let f = field(&format!(
+            "{BASE}alleys: [{{y_m: 7.0, width_m: 1.0}}, {{y_m: 3.0, width_m: 1.0}}]\n"
+        ))
+        .unwrap();
+        assert_eq!(f.crossings_y_m(), &[0.0, 3.0, 7.0, 10.0]);
+    }
+
+    #[test]
+    fn blocks_forbid_their_interior_only() {
+        let f = field(&format!("{BASE}blocked: [{{lane: 2, from_y_m: 4.0, to_y_m: 6.0}}]\n"))
+            .unwrap();
+        assert!(f.drive_blocked(2, 0.0, 10.0));
+        assert!(f.drive_blocked(2, 5.0, 5.5));
+        assert!(!f.drive_blocked(2, 0.0, 4.0));
+        assert!(!f.drive_blocked(2, 6.0, 10.0));
+        assert!(!f.drive_blocked(3, 0.0, 10.0));
+        assert!(f.block_at(2, 5.0).is_some());
+        assert!(f.block_at(2, 4.0).is_none());
+    }
+
+    #[test]
+    fn bad_values_name_the_problem() {
+        assert!(matches!(
+            field("name: t\nrows: 0\nrow_spacing_m: 1\nrow_length_m: 1\n"),
+            Err(FieldErrorKind::NoRows { rows: 0 })
+        ));
+        assert!(matches!(
+            field("name: t\nrows: 2\nrow_spacing_m: -1\nrow_length_m: 1\n"),
+            Err(FieldErrorKind::NotPositive { key: "row_spacing_m", .. })
+        ));
+        assert!(matches!(
+            field("name: t\nrows: 1\nrow_spacing_m: 1\nrow_length_m: 1\nouter_lanes: false\n"),
+            Err(FieldErrorKind::NoLanes)
+        ));
+        assert!(matches!(
+            field(&format!("{BASE}alleys: [{{y_m: 10.0, width_m: 1.0}}]\n")),
+            Err(FieldErrorKind::AlleyOutside { index: 0, .. })
+        ));
+        assert!(matches!(
+            field(&format!(
+                "{BASE}alleys: [{{y_m: 5.0, width_m: 2.0}}, {{y_m: 5.5, width_m: 1.0}}]\n"
+            )),
+            Err(FieldErrorKind::AlleysOverlap { first: 0, second: 1 })
+        ));
+        assert!(matches!(
+            field(&format!("{BASE}blocked: [{{lane: 6, from_y_m: 1.0, to_y_m: 2.0}}]\n")),
+            Err(FieldErrorKind::BlockLane { index: 0, lane: 6, .. })
+        ));
+        assert!(matches!(
+            field(&format!("{BASE}blocked: [{{lane: 1, from_y_m: 1.0, to_y_m: 11.0}}]\n")),
+            Err(FieldErrorKind::BlockOutside { index: 0, .. })
+        ));
+        assert!(matches!(
+            field(&format!("{BASE}blocked: [{{lane: 1, from_y_m: 3.0, to_y_m: 3.0}}]\n")),
+            Err(FieldErrorKind::BlockEmpty { index: 0, .. })
+        ));
+        assert!(matches!(
+            field(&format!("{BASE}colour: green\n")),
+            Err(FieldErrorKind::Yaml { .. })
+        ));
+    }
+
+    #[test]
+    fn shipped_fields_load() {
+        for (name, text) in builtin::FIELDS {
+            let f = Field::from_yaml_str(text, name).unwrap();
+            assert_eq!(f.name(), *name);
+        }
+    }
+}

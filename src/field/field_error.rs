@@ -1,0 +1,179 @@
+//! Field-file errors: which file, which key, what is wrong, and how to fix it.
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+
+/// An error loading a field file. `origin` names the file; where the offending key can be
+/// found in the text, the error carries the source and a span for miette to draw.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[error("field {origin}: {kind}")]
+pub struct FieldError {
+    pub origin: String,
+    pub kind: FieldErrorKind,
+    #[source_code]
+    src: Option<NamedSource<String>>,
+    #[label("here")]
+    span: Option<SourceSpan>,
+    #[help]
+    help: Option<String>,
+}
+
+/// What is wrong with a field, with the offending values.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FieldErrorKind {
+    #[error("cannot read the file: {message}")]
+    Io { message: String },
+    #[error("no such field file, no fields/{spec}.yaml here, and no built-in field of that name")]
+    NotFound { spec: String },
+    #[error("{message}")]
+    Yaml { message: String },
+    #[error("`name` is empty")]
+    EmptyName,
+    #[error("`rows` is {rows}; a field needs at least 1 row")]
+    NoRows { rows: i64 },
+    #[error("`rows` is {rows}; furrow supports at most 4294967295 rows")]
+    TooManyRows { rows: i64 },
+    #[error("`{key}` is {value}; it must be a number greater than 0")]
+    NotPositive { key: &'static str, value: f64 },
+    #[error("one row and `outer_lanes: false` leave no lane to drive")]
+    NoLanes,
+    #[error("`alleys[{index}].width_m` is {width_m}; it must be greater than 0")]
+    AlleyWidth { index: usize, width_m: f64 },
+    #[error(
+        "`alleys[{index}]` at y_m {y_m} with width_m {width_m} is not strictly inside the rows (0, {length_m})"
+    )]
+    AlleyOutside { index: usize, y_m: f64, width_m: f64, length_m: f64 },
+    #[error("`alleys[{first}]` and `alleys[{second}]` overlap")]
+    AlleysOverlap { first: usize, second: usize },
+    #[error("`blocked[{index}].lane` is {lane}; this field's lanes are {first_lane}..={last_lane}")]
+    BlockLane { index: usize, lane: i64, first_lane: u32, last_lane: u32 },
+    #[error(
+        "`blocked[{index}]` from_y_m {from_y_m} to_y_m {to_y_m} is not inside the rows [0, {length_m}]"
+    )]
+    BlockOutside { index: usize, from_y_m: f64, to_y_m: f64, length_m: f64 },
+    #[error("`blocked[{index}]` is empty or reversed: from_y_m {from_y_m} must be below to_y_m {to_y_m}")]
+    BlockEmpty { index: usize, from_y_m: f64, to_y_m: f64 },
+}
+
+impl FieldErrorKind {
+    /// The key the error is about, as `(top-level key, index, sub-key)`, to locate a span.
+    fn key(&self) -> Option<(&'static str, Option<usize>, Option<&'static str>)> {
+        use FieldErrorKind as K;
+        Some(match self {
+            K::EmptyName => ("name", None, None),
+            K::NoRows { .. } | K::TooManyRows { .. } => ("rows", None, None),
+            K::NotPositive { key, .. } => (key, None, None),
+            K::NoLanes => ("outer_lanes", None, None),
+            K::AlleyWidth { index, .. } => ("alleys", Some(*index), Some("width_m")),
+            K::AlleyOutside { index, .. } => ("alleys", Some(*index), Some("y_m")),
+            K::AlleysOverlap { second, .. } => ("alleys", Some(*second), Some("y_m")),
+            K::BlockLane { index, .. } => ("blocked", Some(*index), Some("lane")),
+            K::BlockOutside { index, .. } | K::BlockEmpty { index, .. } => {
+                ("blocked", Some(*index), Some("from_y_m"))
+            }
+            K::Io { .. } | K::NotFound { .. } | K::Yaml { .. } => return None,
+        })
+    }
+
+    fn help(&self) -> Option<String> {
+        use FieldErrorKind as K;
+        Some(match self {
+            K::NotFound { .. } => {
+                "give a path to a field YAML file, or the name of a file in fields/".into()
+            }
+            K::Yaml { message } if message.contains("unknown field") => {
+                "field files take only: name, rows, row_spacing_m, row_length_m, outer_lanes, alleys, blocked".into()
+            }
+            K::NoLanes => "set `outer_lanes: true` or add rows".into(),
+            K::AlleyOutside { .. } => {
+                "an alley is a gap through the rows: its whole width must lie between the row ends".into()
+            }
+            K::AlleysOverlap { .. } => "merge the two alleys into one or move them apart".into(),
+            K::BlockLane { .. } => {
+                "lane j is the corridor between rows j and j+1; lanes 0 and N exist only with `outer_lanes: true`".into()
+            }
+            K::BlockOutside { .. } | K::BlockEmpty { .. } => {
+                "write the block as from_y_m < to_y_m, both between 0 and row_length_m".into()
+            }
+            _ => return None,
+        })
+    }
+}
+
+impl FieldError {
+    fn new(origin: &str, kind: FieldErrorKind, text: Option<&str>, span: Option<SourceSpan>) -> Self {
+        FieldError {
+            origin: origin.to_string(),
+            help: kind.help(),
+            kind,
+            src: text.map(|t| NamedSource::new(origin, t.to_string())),
+            span,
+        }
+    }
+
+    pub(crate) fn io(origin: &str, e: std::io::Error) -> Self {
+        Self::new(origin, FieldErrorKind::Io { message: e.to_string() }, None, None)
+    }
+
+    pub(crate) fn not_found(spec: &str) -> Self {
+        Self::new(spec, FieldErrorKind::NotFound { spec: spec.to_string() }, None, None)
+    }
+
+    pub(crate) fn yaml(origin: &str, text: &str, e: &serde_yaml::Error) -> Self {
+        let span = e.location().map(|l| SourceSpan::from((l.index(), 1)));
+        Self::new(origin, FieldErrorKind::Yaml { message: e.to_string() }, Some(text), span)
+    }
+
+    pub(crate) fn invalid(origin: &str, text: &str, kind: FieldErrorKind) -> Self {
+        let span = kind.key().and_then(|(key, index, sub)| locate(text, key, index, sub));
+        Self::new(origin, kind, Some(text), span)
+    }
+}
+
+/// Best-effort location of a key in field YAML, for the label miette draws: the top-level
+/// `key:` line, then within its value the `index`-th occurrence of `sub:`. serde_yaml keeps no
+/// spans of values, and the message names the exact key anyway, so a miss only loses the
+/// label, never the error.
+fn locate(text: &str, key: &str, index: Option<usize>, sub: Option<&str>) -> Option<SourceSpan> {
+    let mut offset = 0;
+    let mut top = None;
+    for line in text.split_inclusive('\n') {
+        if line.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with(':')) {
+            top = Some(offset);
+        } else if top.is_some() && !line.starts_with([' ', '\t', '-', '#', '\n', '\r']) {
+            // The next top-level key ends the value of `key`.
+            let start = top?;
+            return Some(find_sub(&text[start..offset], start, key, index, sub));
+        }
+        offset += line.len();
+    }
+    let start = top?;
+    Some(find_sub(&text[start..], start, key, index, sub))
+}
+
+fn find_sub(value: &str, start: usize, key: &str, index: Option<usize>, sub: Option<&str>) -> SourceSpan {
+    let whole = SourceSpan::from((start, key.len()));
+    let (Some(index), Some(sub)) = (index, sub) else { return whole };
+    let needle = format!("{sub}:");
+    value
+        .match_indices(&needle)
+        .nth(index)
+        .map_or(whole, |(at, _)| SourceSpan::from((start + at, sub.len())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locates_nested_keys_in_flow_and_block_style() {
+        let text = "name: x\nalleys: [ {y_m: 1, width_m: 1}, {y_m: 2, width_m: 1} ]\nrows: 3\n";
+        let span = locate(text, "alleys", Some(1), Some("y_m")).unwrap();
+        assert_eq!(&text[span.offset()..span.offset() + span.len()], "y_m");
+        assert_eq!(span.offset(), text.rfind("y_m").unwrap());
+        let text = "blocked:\n  - lane: 1\n    from_y_m: 0\n  - lane: 9\nrows: 3\n";
+        let span = locate(text, "blocked", Some(1), Some("lane")).unwrap();
+        assert_eq!(span.offset(), text.rfind("lane").unwrap());
+        let span = locate(text, "rows", None, None).unwrap();
+        assert_eq!(span.offset(), text.find("rows").unwrap());
+    }
+}

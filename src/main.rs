@@ -1,0 +1,267 @@
+//! The `furrow` command: parses arguments, calls the library, maps errors to exit codes.
+
+use std::fs::File;
+use std::io::{self, BufReader, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use furrow::batch::{self, Answer, BatchFileError};
+use furrow::bench::{self, BenchConfig};
+use furrow::field::{self, Field};
+use furrow::planner::{Goal, PlannerKind, Pose, Query};
+
+const EXIT_CODES: &str = "Exit codes:
+  0  done (a batch is done when every line has its answer, ok or not)
+  1  the query could not be planned
+  2  bad command line
+  3  bad input: a field file, a query or a batch file
+  4  output could not be written";
+
+#[derive(Parser, Debug)]
+#[command(name = "furrow", version, about = "Mission-scripting engine for crop-row field robots", after_help = EXIT_CODES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Plan one query, or a batch of JSON-lines queries.
+    #[command(after_help = EXIT_CODES)]
+    Plan {
+        /// Field: a YAML file, a name in ./fields/, or a built-in field (paper-65, iowa-corn, demo-8).
+        #[arg(long)]
+        field: String,
+        /// Planner: heuristic or astar.
+        #[arg(long, default_value = "astar")]
+        planner: PlannerKind,
+        /// JSON-lines query file, or - for standard input; writes one JSON answer per line.
+        #[arg(long, conflicts_with_all = ["from", "to"])]
+        batch: Option<String>,
+        /// Start pose, e.g. "lane=3,y=10.5,heading=up".
+        #[arg(long, requires = "to")]
+        from: Option<Pose>,
+        /// Sampling point, e.g. "row=12,y=45".
+        #[arg(long, requires = "from")]
+        to: Option<Goal>,
+        /// Print the single query's answer as JSON instead of words.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run every planner on the same queries and print a table like the paper's Table 1.
+    #[command(after_help = EXIT_CODES)]
+    Bench {
+        /// Field (default: the paper's, paper-65).
+        #[arg(long, default_value = "paper-65")]
+        field: String,
+        /// Number of random queries.
+        #[arg(long, default_value_t = 10_000)]
+        queries: usize,
+        /// Seed for the random queries and synthetic fields.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Use the queries of this JSON-lines file instead of random ones.
+        #[arg(long)]
+        batch: Option<String>,
+        /// Reference lengths (one per line, aligned with --batch) to compare every planner with.
+        #[arg(long, requires = "batch")]
+        reference: Option<String>,
+        /// Queries per synthetic field in the astar scaling table (0 skips it).
+        #[arg(long, default_value_t = 1_000)]
+        scale_queries: usize,
+        /// Print the figures as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Draw box plots of planning time and length to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+}
+
+/// A failure at the CLI edge, with its exit code.
+enum Failure {
+    Unplanned(String),
+    Input(miette::Report),
+    Output(String),
+}
+
+impl From<furrow::field::FieldError> for Failure {
+    fn from(e: furrow::field::FieldError) -> Self {
+        Failure::Input(miette::Report::new(e))
+    }
+}
+
+impl From<BatchFileError> for Failure {
+    fn from(e: BatchFileError) -> Self {
+        Failure::Input(miette::miette!("{e}"))
+    }
+}
+
+fn output_error(e: io::Error) -> Failure {
+    Failure::Output(e.to_string())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan { field, planner, batch, from, to, json } => plan(&field, planner, batch, from.zip(to), json),
+        Command::Bench { field, queries, seed, batch, reference, scale_queries, json, plot } => {
+            bench(&field, queries, seed, batch, reference, scale_queries, json, plot)
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Unplanned(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(1)
+        }
+        Err(Failure::Input(report)) => {
+            eprintln!("{report:?}");
+            ExitCode::from(3)
+        }
+        Err(Failure::Output(message)) => {
+            eprintln!("error: cannot write output: {message}");
+            ExitCode::from(4)
+        }
+    }
+}
+
+fn open(path: &str) -> Result<Box<dyn io::BufRead>, Failure> {
+    if path == "-" {
+        return Ok(Box::new(io::stdin().lock()));
+    }
+    let file = File::open(path)
+        .map_err(|source| BatchFileError::Io { path: path.to_string(), source })?;
+    Ok(Box::new(BufReader::new(file)))
+}
+
+fn plan(
+    field: &str,
+    kind: PlannerKind,
+    batch_path: Option<String>,
+    single: Option<(Pose, Goal)>,
+    json: bool,
+) -> Result<(), Failure> {
+    let field = field::resolve(field)?;
+    let planner = kind.build(&field);
+    if let Some(path) = batch_path {
+        let input = open(&path)?;
+        let stdout = io::stdout().lock();
+        batch::run(planner.as_ref(), input, io::BufWriter::new(stdout)).map_err(|e| {
+            if e.kind() == io::ErrorKind::InvalidData {
+                Failure::Input(miette::miette!("cannot read {path}: {e}"))
+            } else {
+                output_error(e)
+            }
+        })?;
+        return Ok(());
+    }
+    let Some((start, goal)) = single else {
+        return Err(Failure::Input(miette::miette!(
+            help = "for example: furrow plan --field paper-65 --from \"lane=3,y=10.5,heading=up\" --to \"row=12,y=45\"",
+            "give either --batch FILE or both --from and --to"
+        )));
+    };
+    let query = Query { start, goal };
+    let (result, plan_us) = batch::timed_plan(planner.as_ref(), &query);
+    let mut out = io::stdout().lock();
+    match result {
+        Ok(plan) if json => {
+            let answer = Answer::planned(plan, plan_us);
+            serde_json::to_writer(&mut out, &answer).map_err(|e| Failure::Output(e.to_string()))?;
+            writeln!(out).map_err(output_error)
+        }
+        Ok(plan) => {
+            let text = describe(&field, kind, &query, &plan, plan_us);
+            out.write_all(text.as_bytes()).map_err(output_error)
+        }
+        Err(e) if json => {
+            serde_json::to_writer(&mut out, &Answer::failed(&e)).map_err(|e| Failure::Output(e.to_string()))?;
+            writeln!(out).map_err(output_error)?;
+            Err(Failure::Unplanned(e.to_string()))
+        }
+        Err(e) => Err(Failure::Unplanned(e.to_string())),
+    }
+}
+
+fn describe(field: &Field, kind: PlannerKind, q: &Query, plan: &furrow::planner::Plan, plan_us: f64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{kind} on {}: lane {} at {} m facing {} -> row {} at {} m",
+        field.name(),
+        q.start.lane,
+        q.start.y,
+        q.start.heading.name(),
+        q.goal.row,
+        q.goal.y
+    );
+    let _ = writeln!(s, "length {:.2} m, planned in {plan_us:.1} us", plan.length_m);
+    let actions = plan.actions();
+    for (i, leg) in plan.legs.iter().enumerate() {
+        let action = actions.as_ref().map(|a| format!("  [{}, {}]", a[i][0], a[i][1])).unwrap_or_default();
+        let _ = writeln!(s, "  {}. {leg}{action}", i + 1);
+    }
+    if plan.legs.is_empty() {
+        let _ = writeln!(s, "  already there");
+    }
+    if actions.is_none() {
+        let _ = writeln!(s, "  (no [orientation, move] encoding: the plan uses lane 0)");
+    }
+    s
+}
+
+#[allow(clippy::too_many_arguments)]
+fn bench(
+    field: &str,
+    queries: usize,
+    seed: u64,
+    batch_path: Option<String>,
+    reference: Option<String>,
+    scale_queries: usize,
+    json: bool,
+    plot: Option<PathBuf>,
+) -> Result<(), Failure> {
+    let field = field::resolve(field)?;
+    let (queries, source) = match &batch_path {
+        Some(path) => (batch::read_queries(path, open(path)?)?, path.clone()),
+        None => (bench::random_queries(&field, queries, seed), format!("random, seed {seed}")),
+    };
+    if let Some(bad) = queries.iter().position(|q| q.check(&field).is_err()) {
+        // Invalid queries would count as planner failures; say so instead.
+        let e = queries[bad].check(&field).err().map(|e| e.to_string()).unwrap_or_default();
+        return Err(Failure::Input(miette::miette!("query {} is not valid on {}: {e}", bad + 1, field.name())));
+    }
+    let reference = match &reference {
+        Some(path) => {
+            let lengths = batch::read_lengths(path, open(path)?)?;
+            if lengths.len() != queries.len() {
+                return Err(Failure::Input(miette::miette!(
+                    "{path} has {} lengths but the batch has {} queries",
+                    lengths.len(),
+                    queries.len()
+                )));
+            }
+            Some(lengths)
+        }
+        None => None,
+    };
+    let config = BenchConfig { queries, source, reference, scale_queries, seed };
+    let report = bench::run(&field, &config);
+    let mut out = io::stdout().lock();
+    if json {
+        serde_json::to_writer_pretty(&mut out, &report).map_err(|e| Failure::Output(e.to_string()))?;
+        writeln!(out).map_err(output_error)?;
+    } else {
+        out.write_all(bench::render_text(&report).as_bytes()).map_err(output_error)?;
+    }
+    if let Some(path) = plot {
+        bench::plot_svg(&report, &path).map_err(Failure::Output)?;
+        if !json {
+            writeln!(out, "\nbox plots written to {}", path.display()).map_err(output_error)?;
+        }
+    }
+    Ok(())
+}

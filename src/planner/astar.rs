@@ -1,0 +1,230 @@
+//! Graph A* over the paper's implicit lane graph ("Graph Search Formulation").
+//!
+//! Nodes: the start, every lane at every crossing (row end or alley centre), and the goal
+//! states (the goal's y in a lane beside the goal row, facing so the arm reaches it). There is
+//! no occupancy grid; edges are generated on demand:
+//! - start -> the crossing below and above it in the start lane, and straight to the goal if
+//!   the robot already stands in a goal lane facing the right way;
+//! - crossing -> the next crossing up or down, through the nearest lane on each side of the
+//!   current lane whose segment is open (a lateral move along the crossing plus a drive);
+//! - crossing -> goal, from the crossings just below and above the goal's y.
+//!
+//! Only the nearest open lane on each side needs an edge: for any route that goes from lane
+//! `a` through segment `k` to lane `b`, the lateral cost `|a - m| + |m - b|` of the lane `m`
+//! it drives through is never less than that of the nearest open lane to `a` on one side.
+//! So each node has at most six edges, whatever the field's width, and the precomputed
+//! nearest-open tables make each one O(1).
+//!
+//! The heuristic, `|lane - g|·s + |y - goal y|` to the nearer goal lane `g`, is the exact
+//! remaining cost when no block is in the way, and it is consistent, so A* returns optimal
+//! plans and on most queries expands only the nodes of one optimal path.
+
+use ordered_float::OrderedFloat;
+use pathfinding::directed::astar::astar;
+
+use super::plan::PlanBuilder;
+use super::{Heading, Plan, PlanError, Planner, PlannerKind, Query};
+use crate::field::Field;
+
+type Cost = OrderedFloat<f64>;
+
+/// No open lane on that side.
+const NONE: u32 = u32::MAX;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Node {
+    Start,
+    /// Lane `lane` at crossing number `level` (an index into the field's crossings).
+    At { lane: u32, level: u32 },
+    /// The goal's y in lane `lane` (the goal heading follows from the lane).
+    Goal { lane: u32 },
+}
+
+/// The A* planner with its per-field tables.
+#[derive(Debug, Clone)]
+pub struct Astar {
+    field: Field,
+    first_lane: u32,
+    lane_count: usize,
+    /// `open_below[k * lane_count + i]`: the largest lane `<= first_lane + i` whose segment
+    /// `k` (between crossings `k` and `k + 1`) has no block, or [`NONE`].
+    open_below: Vec<u32>,
+    /// As `open_below`, the smallest such lane `>=`.
+    open_above: Vec<u32>,
+}
+
+impl Astar {
+    pub fn new(field: &Field) -> Self {
+        let crossings = field.crossings_y_m();
+        let lanes = field.lanes();
+        let first_lane = *lanes.start();
+        let lane_count = field.lane_count() as usize;
+        let segments = crossings.len() - 1;
+        let mut open_below = vec![NONE; segments * lane_count];
+        let mut open_above = vec![NONE; segments * lane_count];
+        for k in 0..segments {
+            let row = k * lane_count;
+            let open = |i: usize| {
+                let lane = first_lane + i as u32;
+                !field.drive_blocked(lane, crossings[k], crossings[k + 1])
+            };
+            let mut last = NONE;
+            for i in 0..lane_count {
+                if open(i) {
+                    last = first_lane + i as u32;
+                }
+                open_below[row + i] = last;
+            }
+            let mut next = NONE;
+            for i in (0..lane_count).rev() {
+                if open(i) {
+                    next = first_lane + i as u32;
+                }
+                open_above[row + i] = next;
+            }
+        }
+        Astar { field: field.clone(), first_lane, lane_count, open_below, open_above }
+    }
+
+    /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is open.
+    fn open_lanes(&self, k: usize, lane: u32) -> [u32; 2] {
+        let at = k * self.lane_count + (lane - self.first_lane) as usize;
+        [self.open_below[at], self.open_above[at]]
+    }
+}
+
+/// Index of the last crossing `<= y` and of the first crossing `>= y`.
+fn bracket(crossings: &[f64], y: f64) -> (usize, usize) {
+    let above = crossings.partition_point(|&c| c < y);
+    if crossings.get(above) == Some(&y) { (above, above) } else { (above - 1, above) }
+}
+
+impl Planner for Astar {
+    fn kind(&self) -> PlannerKind {
+        PlannerKind::Astar
+    }
+
+    fn plan(&self, query: &Query) -> Result<Plan, PlanError> {
+        query.check(&self.field)?;
+        let Query { start, goal } = *query;
+        let f = &self.field;
+        let s = f.row_spacing_m();
+        let crossings = f.crossings_y_m();
+        let goal_lanes: Vec<(u32, Heading)> = goal.arm_lanes(f).collect();
+        if goal_lanes.is_empty() {
+            return Err(PlanError::Unreachable {
+                row: goal.row,
+                y: goal.y,
+                why: "no lane beside this row exists".into(),
+            });
+        }
+        let (start_below, start_above) = bracket(crossings, start.y);
+        let (goal_below, goal_above) = bracket(crossings, goal.y);
+        let lateral = |a: u32, b: u32| f64::from(a.abs_diff(b)) * s;
+
+        let successors = |node: &Node| {
+            let mut out: [Option<(Node, Cost)>; 6] = [None; 6];
+            let mut n = 0;
+            let mut push = |node: Node, cost: f64| {
+                out[n] = Some((node, OrderedFloat(cost)));
+                n += 1;
+            };
+            match *node {
+                Node::Start => {
+                    for &(lane, heading) in &goal_lanes {
+                        if lane == start.lane
+                            && heading == start.heading
+                            && !f.drive_blocked(lane, start.y, goal.y)
+                        {
+                            push(Node::Goal { lane }, (start.y - goal.y).abs());
+                        }
+                    }
+                    let levels = [Some(start_below), (start_above != start_below).then_some(start_above)];
+                    for level in levels.into_iter().flatten() {
+                        let y = crossings[level];
+                        if !f.drive_blocked(start.lane, start.y, y) {
+                            push(Node::At { lane: start.lane, level: level as u32 }, (start.y - y).abs());
+                        }
+                    }
+                }
+                Node::At { lane, level } => {
+                    let level = level as usize;
+                    let y = crossings[level];
+                    if level == goal_below || level == goal_above {
+                        for &(g, _) in &goal_lanes {
+                            if !f.drive_blocked(g, y, goal.y) {
+                                push(Node::Goal { lane: g }, lateral(lane, g) + (y - goal.y).abs());
+                            }
+                        }
+                    }
+                    // The segment below this crossing, then the one above.
+                    let neighbours = [
+                        level.checked_sub(1).map(|to| (to, to)),
+                        (level + 1 < crossings.len()).then_some((level, level + 1)),
+                    ];
+                    for (segment, to) in neighbours.into_iter().flatten() {
+                        let rise = (crossings[to] - y).abs();
+                        let [below, above] = self.open_lanes(segment, lane);
+                        if below != NONE {
+                            push(Node::At { lane: below, level: to as u32 }, lateral(lane, below) + rise);
+                        }
+                        if above != NONE && above != below {
+                            push(Node::At { lane: above, level: to as u32 }, lateral(lane, above) + rise);
+                        }
+                    }
+                }
+                Node::Goal { .. } => {}
+            }
+            out.into_iter().flatten()
+        };
+
+        let heuristic = |node: &Node| {
+            OrderedFloat(match *node {
+                Node::At { lane, level } => {
+                    let dy = (crossings[level as usize] - goal.y).abs();
+                    goal_lanes
+                        .iter()
+                        .map(|&(g, _)| lateral(lane, g) + dy)
+                        .fold(f64::INFINITY, f64::min)
+                }
+                Node::Start | Node::Goal { .. } => 0.0,
+            })
+        };
+
+        let Some((path, _cost)) =
+            astar(&Node::Start, successors, heuristic, |n| matches!(n, Node::Goal { .. }))
+        else {
+            return Err(PlanError::Unreachable {
+                row: goal.row,
+                y: goal.y,
+                why: "blocked segments cut every route to a lane beside it".into(),
+            });
+        };
+
+        let mut plan = PlanBuilder::new(start, s);
+        let mut at = (start.lane, 0usize);
+        for node in path.into_iter().skip(1) {
+            match node {
+                Node::At { lane, level } => {
+                    let level = level as usize;
+                    if lane != at.0 {
+                        let heading = if level > at.1 { Heading::Up } else { Heading::Down };
+                        plan.cross(lane, heading);
+                    }
+                    plan.drive(crossings[level]);
+                    at = (lane, level);
+                }
+                Node::Goal { lane } => {
+                    let heading = goal_lanes
+                        .iter()
+                        .find(|(g, _)| *g == lane)
+                        .map_or(plan.heading(), |(_, h)| *h);
+                    plan.cross(lane, heading);
+                    plan.drive(goal.y);
+                }
+                Node::Start => {}
+            }
+        }
+        Ok(plan.finish())
+    }
+}

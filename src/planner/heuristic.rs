@@ -1,0 +1,101 @@
+//! The paper's Algorithm 1: a closed-form rule over the two row ends.
+//!
+//! If the robot already stands in a lane beside the goal row, facing so that the arm is on
+//! the goal's side, it drives straight to the goal. Otherwise it leaves its lane by a row end,
+//! switches (or turns around) on the headland to the lane beside the goal row, enters and
+//! drives to the goal; of the (two row ends) x (two goal lanes) choices it takes the shortest.
+//!
+//! On a field without alleys and blocks this is optimal: the robot may change lane or heading
+//! only at a row end, and every plan that uses one row end is no shorter than one of these
+//! four. Alleys are ignored (the plan stays valid but may be longer than `astar`'s); where a
+//! block stops every headland-only plan, the planner says that `astar` is needed.
+
+use super::plan::PlanBuilder;
+use super::{Goal, Plan, PlanError, Planner, PlannerKind, Pose, Query};
+use crate::field::Field;
+
+/// The paper's heuristic planner.
+#[derive(Debug, Clone)]
+pub struct Heuristic {
+    field: Field,
+}
+
+/// One headland-only route: an optional row end to cross at, and the goal lane and heading.
+#[derive(Clone, Copy, Debug)]
+struct Route {
+    end_y: Option<f64>,
+    goal_lane: u32,
+    goal_heading: super::Heading,
+    length_m: f64,
+}
+
+impl Heuristic {
+    pub fn new(field: &Field) -> Self {
+        Heuristic { field: field.clone() }
+    }
+
+    /// The shortest headland-only route that no block stops, if any.
+    fn best_route(&self, start: Pose, goal: Goal) -> Option<Route> {
+        let f = &self.field;
+        let spacing = f.row_spacing_m();
+        let ends = [0.0, f.row_length_m()];
+        let mut best: Option<Route> = None;
+        let mut consider = |route: Route| {
+            if best.is_none_or(|b| route.length_m < b.length_m) {
+                best = Some(route);
+            }
+        };
+        for (lane, heading) in goal.arm_lanes(f) {
+            // Straight there: already in a goal lane with the arm on the goal's side.
+            if lane == start.lane && heading == start.heading && !f.drive_blocked(lane, start.y, goal.y) {
+                let length_m = (start.y - goal.y).abs();
+                consider(Route { end_y: None, goal_lane: lane, goal_heading: heading, length_m });
+            }
+        }
+        for end_y in ends {
+            if f.drive_blocked(start.lane, start.y, end_y) {
+                continue;
+            }
+            for (lane, heading) in goal.arm_lanes(f) {
+                if f.drive_blocked(lane, end_y, goal.y) {
+                    continue;
+                }
+                let length_m = (start.y - end_y).abs()
+                    + f64::from(start.lane.abs_diff(lane)) * spacing
+                    + (end_y - goal.y).abs();
+                consider(Route { end_y: Some(end_y), goal_lane: lane, goal_heading: heading, length_m });
+            }
+        }
+        best
+    }
+}
+
+impl Planner for Heuristic {
+    fn kind(&self) -> PlannerKind {
+        PlannerKind::Heuristic
+    }
+
+    fn plan(&self, query: &Query) -> Result<Plan, PlanError> {
+        query.check(&self.field)?;
+        let Query { start, goal } = *query;
+        let Some(route) = self.best_route(start, goal) else {
+            let why = if goal.arm_lanes(&self.field).next().is_none() {
+                return Err(PlanError::Unreachable {
+                    row: goal.row,
+                    y: goal.y,
+                    why: "no lane beside this row exists".into(),
+                });
+            } else {
+                "blocked segments stop every route over the row ends".to_string()
+            };
+            return Err(PlanError::NeedsAstar { why });
+        };
+        let mut plan = PlanBuilder::new(start, self.field.row_spacing_m());
+        if let Some(end_y) = route.end_y {
+            plan.drive(end_y);
+            plan.cross(route.goal_lane, route.goal_heading);
+        }
+        plan.drive(goal.y);
+        Ok(plan.finish())
+    }
+}

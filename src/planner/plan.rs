@@ -1,0 +1,205 @@
+//! The plan contract: what every planner returns and `furrow plan` prints.
+//!
+//! A plan is a sequence of legs; its length is the metres driven, vertical plus lateral.
+//! - `drive`: along one lane from `from_y` to `to_y`, heading unchanged. Forward or reverse
+//!   follows from heading and direction.
+//! - `cross`: a lateral move at a row end or alley centre from `from_lane` to `to_lane`;
+//!   `heading` is the heading the robot continues with. `from_lane == to_lane` is a
+//!   turn-around in place.
+//!
+//! The paper's compact encoding ([`Plan::actions`]) turns each leg into one `[orientation,
+//! move]` pair: orientation 0 = up, 1 = down (the heading during, or after, the leg); move 0 =
+//! forward, 1 = backward, `m >= 2` = switch to lane `m - 1` (the paper's corridor `m - 1.5`).
+//! Move 1 would be ambiguous with a switch to lane 0, so plans that use lane 0 have no
+//! encoding (`null` in JSON).
+
+use serde::{Deserialize, Serialize};
+
+use super::{Heading, Pose};
+
+/// One leg of a plan. JSON: `{"kind":"drive",...}` or `{"kind":"cross",...}`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Leg {
+    Drive { lane: u32, from_y: f64, to_y: f64, heading: Heading },
+    Cross { y: f64, from_lane: u32, to_lane: u32, heading: Heading },
+}
+
+/// The paper's `[orientation, move]` action.
+pub type Action = [u32; 2];
+
+/// A planned path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Metres driven: the sum of `|to_y - from_y|` over drives and `|to_lane - from_lane|·s`
+    /// over crosses.
+    pub length_m: f64,
+    pub legs: Vec<Leg>,
+}
+
+impl Leg {
+    /// Whether this leg drives or crosses to lane 0 (which the paper's encoding cannot name).
+    fn uses_lane_zero(&self) -> bool {
+        match *self {
+            Leg::Drive { lane, .. } => lane == 0,
+            Leg::Cross { from_lane, to_lane, .. } => from_lane == 0 || to_lane == 0,
+        }
+    }
+
+    /// This leg's `[orientation, move]`.
+    pub fn action(&self) -> Action {
+        match *self {
+            Leg::Drive { from_y, to_y, heading, .. } => {
+                let forward = match heading {
+                    Heading::Up => to_y >= from_y,
+                    Heading::Down => to_y <= from_y,
+                };
+                [heading.code(), u32::from(!forward)]
+            }
+            Leg::Cross { to_lane, heading, .. } => [heading.code(), to_lane + 1],
+        }
+    }
+}
+
+impl Plan {
+    /// The paper's compact encoding of this plan, or `None` where a leg uses lane 0.
+    pub fn actions(&self) -> Option<Vec<Action>> {
+        if self.legs.iter().any(Leg::uses_lane_zero) {
+            return None;
+        }
+        Some(self.legs.iter().map(Leg::action).collect())
+    }
+}
+
+/// Builds a plan leg by leg from a start pose, dropping empty legs and merging drives that
+/// continue one another, so every planner emits plans in the same canonical shape.
+#[derive(Debug)]
+pub(crate) struct PlanBuilder {
+    lane: u32,
+    y: f64,
+    heading: Heading,
+    spacing_m: f64,
+    legs: Vec<Leg>,
+}
+
+impl PlanBuilder {
+    pub(crate) fn new(start: Pose, spacing_m: f64) -> Self {
+        PlanBuilder {
+            lane: start.lane,
+            y: start.y,
+            heading: start.heading,
+            spacing_m,
+            legs: Vec::with_capacity(4),
+        }
+    }
+
+    pub(crate) fn heading(&self) -> Heading {
+        self.heading
+    }
+
+    /// Drives the current lane to `to_y`, keeping the heading.
+    pub(crate) fn drive(&mut self, to_y: f64) {
+        if to_y == self.y {
+            return;
+        }
+        let (lane, heading, from_y) = (self.lane, self.heading, self.y);
+        if let Some(Leg::Drive { lane: l, from_y: f, to_y: t, heading: h }) = self.legs.last_mut() {
+            let same_way = (*t - *f).signum() == (to_y - from_y).signum();
+            if *l == lane && *h == heading && same_way {
+                *t = to_y;
+                self.y = to_y;
+                return;
+            }
+        }
+        self.legs.push(Leg::Drive { lane, from_y, to_y, heading });
+        self.y = to_y;
+    }
+
+    /// Moves laterally at the current y to `to_lane` and continues with `heading`.
+    pub(crate) fn cross(&mut self, to_lane: u32, heading: Heading) {
+        if to_lane == self.lane && heading == self.heading {
+            return;
+        }
+        self.legs.push(Leg::Cross { y: self.y, from_lane: self.lane, to_lane, heading });
+        self.lane = to_lane;
+        self.heading = heading;
+    }
+
+    pub(crate) fn finish(self) -> Plan {
+        let spacing_m = self.spacing_m;
+        let length_m = self
+            .legs
+            .iter()
+            .map(|leg| match *leg {
+                Leg::Drive { from_y, to_y, .. } => (to_y - from_y).abs(),
+                Leg::Cross { from_lane, to_lane, .. } => f64::from(from_lane.abs_diff(to_lane)) * spacing_m,
+            })
+            .sum();
+        Plan { length_m, legs: self.legs }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn encodes_the_issue_example() {
+        let plan = Plan {
+            length_m: 0.0,
+            legs: vec![
+                Leg::Drive { lane: 3, from_y: 10.5, to_y: 207.0, heading: Heading::Up },
+                Leg::Cross { y: 207.0, from_lane: 3, to_lane: 11, heading: Heading::Down },
+                Leg::Drive { lane: 11, from_y: 207.0, to_y: 45.0, heading: Heading::Down },
+            ],
+        };
+        assert_eq!(plan.actions(), Some(vec![[0, 0], [1, 12], [1, 0]]));
+    }
+
+    #[test]
+    fn reverse_and_lane_zero() {
+        let reverse = Leg::Drive { lane: 2, from_y: 5.0, to_y: 0.0, heading: Heading::Up };
+        assert_eq!(reverse.action(), [0, 1]);
+        let plan = Plan {
+            length_m: 0.0,
+            legs: vec![Leg::Cross { y: 0.0, from_lane: 1, to_lane: 0, heading: Heading::Down }],
+        };
+        assert_eq!(plan.actions(), None);
+    }
+
+    #[test]
+    fn builder_merges_and_drops_empty_legs() {
+        let start = Pose { lane: 2, y: 5.0, heading: Heading::Down };
+        let mut b = PlanBuilder::new(start, 2.0);
+        b.drive(5.0);
+        b.drive(10.0);
+        b.drive(20.0);
+        b.cross(2, Heading::Down);
+        b.cross(4, Heading::Up);
+        b.drive(3.0);
+        let plan = b.finish();
+        assert_eq!(plan.legs.len(), 3);
+        assert_eq!(plan.length_m, 15.0 + 4.0 + 17.0);
+        assert_eq!(plan.legs[0], Leg::Drive { lane: 2, from_y: 5.0, to_y: 20.0, heading: Heading::Down });
+    }
+}
+
+impl std::fmt::Display for Leg {
+    /// A leg in words, for `furrow plan --from/--to`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Leg::Drive { lane, from_y, to_y, heading } => {
+                let way = if self.action()[1] == 0 { "forward" } else { "reverse" };
+                write!(f, "drive lane {lane} from {from_y} m to {to_y} m facing {} ({way})", heading.name())
+            }
+            Leg::Cross { y, from_lane, to_lane, heading } if from_lane == to_lane => {
+                write!(f, "turn around at {y} m in lane {to_lane}, now facing {}", heading.name())
+            }
+            Leg::Cross { y, from_lane, to_lane, heading } => write!(
+                f,
+                "switch at {y} m from lane {from_lane} to lane {to_lane}, facing {}",
+                heading.name()
+            ),
+        }
+    }
+}

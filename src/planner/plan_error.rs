@@ -1,0 +1,20 @@
+//! Why a query could not be planned.
+
+/// A planning failure. Bad queries and unreachable goals are errors, never panics.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("{what} is {value}; it must be a finite number")]
+    NotFinite { what: &'static str, value: f64 },
+    #[error("start lane {lane} does not exist; this field's lanes are {first}..={last}")]
+    NoSuchLane { lane: u32, first: u32, last: u32 },
+    #[error("{what} {y} m is outside the rows [0, {length_m}] m")]
+    OutsideRows { what: &'static str, y: f64, length_m: f64 },
+    #[error("the start (lane {lane}, y {y} m) is inside the blocked segment {from_y_m}..{to_y_m} m")]
+    StartInBlock { lane: u32, y: f64, from_y_m: f64, to_y_m: f64 },
+    #[error("goal row {row} does not exist; this field has rows 1..={rows}")]
+    NoSuchRow { row: u32, rows: u32 },
+    #[error("goal row {row} at y {y} m cannot be reached: {why}")]
+    Unreachable { row: u32, y: f64, why: String },
+    #[error("the heuristic cannot plan this query ({why}); use the `astar` planner")]
+    NeedsAstar { why: String },
+}

@@ -1,0 +1,184 @@
+//! Plan queries: a start pose and a sampling point, and the checks every planner runs first.
+
+use serde::{Deserialize, Serialize};
+
+use super::PlanError;
+use crate::field::Field;
+
+/// Which way the robot faces along the lane: `Up` is +y.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Heading {
+    Up,
+    Down,
+}
+
+impl Heading {
+    /// The paper's orientation code: 0 up, 1 down.
+    pub fn code(self) -> u32 {
+        match self {
+            Heading::Up => 0,
+            Heading::Down => 1,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Heading::Up => "up",
+            Heading::Down => "down",
+        }
+    }
+}
+
+/// A robot pose on the lane graph: in lane `lane`, at `y` metres, facing `heading`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    pub lane: u32,
+    pub y: f64,
+    pub heading: Heading,
+}
+
+/// A sampling point: the plant in row `row` at `y` metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Goal {
+    pub row: u32,
+    pub y: f64,
+}
+
+/// One planning query, as one line of a batch file.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Query {
+    pub start: Pose,
+    pub goal: Goal,
+}
+
+impl Goal {
+    /// The lanes from which the arm (on the robot's left) reaches this goal, with the heading
+    /// needed there: lane `row` facing up, lane `row - 1` facing down, where they exist.
+    pub fn arm_lanes(&self, field: &Field) -> impl Iterator<Item = (u32, Heading)> + use<> {
+        let up = Some((self.row, Heading::Up)).filter(|(l, _)| field.has_lane(*l));
+        let down = self
+            .row
+            .checked_sub(1)
+            .map(|l| (l, Heading::Down))
+            .filter(|(l, _)| field.has_lane(*l));
+        up.into_iter().chain(down)
+    }
+}
+
+impl Query {
+    /// Checks that the query makes sense on `field`: the start lane exists, both y are finite
+    /// and inside `[0, L]`, the start is not inside a blocked segment, and the row exists.
+    pub fn check(&self, field: &Field) -> Result<(), PlanError> {
+        let length_m = field.row_length_m();
+        let Pose { lane, y, .. } = self.start;
+        if !y.is_finite() {
+            return Err(PlanError::NotFinite { what: "start y", value: y });
+        }
+        if !self.goal.y.is_finite() {
+            return Err(PlanError::NotFinite { what: "goal y", value: self.goal.y });
+        }
+        if !field.has_lane(lane) {
+            let lanes = field.lanes();
+            return Err(PlanError::NoSuchLane { lane, first: *lanes.start(), last: *lanes.end() });
+        }
+        if !(0.0..=length_m).contains(&y) {
+            return Err(PlanError::OutsideRows { what: "start y", y, length_m });
+        }
+        if let Some(b) = field.block_at(lane, y) {
+            return Err(PlanError::StartInBlock { lane, y, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
+        }
+        if !field.has_row(self.goal.row) {
+            return Err(PlanError::NoSuchRow { row: self.goal.row, rows: field.rows() });
+        }
+        if !(0.0..=length_m).contains(&self.goal.y) {
+            return Err(PlanError::OutsideRows { what: "goal y", y: self.goal.y, length_m });
+        }
+        Ok(())
+    }
+}
+
+/// A pose or goal written as `key=value` pairs failed to parse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{text}`: {problem}")]
+pub struct ParseQueryError {
+    pub text: String,
+    pub problem: String,
+}
+
+/// Splits `a=1,b=2` into pairs, requiring exactly the keys `keys` once each.
+fn pairs<'t, const N: usize>(text: &'t str, keys: [&str; N]) -> Result<[&'t str; N], ParseQueryError> {
+    let err = |problem: String| ParseQueryError { text: text.to_string(), problem };
+    let mut values: [Option<&str>; N] = [None; N];
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (key, value) = part
+            .split_once('=')
+            .ok_or_else(|| err(format!("`{part}` is not key=value")))?;
+        let slot = keys
+            .iter()
+            .position(|k| *k == key.trim())
+            .ok_or_else(|| err(format!("unknown key `{}`; expected {}", key.trim(), keys.join(", "))))?;
+        if values[slot].replace(value.trim()).is_some() {
+            return Err(err(format!("`{}` is given twice", keys[slot])));
+        }
+    }
+    let mut out = [""; N];
+    for (i, v) in values.iter().enumerate() {
+        out[i] = v.ok_or_else(|| err(format!("missing `{}`", keys[i])))?;
+    }
+    Ok(out)
+}
+
+fn number<T: std::str::FromStr>(text: &str, key: &str, value: &str) -> Result<T, ParseQueryError> {
+    value.parse().map_err(|_| ParseQueryError {
+        text: text.to_string(),
+        problem: format!("`{key}={value}` is not a valid number"),
+    })
+}
+
+impl std::str::FromStr for Pose {
+    type Err = ParseQueryError;
+    /// Parses `lane=3,y=10.5,heading=up`.
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let [lane, y, heading] = pairs(text, ["lane", "y", "heading"])?;
+        let heading = match heading {
+            "up" => Heading::Up,
+            "down" => Heading::Down,
+            other => {
+                return Err(ParseQueryError {
+                    text: text.to_string(),
+                    problem: format!("heading `{other}` must be `up` or `down`"),
+                });
+            }
+        };
+        Ok(Pose { lane: number(text, "lane", lane)?, y: number(text, "y", y)?, heading })
+    }
+}
+
+impl std::str::FromStr for Goal {
+    type Err = ParseQueryError;
+    /// Parses `row=12,y=45`.
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let [row, y] = pairs(text, ["row", "y"])?;
+        Ok(Goal { row: number(text, "row", row)?, y: number(text, "y", y)? })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_poses_and_goals() {
+        let pose: Pose = "lane=3, y=10.5,heading=up".parse().unwrap();
+        assert_eq!(pose, Pose { lane: 3, y: 10.5, heading: Heading::Up });
+        let goal: Goal = "y=45,row=12".parse().unwrap();
+        assert_eq!(goal, Goal { row: 12, y: 45.0 });
+        for bad in ["lane=3,y=1", "lane=3,y=1,heading=left", "lane=-1,y=1,heading=up", "lane=1,y=1,heading=up,x=2", "lane=1,lane=2,y=1,heading=up", "lane 3"] {
+            assert!(bad.parse::<Pose>().is_err(), "{bad}");
+        }
+    }
+}
