@@ -41,7 +41,10 @@ impl Answer {
     }
 
     pub fn failed(error: impl ToString) -> Answer {
-        Answer::Failed { ok: false, error: error.to_string() }
+        Answer::Failed {
+            ok: false,
+            error: error.to_string(),
+        }
     }
 }
 
@@ -71,7 +74,11 @@ pub struct BatchSummary {
 }
 
 /// Reads queries from `input` and writes one answer line per query to `output`.
-pub fn run(planner: &dyn Planner, input: impl BufRead, mut output: impl Write) -> io::Result<BatchSummary> {
+pub fn run(
+    planner: &dyn Planner,
+    input: impl BufRead,
+    mut output: impl Write,
+) -> io::Result<BatchSummary> {
     let mut summary = BatchSummary::default();
     for (i, line) in input.lines().enumerate() {
         let line = line?;
@@ -94,14 +101,21 @@ pub enum BatchFileError {
     #[error("cannot read {path}: {source}")]
     Io { path: String, source: io::Error },
     #[error("{path}:{line}: {problem}")]
-    Line { path: String, line: usize, problem: String },
+    Line {
+        path: String,
+        line: usize,
+        problem: String,
+    },
 }
 
 /// Reads a whole query file (for `furrow bench`, which needs every line to be a query).
 pub fn read_queries(path: &str, input: impl BufRead) -> Result<Vec<Query>, BatchFileError> {
     let mut queries = Vec::new();
     for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| BatchFileError::Io { path: path.to_string(), source })?;
+        let line = line.map_err(|source| BatchFileError::Io {
+            path: path.to_string(),
+            source,
+        })?;
         if line.trim().is_empty() {
             continue;
         }
@@ -119,7 +133,10 @@ pub fn read_queries(path: &str, input: impl BufRead) -> Result<Vec<Query>, Batch
 pub fn read_lengths(path: &str, input: impl BufRead) -> Result<Vec<f64>, BatchFileError> {
     let mut lengths = Vec::new();
     for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| BatchFileError::Io { path: path.to_string(), source })?;
+        let line = line.map_err(|source| BatchFileError::Io {
+            path: path.to_string(),
+            source,
+        })?;
         if line.trim().is_empty() {
             continue;
         }

@@ -1,1 +1,8 @@
+//! furrow's one integration-test binary: one module per feature.
 
+mod cli;
+mod fields;
+mod paper;
+mod planners;
+mod properties;
+mod support;

@@ -12,11 +12,19 @@ const PAPER: &[(&str, &str, &str)] = &[
 ];
 
 fn pct(x: f64) -> String {
-    if x.is_nan() { "-".into() } else { format!("{:.2}%", 100.0 * x) }
+    if x.is_nan() {
+        "-".into()
+    } else {
+        format!("{:.2}%", 100.0 * x)
+    }
 }
 
 fn num(x: f64, decimals: usize) -> String {
-    if x.is_nan() { "-".into() } else { format!("{x:.decimals$}") }
+    if x.is_nan() {
+        "-".into()
+    } else {
+        format!("{x:.decimals$}")
+    }
 }
 
 /// Renders a report for a person.
@@ -30,9 +38,25 @@ pub fn render_text(report: &Report) -> String {
     let _ = writeln!(
         out,
         "{:<10} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>11} {:>10} {:>10}{}",
-        "planner", "mean_us", "p50_us", "p99_us", "max_us", "success", "optimal", "mean_len_m",
-        "ratio_avg", "ratio_max",
-        if report.planners.iter().any(|p| p.reference_matches.is_some()) { "   = reference" } else { "" }
+        "planner",
+        "mean_us",
+        "p50_us",
+        "p99_us",
+        "max_us",
+        "success",
+        "optimal",
+        "mean_len_m",
+        "ratio_avg",
+        "ratio_max",
+        if report
+            .planners
+            .iter()
+            .any(|p| p.reference_matches.is_some())
+        {
+            "   = reference"
+        } else {
+            ""
+        }
     );
     for p in &report.planners {
         let reference = p
@@ -56,21 +80,39 @@ pub fn render_text(report: &Report) -> String {
         );
     }
     for p in report.planners.iter().filter(|p| p.invalid > 0) {
-        let _ = writeln!(out, "\n{}: {} plans failed validation:", p.planner, p.invalid);
+        let _ = writeln!(
+            out,
+            "\n{}: {} plans failed validation:",
+            p.planner, p.invalid
+        );
         for v in &p.violations {
             let _ = writeln!(out, "  {v}");
         }
     }
-    let _ = writeln!(out, "\nthe paper (Table 1, 10,000 queries on 65 rows; its own machine):");
+    let _ = writeln!(
+        out,
+        "\nthe paper (Table 1, 10,000 queries on 65 rows; its own machine):"
+    );
     for (name, us, success) in PAPER {
         let _ = writeln!(out, "{name:<10} {us:>9} us mean, {success} success");
     }
     if !report.scaling.is_empty() {
-        let _ = writeln!(out, "\nastar scaling (2.38 m rows, 207 m long, a 2 m alley every 50 m):");
+        let _ = writeln!(
+            out,
+            "\nastar scaling (2.38 m rows, 207 m long, a 2 m alley every 50 m):"
+        );
         let _ = writeln!(
             out,
             "{:<20} {:>6} {:>6} {:>6} {:>8} {:>9} {:>9} {:>9} {:>8}",
-            "field", "rows", "alleys", "blocks", "queries", "mean_us", "p50_us", "p99_us", "success"
+            "field",
+            "rows",
+            "alleys",
+            "blocks",
+            "queries",
+            "mean_us",
+            "p50_us",
+            "p99_us",
+            "success"
         );
         for s in &report.scaling {
             let _ = writeln!(

@@ -14,11 +14,17 @@ pub struct Summary {
 impl Summary {
     pub fn of(values: &[f64]) -> Summary {
         if values.is_empty() {
-            return Summary { mean: f64::NAN, p50: f64::NAN, p99: f64::NAN, max: f64::NAN };
+            return Summary {
+                mean: f64::NAN,
+                p50: f64::NAN,
+                p99: f64::NAN,
+                max: f64::NAN,
+            };
         }
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
-        let rank = |p: f64| sorted[((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
+        let rank =
+            |p: f64| sorted[((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
         Summary {
             mean: sorted.iter().sum::<f64>() / sorted.len() as f64,
             p50: rank(0.5),

@@ -35,9 +35,14 @@ const NONE: u32 = u32::MAX;
 enum Node {
     Start,
     /// Lane `lane` at crossing number `level` (an index into the field's crossings).
-    At { lane: u32, level: u32 },
+    At {
+        lane: u32,
+        level: u32,
+    },
     /// The goal's y in lane `lane` (the goal heading follows from the lane).
-    Goal { lane: u32 },
+    Goal {
+        lane: u32,
+    },
 }
 
 /// The A* planner with its per-field tables.
@@ -83,7 +88,13 @@ impl Astar {
                 open_above[row + i] = next;
             }
         }
-        Astar { field: field.clone(), first_lane, lane_count, open_below, open_above }
+        Astar {
+            field: field.clone(),
+            first_lane,
+            lane_count,
+            open_below,
+            open_above,
+        }
     }
 
     /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is open.
@@ -96,7 +107,11 @@ impl Astar {
 /// Index of the last crossing `<= y` and of the first crossing `>= y`.
 fn bracket(crossings: &[f64], y: f64) -> (usize, usize) {
     let above = crossings.partition_point(|&c| c < y);
-    if crossings.get(above) == Some(&y) { (above, above) } else { (above - 1, above) }
+    if crossings.get(above) == Some(&y) {
+        (above, above)
+    } else {
+        (above - 1, above)
+    }
 }
 
 impl Planner for Astar {
@@ -111,12 +126,8 @@ impl Planner for Astar {
         let s = f.row_spacing_m();
         let crossings = f.crossings_y_m();
         let goal_lanes: Vec<(u32, Heading)> = goal.arm_lanes(f).collect();
-        if goal_lanes.is_empty() {
-            return Err(PlanError::Unreachable {
-                row: goal.row,
-                y: goal.y,
-                why: "no lane beside this row exists".into(),
-            });
+        if let Some(e) = PlanError::goal_unreachable(f, goal) {
+            return Err(e);
         }
         let (start_below, start_above) = bracket(crossings, start.y);
         let (goal_below, goal_above) = bracket(crossings, goal.y);
@@ -139,11 +150,20 @@ impl Planner for Astar {
                             push(Node::Goal { lane }, (start.y - goal.y).abs());
                         }
                     }
-                    let levels = [Some(start_below), (start_above != start_below).then_some(start_above)];
+                    let levels = [
+                        Some(start_below),
+                        (start_above != start_below).then_some(start_above),
+                    ];
                     for level in levels.into_iter().flatten() {
                         let y = crossings[level];
                         if !f.drive_blocked(start.lane, start.y, y) {
-                            push(Node::At { lane: start.lane, level: level as u32 }, (start.y - y).abs());
+                            push(
+                                Node::At {
+                                    lane: start.lane,
+                                    level: level as u32,
+                                },
+                                (start.y - y).abs(),
+                            );
                         }
                     }
                 }
@@ -153,7 +173,10 @@ impl Planner for Astar {
                     if level == goal_below || level == goal_above {
                         for &(g, _) in &goal_lanes {
                             if !f.drive_blocked(g, y, goal.y) {
-                                push(Node::Goal { lane: g }, lateral(lane, g) + (y - goal.y).abs());
+                                push(
+                                    Node::Goal { lane: g },
+                                    lateral(lane, g) + (y - goal.y).abs(),
+                                );
                             }
                         }
                     }
@@ -166,10 +189,22 @@ impl Planner for Astar {
                         let rise = (crossings[to] - y).abs();
                         let [below, above] = self.open_lanes(segment, lane);
                         if below != NONE {
-                            push(Node::At { lane: below, level: to as u32 }, lateral(lane, below) + rise);
+                            push(
+                                Node::At {
+                                    lane: below,
+                                    level: to as u32,
+                                },
+                                lateral(lane, below) + rise,
+                            );
                         }
                         if above != NONE && above != below {
-                            push(Node::At { lane: above, level: to as u32 }, lateral(lane, above) + rise);
+                            push(
+                                Node::At {
+                                    lane: above,
+                                    level: to as u32,
+                                },
+                                lateral(lane, above) + rise,
+                            );
                         }
                     }
                 }
@@ -191,9 +226,9 @@ impl Planner for Astar {
             })
         };
 
-        let Some((path, _cost)) =
-            astar(&Node::Start, successors, heuristic, |n| matches!(n, Node::Goal { .. }))
-        else {
+        let Some((path, _cost)) = astar(&Node::Start, successors, heuristic, |n| {
+            matches!(n, Node::Goal { .. })
+        }) else {
             return Err(PlanError::Unreachable {
                 row: goal.row,
                 y: goal.y,
@@ -208,7 +243,11 @@ impl Planner for Astar {
                 Node::At { lane, level } => {
                     let level = level as usize;
                     if lane != at.0 {
-                        let heading = if level > at.1 { Heading::Up } else { Heading::Down };
+                        let heading = if level > at.1 {
+                            Heading::Up
+                        } else {
+                            Heading::Down
+                        };
                         plan.cross(lane, heading);
                     }
                     plan.drive(crossings[level]);

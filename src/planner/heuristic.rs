@@ -31,7 +31,9 @@ struct Route {
 
 impl Heuristic {
     pub fn new(field: &Field) -> Self {
-        Heuristic { field: field.clone() }
+        Heuristic {
+            field: field.clone(),
+        }
     }
 
     /// The shortest headland-only route that no block stops, if any.
@@ -47,9 +49,17 @@ impl Heuristic {
         };
         for (lane, heading) in goal.arm_lanes(f) {
             // Straight there: already in a goal lane with the arm on the goal's side.
-            if lane == start.lane && heading == start.heading && !f.drive_blocked(lane, start.y, goal.y) {
+            if lane == start.lane
+                && heading == start.heading
+                && !f.drive_blocked(lane, start.y, goal.y)
+            {
                 let length_m = (start.y - goal.y).abs();
-                consider(Route { end_y: None, goal_lane: lane, goal_heading: heading, length_m });
+                consider(Route {
+                    end_y: None,
+                    goal_lane: lane,
+                    goal_heading: heading,
+                    length_m,
+                });
             }
         }
         for end_y in ends {
@@ -63,7 +73,12 @@ impl Heuristic {
                 let length_m = (start.y - end_y).abs()
                     + f64::from(start.lane.abs_diff(lane)) * spacing
                     + (end_y - goal.y).abs();
-                consider(Route { end_y: Some(end_y), goal_lane: lane, goal_heading: heading, length_m });
+                consider(Route {
+                    end_y: Some(end_y),
+                    goal_lane: lane,
+                    goal_heading: heading,
+                    length_m,
+                });
             }
         }
         best
@@ -79,16 +94,12 @@ impl Planner for Heuristic {
         query.check(&self.field)?;
         let Query { start, goal } = *query;
         let Some(route) = self.best_route(start, goal) else {
-            let why = if goal.arm_lanes(&self.field).next().is_none() {
-                return Err(PlanError::Unreachable {
-                    row: goal.row,
-                    y: goal.y,
-                    why: "no lane beside this row exists".into(),
-                });
-            } else {
-                "blocked segments stop every route over the row ends".to_string()
-            };
-            return Err(PlanError::NeedsAstar { why });
+            if let Some(e) = PlanError::goal_unreachable(&self.field, goal) {
+                return Err(e);
+            }
+            return Err(PlanError::NeedsAstar {
+                why: "blocked segments stop every route over the row ends".into(),
+            });
         };
         let mut plan = PlanBuilder::new(start, self.field.row_spacing_m());
         if let Some(end_y) = route.end_y {

@@ -76,26 +76,52 @@ impl Query {
         let length_m = field.row_length_m();
         let Pose { lane, y, .. } = self.start;
         if !y.is_finite() {
-            return Err(PlanError::NotFinite { what: "start y", value: y });
+            return Err(PlanError::NotFinite {
+                what: "start y",
+                value: y,
+            });
         }
         if !self.goal.y.is_finite() {
-            return Err(PlanError::NotFinite { what: "goal y", value: self.goal.y });
+            return Err(PlanError::NotFinite {
+                what: "goal y",
+                value: self.goal.y,
+            });
         }
         if !field.has_lane(lane) {
             let lanes = field.lanes();
-            return Err(PlanError::NoSuchLane { lane, first: *lanes.start(), last: *lanes.end() });
+            return Err(PlanError::NoSuchLane {
+                lane,
+                first: *lanes.start(),
+                last: *lanes.end(),
+            });
         }
         if !(0.0..=length_m).contains(&y) {
-            return Err(PlanError::OutsideRows { what: "start y", y, length_m });
+            return Err(PlanError::OutsideRows {
+                what: "start y",
+                y,
+                length_m,
+            });
         }
         if let Some(b) = field.block_at(lane, y) {
-            return Err(PlanError::StartInBlock { lane, y, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
+            return Err(PlanError::StartInBlock {
+                lane,
+                y,
+                from_y_m: b.from_y_m,
+                to_y_m: b.to_y_m,
+            });
         }
         if !field.has_row(self.goal.row) {
-            return Err(PlanError::NoSuchRow { row: self.goal.row, rows: field.rows() });
+            return Err(PlanError::NoSuchRow {
+                row: self.goal.row,
+                rows: field.rows(),
+            });
         }
         if !(0.0..=length_m).contains(&self.goal.y) {
-            return Err(PlanError::OutsideRows { what: "goal y", y: self.goal.y, length_m });
+            return Err(PlanError::OutsideRows {
+                what: "goal y",
+                y: self.goal.y,
+                length_m,
+            });
         }
         Ok(())
     }
@@ -110,17 +136,26 @@ pub struct ParseQueryError {
 }
 
 /// Splits `a=1,b=2` into pairs, requiring exactly the keys `keys` once each.
-fn pairs<'t, const N: usize>(text: &'t str, keys: [&str; N]) -> Result<[&'t str; N], ParseQueryError> {
-    let err = |problem: String| ParseQueryError { text: text.to_string(), problem };
+fn pairs<'t, const N: usize>(
+    text: &'t str,
+    keys: [&str; N],
+) -> Result<[&'t str; N], ParseQueryError> {
+    let err = |problem: String| ParseQueryError {
+        text: text.to_string(),
+        problem,
+    };
     let mut values: [Option<&str>; N] = [None; N];
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         let (key, value) = part
             .split_once('=')
             .ok_or_else(|| err(format!("`{part}` is not key=value")))?;
-        let slot = keys
-            .iter()
-            .position(|k| *k == key.trim())
-            .ok_or_else(|| err(format!("unknown key `{}`; expected {}", key.trim(), keys.join(", "))))?;
+        let slot = keys.iter().position(|k| *k == key.trim()).ok_or_else(|| {
+            err(format!(
+                "unknown key `{}`; expected {}",
+                key.trim(),
+                keys.join(", ")
+            ))
+        })?;
         if values[slot].replace(value.trim()).is_some() {
             return Err(err(format!("`{}` is given twice", keys[slot])));
         }
@@ -154,7 +189,11 @@ impl std::str::FromStr for Pose {
                 });
             }
         };
-        Ok(Pose { lane: number(text, "lane", lane)?, y: number(text, "y", y)?, heading })
+        Ok(Pose {
+            lane: number(text, "lane", lane)?,
+            y: number(text, "y", y)?,
+            heading,
+        })
     }
 }
 
@@ -163,7 +202,10 @@ impl std::str::FromStr for Goal {
     /// Parses `row=12,y=45`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let [row, y] = pairs(text, ["row", "y"])?;
-        Ok(Goal { row: number(text, "row", row)?, y: number(text, "y", y)? })
+        Ok(Goal {
+            row: number(text, "row", row)?,
+            y: number(text, "y", y)?,
+        })
     }
 }
 
@@ -174,10 +216,24 @@ mod tests {
     #[test]
     fn parses_poses_and_goals() {
         let pose: Pose = "lane=3, y=10.5,heading=up".parse().unwrap();
-        assert_eq!(pose, Pose { lane: 3, y: 10.5, heading: Heading::Up });
+        assert_eq!(
+            pose,
+            Pose {
+                lane: 3,
+                y: 10.5,
+                heading: Heading::Up
+            }
+        );
         let goal: Goal = "y=45,row=12".parse().unwrap();
         assert_eq!(goal, Goal { row: 12, y: 45.0 });
-        for bad in ["lane=3,y=1", "lane=3,y=1,heading=left", "lane=-1,y=1,heading=up", "lane=1,y=1,heading=up,x=2", "lane=1,lane=2,y=1,heading=up", "lane 3"] {
+        for bad in [
+            "lane=3,y=1",
+            "lane=3,y=1,heading=left",
+            "lane=-1,y=1,heading=up",
+            "lane=1,y=1,heading=up,x=2",
+            "lane=1,lane=2,y=1,heading=up",
+            "lane 3",
+        ] {
             assert!(bad.parse::<Pose>().is_err(), "{bad}");
         }
     }

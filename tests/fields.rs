@@ -1,0 +1,106 @@
+//! Field files: every shipped one loads; every bad one gets an error naming the file, the
+//! key and what is wrong, drawn by miette with the offending line (snapshots).
+
+use furrow::field::Field;
+use miette::{GraphicalReportHandler, GraphicalTheme};
+
+use crate::support::ROOT;
+
+/// Renders the error for `yaml` as the CLI shows it, without colour.
+fn diagnostic(yaml: &str) -> String {
+    let error = Field::from_yaml_str(yaml, "fields/bad.yaml").expect_err("the field is bad");
+    let mut out = String::new();
+    GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
+        .with_width(100)
+        .render_report(&mut out, &error)
+        .expect("renders");
+    out
+}
+
+const HEAD: &str = "name: bad\nrows: 6\nrow_spacing_m: 0.76\nrow_length_m: 100.0\n";
+
+#[test]
+fn every_shipped_field_loads() {
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(format!("{ROOT}/fields")).expect("fields/ exists") {
+        let path = entry.expect("entry").path();
+        let field = Field::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        names.push(field.name().to_string());
+    }
+    names.sort();
+    assert_eq!(names, ["demo-8", "iowa-corn", "paper-65"]);
+    let paper = Field::load(std::path::Path::new(&format!(
+        "{ROOT}/fields/paper-65.yaml"
+    )))
+    .expect("loads");
+    assert_eq!(
+        (paper.rows(), paper.row_spacing_m(), paper.row_length_m()),
+        (65, 2.38, 207.0)
+    );
+    assert_eq!(paper.lanes(), 1..=64);
+    let corn = Field::load(std::path::Path::new(&format!(
+        "{ROOT}/fields/iowa-corn.yaml"
+    )))
+    .expect("loads");
+    assert!(corn.outer_lanes() && !corn.alleys().is_empty() && !corn.blocked().is_empty());
+    assert_eq!(corn.row_spacing_m(), 0.76);
+}
+
+#[test]
+fn unknown_key() {
+    insta::assert_snapshot!(diagnostic(&format!("{HEAD}outer_lane: false\n")));
+}
+
+#[test]
+fn too_few_rows() {
+    insta::assert_snapshot!(diagnostic(
+        "name: bad\nrows: 0\nrow_spacing_m: 0.76\nrow_length_m: 100.0\n"
+    ));
+}
+
+#[test]
+fn non_positive_spacing_and_length() {
+    insta::assert_snapshot!(diagnostic(
+        "name: bad\nrows: 3\nrow_spacing_m: 0\nrow_length_m: 100.0\n"
+    ));
+    insta::assert_snapshot!(diagnostic(
+        "name: bad\nrows: 3\nrow_spacing_m: 1\nrow_length_m: -5\n"
+    ));
+}
+
+#[test]
+fn alley_outside_the_rows() {
+    insta::assert_snapshot!(diagnostic(&format!(
+        "{HEAD}alleys:\n  - {{ y_m: 50.0, width_m: 2.0 }}\n  - {{ y_m: 99.5, width_m: 2.0 }}\n"
+    )));
+}
+
+#[test]
+fn overlapping_alleys() {
+    insta::assert_snapshot!(diagnostic(&format!(
+        "{HEAD}alleys: [ {{ y_m: 50.0, width_m: 4.0 }}, {{ y_m: 52.0, width_m: 2.0 }} ]\n"
+    )));
+}
+
+#[test]
+fn block_on_a_missing_lane() {
+    insta::assert_snapshot!(diagnostic(&format!(
+        "{HEAD}outer_lanes: false\nblocked:\n  - {{ lane: 2, from_y_m: 1.0, to_y_m: 5.0 }}\n  - {{ lane: 6, from_y_m: 1.0, to_y_m: 5.0 }}\n"
+    )));
+}
+
+#[test]
+fn block_outside_the_rows() {
+    insta::assert_snapshot!(diagnostic(&format!(
+        "{HEAD}blocked: [ {{ lane: 2, from_y_m: 90.0, to_y_m: 120.0 }} ]\n"
+    )));
+}
+
+#[test]
+fn yaml_syntax_and_types() {
+    insta::assert_snapshot!(diagnostic("name: bad\nrows: [3\n"));
+    insta::assert_snapshot!(diagnostic(
+        "name: bad\nrows: six\nrow_spacing_m: 1\nrow_length_m: 1\n"
+    ));
+    insta::assert_snapshot!(diagnostic("name: bad\nrows: 3\n"));
+}

@@ -1,0 +1,245 @@
+//! Property tests on random fields with alleys and blocks, against an oracle: Dijkstra over
+//! an explicit graph of every (lane, y, heading) at every interesting y, written here and
+//! sharing nothing with the planners.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use furrow::field::{Field, RawAlley, RawBlock, RawField};
+use furrow::planner::{Goal, Heading, PlanError, PlannerKind, Pose, Query};
+use ordered_float::OrderedFloat;
+use proptest::prelude::*;
+
+use crate::support::plan;
+
+/// The shortest plan length by brute force, or `None` when the goal cannot be reached.
+fn oracle(field: &Field, q: &Query) -> Option<f64> {
+    let length = field.row_length_m();
+    let crossings: Vec<f64> = [0.0, length]
+        .into_iter()
+        .chain(field.alleys().iter().map(|a| a.y_m))
+        .collect();
+    let mut ys: Vec<f64> = crossings.clone();
+    ys.extend([q.start.y, q.goal.y]);
+    ys.extend(field.blocked().iter().flat_map(|b| [b.from_y_m, b.to_y_m]));
+    ys.sort_by(f64::total_cmp);
+    ys.dedup();
+    let lanes: Vec<u32> = field.lanes().collect();
+    let (nl, ny) = (lanes.len(), ys.len());
+    let id = |li: usize, yi: usize, h: usize| (li * ny + yi) * 2 + h;
+    let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nl * ny * 2];
+    for (li, &lane) in lanes.iter().enumerate() {
+        for yi in 0..ny {
+            for h in 0..2 {
+                let from = id(li, yi, h);
+                if yi + 1 < ny {
+                    let (a, b) = (ys[yi], ys[yi + 1]);
+                    let open = !field
+                        .blocked()
+                        .iter()
+                        .any(|k| k.lane == lane && a < k.to_y_m && b > k.from_y_m);
+                    if open {
+                        edges[from].push((id(li, yi + 1, h), b - a));
+                        edges[id(li, yi + 1, h)].push((from, b - a));
+                    }
+                }
+                if crossings.contains(&ys[yi]) {
+                    edges[from].push((id(li, yi, 1 - h), 0.0));
+                    if li + 1 < nl {
+                        for h2 in 0..2 {
+                            edges[from].push((id(li + 1, yi, h2), field.row_spacing_m()));
+                            edges[id(li + 1, yi, h2)].push((from, field.row_spacing_m()));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let lane_index = |lane: u32| lanes.iter().position(|&l| l == lane);
+    let y_index = |y: f64| ys.iter().position(|&v| v == y).expect("y is in the grid");
+    let h_index = |h: Heading| usize::from(h == Heading::Down);
+    let start = id(
+        lane_index(q.start.lane)?,
+        y_index(q.start.y),
+        h_index(q.start.heading),
+    );
+    let goal_y = y_index(q.goal.y);
+    let mut goals = Vec::new();
+    if let Some(li) = lane_index(q.goal.row) {
+        goals.push(id(li, goal_y, 0));
+    }
+    if let Some(li) = q.goal.row.checked_sub(1).and_then(lane_index) {
+        goals.push(id(li, goal_y, 1));
+    }
+    let mut dist = vec![f64::INFINITY; edges.len()];
+    let mut heap = BinaryHeap::new();
+    dist[start] = 0.0;
+    heap.push(Reverse((OrderedFloat(0.0), start)));
+    while let Some(Reverse((OrderedFloat(d), node))) = heap.pop() {
+        if d > dist[node] {
+            continue;
+        }
+        if goals.contains(&node) {
+            return Some(d);
+        }
+        for &(next, cost) in &edges[node] {
+            if d + cost < dist[next] {
+                dist[next] = d + cost;
+                heap.push(Reverse((OrderedFloat(d + cost), next)));
+            }
+        }
+    }
+    None
+}
+
+/// A random field: 2-12 rows, up to 3 alleys, up to 6 blocks; lengths on a 1 m grid so that
+/// ties between routes (the hard cases) are common.
+fn fields() -> impl Strategy<Value = Field> {
+    (
+        2u32..12,
+        1u32..4,
+        10u32..60,
+        any::<bool>(),
+        proptest::collection::vec(0.0f64..1.0, 0..3),
+        proptest::collection::vec((0u32..13, 0u32..60, 1u32..15), 0..6),
+    )
+        .prop_filter_map(
+            "valid field",
+            |(rows, spacing, length, outer, alleys, blocks)| {
+                let length = f64::from(length);
+                let mut alley_ys: Vec<f64> = alleys
+                    .iter()
+                    .map(|t| (1.0 + t * (length - 2.0)).round())
+                    .collect();
+                alley_ys.sort_by(f64::total_cmp);
+                alley_ys.dedup_by(|a, b| (*a - *b).abs() < 2.0);
+                let first = if outer { 0 } else { 1 };
+                let last = if outer { rows } else { rows - 1 };
+                let raw = RawField {
+                    name: "random".into(),
+                    rows: i64::from(rows),
+                    row_spacing_m: f64::from(spacing) * 0.5,
+                    row_length_m: length,
+                    outer_lanes: Some(outer),
+                    alleys: alley_ys
+                        .into_iter()
+                        .filter(|y| *y >= 1.0 && *y <= length - 1.0)
+                        .map(|y_m| RawAlley { y_m, width_m: 1.0 })
+                        .collect(),
+                    blocked: blocks
+                        .into_iter()
+                        .map(|(lane, from, len)| {
+                            let from = f64::from(from).min(length - 1.0);
+                            RawBlock {
+                                lane: i64::from(first + lane % (last - first + 1)),
+                                from_y_m: from,
+                                to_y_m: (from + f64::from(len)).min(length),
+                            }
+                        })
+                        .collect(),
+                };
+                Field::from_raw(raw).ok()
+            },
+        )
+}
+
+/// A y: often a crossing or block end (the edge cases), otherwise anywhere on a 0.5 m grid.
+fn y_on(field: &Field, pick: (u8, f64)) -> f64 {
+    let length = field.row_length_m();
+    let special: Vec<f64> = field
+        .crossings_y_m()
+        .iter()
+        .copied()
+        .chain(field.blocked().iter().flat_map(|b| [b.from_y_m, b.to_y_m]))
+        .collect();
+    match pick.0 % 3 {
+        0 => special[(pick.1 * special.len() as f64) as usize % special.len()],
+        _ => (pick.1 * length * 2.0).round() / 2.0,
+    }
+}
+
+fn cases() -> impl Strategy<Value = (Field, Query)> {
+    fields().prop_flat_map(|field| {
+        let lanes = field.lanes();
+        let rows = field.rows();
+        let pick = (any::<u8>(), 0.0f64..1.0);
+        (
+            Just(field),
+            lanes,
+            pick.clone(),
+            any::<bool>(),
+            1..=rows,
+            pick,
+        )
+            .prop_filter_map("start outside blocks", |(field, lane, sy, up, row, gy)| {
+                let heading = if up { Heading::Up } else { Heading::Down };
+                let q = Query {
+                    start: Pose {
+                        lane,
+                        y: y_on(&field, sy),
+                        heading,
+                    },
+                    goal: Goal {
+                        row,
+                        y: y_on(&field, gy),
+                    },
+                };
+                q.check(&field).is_ok().then_some((field, q))
+            })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn astar_is_valid_and_optimal((field, q) in cases()) {
+        let best = oracle(&field, &q);
+        match plan(PlannerKind::Astar, &field, &q) {
+            Ok(p) => {
+                let best = best.expect("astar found a plan, so the oracle must");
+                prop_assert!((p.length_m - best).abs() < 1e-6, "astar {} vs oracle {best}", p.length_m);
+            }
+            Err(e) => {
+                prop_assert!(matches!(e, PlanError::Unreachable { .. }), "{e}");
+                prop_assert_eq!(best, None);
+            }
+        }
+    }
+
+    #[test]
+    fn heuristic_is_valid_and_never_shorter_than_astar((field, q) in cases()) {
+        let heuristic = plan(PlannerKind::Heuristic, &field, &q);
+        let astar = plan(PlannerKind::Astar, &field, &q);
+        match (&heuristic, &astar) {
+            (Ok(h), Ok(a)) => prop_assert!(a.length_m <= h.length_m + 1e-9),
+            (Ok(_), Err(e)) => prop_assert!(false, "heuristic planned what astar calls {e}"),
+            (Err(e), _) => prop_assert!(matches!(e, PlanError::NeedsAstar { .. } | PlanError::Unreachable { .. }), "{e}"),
+        }
+        let plain = field.alleys().is_empty() && field.blocked().is_empty();
+        if plain {
+            let (h, a) = (heuristic.expect("plain field"), astar.expect("plain field"));
+            prop_assert!((h.length_m - a.length_m).abs() < 1e-9, "heuristic {} vs astar {}", h.length_m, a.length_m);
+        }
+    }
+
+    #[test]
+    fn heuristic_equals_astar_on_plain_fields(
+        rows in 2u32..70, outer in any::<bool>(), spacing in 0.5f64..3.0, length in 5.0f64..300.0,
+        s in (0.0f64..1.0, 0.0f64..1.0, any::<bool>()), g in (0.0f64..1.0, 0.0f64..1.0),
+    ) {
+        let field = Field::from_raw(RawField {
+            name: "plain".into(), rows: i64::from(rows), row_spacing_m: spacing, row_length_m: length,
+            outer_lanes: Some(outer), alleys: vec![], blocked: vec![],
+        }).expect("valid");
+        let lanes = field.lanes();
+        let lane = lanes.start() + ((s.0 * f64::from(field.lane_count())) as u32).min(field.lane_count() - 1);
+        let row = 1 + ((g.0 * f64::from(rows)) as u32).min(rows - 1);
+        let heading = if s.2 { Heading::Up } else { Heading::Down };
+        let q = Query { start: Pose { lane, y: s.1 * length, heading }, goal: Goal { row, y: g.1 * length } };
+        let h = plan(PlannerKind::Heuristic, &field, &q).expect("heuristic plans plain fields");
+        let a = plan(PlannerKind::Astar, &field, &q).expect("astar plans plain fields");
+        prop_assert!((h.length_m - a.length_m).abs() < 1e-9);
+        prop_assert_eq!(Some(h.length_m), oracle(&field, &q).map(|o| if (o - h.length_m).abs() < 1e-9 { h.length_m } else { o }));
+    }
+}

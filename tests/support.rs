@@ -1,0 +1,73 @@
+//! Shared test harness: running the binary, building fields and queries, checking plans.
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+use furrow::field::Field;
+use furrow::planner::{Goal, Heading, Plan, PlanError, PlannerKind, Pose, Query, validate};
+
+/// The repository root.
+pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Runs `furrow` with `args` in the repository root, feeding `stdin`.
+pub fn furrow(args: &[&str], stdin: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_furrow"))
+        .args(args)
+        .current_dir(ROOT)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("furrow runs");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(stdin.as_bytes())
+        .expect("stdin written");
+    child.wait_with_output().expect("furrow finishes")
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A field from YAML text, which must be valid.
+pub fn field(yaml: &str) -> Field {
+    Field::from_yaml_str(yaml, "test").unwrap_or_else(|e| panic!("test field is valid: {e}"))
+}
+
+/// A shipped field by name.
+pub fn shipped(name: &str) -> Field {
+    Field::load(
+        &std::path::Path::new(ROOT)
+            .join("fields")
+            .join(format!("{name}.yaml")),
+    )
+    .expect("shipped field loads")
+}
+
+pub fn query(lane: u32, y: f64, heading: Heading, row: u32, goal_y: f64) -> Query {
+    Query {
+        start: Pose { lane, y, heading },
+        goal: Goal { row, y: goal_y },
+    }
+}
+
+/// Plans `q` with `kind` and, when a plan comes back, checks it with the validator and
+/// checks that its reported length is the replayed one.
+pub fn plan(kind: PlannerKind, field: &Field, q: &Query) -> Result<Plan, PlanError> {
+    let result = kind.build(field).plan(q);
+    if let Ok(plan) = &result {
+        let length = validate(field, q, plan).unwrap_or_else(|v| {
+            panic!("{kind} produced an invalid plan for {q:?}: {v}\n{plan:#?}")
+        });
+        assert!((length - plan.length_m).abs() < 1e-6);
+    }
+    result
+}
