@@ -48,17 +48,27 @@ impl Answer {
     }
 }
 
+/// `line N, column C: malformed query: ...`; serde_json's own location counts lines within
+/// the one JSON line, which would only confuse.
+fn malformed(line_no: usize, e: &serde_json::Error) -> String {
+    let message = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    let message = message.strip_suffix(&suffix).unwrap_or(&message);
+    format!("line {line_no}, column {}: malformed query: {message}", e.column())
+}
+
 /// Plans one query and times the planner alone.
 pub fn timed_plan(planner: &dyn Planner, query: &Query) -> (Result<Plan, PlanError>, f64) {
     let started = Instant::now();
     let result = planner.plan(query);
-    (result, started.elapsed().as_secs_f64() * 1e6)
+    // Whole nanoseconds, so the JSON shows `0.471`, not `0.47100000000000003`.
+    (result, started.elapsed().as_nanos() as f64 / 1000.0)
 }
 
 /// Answers one input line (numbered from 1).
 pub fn answer_line(planner: &dyn Planner, line: &str, line_no: usize) -> Answer {
     match serde_json::from_str::<Query>(line) {
-        Err(e) => Answer::failed(format!("line {line_no}: malformed query: {e}")),
+        Err(e) => Answer::failed(malformed(line_no, &e)),
         Ok(query) => match timed_plan(planner, &query) {
             (Ok(plan), plan_us) => Answer::planned(plan, plan_us),
             (Err(e), _) => Answer::failed(e),
@@ -122,7 +132,7 @@ pub fn read_queries(path: &str, input: impl BufRead) -> Result<Vec<Query>, Batch
         let query = serde_json::from_str(&line).map_err(|e| BatchFileError::Line {
             path: path.to_string(),
             line: i + 1,
-            problem: format!("malformed query: {e}"),
+            problem: malformed(i + 1, &e),
         })?;
         queries.push(query);
     }

@@ -4,6 +4,26 @@
 //! [`field`] (rows, lanes, alleys, blocks) -> [`planner`] (the planners, the plan contract
 //! and its validator) -> [`batch`] (the plan-query JSON lines contract) -> [`bench`] (the
 //! paper's Table 1 and beyond).
+//!
+//! Planning one query on the paper's field:
+//!
+//! ```
+//! use furrow::field::{Field, builtin};
+//! use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query, validate};
+//!
+//! let field = Field::from_yaml_str(builtin::yaml("paper-65").unwrap(), "paper-65")?;
+//! let planner = PlannerKind::Astar.build(&field);
+//! let query = Query {
+//!     start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
+//!     goal: Goal { row: 47, y: 30.0 },
+//! };
+//! let plan = planner.plan(&query)?;
+//! // Back out by the bottom row end, 14 lanes across, into lane 46 facing down.
+//! assert!((plan.length_m - (78.0 + 14.0 * 2.38 + 30.0)).abs() < 1e-9);
+//! assert_eq!(plan.actions(), Some(vec![[0, 1], [1, 47], [1, 1]]));
+//! assert!(validate(&field, &query, &plan).is_ok());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod batch;
 pub mod bench;

@@ -67,13 +67,13 @@ not json
             matches!(&answers[0], Answer::Planned { length_m, .. } if (length_m - 74.54).abs() < 1e-9)
         );
         assert!(
-            matches!(&answers[1], Answer::Failed { ok: false, error } if error.starts_with("line 2: malformed query") && error.contains("sideways"))
+            matches!(&answers[1], Answer::Failed { ok: false, error } if error.starts_with("line 2, column 48: malformed query") && error.contains("sideways"))
         );
         assert!(
             matches!(&answers[2], Answer::Failed { error, .. } if error.contains("lane 99 does not exist"))
         );
         assert!(
-            matches!(&answers[3], Answer::Failed { error, .. } if error.starts_with("line 5: malformed query"))
+            matches!(&answers[3], Answer::Failed { error, .. } if error.starts_with("line 5, column 2: malformed query"))
         );
         assert!(
             matches!(&answers[4], Answer::Planned { length_m, .. } if (length_m - (63.0 * 2.38 + 207.0)).abs() < 1e-9)

@@ -49,6 +49,9 @@ fn every_shipped_field_loads() {
 #[test]
 fn unknown_key() {
     insta::assert_snapshot!(diagnostic(&format!("{HEAD}outer_lane: false\n")));
+    insta::assert_snapshot!(diagnostic(&format!(
+        "{HEAD}alleys: [{{ y_m: 5.0, widht_m: 1.0 }}]\n"
+    )));
 }
 
 #[test]

@@ -101,9 +101,7 @@ impl FieldErrorKind {
             K::NotFound { .. } => {
                 "give a path to a field YAML file, or the name of a file in fields/".into()
             }
-            K::Yaml { message } if message.contains("unknown field") => {
-                "field files take only: name, rows, row_spacing_m, row_length_m, outer_lanes, alleys, blocked".into()
-            }
+            K::Yaml { message } => return yaml_help(message),
             K::NoLanes => "set `outer_lanes: true` or add rows".into(),
             K::AlleyOutside { .. } => {
                 "an alley is a gap through the rows: its whole width must lie between the row ends".into()
@@ -118,6 +116,49 @@ impl FieldErrorKind {
             _ => return None,
         })
     }
+}
+
+/// Keys of a field file, of an alley and of a block, for did-you-mean.
+const FIELD_KEYS: &[&str] = &[
+    "name",
+    "rows",
+    "row_spacing_m",
+    "row_length_m",
+    "outer_lanes",
+    "alleys",
+    "blocked",
+];
+const ALLEY_KEYS: &[&str] = &["y_m", "width_m"];
+const BLOCK_KEYS: &[&str] = &["lane", "from_y_m", "to_y_m"];
+
+/// Help for serde_yaml's messages: the nearest key for an unknown one, the form of a missing one.
+fn yaml_help(message: &str) -> Option<String> {
+    let quoted = |after: &str| {
+        let rest = message.split_once(after)?.1;
+        rest.split('`').next().map(str::to_string)
+    };
+    if let Some(unknown) = quoted("unknown field `") {
+        let keys = [FIELD_KEYS, ALLEY_KEYS, BLOCK_KEYS]
+            .into_iter()
+            .find(|keys| keys.iter().any(|k| message.contains(&format!("`{k}`"))))
+            .unwrap_or(FIELD_KEYS);
+        let nearest = keys
+            .iter()
+            .map(|k| (strsim::jaro_winkler(k, &unknown), *k))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .filter(|(score, _)| *score > 0.8);
+        let list = keys.join(", ");
+        return Some(match nearest {
+            Some((_, key)) => format!("did you mean `{key}`? the keys here are: {list}"),
+            None => format!("the keys here are: {list}"),
+        });
+    }
+    if let Some(missing) = quoted("missing field `") {
+        return Some(format!(
+            "add `{missing}: ...`; see fields/paper-65.yaml for a complete field"
+        ));
+    }
+    None
 }
 
 impl FieldError {

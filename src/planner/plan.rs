@@ -179,6 +179,53 @@ impl PlanBuilder {
     }
 }
 
+impl std::fmt::Display for Leg {
+    /// A leg in words, for `furrow plan --from/--to`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Leg::Drive {
+                lane,
+                from_y,
+                to_y,
+                heading,
+            } => {
+                let way = if self.action()[1] == 0 {
+                    "forward"
+                } else {
+                    "reverse"
+                };
+                write!(
+                    f,
+                    "drive lane {lane} from {from_y} m to {to_y} m facing {} ({way})",
+                    heading.name()
+                )
+            }
+            Leg::Cross {
+                y,
+                from_lane,
+                to_lane,
+                heading,
+            } if from_lane == to_lane => {
+                write!(
+                    f,
+                    "turn around at {y} m in lane {to_lane}, now facing {}",
+                    heading.name()
+                )
+            }
+            Leg::Cross {
+                y,
+                from_lane,
+                to_lane,
+                heading,
+            } => write!(
+                f,
+                "switch at {y} m from lane {from_lane} to lane {to_lane}, facing {}",
+                heading.name()
+            ),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,52 +305,5 @@ mod tests {
                 heading: Heading::Down
             }
         );
-    }
-}
-
-impl std::fmt::Display for Leg {
-    /// A leg in words, for `furrow plan --from/--to`.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match *self {
-            Leg::Drive {
-                lane,
-                from_y,
-                to_y,
-                heading,
-            } => {
-                let way = if self.action()[1] == 0 {
-                    "forward"
-                } else {
-                    "reverse"
-                };
-                write!(
-                    f,
-                    "drive lane {lane} from {from_y} m to {to_y} m facing {} ({way})",
-                    heading.name()
-                )
-            }
-            Leg::Cross {
-                y,
-                from_lane,
-                to_lane,
-                heading,
-            } if from_lane == to_lane => {
-                write!(
-                    f,
-                    "turn around at {y} m in lane {to_lane}, now facing {}",
-                    heading.name()
-                )
-            }
-            Leg::Cross {
-                y,
-                from_lane,
-                to_lane,
-                heading,
-            } => write!(
-                f,
-                "switch at {y} m from lane {from_lane} to lane {to_lane}, facing {}",
-                heading.name()
-            ),
-        }
     }
 }

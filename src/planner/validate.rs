@@ -13,6 +13,11 @@ const EPS_M: f64 = 1e-9;
 /// A reported length may differ from the replayed one by this much.
 const LENGTH_EPS_M: f64 = 1e-6;
 
+/// Whether `a` and `b` are within `eps`; false when either is NaN.
+fn near(a: f64, b: f64, eps: f64) -> bool {
+    (a - b).abs() <= eps
+}
+
 /// What is wrong with a plan, and at which leg (`None`: the plan as a whole).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}{what}", leg.map(|i| format!("leg {i}: ")).unwrap_or_default())]
@@ -49,7 +54,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
                         format!("drives lane {l} but the robot is in lane {lane}"),
                     );
                 }
-                if !((from_y - y).abs() <= EPS_M) {
+                if !near(from_y, y, EPS_M) {
                     return fail(
                         at,
                         format!("starts at y {from_y} but the robot is at y {y}"),
@@ -96,7 +101,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
                         format!("crosses from lane {from_lane} but the robot is in lane {lane}"),
                     );
                 }
-                if !((cy - y).abs() <= EPS_M) {
+                if !near(cy, y, EPS_M) {
                     return fail(at, format!("crosses at y {cy} but the robot is at y {y}"));
                 }
                 let at_crossing = cy.abs() <= EPS_M
@@ -123,7 +128,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
         }
     }
     let goal = query.goal;
-    if !((y - goal.y).abs() <= EPS_M) {
+    if !near(y, goal.y, EPS_M) {
         return fail(
             None,
             format!("ends at y {y}, not at the goal's y {}", goal.y),
@@ -142,7 +147,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
             ),
         );
     }
-    if !((plan.length_m - driven).abs() <= LENGTH_EPS_M) {
+    if !near(plan.length_m, driven, LENGTH_EPS_M) {
         return fail(
             None,
             format!("reports length {} m but drives {driven} m", plan.length_m),
