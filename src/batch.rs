@@ -54,7 +54,10 @@ fn malformed(line_no: usize, e: &serde_json::Error) -> String {
     let message = e.to_string();
     let suffix = format!(" at line {} column {}", e.line(), e.column());
     let message = message.strip_suffix(&suffix).unwrap_or(&message);
-    format!("line {line_no}, column {}: malformed query: {message}", e.column())
+    format!(
+        "line {line_no}, column {}: malformed query: {message}",
+        e.column()
+    )
 }
 
 /// Plans one query and times the planner alone.

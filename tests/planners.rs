@@ -288,3 +288,46 @@ fn shipped_fields_plan_everywhere() {
         }
     }
 }
+
+/// Regression: a goal at an alley centre inside a block was called unreachable, though the
+/// alley crosses the block and the robot can stand there (found by the oracle property).
+#[test]
+fn regression_goal_at_an_alley_centre_inside_a_block() {
+    let yaml = "name: r\nrows: 3\nrow_spacing_m: 0.5\nrow_length_m: 11\nouter_lanes: false\nalleys: [{y_m: 8, width_m: 1}]\nblocked: [{lane: 2, from_y_m: 7, to_y_m: 11}]\n";
+    // Row 3 is reached only from lane 2 facing down; lane 2 is blocked from 7 to 11 but the
+    // alley at 8 crosses it: up lane 1 to the alley, across, facing down.
+    assert_eq!(
+        length(PlannerKind::Astar, yaml, query(1, 0.0, Down, 3, 8.0)),
+        8.0 + 0.5
+    );
+    // The heuristic, which uses row ends only, says so.
+    let e = plan(
+        PlannerKind::Heuristic,
+        &field(yaml),
+        &query(1, 0.0, Down, 3, 8.0),
+    )
+    .unwrap_err();
+    assert!(matches!(e, PlanError::NeedsAstar { .. }), "{e}");
+}
+
+/// Regression: turning around in place at an alley centre inside a block was refused as a
+/// zero-length drive through the block (found by the oracle property).
+#[test]
+fn regression_turn_around_at_an_alley_centre_inside_a_block() {
+    let yaml = "name: r\nrows: 2\nrow_spacing_m: 0.5\nrow_length_m: 11\nouter_lanes: false\nalleys: [{y_m: 8, width_m: 1}]\nblocked: [{lane: 1, from_y_m: 7, to_y_m: 11}]\n";
+    let p = plan(
+        PlannerKind::Astar,
+        &field(yaml),
+        &query(1, 8.0, Down, 1, 8.0),
+    )
+    .unwrap();
+    assert_eq!(
+        p.legs,
+        vec![Leg::Cross {
+            y: 8.0,
+            from_lane: 1,
+            to_lane: 1,
+            heading: Up
+        }]
+    );
+}

@@ -240,6 +240,7 @@ proptest! {
         let h = plan(PlannerKind::Heuristic, &field, &q).expect("heuristic plans plain fields");
         let a = plan(PlannerKind::Astar, &field, &q).expect("astar plans plain fields");
         prop_assert!((h.length_m - a.length_m).abs() < 1e-9);
-        prop_assert_eq!(Some(h.length_m), oracle(&field, &q).map(|o| if (o - h.length_m).abs() < 1e-9 { h.length_m } else { o }));
+        let best = oracle(&field, &q).expect("every goal is reachable on a plain field");
+        prop_assert!((h.length_m - best).abs() < 1e-6, "heuristic {} vs oracle {best}", h.length_m);
     }
 }

@@ -11,6 +11,14 @@ pub fn plot_svg(report: &Report, path: &Path) -> Result<(), String> {
     draw(report, path).map_err(|e| format!("cannot draw {}: {e}", path.display()))
 }
 
+/// A planner's name under its box (plotters would print it with its Debug quotes).
+fn label(value: &SegmentValue<&String>) -> String {
+    match value {
+        SegmentValue::CenterOf(name) | SegmentValue::Exact(name) => (*name).clone(),
+        SegmentValue::Last => String::new(),
+    }
+}
+
 fn draw(report: &Report, path: &Path) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::new(path, (1100, 500)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -54,6 +62,7 @@ fn draw(report: &Report, path: &Path) -> Result<(), Box<dyn std::error::Error>> 
     chart
         .configure_mesh()
         .y_desc("microseconds (log)")
+        .x_label_formatter(&label)
         .light_line_style(WHITE)
         .draw()?;
     chart.draw_series(names.iter().zip(&times).filter(|(_, v)| !v.is_empty()).map(
@@ -72,6 +81,7 @@ fn draw(report: &Report, path: &Path) -> Result<(), Box<dyn std::error::Error>> 
     chart
         .configure_mesh()
         .y_desc("metres")
+        .x_label_formatter(&label)
         .light_line_style(WHITE)
         .draw()?;
     chart.draw_series(
