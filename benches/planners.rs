@@ -18,11 +18,7 @@ fn one_query(c: &mut Criterion) {
     let field = paper_field();
     // The paper's first query: lane 32 at 78 m facing up, to row 47 at 30 m: 141.32 m.
     let query = Query {
-        start: Pose {
-            lane: 32,
-            y: 78.0,
-            heading: Heading::Up,
-        },
+        start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
         goal: Goal { row: 47, y: 30.0 },
     };
     for kind in PlannerKind::ALL {
@@ -44,10 +40,8 @@ fn random_batch(c: &mut Criterion) {
     ] {
         let queries = random_queries(&field, 256, 7);
         let astar = PlannerKind::Astar.build(&field);
-        let expected: Vec<f64> = queries
-            .iter()
-            .map(|q| astar.plan(q).expect("plans").length_m)
-            .collect();
+        let expected: Vec<f64> =
+            queries.iter().map(|q| astar.plan(q).expect("plans").length_m).collect();
         let mut i = 0;
         c.bench_function(&format!("astar/{name}/random-query"), |b| {
             b.iter(|| {

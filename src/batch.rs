@@ -41,23 +41,17 @@ impl Answer {
     }
 
     pub fn failed(error: impl ToString) -> Answer {
-        Answer::Failed {
-            ok: false,
-            error: error.to_string(),
-        }
+        Answer::Failed { ok: false, error: error.to_string() }
     }
 }
 
-/// `line N, column C: malformed query: ...`; serde_json's own location counts lines within
-/// the one JSON line, which would only confuse.
-fn malformed(line_no: usize, e: &serde_json::Error) -> String {
+/// `column C: malformed query: ...`; serde_json's own location counts lines within the one
+/// JSON line, which would only confuse.
+fn malformed_query(e: &serde_json::Error) -> String {
     let message = e.to_string();
     let suffix = format!(" at line {} column {}", e.line(), e.column());
     let message = message.strip_suffix(&suffix).unwrap_or(&message);
-    format!(
-        "line {line_no}, column {}: malformed query: {message}",
-        e.column()
-    )
+    format!("column {}: malformed query: {message}", e.column())
 }
 
 /// Plans one query and times the planner alone.
@@ -71,7 +65,7 @@ pub fn timed_plan(planner: &dyn Planner, query: &Query) -> (Result<Plan, PlanErr
 /// Answers one input line (numbered from 1).
 pub fn answer_line(planner: &dyn Planner, line: &str, line_no: usize) -> Answer {
     match serde_json::from_str::<Query>(line) {
-        Err(e) => Answer::failed(malformed(line_no, &e)),
+        Err(e) => Answer::failed(format!("line {line_no}, {}", malformed_query(&e))),
         Ok(query) => match timed_plan(planner, &query) {
             (Ok(plan), plan_us) => Answer::planned(plan, plan_us),
             (Err(e), _) => Answer::failed(e),
@@ -114,51 +108,39 @@ pub enum BatchFileError {
     #[error("cannot read {path}: {source}")]
     Io { path: String, source: io::Error },
     #[error("{path}:{line}: {problem}")]
-    Line {
-        path: String,
-        line: usize,
-        problem: String,
-    },
+    Line { path: String, line: usize, problem: String },
 }
 
 /// Reads a whole query file (for `furrow bench`, which needs every line to be a query).
 pub fn read_queries(path: &str, input: impl BufRead) -> Result<Vec<Query>, BatchFileError> {
-    let mut queries = Vec::new();
-    for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| BatchFileError::Io {
-            path: path.to_string(),
-            source,
-        })?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let query = serde_json::from_str(&line).map_err(|e| BatchFileError::Line {
-            path: path.to_string(),
-            line: i + 1,
-            problem: malformed(i + 1, &e),
-        })?;
-        queries.push(query);
-    }
-    Ok(queries)
+    read_lines(path, input, |line| serde_json::from_str(line).map_err(|e| malformed_query(&e)))
 }
 
 /// Reads reference lengths, one number of metres per line.
 pub fn read_lengths(path: &str, input: impl BufRead) -> Result<Vec<f64>, BatchFileError> {
-    let mut lengths = Vec::new();
+    read_lines(path, input, |line| {
+        line.trim().parse().map_err(|_| format!("`{}` is not a length in metres", line.trim()))
+    })
+}
+
+/// Parses every non-blank line of `input`; the first bad one is an error naming its line.
+fn read_lines<T>(
+    path: &str,
+    input: impl BufRead,
+    parse: impl Fn(&str) -> Result<T, String>,
+) -> Result<Vec<T>, BatchFileError> {
+    let mut values = Vec::new();
     for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| BatchFileError::Io {
-            path: path.to_string(),
-            source,
-        })?;
+        let line = line.map_err(|source| BatchFileError::Io { path: path.to_string(), source })?;
         if line.trim().is_empty() {
             continue;
         }
-        let length = line.trim().parse().map_err(|_| BatchFileError::Line {
+        let value = parse(&line).map_err(|problem| BatchFileError::Line {
             path: path.to_string(),
             line: i + 1,
-            problem: format!("`{}` is not a length in metres", line.trim()),
+            problem,
         })?;
-        lengths.push(length);
+        values.push(value);
     }
-    Ok(lengths)
+    Ok(values)
 }

@@ -31,20 +31,11 @@ pub fn random_queries(field: &Field, count: usize, seed: u64) -> Vec<Query> {
     while queries.len() < count {
         let lane = rng.random_range(lanes.clone());
         let y = rng.random_range(0.0..=length);
-        let heading = if rng.random_bool(0.5) {
-            Heading::Up
-        } else {
-            Heading::Down
-        };
-        let goal = Goal {
-            row: rng.random_range(1..=field.rows()),
-            y: rng.random_range(0.0..=length),
-        };
+        let heading = if rng.random_bool(0.5) { Heading::Up } else { Heading::Down };
+        let goal =
+            Goal { row: rng.random_range(1..=field.rows()), y: rng.random_range(0.0..=length) };
         if field.block_at(lane, y).is_none() {
-            queries.push(Query {
-                start: Pose { lane, y, heading },
-                goal,
-            });
+            queries.push(Query { start: Pose { lane, y, heading }, goal });
         }
     }
     queries
@@ -58,10 +49,7 @@ pub fn scaled_field(rows: u32, alley_every_m: f64, blocks: bool, seed: u64) -> F
     let mut alleys = Vec::new();
     let mut y = alley_every_m;
     while y + 1.0 < length {
-        alleys.push(RawAlley {
-            y_m: y,
-            width_m: 2.0,
-        });
+        alleys.push(RawAlley { y_m: y, width_m: 2.0 });
         y += alley_every_m;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -232,10 +220,8 @@ pub struct BenchConfig {
 /// Runs the benchmark.
 pub fn run(field: &Field, config: &BenchConfig) -> Report {
     let queries = &config.queries;
-    let mut planners: Vec<PlannerRow> = PlannerKind::ALL
-        .iter()
-        .map(|&k| run_planner(k, field, queries))
-        .collect();
+    let mut planners: Vec<PlannerRow> =
+        PlannerKind::ALL.iter().map(|&k| run_planner(k, field, queries)).collect();
     let optimum = planners
         .iter()
         .find(|r| r.planner == PlannerKind::Astar.name())

@@ -81,10 +81,9 @@ impl Field {
             return Err(K::NoRows { rows: raw.rows });
         }
         let rows = u32::try_from(raw.rows).map_err(|_| K::TooManyRows { rows: raw.rows })?;
-        for (key, value) in [
-            ("row_spacing_m", raw.row_spacing_m),
-            ("row_length_m", raw.row_length_m),
-        ] {
+        for (key, value) in
+            [("row_spacing_m", raw.row_spacing_m), ("row_length_m", raw.row_length_m)]
+        {
             if !(value.is_finite() && value > 0.0) {
                 return Err(K::NotPositive { key, value });
             }
@@ -98,10 +97,7 @@ impl Field {
         let mut alleys = Vec::with_capacity(raw.alleys.len());
         for (index, a) in raw.alleys.iter().enumerate() {
             if !(a.width_m.is_finite() && a.width_m > 0.0) {
-                return Err(K::AlleyWidth {
-                    index,
-                    width_m: a.width_m,
-                });
+                return Err(K::AlleyWidth { index, width_m: a.width_m });
             }
             let (lo, hi) = (a.y_m - a.width_m / 2.0, a.y_m + a.width_m / 2.0);
             if !(a.y_m.is_finite() && lo > 0.0 && hi < length) {
@@ -112,22 +108,13 @@ impl Field {
                     length_m: length,
                 });
             }
-            alleys.push((
-                index,
-                Alley {
-                    y_m: a.y_m,
-                    width_m: a.width_m,
-                },
-            ));
+            alleys.push((index, Alley { y_m: a.y_m, width_m: a.width_m }));
         }
         alleys.sort_by(|a, b| a.1.y_m.total_cmp(&b.1.y_m));
         for pair in alleys.windows(2) {
             let ((i, a), (k, b)) = (pair[0], pair[1]);
             if a.y_m + a.width_m / 2.0 >= b.y_m - b.width_m / 2.0 {
-                return Err(K::AlleysOverlap {
-                    first: i.min(k),
-                    second: i.max(k),
-                });
+                return Err(K::AlleysOverlap { first: i.min(k), second: i.max(k) });
             }
         }
         let alleys: Vec<Alley> = alleys.into_iter().map(|(_, a)| a).collect();
@@ -138,12 +125,7 @@ impl Field {
             let lane = u32::try_from(b.lane)
                 .ok()
                 .filter(|l| (first_lane..=last_lane).contains(l))
-                .ok_or(K::BlockLane {
-                    index,
-                    lane: b.lane,
-                    first_lane,
-                    last_lane,
-                })?;
+                .ok_or(K::BlockLane { index, lane: b.lane, first_lane, last_lane })?;
             if !(b.from_y_m.is_finite()
                 && b.to_y_m.is_finite()
                 && 0.0 <= b.from_y_m
@@ -157,17 +139,9 @@ impl Field {
                 });
             }
             if b.from_y_m >= b.to_y_m {
-                return Err(K::BlockEmpty {
-                    index,
-                    from_y_m: b.from_y_m,
-                    to_y_m: b.to_y_m,
-                });
+                return Err(K::BlockEmpty { index, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
             }
-            blocked.push(Block {
-                lane,
-                from_y_m: b.from_y_m,
-                to_y_m: b.to_y_m,
-            });
+            blocked.push(Block { lane, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
         }
         blocked.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.from_y_m.total_cmp(&b.from_y_m)));
 
@@ -258,11 +232,7 @@ impl Field {
     /// interior of a blocked segment. Not moving (`y0 == y1`) drives nothing.
     pub fn drive_blocked(&self, lane: u32, y0: f64, y1: f64) -> bool {
         let (lo, hi) = if y0 <= y1 { (y0, y1) } else { (y1, y0) };
-        lo < hi
-            && self
-                .blocks_in_lane(lane)
-                .iter()
-                .any(|b| lo < b.to_y_m && hi > b.from_y_m)
+        lo < hi && self.blocks_in_lane(lane).iter().any(|b| lo < b.to_y_m && hi > b.from_y_m)
     }
 
     /// The block that forbids standing at `(lane, y)`: one whose interior contains `y`,
@@ -276,11 +246,7 @@ impl Field {
 }
 
 fn lane_bounds(rows: u32, outer_lanes: bool) -> (u32, u32) {
-    if outer_lanes {
-        (0, rows)
-    } else {
-        (1, rows - 1)
-    }
+    if outer_lanes { (0, rows) } else { (1, rows - 1) }
 }
 
 /// The fields shipped in `fields/`, built into the binary so that `furrow bench` and the
@@ -295,10 +261,7 @@ pub mod builtin {
 
     /// The YAML text of a shipped field, by name.
     pub fn yaml(name: &str) -> Option<&'static str> {
-        FIELDS
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, text)| *text)
+        FIELDS.iter().find(|(n, _)| *n == name).map(|(_, text)| *text)
     }
 }
 
@@ -350,10 +313,8 @@ mod tests {
 
     #[test]
     fn blocks_forbid_their_interior_only() {
-        let f = field(&format!(
-            "{BASE}blocked: [{{lane: 2, from_y_m: 4.0, to_y_m: 6.0}}]\n"
-        ))
-        .unwrap();
+        let f =
+            field(&format!("{BASE}blocked: [{{lane: 2, from_y_m: 4.0, to_y_m: 6.0}}]\n")).unwrap();
         assert!(f.drive_blocked(2, 0.0, 10.0));
         assert!(f.drive_blocked(2, 5.0, 5.5));
         assert!(!f.drive_blocked(2, 0.0, 4.0));
@@ -379,10 +340,7 @@ mod tests {
         ));
         assert!(matches!(
             field("name: t\nrows: 2\nrow_spacing_m: -1\nrow_length_m: 1\n"),
-            Err(FieldErrorKind::NotPositive {
-                key: "row_spacing_m",
-                ..
-            })
+            Err(FieldErrorKind::NotPositive { key: "row_spacing_m", .. })
         ));
         assert!(matches!(
             field("name: t\nrows: 1\nrow_spacing_m: 1\nrow_length_m: 1\nouter_lanes: false\n"),
@@ -396,31 +354,18 @@ mod tests {
             field(&format!(
                 "{BASE}alleys: [{{y_m: 5.0, width_m: 2.0}}, {{y_m: 5.5, width_m: 1.0}}]\n"
             )),
-            Err(FieldErrorKind::AlleysOverlap {
-                first: 0,
-                second: 1
-            })
+            Err(FieldErrorKind::AlleysOverlap { first: 0, second: 1 })
         ));
         assert!(matches!(
-            field(&format!(
-                "{BASE}blocked: [{{lane: 6, from_y_m: 1.0, to_y_m: 2.0}}]\n"
-            )),
-            Err(FieldErrorKind::BlockLane {
-                index: 0,
-                lane: 6,
-                ..
-            })
+            field(&format!("{BASE}blocked: [{{lane: 6, from_y_m: 1.0, to_y_m: 2.0}}]\n")),
+            Err(FieldErrorKind::BlockLane { index: 0, lane: 6, .. })
         ));
         assert!(matches!(
-            field(&format!(
-                "{BASE}blocked: [{{lane: 1, from_y_m: 1.0, to_y_m: 11.0}}]\n"
-            )),
+            field(&format!("{BASE}blocked: [{{lane: 1, from_y_m: 1.0, to_y_m: 11.0}}]\n")),
             Err(FieldErrorKind::BlockOutside { index: 0, .. })
         ));
         assert!(matches!(
-            field(&format!(
-                "{BASE}blocked: [{{lane: 1, from_y_m: 3.0, to_y_m: 3.0}}]\n"
-            )),
+            field(&format!("{BASE}blocked: [{{lane: 1, from_y_m: 3.0, to_y_m: 3.0}}]\n")),
             Err(FieldErrorKind::BlockEmpty { index: 0, .. })
         ));
         assert!(matches!(

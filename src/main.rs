@@ -104,34 +104,18 @@ fn output_error(e: io::Error) -> Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Wrap diagnostics to the terminal; unwrapped into pipes and logs, so they stay greppable.
+    let on_terminal = io::IsTerminal::is_terminal(&io::stderr());
+    let _ = miette::set_hook(Box::new(move |_| {
+        Box::new(miette::MietteHandlerOpts::new().wrap_lines(on_terminal).build())
+    }));
     let result = match cli.command {
-        Command::Plan {
-            field,
-            planner,
-            batch,
-            from,
-            to,
-            json,
-        } => plan(&field, planner, batch, from.zip(to), json),
-        Command::Bench {
-            field,
-            queries,
-            seed,
-            batch,
-            reference,
-            scale_queries,
-            json,
-            plot,
-        } => bench(
-            &field,
-            queries,
-            seed,
-            batch,
-            reference,
-            scale_queries,
-            json,
-            plot,
-        ),
+        Command::Plan { field, planner, batch, from, to, json } => {
+            plan(&field, planner, batch, from.zip(to), json)
+        }
+        Command::Bench { field, queries, seed, batch, reference, scale_queries, json, plot } => {
+            bench(&field, queries, seed, batch, reference, scale_queries, json, plot)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -154,10 +138,8 @@ fn open(path: &str) -> Result<Box<dyn io::BufRead>, Failure> {
     if path == "-" {
         return Ok(Box::new(io::stdin().lock()));
     }
-    let file = File::open(path).map_err(|source| BatchFileError::Io {
-        path: path.to_string(),
-        source,
-    })?;
+    let file =
+        File::open(path).map_err(|source| BatchFileError::Io { path: path.to_string(), source })?;
     Ok(Box::new(BufReader::new(file)))
 }
 
@@ -230,27 +212,18 @@ fn describe(
         q.goal.row,
         q.goal.y
     );
-    let _ = writeln!(
-        s,
-        "length {:.2} m, planned in {plan_us:.1} us",
-        plan.length_m
-    );
+    let _ = writeln!(s, "length {:.2} m, planned in {plan_us:.1} us", plan.length_m);
     let actions = plan.actions();
     for (i, leg) in plan.legs.iter().enumerate() {
-        let action = actions
-            .as_ref()
-            .map(|a| format!("  [{}, {}]", a[i][0], a[i][1]))
-            .unwrap_or_default();
+        let action =
+            actions.as_ref().map(|a| format!("  [{}, {}]", a[i][0], a[i][1])).unwrap_or_default();
         let _ = writeln!(s, "  {}. {leg}{action}", i + 1);
     }
     if plan.legs.is_empty() {
         let _ = writeln!(s, "  already there");
     }
     if actions.is_none() {
-        let _ = writeln!(
-            s,
-            "  (no [orientation, move] encoding: the plan uses lane 0)"
-        );
+        let _ = writeln!(s, "  (no [orientation, move] encoding: the plan uses lane 0)");
     }
     s
 }
@@ -269,18 +242,11 @@ fn bench(
     let field = field::resolve(field)?;
     let (queries, source) = match &batch_path {
         Some(path) => (batch::read_queries(path, open(path)?)?, path.clone()),
-        None => (
-            bench::random_queries(&field, queries, seed),
-            format!("random, seed {seed}"),
-        ),
+        None => (bench::random_queries(&field, queries, seed), format!("random, seed {seed}")),
     };
     if let Some(bad) = queries.iter().position(|q| q.check(&field).is_err()) {
         // Invalid queries would count as planner failures; say so instead.
-        let e = queries[bad]
-            .check(&field)
-            .err()
-            .map(|e| e.to_string())
-            .unwrap_or_default();
+        let e = queries[bad].check(&field).err().map(|e| e.to_string()).unwrap_or_default();
         return Err(Failure::Input(miette::miette!(
             "query {} is not valid on {}: {e}",
             bad + 1,
@@ -301,13 +267,7 @@ fn bench(
         }
         None => None,
     };
-    let config = BenchConfig {
-        queries,
-        source,
-        reference,
-        scale_queries,
-        seed,
-    };
+    let config = BenchConfig { queries, source, reference, scale_queries, seed };
     let report = bench::run(&field, &config);
     let mut out = io::stdout().lock();
     if json {
@@ -315,8 +275,7 @@ fn bench(
             .map_err(|e| Failure::Output(e.to_string()))?;
         writeln!(out).map_err(output_error)?;
     } else {
-        out.write_all(bench::render_text(&report).as_bytes())
-            .map_err(output_error)?;
+        out.write_all(bench::render_text(&report).as_bytes()).map_err(output_error)?;
     }
     if let Some(path) = plot {
         bench::plot_svg(&report, &path).map_err(Failure::Output)?;

@@ -80,8 +80,6 @@ impl FromStr for PlannerKind {
         PlannerKind::ALL
             .into_iter()
             .find(|k| k.name() == s)
-            .ok_or_else(|| UnknownPlanner {
-                name: s.to_string(),
-            })
+            .ok_or_else(|| UnknownPlanner { name: s.to_string() })
     }
 }

@@ -1,7 +1,7 @@
 //! The `furrow` command line: the plan contract on stdin/stdout, exit codes, messages.
 
 use furrow::batch::Answer;
-use furrow::planner::{Heading, Query, validate};
+use furrow::planner::{Query, validate};
 
 use crate::support::{furrow, shipped, stderr, stdout};
 
@@ -16,28 +16,14 @@ not json
 "#;
     for planner in ["heuristic", "astar"] {
         let out = furrow(
-            &[
-                "plan",
-                "--field",
-                "fields/paper-65.yaml",
-                "--planner",
-                planner,
-                "--batch",
-                "-",
-            ],
+            &["plan", "--field", "fields/paper-65.yaml", "--planner", planner, "--batch", "-"],
             input,
         );
         assert!(out.status.success(), "{}", stderr(&out));
         let lines: Vec<String> = stdout(&out).lines().map(String::from).collect();
-        assert_eq!(
-            lines.len(),
-            5,
-            "one answer per query line, blank lines skipped"
-        );
-        let answers: Vec<Answer> = lines
-            .iter()
-            .map(|l| serde_json::from_str(l).expect("JSON answer"))
-            .collect();
+        assert_eq!(lines.len(), 5, "one answer per query line, blank lines skipped");
+        let answers: Vec<Answer> =
+            lines.iter().map(|l| serde_json::from_str(l).expect("JSON answer")).collect();
         let field = shipped("paper-65");
         let queries: Vec<Option<Query>> = input
             .lines()
@@ -45,19 +31,9 @@ not json
             .map(|l| serde_json::from_str(l).ok())
             .collect();
         for (answer, query) in answers.iter().zip(&queries) {
-            if let Answer::Planned {
-                ok,
-                length_m,
-                legs,
-                actions,
-                plan_us,
-            } = answer
-            {
+            if let Answer::Planned { ok, length_m, legs, actions, plan_us } = answer {
                 assert!(*ok && *plan_us >= 0.0);
-                let plan = furrow::planner::Plan {
-                    length_m: *length_m,
-                    legs: legs.clone(),
-                };
+                let plan = furrow::planner::Plan { length_m: *length_m, legs: legs.clone() };
                 let query = query.expect("only valid queries are planned");
                 assert!(validate(&field, &query, &plan).is_ok());
                 assert_eq!(actions, &plan.actions());
@@ -88,12 +64,7 @@ fn batch_json_has_the_contract_keys() {
         r#"{"start":{"lane":32,"y":78,"heading":"up"},"goal":{"row":47,"y":30}}"#,
     );
     let value: serde_json::Value = serde_json::from_str(stdout(&out).trim()).expect("JSON");
-    let keys: Vec<&str> = value
-        .as_object()
-        .expect("object")
-        .keys()
-        .map(String::as_str)
-        .collect();
+    let keys: Vec<&str> = value.as_object().expect("object").keys().map(String::as_str).collect();
     assert_eq!(keys, ["actions", "legs", "length_m", "ok", "plan_us"]);
     let mut value = value;
     value["plan_us"] = serde_json::json!(0.0);
@@ -117,10 +88,7 @@ fn single_query_in_words_and_json() {
     assert!(out.status.success());
     let text = stdout(&out);
     assert!(text.contains("length 74.54 m"), "{text}");
-    assert!(
-        text.contains("switch at 0 m from lane 3 to lane 11, facing down"),
-        "{text}"
-    );
+    assert!(text.contains("switch at 0 m from lane 3 to lane 11, facing down"), "{text}");
     let out = furrow(
         &[
             "plan",
@@ -142,50 +110,17 @@ fn single_query_in_words_and_json() {
 fn exit_codes() {
     // 1: the query cannot be planned.
     let out = furrow(
-        &[
-            "plan",
-            "--field",
-            "paper-65",
-            "--from",
-            "lane=3,y=10,heading=up",
-            "--to",
-            "row=99,y=4",
-        ],
+        &["plan", "--field", "paper-65", "--from", "lane=3,y=10,heading=up", "--to", "row=99,y=4"],
         "",
     );
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("goal row 99 does not exist; this field has rows 1..=65"));
     // 2: bad command line, with the reason.
-    let out = furrow(
-        &[
-            "plan",
-            "--field",
-            "paper-65",
-            "--from",
-            "lane=3,y=10",
-            "--to",
-            "row=9,y=4",
-        ],
-        "",
-    );
+    let out =
+        furrow(&["plan", "--field", "paper-65", "--from", "lane=3,y=10", "--to", "row=9,y=4"], "");
     assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("missing `heading`"),
-        "{}",
-        stderr(&out)
-    );
-    let out = furrow(
-        &[
-            "plan",
-            "--field",
-            "paper-65",
-            "--planner",
-            "dijkstra",
-            "--batch",
-            "-",
-        ],
-        "",
-    );
+    assert!(stderr(&out).contains("missing `heading`"), "{}", stderr(&out));
+    let out = furrow(&["plan", "--field", "paper-65", "--planner", "dijkstra", "--batch", "-"], "");
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("unknown planner `dijkstra`"));
     // 3: bad input file, named.
@@ -199,39 +134,21 @@ fn exit_codes() {
 
 #[test]
 fn bad_field_file_is_drawn_with_its_line() {
-    let dir = std::env::temp_dir().join(format!("furrow-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let path = dir.join("bad.yaml");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("bad.yaml");
     std::fs::write(&path, "name: bad\nrows: 4\nrow_spacing_m: 1\nrow_length_m: 50\nblocked: [{lane: 7, from_y_m: 1, to_y_m: 2}]\n").expect("written");
-    let out = furrow(
-        &[
-            "plan",
-            "--field",
-            path.to_str().expect("utf-8"),
-            "--batch",
-            "-",
-        ],
-        "",
-    );
+    let out = furrow(&["plan", "--field", path.to_str().expect("utf-8"), "--batch", "-"], "");
     assert_eq!(out.status.code(), Some(3));
     let err = stderr(&out);
     assert!(err.contains("bad.yaml"), "{err}");
-    assert!(
-        err.contains("`blocked[0].lane` is 7;") && err.contains("lanes are 0..=4"),
-        "{err}"
-    );
-    assert!(
-        err.contains("blocked: [{lane: 7"),
-        "the source line is shown: {err}"
-    );
-    let _ = std::fs::remove_dir_all(&dir);
+    assert!(err.contains("`blocked[0].lane` is 7; this field's lanes are 0..=4"), "{err}");
+    assert!(err.contains("blocked: [{lane: 7"), "the source line is shown: {err}");
 }
 
 #[test]
 fn bench_reports_every_planner_validated() {
-    let dir = std::env::temp_dir().join(format!("furrow-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let plot = dir.join("box.svg");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let plot = dir.path().join("box.svg");
     let out = furrow(
         &[
             "bench",
@@ -264,23 +181,11 @@ fn bench_reports_every_planner_validated() {
     let svg = std::fs::read_to_string(&plot).expect("plot written");
     assert!(svg.starts_with("<svg") && svg.contains("heuristic") && svg.contains("astar"));
     // The text table names every planner and the paper's figures.
-    let out = furrow(
-        &[
-            "bench",
-            "--field",
-            "demo-8",
-            "--queries",
-            "200",
-            "--scale-queries",
-            "0",
-        ],
-        "",
-    );
+    let out =
+        furrow(&["bench", "--field", "demo-8", "--queries", "200", "--scale-queries", "0"], "");
     let text = stdout(&out);
     assert!(
         text.contains("heuristic") && text.contains("astar") && text.contains("96.33%"),
         "{text}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
-    let _ = Heading::Up;
 }

@@ -29,19 +29,12 @@ fn every_shipped_field_loads() {
     }
     names.sort();
     assert_eq!(names, ["demo-8", "iowa-corn", "paper-65"]);
-    let paper = Field::load(std::path::Path::new(&format!(
-        "{ROOT}/fields/paper-65.yaml"
-    )))
-    .expect("loads");
-    assert_eq!(
-        (paper.rows(), paper.row_spacing_m(), paper.row_length_m()),
-        (65, 2.38, 207.0)
-    );
+    let paper =
+        Field::load(std::path::Path::new(&format!("{ROOT}/fields/paper-65.yaml"))).expect("loads");
+    assert_eq!((paper.rows(), paper.row_spacing_m(), paper.row_length_m()), (65, 2.38, 207.0));
     assert_eq!(paper.lanes(), 1..=64);
-    let corn = Field::load(std::path::Path::new(&format!(
-        "{ROOT}/fields/iowa-corn.yaml"
-    )))
-    .expect("loads");
+    let corn =
+        Field::load(std::path::Path::new(&format!("{ROOT}/fields/iowa-corn.yaml"))).expect("loads");
     assert!(corn.outer_lanes() && !corn.alleys().is_empty() && !corn.blocked().is_empty());
     assert_eq!(corn.row_spacing_m(), 0.76);
 }
@@ -49,9 +42,7 @@ fn every_shipped_field_loads() {
 #[test]
 fn unknown_key() {
     insta::assert_snapshot!(diagnostic(&format!("{HEAD}outer_lane: false\n")));
-    insta::assert_snapshot!(diagnostic(&format!(
-        "{HEAD}alleys: [{{ y_m: 5.0, widht_m: 1.0 }}]\n"
-    )));
+    insta::assert_snapshot!(diagnostic(&format!("{HEAD}alleys: [{{ y_m: 5.0, widht_m: 1.0 }}]\n")));
 }
 
 #[test]
@@ -66,9 +57,7 @@ fn non_positive_spacing_and_length() {
     insta::assert_snapshot!(diagnostic(
         "name: bad\nrows: 3\nrow_spacing_m: 0\nrow_length_m: 100.0\n"
     ));
-    insta::assert_snapshot!(diagnostic(
-        "name: bad\nrows: 3\nrow_spacing_m: 1\nrow_length_m: -5\n"
-    ));
+    insta::assert_snapshot!(diagnostic("name: bad\nrows: 3\nrow_spacing_m: 1\nrow_length_m: -5\n"));
 }
 
 #[test]

@@ -53,9 +53,6 @@ fn exact_planners_match_the_papers_lengths() {
             );
             clamped += 1;
         }
-        assert_eq!(
-            clamped, 16,
-            "{kind}: exactly the 16 clamped starts differ, by 1 m"
-        );
+        assert_eq!(clamped, 16, "{kind}: exactly the 16 clamped starts differ, by 1 m");
     }
 }

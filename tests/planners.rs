@@ -11,9 +11,7 @@ const PLAIN: &str =
     "name: plain\nrows: 6\nrow_spacing_m: 2.0\nrow_length_m: 100.0\nouter_lanes: false\n";
 
 fn length(kind: PlannerKind, yaml: &str, q: Query) -> f64 {
-    plan(kind, &field(yaml), &q)
-        .unwrap_or_else(|e| panic!("{kind}: {e}"))
-        .length_m
+    plan(kind, &field(yaml), &q).unwrap_or_else(|e| panic!("{kind}: {e}")).length_m
 }
 
 fn both_lengths(yaml: &str, q: Query) -> [f64; 2] {
@@ -23,49 +21,19 @@ fn both_lengths(yaml: &str, q: Query) -> [f64; 2] {
 #[test]
 fn start_on_either_headland() {
     // From the bottom row end across to lane 2 facing down, then 30 m up in reverse.
-    assert_eq!(
-        both_lengths(PLAIN, query(1, 0.0, Up, 3, 30.0)),
-        [32.0, 32.0]
-    );
+    assert_eq!(both_lengths(PLAIN, query(1, 0.0, Up, 3, 30.0)), [32.0, 32.0]);
     // From the top row end, into lane 2 facing down: 1 lane, then down 30 m.
-    assert_eq!(
-        both_lengths(PLAIN, query(1, 100.0, Up, 3, 70.0)),
-        [32.0, 32.0]
-    );
+    assert_eq!(both_lengths(PLAIN, query(1, 100.0, Up, 3, 70.0)), [32.0, 32.0]);
 }
 
 #[test]
 fn edge_rows_without_outer_lanes() {
     // Row 1 is reached only from lane 1 facing up; row 6 only from lane 5 facing down.
-    let p = plan(
-        PlannerKind::Astar,
-        &field(PLAIN),
-        &query(3, 50.0, Down, 1, 50.0),
-    )
-    .unwrap();
+    let p = plan(PlannerKind::Astar, &field(PLAIN), &query(3, 50.0, Down, 1, 50.0)).unwrap();
     assert_eq!(p.length_m, 50.0 + 4.0 + 50.0);
-    assert!(matches!(
-        p.legs.last(),
-        Some(Leg::Drive {
-            lane: 1,
-            heading: Up,
-            ..
-        })
-    ));
-    let p = plan(
-        PlannerKind::Astar,
-        &field(PLAIN),
-        &query(3, 50.0, Down, 6, 50.0),
-    )
-    .unwrap();
-    assert!(matches!(
-        p.legs.last(),
-        Some(Leg::Drive {
-            lane: 5,
-            heading: Down,
-            ..
-        })
-    ));
+    assert!(matches!(p.legs.last(), Some(Leg::Drive { lane: 1, heading: Up, .. })));
+    let p = plan(PlannerKind::Astar, &field(PLAIN), &query(3, 50.0, Down, 6, 50.0)).unwrap();
+    assert!(matches!(p.legs.last(), Some(Leg::Drive { lane: 5, heading: Down, .. })));
 }
 
 #[test]
@@ -73,26 +41,13 @@ fn edge_rows_with_outer_lanes() {
     let outer = PLAIN.replace("outer_lanes: false", "outer_lanes: true");
     // Row 1 from lane 0 facing down, row 6 from lane 6 facing up; the plans use lane 0 or
     // lane 6 and, for lane 0, have no [orientation, move] encoding.
-    let p = plan(
-        PlannerKind::Astar,
-        &field(&outer),
-        &query(1, 10.0, Up, 1, 90.0),
-    )
-    .unwrap();
+    let p = plan(PlannerKind::Astar, &field(&outer), &query(1, 10.0, Up, 1, 90.0)).unwrap();
     assert_eq!(p.length_m, 80.0);
     // In lane 0 facing up the arm faces no row: turn around at the bottom row end.
-    let p = plan(
-        PlannerKind::Astar,
-        &field(&outer),
-        &query(0, 10.0, Up, 1, 90.0),
-    )
-    .unwrap();
+    let p = plan(PlannerKind::Astar, &field(&outer), &query(0, 10.0, Up, 1, 90.0)).unwrap();
     assert_eq!(p.length_m, 10.0 + 90.0);
     assert_eq!(p.actions(), None);
-    assert_eq!(
-        both_lengths(&outer, query(6, 10.0, Up, 6, 90.0)),
-        [80.0, 80.0]
-    );
+    assert_eq!(both_lengths(&outer, query(6, 10.0, Up, 6, 90.0)), [80.0, 80.0]);
 }
 
 #[test]
@@ -100,68 +55,30 @@ fn start_in_the_goal_lane() {
     // Right heading: one straight drive.
     for kind in BOTH {
         let p = plan(kind, &field(PLAIN), &query(3, 20.0, Up, 3, 60.0)).unwrap();
-        assert_eq!(
-            p.legs,
-            vec![Leg::Drive {
-                lane: 3,
-                from_y: 20.0,
-                to_y: 60.0,
-                heading: Up
-            }]
-        );
+        assert_eq!(p.legs, vec![Leg::Drive { lane: 3, from_y: 20.0, to_y: 60.0, heading: Up }]);
         assert_eq!(p.actions(), Some(vec![[0, 0]]));
     }
     // Wrong heading: out by the nearer row end, turn around, back in: 20 + 60.
-    assert_eq!(
-        both_lengths(PLAIN, query(3, 20.0, Down, 3, 60.0)),
-        [80.0, 80.0]
-    );
-    let p = plan(
-        PlannerKind::Astar,
-        &field(PLAIN),
-        &query(3, 20.0, Down, 3, 60.0),
-    )
-    .unwrap();
-    assert!(p.legs.contains(&Leg::Cross {
-        y: 0.0,
-        from_lane: 3,
-        to_lane: 3,
-        heading: Up
-    }));
+    assert_eq!(both_lengths(PLAIN, query(3, 20.0, Down, 3, 60.0)), [80.0, 80.0]);
+    let p = plan(PlannerKind::Astar, &field(PLAIN), &query(3, 20.0, Down, 3, 60.0)).unwrap();
+    assert!(p.legs.contains(&Leg::Cross { y: 0.0, from_lane: 3, to_lane: 3, heading: Up }));
     // Already there.
-    let p = plan(
-        PlannerKind::Astar,
-        &field(PLAIN),
-        &query(3, 20.0, Up, 3, 20.0),
-    )
-    .unwrap();
+    let p = plan(PlannerKind::Astar, &field(PLAIN), &query(3, 20.0, Up, 3, 20.0)).unwrap();
     assert!(p.legs.is_empty() && p.length_m == 0.0);
 }
 
 #[test]
 fn y_exactly_at_the_row_ends() {
-    assert_eq!(
-        both_lengths(PLAIN, query(2, 0.0, Up, 2, 100.0)),
-        [100.0, 100.0]
-    );
-    assert_eq!(
-        both_lengths(PLAIN, query(2, 100.0, Down, 4, 0.0)),
-        [102.0, 102.0]
-    );
-    assert_eq!(
-        both_lengths(PLAIN, query(2, 100.0, Up, 2, 100.0)),
-        [0.0, 0.0]
-    );
+    assert_eq!(both_lengths(PLAIN, query(2, 0.0, Up, 2, 100.0)), [100.0, 100.0]);
+    assert_eq!(both_lengths(PLAIN, query(2, 100.0, Down, 4, 0.0)), [102.0, 102.0]);
+    assert_eq!(both_lengths(PLAIN, query(2, 100.0, Up, 2, 100.0)), [0.0, 0.0]);
 }
 
 #[test]
 fn alley_at_the_start() {
     let yaml = format!("{PLAIN}alleys: [{{y_m: 50.0, width_m: 2.0}}]\n");
     // Cross at the alley straight away to lane 4 facing down: 3 lanes, then 1 m.
-    assert_eq!(
-        length(PlannerKind::Astar, &yaml, query(1, 50.0, Up, 5, 51.0)),
-        7.0
-    );
+    assert_eq!(length(PlannerKind::Astar, &yaml, query(1, 50.0, Up, 5, 51.0)), 7.0);
     // The heuristic ignores alleys: its plan is valid but goes round a row end.
     assert_eq!(
         length(PlannerKind::Heuristic, &yaml, query(1, 50.0, Up, 5, 51.0)),
@@ -175,25 +92,10 @@ fn goal_behind_a_block() {
     // Lane 3 is cut between the start and the goal, and below it: out by the top, into
     // lane 2 facing down, and down to the goal.
     let q = query(3, 70.0, Up, 3, 30.0);
-    assert_eq!(
-        both_lengths(&yaml, q),
-        [30.0 + 2.0 + 70.0, 30.0 + 2.0 + 70.0]
-    );
+    assert_eq!(both_lengths(&yaml, q), [30.0 + 2.0 + 70.0, 30.0 + 2.0 + 70.0]);
     // A goal inside the block is sampled from the other side of the row.
-    let p = plan(
-        PlannerKind::Astar,
-        &field(&yaml),
-        &query(1, 0.0, Up, 4, 50.0),
-    )
-    .unwrap();
-    assert!(matches!(
-        p.legs.last(),
-        Some(Leg::Drive {
-            lane: 4,
-            heading: Up,
-            ..
-        })
-    ));
+    let p = plan(PlannerKind::Astar, &field(&yaml), &query(1, 0.0, Up, 4, 50.0)).unwrap();
+    assert!(matches!(p.legs.last(), Some(Leg::Drive { lane: 4, heading: Up, .. })));
     // A start inside the block is a bad query.
     for kind in BOTH {
         let e = plan(kind, &field(&yaml), &query(3, 50.0, Up, 1, 0.0)).unwrap_err();
@@ -221,25 +123,14 @@ fn unreachable_goals_are_errors() {
     let yaml = "name: one\nrows: 2\nrow_spacing_m: 2\nrow_length_m: 50\nouter_lanes: false\nblocked: [{lane: 1, from_y_m: 20, to_y_m: 30}]\n";
     for kind in BOTH {
         let e = plan(kind, &field(yaml), &query(1, 0.0, Up, 1, 25.0)).unwrap_err();
-        assert!(
-            matches!(e, PlanError::Unreachable { row: 1, .. }),
-            "{kind}: {e}"
-        );
+        assert!(matches!(e, PlanError::Unreachable { row: 1, .. }), "{kind}: {e}");
     }
     // Boxed in between two blocks, facing the wrong way for a goal in the same stretch.
     let yaml = "name: box\nrows: 3\nrow_spacing_m: 2\nrow_length_m: 50\nouter_lanes: false\nblocked: [{lane: 1, from_y_m: 10, to_y_m: 20}, {lane: 1, from_y_m: 30, to_y_m: 40}]\n";
-    let e = plan(
-        PlannerKind::Astar,
-        &field(yaml),
-        &query(1, 25.0, Down, 1, 28.0),
-    )
-    .unwrap_err();
+    let e = plan(PlannerKind::Astar, &field(yaml), &query(1, 25.0, Down, 1, 28.0)).unwrap_err();
     assert!(matches!(e, PlanError::Unreachable { .. }), "{e}");
     // ... but the right way round it drives straight there.
-    assert_eq!(
-        length(PlannerKind::Astar, yaml, query(1, 25.0, Up, 1, 28.0)),
-        3.0
-    );
+    assert_eq!(length(PlannerKind::Astar, yaml, query(1, 25.0, Up, 1, 28.0)), 3.0);
 }
 
 #[test]
@@ -260,10 +151,7 @@ fn bad_queries_are_typed_errors() {
         ];
         for (q, expected) in cases {
             let e = planner.plan(&q).expect_err("a bad query is an error");
-            assert!(
-                e.to_string().contains(expected),
-                "{kind}: `{e}` should say `{expected}`"
-            );
+            assert!(e.to_string().contains(expected), "{kind}: `{e}` should say `{expected}`");
         }
     }
 }
@@ -296,17 +184,9 @@ fn regression_goal_at_an_alley_centre_inside_a_block() {
     let yaml = "name: r\nrows: 3\nrow_spacing_m: 0.5\nrow_length_m: 11\nouter_lanes: false\nalleys: [{y_m: 8, width_m: 1}]\nblocked: [{lane: 2, from_y_m: 7, to_y_m: 11}]\n";
     // Row 3 is reached only from lane 2 facing down; lane 2 is blocked from 7 to 11 but the
     // alley at 8 crosses it: up lane 1 to the alley, across, facing down.
-    assert_eq!(
-        length(PlannerKind::Astar, yaml, query(1, 0.0, Down, 3, 8.0)),
-        8.0 + 0.5
-    );
+    assert_eq!(length(PlannerKind::Astar, yaml, query(1, 0.0, Down, 3, 8.0)), 8.0 + 0.5);
     // The heuristic, which uses row ends only, says so.
-    let e = plan(
-        PlannerKind::Heuristic,
-        &field(yaml),
-        &query(1, 0.0, Down, 3, 8.0),
-    )
-    .unwrap_err();
+    let e = plan(PlannerKind::Heuristic, &field(yaml), &query(1, 0.0, Down, 3, 8.0)).unwrap_err();
     assert!(matches!(e, PlanError::NeedsAstar { .. }), "{e}");
 }
 
@@ -315,19 +195,6 @@ fn regression_goal_at_an_alley_centre_inside_a_block() {
 #[test]
 fn regression_turn_around_at_an_alley_centre_inside_a_block() {
     let yaml = "name: r\nrows: 2\nrow_spacing_m: 0.5\nrow_length_m: 11\nouter_lanes: false\nalleys: [{y_m: 8, width_m: 1}]\nblocked: [{lane: 1, from_y_m: 7, to_y_m: 11}]\n";
-    let p = plan(
-        PlannerKind::Astar,
-        &field(yaml),
-        &query(1, 8.0, Down, 1, 8.0),
-    )
-    .unwrap();
-    assert_eq!(
-        p.legs,
-        vec![Leg::Cross {
-            y: 8.0,
-            from_lane: 1,
-            to_lane: 1,
-            heading: Up
-        }]
-    );
+    let p = plan(PlannerKind::Astar, &field(yaml), &query(1, 8.0, Down, 1, 8.0)).unwrap();
+    assert_eq!(p.legs, vec![Leg::Cross { y: 8.0, from_lane: 1, to_lane: 1, heading: Up }]);
 }

@@ -15,10 +15,8 @@ use crate::support::plan;
 /// The shortest plan length by brute force, or `None` when the goal cannot be reached.
 fn oracle(field: &Field, q: &Query) -> Option<f64> {
     let length = field.row_length_m();
-    let crossings: Vec<f64> = [0.0, length]
-        .into_iter()
-        .chain(field.alleys().iter().map(|a| a.y_m))
-        .collect();
+    let crossings: Vec<f64> =
+        [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
     let mut ys: Vec<f64> = crossings.clone();
     ys.extend([q.start.y, q.goal.y]);
     ys.extend(field.blocked().iter().flat_map(|b| [b.from_y_m, b.to_y_m]));
@@ -58,11 +56,7 @@ fn oracle(field: &Field, q: &Query) -> Option<f64> {
     let lane_index = |lane: u32| lanes.iter().position(|&l| l == lane);
     let y_index = |y: f64| ys.iter().position(|&v| v == y).expect("y is in the grid");
     let h_index = |h: Heading| usize::from(h == Heading::Down);
-    let start = id(
-        lane_index(q.start.lane)?,
-        y_index(q.start.y),
-        h_index(q.start.heading),
-    );
+    let start = id(lane_index(q.start.lane)?, y_index(q.start.y), h_index(q.start.heading));
     let goal_y = y_index(q.goal.y);
     let mut goals = Vec::new();
     if let Some(li) = lane_index(q.goal.row) {
@@ -103,44 +97,39 @@ fn fields() -> impl Strategy<Value = Field> {
         proptest::collection::vec(0.0f64..1.0, 0..3),
         proptest::collection::vec((0u32..13, 0u32..60, 1u32..15), 0..6),
     )
-        .prop_filter_map(
-            "valid field",
-            |(rows, spacing, length, outer, alleys, blocks)| {
-                let length = f64::from(length);
-                let mut alley_ys: Vec<f64> = alleys
-                    .iter()
-                    .map(|t| (1.0 + t * (length - 2.0)).round())
-                    .collect();
-                alley_ys.sort_by(f64::total_cmp);
-                alley_ys.dedup_by(|a, b| (*a - *b).abs() < 2.0);
-                let first = if outer { 0 } else { 1 };
-                let last = if outer { rows } else { rows - 1 };
-                let raw = RawField {
-                    name: "random".into(),
-                    rows: i64::from(rows),
-                    row_spacing_m: f64::from(spacing) * 0.5,
-                    row_length_m: length,
-                    outer_lanes: Some(outer),
-                    alleys: alley_ys
-                        .into_iter()
-                        .filter(|y| *y >= 1.0 && *y <= length - 1.0)
-                        .map(|y_m| RawAlley { y_m, width_m: 1.0 })
-                        .collect(),
-                    blocked: blocks
-                        .into_iter()
-                        .map(|(lane, from, len)| {
-                            let from = f64::from(from).min(length - 1.0);
-                            RawBlock {
-                                lane: i64::from(first + lane % (last - first + 1)),
-                                from_y_m: from,
-                                to_y_m: (from + f64::from(len)).min(length),
-                            }
-                        })
-                        .collect(),
-                };
-                Field::from_raw(raw).ok()
-            },
-        )
+        .prop_filter_map("valid field", |(rows, spacing, length, outer, alleys, blocks)| {
+            let length = f64::from(length);
+            let mut alley_ys: Vec<f64> =
+                alleys.iter().map(|t| (1.0 + t * (length - 2.0)).round()).collect();
+            alley_ys.sort_by(f64::total_cmp);
+            alley_ys.dedup_by(|a, b| (*a - *b).abs() < 2.0);
+            let first = if outer { 0 } else { 1 };
+            let last = if outer { rows } else { rows - 1 };
+            let raw = RawField {
+                name: "random".into(),
+                rows: i64::from(rows),
+                row_spacing_m: f64::from(spacing) * 0.5,
+                row_length_m: length,
+                outer_lanes: Some(outer),
+                alleys: alley_ys
+                    .into_iter()
+                    .filter(|y| *y >= 1.0 && *y <= length - 1.0)
+                    .map(|y_m| RawAlley { y_m, width_m: 1.0 })
+                    .collect(),
+                blocked: blocks
+                    .into_iter()
+                    .map(|(lane, from, len)| {
+                        let from = f64::from(from).min(length - 1.0);
+                        RawBlock {
+                            lane: i64::from(first + lane % (last - first + 1)),
+                            from_y_m: from,
+                            to_y_m: (from + f64::from(len)).min(length),
+                        }
+                    })
+                    .collect(),
+            };
+            Field::from_raw(raw).ok()
+        })
 }
 
 /// A y: often a crossing or block end (the edge cases), otherwise anywhere on a 0.5 m grid.
@@ -163,29 +152,17 @@ fn cases() -> impl Strategy<Value = (Field, Query)> {
         let lanes = field.lanes();
         let rows = field.rows();
         let pick = (any::<u8>(), 0.0f64..1.0);
-        (
-            Just(field),
-            lanes,
-            pick.clone(),
-            any::<bool>(),
-            1..=rows,
-            pick,
-        )
-            .prop_filter_map("start outside blocks", |(field, lane, sy, up, row, gy)| {
+        (Just(field), lanes, pick.clone(), any::<bool>(), 1..=rows, pick).prop_filter_map(
+            "start outside blocks",
+            |(field, lane, sy, up, row, gy)| {
                 let heading = if up { Heading::Up } else { Heading::Down };
                 let q = Query {
-                    start: Pose {
-                        lane,
-                        y: y_on(&field, sy),
-                        heading,
-                    },
-                    goal: Goal {
-                        row,
-                        y: y_on(&field, gy),
-                    },
+                    start: Pose { lane, y: y_on(&field, sy), heading },
+                    goal: Goal { row, y: y_on(&field, gy) },
                 };
                 q.check(&field).is_ok().then_some((field, q))
-            })
+            },
+        )
     })
 }
 

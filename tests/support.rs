@@ -20,12 +20,7 @@ pub fn furrow(args: &[&str], stdin: &str) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("furrow runs");
-    child
-        .stdin
-        .take()
-        .expect("stdin")
-        .write_all(stdin.as_bytes())
-        .expect("stdin written");
+    child.stdin.take().expect("stdin").write_all(stdin.as_bytes()).expect("stdin written");
     child.wait_with_output().expect("furrow finishes")
 }
 
@@ -44,19 +39,12 @@ pub fn field(yaml: &str) -> Field {
 
 /// A shipped field by name.
 pub fn shipped(name: &str) -> Field {
-    Field::load(
-        &std::path::Path::new(ROOT)
-            .join("fields")
-            .join(format!("{name}.yaml")),
-    )
-    .expect("shipped field loads")
+    Field::load(&std::path::Path::new(ROOT).join("fields").join(format!("{name}.yaml")))
+        .expect("shipped field loads")
 }
 
 pub fn query(lane: u32, y: f64, heading: Heading, row: u32, goal_y: f64) -> Query {
-    Query {
-        start: Pose { lane, y, heading },
-        goal: Goal { row, y: goal_y },
-    }
+    Query { start: Pose { lane, y, heading }, goal: Goal { row, y: goal_y } }
 }
 
 /// Plans `q` with `kind` and, when a plan comes back, checks it with the validator and

@@ -25,40 +25,22 @@ fn draw(report: &Report, path: &Path) -> Result<(), Box<dyn std::error::Error>> 
     let panels = root.split_evenly((1, 2));
     let names: Vec<String> = report.planners.iter().map(|p| p.planner.clone()).collect();
 
-    let times: Vec<Vec<f64>> = report
-        .planners
-        .iter()
-        .map(|p| p.times_us.iter().map(|t| t.max(1e-3)).collect())
-        .collect();
-    let lengths: Vec<Vec<f64>> = report
-        .planners
-        .iter()
-        .map(|p| p.lengths_m.iter().flatten().copied().collect())
-        .collect();
+    let times: Vec<Vec<f64>> =
+        report.planners.iter().map(|p| p.times_us.iter().map(|t| t.max(1e-3)).collect()).collect();
+    let lengths: Vec<Vec<f64>> =
+        report.planners.iter().map(|p| p.lengths_m.iter().flatten().copied().collect()).collect();
 
     let t_max = times.iter().flatten().copied().fold(1.0, f64::max) * 2.0;
-    let t_min = times
-        .iter()
-        .flatten()
-        .copied()
-        .fold(f64::INFINITY, f64::min)
-        .min(1.0)
-        / 2.0;
+    let t_min = times.iter().flatten().copied().fold(f64::INFINITY, f64::min).min(1.0) / 2.0;
     let mut chart = ChartBuilder::on(&panels[0])
         .caption(
-            format!(
-                "planning time, {} queries on {}",
-                report.queries, report.field
-            ),
+            format!("planning time, {} queries on {}", report.queries, report.field),
             ("sans-serif", 18),
         )
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(60)
-        .build_cartesian_2d(
-            names[..].into_segmented(),
-            (t_min as f32..t_max as f32).log_scale(),
-        )?;
+        .build_cartesian_2d(names[..].into_segmented(), (t_min as f32..t_max as f32).log_scale())?;
     chart
         .configure_mesh()
         .y_desc("microseconds (log)")
@@ -84,15 +66,11 @@ fn draw(report: &Report, path: &Path) -> Result<(), Box<dyn std::error::Error>> 
         .x_label_formatter(&label)
         .light_line_style(WHITE)
         .draw()?;
-    chart.draw_series(
-        names
-            .iter()
-            .zip(&lengths)
-            .filter(|(_, v)| !v.is_empty())
-            .map(|(name, v)| {
-                Boxplot::new_vertical(SegmentValue::CenterOf(name), &Quartiles::new(v)).width(40)
-            }),
-    )?;
+    chart.draw_series(names.iter().zip(&lengths).filter(|(_, v)| !v.is_empty()).map(
+        |(name, v)| {
+            Boxplot::new_vertical(SegmentValue::CenterOf(name), &Quartiles::new(v)).width(40)
+        },
+    ))?;
     root.present()?;
     Ok(())
 }

@@ -5,26 +5,15 @@ use std::fmt::Write;
 use super::Report;
 
 /// The paper's Table 1, for comparison: planner, mean planning time, success rate.
-const PAPER: &[(&str, &str, &str)] = &[
-    ("DQN", "2780", "96.33%"),
-    ("heuristic", "280", "100%"),
-    ("graph A*", "1400", "99.13%"),
-];
+const PAPER: &[(&str, &str, &str)] =
+    &[("DQN", "2780", "96.33%"), ("heuristic", "280", "100%"), ("graph A*", "1400", "99.13%")];
 
 fn pct(x: f64) -> String {
-    if x.is_nan() {
-        "-".into()
-    } else {
-        format!("{:.2}%", 100.0 * x)
-    }
+    if x.is_nan() { "-".into() } else { format!("{:.2}%", 100.0 * x) }
 }
 
 fn num(x: f64, decimals: usize) -> String {
-    if x.is_nan() {
-        "-".into()
-    } else {
-        format!("{x:.decimals$}")
-    }
+    if x.is_nan() { "-".into() } else { format!("{x:.decimals$}") }
 }
 
 /// Renders a report for a person.
@@ -48,21 +37,15 @@ pub fn render_text(report: &Report) -> String {
         "mean_len_m",
         "ratio_avg",
         "ratio_max",
-        if report
-            .planners
-            .iter()
-            .any(|p| p.reference_matches.is_some())
-        {
+        if report.planners.iter().any(|p| p.reference_matches.is_some()) {
             "   = reference"
         } else {
             ""
         }
     );
     for p in &report.planners {
-        let reference = p
-            .reference_matches
-            .map(|m| format!("   {m}/{}", p.queries))
-            .unwrap_or_default();
+        let reference =
+            p.reference_matches.map(|m| format!("   {m}/{}", p.queries)).unwrap_or_default();
         let _ = writeln!(
             out,
             "{:<10} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>11} {:>10} {:>10}{}",
@@ -80,27 +63,17 @@ pub fn render_text(report: &Report) -> String {
         );
     }
     for p in report.planners.iter().filter(|p| p.invalid > 0) {
-        let _ = writeln!(
-            out,
-            "\n{}: {} plans failed validation:",
-            p.planner, p.invalid
-        );
+        let _ = writeln!(out, "\n{}: {} plans failed validation:", p.planner, p.invalid);
         for v in &p.violations {
             let _ = writeln!(out, "  {v}");
         }
     }
-    let _ = writeln!(
-        out,
-        "\nthe paper (Table 1, 10,000 queries on 65 rows; its own machine):"
-    );
+    let _ = writeln!(out, "\nthe paper (Table 1, 10,000 queries on 65 rows; its own machine):");
     for (name, us, success) in PAPER {
         let _ = writeln!(out, "{name:<10} {us:>9} us mean, {success} success");
     }
     if !report.scaling.is_empty() {
-        let _ = writeln!(
-            out,
-            "\nastar scaling (2.38 m rows, 207 m long, a 2 m alley every 50 m):"
-        );
+        let _ = writeln!(out, "\nastar scaling (2.38 m rows, 207 m long, a 2 m alley every 50 m):");
         let _ = writeln!(
             out,
             "{:<20} {:>6} {:>6} {:>6} {:>8} {:>9} {:>9} {:>9} {:>8}",

@@ -14,12 +14,7 @@ pub struct Summary {
 impl Summary {
     pub fn of(values: &[f64]) -> Summary {
         if values.is_empty() {
-            return Summary {
-                mean: f64::NAN,
-                p50: f64::NAN,
-                p99: f64::NAN,
-                max: f64::NAN,
-            };
+            return Summary { mean: f64::NAN, p50: f64::NAN, p99: f64::NAN, max: f64::NAN };
         }
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);

@@ -41,38 +41,19 @@ pub enum FieldErrorKind {
     #[error(
         "`alleys[{index}]` at y_m {y_m} with width_m {width_m} is not strictly inside the rows (0, {length_m})"
     )]
-    AlleyOutside {
-        index: usize,
-        y_m: f64,
-        width_m: f64,
-        length_m: f64,
-    },
+    AlleyOutside { index: usize, y_m: f64, width_m: f64, length_m: f64 },
     #[error("`alleys[{first}]` and `alleys[{second}]` overlap")]
     AlleysOverlap { first: usize, second: usize },
     #[error("`blocked[{index}].lane` is {lane}; this field's lanes are {first_lane}..={last_lane}")]
-    BlockLane {
-        index: usize,
-        lane: i64,
-        first_lane: u32,
-        last_lane: u32,
-    },
+    BlockLane { index: usize, lane: i64, first_lane: u32, last_lane: u32 },
     #[error(
         "`blocked[{index}]` from_y_m {from_y_m} to_y_m {to_y_m} is not inside the rows [0, {length_m}]"
     )]
-    BlockOutside {
-        index: usize,
-        from_y_m: f64,
-        to_y_m: f64,
-        length_m: f64,
-    },
+    BlockOutside { index: usize, from_y_m: f64, to_y_m: f64, length_m: f64 },
     #[error(
         "`blocked[{index}]` is empty or reversed: from_y_m {from_y_m} must be below to_y_m {to_y_m}"
     )]
-    BlockEmpty {
-        index: usize,
-        from_y_m: f64,
-        to_y_m: f64,
-    },
+    BlockEmpty { index: usize, from_y_m: f64, to_y_m: f64 },
 }
 
 impl FieldErrorKind {
@@ -119,15 +100,8 @@ impl FieldErrorKind {
 }
 
 /// Keys of a field file, of an alley and of a block, for did-you-mean.
-const FIELD_KEYS: &[&str] = &[
-    "name",
-    "rows",
-    "row_spacing_m",
-    "row_length_m",
-    "outer_lanes",
-    "alleys",
-    "blocked",
-];
+const FIELD_KEYS: &[&str] =
+    &["name", "rows", "row_spacing_m", "row_length_m", "outer_lanes", "alleys", "blocked"];
 const ALLEY_KEYS: &[&str] = &["y_m", "width_m"];
 const BLOCK_KEYS: &[&str] = &["lane", "from_y_m", "to_y_m"];
 
@@ -178,43 +152,20 @@ impl FieldError {
     }
 
     pub(crate) fn io(origin: &str, e: std::io::Error) -> Self {
-        Self::new(
-            origin,
-            FieldErrorKind::Io {
-                message: e.to_string(),
-            },
-            None,
-            None,
-        )
+        Self::new(origin, FieldErrorKind::Io { message: e.to_string() }, None, None)
     }
 
     pub(crate) fn not_found(spec: &str) -> Self {
-        Self::new(
-            spec,
-            FieldErrorKind::NotFound {
-                spec: spec.to_string(),
-            },
-            None,
-            None,
-        )
+        Self::new(spec, FieldErrorKind::NotFound { spec: spec.to_string() }, None, None)
     }
 
     pub(crate) fn yaml(origin: &str, text: &str, e: &serde_yaml::Error) -> Self {
         let span = e.location().map(|l| SourceSpan::from((l.index(), 1)));
-        Self::new(
-            origin,
-            FieldErrorKind::Yaml {
-                message: e.to_string(),
-            },
-            Some(text),
-            span,
-        )
+        Self::new(origin, FieldErrorKind::Yaml { message: e.to_string() }, Some(text), span)
     }
 
     pub(crate) fn invalid(origin: &str, text: &str, kind: FieldErrorKind) -> Self {
-        let span = kind
-            .key()
-            .and_then(|(key, index, sub)| locate(text, key, index, sub));
+        let span = kind.key().and_then(|(key, index, sub)| locate(text, key, index, sub));
         Self::new(origin, kind, Some(text), span)
     }
 }
@@ -227,10 +178,7 @@ fn locate(text: &str, key: &str, index: Option<usize>, sub: Option<&str>) -> Opt
     let mut offset = 0;
     let mut top = None;
     for line in text.split_inclusive('\n') {
-        if line
-            .strip_prefix(key)
-            .is_some_and(|rest| rest.trim_start().starts_with(':'))
-        {
+        if line.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with(':')) {
             top = Some(offset);
         } else if top.is_some() && !line.starts_with([' ', '\t', '-', '#', '\n', '\r']) {
             // The next top-level key ends the value of `key`.

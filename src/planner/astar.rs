@@ -88,13 +88,7 @@ impl Astar {
                 open_above[row + i] = next;
             }
         }
-        Astar {
-            field: field.clone(),
-            first_lane,
-            lane_count,
-            open_below,
-            open_above,
-        }
+        Astar { field: field.clone(), first_lane, lane_count, open_below, open_above }
     }
 
     /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is open.
@@ -107,11 +101,7 @@ impl Astar {
 /// Index of the last crossing `<= y` and of the first crossing `>= y`.
 fn bracket(crossings: &[f64], y: f64) -> (usize, usize) {
     let above = crossings.partition_point(|&c| c < y);
-    if crossings.get(above) == Some(&y) {
-        (above, above)
-    } else {
-        (above - 1, above)
-    }
+    if crossings.get(above) == Some(&y) { (above, above) } else { (above - 1, above) }
 }
 
 impl Planner for Astar {
@@ -150,18 +140,13 @@ impl Planner for Astar {
                             push(Node::Goal { lane }, (start.y - goal.y).abs());
                         }
                     }
-                    let levels = [
-                        Some(start_below),
-                        (start_above != start_below).then_some(start_above),
-                    ];
+                    let levels =
+                        [Some(start_below), (start_above != start_below).then_some(start_above)];
                     for level in levels.into_iter().flatten() {
                         let y = crossings[level];
                         if !f.drive_blocked(start.lane, start.y, y) {
                             push(
-                                Node::At {
-                                    lane: start.lane,
-                                    level: level as u32,
-                                },
+                                Node::At { lane: start.lane, level: level as u32 },
                                 (start.y - y).abs(),
                             );
                         }
@@ -173,10 +158,7 @@ impl Planner for Astar {
                     if level == goal_below || level == goal_above {
                         for &(g, _) in &goal_lanes {
                             if !f.drive_blocked(g, y, goal.y) {
-                                push(
-                                    Node::Goal { lane: g },
-                                    lateral(lane, g) + (y - goal.y).abs(),
-                                );
+                                push(Node::Goal { lane: g }, lateral(lane, g) + (y - goal.y).abs());
                             }
                         }
                     }
@@ -190,19 +172,13 @@ impl Planner for Astar {
                         let [below, above] = self.open_lanes(segment, lane);
                         if below != NONE {
                             push(
-                                Node::At {
-                                    lane: below,
-                                    level: to as u32,
-                                },
+                                Node::At { lane: below, level: to as u32 },
                                 lateral(lane, below) + rise,
                             );
                         }
                         if above != NONE && above != below {
                             push(
-                                Node::At {
-                                    lane: above,
-                                    level: to as u32,
-                                },
+                                Node::At { lane: above, level: to as u32 },
                                 lateral(lane, above) + rise,
                             );
                         }
@@ -226,9 +202,9 @@ impl Planner for Astar {
             })
         };
 
-        let Some((path, _cost)) = astar(&Node::Start, successors, heuristic, |n| {
-            matches!(n, Node::Goal { .. })
-        }) else {
+        let Some((path, _cost)) =
+            astar(&Node::Start, successors, heuristic, |n| matches!(n, Node::Goal { .. }))
+        else {
             return Err(PlanError::Unreachable {
                 row: goal.row,
                 y: goal.y,
@@ -243,11 +219,7 @@ impl Planner for Astar {
                 Node::At { lane, level } => {
                     let level = level as usize;
                     if lane != at.0 {
-                        let heading = if level > at.1 {
-                            Heading::Up
-                        } else {
-                            Heading::Down
-                        };
+                        let heading = if level > at.1 { Heading::Up } else { Heading::Down };
                         plan.cross(lane, heading);
                     }
                     plan.drive(crossings[level]);

@@ -5,6 +5,11 @@
 //! switches (or turns around) on the headland to the lane beside the goal row, enters and
 //! drives to the goal; of the (two row ends) x (two goal lanes) choices it takes the shortest.
 //!
+//! The choices separate, which is how the paper states the rule: the row end by vertical
+//! distance (`y + goal y` against `2L - y - goal y`), the goal lane by the side of the goal row
+//! the robot is on. Taking the shortest of the four is the same rule, and also covers the edge
+//! rows, which have a lane on one side only.
+//!
 //! On a field without alleys and blocks this is optimal: the robot may change lane or heading
 //! only at a row end, and every plan that uses one row end is no shorter than one of these
 //! four. Alleys are ignored (the plan stays valid but may be longer than `astar`'s); where a
@@ -31,9 +36,7 @@ struct Route {
 
 impl Heuristic {
     pub fn new(field: &Field) -> Self {
-        Heuristic {
-            field: field.clone(),
-        }
+        Heuristic { field: field.clone() }
     }
 
     /// The shortest headland-only route that no block stops, if any.
@@ -54,12 +57,7 @@ impl Heuristic {
                 && !f.drive_blocked(lane, start.y, goal.y)
             {
                 let length_m = (start.y - goal.y).abs();
-                consider(Route {
-                    end_y: None,
-                    goal_lane: lane,
-                    goal_heading: heading,
-                    length_m,
-                });
+                consider(Route { end_y: None, goal_lane: lane, goal_heading: heading, length_m });
             }
         }
         for end_y in ends {

@@ -21,18 +21,8 @@ use super::{Heading, Pose};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Leg {
-    Drive {
-        lane: u32,
-        from_y: f64,
-        to_y: f64,
-        heading: Heading,
-    },
-    Cross {
-        y: f64,
-        from_lane: u32,
-        to_lane: u32,
-        heading: Heading,
-    },
+    Drive { lane: u32, from_y: f64, to_y: f64, heading: Heading },
+    Cross { y: f64, from_lane: u32, to_lane: u32, heading: Heading },
 }
 
 /// The paper's `[orientation, move]` action.
@@ -52,30 +42,21 @@ impl Leg {
     fn uses_lane_zero(&self) -> bool {
         match *self {
             Leg::Drive { lane, .. } => lane == 0,
-            Leg::Cross {
-                from_lane, to_lane, ..
-            } => from_lane == 0 || to_lane == 0,
+            Leg::Cross { from_lane, to_lane, .. } => from_lane == 0 || to_lane == 0,
         }
     }
 
     /// This leg's `[orientation, move]`.
     pub fn action(&self) -> Action {
         match *self {
-            Leg::Drive {
-                from_y,
-                to_y,
-                heading,
-                ..
-            } => {
+            Leg::Drive { from_y, to_y, heading, .. } => {
                 let forward = match heading {
                     Heading::Up => to_y >= from_y,
                     Heading::Down => to_y <= from_y,
                 };
                 [heading.code(), u32::from(!forward)]
             }
-            Leg::Cross {
-                to_lane, heading, ..
-            } => [heading.code(), to_lane + 1],
+            Leg::Cross { to_lane, heading, .. } => [heading.code(), to_lane + 1],
         }
     }
 }
@@ -122,13 +103,7 @@ impl PlanBuilder {
             return;
         }
         let (lane, heading, from_y) = (self.lane, self.heading, self.y);
-        if let Some(Leg::Drive {
-            lane: l,
-            from_y: f,
-            to_y: t,
-            heading: h,
-        }) = self.legs.last_mut()
-        {
+        if let Some(Leg::Drive { lane: l, from_y: f, to_y: t, heading: h }) = self.legs.last_mut() {
             let same_way = (*t - *f).signum() == (to_y - from_y).signum();
             if *l == lane && *h == heading && same_way {
                 *t = to_y;
@@ -136,12 +111,7 @@ impl PlanBuilder {
                 return;
             }
         }
-        self.legs.push(Leg::Drive {
-            lane,
-            from_y,
-            to_y,
-            heading,
-        });
+        self.legs.push(Leg::Drive { lane, from_y, to_y, heading });
         self.y = to_y;
     }
 
@@ -150,12 +120,7 @@ impl PlanBuilder {
         if to_lane == self.lane && heading == self.heading {
             return;
         }
-        self.legs.push(Leg::Cross {
-            y: self.y,
-            from_lane: self.lane,
-            to_lane,
-            heading,
-        });
+        self.legs.push(Leg::Cross { y: self.y, from_lane: self.lane, to_lane, heading });
         self.lane = to_lane;
         self.heading = heading;
     }
@@ -167,15 +132,12 @@ impl PlanBuilder {
             .iter()
             .map(|leg| match *leg {
                 Leg::Drive { from_y, to_y, .. } => (to_y - from_y).abs(),
-                Leg::Cross {
-                    from_lane, to_lane, ..
-                } => f64::from(from_lane.abs_diff(to_lane)) * spacing_m,
+                Leg::Cross { from_lane, to_lane, .. } => {
+                    f64::from(from_lane.abs_diff(to_lane)) * spacing_m
+                }
             })
             .sum();
-        Plan {
-            length_m,
-            legs: self.legs,
-        }
+        Plan { length_m, legs: self.legs }
     }
 }
 
@@ -183,41 +145,18 @@ impl std::fmt::Display for Leg {
     /// A leg in words, for `furrow plan --from/--to`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
-            Leg::Drive {
-                lane,
-                from_y,
-                to_y,
-                heading,
-            } => {
-                let way = if self.action()[1] == 0 {
-                    "forward"
-                } else {
-                    "reverse"
-                };
+            Leg::Drive { lane, from_y, to_y, heading } => {
+                let way = if self.action()[1] == 0 { "forward" } else { "reverse" };
                 write!(
                     f,
                     "drive lane {lane} from {from_y} m to {to_y} m facing {} ({way})",
                     heading.name()
                 )
             }
-            Leg::Cross {
-                y,
-                from_lane,
-                to_lane,
-                heading,
-            } if from_lane == to_lane => {
-                write!(
-                    f,
-                    "turn around at {y} m in lane {to_lane}, now facing {}",
-                    heading.name()
-                )
+            Leg::Cross { y, from_lane, to_lane, heading } if from_lane == to_lane => {
+                write!(f, "turn around at {y} m in lane {to_lane}, now facing {}", heading.name())
             }
-            Leg::Cross {
-                y,
-                from_lane,
-                to_lane,
-                heading,
-            } => write!(
+            Leg::Cross { y, from_lane, to_lane, heading } => write!(
                 f,
                 "switch at {y} m from lane {from_lane} to lane {to_lane}, facing {}",
                 heading.name()
@@ -235,24 +174,9 @@ mod tests {
         let plan = Plan {
             length_m: 0.0,
             legs: vec![
-                Leg::Drive {
-                    lane: 3,
-                    from_y: 10.5,
-                    to_y: 207.0,
-                    heading: Heading::Up,
-                },
-                Leg::Cross {
-                    y: 207.0,
-                    from_lane: 3,
-                    to_lane: 11,
-                    heading: Heading::Down,
-                },
-                Leg::Drive {
-                    lane: 11,
-                    from_y: 207.0,
-                    to_y: 45.0,
-                    heading: Heading::Down,
-                },
+                Leg::Drive { lane: 3, from_y: 10.5, to_y: 207.0, heading: Heading::Up },
+                Leg::Cross { y: 207.0, from_lane: 3, to_lane: 11, heading: Heading::Down },
+                Leg::Drive { lane: 11, from_y: 207.0, to_y: 45.0, heading: Heading::Down },
             ],
         };
         assert_eq!(plan.actions(), Some(vec![[0, 0], [1, 12], [1, 0]]));
@@ -260,32 +184,18 @@ mod tests {
 
     #[test]
     fn reverse_and_lane_zero() {
-        let reverse = Leg::Drive {
-            lane: 2,
-            from_y: 5.0,
-            to_y: 0.0,
-            heading: Heading::Up,
-        };
+        let reverse = Leg::Drive { lane: 2, from_y: 5.0, to_y: 0.0, heading: Heading::Up };
         assert_eq!(reverse.action(), [0, 1]);
         let plan = Plan {
             length_m: 0.0,
-            legs: vec![Leg::Cross {
-                y: 0.0,
-                from_lane: 1,
-                to_lane: 0,
-                heading: Heading::Down,
-            }],
+            legs: vec![Leg::Cross { y: 0.0, from_lane: 1, to_lane: 0, heading: Heading::Down }],
         };
         assert_eq!(plan.actions(), None);
     }
 
     #[test]
     fn builder_merges_and_drops_empty_legs() {
-        let start = Pose {
-            lane: 2,
-            y: 5.0,
-            heading: Heading::Down,
-        };
+        let start = Pose { lane: 2, y: 5.0, heading: Heading::Down };
         let mut b = PlanBuilder::new(start, 2.0);
         b.drive(5.0);
         b.drive(10.0);
@@ -298,12 +208,7 @@ mod tests {
         assert_eq!(plan.length_m, 15.0 + 4.0 + 17.0);
         assert_eq!(
             plan.legs[0],
-            Leg::Drive {
-                lane: 2,
-                from_y: 5.0,
-                to_y: 20.0,
-                heading: Heading::Down
-            }
+            Leg::Drive { lane: 2, from_y: 5.0, to_y: 20.0, heading: Heading::Down }
         );
     }
 }

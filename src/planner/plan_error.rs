@@ -8,20 +8,11 @@ pub enum PlanError {
     #[error("start lane {lane} does not exist; this field's lanes are {first}..={last}")]
     NoSuchLane { lane: u32, first: u32, last: u32 },
     #[error("{what} {y} m is outside the rows [0, {length_m}] m")]
-    OutsideRows {
-        what: &'static str,
-        y: f64,
-        length_m: f64,
-    },
+    OutsideRows { what: &'static str, y: f64, length_m: f64 },
     #[error(
         "the start (lane {lane}, y {y} m) is inside the blocked segment {from_y_m}..{to_y_m} m"
     )]
-    StartInBlock {
-        lane: u32,
-        y: f64,
-        from_y_m: f64,
-        to_y_m: f64,
-    },
+    StartInBlock { lane: u32, y: f64, from_y_m: f64, to_y_m: f64 },
     #[error("goal row {row} does not exist; this field has rows 1..={rows}")]
     NoSuchRow { row: u32, rows: u32 },
     #[error("goal row {row} at y {y} m cannot be reached: {why}")]
@@ -39,18 +30,11 @@ impl PlanError {
     ) -> Option<PlanError> {
         let why = if goal.arm_lanes(field).next().is_none() {
             "no lane beside this row exists"
-        } else if goal
-            .arm_lanes(field)
-            .all(|(lane, _)| field.block_at(lane, goal.y).is_some())
-        {
+        } else if goal.arm_lanes(field).all(|(lane, _)| field.block_at(lane, goal.y).is_some()) {
             "it lies inside blocked segments of every lane beside it"
         } else {
             return None;
         };
-        Some(PlanError::Unreachable {
-            row: goal.row,
-            y: goal.y,
-            why: why.into(),
-        })
+        Some(PlanError::Unreachable { row: goal.row, y: goal.y, why: why.into() })
     }
 }

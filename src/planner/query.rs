@@ -60,11 +60,8 @@ impl Goal {
     /// needed there: lane `row` facing up, lane `row - 1` facing down, where they exist.
     pub fn arm_lanes(&self, field: &Field) -> impl Iterator<Item = (u32, Heading)> + use<> {
         let up = Some((self.row, Heading::Up)).filter(|(l, _)| field.has_lane(*l));
-        let down = self
-            .row
-            .checked_sub(1)
-            .map(|l| (l, Heading::Down))
-            .filter(|(l, _)| field.has_lane(*l));
+        let down =
+            self.row.checked_sub(1).map(|l| (l, Heading::Down)).filter(|(l, _)| field.has_lane(*l));
         up.into_iter().chain(down)
     }
 }
@@ -76,31 +73,17 @@ impl Query {
         let length_m = field.row_length_m();
         let Pose { lane, y, .. } = self.start;
         if !y.is_finite() {
-            return Err(PlanError::NotFinite {
-                what: "start y",
-                value: y,
-            });
+            return Err(PlanError::NotFinite { what: "start y", value: y });
         }
         if !self.goal.y.is_finite() {
-            return Err(PlanError::NotFinite {
-                what: "goal y",
-                value: self.goal.y,
-            });
+            return Err(PlanError::NotFinite { what: "goal y", value: self.goal.y });
         }
         if !field.has_lane(lane) {
             let lanes = field.lanes();
-            return Err(PlanError::NoSuchLane {
-                lane,
-                first: *lanes.start(),
-                last: *lanes.end(),
-            });
+            return Err(PlanError::NoSuchLane { lane, first: *lanes.start(), last: *lanes.end() });
         }
         if !(0.0..=length_m).contains(&y) {
-            return Err(PlanError::OutsideRows {
-                what: "start y",
-                y,
-                length_m,
-            });
+            return Err(PlanError::OutsideRows { what: "start y", y, length_m });
         }
         if let Some(b) = field.block_at(lane, y) {
             return Err(PlanError::StartInBlock {
@@ -111,17 +94,10 @@ impl Query {
             });
         }
         if !field.has_row(self.goal.row) {
-            return Err(PlanError::NoSuchRow {
-                row: self.goal.row,
-                rows: field.rows(),
-            });
+            return Err(PlanError::NoSuchRow { row: self.goal.row, rows: field.rows() });
         }
         if !(0.0..=length_m).contains(&self.goal.y) {
-            return Err(PlanError::OutsideRows {
-                what: "goal y",
-                y: self.goal.y,
-                length_m,
-            });
+            return Err(PlanError::OutsideRows { what: "goal y", y: self.goal.y, length_m });
         }
         Ok(())
     }
@@ -140,21 +116,13 @@ fn pairs<'t, const N: usize>(
     text: &'t str,
     keys: [&str; N],
 ) -> Result<[&'t str; N], ParseQueryError> {
-    let err = |problem: String| ParseQueryError {
-        text: text.to_string(),
-        problem,
-    };
+    let err = |problem: String| ParseQueryError { text: text.to_string(), problem };
     let mut values: [Option<&str>; N] = [None; N];
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let (key, value) = part
-            .split_once('=')
-            .ok_or_else(|| err(format!("`{part}` is not key=value")))?;
+        let (key, value) =
+            part.split_once('=').ok_or_else(|| err(format!("`{part}` is not key=value")))?;
         let slot = keys.iter().position(|k| *k == key.trim()).ok_or_else(|| {
-            err(format!(
-                "unknown key `{}`; expected {}",
-                key.trim(),
-                keys.join(", ")
-            ))
+            err(format!("unknown key `{}`; expected {}", key.trim(), keys.join(", ")))
         })?;
         if values[slot].replace(value.trim()).is_some() {
             return Err(err(format!("`{}` is given twice", keys[slot])));
@@ -189,11 +157,7 @@ impl std::str::FromStr for Pose {
                 });
             }
         };
-        Ok(Pose {
-            lane: number(text, "lane", lane)?,
-            y: number(text, "y", y)?,
-            heading,
-        })
+        Ok(Pose { lane: number(text, "lane", lane)?, y: number(text, "y", y)?, heading })
     }
 }
 
@@ -202,10 +166,7 @@ impl std::str::FromStr for Goal {
     /// Parses `row=12,y=45`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let [row, y] = pairs(text, ["row", "y"])?;
-        Ok(Goal {
-            row: number(text, "row", row)?,
-            y: number(text, "y", y)?,
-        })
+        Ok(Goal { row: number(text, "row", row)?, y: number(text, "y", y)? })
     }
 }
 
@@ -216,14 +177,7 @@ mod tests {
     #[test]
     fn parses_poses_and_goals() {
         let pose: Pose = "lane=3, y=10.5,heading=up".parse().unwrap();
-        assert_eq!(
-            pose,
-            Pose {
-                lane: 3,
-                y: 10.5,
-                heading: Heading::Up
-            }
-        );
+        assert_eq!(pose, Pose { lane: 3, y: 10.5, heading: Heading::Up });
         let goal: Goal = "y=45,row=12".parse().unwrap();
         assert_eq!(goal, Goal { row: 12, y: 45.0 });
         for bad in [

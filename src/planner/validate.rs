@@ -33,44 +33,24 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
     let spacing = field.row_spacing_m();
     let (mut lane, mut y, mut heading) = (query.start.lane, query.start.y, query.start.heading);
     if !field.has_lane(lane) || !(0.0..=length).contains(&y) {
-        return fail(
-            None,
-            format!("the start (lane {lane}, y {y}) is not on the field"),
-        );
+        return fail(None, format!("the start (lane {lane}, y {y}) is not on the field"));
     }
     let mut driven = 0.0;
     for (i, leg) in plan.legs.iter().enumerate() {
         let at = Some(i);
         match *leg {
-            Leg::Drive {
-                lane: l,
-                from_y,
-                to_y,
-                heading: h,
-            } => {
+            Leg::Drive { lane: l, from_y, to_y, heading: h } => {
                 if l != lane {
-                    return fail(
-                        at,
-                        format!("drives lane {l} but the robot is in lane {lane}"),
-                    );
+                    return fail(at, format!("drives lane {l} but the robot is in lane {lane}"));
                 }
                 if !near(from_y, y, EPS_M) {
-                    return fail(
-                        at,
-                        format!("starts at y {from_y} but the robot is at y {y}"),
-                    );
+                    return fail(at, format!("starts at y {from_y} but the robot is at y {y}"));
                 }
                 if h != heading {
-                    return fail(
-                        at,
-                        format!("turns inside lane {l} (from {heading:?} to {h:?})"),
-                    );
+                    return fail(at, format!("turns inside lane {l} (from {heading:?} to {h:?})"));
                 }
                 if !(to_y.is_finite() && (-EPS_M..=length + EPS_M).contains(&to_y)) {
-                    return fail(
-                        at,
-                        format!("drives to y {to_y}, outside the rows [0, {length}]"),
-                    );
+                    return fail(at, format!("drives to y {to_y}, outside the rows [0, {length}]"));
                 }
                 let (lo, hi) = (from_y.min(to_y), from_y.max(to_y));
                 if let Some(b) = field
@@ -89,12 +69,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
                 driven += (to_y - from_y).abs();
                 y = to_y;
             }
-            Leg::Cross {
-                y: cy,
-                from_lane,
-                to_lane,
-                heading: h,
-            } => {
+            Leg::Cross { y: cy, from_lane, to_lane, heading: h } => {
                 if from_lane != lane {
                     return fail(
                         at,
@@ -116,10 +91,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
                     );
                 }
                 if !field.has_lane(to_lane) {
-                    return fail(
-                        at,
-                        format!("crosses to lane {to_lane}, which does not exist"),
-                    );
+                    return fail(at, format!("crosses to lane {to_lane}, which does not exist"));
                 }
                 driven += f64::from(from_lane.abs_diff(to_lane)) * spacing;
                 lane = to_lane;
@@ -129,10 +101,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
     }
     let goal = query.goal;
     if !near(y, goal.y, EPS_M) {
-        return fail(
-            None,
-            format!("ends at y {y}, not at the goal's y {}", goal.y),
-        );
+        return fail(None, format!("ends at y {y}, not at the goal's y {}", goal.y));
     }
     let arm_row = match heading {
         Heading::Up => lane,
@@ -148,10 +117,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
         );
     }
     if !near(plan.length_m, driven, LENGTH_EPS_M) {
-        return fail(
-            None,
-            format!("reports length {} m but drives {driven} m", plan.length_m),
-        );
+        return fail(None, format!("reports length {} m but drives {driven} m", plan.length_m));
     }
     Ok(driven)
 }
@@ -159,6 +125,7 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planner::Heading::{Down, Up};
     use crate::planner::{Goal, Pose};
 
     fn field() -> Field {
@@ -170,165 +137,60 @@ mod tests {
     }
 
     fn query(lane: u32, y: f64, heading: Heading, row: u32, gy: f64) -> Query {
-        Query {
-            start: Pose { lane, y, heading },
-            goal: Goal { row, y: gy },
-        }
+        Query { start: Pose { lane, y, heading }, goal: Goal { row, y: gy } }
     }
 
+    fn drive(lane: u32, from_y: f64, to_y: f64, heading: Heading) -> Leg {
+        Leg::Drive { lane, from_y, to_y, heading }
+    }
+
+    fn cross(y: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
+        Leg::Cross { y, from_lane, to_lane, heading }
+    }
+
+    /// The replayed length, or the violation's message.
     fn check(q: Query, legs: Vec<Leg>, length_m: f64) -> Result<f64, String> {
         validate(&field(), &q, &Plan { length_m, legs }).map_err(|v| v.to_string())
     }
 
     #[test]
     fn accepts_a_legal_plan() {
-        let q = query(1, 3.0, Heading::Up, 3, 2.0);
-        let legs = vec![
-            Leg::Drive {
-                lane: 1,
-                from_y: 3.0,
-                to_y: 5.0,
-                heading: Heading::Up,
-            },
-            Leg::Cross {
-                y: 5.0,
-                from_lane: 1,
-                to_lane: 3,
-                heading: Heading::Up,
-            },
-            Leg::Drive {
-                lane: 3,
-                from_y: 5.0,
-                to_y: 2.0,
-                heading: Heading::Up,
-            },
-        ];
+        let q = query(1, 3.0, Up, 3, 2.0);
+        let legs = vec![drive(1, 3.0, 5.0, Up), cross(5.0, 1, 3, Up), drive(3, 5.0, 2.0, Up)];
         assert_eq!(check(q, legs, 9.0), Ok(9.0));
     }
 
     #[test]
     fn rejects_each_broken_rule() {
-        let q = query(2, 1.0, Heading::Up, 2, 9.0);
-        let through_block = vec![Leg::Drive {
-            lane: 2,
-            from_y: 1.0,
-            to_y: 9.0,
-            heading: Heading::Up,
-        }];
-        assert!(
-            check(q, through_block, 8.0)
-                .unwrap_err()
-                .contains("blocked")
-        );
-        let turn_in_lane = vec![Leg::Drive {
-            lane: 2,
-            from_y: 1.0,
-            to_y: 5.0,
-            heading: Heading::Down,
-        }];
-        assert!(
-            check(q, turn_in_lane, 4.0)
-                .unwrap_err()
-                .contains("turns inside")
-        );
-        let cross_mid_lane = vec![
-            Leg::Drive {
-                lane: 2,
-                from_y: 1.0,
-                to_y: 3.0,
-                heading: Heading::Up,
-            },
-            Leg::Cross {
-                y: 3.0,
-                from_lane: 2,
-                to_lane: 3,
-                heading: Heading::Up,
-            },
+        let q = query(2, 1.0, Up, 2, 9.0);
+        let cases = [
+            (vec![drive(2, 1.0, 9.0, Up)], 8.0, "blocked segment 6..8"),
+            (vec![drive(2, 1.0, 5.0, Down)], 4.0, "turns inside"),
+            (vec![drive(2, 1.0, 3.0, Up), cross(3.0, 2, 3, Up)], 4.0, "neither a row end"),
+            (
+                vec![drive(2, 1.0, 0.0, Up), cross(0.0, 2, 1, Up), drive(1, 0.0, 9.0, Up)],
+                12.0,
+                "arm reaches row 1",
+            ),
+            (
+                vec![drive(2, 1.0, 0.0, Up), cross(0.0, 2, 1, Down), drive(1, 0.0, 9.0, Down)],
+                11.0,
+                "reports length",
+            ),
+            (vec![drive(2, 1.0, 5.0, Up)], 4.0, "not at the goal"),
+            (vec![drive(3, 1.0, 9.0, Up)], 8.0, "robot is in lane 2"),
+            (vec![drive(2, 2.0, 9.0, Up)], 7.0, "starts at y 2"),
+            (vec![drive(2, 1.0, 11.0, Up)], 10.0, "outside the rows"),
+            (vec![drive(2, 1.0, 0.0, Up), cross(0.0, 2, 9, Up)], 1.0, "does not exist"),
+            (vec![drive(2, 1.0, 0.0, Up), cross(0.5, 2, 1, Up)], 1.0, "crosses at y 0.5"),
+            (vec![drive(2, 1.0, f64::NAN, Up)], 1.0, "outside the rows"),
         ];
-        assert!(
-            check(q, cross_mid_lane, 4.0)
-                .unwrap_err()
-                .contains("neither a row end")
-        );
-        let wrong_side = vec![
-            Leg::Drive {
-                lane: 2,
-                from_y: 1.0,
-                to_y: 0.0,
-                heading: Heading::Up,
-            },
-            Leg::Cross {
-                y: 0.0,
-                from_lane: 2,
-                to_lane: 1,
-                heading: Heading::Up,
-            },
-            Leg::Drive {
-                lane: 1,
-                from_y: 0.0,
-                to_y: 9.0,
-                heading: Heading::Up,
-            },
-        ];
-        assert!(
-            check(q, wrong_side, 12.0)
-                .unwrap_err()
-                .contains("arm reaches row 1")
-        );
-        let right_side = vec![
-            Leg::Drive {
-                lane: 2,
-                from_y: 1.0,
-                to_y: 0.0,
-                heading: Heading::Up,
-            },
-            Leg::Cross {
-                y: 0.0,
-                from_lane: 2,
-                to_lane: 1,
-                heading: Heading::Down,
-            },
-            Leg::Drive {
-                lane: 1,
-                from_y: 0.0,
-                to_y: 9.0,
-                heading: Heading::Down,
-            },
-        ];
-        assert_eq!(check(q, right_side.clone(), 12.0), Ok(12.0));
-        assert!(
-            check(q, right_side, 11.0)
-                .unwrap_err()
-                .contains("reports length")
-        );
-        let short = vec![Leg::Drive {
-            lane: 2,
-            from_y: 1.0,
-            to_y: 5.0,
-            heading: Heading::Up,
-        }];
-        assert!(
-            check(q, short, 4.0)
-                .unwrap_err()
-                .contains("not at the goal")
-        );
-        let teleport = vec![Leg::Drive {
-            lane: 3,
-            from_y: 1.0,
-            to_y: 9.0,
-            heading: Heading::Up,
-        }];
-        assert!(
-            check(q, teleport, 8.0)
-                .unwrap_err()
-                .contains("robot is in lane 2")
-        );
-        let off_field = vec![Leg::Cross {
-            y: 1.0,
-            from_lane: 2,
-            to_lane: 9,
-            heading: Heading::Up,
-        }];
-        assert!(check(query(2, 0.0, Heading::Up, 2, 0.0), off_field, 0.0).is_err());
+        for (legs, length, expected) in cases {
+            let e = check(q, legs.clone(), length).expect_err("the plan is broken");
+            assert!(e.contains(expected), "{legs:?}: `{e}` should say `{expected}`");
+        }
+        // The same route facing the right way, with its true length, passes.
+        let legs = vec![drive(2, 1.0, 0.0, Up), cross(0.0, 2, 1, Down), drive(1, 0.0, 9.0, Down)];
+        assert_eq!(check(q, legs, 12.0), Ok(12.0));
     }
 }
