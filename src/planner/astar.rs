@@ -12,8 +12,8 @@
 //! Only the nearest open lane on each side needs an edge: for any route that goes from lane
 //! `a` through segment `k` to lane `b`, the lateral cost `|a - m| + |m - b|` of the lane `m`
 //! it drives through is never less than that of the nearest open lane to `a` on one side.
-//! So each node has at most six edges, whatever the field's width, and the precomputed
-//! nearest-open tables make each one O(1).
+//! So each node has at most six edges, whatever the field's width, and a binary search over
+//! the runs of closed lanes finds each one.
 //!
 //! The heuristic, `|lane - g|·s + |y - goal y|` to the nearer goal lane `g`, is the exact
 //! remaining cost when no block is in the way, and it is consistent, so A* returns optimal
@@ -49,52 +49,53 @@ enum Node {
 #[derive(Debug, Clone)]
 pub struct Astar {
     field: Field,
-    first_lane: u32,
-    lane_count: usize,
-    /// `open_below[k * lane_count + i]`: the largest lane `<= first_lane + i` whose segment
-    /// `k` (between crossings `k` and `k + 1`) has no block, or [`NONE`].
-    open_below: Vec<u32>,
-    /// As `open_below`, the smallest such lane `>=`.
-    open_above: Vec<u32>,
+    /// For each segment `k` (between crossings `k` and `k + 1`): the runs of consecutive lanes
+    /// that a block closes there, as inclusive `(first, last)` pairs, ascending. Memory grows
+    /// with the number of blocks, not with the field's width.
+    closed_runs: Vec<Vec<(u32, u32)>>,
 }
 
 impl Astar {
     pub fn new(field: &Field) -> Self {
         let crossings = field.crossings_y_m();
-        let lanes = field.lanes();
-        let first_lane = *lanes.start();
-        let lane_count = field.lane_count() as usize;
-        let segments = crossings.len() - 1;
-        let mut open_below = vec![NONE; segments * lane_count];
-        let mut open_above = vec![NONE; segments * lane_count];
-        for k in 0..segments {
-            let row = k * lane_count;
-            let open = |i: usize| {
-                let lane = first_lane + i as u32;
-                !field.drive_blocked(lane, crossings[k], crossings[k + 1])
-            };
-            let mut last = NONE;
-            for i in 0..lane_count {
-                if open(i) {
-                    last = first_lane + i as u32;
+        let closed_runs = crossings
+            .windows(2)
+            .map(|seg| {
+                let mut closed: Vec<u32> = field
+                    .blocked()
+                    .iter()
+                    .filter(|b| field.drive_blocked(b.lane, seg[0], seg[1]))
+                    .map(|b| b.lane)
+                    .collect();
+                closed.sort_unstable();
+                closed.dedup();
+                let mut runs: Vec<(u32, u32)> = Vec::new();
+                for lane in closed {
+                    match runs.last_mut() {
+                        Some((_, last)) if *last + 1 == lane => *last = lane,
+                        _ => runs.push((lane, lane)),
+                    }
                 }
-                open_below[row + i] = last;
-            }
-            let mut next = NONE;
-            for i in (0..lane_count).rev() {
-                if open(i) {
-                    next = first_lane + i as u32;
-                }
-                open_above[row + i] = next;
-            }
-        }
-        Astar { field: field.clone(), first_lane, lane_count, open_below, open_above }
+                runs
+            })
+            .collect();
+        Astar { field: field.clone(), closed_runs }
     }
 
-    /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is open.
+    /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is
+    /// open, or [`NONE`] where the field has no such lane: O(log runs).
     fn open_lanes(&self, k: usize, lane: u32) -> [u32; 2] {
-        let at = k * self.lane_count + (lane - self.first_lane) as usize;
-        [self.open_below[at], self.open_above[at]]
+        let runs = &self.closed_runs[k];
+        let at = runs.partition_point(|&(_, last)| last < lane);
+        match runs.get(at) {
+            Some(&(first, last)) if first <= lane => {
+                let lanes = self.field.lanes();
+                let below = if first > *lanes.start() { first - 1 } else { NONE };
+                let above = if last < *lanes.end() { last + 1 } else { NONE };
+                [below, above]
+            }
+            _ => [lane, lane],
+        }
     }
 }
 
