@@ -23,14 +23,20 @@ pub use astar::Astar;
 pub use heuristic::Heuristic;
 pub use plan::{Action, Leg, Plan};
 pub use plan_error::PlanError;
-pub use query::{Goal, Heading, ParseQueryError, Pose, Query};
-pub use validate::{Violation, validate};
+pub use query::{Destination, Goal, Heading, ParseQueryError, Pose, Query};
+pub use validate::{Violation, validate, validate_to};
 
 /// A path planner bound to one field.
 pub trait Planner: Send + Sync {
     fn kind(&self) -> PlannerKind;
-    /// Plans a path for `query`. Never panics on any query, valid or not.
-    fn plan(&self, query: &Query) -> Result<Plan, PlanError>;
+
+    /// Plans a path from `start` to `dest`. Never panics, whatever the input.
+    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError>;
+
+    /// Plans a path for `query`: to a pose beside the goal plant with the arm facing it.
+    fn plan(&self, query: &Query) -> Result<Plan, PlanError> {
+        self.plan_to(query.start, query.destination())
+    }
 }
 
 /// The planners furrow has, by the name users write.

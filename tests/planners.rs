@@ -99,7 +99,7 @@ fn goal_behind_a_block() {
     // A start inside the block is a bad query.
     for kind in BOTH {
         let e = plan(kind, &field(&yaml), &query(3, 50.0, Up, 1, 0.0)).unwrap_err();
-        assert!(matches!(e, PlanError::StartInBlock { lane: 3, .. }), "{e}");
+        assert!(matches!(e, PlanError::InBlock { what: "start", lane: 3, .. }), "{e}");
     }
 }
 
@@ -123,7 +123,7 @@ fn unreachable_goals_are_errors() {
     let yaml = "name: one\nrows: 2\nrow_spacing_m: 2\nrow_length_m: 50\nouter_lanes: false\nblocked: [{lane: 1, from_y_m: 20, to_y_m: 30}]\n";
     for kind in BOTH {
         let e = plan(kind, &field(yaml), &query(1, 0.0, Up, 1, 25.0)).unwrap_err();
-        assert!(matches!(e, PlanError::Unreachable { row: 1, .. }), "{kind}: {e}");
+        assert!(matches!(e, PlanError::Unreachable { .. }), "{kind}: {e}");
     }
     // Boxed in between two blocks, facing the wrong way for a goal in the same stretch.
     let yaml = "name: box\nrows: 3\nrow_spacing_m: 2\nrow_length_m: 50\nouter_lanes: false\nblocked: [{lane: 1, from_y_m: 10, to_y_m: 20}, {lane: 1, from_y_m: 30, to_y_m: 40}]\n";

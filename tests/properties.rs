@@ -6,7 +6,9 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use furrow::field::{Field, RawAlley, RawBlock, RawField};
-use furrow::planner::{Goal, Heading, PlanError, PlannerKind, Pose, Query};
+use furrow::planner::{
+    Destination, Goal, Heading, PlanError, PlannerKind, Pose, Query, validate_to,
+};
 use ordered_float::OrderedFloat;
 use proptest::prelude::*;
 
@@ -14,11 +16,16 @@ use crate::support::plan;
 
 /// The shortest plan length by brute force, or `None` when the goal cannot be reached.
 fn oracle(field: &Field, q: &Query) -> Option<f64> {
+    oracle_to(field, q.start, Destination::Sample(q.goal))
+}
+
+/// As [`oracle`], to any destination.
+fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
     let length = field.row_length_m();
     let crossings: Vec<f64> =
         [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
     let mut ys: Vec<f64> = crossings.clone();
-    ys.extend([q.start.y, q.goal.y]);
+    ys.extend([start.y, dest.y()]);
     ys.extend(field.blocked().iter().flat_map(|b| [b.from_y_m, b.to_y_m]));
     ys.sort_by(f64::total_cmp);
     ys.dedup();
@@ -56,14 +63,21 @@ fn oracle(field: &Field, q: &Query) -> Option<f64> {
     let lane_index = |lane: u32| lanes.iter().position(|&l| l == lane);
     let y_index = |y: f64| ys.iter().position(|&v| v == y).expect("y is in the grid");
     let h_index = |h: Heading| usize::from(h == Heading::Down);
-    let start = id(lane_index(q.start.lane)?, y_index(q.start.y), h_index(q.start.heading));
-    let goal_y = y_index(q.goal.y);
+    let start = id(lane_index(start.lane)?, y_index(start.y), h_index(start.heading));
+    let goal_y = y_index(dest.y());
     let mut goals = Vec::new();
-    if let Some(li) = lane_index(q.goal.row) {
-        goals.push(id(li, goal_y, 0));
-    }
-    if let Some(li) = q.goal.row.checked_sub(1).and_then(lane_index) {
-        goals.push(id(li, goal_y, 1));
+    match dest {
+        Destination::Sample(goal) => {
+            if let Some(li) = lane_index(goal.row) {
+                goals.push(id(li, goal_y, 0));
+            }
+            if let Some(li) = goal.row.checked_sub(1).and_then(lane_index) {
+                goals.push(id(li, goal_y, 1));
+            }
+        }
+        Destination::Pose(pose) => {
+            goals.extend(lane_index(pose.lane).map(|li| id(li, goal_y, h_index(pose.heading))));
+        }
     }
     let mut dist = vec![f64::INFINITY; edges.len()];
     let mut heap = BinaryHeap::new();
@@ -197,6 +211,31 @@ proptest! {
         if plain {
             let (h, a) = (heuristic.expect("plain field"), astar.expect("plain field"));
             prop_assert!((h.length_m - a.length_m).abs() < 1e-9, "heuristic {} vs astar {}", h.length_m, a.length_m);
+        }
+    }
+
+    #[test]
+    fn plans_to_a_pose_are_valid_and_optimal((field, q) in cases(), up in any::<bool>()) {
+        // The goal's row as a lane (clamped onto the field), as a mission's finish pose.
+        let lanes = field.lanes();
+        let lane = q.goal.row.clamp(*lanes.start(), *lanes.end());
+        let heading = if up { Heading::Up } else { Heading::Down };
+        let dest = Destination::Pose(Pose { lane, y: q.goal.y, heading });
+        prop_assume!(dest.check(&field).is_ok());
+        let best = oracle_to(&field, q.start, dest);
+        for kind in PlannerKind::ALL {
+            match kind.build(&field).plan_to(q.start, dest) {
+                Ok(p) => {
+                    let length = validate_to(&field, q.start, dest, &p).map_err(|v| TestCaseError::fail(format!("{kind}: {v}")))?;
+                    let best = best.expect("a plan exists, so the oracle finds one");
+                    prop_assert!(length >= best - 1e-6);
+                    if kind == PlannerKind::Astar {
+                        prop_assert!((length - best).abs() < 1e-6, "astar {length} vs oracle {best}");
+                    }
+                }
+                Err(PlanError::Unreachable { .. }) => prop_assert_eq!(best, None),
+                Err(e) => prop_assert!(kind == PlannerKind::Heuristic && matches!(e, PlanError::NeedsAstar { .. }), "{kind}: {e}"),
+            }
         }
     }
 

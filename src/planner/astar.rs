@@ -23,7 +23,7 @@ use ordered_float::OrderedFloat;
 use pathfinding::directed::astar::astar;
 
 use super::plan::PlanBuilder;
-use super::{Heading, Plan, PlanError, Planner, PlannerKind, Query};
+use super::{Destination, Heading, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::field::Field;
 
 type Cost = OrderedFloat<f64>;
@@ -110,18 +110,20 @@ impl Planner for Astar {
         PlannerKind::Astar
     }
 
-    fn plan(&self, query: &Query) -> Result<Plan, PlanError> {
-        query.check(&self.field)?;
-        let Query { start, goal } = *query;
+    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
         let f = &self.field;
-        let s = f.row_spacing_m();
-        let crossings = f.crossings_y_m();
-        let goal_lanes: Vec<(u32, Heading)> = goal.arm_lanes(f).collect();
-        if let Some(e) = PlanError::goal_unreachable(f, goal) {
+        super::query::check_pose(f, start, "start")?;
+        dest.check(f)?;
+        if let Some(e) = PlanError::unreachable_on_field(f, dest) {
             return Err(e);
         }
+        let s = f.row_spacing_m();
+        let crossings = f.crossings_y_m();
+        let goal_y = dest.y();
+        let states = dest.end_states(f);
+        let goal_lanes: Vec<(u32, Heading)> = states.iter().flatten().copied().collect();
         let (start_below, start_above) = bracket(crossings, start.y);
-        let (goal_below, goal_above) = bracket(crossings, goal.y);
+        let (goal_below, goal_above) = bracket(crossings, goal_y);
         let lateral = |a: u32, b: u32| f64::from(a.abs_diff(b)) * s;
 
         let successors = |node: &Node| {
@@ -136,9 +138,9 @@ impl Planner for Astar {
                     for &(lane, heading) in &goal_lanes {
                         if lane == start.lane
                             && heading == start.heading
-                            && !f.drive_blocked(lane, start.y, goal.y)
+                            && !f.drive_blocked(lane, start.y, goal_y)
                         {
-                            push(Node::Goal { lane }, (start.y - goal.y).abs());
+                            push(Node::Goal { lane }, (start.y - goal_y).abs());
                         }
                     }
                     let levels =
@@ -158,8 +160,8 @@ impl Planner for Astar {
                     let y = crossings[level];
                     if level == goal_below || level == goal_above {
                         for &(g, _) in &goal_lanes {
-                            if !f.drive_blocked(g, y, goal.y) {
-                                push(Node::Goal { lane: g }, lateral(lane, g) + (y - goal.y).abs());
+                            if !f.drive_blocked(g, y, goal_y) {
+                                push(Node::Goal { lane: g }, lateral(lane, g) + (y - goal_y).abs());
                             }
                         }
                     }
@@ -193,7 +195,7 @@ impl Planner for Astar {
         let heuristic = |node: &Node| {
             OrderedFloat(match *node {
                 Node::At { lane, level } => {
-                    let dy = (crossings[level as usize] - goal.y).abs();
+                    let dy = (crossings[level as usize] - goal_y).abs();
                     goal_lanes
                         .iter()
                         .map(|&(g, _)| lateral(lane, g) + dy)
@@ -207,9 +209,8 @@ impl Planner for Astar {
             astar(&Node::Start, successors, heuristic, |n| matches!(n, Node::Goal { .. }))
         else {
             return Err(PlanError::Unreachable {
-                row: goal.row,
-                y: goal.y,
-                why: "blocked segments cut every route to a lane beside it".into(),
+                target: dest.to_string(),
+                why: "blocked segments cut every route to it".into(),
             });
         };
 
@@ -232,7 +233,7 @@ impl Planner for Astar {
                         .find(|(g, _)| *g == lane)
                         .map_or(plan.heading(), |(_, h)| *h);
                     plan.cross(lane, heading);
-                    plan.drive(goal.y);
+                    plan.drive(goal_y);
                 }
                 Node::Start => {}
             }

@@ -16,7 +16,7 @@
 //! block stops every headland-only plan, the planner says that `astar` is needed.
 
 use super::plan::PlanBuilder;
-use super::{Goal, Plan, PlanError, Planner, PlannerKind, Pose, Query};
+use super::{Destination, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::field::Field;
 
 /// The paper's heuristic planner.
@@ -40,37 +40,39 @@ impl Heuristic {
     }
 
     /// The shortest headland-only route that no block stops, if any.
-    fn best_route(&self, start: Pose, goal: Goal) -> Option<Route> {
+    fn best_route(&self, start: Pose, dest: Destination) -> Option<Route> {
         let f = &self.field;
         let spacing = f.row_spacing_m();
-        let ends = [0.0, f.row_length_m()];
+        let goal_y = dest.y();
+        let ends = dest.end_states(f);
+        let ends = ends.iter().flatten().copied();
         let mut best: Option<Route> = None;
         let mut consider = |route: Route| {
             if best.is_none_or(|b| route.length_m < b.length_m) {
                 best = Some(route);
             }
         };
-        for (lane, heading) in goal.arm_lanes(f) {
+        for (lane, heading) in ends.clone() {
             // Straight there: already in a goal lane with the arm on the goal's side.
             if lane == start.lane
                 && heading == start.heading
-                && !f.drive_blocked(lane, start.y, goal.y)
+                && !f.drive_blocked(lane, start.y, goal_y)
             {
-                let length_m = (start.y - goal.y).abs();
+                let length_m = (start.y - goal_y).abs();
                 consider(Route { end_y: None, goal_lane: lane, goal_heading: heading, length_m });
             }
         }
-        for end_y in ends {
+        for end_y in [0.0, f.row_length_m()] {
             if f.drive_blocked(start.lane, start.y, end_y) {
                 continue;
             }
-            for (lane, heading) in goal.arm_lanes(f) {
-                if f.drive_blocked(lane, end_y, goal.y) {
+            for (lane, heading) in ends.clone() {
+                if f.drive_blocked(lane, end_y, goal_y) {
                     continue;
                 }
                 let length_m = (start.y - end_y).abs()
                     + f64::from(start.lane.abs_diff(lane)) * spacing
-                    + (end_y - goal.y).abs();
+                    + (end_y - goal_y).abs();
                 consider(Route {
                     end_y: Some(end_y),
                     goal_lane: lane,
@@ -88,11 +90,11 @@ impl Planner for Heuristic {
         PlannerKind::Heuristic
     }
 
-    fn plan(&self, query: &Query) -> Result<Plan, PlanError> {
-        query.check(&self.field)?;
-        let Query { start, goal } = *query;
-        let Some(route) = self.best_route(start, goal) else {
-            if let Some(e) = PlanError::goal_unreachable(&self.field, goal) {
+    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
+        super::query::check_pose(&self.field, start, "start")?;
+        dest.check(&self.field)?;
+        let Some(route) = self.best_route(start, dest) else {
+            if let Some(e) = PlanError::unreachable_on_field(&self.field, dest) {
                 return Err(e);
             }
             return Err(PlanError::NeedsAstar {
@@ -104,7 +106,7 @@ impl Planner for Heuristic {
             plan.drive(end_y);
             plan.cross(route.goal_lane, route.goal_heading);
         }
-        plan.drive(goal.y);
+        plan.drive(dest.y());
         Ok(plan.finish())
     }
 }

@@ -5,36 +5,38 @@
 pub enum PlanError {
     #[error("{what} is {value}; it must be a finite number")]
     NotFinite { what: &'static str, value: f64 },
-    #[error("start lane {lane} does not exist; this field's lanes are {first}..={last}")]
-    NoSuchLane { lane: u32, first: u32, last: u32 },
+    #[error("{what} lane {lane} does not exist; this field's lanes are {first}..={last}")]
+    NoSuchLane { what: &'static str, lane: u32, first: u32, last: u32 },
     #[error("{what} {y} m is outside the rows [0, {length_m}] m")]
     OutsideRows { what: &'static str, y: f64, length_m: f64 },
     #[error(
-        "the start (lane {lane}, y {y} m) is inside the blocked segment {from_y_m}..{to_y_m} m"
+        "the {what} (lane {lane}, y {y} m) is inside the blocked segment {from_y_m}..{to_y_m} m"
     )]
-    StartInBlock { lane: u32, y: f64, from_y_m: f64, to_y_m: f64 },
+    InBlock { what: &'static str, lane: u32, y: f64, from_y_m: f64, to_y_m: f64 },
     #[error("goal row {row} does not exist; this field has rows 1..={rows}")]
     NoSuchRow { row: u32, rows: u32 },
-    #[error("goal row {row} at y {y} m cannot be reached: {why}")]
-    Unreachable { row: u32, y: f64, why: String },
+    #[error("{target} cannot be reached: {why}")]
+    Unreachable { target: String, why: String },
     #[error("the heuristic cannot plan this query ({why}); use the `astar` planner")]
     NeedsAstar { why: String },
 }
 
 impl PlanError {
-    /// The error for a goal that the field alone makes unreachable: no lane beside its row
-    /// exists, or its y lies inside a block in every lane beside it. `None` otherwise.
-    pub(crate) fn goal_unreachable(
+    /// The error for a destination that the field alone makes unreachable: no lane to reach
+    /// it from exists, or its y lies inside a block in every such lane. `None` otherwise.
+    pub(crate) fn unreachable_on_field(
         field: &crate::field::Field,
-        goal: super::Goal,
+        dest: super::Destination,
     ) -> Option<PlanError> {
-        let why = if goal.arm_lanes(field).next().is_none() {
+        let states = dest.end_states(field);
+        let mut lanes = states.iter().flatten().map(|&(lane, _)| lane).peekable();
+        let why = if lanes.peek().is_none() {
             "no lane beside this row exists"
-        } else if goal.arm_lanes(field).all(|(lane, _)| field.block_at(lane, goal.y).is_some()) {
+        } else if lanes.all(|lane| field.block_at(lane, dest.y()).is_some()) {
             "it lies inside blocked segments of every lane beside it"
         } else {
             return None;
         };
-        Some(PlanError::Unreachable { row: goal.row, y: goal.y, why: why.into() })
+        Some(PlanError::Unreachable { target: dest.to_string(), why: why.into() })
     }
 }

@@ -55,51 +55,113 @@ pub struct Query {
     pub goal: Goal,
 }
 
+/// Where a plan ends: beside a plant to sample, or at an exact pose (a mission's finish).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Destination {
+    Sample(Goal),
+    Pose(Pose),
+}
+
 impl Goal {
     /// The lanes from which the arm (on the robot's left) reaches this goal, with the heading
     /// needed there: lane `row` facing up, lane `row - 1` facing down, where they exist.
     pub fn arm_lanes(&self, field: &Field) -> impl Iterator<Item = (u32, Heading)> + use<> {
-        let up = Some((self.row, Heading::Up)).filter(|(l, _)| field.has_lane(*l));
-        let down =
-            self.row.checked_sub(1).map(|l| (l, Heading::Down)).filter(|(l, _)| field.has_lane(*l));
-        up.into_iter().chain(down)
+        Destination::Sample(*self).end_states(field).into_iter().flatten()
     }
+}
+
+impl Destination {
+    /// The y the plan ends at.
+    pub fn y(&self) -> f64 {
+        match self {
+            Destination::Sample(goal) => goal.y,
+            Destination::Pose(pose) => pose.y,
+        }
+    }
+
+    /// The (lane, heading) states that reach this destination at [`Destination::y`], where
+    /// those lanes exist: for a sample the arm lanes, for a pose the pose itself.
+    pub fn end_states(&self, field: &Field) -> [Option<(u32, Heading)>; 2] {
+        let exists = |s: (u32, Heading)| Some(s).filter(|(l, _)| field.has_lane(*l));
+        match *self {
+            Destination::Sample(goal) => [
+                exists((goal.row, Heading::Up)),
+                goal.row.checked_sub(1).and_then(|l| exists((l, Heading::Down))),
+            ],
+            Destination::Pose(pose) => [exists((pose.lane, pose.heading)), None],
+        }
+    }
+
+    /// Checks that the destination makes sense on `field`.
+    pub fn check(&self, field: &Field) -> Result<(), PlanError> {
+        let length_m = field.row_length_m();
+        let y = self.y();
+        if !y.is_finite() {
+            return Err(PlanError::NotFinite { what: "goal y", value: y });
+        }
+        match *self {
+            Destination::Sample(goal) if !field.has_row(goal.row) => {
+                return Err(PlanError::NoSuchRow { row: goal.row, rows: field.rows() });
+            }
+            Destination::Pose(pose) => check_pose(field, pose, "end")?,
+            Destination::Sample(_) => {}
+        }
+        if !(0.0..=length_m).contains(&y) {
+            return Err(PlanError::OutsideRows { what: "goal y", y, length_m });
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Display for Destination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Destination::Sample(goal) => write!(f, "goal row {} at y {} m", goal.row, goal.y),
+            Destination::Pose(p) => {
+                write!(f, "lane {} at y {} m facing {}", p.lane, p.y, p.heading.name())
+            }
+        }
+    }
+}
+
+/// Checks that `pose` is on the field: its lane exists, its y is finite and inside `[0, L]`,
+/// and it is not inside a blocked segment. `what` names it in errors ("start", "end").
+pub(crate) fn check_pose(field: &Field, pose: Pose, what: &'static str) -> Result<(), PlanError> {
+    let length_m = field.row_length_m();
+    let Pose { lane, y, .. } = pose;
+    if !y.is_finite() {
+        let what = if what == "start" { "start y" } else { "end y" };
+        return Err(PlanError::NotFinite { what, value: y });
+    }
+    if !field.has_lane(lane) {
+        let lanes = field.lanes();
+        return Err(PlanError::NoSuchLane {
+            what,
+            lane,
+            first: *lanes.start(),
+            last: *lanes.end(),
+        });
+    }
+    if !(0.0..=length_m).contains(&y) {
+        let what = if what == "start" { "start y" } else { "end y" };
+        return Err(PlanError::OutsideRows { what, y, length_m });
+    }
+    if let Some(b) = field.block_at(lane, y) {
+        return Err(PlanError::InBlock { what, lane, y, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
+    }
+    Ok(())
 }
 
 impl Query {
     /// Checks that the query makes sense on `field`: the start lane exists, both y are finite
     /// and inside `[0, L]`, the start is not inside a blocked segment, and the row exists.
     pub fn check(&self, field: &Field) -> Result<(), PlanError> {
-        let length_m = field.row_length_m();
-        let Pose { lane, y, .. } = self.start;
-        if !y.is_finite() {
-            return Err(PlanError::NotFinite { what: "start y", value: y });
-        }
-        if !self.goal.y.is_finite() {
-            return Err(PlanError::NotFinite { what: "goal y", value: self.goal.y });
-        }
-        if !field.has_lane(lane) {
-            let lanes = field.lanes();
-            return Err(PlanError::NoSuchLane { lane, first: *lanes.start(), last: *lanes.end() });
-        }
-        if !(0.0..=length_m).contains(&y) {
-            return Err(PlanError::OutsideRows { what: "start y", y, length_m });
-        }
-        if let Some(b) = field.block_at(lane, y) {
-            return Err(PlanError::StartInBlock {
-                lane,
-                y,
-                from_y_m: b.from_y_m,
-                to_y_m: b.to_y_m,
-            });
-        }
-        if !field.has_row(self.goal.row) {
-            return Err(PlanError::NoSuchRow { row: self.goal.row, rows: field.rows() });
-        }
-        if !(0.0..=length_m).contains(&self.goal.y) {
-            return Err(PlanError::OutsideRows { what: "goal y", y: self.goal.y, length_m });
-        }
-        Ok(())
+        check_pose(field, self.start, "start")?;
+        Destination::Sample(self.goal).check(field)
+    }
+
+    pub fn destination(&self) -> Destination {
+        Destination::Sample(self.goal)
     }
 }
 

@@ -5,7 +5,7 @@
 //! field's block helpers), so a planner bug cannot hide behind a validator bug of the same
 //! origin.
 
-use super::{Heading, Leg, Plan, Query};
+use super::{Destination, Heading, Leg, Plan, Pose, Query};
 use crate::field::Field;
 
 /// Positions closer than this are the same position.
@@ -28,10 +28,20 @@ pub struct Violation {
 
 /// Replays `plan` for `query` on `field`. Returns the replayed length in metres.
 pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violation> {
+    validate_to(field, query.start, query.destination(), plan)
+}
+
+/// Replays `plan` from `start` to `dest` on `field`. Returns the replayed length in metres.
+pub fn validate_to(
+    field: &Field,
+    start: Pose,
+    dest: Destination,
+    plan: &Plan,
+) -> Result<f64, Violation> {
     let fail = |leg: Option<usize>, what: String| Err(Violation { leg, what });
     let length = field.row_length_m();
     let spacing = field.row_spacing_m();
-    let (mut lane, mut y, mut heading) = (query.start.lane, query.start.y, query.start.heading);
+    let (mut lane, mut y, mut heading) = (start.lane, start.y, start.heading);
     if !field.has_lane(lane) || !(0.0..=length).contains(&y) {
         return fail(None, format!("the start (lane {lane}, y {y}) is not on the field"));
     }
@@ -99,22 +109,40 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
             }
         }
     }
-    let goal = query.goal;
-    if !near(y, goal.y, EPS_M) {
-        return fail(None, format!("ends at y {y}, not at the goal's y {}", goal.y));
-    }
-    let arm_row = match heading {
-        Heading::Up => lane,
-        Heading::Down => lane + 1,
+    let goal_y = match dest {
+        Destination::Sample(goal) => goal.y,
+        Destination::Pose(pose) => pose.y,
     };
-    if arm_row != goal.row {
-        return fail(
-            None,
-            format!(
-                "ends in lane {lane} facing {heading:?}: the arm reaches row {arm_row}, not row {}",
-                goal.row
-            ),
-        );
+    if !near(y, goal_y, EPS_M) {
+        return fail(None, format!("ends at y {y}, not at the destination's y {goal_y}"));
+    }
+    match dest {
+        Destination::Sample(goal) => {
+            let arm_row = match heading {
+                Heading::Up => lane,
+                Heading::Down => lane + 1,
+            };
+            if arm_row != goal.row {
+                return fail(
+                    None,
+                    format!(
+                        "ends in lane {lane} facing {heading:?}: the arm reaches row {arm_row}, not row {}",
+                        goal.row
+                    ),
+                );
+            }
+        }
+        Destination::Pose(pose) => {
+            if (lane, heading) != (pose.lane, pose.heading) {
+                return fail(
+                    None,
+                    format!(
+                        "ends in lane {lane} facing {heading:?}, not in lane {} facing {:?}",
+                        pose.lane, pose.heading
+                    ),
+                );
+            }
+        }
     }
     if !near(plan.length_m, driven, LENGTH_EPS_M) {
         return fail(None, format!("reports length {} m but drives {driven} m", plan.length_m));
@@ -125,8 +153,8 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planner::Goal;
     use crate::planner::Heading::{Down, Up};
-    use crate::planner::{Goal, Pose};
 
     fn field() -> Field {
         Field::from_yaml_str(
@@ -177,7 +205,7 @@ mod tests {
                 11.0,
                 "reports length",
             ),
-            (vec![drive(2, 1.0, 5.0, Up)], 4.0, "not at the goal"),
+            (vec![drive(2, 1.0, 5.0, Up)], 4.0, "not at the destination"),
             (vec![drive(3, 1.0, 9.0, Up)], 8.0, "robot is in lane 2"),
             (vec![drive(2, 2.0, 9.0, Up)], 7.0, "starts at y 2"),
             (vec![drive(2, 1.0, 11.0, Up)], 10.0, "outside the rows"),
