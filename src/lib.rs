@@ -28,4 +28,6 @@
 pub mod batch;
 pub mod bench;
 pub mod field;
+pub mod mission;
 pub mod planner;
+pub mod program;

@@ -1,7 +1,7 @@
 //! The `furrow` command: parses arguments, calls the library, maps errors to exit codes.
 
 use std::fs::File;
-use std::io::{self, BufReader, Write};
+use std::io::{self, BufReader, IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -9,14 +9,19 @@ use clap::{Parser, Subcommand};
 use furrow::batch::{self, Answer, BatchFileError};
 use furrow::bench::{self, BenchConfig};
 use furrow::field::{self, Field};
+use furrow::mission::{
+    self, Checked, Mission, MissionError, MissionErrorKind, Severity, SourceMap,
+};
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
+use furrow::program::{self, Outcome, Program};
 
 const EXIT_CODES: &str = "Exit codes:
-  0  done (a batch is done when every line has its answer, ok or not)
-  1  the query could not be planned
-  2  bad command line
+  0  done: the mission is clean, the batch has every answer (ok or not)
+  1  errors: the mission has errors, or the query could not be planned
+  2  the mission compiled with warnings (skipped samples)
   3  bad input: a field file, a query or a batch file
-  4  output could not be written";
+  4  output could not be written
+  64 bad command line";
 
 #[derive(Parser, Debug)]
 #[command(name = "furrow", version, about = "Mission-scripting engine for crop-row field robots", after_help = EXIT_CODES)]
@@ -27,17 +32,28 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Plan one query, or a batch of JSON-lines queries.
+    /// Check missions: report every problem, compile nothing to the screen.
+    #[command(after_help = EXIT_CODES)]
+    Check {
+        /// Mission files (.mission or .yaml).
+        #[arg(required = true)]
+        missions: Vec<PathBuf>,
+    },
+    /// Compile a mission and print its program; or plan one query, or a batch of JSON-lines
+    /// queries, on a field.
     #[command(after_help = EXIT_CODES)]
     Plan {
+        /// A mission file (.mission or .yaml): print the program it compiles to.
+        #[arg(conflicts_with_all = ["field", "batch", "from", "to"], required_unless_present = "field")]
+        mission: Option<PathBuf>,
         /// Field: a YAML file, a name in ./fields/, or a built-in field (paper-65, iowa-corn, demo-8).
         #[arg(long)]
-        field: String,
+        field: Option<String>,
         /// Planner: heuristic or astar.
         #[arg(long, default_value = "astar")]
         planner: PlannerKind,
         /// JSON-lines query file, or - for standard input; writes one JSON answer per line.
-        #[arg(long, conflicts_with_all = ["from", "to"])]
+        #[arg(long, conflicts_with_all = ["from", "to"], required_unless_present_any = ["mission", "from"])]
         batch: Option<String>,
         /// Start pose, e.g. "lane=3,y=10.5,heading=up".
         #[arg(long, requires = "to")]
@@ -45,7 +61,7 @@ enum Command {
         /// Sampling point, e.g. "row=12,y=45".
         #[arg(long, requires = "from")]
         to: Option<Goal>,
-        /// Print the single query's answer as JSON instead of words.
+        /// Print JSON: the whole program, or the single query's answer.
         #[arg(long)]
         json: bool,
     },
@@ -81,6 +97,10 @@ enum Command {
 
 /// A failure at the CLI edge, with its exit code.
 enum Failure {
+    /// A mission with errors; its diagnostics are already printed.
+    MissionErrors,
+    /// A mission that compiled with warnings; already printed.
+    MissionWarnings,
     Unplanned(String),
     Input(miette::Report),
     Output(String),
@@ -103,15 +123,23 @@ fn output_error(e: io::Error) -> Failure {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::from(64) } else { ExitCode::SUCCESS };
+        }
+    };
     // Wrap diagnostics to the terminal; unwrapped into pipes and logs, so they stay greppable.
-    let on_terminal = io::IsTerminal::is_terminal(&io::stderr());
+    let on_terminal = io::stderr().is_terminal();
     let _ = miette::set_hook(Box::new(move |_| {
         Box::new(miette::MietteHandlerOpts::new().wrap_lines(on_terminal).build())
     }));
     let result = match cli.command {
-        Command::Plan { field, planner, batch, from, to, json } => {
-            plan(&field, planner, batch, from.zip(to), json)
+        Command::Check { missions } => check(&missions),
+        Command::Plan { mission: Some(mission), json, .. } => plan_mission(&mission, json),
+        Command::Plan { field, planner, batch, from, to, json, .. } => {
+            plan(field.as_deref().unwrap_or_default(), planner, batch, from.zip(to), json)
         }
         Command::Bench { field, queries, seed, batch, reference, scale_queries, json, plot } => {
             bench(&field, queries, seed, batch, reference, scale_queries, json, plot)
@@ -119,6 +147,8 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::MissionErrors) => ExitCode::from(1),
+        Err(Failure::MissionWarnings) => ExitCode::from(2),
         Err(Failure::Unplanned(message)) => {
             eprintln!("error: {message}");
             ExitCode::from(1)
@@ -132,6 +162,112 @@ fn main() -> ExitCode {
             ExitCode::from(4)
         }
     }
+}
+
+/// Prints a file's diagnostics to stderr: coloured and wrapped on a terminal (unless
+/// NO_COLOR is set), plain and unwrapped into pipes.
+fn print_diagnostics(checked: &Checked, extra: &[MissionError]) {
+    let all: Vec<MissionError> = checked.diagnostics.iter().chain(extra).cloned().collect();
+    if all.is_empty() {
+        return;
+    }
+    let terminal = io::stderr().is_terminal();
+    let color = terminal && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let width = terminal.then(|| terminal_width().unwrap_or(100));
+    eprint!("{}", mission::render(&checked.source, &all, color, width));
+}
+
+/// The terminal's width from $COLUMNS, where the shell exports it.
+fn terminal_width() -> Option<usize> {
+    std::env::var("COLUMNS").ok()?.parse().ok()
+}
+
+/// The diagnostics a compiled program adds: skipped samples (warnings) and an abort (error).
+fn program_diagnostics(program: &Program, map: &SourceMap) -> Vec<MissionError> {
+    program
+        .steps
+        .iter()
+        .filter_map(|step| {
+            let span = map.samples.get(step.sample).copied().unwrap_or_default();
+            let (row, y, index) = (step.row, step.y_m, step.sample + 1);
+            let kind = match &step.outcome {
+                Outcome::Skipped { why } => {
+                    MissionErrorKind::Skipped { index, row, y, why: why.clone() }
+                }
+                Outcome::Failed { why } => {
+                    MissionErrorKind::Aborts { index, row, y, why: why.clone() }
+                }
+                Outcome::Planned(_) => return None,
+            };
+            Some(MissionError::new(span, kind))
+        })
+        .collect()
+}
+
+/// Checks and compiles one mission file; prints its diagnostics. `Err` carries the exit.
+fn compile_file(path: &std::path::Path) -> Result<(Checked, Mission, Program), Failure> {
+    let checked = mission::check_file(path);
+    let Some(m) = checked.mission.clone() else {
+        print_diagnostics(&checked, &[]);
+        let n = checked.diagnostics.iter().filter(|d| d.severity() == Severity::Error).count();
+        eprintln!("error: {}: {n} problem{}", checked.source.name(), if n == 1 { "" } else { "s" });
+        return Err(Failure::MissionErrors);
+    };
+    let program = program::compile(&m);
+    Ok((checked, m, program))
+}
+
+/// Exit status of a compiled mission: errors (abort) first, then warnings.
+fn verdict(checked: &Checked, extra: &[MissionError]) -> Result<(), Failure> {
+    let all = checked.diagnostics.iter().chain(extra);
+    let (mut errors, mut warnings) = (0, 0);
+    for d in all {
+        match d.severity() {
+            Severity::Error => errors += 1,
+            Severity::Warning => warnings += 1,
+        }
+    }
+    if errors > 0 {
+        Err(Failure::MissionErrors)
+    } else if warnings > 0 {
+        Err(Failure::MissionWarnings)
+    } else {
+        Ok(())
+    }
+}
+
+fn check(paths: &[PathBuf]) -> Result<(), Failure> {
+    let mut worst = Ok(());
+    for path in paths {
+        let result = compile_file(path).and_then(|(checked, _, program)| {
+            let extra = program_diagnostics(&program, &checked.map);
+            print_diagnostics(&checked, &extra);
+            verdict(&checked, &extra)
+        });
+        worst = match (worst, result) {
+            (Err(Failure::MissionErrors), _) | (_, Err(Failure::MissionErrors)) => {
+                Err(Failure::MissionErrors)
+            }
+            (Err(e), _) | (_, Err(e)) => Err(e),
+            (Ok(()), Ok(())) => Ok(()),
+        };
+    }
+    worst
+}
+
+fn plan_mission(path: &std::path::Path, json: bool) -> Result<(), Failure> {
+    let (checked, mission, program) = compile_file(path)?;
+    let extra = program_diagnostics(&program, &checked.map);
+    print_diagnostics(&checked, &extra);
+    let mut out = io::stdout().lock();
+    if json {
+        serde_json::to_writer_pretty(&mut out, &program)
+            .map_err(|e| Failure::Output(e.to_string()))?;
+        writeln!(out).map_err(output_error)?;
+    } else {
+        out.write_all(program::render_text(&program, &mission).as_bytes()).map_err(output_error)?;
+    }
+    verdict(&checked, &extra)
 }
 
 fn open(path: &str) -> Result<Box<dyn io::BufRead>, Failure> {

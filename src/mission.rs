@@ -1,0 +1,175 @@
+//! Missions: what operators write. A mission names a field, a planner, a robot profile, a
+//! start pose, the samples, the visiting order and what happens to unreachable samples.
+//!
+//! The pipeline, one file each: [`source`] (text and spans) -> [`yaml`] or [`dsl`] (syntax
+//! into the shared [`raw`] form, every value spanned) -> [`analyze`] (raw form checked
+//! against the field into a [`Mission`]) -> `program` (the interpreter, elsewhere). Every
+//! problem is a [`MissionError`]: a span plus a kind; all independent problems of a file are
+//! reported in one run.
+//!
+//! Architecture invariant: `mission` knows planners only by name ([`PlannerKind`]) and the
+//! field only through [`Field`]; it never plans.
+
+mod analyze;
+pub mod dsl;
+mod mission_error;
+pub mod raw;
+pub mod source;
+pub mod yaml;
+
+use std::path::Path;
+
+use crate::field::Field;
+use crate::planner::{PlannerKind, Pose};
+
+pub use analyze::{SourceMap, analyze};
+pub use mission_error::{MissionError, MissionErrorKind, Severity, render};
+pub use raw::{RawMission, Syntax};
+pub use source::{Source, Span, Spanned};
+
+/// A checked mission: every reference resolved, every value in range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mission {
+    pub name: String,
+    /// The field as the mission names it.
+    pub field_name: String,
+    pub field: Field,
+    pub planner: PlannerKind,
+    pub robot: Robot,
+    pub start: Pose,
+    pub order: Order,
+    pub on_unreachable: OnUnreachable,
+    pub finish: Finish,
+    pub samples: Vec<Sample>,
+}
+
+/// One sampling point, after ranges are expanded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    pub row: u32,
+    pub y_m: f64,
+    pub label: Option<String>,
+    /// This sample's own planner, if it names one.
+    pub planner: Option<PlannerKind>,
+}
+
+/// The robot profile. Defaults describe a farm-ng Amiga set up for stalk sampling; set
+/// them from your robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Robot {
+    pub speed_mps: f64,
+    pub reverse_speed_mps: f64,
+    /// Time of the turning in one row switch (both 90 degree turns, or one turn-around).
+    pub turn_s: f64,
+    /// Time standing at a sample.
+    pub dwell_s: f64,
+    /// Distance between the centres of the left and right wheels.
+    pub track_m: f64,
+    pub wheel_width_m: f64,
+    /// Ground clearance under the chassis.
+    pub clearance_m: f64,
+}
+
+impl Default for Robot {
+    fn default() -> Self {
+        Robot {
+            speed_mps: 1.0,
+            reverse_speed_mps: 0.5,
+            turn_s: 8.0,
+            dwell_s: 30.0,
+            track_m: 1.5,
+            wheel_width_m: 0.15,
+            clearance_m: 0.75,
+        }
+    }
+}
+
+/// The order samples are visited in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    AsListed,
+    /// Greedy: always the sample with the shortest plan from where the robot is.
+    Nearest,
+}
+
+/// What happens to a sample the planner cannot reach.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnUnreachable {
+    Skip,
+    Abort,
+}
+
+/// Where the robot goes after the last sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Finish {
+    Stay,
+    Start,
+    Pose(Pose),
+}
+
+/// The syntax of a mission file, from its extension: `.yaml`/`.yml` are YAML, anything else
+/// is the mission language.
+pub fn syntax_of(path: &Path) -> Syntax {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("yaml" | "yml") => Syntax::Yaml,
+        _ => Syntax::Dsl,
+    }
+}
+
+/// Parses a mission's text into the raw form, in the syntax its file name says.
+pub fn parse(source: &Source) -> (RawMission, Vec<MissionError>) {
+    match syntax_of(&source.path) {
+        Syntax::Yaml => yaml::read(source),
+        Syntax::Dsl => {
+            let (file, mut errors) = dsl::parse(source);
+            let (raw, more) = dsl::lower(&file);
+            errors.extend(more);
+            (raw, errors)
+        }
+    }
+}
+
+/// A mission file read and checked: the mission when it has no errors, and every diagnostic.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    pub source: Source,
+    pub mission: Option<Mission>,
+    pub map: SourceMap,
+    pub diagnostics: Vec<MissionError>,
+}
+
+/// Reads, parses and checks a mission file.
+pub fn check_file(path: &Path) -> Checked {
+    match std::fs::read_to_string(path) {
+        Ok(text) => check(Source::new(path, text)),
+        Err(e) => Checked {
+            source: Source::new(path, ""),
+            mission: None,
+            map: SourceMap::default(),
+            diagnostics: vec![MissionError::new(
+                Span::default(),
+                MissionErrorKind::Io { message: e.to_string() },
+            )],
+        },
+    }
+}
+
+/// Parses and checks a mission's text.
+pub fn check(source: Source) -> Checked {
+    let (raw, mut diagnostics) = parse(&source);
+    let (mission, map, more) = analyze(&raw, &source);
+    diagnostics.extend(more);
+    diagnostics.sort_by_key(|d| d.span.offset);
+    let mission = mission.filter(|_| diagnostics.iter().all(|d| d.severity() == Severity::Warning));
+    Checked { source, mission, map, diagnostics }
+}
+
+/// The closest of `options` to `word`, if it is close enough to be a typo.
+pub fn did_you_mean(word: &str, options: &[&'static str]) -> Option<&'static str> {
+    options
+        .iter()
+        .map(|o| (strsim::jaro_winkler(word, o), *o))
+        .filter(|(score, _)| *score >= 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, o)| o)
+}

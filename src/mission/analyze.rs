@@ -1,0 +1,386 @@
+//! The analyzer: a raw mission checked against its field into a [`Mission`].
+//!
+//! Every check runs even after an earlier one failed, as long as it has what it needs, so
+//! one run reports every independent problem of a file.
+
+use std::path::{Path, PathBuf};
+
+use super::mission_error::{MissionError, MissionErrorKind as K};
+use super::raw::{RawFinish, RawMission, RawPose, RawTarget, RobotKey, Syntax};
+use super::source::{Source, Span, Spanned};
+use super::{Finish, Mission, OnUnreachable, Order, Robot, Sample, did_you_mean};
+use crate::field::{self, Field};
+use crate::planner::{Destination, Goal, Heading, PlanError, PlannerKind, Pose};
+
+/// Where each part of a checked mission was written, for later diagnostics (the
+/// interpreter's skipped samples) without putting spans into [`Mission`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SourceMap {
+    /// The span of each sample of [`Mission::samples`] (a range's samples share one).
+    pub samples: Vec<Span>,
+}
+
+const PLANNERS: &[&str] = &["heuristic", "astar"];
+const HEADINGS: &[&str] = &["up", "down"];
+const ORDERS: &[&str] = &["as-listed", "nearest"];
+const ON_UNREACHABLE: &[&str] = &["skip", "abort"];
+
+struct Analyzer<'a> {
+    source: &'a Source,
+    syntax: Syntax,
+    errors: Vec<MissionError>,
+}
+
+/// Checks `raw` (read from `source`) into a mission. The mission is `None` when something it
+/// needs is missing; the caller decides what the diagnostics mean.
+pub fn analyze(
+    raw: &RawMission,
+    source: &Source,
+) -> (Option<Mission>, SourceMap, Vec<MissionError>) {
+    let mut a = Analyzer { source, syntax: raw.syntax, errors: Vec::new() };
+    let mission = a.mission(raw);
+    (
+        mission.as_ref().map(|(m, _)| m.clone()),
+        mission.map(|(_, s)| s).unwrap_or_default(),
+        a.errors,
+    )
+}
+
+impl Analyzer<'_> {
+    fn error(&mut self, span: Span, kind: K) {
+        self.errors.push(MissionError::new(span, kind));
+    }
+
+    fn example(&self, yaml: &'static str, dsl: &'static str) -> &'static str {
+        match self.syntax {
+            Syntax::Yaml => yaml,
+            Syntax::Dsl => dsl,
+        }
+    }
+
+    fn mission(&mut self, raw: &RawMission) -> Option<(Mission, SourceMap)> {
+        let top = Span::new(0, 0);
+        let name = raw.name.as_ref().map(|n| n.value.clone());
+        if raw.syntax == Syntax::Dsl && raw.name.is_none() {
+            self.error(
+                top,
+                K::Missing {
+                    what: "its name and field",
+                    example: "mission \"nitrate-v6\" on field \"iowa-corn\"",
+                },
+            );
+        }
+        let field = raw.field.as_ref().and_then(|f| self.field(f));
+        let planner = match &raw.planner {
+            Some(p) => self.planner(p),
+            None => Some(PlannerKind::Astar),
+        };
+        let robot = self.robot(&raw.robot);
+        let order = self.choice(raw.order.as_ref(), "order", ORDERS).map(|o| match o {
+            Some("nearest") => Order::Nearest,
+            _ => Order::AsListed,
+        });
+        let on_unreachable = self
+            .choice(raw.on_unreachable.as_ref(), "on_unreachable choice", ON_UNREACHABLE)
+            .map(|o| match o {
+                Some("abort") => OnUnreachable::Abort,
+                _ => OnUnreachable::Skip,
+            });
+        let start = match &raw.start {
+            Some(start) => field.as_ref().and_then(|f| self.pose(&start.value, f, "start")),
+            None => {
+                let example = self.example(
+                    "start: { lane: 4, y_m: 0.0, heading: up }",
+                    "start at lane 4, 0 m, heading up",
+                );
+                self.error(top, K::Missing { what: "where the robot starts", example });
+                None
+            }
+        };
+        let finish = match &raw.finish {
+            None => Some(Finish::Stay),
+            Some(Spanned { value: RawFinish::Stay, .. }) => Some(Finish::Stay),
+            Some(Spanned { value: RawFinish::Start, .. }) => Some(Finish::Start),
+            Some(Spanned { value: RawFinish::Pose(p), .. }) => {
+                field.as_ref().and_then(|f| self.pose(p, f, "finish")).map(Finish::Pose)
+            }
+        };
+        let (samples, map) = match &field {
+            Some(f) => self.samples(raw, f),
+            None => {
+                // Without a field, still check what does not need one.
+                for s in &raw.samples {
+                    if let Some(p) = &s.value.planner {
+                        self.planner(p);
+                    }
+                }
+                (Vec::new(), SourceMap::default())
+            }
+        };
+        let mission = Mission {
+            name: name?,
+            field_name: raw.field.as_ref()?.value.clone(),
+            field: field?,
+            planner: planner?,
+            robot: robot?,
+            start: start?,
+            order: order?,
+            on_unreachable: on_unreachable?,
+            finish: finish?,
+            samples,
+        };
+        Some((mission, map))
+    }
+
+    fn field(&mut self, name: &Spanned<String>) -> Option<Field> {
+        match resolve_field(&name.value, self.source.dir()) {
+            Ok(field) => Some(field),
+            Err(kind) => {
+                self.error(name.span, kind);
+                None
+            }
+        }
+    }
+
+    fn planner(&mut self, p: &Spanned<String>) -> Option<PlannerKind> {
+        match p.value.parse() {
+            Ok(kind) => Some(kind),
+            Err(_) => {
+                self.error(
+                    p.span,
+                    K::UnknownChoice {
+                        what: "planner",
+                        found: p.value.clone(),
+                        suggestion: did_you_mean(&p.value, PLANNERS),
+                        choices: PLANNERS,
+                    },
+                );
+                None
+            }
+        }
+    }
+
+    /// One of `choices`, or `Some(None)` when not given (the default).
+    fn choice(
+        &mut self,
+        value: Option<&Spanned<String>>,
+        what: &'static str,
+        choices: &'static [&'static str],
+    ) -> Option<Option<&'static str>> {
+        let Some(value) = value else { return Some(None) };
+        match choices.iter().find(|c| **c == value.value) {
+            Some(c) => Some(Some(*c)),
+            None => {
+                self.error(
+                    value.span,
+                    K::UnknownChoice {
+                        what,
+                        found: value.value.clone(),
+                        suggestion: did_you_mean(&value.value, choices),
+                        choices,
+                    },
+                );
+                None
+            }
+        }
+    }
+
+    fn robot(&mut self, settings: &[(RobotKey, Spanned<f64>)]) -> Option<Robot> {
+        let mut robot = Robot::default();
+        let mut ok = true;
+        for (key, value) in settings {
+            if !(value.value.is_finite() && value.value > 0.0) {
+                self.error(value.span, K::NotPositive { key: key.yaml_key(), value: value.value });
+                ok = false;
+                continue;
+            }
+            let slot = match key {
+                RobotKey::SpeedMps => &mut robot.speed_mps,
+                RobotKey::ReverseSpeedMps => &mut robot.reverse_speed_mps,
+                RobotKey::TurnS => &mut robot.turn_s,
+                RobotKey::DwellS => &mut robot.dwell_s,
+                RobotKey::TrackM => &mut robot.track_m,
+                RobotKey::WheelWidthM => &mut robot.wheel_width_m,
+                RobotKey::ClearanceM => &mut robot.clearance_m,
+            };
+            *slot = value.value;
+        }
+        ok.then_some(robot)
+    }
+
+    fn lane(&mut self, lane: &Spanned<i64>, field: &Field) -> Option<u32> {
+        let found = u32::try_from(lane.value).ok().filter(|l| field.has_lane(*l));
+        if found.is_none() {
+            let lanes = field.lanes();
+            self.error(
+                lane.span,
+                K::NoSuchLane {
+                    lane: lane.value,
+                    field: field.name().to_string(),
+                    first: *lanes.start(),
+                    last: *lanes.end(),
+                },
+            );
+        }
+        found
+    }
+
+    fn row(&mut self, row: &Spanned<i64>, field: &Field) -> Option<u32> {
+        let found = u32::try_from(row.value).ok().filter(|r| field.has_row(*r));
+        if found.is_none() {
+            self.error(
+                row.span,
+                K::NoSuchRow {
+                    row: row.value,
+                    field: field.name().to_string(),
+                    rows: field.rows(),
+                },
+            );
+        }
+        found
+    }
+
+    fn y(&mut self, y: &Spanned<f64>, field: &Field) -> Option<f64> {
+        let ok = (0.0..=field.row_length_m()).contains(&y.value);
+        if !ok {
+            self.error(
+                y.span,
+                K::OutsideRows {
+                    y: y.value,
+                    field: field.name().to_string(),
+                    length_m: field.row_length_m(),
+                },
+            );
+        }
+        ok.then_some(y.value)
+    }
+
+    fn pose(&mut self, pose: &RawPose, field: &Field, what: &'static str) -> Option<Pose> {
+        match pose {
+            RawPose::Lane { lane, y_m, heading } => {
+                let lane_no = self.lane(lane, field);
+                let y = self.y(y_m, field);
+                let heading = match heading.value.as_str() {
+                    "up" => Some(Heading::Up),
+                    "down" => Some(Heading::Down),
+                    other => {
+                        self.error(
+                            heading.span,
+                            K::UnknownChoice {
+                                what: "heading",
+                                found: other.to_string(),
+                                suggestion: did_you_mean(other, HEADINGS),
+                                choices: HEADINGS,
+                            },
+                        );
+                        None
+                    }
+                };
+                let pose = Pose { lane: lane_no?, y: y?, heading: heading? };
+                if let Some(b) = field.block_at(pose.lane, pose.y) {
+                    self.error(
+                        y_m.span,
+                        K::InBlock {
+                            what,
+                            lane: pose.lane,
+                            from_y_m: b.from_y_m,
+                            to_y_m: b.to_y_m,
+                        },
+                    );
+                    return None;
+                }
+                Some(pose)
+            }
+            RawPose::Gps { lat, .. } => {
+                self.error(lat.span, K::NoGeoReference { field: field.name().to_string() });
+                None
+            }
+        }
+    }
+
+    fn samples(&mut self, raw: &RawMission, field: &Field) -> (Vec<Sample>, SourceMap) {
+        let mut samples: Vec<Sample> = Vec::new();
+        let mut map = SourceMap::default();
+        for s in &raw.samples {
+            let planner = match &s.value.planner {
+                Some(p) => match self.planner(p) {
+                    Some(k) => Some(k),
+                    None => continue,
+                },
+                None => None,
+            };
+            let label = s.value.label.as_ref().map(|l| l.value.clone());
+            let (rows, y_span) = match &s.value.target {
+                RawTarget::Row { row, y_m } => {
+                    let row = self.row(row, field);
+                    let y = self.y(y_m, field);
+                    let (Some(row), Some(y)) = (row, y) else { continue };
+                    (vec![(row, y)], y_m.span)
+                }
+                RawTarget::Rows { first, last, span, y_m } => {
+                    let y = self.y(y_m, field);
+                    if first.value > last.value {
+                        self.error(*span, K::EmptyRange { first: first.value, last: last.value });
+                        continue;
+                    }
+                    let (a, b) = (self.row(first, field), self.row(last, field));
+                    let (Some(a), Some(b), Some(y)) = (a, b, y) else { continue };
+                    ((a..=b).map(|r| (r, y)).collect(), y_m.span)
+                }
+                RawTarget::Gps { lat, .. } => {
+                    self.error(lat.span, K::NoGeoReference { field: field.name().to_string() });
+                    continue;
+                }
+            };
+            for (row, y) in rows {
+                let dest = Destination::Sample(Goal { row, y });
+                if let Some(PlanError::Unreachable { why, .. }) =
+                    PlanError::unreachable_on_field(field, dest)
+                {
+                    self.error(y_span, K::SampleUnreachable { row, y, why });
+                    continue;
+                }
+                if let Some(i) = samples.iter().position(|o| o.row == row && o.y_m == y) {
+                    let first_line = self.source.line_col(map.samples[i].offset).0;
+                    self.error(s.span, K::DuplicateSample { row, y, first_line });
+                    continue;
+                }
+                samples.push(Sample { row, y_m: y, label: label.clone(), planner });
+                map.samples.push(s.span);
+            }
+        }
+        (samples, map)
+    }
+}
+
+/// Finds the field a mission names: a path (relative to the mission), or a name looked up as
+/// `fields/NAME.yaml` beside the mission, beside the mission's folder, and in the working
+/// directory, then among the shipped fields.
+pub fn resolve_field(name: &str, mission_dir: &Path) -> Result<Field, K> {
+    let candidates: Vec<PathBuf> =
+        if name.ends_with(".yaml") || name.ends_with(".yml") || name.contains('/') {
+            vec![mission_dir.join(name), PathBuf::from(name)]
+        } else {
+            let file = format!("{name}.yaml");
+            vec![
+                mission_dir.join("fields").join(&file),
+                mission_dir.join("..").join("fields").join(&file),
+                Path::new("fields").join(&file),
+            ]
+        };
+    for path in &candidates {
+        if path.is_file() {
+            return Field::load(path).map_err(|e| K::FieldInvalid {
+                path: path.display().to_string(),
+                message: e.kind.to_string(),
+            });
+        }
+    }
+    if let Some(text) = field::builtin::yaml(name) {
+        return Field::from_yaml_str(text, name)
+            .map_err(|e| K::FieldInvalid { path: name.to_string(), message: e.kind.to_string() });
+    }
+    let mut searched: Vec<String> = candidates.iter().map(|p| p.display().to_string()).collect();
+    searched.push("the shipped fields (paper-65, iowa-corn, demo-8)".into());
+    Err(K::FieldNotFound { name: name.to_string(), searched })
+}

@@ -1,0 +1,227 @@
+//! Mission diagnostics: a span plus a kind, as casey/just does it. Errors stop a mission from
+//! compiling; warnings (skipped samples) do not. Each renders with miette, with the file,
+//! line and column, the source line, an underline and, where we can, help.
+
+use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource};
+
+use super::source::{Source, Span};
+
+/// How bad a diagnostic is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    Warning,
+    Error,
+}
+
+/// One problem in a mission file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{kind}")]
+pub struct MissionError {
+    pub span: Span,
+    pub kind: MissionErrorKind,
+}
+
+impl MissionError {
+    pub fn new(span: Span, kind: MissionErrorKind) -> MissionError {
+        MissionError { span, kind }
+    }
+
+    pub fn severity(&self) -> Severity {
+        if self.kind.is_warning() { Severity::Warning } else { Severity::Error }
+    }
+}
+
+/// What is wrong, in words a person reads; never a grammar rule's name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MissionErrorKind {
+    #[error("cannot read the mission: {message}")]
+    Io { message: String },
+    #[error("this is not valid YAML: {message}")]
+    Yaml { message: String },
+    #[error("expected {expected}")]
+    Syntax { expected: String },
+    #[error("unknown key `{key}` in {context}")]
+    UnknownKey {
+        key: String,
+        context: &'static str,
+        suggestion: Option<&'static str>,
+        allowed: &'static [&'static str],
+    },
+    #[error("{context} is missing `{key}`")]
+    MissingKey { key: &'static str, context: &'static str, example: &'static str },
+    #[error("`{key}` is given twice")]
+    DuplicateKey { key: String },
+    #[error("`{key}` should be {expected}, not `{found}`")]
+    WrongType { key: String, expected: &'static str, found: String },
+    #[error("unknown {what} \"{found}\"")]
+    UnknownChoice {
+        what: &'static str,
+        found: String,
+        suggestion: Option<&'static str>,
+        choices: &'static [&'static str],
+    },
+    #[error("the mission does not say {what}")]
+    Missing { what: &'static str, example: &'static str },
+    #[error("{what} is given twice")]
+    Repeated { what: &'static str },
+    #[error("`{key}` is {value}; it must be greater than 0")]
+    NotPositive { key: &'static str, value: f64 },
+    #[error("no field file \"{name}\" was found")]
+    FieldNotFound { name: String, searched: Vec<String> },
+    #[error("the field file {path} is broken: {message}")]
+    FieldInvalid { path: String, message: String },
+    #[error("lane {lane} does not exist in field {field}")]
+    NoSuchLane { lane: i64, field: String, first: u32, last: u32 },
+    #[error("row {row} does not exist in field {field}")]
+    NoSuchRow { row: i64, field: String, rows: u32 },
+    #[error("y {y} m is outside the rows of field {field}, which run from 0 to {length_m} m")]
+    OutsideRows { y: f64, field: String, length_m: f64 },
+    #[error("the {what} is inside the blocked segment {from_y_m}..{to_y_m} m of lane {lane}")]
+    InBlock { what: &'static str, lane: u32, from_y_m: f64, to_y_m: f64 },
+    #[error("row {row} at {y} m cannot be sampled: {why}")]
+    SampleUnreachable { row: u32, y: f64, why: String },
+    #[error("row {row} at {y} m is sampled twice")]
+    DuplicateSample { row: u32, y: f64, first_line: usize },
+    #[error("the range {first}..{last} has no rows")]
+    EmptyRange { first: i64, last: i64 },
+    #[error("GPS positions need a geo-referenced field, and field {field} has none")]
+    NoGeoReference { field: String },
+    #[error("{what} is {value}, which is not a {kind}")]
+    BadCoordinate { what: &'static str, value: f64, kind: &'static str },
+    /// A warning: the sample is skipped (`on_unreachable: skip`).
+    #[error("sample {index} (row {row} at {y} m) is skipped: {why}")]
+    Skipped { index: usize, row: u32, y: f64, why: String },
+    /// The mission aborts at this sample (`on_unreachable: abort`).
+    #[error("the mission aborts at sample {index} (row {row} at {y} m): {why}")]
+    Aborts { index: usize, row: u32, y: f64, why: String },
+}
+
+impl MissionErrorKind {
+    pub fn is_warning(&self) -> bool {
+        matches!(self, MissionErrorKind::Skipped { .. })
+    }
+
+    /// The text under the underline.
+    fn label(&self) -> &'static str {
+        use MissionErrorKind as K;
+        match self {
+            K::Syntax { .. } | K::Yaml { .. } => "here",
+            K::UnknownKey { .. } => "unknown key",
+            K::MissingKey { .. } | K::Missing { .. } => "in here",
+            K::DuplicateKey { .. } | K::Repeated { .. } => "again here",
+            K::WrongType { .. } | K::NotPositive { .. } | K::BadCoordinate { .. } => "this value",
+            K::UnknownChoice { .. } => "not known",
+            K::FieldNotFound { .. } | K::FieldInvalid { .. } | K::NoGeoReference { .. } => {
+                "this field"
+            }
+            K::NoSuchLane { .. } => "no such lane",
+            K::NoSuchRow { .. } => "no such row",
+            K::OutsideRows { .. } => "outside the rows",
+            K::InBlock { .. } => "blocked",
+            K::SampleUnreachable { .. } | K::Skipped { .. } | K::Aborts { .. } => "this sample",
+            K::DuplicateSample { .. } => "sampled again",
+            K::EmptyRange { .. } => "empty range",
+            K::Io { .. } => "",
+        }
+    }
+
+    /// How to fix it, where we can say.
+    pub fn help(&self) -> Option<String> {
+        use MissionErrorKind as K;
+        Some(match self {
+            K::UnknownKey { suggestion: Some(s), allowed, .. } => {
+                format!("did you mean `{s}`? allowed here: {}", allowed.join(", "))
+            }
+            K::UnknownKey { allowed, .. } => format!("allowed here: {}", allowed.join(", ")),
+            K::MissingKey { example, .. } | K::Missing { example, .. } => {
+                format!("add it, for example: {example}")
+            }
+            K::UnknownChoice { suggestion: Some(s), choices, .. } => {
+                format!("did you mean \"{s}\"? choose one of: {}", choices.join(", "))
+            }
+            K::UnknownChoice { choices, .. } => format!("choose one of: {}", choices.join(", ")),
+            K::FieldNotFound { searched, .. } => format!("looked for {}", searched.join(", ")),
+            K::NoSuchLane { first, last, .. } => {
+                format!("its lanes are {first}..={last}; lane j runs between rows j and j+1")
+            }
+            K::NoSuchRow { rows, .. } => format!("its rows are 1..={rows}"),
+            K::InBlock { .. } => "move it to either end of the blocked segment".to_string(),
+            K::DuplicateSample { first_line, .. } => {
+                format!("the first is on line {first_line}; remove one of them")
+            }
+            K::EmptyRange { .. } => "write the lower row first, e.g. 40..44".to_string(),
+            K::NoGeoReference { .. } => {
+                "give samples as a row and y, or add crs, origin and row_azimuth_deg to the field"
+                    .to_string()
+            }
+            K::SampleUnreachable { .. } => {
+                "choose another planner for it (`astar` plans around blocks and through alleys)"
+                    .to_string()
+            }
+            _ => return None,
+        })
+    }
+}
+
+/// A [`MissionError`] with its file, for miette to draw.
+#[derive(Debug)]
+struct Located<'a> {
+    error: &'a MissionError,
+    source: NamedSource<String>,
+}
+
+impl std::fmt::Display for Located<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+impl std::error::Error for Located<'_> {}
+
+impl Diagnostic for Located<'_> {
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(match self.error.severity() {
+            Severity::Error => miette::Severity::Error,
+            Severity::Warning => miette::Severity::Warning,
+        })
+    }
+
+    fn help<'b>(&'b self) -> Option<Box<dyn std::fmt::Display + 'b>> {
+        self.error.kind.help().map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        Some(&self.source)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
+        let label = self.error.kind.label();
+        let label = (!label.is_empty()).then(|| label.to_string());
+        Some(Box::new(std::iter::once(LabeledSpan::new_with_span(label, self.error.span))))
+    }
+}
+
+/// Renders diagnostics of one file as miette draws them; `color` picks the theme, `width`
+/// wraps lines (`None`: no wrapping).
+pub fn render(
+    source: &Source,
+    errors: &[MissionError],
+    color: bool,
+    width: Option<usize>,
+) -> String {
+    let theme = if color { GraphicalTheme::unicode() } else { GraphicalTheme::unicode_nocolor() };
+    let mut handler = GraphicalReportHandler::new_themed(theme);
+    handler = match width {
+        Some(w) => handler.with_width(w),
+        None => handler.with_width(usize::MAX / 4).with_wrap_lines(false),
+    };
+    let mut out = String::new();
+    for error in errors {
+        let located = Located {
+            error,
+            source: NamedSource::new(source.name(), source.text.clone()).with_language("yaml"),
+        };
+        let _ = handler.render_report(&mut out, &located);
+    }
+    out
+}

@@ -1,0 +1,136 @@
+//! The raw form of a mission: what a YAML or DSL file says, every value with its span, nothing
+//! checked against a field yet. Both syntaxes lower into this one form, so the analyzer (and
+//! every diagnostic it makes) is shared.
+
+use super::source::{Span, Spanned};
+
+/// Which syntax a mission was written in; diagnostics word their help in it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Syntax {
+    Yaml,
+    Dsl,
+}
+
+/// A mission as written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawMission {
+    pub syntax: Syntax,
+    pub name: Option<Spanned<String>>,
+    pub field: Option<Spanned<String>>,
+    pub planner: Option<Spanned<String>>,
+    pub robot: Vec<(RobotKey, Spanned<f64>)>,
+    pub start: Option<Spanned<RawPose>>,
+    pub order: Option<Spanned<String>>,
+    pub on_unreachable: Option<Spanned<String>>,
+    pub finish: Option<Spanned<RawFinish>>,
+    pub samples: Vec<Spanned<RawSample>>,
+}
+
+impl RawMission {
+    pub fn empty(syntax: Syntax) -> RawMission {
+        RawMission {
+            syntax,
+            name: None,
+            field: None,
+            planner: None,
+            robot: Vec::new(),
+            start: None,
+            order: None,
+            on_unreachable: None,
+            finish: None,
+            samples: Vec::new(),
+        }
+    }
+}
+
+/// A robot-profile setting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RobotKey {
+    SpeedMps,
+    ReverseSpeedMps,
+    TurnS,
+    DwellS,
+    TrackM,
+    WheelWidthM,
+    ClearanceM,
+}
+
+impl RobotKey {
+    pub const ALL: [RobotKey; 7] = [
+        RobotKey::SpeedMps,
+        RobotKey::ReverseSpeedMps,
+        RobotKey::TurnS,
+        RobotKey::DwellS,
+        RobotKey::TrackM,
+        RobotKey::WheelWidthM,
+        RobotKey::ClearanceM,
+    ];
+
+    /// The YAML key.
+    pub fn yaml_key(self) -> &'static str {
+        match self {
+            RobotKey::SpeedMps => "speed_mps",
+            RobotKey::ReverseSpeedMps => "reverse_speed_mps",
+            RobotKey::TurnS => "turn_s",
+            RobotKey::DwellS => "dwell_s",
+            RobotKey::TrackM => "track_m",
+            RobotKey::WheelWidthM => "wheel_width_m",
+            RobotKey::ClearanceM => "clearance_m",
+        }
+    }
+
+    /// The DSL word and unit: `speed 1.0 m/s`.
+    pub fn dsl_word(self) -> (&'static str, &'static str) {
+        match self {
+            RobotKey::SpeedMps => ("speed", "m/s"),
+            RobotKey::ReverseSpeedMps => ("reverse", "m/s"),
+            RobotKey::TurnS => ("turn", "s"),
+            RobotKey::DwellS => ("dwell", "s"),
+            RobotKey::TrackM => ("track", "m"),
+            RobotKey::WheelWidthM => ("wheel", "m"),
+            RobotKey::ClearanceM => ("clearance", "m"),
+        }
+    }
+}
+
+/// A pose as written: on the lane graph, or by GPS with a compass heading.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawPose {
+    Lane { lane: Spanned<i64>, y_m: Spanned<f64>, heading: Spanned<String> },
+    Gps { lat: Spanned<f64>, lon: Spanned<f64>, heading_deg: Spanned<f64> },
+}
+
+/// Where the mission ends.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawFinish {
+    Stay,
+    Start,
+    Pose(RawPose),
+}
+
+/// One sample line: a row, a range of rows, or a GPS point, with options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawSample {
+    pub target: RawTarget,
+    pub label: Option<Spanned<String>>,
+    pub planner: Option<Spanned<String>>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawTarget {
+    Row {
+        row: Spanned<i64>,
+        y_m: Spanned<f64>,
+    },
+    /// `rows: "40..44"`: every row from `first` to `last`, both included.
+    Rows {
+        first: Spanned<i64>,
+        last: Spanned<i64>,
+        span: Span,
+        y_m: Spanned<f64>,
+    },
+    Gps {
+        lat: Spanned<f64>,
+        lon: Spanned<f64>,
+    },
+}

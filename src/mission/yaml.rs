@@ -1,0 +1,528 @@
+//! YAML missions: read into the shared [`RawMission`] with a span on every value, and written
+//! back (`furrow convert --to yaml`).
+//!
+//! Reading goes through marked-yaml, not serde_yaml: serde_yaml keeps no spans and stops at
+//! the first error, and a mission's diagnostics need both the place of every value and every
+//! independent error of the file in one run. Writing goes through serde_yaml.
+
+use marked_yaml::{LoaderOptions, Marker, Node};
+use serde::Serialize;
+
+use super::mission_error::{MissionError, MissionErrorKind as K};
+use super::raw::{RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
+use super::source::{Source, Span, Spanned};
+
+const TOP_KEYS: &[&str] = &[
+    "mission",
+    "field",
+    "planner",
+    "robot",
+    "start",
+    "order",
+    "on_unreachable",
+    "finish",
+    "samples",
+];
+const ROBOT_KEYS: &[&str] = &[
+    "speed_mps",
+    "reverse_speed_mps",
+    "turn_s",
+    "dwell_s",
+    "track_m",
+    "wheel_width_m",
+    "clearance_m",
+];
+const LANE_POSE_KEYS: &[&str] = &["lane", "y_m", "heading"];
+const GPS_POSE_KEYS: &[&str] = &["lat", "lon", "heading_deg"];
+const POSE_KEYS: &[&str] = &["lane", "y_m", "heading", "lat", "lon", "heading_deg"];
+const SAMPLE_KEYS: &[&str] = &["row", "rows", "y_m", "lat", "lon", "label", "planner"];
+
+/// Reads a YAML mission; returns what could be read and every error found.
+pub fn read(source: &Source) -> (RawMission, Vec<MissionError>) {
+    let mut reader = Reader { source, errors: Vec::new() };
+    let raw = reader.mission();
+    (raw, reader.errors)
+}
+
+struct Reader<'s> {
+    source: &'s Source,
+    errors: Vec<MissionError>,
+}
+
+/// A mapping's entries, each with its key's span.
+type Entries<'n> = Vec<(Spanned<&'n str>, &'n Node)>;
+
+impl Reader<'_> {
+    fn error(&mut self, span: Span, kind: K) {
+        self.errors.push(MissionError::new(span, kind));
+    }
+
+    fn offset(&self, m: &Marker) -> usize {
+        self.source.offset_of(m.line(), m.column())
+    }
+
+    /// The span of a node: a scalar's whole token (quotes included), a collection's extent.
+    fn span(&self, node: &Node) -> Span {
+        let Some(start) = node.span().start() else { return Span::default() };
+        let offset = self.offset(start);
+        let len = match (node, node.span().end()) {
+            (Node::Scalar(s), _) => {
+                let rest = &self.source.text[offset..];
+                match rest.chars().next() {
+                    Some(q @ ('"' | '\'')) => rest[1..].find(q).map_or(rest.len(), |i| i + 2),
+                    _ => s.as_str().len().max(1),
+                }
+            }
+            (_, Some(end)) => self.offset(end).saturating_sub(offset).max(1),
+            _ => 1,
+        };
+        Span::new(offset, len)
+    }
+
+    fn mission(&mut self) -> RawMission {
+        let mut raw = RawMission::empty(Syntax::Yaml);
+        let options = LoaderOptions::default().error_on_duplicate_keys(true).prevent_coercion(true);
+        let root = match marked_yaml::parse_yaml_with_options(0, &self.source.text, options) {
+            Ok(root) => root,
+            Err(e) => {
+                self.load_error(e);
+                return raw;
+            }
+        };
+        let whole = Span::new(0, self.source.text.find('\n').unwrap_or(self.source.text.len()));
+        let Some(entries) = self.entries(&root, "the mission", TOP_KEYS) else { return raw };
+        for (key, value) in entries {
+            match key.value {
+                "mission" => raw.name = self.string(value, "mission"),
+                "field" => raw.field = self.string(value, "field"),
+                "planner" => raw.planner = self.string(value, "planner"),
+                "order" => raw.order = self.string(value, "order"),
+                "on_unreachable" => raw.on_unreachable = self.string(value, "on_unreachable"),
+                "robot" => raw.robot = self.robot(value),
+                "start" => {
+                    raw.start = self.pose(value, "start").map(|p| Spanned::new(p, self.span(value)))
+                }
+                "finish" => raw.finish = self.finish(value),
+                "samples" => raw.samples = self.samples(value),
+                _ => unreachable!("entries() keeps only allowed keys"),
+            }
+        }
+        if raw.name.is_none() {
+            self.error(
+                whole,
+                K::MissingKey {
+                    key: "mission",
+                    context: "the mission",
+                    example: "mission: nitrate-v6",
+                },
+            );
+        }
+        if raw.field.is_none() {
+            self.error(
+                whole,
+                K::MissingKey { key: "field", context: "the mission", example: "field: iowa-corn" },
+            );
+        }
+        raw
+    }
+
+    fn load_error(&mut self, e: marked_yaml::LoadError) {
+        use marked_yaml::LoadError as L;
+        let (marker, message) = match &e {
+            L::TopLevelMustBeMapping(m) => {
+                (*m, "a mission is a mapping of keys (`mission:`, `field:`, ...)".to_string())
+            }
+            L::TopLevelMustBeSequence(m) => (*m, "expected a list".to_string()),
+            L::UnexpectedAnchor(m) => {
+                (*m, "anchors (`&name`) are not allowed in missions".to_string())
+            }
+            L::MappingKeyMustBeScalar(m) => (*m, "keys must be plain words".to_string()),
+            L::UnexpectedTag(m) => (*m, "tags (`!tag`) are not allowed in missions".to_string()),
+            L::ScanError(m, scan) => (*m, scan.info().to_string()),
+            L::DuplicateKey(d) => {
+                let at = d.key.span().start().copied();
+                let span = at
+                    .map_or(Span::default(), |m| Span::new(self.offset(&m), d.key.as_str().len()));
+                self.error(span, K::DuplicateKey { key: d.key.as_str().to_string() });
+                return;
+            }
+        };
+        let offset = self.offset(&marker);
+        self.error(Span::new(offset, 1), K::Yaml { message });
+    }
+
+    /// A mapping's entries with known keys; unknown keys are reported with a did-you-mean.
+    fn entries<'n>(
+        &mut self,
+        node: &'n Node,
+        context: &'static str,
+        allowed: &'static [&'static str],
+    ) -> Option<Entries<'n>> {
+        let Some(map) = node.as_mapping() else {
+            let found = describe(node);
+            self.error(
+                self.span(node),
+                K::WrongType { key: context.to_string(), expected: "a mapping of keys", found },
+            );
+            return None;
+        };
+        let mut out = Vec::new();
+        for (key, value) in map.iter() {
+            let span = key
+                .span()
+                .start()
+                .map_or(Span::default(), |m| Span::new(self.offset(m), key.as_str().len().max(1)));
+            match allowed.iter().find(|k| **k == key.as_str()) {
+                Some(k) => out.push((Spanned::new(*k, span), value)),
+                None => self.error(
+                    span,
+                    K::UnknownKey {
+                        key: key.as_str().to_string(),
+                        context,
+                        suggestion: super::did_you_mean(key.as_str(), allowed),
+                        allowed,
+                    },
+                ),
+            }
+        }
+        Some(out)
+    }
+
+    fn scalar<'n>(&mut self, node: &'n Node, key: &str, expected: &'static str) -> Option<&'n str> {
+        match node.as_scalar() {
+            Some(s) => Some(s.as_str()),
+            None => {
+                self.error(
+                    self.span(node),
+                    K::WrongType { key: key.to_string(), expected, found: describe(node) },
+                );
+                None
+            }
+        }
+    }
+
+    fn string(&mut self, node: &Node, key: &str) -> Option<Spanned<String>> {
+        let s = self.scalar(node, key, "a word or a quoted text")?;
+        Some(Spanned::new(s.to_string(), self.span(node)))
+    }
+
+    fn number(&mut self, node: &Node, key: &str) -> Option<Spanned<f64>> {
+        let s = self.scalar(node, key, "a number")?;
+        match s.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Some(Spanned::new(v, self.span(node))),
+            _ => {
+                self.error(
+                    self.span(node),
+                    K::WrongType {
+                        key: key.to_string(),
+                        expected: "a number",
+                        found: s.to_string(),
+                    },
+                );
+                None
+            }
+        }
+    }
+
+    fn integer(&mut self, node: &Node, key: &str) -> Option<Spanned<i64>> {
+        let s = self.scalar(node, key, "a whole number")?;
+        match s.trim().parse::<i64>() {
+            Ok(v) => Some(Spanned::new(v, self.span(node))),
+            Err(_) => {
+                self.error(
+                    self.span(node),
+                    K::WrongType {
+                        key: key.to_string(),
+                        expected: "a whole number",
+                        found: s.to_string(),
+                    },
+                );
+                None
+            }
+        }
+    }
+
+    fn robot(&mut self, node: &Node) -> Vec<(RobotKey, Spanned<f64>)> {
+        let mut out = Vec::new();
+        for (key, value) in self.entries(node, "`robot`", ROBOT_KEYS).unwrap_or_default() {
+            let robot_key = RobotKey::ALL.into_iter().find(|k| k.yaml_key() == key.value);
+            if let (Some(k), Some(v)) = (robot_key, self.number(value, key.value)) {
+                out.push((k, v));
+            }
+        }
+        out
+    }
+
+    /// A pose mapping: `{lane, y_m, heading}` or `{lat, lon, heading_deg}`.
+    fn pose(&mut self, node: &Node, context: &'static str) -> Option<RawPose> {
+        let entries = self.entries(node, context, POSE_KEYS)?;
+        let get = |k: &str| entries.iter().find(|(key, _)| key.value == k).map(|(_, v)| *v);
+        let gps = get("lat").is_some() || get("lon").is_some();
+        let (keys, example) = if gps {
+            (GPS_POSE_KEYS, "{ lat: 42.0203, lon: -93.7740, heading_deg: 0.0 }")
+        } else {
+            (LANE_POSE_KEYS, "{ lane: 4, y_m: 0.0, heading: up }")
+        };
+        let span = self.span(node);
+        let mut complete = true;
+        for key in keys {
+            if get(key).is_none() {
+                self.error(span, K::MissingKey { key, context, example });
+                complete = false;
+            }
+        }
+        for (key, _) in entries.iter().filter(|(k, _)| !keys.contains(&k.value)) {
+            self.error(
+                key.span,
+                K::UnknownKey {
+                    key: key.value.to_string(),
+                    context,
+                    suggestion: None,
+                    allowed: keys,
+                },
+            );
+            complete = false;
+        }
+        if !complete {
+            return None;
+        }
+        let field = |r: &mut Self, k: &str| get(k).and_then(|n| r.number(n, k));
+        Some(if gps {
+            RawPose::Gps {
+                lat: field(self, "lat")?,
+                lon: field(self, "lon")?,
+                heading_deg: field(self, "heading_deg")?,
+            }
+        } else {
+            let lane = get("lane").and_then(|n| self.integer(n, "lane"));
+            let y_m = field(self, "y_m");
+            let heading = get("heading").and_then(|n| self.string(n, "heading"));
+            RawPose::Lane { lane: lane?, y_m: y_m?, heading: heading? }
+        })
+    }
+
+    fn finish(&mut self, node: &Node) -> Option<Spanned<RawFinish>> {
+        let span = self.span(node);
+        if let Some(s) = node.as_scalar() {
+            return match s.as_str() {
+                "stay" => Some(Spanned::new(RawFinish::Stay, span)),
+                "start" => Some(Spanned::new(RawFinish::Start, span)),
+                other => {
+                    self.error(
+                        span,
+                        K::UnknownChoice {
+                            what: "finish",
+                            found: other.to_string(),
+                            suggestion: super::did_you_mean(other, &["stay", "start"]),
+                            choices: &["stay", "start", "{ lane: 0, y_m: 0.0, heading: up }"],
+                        },
+                    );
+                    None
+                }
+            };
+        }
+        self.pose(node, "`finish`").map(|p| Spanned::new(RawFinish::Pose(p), span))
+    }
+
+    fn samples(&mut self, node: &Node) -> Vec<Spanned<RawSample>> {
+        let Some(list) = node.as_sequence() else {
+            self.error(
+                self.span(node),
+                K::WrongType {
+                    key: "samples".into(),
+                    expected: "a list of samples",
+                    found: describe(node),
+                },
+            );
+            return Vec::new();
+        };
+        list.iter()
+            .filter_map(|item| self.sample(item).map(|s| Spanned::new(s, self.span(item))))
+            .collect()
+    }
+
+    fn sample(&mut self, node: &Node) -> Option<RawSample> {
+        let entries = self.entries(node, "a sample", SAMPLE_KEYS)?;
+        let get = |k: &str| entries.iter().find(|(key, _)| key.value == k).map(|(_, v)| *v);
+        let span = self.span(node);
+        let label = get("label").and_then(|n| self.string(n, "label"));
+        let planner = get("planner").and_then(|n| self.string(n, "planner"));
+        let target = match (get("row"), get("rows"), get("lat"), get("lon")) {
+            (Some(row), None, None, None) => {
+                let row = self.integer(row, "row");
+                let y_m = self.required_number(get("y_m"), span, "y_m");
+                RawTarget::Row { row: row?, y_m: y_m? }
+            }
+            (None, Some(rows), None, None) => {
+                let range = self.range(rows);
+                let y_m = self.required_number(get("y_m"), span, "y_m");
+                let (first, last, span) = range?;
+                RawTarget::Rows { first, last, span, y_m: y_m? }
+            }
+            (None, None, Some(lat), Some(lon)) => {
+                if let Some((k, _)) = entries.iter().find(|(k, _)| k.value == "y_m") {
+                    self.error(
+                        k.span,
+                        K::UnknownKey {
+                            key: "y_m".into(),
+                            context: "a GPS sample",
+                            suggestion: None,
+                            allowed: &["lat", "lon", "label", "planner"],
+                        },
+                    );
+                }
+                RawTarget::Gps { lat: self.number(lat, "lat")?, lon: self.number(lon, "lon")? }
+            }
+            _ => {
+                self.error(span, K::MissingKey {
+                    key: "row",
+                    context: "a sample",
+                    example: "{ row: 12, y_m: 45.2 }, { rows: \"40..44\", y_m: 100.0 } or { lat: 42.02031, lon: -93.77412 }",
+                });
+                return None;
+            }
+        };
+        Some(RawSample { target, label, planner })
+    }
+
+    fn required_number(
+        &mut self,
+        node: Option<&Node>,
+        span: Span,
+        key: &'static str,
+    ) -> Option<Spanned<f64>> {
+        match node {
+            Some(n) => self.number(n, key),
+            None => {
+                self.error(
+                    span,
+                    K::MissingKey { key, context: "a sample", example: "{ row: 12, y_m: 45.2 }" },
+                );
+                None
+            }
+        }
+    }
+
+    /// `"40..44"`.
+    fn range(&mut self, node: &Node) -> Option<(Spanned<i64>, Spanned<i64>, Span)> {
+        let span = self.span(node);
+        let text = self.scalar(node, "rows", "a range like \"40..44\"")?;
+        let parsed = text
+            .split_once("..")
+            .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));
+        match parsed {
+            Some((a, b)) => Some((Spanned::new(a, span), Spanned::new(b, span), span)),
+            None => {
+                self.error(
+                    span,
+                    K::WrongType {
+                        key: "rows".into(),
+                        expected: "a range like \"40..44\"",
+                        found: text.to_string(),
+                    },
+                );
+                None
+            }
+        }
+    }
+}
+
+fn describe(node: &Node) -> String {
+    match node {
+        Node::Scalar(s) => s.as_str().to_string(),
+        Node::Mapping(_) => "a mapping".into(),
+        Node::Sequence(_) => "a list".into(),
+    }
+}
+
+/// A mission in the YAML schema, for writing with serde_yaml.
+#[derive(Serialize)]
+struct YamlMission<'a> {
+    mission: &'a str,
+    field: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    planner: Option<&'a str>,
+    #[serde(skip_serializing_if = "serde_yaml::Mapping::is_empty")]
+    robot: serde_yaml::Mapping,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    start: Option<serde_yaml::Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    order: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    on_unreachable: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    finish: Option<serde_yaml::Value>,
+    samples: Vec<serde_yaml::Mapping>,
+}
+
+fn pose_value(pose: &RawPose) -> serde_yaml::Value {
+    let mut m = serde_yaml::Mapping::new();
+    match pose {
+        RawPose::Lane { lane, y_m, heading } => {
+            m.insert("lane".into(), lane.value.into());
+            m.insert("y_m".into(), y_m.value.into());
+            m.insert("heading".into(), heading.value.clone().into());
+        }
+        RawPose::Gps { lat, lon, heading_deg } => {
+            m.insert("lat".into(), lat.value.into());
+            m.insert("lon".into(), lon.value.into());
+            m.insert("heading_deg".into(), heading_deg.value.into());
+        }
+    }
+    serde_yaml::Value::Mapping(m)
+}
+
+/// Writes a raw mission as YAML.
+pub fn write(raw: &RawMission) -> Result<String, serde_yaml::Error> {
+    fn name(s: &Option<Spanned<String>>) -> Option<&str> {
+        s.as_ref().map(|s| s.value.as_str())
+    }
+    let mut robot = serde_yaml::Mapping::new();
+    for (key, value) in &raw.robot {
+        robot.insert(key.yaml_key().into(), value.value.into());
+    }
+    let samples = raw
+        .samples
+        .iter()
+        .map(|s| {
+            let mut m = serde_yaml::Mapping::new();
+            match &s.value.target {
+                RawTarget::Row { row, y_m } => {
+                    m.insert("row".into(), row.value.into());
+                    m.insert("y_m".into(), y_m.value.into());
+                }
+                RawTarget::Rows { first, last, y_m, .. } => {
+                    m.insert("rows".into(), format!("{}..{}", first.value, last.value).into());
+                    m.insert("y_m".into(), y_m.value.into());
+                }
+                RawTarget::Gps { lat, lon } => {
+                    m.insert("lat".into(), lat.value.into());
+                    m.insert("lon".into(), lon.value.into());
+                }
+            }
+            if let Some(label) = &s.value.label {
+                m.insert("label".into(), label.value.clone().into());
+            }
+            if let Some(planner) = &s.value.planner {
+                m.insert("planner".into(), planner.value.clone().into());
+            }
+            m
+        })
+        .collect();
+    let mission = YamlMission {
+        mission: name(&raw.name).unwrap_or_default(),
+        field: name(&raw.field).unwrap_or_default(),
+        planner: name(&raw.planner),
+        robot,
+        start: raw.start.as_ref().map(|p| pose_value(&p.value)),
+        order: name(&raw.order),
+        on_unreachable: name(&raw.on_unreachable),
+        finish: raw.finish.as_ref().map(|f| match &f.value {
+            RawFinish::Stay => "stay".into(),
+            RawFinish::Start => "start".into(),
+            RawFinish::Pose(p) => pose_value(p),
+        }),
+        samples,
+    };
+    serde_yaml::to_string(&mission)
+}

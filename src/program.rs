@@ -1,0 +1,384 @@
+//! The interpreter: a checked [`Mission`] compiled into a [`Program`] the robot executes.
+//!
+//! For each sample, in the mission's order, the interpreter calls the sample's planner from
+//! where the previous step ended, and turns the plan into controller phases: lane following
+//! (MPC), lane switching at a row end or alley (PID: exit, turn, straight, turn, enter) and
+//! sampling. Each phase carries its length and an estimated duration from the robot profile.
+//!
+//! Architecture invariant: this is the only module that sees both missions and planners. It
+//! does no I/O and reads no clock, so a program is a pure function of its mission.
+
+mod text;
+
+use serde::Serialize;
+
+use crate::field::Field;
+pub use text::render_text;
+
+use crate::mission::{Finish, Mission, OnUnreachable, Order, Robot, Sample};
+use crate::planner::{
+    Destination, Goal, Heading, Leg, Plan, PlanError, Planner, PlannerKind, Pose,
+};
+
+/// A compiled mission.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Program {
+    pub mission: String,
+    pub field: String,
+    pub planner: PlannerKind,
+    pub steps: Vec<Step>,
+    /// The trip after the last sample, when the mission's finish asks for one.
+    pub finish: Option<Trip>,
+    /// Set when a sample could not be planned and the mission says `abort`: the index (into
+    /// [`Mission::samples`]) of that sample. The program holds the steps before it.
+    pub aborted_at: Option<usize>,
+    pub totals: Totals,
+}
+
+/// One sample's step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Step {
+    /// Index into [`Mission::samples`].
+    pub sample: usize,
+    pub row: u32,
+    pub y_m: f64,
+    pub label: Option<String>,
+    pub planner: PlannerKind,
+    #[serde(flatten)]
+    pub outcome: Outcome,
+}
+
+/// What became of a sample.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "outcome", rename_all = "lowercase")]
+pub enum Outcome {
+    Planned(Trip),
+    Skipped { why: String },
+    Failed { why: String },
+}
+
+/// A planned trip: the planner's plan and the phases that drive it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trip {
+    pub plan: Plan,
+    pub phases: Vec<Phase>,
+    /// Where the robot stands at the end.
+    pub end: Pose,
+    pub length_m: f64,
+    pub duration_s: f64,
+}
+
+/// Direction of travel along a lane relative to the robot's heading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    Forward,
+    Reverse,
+}
+
+/// Where a lane switch happens.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", content = "y_m", rename_all = "lowercase")]
+pub enum Crossing {
+    Bottom,
+    Top,
+    Alley(f64),
+}
+
+/// A controller phase.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "phase")]
+pub enum Phase {
+    /// Follow one lane's centreline, tracked by MPC.
+    FollowLane {
+        lane: u32,
+        from_y: f64,
+        to_y: f64,
+        heading: Heading,
+        direction: Direction,
+        length_m: f64,
+        duration_s: f64,
+    },
+    /// Exit the row, turn, drive straight along the headland or alley, turn, enter: by PID.
+    /// A turn-around in place when `from_lane == to_lane`.
+    SwitchLane {
+        at: Crossing,
+        from_lane: u32,
+        to_lane: u32,
+        heading: Heading,
+        length_m: f64,
+        duration_s: f64,
+    },
+    /// Stop and sample.
+    Sample { row: u32, y: f64, label: Option<String>, dwell_s: f64, length_m: f64, duration_s: f64 },
+}
+
+impl Phase {
+    pub fn length_m(&self) -> f64 {
+        match self {
+            Phase::FollowLane { length_m, .. }
+            | Phase::SwitchLane { length_m, .. }
+            | Phase::Sample { length_m, .. } => *length_m,
+        }
+    }
+
+    pub fn duration_s(&self) -> f64 {
+        match self {
+            Phase::FollowLane { duration_s, .. }
+            | Phase::SwitchLane { duration_s, .. }
+            | Phase::Sample { duration_s, .. } => *duration_s,
+        }
+    }
+
+    /// The controller that executes this phase.
+    pub fn controller(&self) -> &'static str {
+        match self {
+            Phase::FollowLane { .. } => "MPC",
+            Phase::SwitchLane { .. } => "PID",
+            Phase::Sample { .. } => "arm",
+        }
+    }
+}
+
+/// Sums over the program.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Totals {
+    pub samples: usize,
+    pub planned: usize,
+    pub skipped: usize,
+    pub failed: usize,
+    pub length_m: f64,
+    pub duration_s: f64,
+}
+
+/// The planners a mission uses, built once for its field.
+struct Planners {
+    built: Vec<(PlannerKind, Box<dyn Planner>)>,
+}
+
+impl Planners {
+    fn new(mission: &Mission) -> Planners {
+        let mut kinds: Vec<PlannerKind> = std::iter::once(mission.planner)
+            .chain(mission.samples.iter().filter_map(|s| s.planner))
+            .collect();
+        kinds.sort();
+        kinds.dedup();
+        Planners { built: kinds.into_iter().map(|k| (k, k.build(&mission.field))).collect() }
+    }
+
+    fn get(&self, kind: PlannerKind) -> &dyn Planner {
+        // Every kind the mission names was built in `new`.
+        self.built
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, p)| p.as_ref())
+            .expect("Planners::new builds every planner the mission names")
+    }
+}
+
+/// Compiles a mission into a program.
+pub fn compile(mission: &Mission) -> Program {
+    let planners = Planners::new(mission);
+    let mut at = mission.start;
+    let mut steps = Vec::with_capacity(mission.samples.len());
+    let mut aborted_at = None;
+    let mut remaining: Vec<usize> = (0..mission.samples.len()).collect();
+    while !remaining.is_empty() {
+        let (pick, result) = match mission.order {
+            Order::AsListed => {
+                let i = remaining[0];
+                (0, plan_sample(&planners, mission, at, &mission.samples[i]))
+            }
+            Order::Nearest => nearest(&planners, mission, at, &remaining),
+        };
+        let index = remaining.remove(pick);
+        let sample = &mission.samples[index];
+        let planner = sample.planner.unwrap_or(mission.planner);
+        let outcome = match result {
+            Ok(plan) => {
+                let trip = trip(&mission.field, &mission.robot, at, plan, Some(sample));
+                at = trip.end;
+                Outcome::Planned(trip)
+            }
+            Err(e) if mission.on_unreachable == OnUnreachable::Skip => {
+                Outcome::Skipped { why: e.to_string() }
+            }
+            Err(e) => {
+                aborted_at = Some(index);
+                Outcome::Failed { why: e.to_string() }
+            }
+        };
+        steps.push(Step {
+            sample: index,
+            row: sample.row,
+            y_m: sample.y_m,
+            label: sample.label.clone(),
+            planner,
+            outcome,
+        });
+        if aborted_at.is_some() {
+            break;
+        }
+    }
+    let finish = match (aborted_at, mission.finish) {
+        (Some(_), _) | (None, Finish::Stay) => None,
+        (None, Finish::Start) => finish_trip(&planners, mission, at, mission.start),
+        (None, Finish::Pose(pose)) => finish_trip(&planners, mission, at, pose),
+    };
+    let mut totals = Totals { samples: mission.samples.len(), ..Totals::default() };
+    for step in &steps {
+        match &step.outcome {
+            Outcome::Planned(t) => {
+                totals.planned += 1;
+                totals.length_m += t.length_m;
+                totals.duration_s += t.duration_s;
+            }
+            Outcome::Skipped { .. } => totals.skipped += 1,
+            Outcome::Failed { .. } => totals.failed += 1,
+        }
+    }
+    if let Some(t) = &finish {
+        totals.length_m += t.length_m;
+        totals.duration_s += t.duration_s;
+    }
+    Program {
+        mission: mission.name.clone(),
+        field: mission.field.name().to_string(),
+        planner: mission.planner,
+        steps,
+        finish,
+        aborted_at,
+        totals,
+    }
+}
+
+fn plan_sample(
+    planners: &Planners,
+    mission: &Mission,
+    at: Pose,
+    sample: &Sample,
+) -> Result<Plan, PlanError> {
+    let planner = planners.get(sample.planner.unwrap_or(mission.planner));
+    planner.plan_to(at, Destination::Sample(Goal { row: sample.row, y: sample.y_m }))
+}
+
+/// The trip home (or to the finish pose). A finish the planner cannot reach is left out; the
+/// analyzer has checked the pose, so this happens only behind blocks the planner cannot pass.
+fn finish_trip(planners: &Planners, mission: &Mission, at: Pose, to: Pose) -> Option<Trip> {
+    let plan = planners.get(mission.planner).plan_to(at, Destination::Pose(to)).ok()?;
+    Some(trip(&mission.field, &mission.robot, at, plan, None))
+}
+
+/// Greedy nearest-next: of the remaining samples, the one with the shortest plan from `at`.
+/// Samples are tried in order of a lower bound on their length (lateral plus vertical
+/// distance to the nearer goal lane), and the search stops once the bound exceeds the best
+/// plan found, so most steps plan only a few samples. Ties in length go to the sample listed
+/// first. Returns the position in `remaining`.
+fn nearest(
+    planners: &Planners,
+    mission: &Mission,
+    at: Pose,
+    remaining: &[usize],
+) -> (usize, Result<Plan, PlanError>) {
+    let field = &mission.field;
+    let mut order: Vec<(f64, usize)> = remaining
+        .iter()
+        .enumerate()
+        .map(|(pos, &i)| (lower_bound(field, at, &mission.samples[i]), pos))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut best: Option<(usize, Plan)> = None;
+    let mut first_error = None;
+    for (bound, pos) in order {
+        // Equal bounds go on: a tie in length goes to the sample listed first.
+        if best.as_ref().is_some_and(|(_, p)| bound > p.length_m) {
+            break;
+        }
+        match plan_sample(planners, mission, at, &mission.samples[remaining[pos]]) {
+            Ok(plan)
+                if best.as_ref().is_none_or(|(best_pos, b)| {
+                    plan.length_m < b.length_m || (plan.length_m == b.length_m && pos < *best_pos)
+                }) =>
+            {
+                best = Some((pos, plan))
+            }
+            Ok(_) => {}
+            Err(e) => {
+                first_error.get_or_insert((pos, e));
+            }
+        }
+    }
+    match (best, first_error) {
+        (Some((pos, plan)), _) => (pos, Ok(plan)),
+        (None, Some((pos, e))) => (pos, Err(e)),
+        (None, None) => unreachable!("nearest() is called with at least one remaining sample"),
+    }
+}
+
+/// A lower bound on the length of any plan from `at` to `sample`.
+pub fn lower_bound(field: &Field, at: Pose, sample: &Sample) -> f64 {
+    Goal { row: sample.row, y: sample.y_m }
+        .arm_lanes(field)
+        .map(|(lane, _)| {
+            f64::from(lane.abs_diff(at.lane)) * field.row_spacing_m() + (at.y - sample.y_m).abs()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Turns a plan into phases with lengths and estimated durations.
+fn trip(field: &Field, robot: &Robot, from: Pose, plan: Plan, sample: Option<&Sample>) -> Trip {
+    let mut phases = Vec::with_capacity(plan.legs.len() + 1);
+    let mut end = from;
+    for leg in &plan.legs {
+        match *leg {
+            Leg::Drive { lane, from_y, to_y, heading } => {
+                let forward = leg.action()[1] == 0;
+                let length_m = (to_y - from_y).abs();
+                let speed = if forward { robot.speed_mps } else { robot.reverse_speed_mps };
+                let direction = if forward { Direction::Forward } else { Direction::Reverse };
+                phases.push(Phase::FollowLane {
+                    lane,
+                    from_y,
+                    to_y,
+                    heading,
+                    direction,
+                    length_m,
+                    duration_s: length_m / speed,
+                });
+                end = Pose { lane, y: to_y, heading };
+            }
+            Leg::Cross { y, from_lane, to_lane, heading } => {
+                let at = if y == 0.0 {
+                    Crossing::Bottom
+                } else if y == field.row_length_m() {
+                    Crossing::Top
+                } else {
+                    Crossing::Alley(y)
+                };
+                let length_m = f64::from(from_lane.abs_diff(to_lane)) * field.row_spacing_m();
+                let duration_s = robot.turn_s + length_m / robot.speed_mps;
+                phases.push(Phase::SwitchLane {
+                    at,
+                    from_lane,
+                    to_lane,
+                    heading,
+                    length_m,
+                    duration_s,
+                });
+                end = Pose { lane: to_lane, y, heading };
+            }
+        }
+    }
+    if let Some(s) = sample {
+        phases.push(Phase::Sample {
+            row: s.row,
+            y: s.y_m,
+            label: s.label.clone(),
+            dwell_s: robot.dwell_s,
+            length_m: 0.0,
+            duration_s: robot.dwell_s,
+        });
+    }
+    let duration_s = phases.iter().map(Phase::duration_s).sum();
+    Trip { length_m: plan.length_m, plan, phases, end, duration_s }
+}

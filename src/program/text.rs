@@ -1,0 +1,177 @@
+//! A program for a person, in the spirit of `terraform plan`: a header, one line per phase,
+//! and a closing summary.
+
+use std::fmt::Write;
+
+use super::{Crossing, Direction, Outcome, Phase, Program, Trip};
+use crate::mission::Mission;
+
+/// `1 h 02 min`, `14 min 05 s`, `42 s`.
+pub fn duration(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    match (s / 3600, (s % 3600) / 60, s % 60) {
+        (0, 0, sec) => format!("{sec} s"),
+        (0, min, sec) => format!("{min} min {sec:02} s"),
+        (h, min, _) => format!("{h} h {min:02} min"),
+    }
+}
+
+/// `1,834 m`.
+pub fn metres(m: f64) -> String {
+    let whole = m.round() as u64;
+    let digits = whole.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    format!("{out} m")
+}
+
+fn phase_line(phase: &Phase) -> String {
+    match phase {
+        Phase::FollowLane { lane, from_y, to_y, heading, direction, length_m, duration_s } => {
+            let way = match direction {
+                Direction::Forward => "forward",
+                Direction::Reverse => "reverse",
+            };
+            format!(
+                "follow lane {lane} from {from_y} m to {to_y} m, facing {}, {way}  [MPC]  {length_m:.1} m, {}",
+                heading.name(),
+                duration(*duration_s)
+            )
+        }
+        Phase::SwitchLane { at, from_lane, to_lane, heading, length_m, duration_s } => {
+            let place = match at {
+                Crossing::Bottom => "at the bottom row end".to_string(),
+                Crossing::Top => "at the top row end".to_string(),
+                Crossing::Alley(y) => format!("in the alley at {y} m"),
+            };
+            let what = if from_lane == to_lane {
+                format!("turn around {place} in lane {to_lane}")
+            } else {
+                format!("switch {place} from lane {from_lane} to lane {to_lane}")
+            };
+            format!(
+                "{what}, then face {}  [PID]  {length_m:.1} m, {}",
+                heading.name(),
+                duration(*duration_s)
+            )
+        }
+        Phase::Sample { row, y, label, dwell_s, .. } => {
+            let label = label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
+            format!("sample row {row} at {y} m{label}  [arm]  {}", duration(*dwell_s))
+        }
+    }
+}
+
+fn trip_lines(out: &mut String, trip: &Trip) {
+    for phase in &trip.phases {
+        let _ = writeln!(out, "      {}", phase_line(phase));
+    }
+}
+
+/// Renders a compiled program for a person.
+pub fn render_text(program: &Program, mission: &Mission) -> String {
+    let mut out = String::new();
+    let f = &mission.field;
+    let _ = writeln!(
+        out,
+        "mission {} on field {} ({} rows, {} m apart, {} m long), planner {}, {} samples, order {}",
+        program.mission,
+        program.field,
+        f.rows(),
+        f.row_spacing_m(),
+        f.row_length_m(),
+        program.planner,
+        program.totals.samples,
+        match mission.order {
+            crate::mission::Order::AsListed => "as listed",
+            crate::mission::Order::Nearest => "nearest",
+        }
+    );
+    let s = mission.start;
+    let _ = writeln!(out, "start in lane {} at {} m facing {}\n", s.lane, s.y, s.heading.name());
+    for (n, step) in program.steps.iter().enumerate() {
+        let label = step.label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
+        let head =
+            format!("{:>4}. row {} at {} m{label} ({})", n + 1, step.row, step.y_m, step.planner);
+        match &step.outcome {
+            Outcome::Planned(trip) => {
+                let _ = writeln!(
+                    out,
+                    "{head}: {}, est. {}",
+                    metres(trip.length_m),
+                    duration(trip.duration_s)
+                );
+                trip_lines(&mut out, trip);
+            }
+            Outcome::Skipped { why } => {
+                let _ = writeln!(out, "{head}: skipped, {why}");
+            }
+            Outcome::Failed { why } => {
+                let _ = writeln!(out, "{head}: cannot be planned, mission aborts: {why}");
+            }
+        }
+    }
+    match &program.finish {
+        Some(trip) => {
+            let _ = writeln!(
+                out,
+                "      finish: {}, est. {}",
+                metres(trip.length_m),
+                duration(trip.duration_s)
+            );
+            trip_lines(&mut out, trip);
+        }
+        None if program.aborted_at.is_none() && mission.finish != crate::mission::Finish::Stay => {
+            let _ = writeln!(
+                out,
+                "      finish: cannot be planned; the robot stays at the last sample"
+            );
+        }
+        None => {}
+    }
+    let t = &program.totals;
+    let mut parts = vec![format!("{} planned", t.planned)];
+    let skipped: Vec<String> = program
+        .steps
+        .iter()
+        .filter(|s| matches!(s.outcome, Outcome::Skipped { .. }))
+        .map(|s| format!("row {} at {} m", s.row, s.y_m))
+        .collect();
+    if !skipped.is_empty() {
+        let shown: Vec<&str> = skipped.iter().take(3).map(String::as_str).collect();
+        let more = if skipped.len() > 3 { ", ..." } else { "" };
+        parts.push(format!("{} skipped ({}{more})", skipped.len(), shown.join(", ")));
+    }
+    if t.failed > 0 {
+        parts.push(format!("aborted at sample {}", program.aborted_at.map_or(0, |i| i + 1)));
+    }
+    let _ = writeln!(
+        out,
+        "\n{} samples: {}; {}; est. {}",
+        t.samples,
+        parts.join(", "),
+        metres(t.length_m),
+        duration(t.duration_s)
+    );
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations_and_metres_read_well() {
+        assert_eq!(duration(42.4), "42 s");
+        assert_eq!(duration(845.0), "14 min 05 s");
+        assert_eq!(duration(3720.0), "1 h 02 min");
+        assert_eq!(metres(1834.4), "1,834 m");
+        assert_eq!(metres(999.0), "999 m");
+        assert_eq!(metres(1234567.0), "1,234,567 m");
+    }
+}
