@@ -175,6 +175,15 @@ fn print_diagnostics(checked: &Checked, extra: &[MissionError]) {
     let color = terminal && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
     let width = terminal.then(|| terminal_width().unwrap_or(100));
     eprint!("{}", mission::render(&checked.source, &all, color, width));
+    let errors = all.iter().filter(|d| d.severity() == Severity::Error).count();
+    let warnings = all.len() - errors;
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    let name = checked.source.name();
+    match (errors, warnings) {
+        (0, w) => eprintln!("warning: {name}: {}", count(w, "warning")),
+        (e, 0) => eprintln!("error: {name}: {}", count(e, "error")),
+        (e, w) => eprintln!("error: {name}: {}, {}", count(e, "error"), count(w, "warning")),
+    }
 }
 
 /// The terminal's width from $COLUMNS, where the shell exports it.
@@ -209,8 +218,6 @@ fn compile_file(path: &std::path::Path) -> Result<(Checked, Mission, Program), F
     let checked = mission::check_file(path);
     let Some(m) = checked.mission.clone() else {
         print_diagnostics(&checked, &[]);
-        let n = checked.diagnostics.iter().filter(|d| d.severity() == Severity::Error).count();
-        eprintln!("error: {}: {n} problem{}", checked.source.name(), if n == 1 { "" } else { "s" });
         return Err(Failure::MissionErrors);
     };
     let program = program::compile(&m);

@@ -24,7 +24,7 @@ use crate::planner::{PlannerKind, Pose};
 
 pub use analyze::{SourceMap, analyze};
 pub use mission_error::{MissionError, MissionErrorKind, Severity, render};
-pub use raw::{RawMission, Syntax};
+pub use raw::{Part, RawMission, Syntax};
 pub use source::{Source, Span, Spanned};
 
 /// A checked mission: every reference resolved, every value in range.
@@ -116,15 +116,16 @@ pub fn syntax_of(path: &Path) -> Syntax {
     }
 }
 
-/// Parses a mission's text into the raw form, in the syntax its file name says.
-pub fn parse(source: &Source) -> (RawMission, Vec<MissionError>) {
+/// Parses a mission's text into the raw form, in the syntax its file name says; `None` when
+/// the text cannot be read as that syntax at all.
+pub fn parse(source: &Source) -> (Option<RawMission>, Vec<MissionError>) {
     match syntax_of(&source.path) {
         Syntax::Yaml => yaml::read(source),
         Syntax::Dsl => {
             let (file, mut errors) = dsl::parse(source);
             let (raw, more) = dsl::lower(&file);
             errors.extend(more);
-            (raw, errors)
+            (Some(raw), errors)
         }
     }
 }
@@ -157,8 +158,14 @@ pub fn check_file(path: &Path) -> Checked {
 /// Parses and checks a mission's text.
 pub fn check(source: Source) -> Checked {
     let (raw, mut diagnostics) = parse(&source);
-    let (mission, map, more) = analyze(&raw, &source);
-    diagnostics.extend(more);
+    let (mission, map) = match raw {
+        Some(raw) => {
+            let (mission, map, more) = analyze(&raw, &source);
+            diagnostics.extend(more);
+            (mission, map)
+        }
+        None => (None, SourceMap::default()),
+    };
     diagnostics.sort_by_key(|d| d.span.offset);
     let mission = mission.filter(|_| diagnostics.iter().all(|d| d.severity() == Severity::Warning));
     Checked { source, mission, map, diagnostics }

@@ -115,13 +115,13 @@ fn exit_codes() {
     );
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("goal row 99 does not exist; this field has rows 1..=65"));
-    // 2: bad command line, with the reason.
+    // 64: bad command line, with the reason.
     let out =
         furrow(&["plan", "--field", "paper-65", "--from", "lane=3,y=10", "--to", "row=9,y=4"], "");
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(64));
     assert!(stderr(&out).contains("missing `heading`"), "{}", stderr(&out));
     let out = furrow(&["plan", "--field", "paper-65", "--planner", "dijkstra", "--batch", "-"], "");
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(64));
     assert!(stderr(&out).contains("unknown planner `dijkstra`"));
     // 3: bad input file, named.
     let out = furrow(&["plan", "--field", "no-such-field", "--batch", "-"], "");

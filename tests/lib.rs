@@ -2,6 +2,7 @@
 
 mod cli;
 mod fields;
+mod missions;
 mod paper;
 mod planners;
 mod properties;

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
-use super::raw::{RawFinish, RawMission, RawPose, RawTarget, RobotKey, Syntax};
+use super::raw::{Part, RawFinish, RawMission, RawPose, RawTarget, RobotKey, Syntax};
 use super::source::{Source, Span, Spanned};
 use super::{Finish, Mission, OnUnreachable, Order, Robot, Sample, did_you_mean};
 use crate::field::{self, Field};
@@ -58,10 +58,22 @@ impl Analyzer<'_> {
         }
     }
 
+    fn example_list(
+        &self,
+        yaml: &'static [&'static str],
+        dsl: &'static [&'static str],
+    ) -> &'static [&'static str] {
+        match self.syntax {
+            Syntax::Yaml => yaml,
+            Syntax::Dsl => dsl,
+        }
+    }
+
     fn mission(&mut self, raw: &RawMission) -> Option<(Mission, SourceMap)> {
         let top = Span::new(0, 0);
         let name = raw.name.as_ref().map(|n| n.value.clone());
-        if raw.syntax == Syntax::Dsl && raw.name.is_none() {
+        if raw.syntax == Syntax::Dsl && raw.name.is_none() && !raw.unreadable.contains(&Part::Name)
+        {
             self.error(
                 top,
                 K::Missing {
@@ -76,18 +88,24 @@ impl Analyzer<'_> {
             None => Some(PlannerKind::Astar),
         };
         let robot = self.robot(&raw.robot);
-        let order = self.choice(raw.order.as_ref(), "order", ORDERS).map(|o| match o {
+        // The DSL writes `order as listed` where YAML writes `order: as-listed`.
+        let orders = self.example_list(ORDERS, &["as listed", "nearest"]);
+        let order = self.choice(raw.order.as_ref(), "order", orders).map(|o| match o {
             Some("nearest") => Order::Nearest,
             _ => Order::AsListed,
         });
-        let on_unreachable = self
-            .choice(raw.on_unreachable.as_ref(), "on_unreachable choice", ON_UNREACHABLE)
-            .map(|o| match o {
+        let what = match self.syntax {
+            Syntax::Yaml => "`on_unreachable` value",
+            Syntax::Dsl => "`on unreachable` choice",
+        };
+        let on_unreachable =
+            self.choice(raw.on_unreachable.as_ref(), what, ON_UNREACHABLE).map(|o| match o {
                 Some("abort") => OnUnreachable::Abort,
                 _ => OnUnreachable::Skip,
             });
         let start = match &raw.start {
             Some(start) => field.as_ref().and_then(|f| self.pose(&start.value, f, "start")),
+            None if raw.unreadable.contains(&Part::Start) => None,
             None => {
                 let example = self.example(
                     "start: { lane: 4, y_m: 0.0, heading: up }",
@@ -98,6 +116,7 @@ impl Analyzer<'_> {
             }
         };
         let finish = match &raw.finish {
+            None if raw.unreadable.contains(&Part::Finish) => None,
             None => Some(Finish::Stay),
             Some(Spanned { value: RawFinish::Stay, .. }) => Some(Finish::Stay),
             Some(Spanned { value: RawFinish::Start, .. }) => Some(Finish::Start),

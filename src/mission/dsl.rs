@@ -7,7 +7,7 @@ use pest::error::{ErrorVariant, InputLocation};
 use pest::iterators::Pair;
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
-use super::raw::{RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
+use super::raw::{Part, RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
 use super::source::{Source, Span, Spanned};
 
 #[derive(pest_derive::Parser)]
@@ -25,6 +25,18 @@ pub struct DslFile {
 pub struct DslLine {
     pub statement: Option<Spanned<Statement>>,
     pub comment: Option<String>,
+    /// For a line that did not parse, the one-off part its first word names, if any.
+    pub unreadable: Option<Part>,
+}
+
+/// The part a line that did not parse was meant to give, from its first word.
+fn first_word(text: &str) -> Option<Part> {
+    match text.split_whitespace().next()? {
+        "mission" => Some(Part::Name),
+        "start" => Some(Part::Start),
+        "finish" => Some(Part::Finish),
+        _ => None,
+    }
 }
 
 /// One statement of the language.
@@ -51,9 +63,20 @@ pub fn parse(source: &Source) -> (DslFile, Vec<MissionError>) {
         match MissionParser::parse(Rule::line, text) {
             Ok(mut pairs) => {
                 let line = pairs.next().map(|p| lower_line(p, offset, &mut errors));
-                lines.push(line.unwrap_or(DslLine { statement: None, comment: None }));
+                lines.push(line.unwrap_or(DslLine {
+                    statement: None,
+                    comment: None,
+                    unreadable: None,
+                }));
             }
-            Err(e) => errors.push(syntax_error(&e, text, offset)),
+            Err(e) => {
+                errors.push(syntax_error(&e, text, offset));
+                lines.push(DslLine {
+                    statement: None,
+                    comment: None,
+                    unreadable: first_word(text),
+                });
+            }
         }
         offset += raw_line.len();
     }
@@ -169,7 +192,7 @@ fn integer(pair: &Pair<'_, Rule>, offset: usize) -> Spanned<i64> {
 }
 
 fn lower_line(line: Pair<'_, Rule>, offset: usize, errors: &mut Vec<MissionError>) -> DslLine {
-    let mut out = DslLine { statement: None, comment: None };
+    let mut out = DslLine { statement: None, comment: None, unreadable: None };
     for pair in line.into_inner() {
         match pair.as_rule() {
             Rule::comment => out.comment = Some(pair.as_str().to_string()),
@@ -214,9 +237,8 @@ fn lower_statement(
         Rule::start_stmt => Statement::Start(pose(vals.next()?, offset)?),
         Rule::order_stmt => {
             let choice = vals.next()?;
-            // `as listed` is written `as-listed` in YAML; one spelling inside furrow.
             let words: Vec<&str> = choice.as_str().split_whitespace().collect();
-            Statement::Order(Spanned::new(words.join("-"), span(choice, offset)))
+            Statement::Order(Spanned::new(words.join(" "), span(choice, offset)))
         }
         Rule::unreachable_stmt => Statement::OnUnreachable(text(vals.next()?, offset)),
         Rule::finish_stmt => Statement::Finish(match find(Rule::lane_pose) {
@@ -323,6 +345,7 @@ pub fn lower(file: &DslFile) -> (RawMission, Vec<MissionError>) {
             errors.push(MissionError::new(span, K::Repeated { what }));
         }
     };
+    raw.unreadable = file.lines.iter().filter_map(|l| l.unreadable).collect();
     for stmt in file.lines.iter().filter_map(|l| l.statement.as_ref()) {
         let at = stmt.span;
         match &stmt.value {

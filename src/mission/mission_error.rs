@@ -155,8 +155,11 @@ impl MissionErrorKind {
                     .to_string()
             }
             K::SampleUnreachable { .. } => {
-                "choose another planner for it (`astar` plans around blocks and through alleys)"
+                "move the sample out of the blocked stretch, or clear a lane beside it in the field file"
                     .to_string()
+            }
+            K::Skipped { .. } | K::Aborts { .. } => {
+                "`astar` plans around blocks and through alleys: `using astar` on this sample".to_string()
             }
             _ => return None,
         })

@@ -24,6 +24,17 @@ pub struct RawMission {
     pub on_unreachable: Option<Spanned<String>>,
     pub finish: Option<Spanned<RawFinish>>,
     pub samples: Vec<Spanned<RawSample>>,
+    /// Parts that were written but could not be read (already reported): the analyzer does
+    /// not call them missing.
+    pub unreadable: Vec<Part>,
+}
+
+/// A one-off part of a mission, for [`RawMission::unreadable`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    Name,
+    Start,
+    Finish,
 }
 
 impl RawMission {
@@ -39,6 +50,7 @@ impl RawMission {
             on_unreachable: None,
             finish: None,
             samples: Vec::new(),
+            unreadable: Vec::new(),
         }
     }
 }

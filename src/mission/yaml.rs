@@ -9,7 +9,7 @@ use marked_yaml::{LoaderOptions, Marker, Node};
 use serde::Serialize;
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
-use super::raw::{RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
+use super::raw::{Part, RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
 use super::source::{Source, Span, Spanned};
 
 const TOP_KEYS: &[&str] = &[
@@ -37,8 +37,9 @@ const GPS_POSE_KEYS: &[&str] = &["lat", "lon", "heading_deg"];
 const POSE_KEYS: &[&str] = &["lane", "y_m", "heading", "lat", "lon", "heading_deg"];
 const SAMPLE_KEYS: &[&str] = &["row", "rows", "y_m", "lat", "lon", "label", "planner"];
 
-/// Reads a YAML mission; returns what could be read and every error found.
-pub fn read(source: &Source) -> (RawMission, Vec<MissionError>) {
+/// Reads a YAML mission; returns what could be read (nothing, when the text is not YAML at
+/// all) and every error found.
+pub fn read(source: &Source) -> (Option<RawMission>, Vec<MissionError>) {
     let mut reader = Reader { source, errors: Vec::new() };
     let raw = reader.mission();
     (raw, reader.errors)
@@ -79,18 +80,20 @@ impl Reader<'_> {
         Span::new(offset, len)
     }
 
-    fn mission(&mut self) -> RawMission {
+    fn mission(&mut self) -> Option<RawMission> {
         let mut raw = RawMission::empty(Syntax::Yaml);
         let options = LoaderOptions::default().error_on_duplicate_keys(true).prevent_coercion(true);
         let root = match marked_yaml::parse_yaml_with_options(0, &self.source.text, options) {
             Ok(root) => root,
             Err(e) => {
                 self.load_error(e);
-                return raw;
+                return None;
             }
         };
         let whole = Span::new(0, self.source.text.find('\n').unwrap_or(self.source.text.len()));
-        let Some(entries) = self.entries(&root, "the mission", TOP_KEYS) else { return raw };
+        let entries = self.entries(&root, "the mission", TOP_KEYS)?;
+        let given = |k: &str| entries.iter().any(|(key, _)| key.value == k);
+        let (has_name, has_field) = (given("mission"), given("field"));
         for (key, value) in entries {
             match key.value {
                 "mission" => raw.name = self.string(value, "mission"),
@@ -100,14 +103,23 @@ impl Reader<'_> {
                 "on_unreachable" => raw.on_unreachable = self.string(value, "on_unreachable"),
                 "robot" => raw.robot = self.robot(value),
                 "start" => {
-                    raw.start = self.pose(value, "start").map(|p| Spanned::new(p, self.span(value)))
+                    raw.start =
+                        self.pose(value, "start").map(|p| Spanned::new(p, self.span(value)));
+                    if raw.start.is_none() {
+                        raw.unreadable.push(Part::Start);
+                    }
                 }
-                "finish" => raw.finish = self.finish(value),
+                "finish" => {
+                    raw.finish = self.finish(value);
+                    if raw.finish.is_none() {
+                        raw.unreadable.push(Part::Finish);
+                    }
+                }
                 "samples" => raw.samples = self.samples(value),
                 _ => unreachable!("entries() keeps only allowed keys"),
             }
         }
-        if raw.name.is_none() {
+        if !has_name {
             self.error(
                 whole,
                 K::MissingKey {
@@ -117,13 +129,13 @@ impl Reader<'_> {
                 },
             );
         }
-        if raw.field.is_none() {
+        if !has_field {
             self.error(
                 whole,
                 K::MissingKey { key: "field", context: "the mission", example: "field: iowa-corn" },
             );
         }
-        raw
+        Some(raw)
     }
 
     fn load_error(&mut self, e: marked_yaml::LoadError) {

@@ -1,0 +1,3 @@
+mission: broken
+field: paper-65
+samples: [ { row: 12, y_m: 45.0 }

@@ -1,0 +1,302 @@
+//! Missions end to end: the example missions compile and every plan of their programs passes
+//! the validator; YAML and DSL say the same thing; broken missions get the diagnostics in
+//! the snapshots; `nearest` matches brute force; no input makes the parsers panic.
+
+use std::path::{Path, PathBuf};
+
+use furrow::mission::{self, Checked, Mission, Order, Sample, Source};
+use furrow::planner::{Destination, Goal, Heading, Pose, validate_to};
+use furrow::program::{self, Outcome, Program};
+use proptest::prelude::*;
+
+use crate::support::{ROOT, furrow, shipped, stderr};
+
+/// A mission file's path relative to the repository root (the tests' working directory),
+/// so that diagnostics and snapshots name it the same way on every machine.
+fn relative(path: &Path) -> PathBuf {
+    path.strip_prefix(ROOT).map_or_else(|_| path.to_path_buf(), Path::to_path_buf)
+}
+
+fn checked(path: &str) -> Checked {
+    mission::check_file(Path::new(path))
+}
+
+fn mission(path: &str) -> Mission {
+    let c = checked(path);
+    c.mission.unwrap_or_else(|| panic!("{path} has errors: {:#?}", c.diagnostics))
+}
+
+/// Every planned trip of `program` replays on the field, each from where the last ended.
+fn assert_valid(mission: &Mission, program: &Program) {
+    let mut at = mission.start;
+    for step in &program.steps {
+        if let Outcome::Planned(trip) = &step.outcome {
+            let dest = Destination::Sample(Goal { row: step.row, y: step.y_m });
+            let length = validate_to(&mission.field, at, dest, &trip.plan)
+                .unwrap_or_else(|v| panic!("{}: sample {}: {v}", mission.name, step.sample + 1));
+            assert!((length - trip.length_m).abs() < 1e-6);
+            let phases: f64 = trip.phases.iter().map(|p| p.length_m()).sum();
+            assert!((phases - trip.length_m).abs() < 1e-6, "phases add up to the plan");
+            at = trip.end;
+        }
+    }
+    if let Some(trip) = &program.finish {
+        let home = match mission.finish {
+            mission::Finish::Start => mission.start,
+            mission::Finish::Pose(p) => p,
+            mission::Finish::Stay => panic!("a finish trip for `finish stay`"),
+        };
+        validate_to(&mission.field, at, Destination::Pose(home), &trip.plan)
+            .expect("the finish trip replays");
+    }
+}
+
+#[test]
+fn example_missions_compile_and_validate() {
+    let mut seen = 0;
+    for entry in std::fs::read_dir(format!("{ROOT}/missions")).expect("missions/ exists") {
+        let path = relative(&entry.expect("entry").path());
+        let c = mission::check_file(&path);
+        assert!(c.diagnostics.is_empty(), "{}: {:#?}", path.display(), c.diagnostics);
+        let m = c.mission.expect("a clean mission");
+        let p = program::compile(&m);
+        assert_eq!(p.totals.planned, m.samples.len(), "{}: every sample planned", path.display());
+        assert_valid(&m, &p);
+        seen += 1;
+    }
+    assert!(seen >= 4, "at least four example missions");
+}
+
+#[test]
+fn yaml_and_dsl_say_the_same() {
+    let yaml = mission("missions/iowa-corn.yaml");
+    let dsl = mission("missions/iowa-corn.mission");
+    assert_eq!(yaml, dsl);
+    assert_eq!(yaml.samples.len(), 9, "the range 40..44 is five samples");
+    assert_eq!(yaml.samples[2].planner, Some(furrow::planner::PlannerKind::Heuristic));
+}
+
+#[test]
+fn broken_missions_get_clear_diagnostics() {
+    // One file per problem; the snapshot is what `furrow check` tells the operator.
+    insta::glob!("bad_missions/*.{mission,yaml}", |path| {
+        let path = relative(path);
+        let out = furrow(&["check", path.to_str().expect("utf-8")], "");
+        let code = out.status.code().expect("exit code");
+        assert!(
+            code == 1 || code == 2,
+            "{}: a broken mission exits 1 or 2, not {code}",
+            path.display()
+        );
+        let text = stderr(&out);
+        assert!(
+            text.contains(&format!("[{}:", path.display())),
+            "{}: names the file and place",
+            path.display()
+        );
+        insta::assert_snapshot!(format!("exit {code}\n{text}"));
+    });
+}
+
+#[test]
+fn check_exit_codes() {
+    let clean = furrow(&["check", "missions/demo.mission", "missions/iowa-corn.yaml"], "");
+    assert_eq!(clean.status.code(), Some(0), "{}", stderr(&clean));
+    assert!(stderr(&clean).is_empty());
+    let warned = furrow(&["check", "tests/bad_missions/skipped_sample.mission"], "");
+    assert_eq!(warned.status.code(), Some(2));
+    let broken =
+        furrow(&["check", "missions/demo.mission", "tests/bad_missions/many_errors.mission"], "");
+    assert_eq!(broken.status.code(), Some(1));
+    assert!(stderr(&broken).contains("error: tests/bad_missions/many_errors.mission: 9 errors"));
+    let missing = furrow(&["check", "no/such.mission"], "");
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("cannot read the mission"));
+}
+
+#[test]
+fn plan_prints_the_program() {
+    let out = furrow(&["plan", "missions/demo.mission"], "");
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = crate::support::stdout(&out);
+    assert!(text.starts_with("mission demo on field demo-8"), "{text}");
+    assert!(
+        text.contains("[MPC]")
+            && text.contains("[PID]")
+            && text.contains("sample row 3 at 12 m \"plot-1\"")
+    );
+    assert!(
+        text.trim_end().lines().last().expect("summary").starts_with("4 samples: 4 planned;"),
+        "{text}"
+    );
+    let out = furrow(&["plan", "missions/iowa-corn.yaml", "--json"], "");
+    let program: serde_json::Value =
+        serde_json::from_str(&crate::support::stdout(&out)).expect("JSON program");
+    assert_eq!(program["totals"]["planned"], 9);
+    assert_eq!(program["steps"][0]["outcome"], "planned");
+    assert_eq!(program["steps"][0]["phases"][0]["phase"], "SwitchLane");
+    assert_eq!(program["steps"][0]["phases"][0]["at"]["kind"], "bottom");
+    let out = furrow(&["plan", "tests/bad_missions/skipped_sample.mission"], "");
+    assert_eq!(out.status.code(), Some(2));
+    let text = crate::support::stdout(&out);
+    assert!(text.contains("2 samples: 1 planned, 1 skipped (row 4 at 45 m)"), "{text}");
+}
+
+/// The greedy order by brute force: at every step plan every remaining sample and take the
+/// shortest, ties to the one listed first.
+fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
+    let planner = mission.planner.build(&mission.field);
+    let mut at = mission.start;
+    let mut remaining: Vec<usize> = (0..mission.samples.len()).collect();
+    let mut order = Vec::new();
+    while !remaining.is_empty() {
+        let mut best: Option<(usize, f64, Pose)> = None;
+        for (pos, &i) in remaining.iter().enumerate() {
+            let s = &mission.samples[i];
+            if let Ok(plan) =
+                planner.plan_to(at, Destination::Sample(Goal { row: s.row, y: s.y_m }))
+            {
+                if best.is_none_or(|(_, l, _)| plan.length_m < l) {
+                    let end = plan_end(at, &plan);
+                    best = Some((pos, plan.length_m, end));
+                }
+            }
+        }
+        let Some((pos, _, end)) = best else { break };
+        order.push(remaining.remove(pos));
+        at = end;
+    }
+    order
+}
+
+fn plan_end(start: Pose, plan: &furrow::planner::Plan) -> Pose {
+    plan.legs.iter().fold(start, |_, leg| match *leg {
+        furrow::planner::Leg::Drive { lane, to_y, heading, .. } => Pose { lane, y: to_y, heading },
+        furrow::planner::Leg::Cross { y, to_lane, heading, .. } => {
+            Pose { lane: to_lane, y, heading }
+        }
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn nearest_order_matches_brute_force(
+        samples in proptest::collection::vec((1u32..=48, 0u32..=36), 1..9),
+        lane in 0u32..=48,
+        up in any::<bool>(),
+    ) {
+        let field = shipped("iowa-corn");
+        let mut m = mission("missions/iowa-corn.yaml");
+        m.order = Order::Nearest;
+        m.start = Pose { lane, y: 0.0, heading: if up { Heading::Up } else { Heading::Down } };
+        m.samples = samples
+            .into_iter()
+            .map(|(row, y)| Sample { row, y_m: f64::from(y) * 5.0, label: None, planner: None })
+            .filter(|s| furrow::planner::Goal { row: s.row, y: s.y_m }.arm_lanes(&field).any(|(l, _)| field.block_at(l, s.y_m).is_none()))
+            .collect();
+        let program = program::compile(&m);
+        let order: Vec<usize> = program.steps.iter().map(|s| s.sample).collect();
+        prop_assert_eq!(order, brute_force_nearest(&m));
+        assert_valid(&m, &program);
+    }
+
+    #[test]
+    fn no_bytes_make_the_parsers_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        for name in ["fuzz.mission", "fuzz.yaml"] {
+            let c = mission::check(Source::new(name, text.clone()));
+            if let Some(m) = c.mission {
+                program::compile(&m);
+            }
+        }
+    }
+
+    #[test]
+    fn no_token_soup_makes_the_parsers_panic(tokens in proptest::collection::vec(token(), 0..60)) {
+        let text = tokens.concat();
+        for name in ["soup.mission", "soup.yaml"] {
+            let c = mission::check(Source::new(name, text.clone()));
+            let _ = mission::render(&c.source, &c.diagnostics, false, Some(80));
+            if let Some(m) = c.mission {
+                program::compile(&m);
+            }
+        }
+    }
+}
+
+/// Words, numbers and punctuation of both syntaxes, so that the soup often gets deep into
+/// the grammar before it breaks.
+fn token() -> impl Strategy<Value = String> {
+    prop_oneof![
+        prop::sample::select(vec![
+            "mission",
+            "on",
+            "field",
+            "\"paper-65\"",
+            "\"demo-8\"",
+            "planner",
+            "astar",
+            "heuristic",
+            "robot",
+            "speed",
+            "turn",
+            "m/s",
+            "s",
+            "m",
+            "deg",
+            "start",
+            "at",
+            "lane",
+            "heading",
+            "up",
+            "down",
+            "order",
+            "as",
+            "listed",
+            "nearest",
+            "unreachable",
+            "skip",
+            "abort",
+            "finish",
+            "stay",
+            "sample",
+            "row",
+            "rows",
+            "..",
+            "using",
+            "N",
+            "W",
+            ",",
+            "\n",
+            " ",
+            "#",
+            "\"",
+            ":",
+            "{",
+            "}",
+            "[",
+            "]",
+            "- ",
+            "mission:",
+            "field:",
+            "start:",
+            "samples:",
+            "row:",
+            "y_m:",
+            "lane:",
+            "rows:",
+            "lat:",
+            "lon:",
+            "\t",
+            "é",
+            "&a",
+            "*a",
+            "!tag",
+        ])
+        .prop_map(String::from),
+        (-100i64..300).prop_map(|n| n.to_string()),
+        (-1e3f64..1e3).prop_map(|x| format!("{x:.2}")),
+    ]
+}
