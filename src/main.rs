@@ -10,7 +10,7 @@ use furrow::batch::{self, Answer, BatchFileError};
 use furrow::bench::{self, BenchConfig};
 use furrow::field::{self, Field};
 use furrow::mission::{
-    self, Checked, Mission, MissionError, MissionErrorKind, Severity, SourceMap,
+    self, Checked, Mission, MissionError, MissionErrorKind, Severity, Source, SourceMap, Syntax,
 };
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
@@ -64,6 +64,27 @@ enum Command {
         /// Print JSON: the whole program, or the single query's answer.
         #[arg(long)]
         json: bool,
+    },
+    /// Rewrite missions in the canonical layout, keeping comments.
+    #[command(
+        after_help = "Exit codes:\n  0  every file is canonical (or was rewritten)\n  1  --check found a file to reformat, or a file has syntax errors (it is left untouched)\n  64 bad command line"
+    )]
+    Fmt {
+        /// Mission files in the mission language (.mission).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Change nothing: print a diff of what would change and exit 1 if anything would.
+        #[arg(long)]
+        check: bool,
+    },
+    /// Print a mission in the other syntax.
+    #[command(after_help = EXIT_CODES)]
+    Convert {
+        /// A mission file (.mission or .yaml).
+        file: PathBuf,
+        /// The syntax to print.
+        #[arg(long, value_parser = ["dsl", "yaml"])]
+        to: String,
     },
     /// Run every planner on the same queries and print a table like the paper's Table 1.
     #[command(after_help = EXIT_CODES)]
@@ -137,6 +158,8 @@ fn main() -> ExitCode {
     }));
     let result = match cli.command {
         Command::Check { missions } => check(&missions),
+        Command::Fmt { files, check } => fmt(&files, check),
+        Command::Convert { file, to } => convert(&file, &to),
         Command::Plan { mission: Some(mission), json, .. } => plan_mission(&mission, json),
         Command::Plan { field, planner, batch, from, to, json, .. } => {
             plan(field.as_deref().unwrap_or_default(), planner, batch, from.zip(to), json)
@@ -260,6 +283,88 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
         };
     }
     worst
+}
+
+fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {
+    let mut failed = false;
+    for path in paths {
+        let checked = |diagnostics: Vec<MissionError>, source: Source| Checked {
+            source,
+            mission: None,
+            map: SourceMap::default(),
+            diagnostics,
+        };
+        if mission::syntax_of(path) == Syntax::Yaml {
+            eprintln!(
+                "error: {}: furrow fmt formats missions in the mission language (.mission); YAML is left as written",
+                path.display()
+            );
+            failed = true;
+            continue;
+        }
+        let text = match std::fs::read_to_string(path) {
+            Ok(text) => text,
+            Err(e) => {
+                eprintln!("error: {}: cannot read: {e}", path.display());
+                failed = true;
+                continue;
+            }
+        };
+        let source = Source::new(path, text);
+        let formatted = match mission::dsl::format_source(&source) {
+            Ok(formatted) => formatted,
+            Err(errors) => {
+                print_diagnostics(&checked(errors, source), &[]);
+                eprintln!("error: {}: not formatted, nothing was changed", path.display());
+                failed = true;
+                continue;
+            }
+        };
+        if formatted == source.text {
+            continue;
+        }
+        if check_only {
+            let diff = similar::TextDiff::from_lines(&source.text, &formatted);
+            let name = path.display().to_string();
+            print!("{}", diff.unified_diff().header(&name, &format!("{name} (formatted)")));
+            failed = true;
+        } else if let Err(e) = write_atomically(path, &formatted) {
+            eprintln!("error: {}: cannot write: {e}; the file is unchanged", path.display());
+            failed = true;
+        } else {
+            eprintln!("formatted {}", path.display());
+        }
+    }
+    if failed { Err(Failure::MissionErrors) } else { Ok(()) }
+}
+
+/// Replaces `path` with `text` so that a crash leaves either the old or the new file, never
+/// half of one: a temporary file in the same folder, then a rename. The file keeps its
+/// permissions.
+fn write_atomically(path: &std::path::Path, text: &str) -> io::Result<()> {
+    let dir =
+        path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let permissions = std::fs::metadata(path)?.permissions();
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    tmp.write_all(text.as_bytes())?;
+    tmp.as_file().sync_all()?;
+    std::fs::set_permissions(tmp.path(), permissions)?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+fn convert(path: &std::path::Path, to: &str) -> Result<(), Failure> {
+    let checked = mission::check_file(path);
+    let (raw, errors) = mission::parse(&checked.source);
+    let Some(raw) = raw.filter(|_| errors.is_empty()) else {
+        print_diagnostics(&Checked { diagnostics: errors, ..checked }, &[]);
+        return Err(Failure::MissionErrors);
+    };
+    let text = match to {
+        "yaml" => mission::yaml::write(&raw).map_err(|e| Failure::Output(e.to_string()))?,
+        _ => mission::dsl::write(&raw),
+    };
+    io::stdout().lock().write_all(text.as_bytes()).map_err(output_error)
 }
 
 fn plan_mission(path: &std::path::Path, json: bool) -> Result<(), Failure> {

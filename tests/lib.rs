@@ -2,6 +2,7 @@
 
 mod cli;
 mod fields;
+mod format;
 mod missions;
 mod paper;
 mod planners;

@@ -527,7 +527,11 @@ pub fn write(raw: &RawMission) -> Result<String, serde_yaml::Error> {
         planner: name(&raw.planner),
         robot,
         start: raw.start.as_ref().map(|p| pose_value(&p.value)),
-        order: name(&raw.order),
+        // The mission language writes `as listed`; YAML `as-listed`.
+        order: raw
+            .order
+            .as_ref()
+            .map(|o| if o.value == "as listed" { "as-listed" } else { o.value.as_str() }),
         on_unreachable: name(&raw.on_unreachable),
         finish: raw.finish.as_ref().map(|f| match &f.value {
             RawFinish::Stay => "stay".into(),
