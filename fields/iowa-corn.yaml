@@ -10,3 +10,8 @@ alleys:
 blocked:
   - { lane: 12, from_y_m: 50.0, to_y_m: 55.0 }   # washout
   - { lane: 30, from_y_m: 140.0, to_y_m: 150.0 } # flagged plot
+# Row 1's bottom end in UTM zone 15N (42.0203 N, 93.7740 W); the rows run 1.5 deg east of
+# grid north.
+crs: EPSG:32615
+origin: { easting_m: 435919.332, northing_m: 4652319.856 }
+row_azimuth_deg: 1.5

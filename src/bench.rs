@@ -67,14 +67,12 @@ pub fn scaled_field(rows: u32, alley_every_m: f64, blocks: bool, seed: u64) -> F
             }
         }
     }
+    let name = format!("scaled-{rows}{}", if blocks { "-blocked" } else { "" });
     let raw = RawField {
-        name: format!("scaled-{rows}{}", if blocks { "-blocked" } else { "" }),
-        rows: i64::from(rows),
-        row_spacing_m: 2.38,
-        row_length_m: length,
         outer_lanes: Some(false),
         alleys,
         blocked,
+        ..RawField::plain(&name, i64::from(rows), 2.38, length)
     };
     Field::from_raw(raw).expect("scaled_field builds a valid field")
 }

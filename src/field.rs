@@ -11,13 +11,15 @@
 //! [`Field::from_raw`] checks it into a [`Field`] whose invariants every later stage relies on.
 
 mod field_error;
+pub mod geo;
 mod raw;
 
 use std::ops::RangeInclusive;
 use std::path::Path;
 
 pub use field_error::{FieldError, FieldErrorKind};
-pub use raw::{RawAlley, RawBlock, RawField};
+pub use geo::{Geo, GeoError, GeoReference};
+pub use raw::{RawAlley, RawBlock, RawField, RawOrigin};
 
 /// A cross-alley: a gap through all rows centred at `y_m`, `width_m` wide, where the robot may
 /// move across lanes and turn.
@@ -53,6 +55,7 @@ pub struct Field {
     blocked: Vec<Block>,
     /// Every y where lanes may be changed: 0, each alley centre, L; ascending.
     crossings_y_m: Vec<f64>,
+    geo: Option<GeoReference>,
 }
 
 impl Field {
@@ -150,6 +153,44 @@ impl Field {
         crossings_y_m.extend(alleys.iter().map(|a| a.y_m));
         crossings_y_m.push(length);
 
+        let geo = match (raw.crs, raw.origin, raw.row_azimuth_deg) {
+            (None, None, None) => None,
+            (Some(crs), Some(origin), Some(azimuth)) => {
+                let code = crs.split_once(':');
+                if !code.is_some_and(|(a, c)| {
+                    !a.is_empty() && !c.is_empty() && c.chars().all(|ch| ch.is_ascii_digit())
+                }) {
+                    return Err(K::BadCrs { crs });
+                }
+                for (key, value) in [
+                    ("origin.easting_m", origin.easting_m),
+                    ("origin.northing_m", origin.northing_m),
+                    ("row_azimuth_deg", azimuth),
+                ] {
+                    if !value.is_finite() {
+                        return Err(K::NotFinite { key, value });
+                    }
+                }
+                Some(GeoReference {
+                    crs,
+                    origin_easting_m: origin.easting_m,
+                    origin_northing_m: origin.northing_m,
+                    row_azimuth_deg: azimuth,
+                })
+            }
+            (crs, origin, azimuth) => {
+                let missing: Vec<&'static str> = [
+                    ("crs", crs.is_none()),
+                    ("origin", origin.is_none()),
+                    ("row_azimuth_deg", azimuth.is_none()),
+                ]
+                .into_iter()
+                .filter_map(|(k, m)| m.then_some(k))
+                .collect();
+                return Err(K::PartialGeo { missing: missing.join(", ") });
+            }
+        };
+
         Ok(Field {
             name: raw.name,
             rows,
@@ -159,6 +200,7 @@ impl Field {
             alleys,
             blocked,
             crossings_y_m,
+            geo,
         })
     }
 
@@ -181,6 +223,11 @@ impl Field {
     pub fn alleys(&self) -> &[Alley] {
         &self.alleys
     }
+    /// Where the field lies on the earth, if its file says.
+    pub fn geo(&self) -> Option<&GeoReference> {
+        self.geo.as_ref()
+    }
+
     /// Blocked segments, ascending by `(lane, from_y_m)`.
     pub fn blocked(&self) -> &[Block] {
         &self.blocked

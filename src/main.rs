@@ -64,6 +64,10 @@ enum Command {
         /// Print JSON: the whole program, or the single query's answer.
         #[arg(long)]
         json: bool,
+        /// Write the mission's path and samples as GeoJSON (WGS84) to this file; the field
+        /// needs a geo-reference.
+        #[arg(long, requires = "mission")]
+        geojson: Option<PathBuf>,
     },
     /// Rewrite missions in the canonical layout, keeping comments.
     #[command(
@@ -160,7 +164,9 @@ fn main() -> ExitCode {
         Command::Check { missions } => check(&missions),
         Command::Fmt { files, check } => fmt(&files, check),
         Command::Convert { file, to } => convert(&file, &to),
-        Command::Plan { mission: Some(mission), json, .. } => plan_mission(&mission, json),
+        Command::Plan { mission: Some(mission), json, geojson, .. } => {
+            plan_mission(&mission, json, geojson.as_deref())
+        }
         Command::Plan { field, planner, batch, from, to, json, .. } => {
             plan(field.as_deref().unwrap_or_default(), planner, batch, from.zip(to), json)
         }
@@ -367,8 +373,20 @@ fn convert(path: &std::path::Path, to: &str) -> Result<(), Failure> {
     io::stdout().lock().write_all(text.as_bytes()).map_err(output_error)
 }
 
-fn plan_mission(path: &std::path::Path, json: bool) -> Result<(), Failure> {
+fn plan_mission(
+    path: &std::path::Path,
+    json: bool,
+    geojson: Option<&std::path::Path>,
+) -> Result<(), Failure> {
     let (checked, mission, program) = compile_file(path)?;
+    if let Some(out) = geojson {
+        let value = program::to_geojson(&program, &mission)
+            .map_err(|e| Failure::Unplanned(e.to_string()))?;
+        let text =
+            serde_json::to_string_pretty(&value).map_err(|e| Failure::Output(e.to_string()))?;
+        std::fs::write(out, text + "\n")
+            .map_err(|e| Failure::Output(format!("{}: {e}", out.display())))?;
+    }
     let extra = program_diagnostics(&program, &checked.map);
     print_diagnostics(&checked, &extra);
     let mut out = io::stdout().lock();

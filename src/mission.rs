@@ -51,6 +51,17 @@ pub struct Sample {
     pub label: Option<String>,
     /// This sample's own planner, if it names one.
     pub planner: Option<PlannerKind>,
+    /// Where the mission gave it by GPS, and how far it was snapped onto its row.
+    pub gps: Option<GpsPoint>,
+}
+
+/// A sample given by GPS.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsPoint {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    /// Distance from the point to the row it was snapped to.
+    pub snap_m: f64,
 }
 
 /// The robot profile. Defaults describe a farm-ng Amiga set up for stalk sampling; set

@@ -8,11 +8,13 @@
 //! Architecture invariant: this is the only module that sees both missions and planners. It
 //! does no I/O and reads no clock, so a program is a pure function of its mission.
 
+mod geojson;
 mod text;
 
 use serde::Serialize;
 
 use crate::field::Field;
+pub use geojson::{GeoJsonError, to_geojson};
 pub use text::render_text;
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Robot, Sample};
@@ -103,6 +105,8 @@ pub enum Phase {
     /// A turn-around in place when `from_lane == to_lane`.
     SwitchLane {
         at: Crossing,
+        /// The y of the crossing.
+        y: f64,
         from_lane: u32,
         to_lane: u32,
         heading: Heading,
@@ -359,6 +363,7 @@ fn trip(field: &Field, robot: &Robot, from: Pose, plan: Plan, sample: Option<&Sa
                 let duration_s = robot.turn_s + length_m / robot.speed_mps;
                 phases.push(Phase::SwitchLane {
                     at,
+                    y,
                     from_lane,
                     to_lane,
                     heading,

@@ -133,6 +133,8 @@ fn conversion_round_trips_to_an_equal_mission() {
         ("missions/iowa-corn.mission", "yaml", "yaml"),
         ("missions/demo.mission", "yaml", "yaml"),
         ("missions/paper-65.mission", "yaml", "yaml"),
+        ("missions/iowa-corn-gps.yaml", "mission", "dsl"),
+        ("missions/iowa-corn-gps.mission", "yaml", "yaml"),
     ] {
         let original = mission::check_file(Path::new(from)).mission.expect("clean example");
         let out = furrow(&["convert", from, "--to", to], "");

@@ -193,7 +193,7 @@ proptest! {
         m.start = Pose { lane, y: 0.0, heading: if up { Heading::Up } else { Heading::Down } };
         m.samples = samples
             .into_iter()
-            .map(|(row, y)| Sample { row, y_m: f64::from(y) * 5.0, label: None, planner: None })
+            .map(|(row, y)| Sample { row, y_m: f64::from(y) * 5.0, label: None, planner: None, gps: None })
             .filter(|s| furrow::planner::Goal { row: s.row, y: s.y_m }.arm_lanes(&field).any(|(l, _)| field.block_at(l, s.y_m).is_none()))
             .collect();
         let program = program::compile(&m);
@@ -299,4 +299,49 @@ fn token() -> impl Strategy<Value = String> {
         (-100i64..300).prop_map(|n| n.to_string()),
         (-1e3f64..1e3).prop_map(|x| format!("{x:.2}")),
     ]
+}
+
+#[test]
+fn gps_positions_snap_to_lanes_and_rows() {
+    let yaml = mission("missions/iowa-corn-gps.yaml");
+    assert_eq!(yaml, mission("missions/iowa-corn-gps.mission"), "both syntaxes say the same");
+    assert_eq!(yaml.start, Pose { lane: 4, y: 0.0, heading: Heading::Up });
+    let got: Vec<(u32, f64, f64)> =
+        yaml.samples.iter().map(|s| (s.row, s.y_m, s.gps.expect("a GPS sample").snap_m)).collect();
+    // The survey points were placed 3 cm east of row 12, 5 cm west of row 30, on row 21.
+    for ((row, y, snap), (want_row, want_y, want_snap)) in
+        got.into_iter().zip([(12, 45.2, 0.03), (30, 120.0, 0.05), (21, 12.0, 0.0)])
+    {
+        assert_eq!((row, y), (want_row, want_y));
+        assert!((snap - want_snap).abs() < 1e-3, "row {row}: snapped {snap} m");
+    }
+}
+
+#[test]
+fn geojson_puts_the_path_on_the_earth() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("path.geojson");
+    let out = furrow(
+        &["plan", "missions/iowa-corn-gps.yaml", "--geojson", file.to_str().expect("utf-8")],
+        "",
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let value: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).expect("written")).expect("JSON");
+    assert_eq!(value["type"], "FeatureCollection");
+    let features = value["features"].as_array().expect("features");
+    assert_eq!(features.len(), 2 + 3, "path, start and three samples");
+    assert_eq!(features[0]["geometry"]["type"], "LineString");
+    // The start is where the mission's GPS start was (to the millimetre it was rounded to).
+    let start = &features[1]["geometry"]["coordinates"];
+    assert!((start[0].as_f64().expect("lon") + 93.77396788).abs() < 1e-7, "{start}");
+    assert!((start[1].as_f64().expect("lat") - 42.02029959).abs() < 1e-7, "{start}");
+    // Every corner of the path is in the field (within 200 m of its origin).
+    for corner in features[0]["geometry"]["coordinates"].as_array().expect("coordinates") {
+        assert!((corner[1].as_f64().expect("lat") - 42.0203).abs() < 0.002, "{corner}");
+    }
+    let no_geo =
+        furrow(&["plan", "missions/demo.mission", "--geojson", file.to_str().expect("utf-8")], "");
+    assert_eq!(no_geo.status.code(), Some(1));
+    assert!(stderr(&no_geo).contains("field demo-8 has no geo-reference"));
 }

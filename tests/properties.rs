@@ -120,10 +120,6 @@ fn fields() -> impl Strategy<Value = Field> {
             let first = if outer { 0 } else { 1 };
             let last = if outer { rows } else { rows - 1 };
             let raw = RawField {
-                name: "random".into(),
-                rows: i64::from(rows),
-                row_spacing_m: f64::from(spacing) * 0.5,
-                row_length_m: length,
                 outer_lanes: Some(outer),
                 alleys: alley_ys
                     .into_iter()
@@ -141,6 +137,7 @@ fn fields() -> impl Strategy<Value = Field> {
                         }
                     })
                     .collect(),
+                ..RawField::plain("random", i64::from(rows), f64::from(spacing) * 0.5, length)
             };
             Field::from_raw(raw).ok()
         })
@@ -245,8 +242,8 @@ proptest! {
         s in (0.0f64..1.0, 0.0f64..1.0, any::<bool>()), g in (0.0f64..1.0, 0.0f64..1.0),
     ) {
         let field = Field::from_raw(RawField {
-            name: "plain".into(), rows: i64::from(rows), row_spacing_m: spacing, row_length_m: length,
-            outer_lanes: Some(outer), alleys: vec![], blocked: vec![],
+            outer_lanes: Some(outer),
+            ..RawField::plain("plain", i64::from(rows), spacing, length)
         }).expect("valid");
         let lanes = field.lanes();
         let lane = lanes.start() + ((s.0 * f64::from(field.lane_count())) as u32).min(field.lane_count() - 1);

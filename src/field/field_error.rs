@@ -50,6 +50,12 @@ pub enum FieldErrorKind {
         "`blocked[{index}]` from_y_m {from_y_m} to_y_m {to_y_m} is not inside the rows [0, {length_m}]"
     )]
     BlockOutside { index: usize, from_y_m: f64, to_y_m: f64, length_m: f64 },
+    #[error("`crs` is \"{crs}\"; it must name a projected CRS as AUTHORITY:CODE")]
+    BadCrs { crs: String },
+    #[error("`{key}` is {value}; it must be a finite number")]
+    NotFinite { key: &'static str, value: f64 },
+    #[error("a geo-reference needs crs, origin and row_azimuth_deg together; missing: {missing}")]
+    PartialGeo { missing: String },
     #[error(
         "`blocked[{index}]` is empty or reversed: from_y_m {from_y_m} must be below to_y_m {to_y_m}"
     )]
@@ -72,6 +78,9 @@ impl FieldErrorKind {
             K::BlockOutside { index, .. } | K::BlockEmpty { index, .. } => {
                 ("blocked", Some(*index), Some("from_y_m"))
             }
+            K::BadCrs { .. } => ("crs", None, None),
+            K::NotFinite { key, .. } => (key.split('.').next().unwrap_or(key), None, None),
+            K::PartialGeo { .. } => ("name", None, None),
             K::Io { .. } | K::NotFound { .. } | K::Yaml { .. } => return None,
         })
     }
@@ -84,6 +93,10 @@ impl FieldErrorKind {
             }
             K::Yaml { message } => return yaml_help(message),
             K::NoLanes => "set `outer_lanes: true` or add rows".into(),
+            K::BadCrs { .. } => "for example `crs: EPSG:32615` (UTM zone 15N)".into(),
+            K::PartialGeo { .. } => {
+                "for example: crs: EPSG:32615, origin: { easting_m: 435919.3, northing_m: 4652319.9 }, row_azimuth_deg: 0.0".into()
+            }
             K::AlleyOutside { .. } => {
                 "an alley is a gap through the rows: its whole width must lie between the row ends".into()
             }
@@ -100,8 +113,18 @@ impl FieldErrorKind {
 }
 
 /// Keys of a field file, of an alley and of a block, for did-you-mean.
-const FIELD_KEYS: &[&str] =
-    &["name", "rows", "row_spacing_m", "row_length_m", "outer_lanes", "alleys", "blocked"];
+const FIELD_KEYS: &[&str] = &[
+    "name",
+    "rows",
+    "row_spacing_m",
+    "row_length_m",
+    "outer_lanes",
+    "alleys",
+    "blocked",
+    "crs",
+    "origin",
+    "row_azimuth_deg",
+];
 const ALLEY_KEYS: &[&str] = &["y_m", "width_m"];
 const BLOCK_KEYS: &[&str] = &["lane", "from_y_m", "to_y_m"];
 

@@ -19,6 +19,21 @@ pub struct RawField {
     pub alleys: Vec<RawAlley>,
     #[serde(default)]
     pub blocked: Vec<RawBlock>,
+    /// Geo-reference: a projected CRS (`EPSG:32615`), row 1's bottom end in it, and the
+    /// direction of the rows. All three or none.
+    #[serde(default)]
+    pub crs: Option<String>,
+    #[serde(default)]
+    pub origin: Option<RawOrigin>,
+    #[serde(default)]
+    pub row_azimuth_deg: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOrigin {
+    pub easting_m: f64,
+    pub northing_m: f64,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -34,4 +49,22 @@ pub struct RawBlock {
     pub lane: i64,
     pub from_y_m: f64,
     pub to_y_m: f64,
+}
+
+impl RawField {
+    /// A field with no alleys, blocks or geo-reference, and outer lanes by default.
+    pub fn plain(name: &str, rows: i64, row_spacing_m: f64, row_length_m: f64) -> RawField {
+        RawField {
+            name: name.to_string(),
+            rows,
+            row_spacing_m,
+            row_length_m,
+            outer_lanes: None,
+            alleys: Vec::new(),
+            blocked: Vec::new(),
+            crs: None,
+            origin: None,
+            row_azimuth_deg: None,
+        }
+    }
 }

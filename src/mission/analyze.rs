@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use super::mission_error::{MissionError, MissionErrorKind as K};
 use super::raw::{Part, RawFinish, RawMission, RawPose, RawTarget, RobotKey, Syntax};
 use super::source::{Source, Span, Spanned};
-use super::{Finish, Mission, OnUnreachable, Order, Robot, Sample, did_you_mean};
-use crate::field::{self, Field};
+use super::{Finish, GpsPoint, Mission, OnUnreachable, Order, Robot, Sample, did_you_mean};
+use crate::field::{self, Field, Geo, GeoError};
 use crate::planner::{Destination, Goal, Heading, PlanError, PlannerKind, Pose};
 
 /// Where each part of a checked mission was written, for later diagnostics (the
@@ -29,7 +29,16 @@ struct Analyzer<'a> {
     source: &'a Source,
     syntax: Syntax,
     errors: Vec<MissionError>,
+    /// The field's PROJ transforms, set up on the first GPS position (`None` until then).
+    geo: Option<Result<Geo, GeoError>>,
 }
+
+/// A GPS sample farther than this from its row is snapped with a warning.
+pub const GPS_WARN_M: f64 = 0.15;
+
+/// A GPS sample farther than this share of the row spacing from every row is an error: it
+/// is not clear which row it means.
+pub const GPS_ERROR_SHARE: f64 = 0.4;
 
 /// Checks `raw` (read from `source`) into a mission. The mission is `None` when something it
 /// needs is missing; the caller decides what the diagnostics mean.
@@ -37,7 +46,7 @@ pub fn analyze(
     raw: &RawMission,
     source: &Source,
 ) -> (Option<Mission>, SourceMap, Vec<MissionError>) {
-    let mut a = Analyzer { source, syntax: raw.syntax, errors: Vec::new() };
+    let mut a = Analyzer { source, syntax: raw.syntax, errors: Vec::new(), geo: None };
     let mission = a.mission(raw);
     (
         mission.as_ref().map(|(m, _)| m.clone()),
@@ -310,11 +319,115 @@ impl Analyzer<'_> {
                 }
                 Some(pose)
             }
-            RawPose::Gps { lat, .. } => {
-                self.error(lat.span, K::NoGeoReference { field: field.name().to_string() });
+            RawPose::Gps { lat, lon, heading_deg } => {
+                let (x, y) = self.field_xy(lat, lon, field)?;
+                let s = field.row_spacing_m();
+                let lanes = field.lanes();
+                let nearest =
+                    ((x / s + 0.5).round().max(0.0) as u32).clamp(*lanes.start(), *lanes.end());
+                let off_m = (x - field.lane_x_m(nearest)).abs();
+                let span = lat.span.to(lon.span);
+                if off_m > s / 2.0 {
+                    self.error(
+                        span,
+                        K::GpsFar { what, distance_m: off_m, nearest: format!("lane {nearest}") },
+                    );
+                    return None;
+                }
+                let y = self.y_near_rows(y, span, field)?;
+                let azimuth = field.geo().map_or(0.0, |g| g.row_azimuth_deg);
+                let across = (heading_deg.value - azimuth).rem_euclid(360.0);
+                let heading = if !(90.0..=270.0).contains(&across) {
+                    Heading::Up
+                } else if across > 90.0 && across < 270.0 {
+                    Heading::Down
+                } else {
+                    self.error(
+                        heading_deg.span,
+                        K::HeadingAcross { heading_deg: heading_deg.value, azimuth_deg: azimuth },
+                    );
+                    return None;
+                };
+                let pose = Pose { lane: nearest, y, heading };
+                if let Some(b) = field.block_at(pose.lane, pose.y) {
+                    self.error(
+                        span,
+                        K::InBlock {
+                            what,
+                            lane: pose.lane,
+                            from_y_m: b.from_y_m,
+                            to_y_m: b.to_y_m,
+                        },
+                    );
+                    return None;
+                }
+                Some(pose)
+            }
+        }
+    }
+
+    /// A GPS position in the field frame, or an error when the field has no geo-reference.
+    fn field_xy(
+        &mut self,
+        lat: &Spanned<f64>,
+        lon: &Spanned<f64>,
+        field: &Field,
+    ) -> Option<(f64, f64)> {
+        let span = lat.span.to(lon.span);
+        if !(-90.0..=90.0).contains(&lat.value) {
+            self.error(
+                lat.span,
+                K::BadCoordinate {
+                    what: "the latitude",
+                    value: lat.value,
+                    kind: "latitude (-90 to 90)",
+                },
+            );
+            return None;
+        }
+        if !(-180.0..=180.0).contains(&lon.value) {
+            self.error(
+                lon.span,
+                K::BadCoordinate {
+                    what: "the longitude",
+                    value: lon.value,
+                    kind: "longitude (-180 to 180)",
+                },
+            );
+            return None;
+        }
+        let Some(reference) = field.geo() else {
+            self.error(span, K::NoGeoReference { field: field.name().to_string() });
+            return None;
+        };
+        let geo = self.geo.get_or_insert_with(|| reference.geo());
+        let result = match geo {
+            Ok(geo) => geo.field_from_wgs84(lat.value, lon.value),
+            Err(e) => Err(e.clone()),
+        };
+        match result {
+            Ok(xy) => Some(xy),
+            Err(e) => {
+                self.error(span, K::Geo { message: e.to_string() });
                 None
             }
         }
+    }
+
+    /// A GPS y clamped onto the rows and rounded to the millimetre; an error when it lies beyond a row end by more than
+    /// the GPS tolerance.
+    fn y_near_rows(&mut self, y: f64, span: Span, field: &Field) -> Option<f64> {
+        let length = field.row_length_m();
+        let tolerance = GPS_ERROR_SHARE * field.row_spacing_m();
+        if y < -tolerance || y > length + tolerance {
+            self.error(
+                span,
+                K::OutsideRows { y, field: field.name().to_string(), length_m: length },
+            );
+            return None;
+        }
+        // GPS is good to about 2 cm; keep millimetres so plans do not show float noise.
+        Some(((y * 1000.0).round() / 1000.0).clamp(0.0, length))
     }
 
     fn samples(&mut self, raw: &RawMission, field: &Field) -> (Vec<Sample>, SourceMap) {
@@ -329,6 +442,7 @@ impl Analyzer<'_> {
                 None => None,
             };
             let label = s.value.label.as_ref().map(|l| l.value.clone());
+            let mut gps = None;
             let (rows, y_span) = match &s.value.target {
                 RawTarget::Row { row, y_m } => {
                     let row = self.row(row, field);
@@ -346,9 +460,29 @@ impl Analyzer<'_> {
                     let (Some(a), Some(b), Some(y)) = (a, b, y) else { continue };
                     ((a..=b).map(|r| (r, y)).collect(), y_m.span)
                 }
-                RawTarget::Gps { lat, .. } => {
-                    self.error(lat.span, K::NoGeoReference { field: field.name().to_string() });
-                    continue;
+                RawTarget::Gps { lat, lon } => {
+                    let Some((x, y)) = self.field_xy(lat, lon, field) else { continue };
+                    let span = lat.span.to(lon.span);
+                    let s = field.row_spacing_m();
+                    let row = ((x / s).round().max(0.0) as u32 + 1).clamp(1, field.rows());
+                    let snap_m = (x - field.row_x_m(row)).abs();
+                    if snap_m > GPS_ERROR_SHARE * s {
+                        self.error(
+                            span,
+                            K::GpsFar {
+                                what: "sample",
+                                distance_m: snap_m,
+                                nearest: format!("row {row}"),
+                            },
+                        );
+                        continue;
+                    }
+                    let Some(y) = self.y_near_rows(y, span, field) else { continue };
+                    if snap_m > GPS_WARN_M {
+                        self.error(span, K::GpsSnapped { row, distance_m: snap_m });
+                    }
+                    gps = Some(GpsPoint { lat_deg: lat.value, lon_deg: lon.value, snap_m });
+                    (vec![(row, y)], span)
                 }
             };
             for (row, y) in rows {
@@ -364,7 +498,7 @@ impl Analyzer<'_> {
                     self.error(s.span, K::DuplicateSample { row, y, first_line });
                     continue;
                 }
-                samples.push(Sample { row, y_m: y, label: label.clone(), planner });
+                samples.push(Sample { row, y_m: y, label: label.clone(), planner, gps });
                 map.samples.push(s.span);
             }
         }

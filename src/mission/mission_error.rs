@@ -88,6 +88,15 @@ pub enum MissionErrorKind {
     NoGeoReference { field: String },
     #[error("{what} is {value}, which is not a {kind}")]
     BadCoordinate { what: &'static str, value: f64, kind: &'static str },
+    #[error("the {what} is {distance_m:.2} m from {nearest}, the nearest")]
+    GpsFar { what: &'static str, distance_m: f64, nearest: String },
+    /// A warning: a GPS sample was moved onto its row.
+    #[error("this GPS point is {distance_m:.2} m from row {row}; it is snapped onto the row")]
+    GpsSnapped { row: u32, distance_m: f64 },
+    #[error("heading {heading_deg} deg runs across the rows (they run at {azimuth_deg} deg)")]
+    HeadingAcross { heading_deg: f64, azimuth_deg: f64 },
+    #[error("{message}")]
+    Geo { message: String },
     /// A warning: the sample is skipped (`on_unreachable: skip`).
     #[error("sample {index} (row {row} at {y} m) is skipped: {why}")]
     Skipped { index: usize, row: u32, y: f64, why: String },
@@ -98,7 +107,7 @@ pub enum MissionErrorKind {
 
 impl MissionErrorKind {
     pub fn is_warning(&self) -> bool {
-        matches!(self, MissionErrorKind::Skipped { .. })
+        matches!(self, MissionErrorKind::Skipped { .. } | MissionErrorKind::GpsSnapped { .. })
     }
 
     /// The text under the underline.
@@ -119,6 +128,8 @@ impl MissionErrorKind {
             K::OutsideRows { .. } => "outside the rows",
             K::InBlock { .. } => "blocked",
             K::SampleUnreachable { .. } | K::Skipped { .. } | K::Aborts { .. } => "this sample",
+            K::GpsFar { .. } | K::GpsSnapped { .. } | K::Geo { .. } => "this point",
+            K::HeadingAcross { .. } => "this heading",
             K::DuplicateSample { .. } => "sampled again",
             K::EmptyRange { .. } => "empty range",
             K::Io { .. } => "",
@@ -150,6 +161,11 @@ impl MissionErrorKind {
                 format!("the first is on line {first_line}; remove one of them")
             }
             K::EmptyRange { .. } => "write the lower row first, e.g. 40..44".to_string(),
+            K::GpsFar { .. } => {
+                "check the coordinates (and the field's origin and row_azimuth_deg), or give the sample as a row and y".to_string()
+            }
+            K::GpsSnapped { .. } => "check the point, or give the sample as a row and y".to_string(),
+            K::HeadingAcross { .. } => "give a heading along the rows, up or down them".to_string(),
             K::NoGeoReference { .. } => {
                 "give samples as a row and y, or add crs, origin and row_azimuth_deg to the field"
                     .to_string()

@@ -43,7 +43,7 @@ fn phase_line(phase: &Phase) -> String {
                 duration(*duration_s)
             )
         }
-        Phase::SwitchLane { at, from_lane, to_lane, heading, length_m, duration_s } => {
+        Phase::SwitchLane { at, from_lane, to_lane, heading, length_m, duration_s, .. } => {
             let place = match at {
                 Crossing::Bottom => "at the bottom row end".to_string(),
                 Crossing::Top => "at the top row end".to_string(),
@@ -96,8 +96,19 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
     let _ = writeln!(out, "start in lane {} at {} m facing {}\n", s.lane, s.y, s.heading.name());
     for (n, step) in program.steps.iter().enumerate() {
         let label = step.label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
-        let head =
-            format!("{:>4}. row {} at {} m{label} ({})", n + 1, step.row, step.y_m, step.planner);
+        let gps = mission
+            .samples
+            .get(step.sample)
+            .and_then(|s| s.gps)
+            .map(|g| format!(", GPS point {:.2} m off the row", g.snap_m))
+            .unwrap_or_default();
+        let head = format!(
+            "{:>4}. row {} at {} m{label} ({}{gps})",
+            n + 1,
+            step.row,
+            step.y_m,
+            step.planner
+        );
         match &step.outcome {
             Outcome::Planned(trip) => {
                 let _ = writeln!(
