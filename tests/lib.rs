@@ -7,4 +7,5 @@ mod missions;
 mod paper;
 mod planners;
 mod properties;
+mod readme;
 mod support;

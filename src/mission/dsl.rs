@@ -286,7 +286,27 @@ fn lower_statement(
 }
 
 fn is_keyword(rule: Rule) -> bool {
-    format!("{rule:?}").starts_with("kw_")
+    matches!(
+        rule,
+        Rule::kw_mission
+            | Rule::kw_on
+            | Rule::kw_field
+            | Rule::kw_planner
+            | Rule::kw_robot
+            | Rule::kw_start
+            | Rule::kw_at
+            | Rule::kw_lane
+            | Rule::kw_heading
+            | Rule::kw_order
+            | Rule::kw_unreachable
+            | Rule::kw_finish
+            | Rule::kw_stay
+            | Rule::kw_sample
+            | Rule::kw_row
+            | Rule::kw_rows
+            | Rule::kw_as
+            | Rule::kw_using
+    )
 }
 
 fn robot_setting(
