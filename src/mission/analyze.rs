@@ -284,7 +284,7 @@ impl Analyzer<'_> {
     }
 
     fn pose(&mut self, pose: &RawPose, field: &Field, what: &'static str) -> Option<Pose> {
-        match pose {
+        let (pose, span) = match pose {
             RawPose::Lane { lane, y_m, heading } => {
                 let lane_no = self.lane(lane, field);
                 let y = self.y(y_m, field);
@@ -304,20 +304,7 @@ impl Analyzer<'_> {
                         None
                     }
                 };
-                let pose = Pose { lane: lane_no?, y: y?, heading: heading? };
-                if let Some(b) = field.block_at(pose.lane, pose.y) {
-                    self.error(
-                        y_m.span,
-                        K::InBlock {
-                            what,
-                            lane: pose.lane,
-                            from_y_m: b.from_y_m,
-                            to_y_m: b.to_y_m,
-                        },
-                    );
-                    return None;
-                }
-                Some(pose)
+                (Pose { lane: lane_no?, y: y?, heading: heading? }, y_m.span)
             }
             RawPose::Gps { lat, lon, heading_deg } => {
                 let (x, y) = self.field_xy(lat, lon, field)?;
@@ -348,22 +335,15 @@ impl Analyzer<'_> {
                     );
                     return None;
                 };
-                let pose = Pose { lane: nearest, y, heading };
-                if let Some(b) = field.block_at(pose.lane, pose.y) {
-                    self.error(
-                        span,
-                        K::InBlock {
-                            what,
-                            lane: pose.lane,
-                            from_y_m: b.from_y_m,
-                            to_y_m: b.to_y_m,
-                        },
-                    );
-                    return None;
-                }
-                Some(pose)
+                (Pose { lane: nearest, y, heading }, span)
             }
+        };
+        if let Some(b) = field.block_at(pose.lane, pose.y) {
+            let (from_y_m, to_y_m) = (b.from_y_m, b.to_y_m);
+            self.error(span, K::InBlock { what, lane: pose.lane, from_y_m, to_y_m });
+            return None;
         }
+        Some(pose)
     }
 
     /// A GPS position in the field frame, or an error when the field has no geo-reference.

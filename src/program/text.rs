@@ -67,7 +67,9 @@ fn phase_line(phase: &Phase) -> String {
     }
 }
 
-fn trip_lines(out: &mut String, trip: &Trip) {
+/// A trip's headline (`HEAD: 24 m, est. 1 min 14 s`), then one line per phase.
+fn trip_block(out: &mut String, head: &str, trip: &Trip) {
+    let _ = writeln!(out, "{head}: {}, est. {}", metres(trip.length_m), duration(trip.duration_s));
     for phase in &trip.phases {
         let _ = writeln!(out, "      {}", phase_line(phase));
     }
@@ -110,15 +112,7 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
             step.planner
         );
         match &step.outcome {
-            Outcome::Planned(trip) => {
-                let _ = writeln!(
-                    out,
-                    "{head}: {}, est. {}",
-                    metres(trip.length_m),
-                    duration(trip.duration_s)
-                );
-                trip_lines(&mut out, trip);
-            }
+            Outcome::Planned(trip) => trip_block(&mut out, &head, trip),
             Outcome::Skipped { why } => {
                 let _ = writeln!(out, "{head}: skipped, {why}");
             }
@@ -128,15 +122,7 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
         }
     }
     match &program.finish {
-        Some(trip) => {
-            let _ = writeln!(
-                out,
-                "      finish: {}, est. {}",
-                metres(trip.length_m),
-                duration(trip.duration_s)
-            );
-            trip_lines(&mut out, trip);
-        }
+        Some(trip) => trip_block(&mut out, "      finish", trip),
         None if program.aborted_at.is_none() && mission.finish != crate::mission::Finish::Stay => {
             let _ = writeln!(
                 out,
