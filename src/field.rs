@@ -55,8 +55,15 @@ pub struct Field {
     blocked: Vec<Block>,
     /// Every y where lanes may be changed: 0, each alley centre, L; ascending.
     crossings_y_m: Vec<f64>,
+    headland_m: f64,
+    row_width_m: f64,
     geo: Option<GeoReference>,
 }
+
+/// The free headland beyond each row end when the field file does not say.
+pub const DEFAULT_HEADLAND_M: f64 = 6.0;
+/// The plant band's width when the field file does not say.
+pub const DEFAULT_ROW_WIDTH_M: f64 = 0.15;
 
 impl Field {
     /// Reads and validates a field file.
@@ -90,6 +97,16 @@ impl Field {
             if !(value.is_finite() && value > 0.0) {
                 return Err(K::NotPositive { key, value });
             }
+        }
+        let headland_m = raw.headland_m.unwrap_or(DEFAULT_HEADLAND_M);
+        let row_width_m = raw.row_width_m.unwrap_or(DEFAULT_ROW_WIDTH_M);
+        for (key, value) in [("headland_m", headland_m), ("row_width_m", row_width_m)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(K::NotPositive { key, value });
+            }
+        }
+        if row_width_m >= raw.row_spacing_m {
+            return Err(K::RowTooWide { row_width_m, row_spacing_m: raw.row_spacing_m });
         }
         let outer_lanes = raw.outer_lanes.unwrap_or(true);
         if rows == 1 && !outer_lanes {
@@ -200,6 +217,8 @@ impl Field {
             alleys,
             blocked,
             crossings_y_m,
+            headland_m,
+            row_width_m,
             geo,
         })
     }
@@ -223,6 +242,16 @@ impl Field {
     pub fn alleys(&self) -> &[Alley] {
         &self.alleys
     }
+    /// How far the free headland reaches beyond each row end.
+    pub fn headland_m(&self) -> f64 {
+        self.headland_m
+    }
+
+    /// Width of a row's plant band, centred on the row.
+    pub fn row_width_m(&self) -> f64 {
+        self.row_width_m
+    }
+
     /// Where the field lies on the earth, if its file says.
     pub fn geo(&self) -> Option<&GeoReference> {
         self.geo.as_ref()

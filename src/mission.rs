@@ -79,6 +79,14 @@ pub struct Robot {
     pub wheel_width_m: f64,
     /// Ground clearance under the chassis.
     pub clearance_m: f64,
+    /// Length of the footprint along the heading.
+    pub length_m: f64,
+    /// How far from the robot's centreline, to its left, the arm reaches.
+    pub arm_reach_m: f64,
+    /// Largest speed change per second, forward or reverse.
+    pub accel_mps2: f64,
+    /// Largest turn rate.
+    pub yaw_rate_dps: f64,
 }
 
 impl Default for Robot {
@@ -91,6 +99,10 @@ impl Default for Robot {
             track_m: 1.5,
             wheel_width_m: 0.15,
             clearance_m: 0.75,
+            length_m: 1.4,
+            arm_reach_m: 1.6,
+            accel_mps2: 0.5,
+            yaw_rate_dps: 30.0,
         }
     }
 }

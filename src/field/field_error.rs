@@ -57,6 +57,10 @@ pub enum FieldErrorKind {
     #[error("a geo-reference needs crs, origin and row_azimuth_deg together; missing: {missing}")]
     PartialGeo { missing: String },
     #[error(
+        "`row_width_m` is {row_width_m}; the plant band must be narrower than the row spacing {row_spacing_m}"
+    )]
+    RowTooWide { row_width_m: f64, row_spacing_m: f64 },
+    #[error(
         "`blocked[{index}]` is empty or reversed: from_y_m {from_y_m} must be below to_y_m {to_y_m}"
     )]
     BlockEmpty { index: usize, from_y_m: f64, to_y_m: f64 },
@@ -79,6 +83,7 @@ impl FieldErrorKind {
                 ("blocked", Some(*index), Some("from_y_m"))
             }
             K::BadCrs { .. } => ("crs", None, None),
+            K::RowTooWide { .. } => ("row_width_m", None, None),
             K::NotFinite { key, .. } => (key.split('.').next().unwrap_or(key), None, None),
             K::PartialGeo { .. } => ("name", None, None),
             K::Io { .. } | K::NotFound { .. } | K::Yaml { .. } => return None,
@@ -121,6 +126,8 @@ const FIELD_KEYS: &[&str] = &[
     "outer_lanes",
     "alleys",
     "blocked",
+    "headland_m",
+    "row_width_m",
     "crs",
     "origin",
     "row_azimuth_deg",

@@ -19,6 +19,12 @@ pub struct RawField {
     pub alleys: Vec<RawAlley>,
     #[serde(default)]
     pub blocked: Vec<RawBlock>,
+    /// How far the free headland reaches beyond each row end; defaults to 6 m.
+    #[serde(default)]
+    pub headland_m: Option<f64>,
+    /// Width of a row's plant band, centred on the row; defaults to 0.15 m.
+    #[serde(default)]
+    pub row_width_m: Option<f64>,
     /// Geo-reference: a projected CRS (`EPSG:32615`), row 1's bottom end in it, and the
     /// direction of the rows. All three or none.
     #[serde(default)]
@@ -62,6 +68,8 @@ impl RawField {
             outer_lanes: None,
             alleys: Vec::new(),
             blocked: Vec::new(),
+            headland_m: None,
+            row_width_m: None,
             crs: None,
             origin: None,
             row_azimuth_deg: None,

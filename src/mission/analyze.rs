@@ -230,6 +230,10 @@ impl Analyzer<'_> {
                 RobotKey::TrackM => &mut robot.track_m,
                 RobotKey::WheelWidthM => &mut robot.wheel_width_m,
                 RobotKey::ClearanceM => &mut robot.clearance_m,
+                RobotKey::LengthM => &mut robot.length_m,
+                RobotKey::ArmReachM => &mut robot.arm_reach_m,
+                RobotKey::AccelMps2 => &mut robot.accel_mps2,
+                RobotKey::YawRateDps => &mut robot.yaw_rate_dps,
             };
             *slot = value.value;
         }

@@ -129,9 +129,9 @@ fn words(rule: Rule) -> &'static str {
         Rule::sample_stmt | Rule::kw_sample => "`sample`",
         Rule::comment => "a comment",
         Rule::robot_setting | Rule::robot_word => {
-            "a robot setting (speed, reverse, turn, dwell, track, wheel or clearance)"
+            "a robot setting (speed, reverse, turn, dwell, track, wheel, clearance, length, reach, accel or yaw-rate)"
         }
-        Rule::unit => "a unit (m, m/s, s or deg)",
+        Rule::unit => "a unit (m, m/s, m/s2, s, deg or deg/s)",
         Rule::lane_pose | Rule::kw_lane => "`lane`",
         Rule::gps_pose | Rule::gps | Rule::latitude => "a latitude like `42.0203 N`",
         Rule::longitude => "a longitude like `93.7740 W`",

@@ -65,10 +65,14 @@ pub enum RobotKey {
     TrackM,
     WheelWidthM,
     ClearanceM,
+    LengthM,
+    ArmReachM,
+    AccelMps2,
+    YawRateDps,
 }
 
 impl RobotKey {
-    pub const ALL: [RobotKey; 7] = [
+    pub const ALL: [RobotKey; 11] = [
         RobotKey::SpeedMps,
         RobotKey::ReverseSpeedMps,
         RobotKey::TurnS,
@@ -76,6 +80,10 @@ impl RobotKey {
         RobotKey::TrackM,
         RobotKey::WheelWidthM,
         RobotKey::ClearanceM,
+        RobotKey::LengthM,
+        RobotKey::ArmReachM,
+        RobotKey::AccelMps2,
+        RobotKey::YawRateDps,
     ];
 
     /// The YAML key.
@@ -88,6 +96,10 @@ impl RobotKey {
             RobotKey::TrackM => "track_m",
             RobotKey::WheelWidthM => "wheel_width_m",
             RobotKey::ClearanceM => "clearance_m",
+            RobotKey::LengthM => "length_m",
+            RobotKey::ArmReachM => "arm_reach_m",
+            RobotKey::AccelMps2 => "accel_mps2",
+            RobotKey::YawRateDps => "yaw_rate_dps",
         }
     }
 
@@ -101,6 +113,10 @@ impl RobotKey {
             RobotKey::TrackM => ("track", "m"),
             RobotKey::WheelWidthM => ("wheel", "m"),
             RobotKey::ClearanceM => ("clearance", "m"),
+            RobotKey::LengthM => ("length", "m"),
+            RobotKey::ArmReachM => ("reach", "m"),
+            RobotKey::AccelMps2 => ("accel", "m/s2"),
+            RobotKey::YawRateDps => ("yaw-rate", "deg/s"),
         }
     }
 }

@@ -31,6 +31,10 @@ const ROBOT_KEYS: &[&str] = &[
     "track_m",
     "wheel_width_m",
     "clearance_m",
+    "length_m",
+    "arm_reach_m",
+    "accel_mps2",
+    "yaw_rate_dps",
 ];
 const LANE_POSE_KEYS: &[&str] = &["lane", "y_m", "heading"];
 const GPS_POSE_KEYS: &[&str] = &["lat", "lon", "heading_deg"];
