@@ -27,7 +27,9 @@
 
 pub mod batch;
 pub mod bench;
+pub mod control;
 pub mod field;
 pub mod mission;
 pub mod planner;
 pub mod program;
+pub mod sim;

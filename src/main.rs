@@ -14,6 +14,7 @@ use furrow::mission::{
 };
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
+use furrow::sim::{Event, SampleStatus, SimConfig, SimVehicle, Vehicle};
 
 const EXIT_CODES: &str = "Exit codes:
   0  done: the mission is clean, the batch has every answer (ok or not)
@@ -68,6 +69,23 @@ enum Command {
         /// needs a geo-reference.
         #[arg(long, requires = "mission")]
         geojson: Option<PathBuf>,
+    },
+    /// Dry-run a mission on the simulated robot, with the paper's controllers.
+    #[command(
+        after_help = "Exit codes:\n  0  every sample was reached and sampled\n  1  an error before or while running (mission errors, an abort)\n  2  the mission ran, but samples failed or were skipped\n  64 bad command line"
+    )]
+    Sim {
+        /// A mission file (.mission or .yaml).
+        mission: PathBuf,
+        /// Run at this many times real time (default: as fast as possible).
+        #[arg(long)]
+        speed: Option<f64>,
+        /// Seed of the simulated noise; the same seed gives the same run, bit for bit.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write the full report as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Rewrite missions in the canonical layout, keeping comments.
     #[command(
@@ -163,6 +181,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { missions } => check(&missions),
         Command::Fmt { files, check } => fmt(&files, check),
+        Command::Sim { mission, speed, seed, json } => sim(&mission, speed, seed, json.as_deref()),
         Command::Convert { file, to } => convert(&file, &to),
         Command::Plan { mission: Some(mission), json, geojson, .. } => {
             plan_mission(&mission, json, geojson.as_deref())
@@ -289,6 +308,118 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
         };
     }
     worst
+}
+
+/// The simulated robot, paced to `speed` times real time.
+struct Paced {
+    inner: SimVehicle,
+    speed: f64,
+    started: std::time::Instant,
+}
+
+impl Vehicle for Paced {
+    fn estimate(&mut self) -> furrow::control::Pose2 {
+        self.inner.estimate()
+    }
+    fn true_pose(&self) -> furrow::control::Pose2 {
+        self.inner.true_pose()
+    }
+    fn send(&mut self, command: furrow::control::Command) {
+        self.inner.send(command);
+    }
+    fn advance(&mut self, dt_s: f64) {
+        self.inner.advance(dt_s);
+        let due = std::time::Duration::from_secs_f64(self.inner.time_s() / self.speed);
+        if let Some(wait) = due.checked_sub(self.started.elapsed()) {
+            std::thread::sleep(wait);
+        }
+    }
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+}
+
+fn sim(
+    path: &std::path::Path,
+    speed: Option<f64>,
+    seed: u64,
+    json: Option<&std::path::Path>,
+) -> Result<(), Failure> {
+    let (checked, mission, program) = compile_file(path)?;
+    let extra = program_diagnostics(&program, &checked.map);
+    print_diagnostics(&checked, &extra);
+    if extra.iter().any(|d| d.severity() == Severity::Error) {
+        return Err(Failure::MissionErrors);
+    }
+    let config = SimConfig { seed, ..SimConfig::default() };
+    let started = std::time::Instant::now();
+    let mut last_line = started;
+    let total = mission.samples.len();
+    let mut on_event = |event: &Event| {
+        let line = match event {
+            Event::SampleDone { time_s, sample } => {
+                let what = match &sample.status {
+                    SampleStatus::Ok { y_error_m, .. } => {
+                        format!("ok, stopped {:.3} m from it", y_error_m)
+                    }
+                    SampleStatus::Skipped { .. } => "skipped".to_string(),
+                    SampleStatus::Failed { why } => format!("FAILED: {why}"),
+                };
+                Some(format!(
+                    "[{}] sample {}/{total} row {} at {} m: {what}",
+                    program::text::duration(*time_s),
+                    sample.index,
+                    sample.row,
+                    sample.y_m
+                ))
+            }
+            Event::PhaseDone { time_s, phase } if last_line.elapsed().as_secs_f64() >= 1.0 => {
+                Some(format!(
+                    "[{}] {} done ({})",
+                    program::text::duration(*time_s),
+                    phase.phase,
+                    phase.controller
+                ))
+            }
+            Event::PhaseDone { .. } => None,
+        };
+        if let Some(line) = line {
+            println!("{line}");
+            last_line = std::time::Instant::now();
+        }
+    };
+    let start = mission.start;
+    let pose = furrow::control::Pose2 {
+        x_m: mission.field.lane_x_m(start.lane),
+        y_m: start.y,
+        yaw_rad: furrow::control::pid::facing_yaw(start.heading == furrow::planner::Heading::Up),
+    };
+    let vehicle =
+        SimVehicle::new(pose, furrow::control::Limits::of(&mission.robot), config.noise, seed);
+    let report = match speed {
+        Some(speed) if speed > 0.0 => {
+            let mut paced = Paced { inner: vehicle, speed, started };
+            furrow::sim::run(&mission, &program, &config, &mut paced, &mut on_event)
+        }
+        _ => {
+            let mut vehicle = vehicle;
+            furrow::sim::run(&mission, &program, &config, &mut vehicle, &mut on_event)
+        }
+    };
+    print!("{}", furrow::sim::render_recap(&report, Some(started.elapsed().as_secs_f64())));
+    if let Some(out) = json {
+        let text =
+            serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.to_string()))?;
+        std::fs::write(out, text + "\n")
+            .map_err(|e| Failure::Output(format!("{}: {e}", out.display())))?;
+    }
+    if report.aborted {
+        Err(Failure::MissionErrors)
+    } else if report.totals.failed + report.totals.skipped > 0 {
+        Err(Failure::MissionWarnings)
+    } else {
+        Ok(())
+    }
 }
 
 fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {

@@ -9,7 +9,7 @@
 //! does no I/O and reads no clock, so a program is a pure function of its mission.
 
 mod geojson;
-mod text;
+pub mod text;
 
 use serde::Serialize;
 

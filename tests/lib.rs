@@ -8,4 +8,5 @@ mod paper;
 mod planners;
 mod properties;
 mod readme;
+mod sim;
 mod support;

@@ -1,0 +1,195 @@
+//! The row switch of the paper, executed by PID: exit the row until the whole robot is on the
+//! headland (or in the alley), turn 90 deg in place, drive straight along the headland to the
+//! target lane, turn 90 deg, enter the lane forward or reversing as the next heading requires.
+//! A turn-around (same lane) is exit, turn 180 deg, enter.
+//!
+//! Each stage is a small primitive: follow a straight line to a point (heading PID with a
+//! lateral correction) or turn in place to a yaw (heading PID).
+
+use std::collections::VecDeque;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use serde::Serialize;
+
+use super::{Command, ControlConfig, Limits, Pose2, approach_speed, time_to_brake, wrap};
+
+/// PID gains of the row switch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PidConfig {
+    pub heading_kp: f64,
+    pub heading_ki: f64,
+    pub heading_kd: f64,
+    /// Heading correction per metre of lateral error while driving a line (rad/m).
+    pub lateral_gain: f64,
+    /// A turn in place ends within this of its yaw.
+    pub turn_tol_rad: f64,
+}
+
+impl Default for PidConfig {
+    fn default() -> Self {
+        PidConfig {
+            heading_kp: 2.5,
+            heading_ki: 0.05,
+            heading_kd: 0.05,
+            lateral_gain: 1.0,
+            turn_tol_rad: 1.0_f64.to_radians(),
+        }
+    }
+}
+
+/// A textbook PID on one error signal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pid {
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    integral: f64,
+    previous: Option<f64>,
+}
+
+impl Pid {
+    pub fn new(kp: f64, ki: f64, kd: f64) -> Pid {
+        Pid { kp, ki, kd, integral: 0.0, previous: None }
+    }
+
+    pub fn step(&mut self, error: f64, dt_s: f64) -> f64 {
+        self.integral = (self.integral + error * dt_s).clamp(-1.0, 1.0);
+        let derivative = self.previous.map_or(0.0, |p| (error - p) / dt_s);
+        self.previous = Some(error);
+        self.kp * error + self.ki * self.integral + self.kd * derivative
+    }
+}
+
+/// One stage of a row switch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Stage {
+    /// Drive the straight line through `from` towards `to`, facing along it (`forward`) or
+    /// away from it (reversing), and stop at `to`.
+    Line { from: (f64, f64), to: (f64, f64), forward: bool },
+    /// Turn in place to `yaw_rad`.
+    Turn { yaw_rad: f64 },
+}
+
+/// A row switch in progress.
+#[derive(Debug, Clone)]
+pub struct Switch {
+    stages: VecDeque<Stage>,
+    heading: Pid,
+}
+
+/// The yaw of facing up (+y) or down the rows.
+pub fn facing_yaw(up: bool) -> f64 {
+    if up { FRAC_PI_2 } else { -FRAC_PI_2 }
+}
+
+impl Switch {
+    /// The stages of a switch at `crossing_y` from the lane at `from_x` (where the robot now
+    /// stands, facing `from_up`) to the lane at `to_x`, ending there facing `to_up` at
+    /// `crossing_y`. `exit_y` is where the whole robot is clear of the rows.
+    pub fn plan(
+        config: &ControlConfig,
+        from_x: f64,
+        to_x: f64,
+        crossing_y: f64,
+        exit_y: f64,
+        from_up: bool,
+        to_up: bool,
+    ) -> Switch {
+        let mut stages = VecDeque::new();
+        let out_up = exit_y > crossing_y;
+        if (exit_y - crossing_y).abs() > 1e-9 {
+            // Leaving the rows: forward when facing the way out.
+            stages.push_back(Stage::Line {
+                from: (from_x, crossing_y),
+                to: (from_x, exit_y),
+                forward: from_up == out_up,
+            });
+        }
+        if (to_x - from_x).abs() > 1e-9 {
+            let east = to_x > from_x;
+            stages.push_back(Stage::Turn { yaw_rad: if east { 0.0 } else { PI } });
+            stages.push_back(Stage::Line {
+                from: (from_x, exit_y),
+                to: (to_x, exit_y),
+                forward: true,
+            });
+        }
+        stages.push_back(Stage::Turn { yaw_rad: facing_yaw(to_up) });
+        if (exit_y - crossing_y).abs() > 1e-9 {
+            // Back in: forward when facing into the rows.
+            stages.push_back(Stage::Line {
+                from: (to_x, exit_y),
+                to: (to_x, crossing_y),
+                forward: to_up != out_up,
+            });
+        }
+        let p = config.pid;
+        Switch { stages, heading: Pid::new(p.heading_kp, p.heading_ki, p.heading_kd) }
+    }
+
+    /// The stage being executed, if any is left.
+    pub fn stage(&self) -> Option<&Stage> {
+        self.stages.front()
+    }
+
+    /// The next command, or `None` once every stage is done (and the robot has stopped).
+    pub fn command(
+        &mut self,
+        est: Pose2,
+        previous: Command,
+        limits: &Limits,
+        config: &ControlConfig,
+    ) -> Option<Command> {
+        let dt = config.dt_s;
+        loop {
+            let stage = *self.stages.front()?;
+            let wanted = match stage {
+                Stage::Turn { yaw_rad } => {
+                    let error = wrap(yaw_rad - est.yaw_rad);
+                    if error.abs() <= config.pid.turn_tol_rad && previous.yaw_rate_rps.abs() < 0.05
+                    {
+                        None
+                    } else {
+                        Some(Command { speed_mps: 0.0, yaw_rate_rps: self.heading.step(error, dt) })
+                    }
+                }
+                Stage::Line { from, to, forward } => {
+                    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+                    let length = dx.hypot(dy).max(1e-9);
+                    let (tx, ty) = (dx / length, dy / length);
+                    let remaining = (to.0 - est.x_m) * tx + (to.1 - est.y_m) * ty;
+                    if time_to_brake(remaining, previous.speed_mps, limits.accel_mps2, dt) {
+                        None
+                    } else {
+                        let face = if forward { ty.atan2(tx) } else { (-ty).atan2(-tx) };
+                        // Lateral offset to the left of the facing direction.
+                        let (fx, fy) = (face.cos(), face.sin());
+                        let lateral = fx * (est.y_m - to.1) - fy * (est.x_m - to.0);
+                        let sign = if forward { 1.0 } else { -1.0 };
+                        let wanted_heading = -sign * (config.pid.lateral_gain * lateral).atan();
+                        let error = wrap(wanted_heading - wrap(est.yaw_rad - face));
+                        let top = if forward { limits.speed_mps } else { limits.reverse_speed_mps };
+                        let speed =
+                            approach_speed(remaining, top, limits.accel_mps2, config.creep_mps);
+                        Some(Command {
+                            speed_mps: sign * speed,
+                            yaw_rate_rps: self.heading.step(error, dt),
+                        })
+                    }
+                }
+            };
+            match wanted {
+                Some(command) => return Some(limits.clamp(previous, command, dt)),
+                None => {
+                    // Stage done: stop before the next one, which may go the other way.
+                    if previous.speed_mps.abs() > 1e-9 || previous.yaw_rate_rps.abs() > 1e-9 {
+                        return Some(limits.clamp(previous, Command::default(), dt));
+                    }
+                    self.stages.pop_front();
+                    let p = config.pid;
+                    self.heading = Pid::new(p.heading_kp, p.heading_ki, p.heading_kd);
+                }
+            }
+        }
+    }
+}

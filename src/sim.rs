@@ -1,0 +1,61 @@
+//! The dry run: a compiled [`Program`] executed on a simulated robot with the paper's
+//! controllers, checked for crop safety, headland containment and sample accuracy.
+//!
+//! Architecture invariant: the simulator knows nothing of mission syntax. It reads a
+//! [`Program`] (phases) and the [`Mission`]'s field and robot profile, and drives a
+//! [`Vehicle`]; nothing here parses, plans or prints.
+
+mod report;
+mod runner;
+pub mod safety;
+pub mod vehicle;
+
+use serde::Serialize;
+
+use crate::control::ControlConfig;
+use crate::mission::Mission;
+use crate::program::Program;
+
+pub use report::{Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, render_recap};
+pub use runner::{Event, run};
+pub use vehicle::{Noise, SimVehicle, Vehicle};
+
+/// How to simulate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SimConfig {
+    pub control: ControlConfig,
+    pub noise: Noise,
+    /// Seed of every random draw: the same seed gives the same run, bit for bit.
+    pub seed: u64,
+    /// The robot must stop this close to a sample's y, in its lane, to sample it.
+    pub sample_tol_m: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            control: ControlConfig::default(),
+            noise: Noise::default(),
+            seed: 1,
+            sample_tol_m: 0.05,
+        }
+    }
+}
+
+/// Simulates `program` (compiled from `mission`) on a [`SimVehicle`] at the mission's start.
+pub fn simulate(
+    mission: &Mission,
+    program: &Program,
+    config: &SimConfig,
+    on_event: impl FnMut(&Event),
+) -> Report {
+    let start = mission.start;
+    let pose = crate::control::Pose2 {
+        x_m: mission.field.lane_x_m(start.lane),
+        y_m: start.y,
+        yaw_rad: crate::control::pid::facing_yaw(start.heading == crate::planner::Heading::Up),
+    };
+    let limits = crate::control::Limits::of(&mission.robot);
+    let mut vehicle = SimVehicle::new(pose, limits, config.noise, config.seed);
+    run(mission, program, config, &mut vehicle, on_event)
+}

@@ -1,0 +1,151 @@
+//! What a dry run found: per sample, per phase and in total, and the recap `furrow sim`
+//! prints, in the spirit of Ansible's PLAY RECAP.
+
+use std::fmt::Write;
+
+use serde::Serialize;
+
+use crate::program::text::{duration, metres};
+
+/// Everything a run measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub mission: String,
+    pub field: String,
+    pub seed: u64,
+    pub samples: Vec<SampleReport>,
+    pub phases: Vec<PhaseReport>,
+    pub failures: Vec<Failure>,
+    pub totals: Totals,
+    /// The mission stopped early (`on_unreachable: abort`).
+    pub aborted: bool,
+}
+
+/// One sample's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SampleReport {
+    /// 1-based, as in the mission.
+    pub index: usize,
+    pub row: u32,
+    pub y_m: f64,
+    pub label: Option<String>,
+    #[serde(flatten)]
+    pub status: SampleStatus,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "lowercase")]
+pub enum SampleStatus {
+    /// Reached and sampled; how far from the sample's y and the lane's centre the robot
+    /// stopped.
+    Ok {
+        y_error_m: f64,
+        lateral_error_m: f64,
+    },
+    Skipped {
+        why: String,
+    },
+    Failed {
+        why: String,
+    },
+}
+
+/// One executed phase.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhaseReport {
+    /// The sample (1-based) whose trip this phase belongs to; `None` for the finish.
+    pub sample: Option<usize>,
+    pub phase: &'static str,
+    pub controller: &'static str,
+    pub planned_m: f64,
+    pub driven_m: f64,
+    pub time_s: f64,
+    pub max_cross_track_m: f64,
+    pub rms_cross_track_m: f64,
+    pub max_heading_error_deg: f64,
+    pub min_clearance_m: Option<f64>,
+    /// Distance from the centre of the lane the phase ends in, at its end.
+    pub end_lateral_m: f64,
+    /// Heading error against the phase's heading, at its end.
+    pub end_heading_deg: f64,
+}
+
+/// Where and why something went wrong.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Failure {
+    pub time_s: f64,
+    /// The sample (1-based) concerned; `None` for the finish.
+    pub sample: Option<usize>,
+    pub phase: String,
+    pub x_m: f64,
+    pub y_m: f64,
+    /// The row whose plants were touched, for a crop-safety failure.
+    pub row: Option<u32>,
+    pub why: String,
+}
+
+/// Sums over the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Totals {
+    pub ok: usize,
+    pub skipped: usize,
+    pub failed: usize,
+    pub planned_m: f64,
+    pub driven_m: f64,
+    pub sim_time_s: f64,
+    pub max_cross_track_m: f64,
+    pub rms_cross_track_m: f64,
+    pub max_heading_error_deg: f64,
+    pub min_clearance_m: Option<f64>,
+}
+
+/// The recap `furrow sim` prints after a run; `wall_s` is the run's wall-clock time.
+pub fn render_recap(report: &Report, wall_s: Option<f64>) -> String {
+    let t = &report.totals;
+    let mut out = String::new();
+    let _ = writeln!(out, "\nSIM RECAP {}", "*".repeat(60));
+    let _ =
+        writeln!(out, "mission {} on field {}, seed {}", report.mission, report.field, report.seed);
+    let _ = writeln!(out, "samples   ok={:<4} skipped={:<4} failed={}", t.ok, t.skipped, t.failed);
+    let _ = writeln!(
+        out,
+        "distance  planned {}, driven {} ({:+.1} m)",
+        metres(t.planned_m),
+        metres(t.driven_m),
+        t.driven_m - t.planned_m
+    );
+    let speed = wall_s
+        .filter(|w| *w > 0.0)
+        .map(|w| format!(" ({:.0}x real time)", t.sim_time_s / w))
+        .unwrap_or_default();
+    let _ = writeln!(out, "time      {} simulated{speed}", duration(t.sim_time_s));
+    let _ = writeln!(
+        out,
+        "tracking  cross-track max {:.3} m, rms {:.3} m; heading error max {:.1} deg",
+        t.max_cross_track_m, t.rms_cross_track_m, t.max_heading_error_deg
+    );
+    let clearance = t.min_clearance_m.map_or("-".to_string(), |c| format!("{c:.3} m"));
+    let _ = writeln!(out, "crops     min clearance {clearance}");
+    if report.aborted {
+        let _ = writeln!(out, "the mission aborted (on_unreachable: abort)");
+    }
+    for s in &report.samples {
+        if let SampleStatus::Skipped { why } = &s.status {
+            let _ =
+                writeln!(out, "skipped   sample {} (row {} at {} m): {why}", s.index, s.row, s.y_m);
+        }
+    }
+    for f in &report.failures {
+        let what = f.sample.map_or("the finish".to_string(), |i| format!("sample {i}"));
+        let _ = writeln!(
+            out,
+            "FAILED    {what}: at {}, {}, x {:.2} m, y {:.2} m: {}",
+            duration(f.time_s),
+            f.phase,
+            f.x_m,
+            f.y_m,
+            f.why
+        );
+    }
+    out
+}

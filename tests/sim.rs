@@ -1,0 +1,175 @@
+//! The dry run: controllers track, switches land in their lanes, limits hold, crops are safe,
+//! and the bundled missions run clean.
+
+use std::path::Path;
+
+use furrow::control::{Command, Limits, Pose2};
+use furrow::mission::{self, Mission};
+use furrow::program::{self, Program};
+use furrow::sim::{self, Noise, Report, SampleStatus, SimConfig, SimVehicle, Vehicle};
+
+fn mission(path: &str) -> Mission {
+    let c = mission::check_file(Path::new(path));
+    c.mission.unwrap_or_else(|| panic!("{path}: {:#?}", c.diagnostics))
+}
+
+/// Runs `m` with `noise` and `seed`, recording every command the controllers sent.
+fn run(m: &Mission, noise: Noise, seed: u64) -> (Program, Report, Vec<Command>) {
+    struct Recording {
+        inner: SimVehicle,
+        sent: Vec<Command>,
+    }
+    impl Vehicle for Recording {
+        fn estimate(&mut self) -> Pose2 {
+            self.inner.estimate()
+        }
+        fn true_pose(&self) -> Pose2 {
+            self.inner.true_pose()
+        }
+        fn send(&mut self, command: Command) {
+            self.sent.push(command);
+            self.inner.send(command);
+        }
+        fn advance(&mut self, dt_s: f64) {
+            self.inner.advance(dt_s);
+        }
+        fn time_s(&self) -> f64 {
+            self.inner.time_s()
+        }
+    }
+    let p = program::compile(m);
+    let config = SimConfig { noise, seed, ..SimConfig::default() };
+    let start = Pose2 {
+        x_m: m.field.lane_x_m(m.start.lane),
+        y_m: m.start.y,
+        yaw_rad: furrow::control::pid::facing_yaw(m.start.heading == furrow::planner::Heading::Up),
+    };
+    let mut v = Recording {
+        inner: SimVehicle::new(start, Limits::of(&m.robot), noise, seed),
+        sent: Vec::new(),
+    };
+    let report = sim::run(m, &p, &config, &mut v, |_| {});
+    (p, report, v.sent)
+}
+
+/// A mission on the paper's field from its text.
+fn paper_mission(body: &str) -> Mission {
+    let text = format!("mission \"t\" on field \"paper-65\"\n{body}");
+    let c = mission::check(mission::Source::new(Path::new("missions/t.mission"), text));
+    c.mission.unwrap_or_else(|| panic!("{:#?}", c.diagnostics))
+}
+
+#[test]
+fn forward_lane_following_holds_the_lane() {
+    // 200 m up lane 10, forward.
+    let m = paper_mission("start at lane 10, 0 m, heading up\nsample row 10 at 200 m\n");
+    let (_, r, _) = run(&m, Noise::default(), 3);
+    let lane = r.phases.iter().find(|p| p.phase == "FollowLane").expect("a lane phase");
+    assert!(lane.rms_cross_track_m < 0.05, "{lane:?}");
+    assert!(lane.max_cross_track_m < 0.10, "{lane:?}");
+    assert!(matches!(r.samples[0].status, SampleStatus::Ok { .. }), "{:?}", r.samples[0]);
+}
+
+#[test]
+fn reverse_following_converges_from_an_offset() {
+    // Lane 10 facing up, the sample 50 m behind: a reverse drive, started 10 cm off the lane.
+    let m = paper_mission("start at lane 10, 100 m, heading up\nsample row 10 at 50 m\n");
+    let p = program::compile(&m);
+    let config = SimConfig::default();
+    let start = Pose2 {
+        x_m: m.field.lane_x_m(10) + 0.10,
+        y_m: 100.0,
+        yaw_rad: std::f64::consts::FRAC_PI_2,
+    };
+    let mut v = SimVehicle::new(start, Limits::of(&m.robot), config.noise, 5);
+    let r = sim::run(&m, &p, &config, &mut v, |_| {});
+    let lane = &r.phases[0];
+    assert_eq!(lane.phase, "FollowLane");
+    assert!(lane.end_lateral_m < 0.02, "converged to {} m", lane.end_lateral_m);
+    assert!(
+        matches!(r.samples[0].status, SampleStatus::Ok { lateral_error_m, .. } if lateral_error_m < 0.02),
+        "{:?}",
+        r.samples[0]
+    );
+}
+
+#[test]
+fn bundled_missions_dry_run_clean_and_switches_land_in_their_lanes() {
+    for entry in std::fs::read_dir("missions").expect("missions/") {
+        let path = entry.expect("entry").path();
+        let m = mission(path.to_str().expect("utf-8"));
+        for seed in [1, 2] {
+            let (_, r, sent) = run(&m, Noise::default(), seed);
+            assert!(r.failures.is_empty(), "{}: {:#?}", path.display(), r.failures);
+            assert_eq!(r.totals.ok, m.samples.len(), "{}", path.display());
+            for p in r.phases.iter().filter(|p| p.phase == "SwitchLane") {
+                assert!(
+                    p.end_lateral_m < 0.05 && p.end_heading_deg < 3.0,
+                    "{}: {p:?}",
+                    path.display()
+                );
+            }
+            let limits = Limits::of(&m.robot);
+            let mut previous = Command::default();
+            for c in sent {
+                assert!(
+                    limits.admits(previous, c, SimConfig::default().control.dt_s),
+                    "{c:?} after {previous:?}"
+                );
+                previous = c;
+            }
+        }
+    }
+}
+
+#[test]
+fn a_too_wide_robot_fails_crop_safety_at_the_right_row() {
+    // Wheels 2.38 m apart in 2.38 m lanes run on the rows themselves: in lane 20 facing up,
+    // the left wheels run on row 20.
+    let m = paper_mission(
+        "robot track 2.38 m\nstart at lane 20, 10 m, heading up\nsample row 20 at 60 m\n",
+    );
+    let (_, r, _) = run(&m, Noise::default(), 1);
+    let first = r.failures.first().expect("a crop-safety failure");
+    assert_eq!(first.row, Some(20), "{first:?}");
+    assert_eq!(first.sample, Some(1));
+    assert!(first.why.contains("row 20"), "{first:?}");
+    assert!(matches!(r.samples[0].status, SampleStatus::Failed { .. }));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let m = mission("missions/demo.mission");
+    let (_, a, _) = run(&m, Noise::default(), 7);
+    let (_, b, _) = run(&m, Noise::default(), 7);
+    let (_, c, _) = run(&m, Noise::default(), 8);
+    assert_eq!(a, b);
+    assert_ne!(a.totals.driven_m, c.totals.driven_m);
+}
+
+#[test]
+fn furrow_sim_prints_a_recap_and_exits_by_outcome() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let json = dir.path().join("report.json");
+    let out = crate::support::furrow(
+        &["sim", "missions/demo.mission", "--json", json.to_str().expect("utf-8")],
+        "",
+    );
+    let text = crate::support::stdout(&out);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", crate::support::stderr(&out));
+    assert!(
+        text.contains("SIM RECAP") && text.contains("samples   ok=4    skipped=0    failed=0"),
+        "{text}"
+    );
+    assert!(
+        text.lines().filter(|l| l.contains("sample ") && l.contains("/4")).count() == 4,
+        "one line per sample: {text}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("JSON");
+    assert_eq!(report["totals"]["ok"], 4);
+    let out = crate::support::furrow(&["sim", "tests/bad_missions/skipped_sample.mission"], "");
+    assert_eq!(out.status.code(), Some(2), "{}", crate::support::stdout(&out));
+    let out = crate::support::furrow(&["sim", "tests/bad_missions/many_errors.mission"], "");
+    assert_eq!(out.status.code(), Some(1));
+}
