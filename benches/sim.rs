@@ -22,7 +22,8 @@ fn mpc_solve(c: &mut Criterion) {
     };
     c.bench_function("mpc/solve-horizon-10", |b| {
         b.iter(|| {
-            let command = mpc::solve(&config.mpc, &limits, config.dt_s, black_box(&input)).expect("solves");
+            let command =
+                mpc::solve(&config.mpc, &limits, config.dt_s, black_box(&input)).expect("solves");
             assert!(command.yaw_rate_rps < 0.0);
             command
         })

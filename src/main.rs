@@ -14,7 +14,7 @@ use furrow::mission::{
 };
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
-use furrow::sim::{Event, SampleStatus, SimConfig, SimVehicle, Vehicle};
+use furrow::sim::{Event, SampleStatus, SimConfig, SimVehicle, Vehicle, journal};
 
 const EXIT_CODES: &str = "Exit codes:
   0  done: the mission is clean, the batch has every answer (ok or not)
@@ -86,6 +86,12 @@ enum Command {
         /// Write the full report as JSON to this file.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Journal file (default: NAME.journal.jsonl beside the mission, never overwriting one).
+        #[arg(long, conflicts_with = "resume")]
+        journal: Option<PathBuf>,
+        /// Continue the run this journal recorded, from its last completed sample.
+        #[arg(long)]
+        resume: Option<PathBuf>,
     },
     /// Rewrite missions in the canonical layout, keeping comments.
     #[command(
@@ -181,7 +187,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { missions } => check(&missions),
         Command::Fmt { files, check } => fmt(&files, check),
-        Command::Sim { mission, speed, seed, json } => sim(&mission, speed, seed, json.as_deref()),
+        Command::Sim { mission, speed, seed, json, journal, resume } => {
+            sim(&mission, speed, seed, json.as_deref(), journal.as_deref(), resume.as_deref())
+        }
         Command::Convert { file, to } => convert(&file, &to),
         Command::Plan { mission: Some(mission), json, geojson, .. } => {
             plan_mission(&mission, json, geojson.as_deref())
@@ -344,6 +352,8 @@ fn sim(
     speed: Option<f64>,
     seed: u64,
     json: Option<&std::path::Path>,
+    journal_path: Option<&std::path::Path>,
+    resume: Option<&std::path::Path>,
 ) -> Result<(), Failure> {
     let (checked, mission, program) = compile_file(path)?;
     let extra = program_diagnostics(&program, &checked.map);
@@ -352,10 +362,47 @@ fn sim(
         return Err(Failure::MissionErrors);
     }
     let config = SimConfig { seed, ..SimConfig::default() };
+    let header = journal::Header::new(&mission.name, path, &checked.source.text, seed);
+    let journal_error = |e: journal::JournalError| {
+        eprintln!("error: {e}");
+        Failure::MissionErrors
+    };
+    // Progress goes to stdout; a closed pipe (`| head`) must not stop the run.
+    let say = |text: &str| {
+        let _ = writeln!(io::stdout(), "{text}");
+    };
+    let mut journal = match resume {
+        Some(resume) => {
+            let (journal, note) =
+                journal::Journal::resume(resume, &header).map_err(journal_error)?;
+            say(&format!("resuming {}", resume.display()));
+            if let Some(note) = note {
+                say(&format!("recovered: {note}"));
+            }
+            journal
+        }
+        None => {
+            let file = journal_path
+                .map_or_else(|| journal::default_path(path), std::path::Path::to_path_buf);
+            let journal = journal::Journal::create(&file, &header).map_err(journal_error)?;
+            say(&format!("journal: {}", file.display()));
+            journal
+        }
+    };
+    let mut write_error = None;
     let started = std::time::Instant::now();
     let mut last_line = started;
     let total = mission.samples.len();
     let mut on_event = |event: &Event| {
+        match journal.record(event) {
+            Ok(true) => {}
+            // Replayed from the journal: the earlier run reported it.
+            Ok(false) => return,
+            Err(e) => {
+                write_error.get_or_insert(e);
+                return;
+            }
+        }
         let line = match event {
             Event::SampleDone { time_s, sample } => {
                 let what = match &sample.status {
@@ -384,7 +431,7 @@ fn sim(
             Event::PhaseDone { .. } => None,
         };
         if let Some(line) = line {
-            println!("{line}");
+            say(&line);
             last_line = std::time::Instant::now();
         }
     };
@@ -406,7 +453,16 @@ fn sim(
             furrow::sim::run(&mission, &program, &config, &mut vehicle, &mut on_event)
         }
     };
-    print!("{}", furrow::sim::render_recap(&report, Some(started.elapsed().as_secs_f64())));
+    if let Some(e) = write_error {
+        eprintln!("error: the journal could not be written: {e}");
+        return Err(Failure::MissionErrors);
+    }
+    journal.check().map_err(journal_error)?;
+    let _ = write!(
+        io::stdout(),
+        "{}",
+        furrow::sim::render_recap(&report, Some(started.elapsed().as_secs_f64()))
+    );
     if let Some(out) = json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.to_string()))?;

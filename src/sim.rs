@@ -5,6 +5,7 @@
 //! [`Program`] (phases) and the [`Mission`]'s field and robot profile, and drives a
 //! [`Vehicle`]; nothing here parses, plans or prints.
 
+pub mod journal;
 mod report;
 mod runner;
 pub mod safety;

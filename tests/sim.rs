@@ -151,8 +151,10 @@ fn the_same_seed_gives_the_same_run() {
 fn furrow_sim_prints_a_recap_and_exits_by_outcome() {
     let dir = tempfile::tempdir().expect("temp dir");
     let json = dir.path().join("report.json");
+    let journal = dir.path().join("demo.journal.jsonl");
+    let (json_arg, journal_arg) = (json.to_str().expect("utf-8"), journal.to_str().expect("utf-8"));
     let out = crate::support::furrow(
-        &["sim", "missions/demo.mission", "--json", json.to_str().expect("utf-8")],
+        &["sim", "missions/demo.mission", "--json", json_arg, "--journal", journal_arg],
         "",
     );
     let text = crate::support::stdout(&out);
@@ -168,8 +170,110 @@ fn furrow_sim_prints_a_recap_and_exits_by_outcome() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("JSON");
     assert_eq!(report["totals"]["ok"], 4);
-    let out = crate::support::furrow(&["sim", "tests/bad_missions/skipped_sample.mission"], "");
+    let j2 = dir.path().join("skip.jsonl");
+    let out = crate::support::furrow(
+        &[
+            "sim",
+            "tests/bad_missions/skipped_sample.mission",
+            "--journal",
+            j2.to_str().expect("utf-8"),
+        ],
+        "",
+    );
     assert_eq!(out.status.code(), Some(2), "{}", crate::support::stdout(&out));
     let out = crate::support::furrow(&["sim", "tests/bad_missions/many_errors.mission"], "");
     assert_eq!(out.status.code(), Some(1));
+    // An existing journal is never overwritten.
+    let again = crate::support::furrow(
+        &["sim", "missions/demo.mission", "--journal", journal.to_str().expect("utf-8")],
+        "",
+    );
+    assert_eq!(again.status.code(), Some(1));
+    assert!(crate::support::stderr(&again).contains("already exists; resume it with --resume"));
+}
+
+/// The JSON report of a run, with nothing that depends on the wall clock.
+fn report_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("report")).expect("JSON")
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_same_results() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let arg = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    let whole = crate::support::furrow(
+        &[
+            "sim",
+            "missions/iowa-corn.yaml",
+            "--json",
+            &arg("whole.json"),
+            "--journal",
+            &arg("whole.jsonl"),
+        ],
+        "",
+    );
+    assert_eq!(whole.status.code(), Some(0), "{}", crate::support::stdout(&whole));
+
+    // The same run, paced so it can be killed in the middle, with SIGKILL.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_furrow"))
+        .args(["sim", "missions/iowa-corn.yaml", "--speed", "150", "--journal", &arg("cut.jsonl")])
+        .current_dir(crate::support::ROOT)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("furrow sim starts");
+    let journal = dir.path().join("cut.jsonl");
+    let samples_done = || {
+        std::fs::read_to_string(&journal).map_or(0, |t| t.matches("{\"kind\":\"sample\"").count())
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while samples_done() < 3 && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().expect("killed");
+    child.wait().expect("reaped");
+    let done = samples_done();
+    assert!((3..9).contains(&done), "killed mid-run, after {done} samples");
+
+    let resumed = crate::support::furrow(
+        &[
+            "sim",
+            "missions/iowa-corn.yaml",
+            "--resume",
+            &arg("cut.jsonl"),
+            "--json",
+            &arg("resumed.json"),
+        ],
+        "",
+    );
+    let text = crate::support::stdout(&resumed);
+    assert_eq!(resumed.status.code(), Some(0), "{text}{}", crate::support::stderr(&resumed));
+    assert!(text.contains("resuming"), "{text}");
+    assert!(!text.contains("sample 1/9"), "completed samples are not run again: {text}");
+    assert_eq!(
+        report_json(&dir.path().join("resumed.json")),
+        report_json(&dir.path().join("whole.json"))
+    );
+    // The resumed journal is the uninterrupted one, line for line after the header.
+    let lines = |name: &str| {
+        std::fs::read_to_string(dir.path().join(name))
+            .expect("journal")
+            .lines()
+            .skip(1)
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(lines("cut.jsonl"), lines("whole.jsonl"));
+
+    // Another seed, or another mission, is refused.
+    let other = crate::support::furrow(
+        &["sim", "missions/iowa-corn.yaml", "--seed", "2", "--resume", &arg("cut.jsonl")],
+        "",
+    );
+    assert_eq!(other.status.code(), Some(1));
+    assert!(crate::support::stderr(&other).contains("not to this run"));
+    let other = crate::support::furrow(
+        &["sim", "missions/iowa-corn.mission", "--resume", &arg("cut.jsonl")],
+        "",
+    );
+    assert_eq!(other.status.code(), Some(1));
 }
