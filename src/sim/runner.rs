@@ -164,7 +164,9 @@ impl Runner<'_> {
                     );
                     None
                 }
-                Phase::Sample { y, dwell_s, .. } => Some(self.sample(vehicle, trip, *y, *dwell_s)),
+                Phase::Sample { row, y, dwell_s, .. } => {
+                    Some(self.sample(vehicle, trip, *row, *y, *dwell_s))
+                }
             };
             let name = format!("phase {} ({})", n + 1, phase_name(phase));
             // Only the first problem of a trip is reported: later ones follow from it.
@@ -413,6 +415,7 @@ impl Runner<'_> {
         &mut self,
         vehicle: &mut V,
         trip: &Trip,
+        row: u32,
         y: f64,
         dwell_s: f64,
     ) -> Result<(), String> {
@@ -430,6 +433,14 @@ impl Runner<'_> {
                 "stopped {:.3} m off lane {}'s centre (tolerance {tol} m)",
                 (pose.x_m - lane_x).abs(),
                 trip.end.lane
+            ))
+        } else if (pose.x_m - self.mission.field.row_x_m(row)).abs()
+            > self.mission.robot.arm_reach_m
+        {
+            let d = (pose.x_m - self.mission.field.row_x_m(row)).abs();
+            Err(format!(
+                "row {row} is {d:.2} m away, beyond the arm's reach of {} m",
+                self.mission.robot.arm_reach_m
             ))
         } else if heading > 10.0_f64.to_radians() {
             Err(format!(
