@@ -281,7 +281,9 @@ fn a_killed_run_resumes_to_the_same_results() {
 #[test]
 fn a_short_arm_cannot_reach_the_row() {
     // Rows are 1.19 m from the lane's centre on the paper's field.
-    let m = paper_mission("robot reach 1 m\nstart at lane 20, 10 m, heading up\nsample row 20 at 30 m\n");
+    let m = paper_mission(
+        "robot reach 1 m\nstart at lane 20, 10 m, heading up\nsample row 20 at 30 m\n",
+    );
     let (_, r, _) = run(&m, Noise::NONE, 1);
     assert!(
         matches!(&r.samples[0].status, SampleStatus::Failed { why } if why.contains("beyond the arm's reach")),
