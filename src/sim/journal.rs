@@ -154,7 +154,8 @@ impl Journal {
             path: path.display().to_string(),
             why: why.into(),
         };
-        let (_, first) = lines.first().ok_or_else(|| not_a_journal("it has no header line"))?;
+        let why = if torn { "its first line is not a journal header" } else { "it is empty" };
+        let (_, first) = lines.first().ok_or_else(|| not_a_journal(why))?;
         let found: Header = serde_json::from_str(first)
             .map_err(|_| not_a_journal("its first line is not a journal header"))?;
         if found.kind != "header" || found.version != 1 {
