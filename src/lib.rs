@@ -33,3 +33,4 @@ pub mod mission;
 pub mod planner;
 pub mod program;
 pub mod sim;
+pub mod tui;

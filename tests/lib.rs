@@ -10,3 +10,4 @@ mod properties;
 mod readme;
 mod sim;
 mod support;
+mod tui;

@@ -1,0 +1,12 @@
+//! The terminal UI's state and drawing (the first layer of `furrow run`; the live run
+//! behind it comes next). The UI reads [`Snapshot`]s of a run and answers keys with named
+//! [`Action`]s that become [`RunCommand`]s for the run; it never changes the run itself.
+//!
+//! State and update logic ([`app`]) live apart from drawing ([`view`], `impl Widget for
+//! &App`), so the logic is tested without a terminal and whole frames with ratatui's
+//! `TestBackend`.
+
+pub mod app;
+pub mod view;
+
+pub use app::{Action, App, Overlay, RunCommand, RunState, Snapshot, UiEvent, action_for};
