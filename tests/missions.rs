@@ -54,8 +54,8 @@ fn assert_valid(mission: &Mission, program: &Program) {
 #[test]
 fn example_missions_compile_and_validate() {
     let mut seen = 0;
-    for entry in std::fs::read_dir(format!("{ROOT}/missions")).expect("missions/ exists") {
-        let path = relative(&entry.expect("entry").path());
+    for path in crate::support::example_missions() {
+        let path = relative(&path);
         let c = mission::check_file(&path);
         assert!(c.diagnostics.is_empty(), "{}: {:#?}", path.display(), c.diagnostics);
         let m = c.mission.expect("a clean mission");

@@ -95,8 +95,7 @@ fn reverse_following_converges_from_an_offset() {
 
 #[test]
 fn bundled_missions_dry_run_clean_and_switches_land_in_their_lanes() {
-    for entry in std::fs::read_dir("missions").expect("missions/") {
-        let path = entry.expect("entry").path();
+    for path in crate::support::example_missions() {
         let m = mission(path.to_str().expect("utf-8"));
         for seed in [1, 2] {
             let (_, r, sent) = run(&m, Noise::default(), seed);

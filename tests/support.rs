@@ -59,3 +59,15 @@ pub fn plan(kind: PlannerKind, field: &Field, q: &Query) -> Result<Plan, PlanErr
     }
     result
 }
+
+/// The example missions in `missions/` (mission files only: a dry run leaves its journal
+/// beside them).
+pub fn example_missions() -> Vec<std::path::PathBuf> {
+    let mut paths: Vec<std::path::PathBuf> = std::fs::read_dir(format!("{ROOT}/missions"))
+        .expect("missions/ exists")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("mission" | "yaml")))
+        .collect();
+    paths.sort();
+    paths
+}
