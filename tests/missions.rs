@@ -153,13 +153,12 @@ fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
         let mut best: Option<(usize, f64, Pose)> = None;
         for (pos, &i) in remaining.iter().enumerate() {
             let s = &mission.samples[i];
-            if let Ok(plan) =
-                planner.plan_to(at, Destination::Sample(Goal { row: s.row, y: s.y_m }))
+            let planned = planner.plan_to(at, Destination::Sample(Goal { row: s.row, y: s.y_m }));
+            if let Ok(plan) = planned
+                && best.is_none_or(|(_, l, _)| plan.length_m < l)
             {
-                if best.is_none_or(|(_, l, _)| plan.length_m < l) {
-                    let end = plan_end(at, &plan);
-                    best = Some((pos, plan.length_m, end));
-                }
+                let end = plan_end(at, &plan);
+                best = Some((pos, plan.length_m, end));
             }
         }
         let Some((pos, _, end)) = best else { break };
