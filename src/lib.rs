@@ -33,4 +33,5 @@ pub mod mission;
 pub mod planner;
 pub mod program;
 pub mod sim;
+mod suggest;
 pub mod tui;

@@ -435,14 +435,7 @@ fn sim(
             last_line = std::time::Instant::now();
         }
     };
-    let start = mission.start;
-    let pose = furrow::control::Pose2 {
-        x_m: mission.field.lane_x_m(start.lane),
-        y_m: start.y,
-        yaw_rad: furrow::control::pid::facing_yaw(start.heading == furrow::planner::Heading::Up),
-    };
-    let vehicle =
-        SimVehicle::new(pose, furrow::control::Limits::of(&mission.robot), config.noise, seed);
+    let vehicle = SimVehicle::at_start(&mission, config.noise, seed);
     let report = match speed {
         Some(speed) if speed > 0.0 => {
             let mut paced = Paced { inner: vehicle, speed, started };

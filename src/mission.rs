@@ -22,6 +22,7 @@ use std::path::Path;
 use crate::field::Field;
 use crate::planner::{PlannerKind, Pose};
 
+pub use crate::suggest::did_you_mean;
 pub use analyze::{SourceMap, analyze};
 pub use mission_error::{MissionError, MissionErrorKind, Severity, render};
 pub use raw::{Part, RawMission, Syntax};
@@ -192,14 +193,4 @@ pub fn check(source: Source) -> Checked {
     diagnostics.sort_by_key(|d| d.span.offset);
     let mission = mission.filter(|_| diagnostics.iter().all(|d| d.severity() == Severity::Warning));
     Checked { source, mission, map, diagnostics }
-}
-
-/// The closest of `options` to `word`, if it is close enough to be a typo.
-pub fn did_you_mean(word: &str, options: &[&'static str]) -> Option<&'static str> {
-    options
-        .iter()
-        .map(|o| (strsim::jaro_winkler(word, o), *o))
-        .filter(|(score, _)| *score >= 0.8)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, o)| o)
 }

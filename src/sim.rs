@@ -50,13 +50,6 @@ pub fn simulate(
     config: &SimConfig,
     on_event: impl FnMut(&Event),
 ) -> Report {
-    let start = mission.start;
-    let pose = crate::control::Pose2 {
-        x_m: mission.field.lane_x_m(start.lane),
-        y_m: start.y,
-        yaw_rad: crate::control::pid::facing_yaw(start.heading == crate::planner::Heading::Up),
-    };
-    let limits = crate::control::Limits::of(&mission.robot);
-    let mut vehicle = SimVehicle::new(pose, limits, config.noise, config.seed);
+    let mut vehicle = SimVehicle::at_start(mission, config.noise, config.seed);
     run(mission, program, config, &mut vehicle, on_event)
 }

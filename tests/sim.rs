@@ -39,15 +39,7 @@ fn run(m: &Mission, noise: Noise, seed: u64) -> (Program, Report, Vec<Command>) 
     }
     let p = program::compile(m);
     let config = SimConfig { noise, seed, ..SimConfig::default() };
-    let start = Pose2 {
-        x_m: m.field.lane_x_m(m.start.lane),
-        y_m: m.start.y,
-        yaw_rad: furrow::control::pid::facing_yaw(m.start.heading == furrow::planner::Heading::Up),
-    };
-    let mut v = Recording {
-        inner: SimVehicle::new(start, Limits::of(&m.robot), noise, seed),
-        sent: Vec::new(),
-    };
+    let mut v = Recording { inner: SimVehicle::at_start(m, noise, seed), sent: Vec::new() };
     let report = sim::run(m, &p, &config, &mut v, |_| {});
     (p, report, v.sent)
 }

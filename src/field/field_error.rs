@@ -146,14 +146,9 @@ fn yaml_help(message: &str) -> Option<String> {
             .into_iter()
             .find(|keys| keys.iter().any(|k| message.contains(&format!("`{k}`"))))
             .unwrap_or(FIELD_KEYS);
-        let nearest = keys
-            .iter()
-            .map(|k| (strsim::jaro_winkler(k, &unknown), *k))
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .filter(|(score, _)| *score > 0.8);
         let list = keys.join(", ");
-        return Some(match nearest {
-            Some((_, key)) => format!("did you mean `{key}`? the keys here are: {list}"),
+        return Some(match crate::suggest::did_you_mean(&unknown, keys) {
+            Some(key) => format!("did you mean `{key}`? the keys here are: {list}"),
             None => format!("the keys here are: {list}"),
         });
     }

@@ -68,6 +68,17 @@ impl SimVehicle {
         }
     }
 
+    /// The robot standing at the mission's start pose, at rest, at time 0.
+    pub fn at_start(mission: &crate::mission::Mission, noise: Noise, seed: u64) -> SimVehicle {
+        let start = mission.start;
+        let pose = Pose2 {
+            x_m: mission.field.lane_x_m(start.lane),
+            y_m: start.y,
+            yaw_rad: crate::control::pid::facing_yaw(start.heading == crate::planner::Heading::Up),
+        };
+        SimVehicle::new(pose, Limits::of(&mission.robot), noise, seed)
+    }
+
     fn gauss(&mut self, sigma: f64) -> f64 {
         // A zero or negative sigma means no noise; Normal::new only fails on a NaN sigma.
         Normal::new(0.0, sigma.max(0.0)).map_or(0.0, |n| n.sample(&mut self.rng))
