@@ -14,7 +14,7 @@ use furrow::mission::{
 };
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
-use furrow::sim::{Event, SampleStatus, SimConfig, SimVehicle, Vehicle, journal};
+use furrow::sim::{Event, SimConfig, SimVehicle, Vehicle, journal};
 
 const EXIT_CODES: &str = "Exit codes:
   0  done: the mission is clean, the batch has every answer (ok or not)
@@ -403,32 +403,13 @@ fn sim(
                 return;
             }
         }
+        // Phases at most once a second; everything else always.
         let line = match event {
-            Event::SampleDone { time_s, sample } => {
-                let what = match &sample.status {
-                    SampleStatus::Ok { y_error_m, .. } => {
-                        format!("ok, stopped {:.3} m from it", y_error_m)
-                    }
-                    SampleStatus::Skipped { .. } => "skipped".to_string(),
-                    SampleStatus::Failed { why } => format!("FAILED: {why}"),
-                };
-                Some(format!(
-                    "[{}] sample {}/{total} row {} at {} m: {what}",
-                    program::text::duration(*time_s),
-                    sample.index,
-                    sample.row,
-                    sample.y_m
-                ))
+            Event::PhaseDone { .. } if last_line.elapsed().as_secs_f64() < 1.0 => None,
+            _ => {
+                let (time_s, text) = furrow::sim::describe(event, total);
+                Some(format!("[{}] {text}", program::text::duration(time_s)))
             }
-            Event::PhaseDone { time_s, phase } if last_line.elapsed().as_secs_f64() >= 1.0 => {
-                Some(format!(
-                    "[{}] {} done ({})",
-                    program::text::duration(*time_s),
-                    phase.phase,
-                    phase.controller
-                ))
-            }
-            Event::PhaseDone { .. } => None,
         };
         if let Some(line) = line {
             say(&line);

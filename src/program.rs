@@ -155,23 +155,37 @@ pub struct Totals {
     pub duration_s: f64,
 }
 
-/// The planners a mission uses, built once for its field.
+/// Builds a planner of a kind for a field: [`PlannerKind::build`], or a wrapper of it (the
+/// live run wraps planners to time them; this module reads no clock itself).
+pub type BuildPlanner<'b> = &'b dyn Fn(PlannerKind, &Field) -> Box<dyn Planner>;
+
+/// The planners a compilation uses, built once for its field.
 struct Planners {
     built: Vec<(PlannerKind, Box<dyn Planner>)>,
+    /// Replaces every planner the mission names (a replan with another planner).
+    only: Option<PlannerKind>,
 }
 
 impl Planners {
-    fn new(mission: &Mission) -> Planners {
-        let mut kinds: Vec<PlannerKind> = std::iter::once(mission.planner)
-            .chain(mission.samples.iter().filter_map(|s| s.planner))
-            .collect();
+    fn new(mission: &Mission, only: Option<PlannerKind>, build: BuildPlanner<'_>) -> Planners {
+        let mut kinds: Vec<PlannerKind> = match only {
+            Some(kind) => vec![kind],
+            None => std::iter::once(mission.planner)
+                .chain(mission.samples.iter().filter_map(|s| s.planner))
+                .collect(),
+        };
         kinds.sort();
         kinds.dedup();
-        Planners { built: kinds.into_iter().map(|k| (k, k.build(&mission.field))).collect() }
+        Planners { built: kinds.into_iter().map(|k| (k, build(k, &mission.field))).collect(), only }
+    }
+
+    /// The kind that plans `sample` (`None`: the finish trip).
+    fn kind(&self, mission: &Mission, sample: Option<&Sample>) -> PlannerKind {
+        self.only.or(sample.and_then(|s| s.planner)).unwrap_or(mission.planner)
     }
 
     fn get(&self, kind: PlannerKind) -> &dyn Planner {
-        // Every kind the mission names was built in `new`.
+        // Every kind the compilation uses was built in `new`.
         self.built
             .iter()
             .find(|(k, _)| *k == kind)
@@ -180,13 +194,40 @@ impl Planners {
     }
 }
 
+/// What to compile: by default the whole mission from its start; a live run replans the
+/// samples still to do from where the robot stands, possibly with another planner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replan {
+    pub start: Pose,
+    /// Indices into [`Mission::samples`], in the mission's order.
+    pub samples: Vec<usize>,
+    /// Plan every sample (and the finish) with this planner instead of the mission's.
+    pub planner: Option<PlannerKind>,
+}
+
+impl Replan {
+    /// The whole mission.
+    pub fn all(mission: &Mission) -> Replan {
+        Replan {
+            start: mission.start,
+            samples: (0..mission.samples.len()).collect(),
+            planner: None,
+        }
+    }
+}
+
 /// Compiles a mission into a program.
 pub fn compile(mission: &Mission) -> Program {
-    let planners = Planners::new(mission);
-    let mut at = mission.start;
-    let mut steps = Vec::with_capacity(mission.samples.len());
+    compile_with(mission, &Replan::all(mission), &|kind, field| kind.build(field))
+}
+
+/// Compiles what `what` names of a mission, with planners from `build`.
+pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -> Program {
+    let planners = Planners::new(mission, what.planner, build);
+    let mut at = what.start;
+    let mut steps = Vec::with_capacity(what.samples.len());
     let mut aborted_at = None;
-    let mut remaining: Vec<usize> = (0..mission.samples.len()).collect();
+    let mut remaining = what.samples.clone();
     while !remaining.is_empty() {
         let (pick, result) = match mission.order {
             Order::AsListed => {
@@ -197,7 +238,7 @@ pub fn compile(mission: &Mission) -> Program {
         };
         let index = remaining.remove(pick);
         let sample = &mission.samples[index];
-        let planner = sample.planner.unwrap_or(mission.planner);
+        let planner = planners.kind(mission, Some(sample));
         let outcome = match result {
             Ok(plan) => {
                 let trip = trip(&mission.field, &mission.robot, at, plan, Some(sample));
@@ -229,7 +270,7 @@ pub fn compile(mission: &Mission) -> Program {
         (None, Finish::Start) => finish_trip(&planners, mission, at, mission.start),
         (None, Finish::Pose(pose)) => finish_trip(&planners, mission, at, pose),
     };
-    let mut totals = Totals { samples: mission.samples.len(), ..Totals::default() };
+    let mut totals = Totals { samples: what.samples.len(), ..Totals::default() };
     for step in &steps {
         match &step.outcome {
             Outcome::Planned(t) => {
@@ -248,7 +289,7 @@ pub fn compile(mission: &Mission) -> Program {
     Program {
         mission: mission.name.clone(),
         field: mission.field.name().to_string(),
-        planner: mission.planner,
+        planner: what.planner.unwrap_or(mission.planner),
         steps,
         finish,
         aborted_at,
@@ -262,14 +303,15 @@ fn plan_sample(
     at: Pose,
     sample: &Sample,
 ) -> Result<Plan, PlanError> {
-    let planner = planners.get(sample.planner.unwrap_or(mission.planner));
+    let planner = planners.get(planners.kind(mission, Some(sample)));
     planner.plan_to(at, Destination::Sample(Goal { row: sample.row, y: sample.y_m }))
 }
 
 /// The trip home (or to the finish pose). A finish the planner cannot reach is left out; the
 /// analyzer has checked the pose, so this happens only behind blocks the planner cannot pass.
 fn finish_trip(planners: &Planners, mission: &Mission, at: Pose, to: Pose) -> Option<Trip> {
-    let plan = planners.get(mission.planner).plan_to(at, Destination::Pose(to)).ok()?;
+    let plan =
+        planners.get(planners.kind(mission, None)).plan_to(at, Destination::Pose(to)).ok()?;
     Some(trip(&mission.field, &mission.robot, at, plan, None))
 }
 

@@ -17,8 +17,12 @@ use crate::control::ControlConfig;
 use crate::mission::Mission;
 use crate::program::Program;
 
-pub use report::{Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, render_recap};
-pub use runner::{Event, run};
+pub use report::{
+    Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, describe, render_recap,
+};
+pub use runner::{
+    Detach, Directive, Event, ReplanReport, Status, Supervisor, next_planner, run, supervise,
+};
 pub use vehicle::{Noise, SimVehicle, Vehicle};
 
 /// How to simulate.

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::{Event, PhaseReport, SampleReport};
+use super::{Directive, Event, PhaseReport, ReplanReport, SampleReport};
 
 /// The first line of a journal: what run it belongs to.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -48,6 +48,22 @@ impl Header {
 enum Line<'a> {
     Phase(&'a PhaseReport),
     Sample(&'a SampleReport),
+    Operator(OperatorLine),
+    Replan {
+        time_s: f64,
+        #[serde(flatten)]
+        replan: &'a ReplanReport,
+    },
+}
+
+/// An operator's directive as the journal holds it: the tick it was taken at, so a replay
+/// takes it at the same point of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OperatorLine {
+    pub tick: u64,
+    pub time_s: f64,
+    #[serde(flatten)]
+    pub directive: Directive,
 }
 
 /// The JSON line of an event, as the journal holds it.
@@ -55,8 +71,23 @@ pub fn line(event: &Event) -> String {
     let line = match event {
         Event::PhaseDone { phase, .. } => Line::Phase(phase),
         Event::SampleDone { sample, .. } => Line::Sample(sample),
+        Event::Operator { tick, time_s, directive } => {
+            Line::Operator(OperatorLine { tick: *tick, time_s: *time_s, directive: *directive })
+        }
+        Event::Replanned { time_s, replan } => Line::Replan { time_s: *time_s, replan },
     };
     serde_json::to_string(&line).unwrap_or_default()
+}
+
+/// The operator line a journal line holds, if it is one.
+fn operator(line: &str) -> Option<OperatorLine> {
+    line.starts_with("{\"kind\":\"operator\"").then(|| serde_json::from_str(line).ok()).flatten()
+}
+
+/// A detach line records where a process left the run; it is not part of the run itself,
+/// so a replay (which goes on past it) does not reproduce it.
+fn is_detach(line: &str) -> bool {
+    operator(line).is_some_and(|o| matches!(o.directive, Directive::Detach { .. }))
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -182,8 +213,11 @@ impl Journal {
                 expected,
             });
         }
-        // Keep everything up to the last completed sample; the rest is replayed.
-        let last_sample = lines.iter().rposition(|(_, l)| l.starts_with("{\"kind\":\"sample\""));
+        // Keep everything up to the last completed sample or operator line (both synced);
+        // the rest is replayed.
+        let last_sample = lines.iter().rposition(|(_, l)| {
+            l.starts_with("{\"kind\":\"sample\"") || l.starts_with("{\"kind\":\"operator\"")
+        });
         let keep = last_sample.map_or(1, |i| i + 1);
         let dropped = lines.len() - keep;
         let end = lines.get(keep).map_or(offset, |(o, _)| *o);
@@ -208,9 +242,19 @@ impl Journal {
         ))
     }
 
-    /// How many lines of the earlier run the replay has yet to match.
+    /// Whether lines of the earlier run are still to be matched by the replay.
     pub fn replaying(&self) -> bool {
-        !self.expected.is_empty()
+        self.expected.iter().any(|l| !is_detach(l))
+    }
+
+    /// The operator's directives of the earlier run, in order, for the replay to take at
+    /// the same ticks (detaches left out: the replay goes on past them).
+    pub fn script(&self) -> Vec<OperatorLine> {
+        self.expected
+            .iter()
+            .filter_map(|l| operator(l))
+            .filter(|o| !matches!(o.directive, Directive::Detach { .. }))
+            .collect()
     }
 
     /// Records an event: checks it against the earlier run while replaying, appends it after.
@@ -220,6 +264,10 @@ impl Journal {
         if self.diverged.is_some() {
             return Ok(false);
         }
+        while self.expected.front().is_some_and(|l| is_detach(l)) {
+            self.expected.pop_front();
+            self.next_line += 1;
+        }
         if let Some(expected) = self.expected.pop_front() {
             if expected != text {
                 self.diverged = Some(self.next_line);
@@ -227,7 +275,7 @@ impl Journal {
             self.next_line += 1;
             return Ok(false);
         }
-        self.write(&text, matches!(event, Event::SampleDone { .. }))?;
+        self.write(&text, matches!(event, Event::SampleDone { .. } | Event::Operator { .. }))?;
         self.next_line += 1;
         Ok(true)
     }

@@ -5,6 +5,7 @@ use std::fmt::Write;
 
 use serde::Serialize;
 
+use super::{Directive, Event};
 use crate::program::text::{duration, metres};
 
 /// Everything a run measured.
@@ -19,6 +20,9 @@ pub struct Report {
     pub totals: Totals,
     /// The mission stopped early (`on_unreachable: abort`).
     pub aborted: bool,
+    /// The run was left before its end (the operator quit, a hangup): its journal resumes it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detached: Option<super::Detach>,
 }
 
 /// One sample's result.
@@ -99,6 +103,52 @@ pub struct Totals {
     pub min_clearance_m: Option<f64>,
 }
 
+/// One line about an event, for progress output and the UI's log; `total` is the mission's
+/// sample count. Returns the event's time and the text.
+pub fn describe(event: &Event, total: usize) -> (f64, String) {
+    match event {
+        Event::SampleDone { time_s, sample } => {
+            let what = match &sample.status {
+                SampleStatus::Ok { y_error_m, .. } => {
+                    format!("ok, stopped {y_error_m:.3} m from it")
+                }
+                SampleStatus::Skipped { why } => format!("skipped: {why}"),
+                SampleStatus::Failed { why } => format!("FAILED: {why}"),
+            };
+            let at = format!("row {} at {} m", sample.row, sample.y_m);
+            (*time_s, format!("sample {}/{total} {at}: {what}", sample.index))
+        }
+        Event::PhaseDone { time_s, phase } => {
+            (*time_s, format!("{} done ({})", phase.phase, phase.controller))
+        }
+        Event::Operator { time_s, directive, .. } => {
+            let what = match directive {
+                Directive::Pause => "pause: the robot brakes to rest".to_string(),
+                Directive::Resume => "resume".to_string(),
+                Directive::Speed { speed } => format!("speed {speed}x real time"),
+                Directive::Skip => "skip the current sample".to_string(),
+                Directive::Replan => "replan the remaining samples with the next planner".into(),
+                Directive::Detach { why } => format!("left the run: {}", why.name()),
+            };
+            (*time_s, format!("operator: {what}"))
+        }
+        Event::Replanned { time_s, replan } => {
+            let what = format!(
+                "replanned ({}): {} plans {} of {} samples, {}",
+                replan.reason,
+                replan.planner,
+                replan.planned,
+                replan.samples,
+                metres(replan.length_m)
+            );
+            match &replan.refused {
+                Some(why) => (*time_s, format!("{what}; {why}")),
+                None => (*time_s, what),
+            }
+        }
+    }
+}
+
 /// The recap `furrow sim` prints after a run; `wall_s` is the run's wall-clock time.
 pub fn render_recap(report: &Report, wall_s: Option<f64>) -> String {
     let t = &report.totals;
@@ -128,6 +178,14 @@ pub fn render_recap(report: &Report, wall_s: Option<f64>) -> String {
     let _ = writeln!(out, "crops     min clearance {clearance}");
     if report.aborted {
         let _ = writeln!(out, "the mission aborted (on_unreachable: abort)");
+    }
+    if let Some(why) = report.detached {
+        let _ = writeln!(
+            out,
+            "left      {} after {} of the mission's samples; the robot is at rest, and its journal resumes the run",
+            why.name(),
+            report.samples.len()
+        );
     }
     for s in &report.samples {
         if let SampleStatus::Skipped { why } = &s.status {
