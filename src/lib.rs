@@ -29,6 +29,7 @@ pub mod batch;
 pub mod bench;
 pub mod control;
 pub mod field;
+pub mod live;
 pub mod mission;
 pub mod planner;
 pub mod program;

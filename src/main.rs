@@ -14,7 +14,7 @@ use furrow::mission::{
 };
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
-use furrow::sim::{Event, SimConfig, SimVehicle, Vehicle, journal};
+use furrow::sim::{SimConfig, journal};
 
 const EXIT_CODES: &str = "Exit codes:
   0  done: the mission is clean, the batch has every answer (ok or not)
@@ -23,6 +23,20 @@ const EXIT_CODES: &str = "Exit codes:
   3  bad input: a field file, a query or a batch file
   4  output could not be written
   64 bad command line";
+
+const RUN_HELP: &str =
+    "Keys: space pause/resume, +/- speed, n skip sample, p replan with the next planner,
+f follow/whole field, arrows or hjkl pan, z/Z zoom, PgUp/PgDn log, ? help, q quit.
+Quitting, SIGHUP (a dropped SSH connection) and SIGTERM stop the robot and keep the journal;
+`furrow run MISSION --resume JOURNAL` goes on from there. To keep a mission running across
+disconnects, start it inside tmux (`tmux new -s field`, reattach with `tmux attach -t field`).
+
+Exit codes:
+  0  every sample was reached and sampled, or the operator quit (resume it from the journal)
+  1  an error before or while running (mission errors, an abort, a bad journal)
+  2  the mission ran, but samples failed or were skipped
+  64 bad command line
+  129, 143  left on SIGHUP, SIGTERM (the journal resumes it)";
 
 #[derive(Parser, Debug)]
 #[command(name = "furrow", version, about = "Mission-scripting engine for crop-row field robots", after_help = EXIT_CODES)]
@@ -93,6 +107,34 @@ enum Command {
         #[arg(long)]
         resume: Option<PathBuf>,
     },
+    /// Run a mission live in the terminal UI (on the simulated robot, at real time), or
+    /// headless with progress lines when there is no terminal.
+    #[command(after_help = RUN_HELP)]
+    Run {
+        /// A mission file (.mission or .yaml).
+        mission: PathBuf,
+        /// Run at this many times real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Seed of the simulated noise; the same seed gives the same run, bit for bit.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Journal file (default: NAME.journal.jsonl beside the mission, never overwriting one).
+        #[arg(long, conflicts_with = "resume")]
+        journal: Option<PathBuf>,
+        /// Continue the run this journal recorded, from where it was left (paused, in the UI).
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        /// No terminal UI: print progress lines and the recap (also without a terminal).
+        #[arg(long)]
+        headless: bool,
+        /// Redraws per second, at most (a slow link stays responsive with fewer).
+        #[arg(long, default_value_t = 10.0)]
+        fps: f64,
+        /// Write the full report as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Rewrite missions in the canonical layout, keeping comments.
     #[command(
         after_help = "Exit codes:\n  0  every file is canonical (or was rewritten)\n  1  --check found a file to reformat, or a file has syntax errors (it is left untouched)\n  64 bad command line"
@@ -153,6 +195,10 @@ enum Failure {
     Unplanned(String),
     Input(miette::Report),
     Output(String),
+    /// A bad command line, already explained.
+    Usage,
+    /// Left on a signal: exit with this code.
+    Signal(u8),
 }
 
 impl From<furrow::field::FieldError> for Failure {
@@ -188,7 +234,13 @@ fn main() -> ExitCode {
         Command::Check { missions } => check(&missions),
         Command::Fmt { files, check } => fmt(&files, check),
         Command::Sim { mission, speed, seed, json, journal, resume } => {
-            sim(&mission, speed, seed, json.as_deref(), journal.as_deref(), resume.as_deref())
+            let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false };
+            run(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
+        }
+        Command::Run { mission, speed, seed, journal, resume, headless, fps, json } => {
+            let ui = !headless && io::stdout().is_terminal() && io::stdin().is_terminal();
+            let how = RunHow { speed, seed, fps, ui };
+            run(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
         }
         Command::Convert { file, to } => convert(&file, &to),
         Command::Plan { mission: Some(mission), json, geojson, .. } => {
@@ -217,6 +269,8 @@ fn main() -> ExitCode {
             eprintln!("error: cannot write output: {message}");
             ExitCode::from(4)
         }
+        Err(Failure::Usage) => ExitCode::from(64),
+        Err(Failure::Signal(code)) => ExitCode::from(code),
     }
 }
 
@@ -318,60 +372,53 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
     worst
 }
 
-/// The simulated robot, paced to `speed` times real time.
-struct Paced {
-    inner: SimVehicle,
+/// How `furrow sim` and `furrow run` run a mission.
+#[derive(Debug, Clone, Copy)]
+struct RunHow {
+    /// Times real time; 0 as fast as possible.
     speed: f64,
-    started: std::time::Instant,
-}
-
-impl Vehicle for Paced {
-    fn estimate(&mut self) -> furrow::control::Pose2 {
-        self.inner.estimate()
-    }
-    fn true_pose(&self) -> furrow::control::Pose2 {
-        self.inner.true_pose()
-    }
-    fn send(&mut self, command: furrow::control::Command) {
-        self.inner.send(command);
-    }
-    fn advance(&mut self, dt_s: f64) {
-        self.inner.advance(dt_s);
-        let due = std::time::Duration::from_secs_f64(self.inner.time_s() / self.speed);
-        if let Some(wait) = due.checked_sub(self.started.elapsed()) {
-            std::thread::sleep(wait);
-        }
-    }
-    fn time_s(&self) -> f64 {
-        self.inner.time_s()
-    }
-}
-
-fn sim(
-    path: &std::path::Path,
-    speed: Option<f64>,
     seed: u64,
+    fps: f64,
+    /// The terminal UI (else progress lines).
+    ui: bool,
+}
+
+/// Progress goes to stdout; a closed pipe (`| head`) must not stop the run.
+fn say(text: &str) {
+    let _ = writeln!(io::stdout(), "{text}");
+}
+
+/// `furrow sim` and `furrow run`: the mission live on the simulated robot, journaled.
+fn run(
+    path: &std::path::Path,
+    how: RunHow,
     json: Option<&std::path::Path>,
     journal_path: Option<&std::path::Path>,
     resume: Option<&std::path::Path>,
 ) -> Result<(), Failure> {
+    let valid = how.speed >= 0.0 && how.speed.is_finite() && how.fps > 0.0 && how.fps.is_finite();
+    if !valid {
+        eprintln!("error: --speed must be 0 or more and --fps more than 0");
+        return Err(Failure::Usage);
+    }
     let (checked, mission, program) = compile_file(path)?;
     let extra = program_diagnostics(&program, &checked.map);
-    print_diagnostics(&checked, &extra);
+    if !how.ui {
+        print_diagnostics(&checked, &extra);
+    }
     if extra.iter().any(|d| d.severity() == Severity::Error) {
+        if how.ui {
+            print_diagnostics(&checked, &extra);
+        }
         return Err(Failure::MissionErrors);
     }
-    let config = SimConfig { seed, ..SimConfig::default() };
-    let header = journal::Header::new(&mission.name, path, &checked.source.text, seed);
+    let config = SimConfig { seed: how.seed, ..SimConfig::default() };
+    let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
     let journal_error = |e: journal::JournalError| {
         eprintln!("error: {e}");
         Failure::MissionErrors
     };
-    // Progress goes to stdout; a closed pipe (`| head`) must not stop the run.
-    let say = |text: &str| {
-        let _ = writeln!(io::stdout(), "{text}");
-    };
-    let mut journal = match resume {
+    let journal = match resume {
         Some(resume) => {
             let (journal, note) =
                 journal::Journal::resume(resume, &header).map_err(journal_error)?;
@@ -389,67 +436,126 @@ fn sim(
             journal
         }
     };
-    let mut write_error = None;
+    let journal_file = journal.path().to_path_buf();
     let started = std::time::Instant::now();
-    let mut last_line = started;
-    let total = mission.samples.len();
-    let mut on_event = |event: &Event| {
-        match journal.record(event) {
-            Ok(true) => {}
-            // Replayed from the journal: the earlier run reported it.
-            Ok(false) => return,
-            Err(e) => {
-                write_error.get_or_insert(e);
-                return;
-            }
-        }
-        // Phases at most once a second; everything else always.
-        let line = match event {
-            Event::PhaseDone { .. } if last_line.elapsed().as_secs_f64() < 1.0 => None,
-            _ => {
-                let (time_s, text) = furrow::sim::describe(event, total);
-                Some(format!("[{}] {text}", program::text::duration(time_s)))
-            }
-        };
-        if let Some(line) = line {
-            say(&line);
-            last_line = std::time::Instant::now();
-        }
+    let (report, journal_problem, signal) = if how.ui {
+        let options = furrow::tui::term::UiOptions { speed: how.speed.max(0.25), fps: how.fps };
+        let outcome = furrow::tui::term::run(mission.clone(), config, journal, options)
+            .map_err(|e| Failure::Output(format!("the terminal: {e}")))?;
+        (outcome.report, outcome.journal_error, outcome.signal)
+    } else {
+        headless(mission.clone(), config, journal, how)
     };
-    let vehicle = SimVehicle::at_start(&mission, config.noise, seed);
-    let report = match speed {
-        Some(speed) if speed > 0.0 => {
-            let mut paced = Paced { inner: vehicle, speed, started };
-            furrow::sim::run(&mission, &program, &config, &mut paced, &mut on_event)
-        }
-        _ => {
-            let mut vehicle = vehicle;
-            furrow::sim::run(&mission, &program, &config, &mut vehicle, &mut on_event)
-        }
+    let Some(report) = report else {
+        eprintln!(
+            "error: the run ended without a report (it panicked); the journal keeps what it did"
+        );
+        return Err(Failure::MissionErrors);
     };
-    if let Some(e) = write_error {
-        eprintln!("error: the journal could not be written: {e}");
+    if let Some(e) = journal_problem {
+        eprintln!("error: {e}");
         return Err(Failure::MissionErrors);
     }
-    journal.check().map_err(journal_error)?;
     let _ = write!(
         io::stdout(),
         "{}",
         furrow::sim::render_recap(&report, Some(started.elapsed().as_secs_f64()))
     );
+    if report.detached.is_some() {
+        say(&format!(
+            "resume with: furrow run {} --resume {}",
+            path.display(),
+            journal_file.display()
+        ));
+    }
     if let Some(out) = json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.to_string()))?;
         std::fs::write(out, text + "\n")
             .map_err(|e| Failure::Output(format!("{}: {e}", out.display())))?;
     }
-    if report.aborted {
-        Err(Failure::MissionErrors)
-    } else if report.totals.failed + report.totals.skipped > 0 {
-        Err(Failure::MissionWarnings)
-    } else {
-        Ok(())
+    match (signal, report.detached) {
+        (Some(furrow::sim::Detach::Hangup), _) => Err(Failure::Signal(129)),
+        (Some(furrow::sim::Detach::Terminate), _) => Err(Failure::Signal(143)),
+        (_, Some(_)) => Ok(()),
+        _ if report.aborted => Err(Failure::MissionErrors),
+        _ if report.totals.failed + report.totals.skipped > 0 => Err(Failure::MissionWarnings),
+        _ => Ok(()),
     }
+}
+
+/// A run without the UI: progress lines (phases at most once a second) on stdout. SIGHUP
+/// and SIGTERM pause the robot and leave the run, as in the UI.
+fn headless(
+    mission: Mission,
+    config: SimConfig,
+    journal: journal::Journal,
+    how: RunHow,
+) -> (Option<furrow::sim::Report>, Option<String>, Option<furrow::sim::Detach>) {
+    use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
+    use furrow::sim::Detach;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let options = LiveOptions { speed: how.speed, fps: how.fps, after_replay: AfterReplay::Go };
+    let run = LiveRun::start(mission, config, journal, options, move |update| {
+        // Snapshots are for the UI.
+        if !matches!(update, Update::Snapshot(_)) {
+            let _ = tx.send(update);
+        }
+    });
+    let caught = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let signals = signal_hook::iterator::Signals::new([
+        signal_hook::consts::SIGHUP,
+        signal_hook::consts::SIGTERM,
+    ]);
+    let handle = match signals {
+        Ok(mut signals) => {
+            let handle = signals.handle();
+            let commands = run.commands();
+            let caught = caught.clone();
+            std::thread::spawn(move || {
+                if let Some(signal) = signals.forever().next() {
+                    let why = if signal == signal_hook::consts::SIGHUP {
+                        Detach::Hangup
+                    } else {
+                        Detach::Terminate
+                    };
+                    if let Ok(mut c) = caught.lock() {
+                        *c = Some(why);
+                    }
+                    let _ = commands.send(RunCommand::Pause);
+                    let _ = commands.send(RunCommand::Detach(why));
+                }
+            });
+            Some(handle)
+        }
+        Err(e) => {
+            eprintln!("warning: signals cannot be caught ({e}); SIGTERM ends furrow at once");
+            None
+        }
+    };
+    let mut last_line = std::time::Instant::now();
+    let mut journal_error = None;
+    for update in rx {
+        let line = match update {
+            Update::Progress(..) if last_line.elapsed().as_secs_f64() < 1.0 => None,
+            Update::Log(t, text) | Update::Progress(t, text) => Some((t, text)),
+            Update::Finished(finished) => {
+                journal_error = finished.journal_error;
+                None
+            }
+            Update::Snapshot(_) => None,
+        };
+        if let Some((t, text)) = line {
+            say(&format!("[{}] {text}", program::text::duration(t)));
+            last_line = std::time::Instant::now();
+        }
+    }
+    if let Some(handle) = handle {
+        handle.close();
+    }
+    let report = run.join();
+    let signal = caught.lock().ok().and_then(|c| *c);
+    (report, journal_error, signal)
 }
 
 fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {

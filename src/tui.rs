@@ -7,6 +7,10 @@
 //! `TestBackend`.
 
 pub mod app;
+pub mod term;
 pub mod view;
 
-pub use app::{Action, App, Overlay, RunCommand, RunState, Snapshot, UiEvent, action_for};
+pub use app::{
+    Action, App, FieldMap, Mark, Overlay, RunCommand, RunState, Snapshot, UiEvent, Update, View,
+    action_for,
+};

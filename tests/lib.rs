@@ -4,6 +4,7 @@ mod cli;
 mod fields;
 mod format;
 mod missions;
+mod operate;
 mod paper;
 mod planners;
 mod properties;

@@ -6,40 +6,15 @@ use std::path::Path;
 use furrow::control::{Command, Limits, Pose2};
 use furrow::mission::{self, Mission};
 use furrow::program::{self, Program};
-use furrow::sim::{self, Noise, Report, SampleStatus, SimConfig, SimVehicle, Vehicle};
+use furrow::sim::{self, Noise, Report, SampleStatus, SimConfig, SimVehicle};
 
-fn mission(path: &str) -> Mission {
-    let c = mission::check_file(Path::new(path));
-    c.mission.unwrap_or_else(|| panic!("{path}: {:#?}", c.diagnostics))
-}
+use crate::support::{Recording, mission};
 
 /// Runs `m` with `noise` and `seed`, recording every command the controllers sent.
 fn run(m: &Mission, noise: Noise, seed: u64) -> (Program, Report, Vec<Command>) {
-    struct Recording {
-        inner: SimVehicle,
-        sent: Vec<Command>,
-    }
-    impl Vehicle for Recording {
-        fn estimate(&mut self) -> Pose2 {
-            self.inner.estimate()
-        }
-        fn true_pose(&self) -> Pose2 {
-            self.inner.true_pose()
-        }
-        fn send(&mut self, command: Command) {
-            self.sent.push(command);
-            self.inner.send(command);
-        }
-        fn advance(&mut self, dt_s: f64) {
-            self.inner.advance(dt_s);
-        }
-        fn time_s(&self) -> f64 {
-            self.inner.time_s()
-        }
-    }
     let p = program::compile(m);
     let config = SimConfig { noise, seed, ..SimConfig::default() };
-    let mut v = Recording { inner: SimVehicle::at_start(m, noise, seed), sent: Vec::new() };
+    let mut v = Recording::new(SimVehicle::at_start(m, noise, seed));
     let report = sim::run(m, &p, &config, &mut v, |_| {});
     (p, report, v.sent)
 }

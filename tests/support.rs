@@ -71,3 +71,40 @@ pub fn example_missions() -> Vec<std::path::PathBuf> {
     paths.sort();
     paths
 }
+
+/// A bundled mission file, which must check clean.
+pub fn mission(path: &str) -> furrow::mission::Mission {
+    let c = furrow::mission::check_file(std::path::Path::new(path));
+    c.mission.unwrap_or_else(|| panic!("{path}: {:#?}", c.diagnostics))
+}
+
+/// A simulated robot that records every command sent to it.
+pub struct Recording {
+    pub inner: furrow::sim::SimVehicle,
+    pub sent: Vec<furrow::control::Command>,
+}
+
+impl Recording {
+    pub fn new(inner: furrow::sim::SimVehicle) -> Recording {
+        Recording { inner, sent: Vec::new() }
+    }
+}
+
+impl furrow::sim::Vehicle for Recording {
+    fn estimate(&mut self) -> furrow::control::Pose2 {
+        self.inner.estimate()
+    }
+    fn true_pose(&self) -> furrow::control::Pose2 {
+        self.inner.true_pose()
+    }
+    fn send(&mut self, command: furrow::control::Command) {
+        self.sent.push(command);
+        self.inner.send(command);
+    }
+    fn advance(&mut self, dt_s: f64) {
+        self.inner.advance(dt_s);
+    }
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+}

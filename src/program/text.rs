@@ -30,6 +30,32 @@ pub fn metres(m: f64) -> String {
     format!("{out} m")
 }
 
+/// A phase in a few words, for a status line: `follow lane 12 to 45.2 m, reverse`.
+pub fn phase_brief(phase: &Phase) -> String {
+    match phase {
+        Phase::FollowLane { lane, to_y, direction, .. } => {
+            let way = match direction {
+                Direction::Forward => "forward",
+                Direction::Reverse => "reverse",
+            };
+            format!("follow lane {lane} to {to_y:.1} m, {way}")
+        }
+        Phase::SwitchLane { at, from_lane, to_lane, .. } => {
+            let place = match at {
+                Crossing::Bottom => "at the bottom row end".to_string(),
+                Crossing::Top => "at the top row end".to_string(),
+                Crossing::Alley(y) => format!("in the alley at {y} m"),
+            };
+            if from_lane == to_lane {
+                format!("turn around {place}")
+            } else {
+                format!("switch {place} to lane {to_lane}")
+            }
+        }
+        Phase::Sample { row, y, .. } => format!("sample row {row} at {y:.1} m"),
+    }
+}
+
 fn phase_line(phase: &Phase) -> String {
     match phase {
         Phase::FollowLane { lane, from_y, to_y, heading, direction, length_m, duration_s } => {

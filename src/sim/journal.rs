@@ -62,6 +62,9 @@ enum Line<'a> {
 pub struct OperatorLine {
     pub tick: u64,
     pub time_s: f64,
+    /// Taken while paused.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub held: bool,
     #[serde(flatten)]
     pub directive: Directive,
 }
@@ -71,9 +74,12 @@ pub fn line(event: &Event) -> String {
     let line = match event {
         Event::PhaseDone { phase, .. } => Line::Phase(phase),
         Event::SampleDone { sample, .. } => Line::Sample(sample),
-        Event::Operator { tick, time_s, directive } => {
-            Line::Operator(OperatorLine { tick: *tick, time_s: *time_s, directive: *directive })
-        }
+        Event::Operator { tick, time_s, held, directive } => Line::Operator(OperatorLine {
+            tick: *tick,
+            time_s: *time_s,
+            held: *held,
+            directive: *directive,
+        }),
         Event::Replanned { time_s, replan } => Line::Replan { time_s: *time_s, replan },
     };
     serde_json::to_string(&line).unwrap_or_default()

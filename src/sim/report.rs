@@ -125,6 +125,7 @@ pub fn describe(event: &Event, total: usize) -> (f64, String) {
             let what = match directive {
                 Directive::Pause => "pause: the robot brakes to rest".to_string(),
                 Directive::Resume => "resume".to_string(),
+                Directive::Speed { speed } if *speed <= 0.0 => "speed: as fast as possible".into(),
                 Directive::Speed { speed } => format!("speed {speed}x real time"),
                 Directive::Skip => "skip the current sample".to_string(),
                 Directive::Replan => "replan the remaining samples with the next planner".into(),

@@ -32,10 +32,12 @@ pub enum Event {
         time_s: f64,
         sample: SampleReport,
     },
-    /// A directive the runner took, at the tick it took it.
+    /// A directive the runner took, at the tick it took it; `held`: while paused (from
+    /// [`Supervisor::wait`], not [`Supervisor::poll`]).
     Operator {
         tick: u64,
         time_s: f64,
+        held: bool,
         directive: Directive,
     },
     /// The remaining samples were planned again.
@@ -411,7 +413,8 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
     /// Records a directive; the phases carry it out at their next safe point.
     fn take(&mut self, directive: Directive) {
         let time_s = self.vehicle.time_s();
-        self.emit(Event::Operator { tick: self.s.tick, time_s, directive });
+        let held = self.s.paused;
+        self.emit(Event::Operator { tick: self.s.tick, time_s, held, directive });
         let pending = &mut self.s.pending;
         match directive {
             Directive::Pause => pending.pause = true,

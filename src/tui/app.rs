@@ -2,38 +2,41 @@
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
-use crate::control::Pose2;
+pub use crate::live::{Mark, RunCommand, Snapshot, Update};
+use crate::mission::Mission;
+use crate::sim::{Detach, Report, render_recap};
 
-/// What the run reports to the UI, as often as the UI redraws.
+/// The field as the map draws it: across the rows in lane units (lane j at x = j, row k at
+/// x = k - 1/2), along them in metres.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Snapshot {
-    pub time_s: f64,
-    pub eta_s: Option<f64>,
-    pub pose: Option<Pose2>,
-    /// The lane the robot is in, and the field's lane count.
-    pub lane: u32,
-    pub lanes: u32,
+pub struct FieldMap {
+    pub rows: u32,
+    pub first_lane: u32,
+    pub last_lane: u32,
     pub row_length_m: f64,
-    pub heading_up: bool,
-    /// The phase being executed: kind, controller, target, paper action.
-    pub phase: Option<String>,
-    pub controller: Option<&'static str>,
-    pub target: Option<String>,
-    pub action: Option<[u32; 2]>,
-    pub next_phases: Vec<String>,
-    pub samples_done: usize,
-    pub samples_total: usize,
-    pub plans: usize,
-    pub plans_ok: usize,
-    pub plan_us_last: f64,
-    pub plan_us_mean: f64,
-    pub plan_us_max: f64,
-    pub planned_m: f64,
-    pub driven_m: f64,
-    pub remaining_m: f64,
-    pub cross_track_m: f64,
-    pub cross_track_max_m: f64,
-    pub min_clearance_m: Option<f64>,
+    pub headland_m: f64,
+    /// Alleys: (y of the centre, width).
+    pub alleys: Vec<(f64, f64)>,
+    /// Blocked stretches: (lane, from y, to y).
+    pub blocks: Vec<(u32, f64, f64)>,
+    /// The mission's samples: (row, y), in the mission's order.
+    pub samples: Vec<(u32, f64)>,
+}
+
+impl FieldMap {
+    pub fn of(mission: &Mission) -> FieldMap {
+        let field = &mission.field;
+        FieldMap {
+            rows: field.rows(),
+            first_lane: *field.lanes().start(),
+            last_lane: *field.lanes().end(),
+            row_length_m: field.row_length_m(),
+            headland_m: field.headland_m(),
+            alleys: field.alleys().iter().map(|a| (a.y_m, a.width_m)).collect(),
+            blocks: field.blocked().iter().map(|b| (b.lane, b.from_y_m, b.to_y_m)).collect(),
+            samples: mission.samples.iter().map(|s| (s.row, s.y_m)).collect(),
+        }
+    }
 }
 
 /// Where the run is.
@@ -64,6 +67,19 @@ pub enum Overlay {
     None,
     Help,
     ConfirmQuit,
+    /// The run's recap, once it has ended.
+    Recap,
+}
+
+/// What the map shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum View {
+    /// Centred on the robot, at the app's zoom.
+    Follow,
+    /// The whole field.
+    Whole,
+    /// Centred where the operator panned to (lane units, metres), at the app's zoom.
+    Free { x: f64, y: f64 },
 }
 
 /// Every thing an operator can ask for; keys map to these.
@@ -75,33 +91,32 @@ pub enum Action {
     SkipSample,
     ReplanNextPlanner,
     ToggleFollow,
-    Pan { dx: i8, dy: i8 },
+    Pan {
+        dx: i8,
+        dy: i8,
+    },
     ZoomIn,
     ZoomOut,
+    /// Scroll the event log back (older) or forward.
+    ScrollLog {
+        back: bool,
+    },
     Help,
     Quit,
     Confirm,
     Cancel,
 }
 
-/// What the UI asks of the run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum RunCommand {
-    Pause,
-    Resume,
-    SetSpeed(f64),
-    SkipSample,
-    ReplanNextPlanner,
-    Stop,
-}
-
 /// The one event type that drives the UI loop.
 #[derive(Debug, Clone, PartialEq)]
 pub enum UiEvent {
     Key(KeyEvent),
+    /// Time passed (or the terminal was resized): redraw if anything changed.
     Tick,
-    Update(Box<Snapshot>),
-    Finished(RunState),
+    /// What the run reported.
+    Run(Update),
+    /// A signal asked the UI to leave (SIGHUP, SIGTERM).
+    Signal(Detach),
 }
 
 /// The key map: every key the help overlay lists.
@@ -129,6 +144,8 @@ pub fn action_for(key: KeyEvent, overlay: Overlay) -> Option<Action> {
         KeyCode::Down | KeyCode::Char('j') => Action::Pan { dx: 0, dy: -1 },
         KeyCode::Char('z') => Action::ZoomIn,
         KeyCode::Char('Z') => Action::ZoomOut,
+        KeyCode::PageUp => Action::ScrollLog { back: true },
+        KeyCode::PageDown => Action::ScrollLog { back: false },
         KeyCode::Char('?') => Action::Help,
         KeyCode::Char('q') => Action::Quit,
         KeyCode::Esc => Action::Cancel,
@@ -145,6 +162,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("f", "follow the robot / show the whole field"),
     ("arrows, hjkl", "pan the map"),
     ("z / Z", "zoom in / out"),
+    ("PgUp / PgDn", "scroll the event log"),
     ("?", "this help"),
     ("q, Ctrl-C", "quit (asks while a mission runs)"),
     ("Esc", "close this overlay"),
@@ -155,16 +173,21 @@ pub const KEYS: &[(&str, &str)] = &[
 pub struct App {
     pub mission: String,
     pub field: String,
-    pub planner: String,
     pub state: RunState,
     pub overlay: Overlay,
     pub snapshot: Snapshot,
+    pub map: FieldMap,
     pub speed: f64,
-    pub follow: bool,
+    pub view: View,
     pub zoom: f64,
-    pub pan_m: (f64, f64),
     /// Timestamped lines: plans, phases, samples, warnings, operator commands.
     pub log: Vec<(f64, String)>,
+    /// How many lines the log is scrolled back from its end.
+    pub log_back: usize,
+    /// A pause or resume sent and not yet seen in a snapshot.
+    pub pause_sent: Option<bool>,
+    /// The recap, once the run has ended.
+    pub recap: Option<String>,
     pub quit: bool,
 }
 
@@ -173,21 +196,36 @@ impl App {
         App {
             mission: mission.to_string(),
             field: field.to_string(),
-            planner: planner.to_string(),
             state: RunState::Running,
             overlay: Overlay::None,
-            snapshot: Snapshot::default(),
+            snapshot: Snapshot { planner: planner.to_string(), ..Snapshot::default() },
+            map: FieldMap::default(),
             speed: 1.0,
-            follow: true,
-            zoom: 1.0,
-            pan_m: (0.0, 0.0),
+            view: View::Follow,
+            zoom: 4.0,
             log: Vec::new(),
+            log_back: 0,
+            pause_sent: None,
+            recap: None,
             quit: false,
         }
     }
 
-    fn note(&mut self, text: String) {
-        self.log.push((self.snapshot.time_s, text));
+    /// The app for `mission`, with its field's map.
+    pub fn for_mission(mission: &Mission) -> App {
+        let mut app = App::new(&mission.name, mission.field.name(), mission.planner.name());
+        app.map = FieldMap::of(mission);
+        app.snapshot.samples_total = mission.samples.len();
+        app.snapshot.marks = vec![Mark::Pending; mission.samples.len()];
+        app
+    }
+
+    fn note(&mut self, time_s: f64, text: String) {
+        self.log.push((time_s, text));
+        // A scrolled-back log stays where the operator put it.
+        if self.log_back > 0 {
+            self.log_back += 1;
+        }
     }
 
     fn running(&self) -> bool {
@@ -198,14 +236,34 @@ impl App {
     pub fn update(&mut self, event: UiEvent) -> Vec<RunCommand> {
         match event {
             UiEvent::Tick => Vec::new(),
-            UiEvent::Update(snapshot) => {
+            UiEvent::Run(Update::Snapshot(snapshot)) => {
                 self.snapshot = *snapshot;
+                if self.running() {
+                    match self.pause_sent {
+                        Some(paused) if paused != self.snapshot.paused => {}
+                        _ => {
+                            self.pause_sent = None;
+                            self.state = if self.snapshot.paused {
+                                RunState::Paused
+                            } else {
+                                RunState::Running
+                            };
+                        }
+                    }
+                }
                 Vec::new()
             }
-            UiEvent::Finished(state) => {
-                self.state = state;
-                self.note(format!("mission {}", state.name().to_lowercase()));
+            UiEvent::Run(Update::Log(time_s, text) | Update::Progress(time_s, text)) => {
+                self.note(time_s, text);
                 Vec::new()
+            }
+            UiEvent::Run(Update::Finished(finished)) => {
+                self.finish(&finished.report, finished.journal_error.as_deref());
+                Vec::new()
+            }
+            UiEvent::Signal(why) => {
+                self.quit = true;
+                self.leave(why)
             }
             UiEvent::Key(key) => match action_for(key, self.overlay) {
                 Some(action) => self.act(action),
@@ -214,53 +272,137 @@ impl App {
         }
     }
 
-    /// Carries out an operator's action; every one is logged.
+    /// Leaving a run: pause it first, so its journal records exactly where the robot
+    /// stopped and `--resume` goes on from there; then detach.
+    fn leave(&mut self, why: Detach) -> Vec<RunCommand> {
+        match self.state {
+            RunState::Running => vec![RunCommand::Pause, RunCommand::Detach(why)],
+            RunState::Paused => vec![RunCommand::Detach(why)],
+            _ => Vec::new(),
+        }
+    }
+
+    /// The run ended: show its recap.
+    fn finish(&mut self, report: &Report, journal_error: Option<&str>) {
+        let state = if report.detached.is_some() {
+            RunState::Paused
+        } else if report.aborted {
+            RunState::Aborted
+        } else if report.totals.failed > 0 || journal_error.is_some() {
+            RunState::Failed
+        } else {
+            RunState::Done
+        };
+        self.state = if report.detached.is_some() { self.state } else { state };
+        for s in &report.samples {
+            if let Some(mark) = self.snapshot.marks.get_mut(s.index - 1) {
+                *mark = match s.status {
+                    crate::sim::SampleStatus::Ok { .. } => Mark::Done,
+                    crate::sim::SampleStatus::Skipped { .. } => Mark::Skipped,
+                    crate::sim::SampleStatus::Failed { .. } => Mark::Failed,
+                };
+            }
+        }
+        self.snapshot.samples_done = report.samples.len();
+        self.snapshot.time_s = report.totals.sim_time_s;
+        self.snapshot.phase = None;
+        self.snapshot.controller = None;
+        self.snapshot.action = None;
+        self.snapshot.next_phases.clear();
+        self.snapshot.path.clear();
+        self.snapshot.eta_s = None;
+        let mut recap = render_recap(report, None).trim_start().to_string();
+        if let Some(e) = journal_error {
+            recap.push_str(&format!("journal   {e}\n"));
+        }
+        self.note(report.totals.sim_time_s, format!("mission {}", state.name().to_lowercase()));
+        self.recap = Some(recap);
+        if report.detached.is_none() {
+            self.state = state;
+            self.overlay = Overlay::Recap;
+        }
+    }
+
+    /// The map's current centre: (lane units, metres).
+    pub fn centre(&self) -> (f64, f64) {
+        let m = &self.map;
+        let whole = (f64::from(m.rows) / 2.0, m.row_length_m / 2.0);
+        match (self.view, self.snapshot.pose) {
+            (View::Follow, Some(pose)) => (f64::from(self.snapshot.lane), pose.y_m),
+            (View::Free { x, y }, _) => (x, y),
+            _ => whole,
+        }
+    }
+
+    /// Carries out an operator's action. Commands to the run are logged by the run itself
+    /// (from its journal), so the log shows what the run did, not only what was asked.
     pub fn act(&mut self, action: Action) -> Vec<RunCommand> {
         let mut commands = Vec::new();
         match action {
             Action::TogglePause if self.running() => {
-                let (state, command, word) = match self.state {
-                    RunState::Paused => (RunState::Running, RunCommand::Resume, "resumed"),
-                    _ => (RunState::Paused, RunCommand::Pause, "paused"),
+                let (state, command) = match self.state {
+                    RunState::Paused => (RunState::Running, RunCommand::Resume),
+                    _ => (RunState::Paused, RunCommand::Pause),
                 };
+                self.pause_sent = Some(state == RunState::Paused);
                 self.state = state;
                 commands.push(command);
-                self.note(format!("operator {word}"));
             }
-            Action::Faster | Action::Slower => {
+            Action::Faster | Action::Slower if self.running() => {
                 let factor = if action == Action::Faster { 2.0 } else { 0.5 };
                 self.speed = (self.speed * factor).clamp(0.25, 1024.0);
                 commands.push(RunCommand::SetSpeed(self.speed));
-                self.note(format!("operator set speed {}x", self.speed));
             }
-            Action::SkipSample if self.running() => {
-                commands.push(RunCommand::SkipSample);
-                self.note("operator skipped the current sample".into());
-            }
+            Action::SkipSample if self.running() => commands.push(RunCommand::SkipSample),
             Action::ReplanNextPlanner if self.running() => {
-                commands.push(RunCommand::ReplanNextPlanner);
-                self.note("operator asked to replan with the next planner".into());
+                commands.push(RunCommand::ReplanNextPlanner)
             }
-            Action::ToggleFollow => self.follow = !self.follow,
+            Action::ToggleFollow => {
+                self.view = if self.view == View::Follow { View::Whole } else { View::Follow };
+            }
             Action::Pan { dx, dy } => {
-                self.follow = false;
-                let step = 5.0 / self.zoom;
-                self.pan_m =
-                    (self.pan_m.0 + f64::from(dx) * step, self.pan_m.1 + f64::from(dy) * step);
+                let (x, y) = self.centre();
+                let zoom = if self.view == View::Whole { 1.0 } else { self.zoom };
+                if self.view == View::Whole {
+                    self.zoom = 1.0;
+                }
+                let (step_x, step_y) =
+                    (f64::from(self.map.rows) / 8.0 / zoom, self.map.row_length_m / 8.0 / zoom);
+                self.view =
+                    View::Free { x: x + f64::from(dx) * step_x, y: y + f64::from(dy) * step_y };
             }
-            Action::ZoomIn => self.zoom = (self.zoom * 2.0).min(64.0),
-            Action::ZoomOut => self.zoom = (self.zoom / 2.0).max(0.125),
+            Action::ZoomIn | Action::ZoomOut => {
+                if self.view == View::Whole {
+                    let (x, y) = self.centre();
+                    self.view = View::Free { x, y };
+                    self.zoom = 1.0;
+                }
+                self.zoom = if action == Action::ZoomIn {
+                    (self.zoom * 2.0).min(64.0)
+                } else {
+                    (self.zoom / 2.0).max(1.0)
+                };
+            }
+            Action::ScrollLog { back } => {
+                let most = self.log.len().saturating_sub(1);
+                self.log_back = if back {
+                    (self.log_back + 5).min(most)
+                } else {
+                    self.log_back.saturating_sub(5)
+                };
+            }
             Action::Help => self.overlay = Overlay::Help,
             Action::Quit if self.running() => self.overlay = Overlay::ConfirmQuit,
             Action::Quit | Action::Confirm => {
-                if self.running() {
-                    commands.push(RunCommand::Stop);
-                    self.note("operator quit".into());
-                }
+                commands = self.leave(Detach::Quit);
                 self.quit = true;
             }
             Action::Cancel => self.overlay = Overlay::None,
-            Action::TogglePause | Action::SkipSample | Action::ReplanNextPlanner => {}
+            Action::TogglePause
+            | Action::Faster
+            | Action::Slower
+            | Action::SkipSample
+            | Action::ReplanNextPlanner => {}
         }
         commands
     }
@@ -274,11 +416,20 @@ mod tests {
         UiEvent::Key(KeyEvent::from(code))
     }
 
+    fn snapshot(paused: bool) -> UiEvent {
+        UiEvent::Run(Update::Snapshot(Box::new(Snapshot { paused, ..Snapshot::default() })))
+    }
+
     #[test]
     fn pause_resume_and_quit_with_confirmation() {
         let mut app = App::new("m", "f", "astar");
         assert_eq!(app.update(key(KeyCode::Char(' '))), vec![RunCommand::Pause]);
         assert_eq!(app.state, RunState::Paused);
+        // A snapshot from before the run took the pause does not undo it on the screen.
+        app.update(snapshot(false));
+        assert_eq!(app.state, RunState::Paused);
+        app.update(snapshot(true));
+        assert_eq!(app.pause_sent, None);
         assert_eq!(app.update(key(KeyCode::Char(' '))), vec![RunCommand::Resume]);
         assert!(app.update(key(KeyCode::Char('q'))).is_empty());
         assert_eq!(app.overlay, Overlay::ConfirmQuit);
@@ -286,34 +437,62 @@ mod tests {
         app.update(key(KeyCode::Esc));
         assert_eq!(app.overlay, Overlay::None);
         app.update(key(KeyCode::Char('q')));
-        assert_eq!(app.update(key(KeyCode::Char('y'))), vec![RunCommand::Stop]);
-        assert!(app.quit);
-        assert_eq!(app.log.len(), 3, "pause, resume and quit are logged: {:?}", app.log);
-    }
-
-    #[test]
-    fn a_finished_mission_quits_at_once_and_ignores_run_commands() {
-        let mut app = App::new("m", "f", "astar");
-        app.update(UiEvent::Finished(RunState::Done));
-        assert!(app.update(key(KeyCode::Char(' '))).is_empty());
-        assert!(app.update(key(KeyCode::Char('n'))).is_empty());
-        app.update(key(KeyCode::Char('q')));
+        let quit = vec![RunCommand::Pause, RunCommand::Detach(Detach::Quit)];
+        assert_eq!(app.update(key(KeyCode::Char('y'))), quit);
         assert!(app.quit);
     }
 
     #[test]
-    fn speed_zoom_and_pan() {
+    fn a_run_that_starts_paused_shows_paused() {
         let mut app = App::new("m", "f", "astar");
+        app.update(snapshot(true));
+        assert_eq!(app.state, RunState::Paused);
+        assert_eq!(app.update(key(KeyCode::Char(' '))), vec![RunCommand::Resume]);
+    }
+
+    #[test]
+    fn signals_detach_the_run() {
+        let mut app = App::new("m", "f", "astar");
+        let commands = app.update(UiEvent::Signal(Detach::Hangup));
+        assert_eq!(commands, vec![RunCommand::Pause, RunCommand::Detach(Detach::Hangup)]);
+        assert!(app.quit);
+    }
+
+    #[test]
+    fn speed_zoom_pan_and_views() {
+        let mut app = App::new("m", "f", "astar");
+        app.map.rows = 16;
+        app.map.row_length_m = 80.0;
         assert_eq!(app.update(key(KeyCode::Char('+'))), vec![RunCommand::SetSpeed(2.0)]);
         assert_eq!(app.update(key(KeyCode::Char('-'))), vec![RunCommand::SetSpeed(1.0)]);
+        assert_eq!(app.view, View::Follow);
+        app.update(key(KeyCode::Char('f')));
+        assert_eq!(app.view, View::Whole);
+        assert_eq!(app.centre(), (8.0, 40.0));
+        app.update(key(KeyCode::Left));
+        assert_eq!(app.view, View::Free { x: 6.0, y: 40.0 });
         app.update(key(KeyCode::Char('z')));
         assert_eq!(app.zoom, 2.0);
-        app.update(key(KeyCode::Left));
-        assert!(!app.follow);
-        assert_eq!(app.pan_m, (-2.5, 0.0));
+        app.update(key(KeyCode::Char('k')));
+        assert_eq!(app.view, View::Free { x: 6.0, y: 45.0 });
         app.update(key(KeyCode::Char('f')));
-        assert!(app.follow);
+        assert_eq!(app.view, View::Follow);
         let ctrl_c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
         assert_eq!(action_for(ctrl_c, Overlay::None), Some(Action::Quit));
+    }
+
+    #[test]
+    fn the_log_scrolls_and_stays_put_while_scrolled() {
+        let mut app = App::new("m", "f", "astar");
+        for i in 0..20 {
+            app.update(UiEvent::Run(Update::Log(f64::from(i), format!("line {i}"))));
+        }
+        app.update(key(KeyCode::PageUp));
+        assert_eq!(app.log_back, 5);
+        app.update(UiEvent::Run(Update::Log(20.0, "new".into())));
+        assert_eq!(app.log_back, 6);
+        app.update(key(KeyCode::PageDown));
+        app.update(key(KeyCode::PageDown));
+        assert_eq!(app.log_back, 0);
     }
 }

@@ -5,10 +5,15 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Modifier, Style};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::canvas::{Canvas, Line as CanvasLine, Points};
+use ratatui::widgets::canvas::{Canvas, Line as CanvasLine};
 use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget, Wrap};
 
-use super::app::{App, KEYS, Overlay};
+use ratatui::style::Color;
+
+use super::app::{App, KEYS, Mark, Overlay, View};
+
+/// The map's symbols (also in the help overlay).
+pub const LEGEND: &str = " ^v robot <> arm o to do @ next * done x skipped ! failed ";
 
 /// The smallest terminal the UI draws in.
 pub const MIN_SIZE: (u16, u16) = (60, 16);
@@ -30,15 +35,12 @@ impl App {
         let eta = s.eta_s.map_or("-".to_string(), clock);
         Line::from(vec![
             Span::styled(" furrow ", Style::default().add_modifier(Modifier::REVERSED)),
-            Span::raw(format!(
-                " {}  field {}  planner {}  ",
-                self.mission, self.field, self.planner
-            )),
+            Span::raw(format!(" {} | {} | {} ", self.mission, self.field, self.snapshot.planner)),
             Span::styled(
                 format!("[{}]", self.state.name()),
                 Style::default().add_modifier(Modifier::BOLD),
             ),
-            Span::raw(format!("  {}  ETA {eta}  {}x  ? help", clock(s.time_s), self.speed)),
+            Span::raw(format!(" {} ETA {eta} {}x  ? help", clock(s.time_s), self.speed)),
         ])
     }
 
@@ -88,71 +90,161 @@ impl App {
         let rate = if s.plans == 0 { 0.0 } else { 100.0 * s.plans_ok as f64 / s.plans as f64 };
         let clearance = s.min_clearance_m.map_or("-".to_string(), |c| format!("{c:.2} m"));
         vec![
+            Line::raw(format!("{}: {} plans, {rate:.0}% ok", s.planner, s.plans)),
             Line::raw(format!(
-                "plans {} ({rate:.0}% ok), time last {:.1} / mean {:.1} / max {:.1} us",
-                s.plans, s.plan_us_last, s.plan_us_mean, s.plan_us_max
+                "plan time {:.1} last, {:.1} mean, {:.1} max us",
+                s.plan_us_last, s.plan_us_mean, s.plan_us_max
             )),
-            Line::raw(format!("samples {} of {}", s.samples_done, s.samples_total)),
+            Line::raw(format!("samples {} of {} done", s.samples_done, s.samples_total)),
             Line::raw(format!(
-                "planned {:.0} m, driven {:.0} m, remaining {:.0} m",
+                "planned {:.0} m, driven {:.0} m, {:.0} m to go",
                 s.planned_m, s.driven_m, s.remaining_m
             )),
             Line::raw(format!(
-                "cross-track {:.3} m now, {:.3} m max; clearance min {clearance}",
+                "cross-track {:.3} m now, {:.3} m max",
                 s.cross_track_m, s.cross_track_max_m
             )),
+            Line::raw(format!("crop clearance {clearance} min")),
         ]
     }
 
     fn log_lines(&self, rows: usize) -> Vec<Line<'_>> {
-        let start = self.log.len().saturating_sub(rows);
-        self.log[start..]
+        let end = self.log.len().saturating_sub(self.log_back);
+        let start = end.saturating_sub(rows);
+        self.log[start..end]
             .iter()
             .map(|(t, text)| Line::raw(format!("{} {text}", clock(*t))))
             .collect()
     }
 
+    /// The map's bounds: (x0, x1, y0, y1) in lane units and metres.
+    fn map_bounds(&self) -> (f64, f64, f64, f64) {
+        let m = &self.map;
+        let width = f64::from(m.rows) + 1.0;
+        let height = m.row_length_m + 2.0 * m.headland_m;
+        let zoom = if self.view == View::Whole { 1.0 } else { self.zoom };
+        let (cx, cy) = self.centre();
+        let (hw, hh) = (width / 2.0 / zoom, height / 2.0 / zoom);
+        (cx - hw, cx + hw, cy - hh, cy + hh)
+    }
+
     fn map(&self, area: Rect, buf: &mut Buffer) {
         let s = &self.snapshot;
-        // Across the rows the map counts lanes (lane j at x = j), along them metres.
-        let width_m = f64::from(s.lanes) + 1.0;
-        let length = s.row_length_m.max(1.0);
-        let (cx, cy) = match (self.follow, s.pose) {
-            (true, Some(p)) => (f64::from(s.lane), p.y_m),
-            _ => (width_m / 2.0 + self.pan_m.0, length / 2.0 + self.pan_m.1),
+        let m = &self.map;
+        let (x0, x1, y0, y1) = self.map_bounds();
+        let view = match self.view {
+            View::Follow => format!("follow {}x", self.zoom),
+            View::Whole => "whole field".to_string(),
+            View::Free { .. } => format!("panned {}x", self.zoom),
         };
-        let half_w = (width_m / 2.0 + 1.0) / self.zoom;
-        let half_h = (length / 2.0 + 5.0) / self.zoom;
-        let robot: Vec<(f64, f64)> = s.pose.iter().map(|p| (f64::from(s.lane), p.y_m)).collect();
-        let lanes = s.lanes;
-        let (x0, x1, y0, y1) = (cx - half_w, cx + half_w, cy - half_h, cy + half_h);
+        let mut block = panel("map").title(Line::raw(format!(" {view} ")).right_aligned());
+        if usize::from(area.width) >= LEGEND.len() + 2 {
+            block = block.title_bottom(Line::raw(LEGEND));
+        }
+        let marks = &s.marks;
         Canvas::default()
-            .block(panel("map"))
+            .block(block)
             .x_bounds([x0, x1])
             .y_bounds([y0, y1])
             .paint(move |ctx| {
-                // Rows are drawn between the lanes, which sit at whole numbers here. The canvas
-                // drops a line with an end outside its bounds, so each is clipped first.
-                let (from, to) = (y0.max(0.0), y1.min(length));
-                for k in 0..=lanes {
-                    let x = f64::from(k) + 0.5;
-                    if (x0..=x1).contains(&x) && from < to {
+                let mut line = |(ax, ay): (f64, f64), (bx, by): (f64, f64)| {
+                    if let Some(((ax, ay), (bx, by))) = clip((ax, ay), (bx, by), (x0, x1, y0, y1)) {
                         ctx.draw(&CanvasLine {
-                            x1: x,
-                            y1: from,
-                            x2: x,
-                            y2: to,
-                            color: ratatui::style::Color::Gray,
+                            x1: ax,
+                            y1: ay,
+                            x2: bx,
+                            y2: by,
+                            color: Color::Reset,
                         });
                     }
+                };
+                // Rows, broken at the alleys.
+                let mut cuts = vec![0.0];
+                for &(y, w) in &m.alleys {
+                    cuts.push(y - w / 2.0);
+                    cuts.push(y + w / 2.0);
                 }
-                ctx.draw(&Points { coords: &robot, color: ratatui::style::Color::Gray });
-                for &(x, y) in &robot {
-                    ctx.print(x, y, "R");
+                cuts.push(m.row_length_m);
+                for row in 1..=m.rows {
+                    let x = f64::from(row) - 0.5;
+                    if x < x0 || x > x1 {
+                        continue;
+                    }
+                    for pair in cuts.chunks(2) {
+                        line((x, pair[0]), (x, pair[1]));
+                    }
+                }
+                // The field's edge beyond the headlands.
+                let (left, right) = (-0.5, f64::from(m.rows) + 0.5);
+                for y in [-m.headland_m, m.row_length_m + m.headland_m] {
+                    line((left, y), (right, y));
+                }
+                // The planned path ahead.
+                for pair in s.path.windows(2) {
+                    line(pair[0], pair[1]);
+                }
+                ctx.layer();
+                let inside = |x: f64, y: f64| x >= x0 && x <= x1 && y >= y0 && y <= y1;
+                for &(lane, from, to) in &m.blocks {
+                    let (x, y) = (f64::from(lane), (from + to) / 2.0);
+                    if inside(x, y) {
+                        ctx.print(x, y, "#");
+                    }
+                }
+                for (i, &(row, y)) in m.samples.iter().enumerate() {
+                    let x = f64::from(row) - 0.5;
+                    let symbol = match marks.get(i).copied().unwrap_or_default() {
+                        Mark::Pending => "o",
+                        Mark::Current => "@",
+                        Mark::Done => "*",
+                        Mark::Skipped => "x",
+                        Mark::Failed => "!",
+                    };
+                    if inside(x, y) {
+                        ctx.print(x, y, symbol);
+                    }
+                }
+                if let Some(pose) = s.pose {
+                    let x = f64::from(s.lane);
+                    // The arm is on the robot's left: towards row `lane` facing up.
+                    let (robot, arm, arm_x) =
+                        if s.heading_up { ("^", "<", x - 0.5) } else { ("v", ">", x + 0.5) };
+                    if inside(arm_x, pose.y_m) {
+                        ctx.print(arm_x, pose.y_m, arm);
+                    }
+                    if inside(x, pose.y_m) {
+                        ctx.print(x, pose.y_m, robot);
+                    }
                 }
             })
             .render(area, buf);
     }
+}
+
+/// The part of the segment a-b inside `(x0, x1, y0, y1)` (Liang-Barsky): the canvas drops
+/// a line with an end outside its bounds rather than clipping it.
+fn clip(
+    a: (f64, f64),
+    b: (f64, f64),
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for (p, q) in [(-dx, a.0 - x0), (dx, x1 - a.0), (-dy, a.1 - y0), (dy, y1 - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+        }
+    }
+    (t0 <= t1).then_some(((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
 }
 
 impl Widget for &App {
@@ -199,23 +291,41 @@ impl Widget for &App {
             .wrap(Wrap { trim: true })
             .render(stats, buf);
         let rows = usize::from(log.height.saturating_sub(2));
-        Paragraph::new(self.log_lines(rows)).block(panel("events")).render(log, buf);
+        let title = if self.log_back > 0 {
+            format!("events ({} back, PgDn)", self.log_back)
+        } else {
+            "events".to_string()
+        };
+        Paragraph::new(self.log_lines(rows)).block(panel(&title)).render(log, buf);
         match self.overlay {
             Overlay::None => {}
             Overlay::Help => {
-                let lines: Vec<Line<'_>> =
+                let mut lines: Vec<Line<'_>> =
                     KEYS.iter().map(|(k, what)| Line::raw(format!("{k:<14} {what}"))).collect();
-                let box_area =
-                    centered(area, 70.min(area.width), (KEYS.len() as u16 + 2).min(area.height));
+                lines.push(Line::raw(format!("{:<14}{LEGEND}", "map")));
+                let height = (lines.len() as u16 + 2).min(area.height);
+                let box_area = centered(area, 76.min(area.width), height);
                 Clear.render(box_area, buf);
                 Paragraph::new(lines).block(panel("keys (Esc closes)")).render(box_area, buf);
             }
+            Overlay::Recap => {
+                let recap = self.recap.as_deref().unwrap_or_default();
+                let lines: Vec<Line<'_>> = recap.lines().map(Line::raw).collect();
+                let height = (lines.len() as u16 + 2).min(area.height);
+                let box_area = centered(area, area.width.saturating_sub(4).min(100), height);
+                Clear.render(box_area, buf);
+                Paragraph::new(lines)
+                    .block(panel("recap (q quits, Esc closes)"))
+                    .wrap(Wrap { trim: false })
+                    .render(box_area, buf);
+            }
             Overlay::ConfirmQuit => {
-                let box_area = centered(area, 50.min(area.width), 5);
+                let box_area = centered(area, 50.min(area.width), 6);
                 Clear.render(box_area, buf);
                 let text = vec![
                     Line::raw("The mission is running. Quit?"),
-                    Line::raw("The robot stops first.   y: quit   n: go on"),
+                    Line::raw("The robot stops; --resume goes on."),
+                    Line::raw("y: quit   n: go on"),
                 ];
                 Paragraph::new(text).block(panel("quit")).render(box_area, buf);
             }

@@ -1,0 +1,322 @@
+//! Operating a run: pause, skip, replan and detach, at the runner (scripted, tick by tick)
+//! and live (commands answering the run's own updates, so they land at fixed ticks), and a
+//! left run resumed from its journal to exactly the run that was never left.
+
+use std::collections::VecDeque;
+use std::path::Path;
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+
+use furrow::control::Limits;
+use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
+use furrow::mission::{self, Mission};
+use furrow::planner::{Destination, Goal, Heading, PlannerKind, validate_to};
+use furrow::program::{self, Outcome, Program, Replan};
+use furrow::sim::journal::{Header, Journal};
+use furrow::sim::{
+    Detach, Directive, Event, Report, SampleStatus, SimConfig, SimVehicle, Status, Supervisor,
+    supervise,
+};
+
+use crate::support::{Recording, mission};
+
+/// Directives at fixed ticks; while paused, the next held one (or resume).
+struct Script {
+    at: VecDeque<(u64, Directive)>,
+    held: VecDeque<Directive>,
+    events: Vec<Event>,
+    programs: Vec<(Replan, Program)>,
+}
+
+impl Script {
+    fn new(at: &[(u64, Directive)], held: &[Directive]) -> Script {
+        Script {
+            at: at.iter().copied().collect(),
+            held: held.iter().copied().collect(),
+            events: Vec::new(),
+            programs: Vec::new(),
+        }
+    }
+}
+
+impl Supervisor for Script {
+    fn event(&mut self, event: &Event, _: &Status<'_>) {
+        self.events.push(event.clone());
+    }
+    fn poll(&mut self, status: &Status<'_>) -> Option<Directive> {
+        if self.at.front().is_some_and(|(tick, _)| *tick == status.tick) {
+            return self.at.pop_front().map(|(_, d)| d);
+        }
+        None
+    }
+    fn wait(&mut self, _: &Status<'_>) -> Directive {
+        self.held.pop_front().unwrap_or(Directive::Resume)
+    }
+    fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
+        let program = program::compile_with(mission, what, &|kind, field| kind.build(field));
+        self.programs.push((what.clone(), program.clone()));
+        program
+    }
+}
+
+fn operated(m: &Mission, script: &mut Script) -> (Report, Vec<furrow::control::Command>) {
+    let program = program::compile(m);
+    let config = SimConfig::default();
+    let mut vehicle = Recording::new(SimVehicle::at_start(m, config.noise, config.seed));
+    let report = supervise(m, &program, &config, &mut vehicle, script);
+    (report, vehicle.sent)
+}
+
+/// Every replanned trip passes the validator from where it starts.
+fn validate_replans(m: &Mission, programs: &[(Replan, Program)]) {
+    for (what, program) in programs {
+        let mut at = what.start;
+        for step in &program.steps {
+            if let Outcome::Planned(trip) = &step.outcome {
+                let goal = Destination::Sample(Goal { row: step.row, y: step.y_m });
+                validate_to(&m.field, at, goal, &trip.plan)
+                    .unwrap_or_else(|v| panic!("replanned trip to sample {}: {v}", step.sample));
+                at = trip.end;
+            }
+        }
+    }
+}
+
+/// A tick 6 s into the demo mission's first lane drive (after the row switch at its start).
+fn mid_lane(m: &Mission) -> u64 {
+    let mut script = Script::new(&[], &[]);
+    operated(m, &mut script);
+    let switch_done = script.events.iter().find_map(|e| match e {
+        Event::PhaseDone { time_s, .. } => Some(*time_s),
+        _ => None,
+    });
+    (switch_done.expect("a first phase") / 0.1).round() as u64 + 60
+}
+
+fn ok(report: &Report) -> usize {
+    report.samples.iter().filter(|s| matches!(s.status, SampleStatus::Ok { .. })).count()
+}
+
+#[test]
+fn a_pause_mid_lane_brakes_within_the_limits_and_the_run_still_samples_every_plant() {
+    let m = mission("missions/demo.mission");
+    let (plain, _) = operated(&m, &mut Script::new(&[], &[]));
+    let tick = mid_lane(&m);
+    let mut script = Script::new(&[(tick, Directive::Pause)], &[Directive::Speed { speed: 2.0 }]);
+    let (report, sent) = operated(&m, &mut script);
+    let at = tick as usize;
+    assert_eq!(ok(&report), 4, "{report:#?}");
+    assert!(report.detached.is_none());
+    let limits = Limits::of(&m.robot);
+    for pair in sent.windows(2) {
+        assert!(limits.admits(pair[0], pair[1], 0.1), "{:?} -> {:?}", pair[0], pair[1]);
+    }
+    // Tick n is command n (no dwell before it): moving, then braking to rest.
+    assert!(sent[at - 1].speed_mps.abs() > 0.2, "moving when paused: {:?}", sent[at - 1]);
+    let rest = sent[at..].iter().position(|c| c.speed_mps == 0.0 && c.yaw_rate_rps == 0.0);
+    let rest = at + rest.expect("the robot comes to rest");
+    for pair in sent[at - 1..=rest].windows(2) {
+        assert!(pair[1].speed_mps.abs() <= pair[0].speed_mps.abs(), "braking is monotone");
+    }
+    let operator: Vec<_> = script
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Operator { tick, held, directive, .. } => Some((*tick, *held, *directive)),
+            _ => None,
+        })
+        .collect();
+    let rest_tick = rest as u64 + 1;
+    assert_eq!(
+        operator,
+        vec![
+            (tick, false, Directive::Pause),
+            (rest_tick, true, Directive::Speed { speed: 2.0 }),
+            (rest_tick, true, Directive::Resume)
+        ]
+    );
+    // The pause cost the braking and the start again, a few seconds at most.
+    let extra = report.totals.sim_time_s - plain.totals.sim_time_s;
+    assert!((0.0..10.0).contains(&extra), "the pause cost {extra} s");
+}
+
+#[test]
+fn skipping_gives_up_the_sample_and_replans_the_rest_from_where_the_robot_stopped() {
+    let m = mission("missions/demo.mission");
+    let mut script = Script::new(&[(mid_lane(&m), Directive::Skip)], &[]);
+    let (report, _) = operated(&m, &mut script);
+    let first = &report.samples[0];
+    assert_eq!(first.index, 1);
+    assert_eq!(first.status, SampleStatus::Skipped { why: "skipped by the operator".into() });
+    assert_eq!(ok(&report), 3, "{report:#?}");
+    assert_eq!(script.programs.len(), 1);
+    let (what, program) = &script.programs[0];
+    assert_eq!(what.samples, vec![1, 2, 3]);
+    assert_eq!(what.planner, None, "a skip keeps the mission's planners");
+    // The robot stopped in lane 2 facing down, part way to its first sample.
+    assert_eq!((what.start.lane, what.start.heading), (2, Heading::Down));
+    assert!(what.start.y > 1.0 && what.start.y < 12.0, "{:?}", what.start);
+    assert_eq!(program.totals.planned, 3);
+    validate_replans(&m, &script.programs);
+    assert!(
+        script
+            .events
+            .iter()
+            .any(|e| matches!(e, Event::Replanned { replan, .. } if replan.planned == 3))
+    );
+}
+
+#[test]
+fn replanning_takes_the_next_planner() {
+    let m = mission("missions/demo.mission");
+    let mut script = Script::new(&[(mid_lane(&m), Directive::Replan)], &[]);
+    let (report, _) = operated(&m, &mut script);
+    assert_eq!(ok(&report), 4, "{report:#?}");
+    let (what, program) = &script.programs[0];
+    assert_eq!(what.planner, Some(PlannerKind::Heuristic));
+    assert_eq!(what.samples, vec![0, 1, 2, 3], "the current sample is planned again");
+    assert_eq!(program.planner, PlannerKind::Heuristic);
+    validate_replans(&m, &script.programs);
+}
+
+#[test]
+fn a_planner_that_reaches_fewer_samples_is_refused() {
+    // Sample 2's lanes are open only around the alley: the heuristic (row ends only) cannot
+    // reach it, astar can.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let field = dir.path().join("alley-only.yaml");
+    std::fs::write(
+        &field,
+        "name: alley-only\nrows: 6\nrow_spacing_m: 0.76\nrow_length_m: 30.0\nalleys:\n  - { y_m: 15.0, width_m: 3.0 }\nblocked:\n  - { lane: 2, from_y_m: 0.0, to_y_m: 11.0 }\n  - { lane: 2, from_y_m: 19.0, to_y_m: 30.0 }\n  - { lane: 3, from_y_m: 0.0, to_y_m: 11.0 }\n  - { lane: 3, from_y_m: 19.0, to_y_m: 30.0 }\n",
+    )
+    .expect("field written");
+    let text = format!(
+        "mission \"m\" on field \"{}\"\nplanner astar\nstart at lane 1, 0 m, heading up\nsample row 2 at 5 m\nsample row 3 at 13 m\n",
+        field.display()
+    );
+    let c = mission::check(mission::Source::new(Path::new("m.mission"), text));
+    let m = c.mission.unwrap_or_else(|| panic!("{:#?}", c.diagnostics));
+    let mut script = Script::new(&[(20, Directive::Replan)], &[]);
+    let (report, _) = operated(&m, &mut script);
+    assert_eq!(ok(&report), 2, "{report:#?}");
+    assert_eq!(script.programs.len(), 2, "heuristic tried, then astar again");
+    assert_eq!(script.programs[1].0.planner, None);
+    let refused = script.events.iter().find_map(|e| match e {
+        Event::Replanned { replan, .. } => Some(replan.clone()),
+        _ => None,
+    });
+    let refused = refused.expect("a replan event");
+    assert_eq!(refused.asked, PlannerKind::Heuristic);
+    assert_eq!(refused.planner, PlannerKind::Astar);
+    let why = refused.refused.expect("refused");
+    assert!(why.contains("heuristic plans only 1 of the 2"), "{why}");
+    validate_replans(&m, &script.programs);
+}
+
+#[test]
+fn detaching_ends_the_run_at_rest() {
+    let m = mission("missions/demo.mission");
+    let why = Detach::Hangup;
+    let mut script = Script::new(&[(mid_lane(&m), Directive::Pause)], &[Directive::Detach { why }]);
+    let (report, sent) = operated(&m, &mut script);
+    assert_eq!(report.detached, Some(Detach::Hangup));
+    assert!(report.samples.is_empty(), "left before the first sample");
+    let last = sent.last().expect("commands");
+    assert_eq!((last.speed_mps, last.yaw_rate_rps), (0.0, 0.0));
+}
+
+/// A live run of the demo mission as fast as possible, journaled at `journal`, with
+/// `answer` turning the run's updates into commands (taken at the run's next tick).
+fn live(
+    journal: Journal,
+    answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
+) -> (Report, Vec<Update>) {
+    let m = mission("missions/demo.mission");
+    let (tx, rx) = mpsc::channel();
+    let updates = Arc::new(Mutex::new(Vec::new()));
+    let seen = updates.clone();
+    let commands = tx.clone();
+    let mut answer = answer;
+    let watch = move |update: Update| {
+        for command in answer(&update) {
+            let _ = commands.send(command);
+        }
+        seen.lock().expect("updates").push(update);
+    };
+    let options = LiveOptions { speed: 0.0, fps: 10.0, after_replay: AfterReplay::Go };
+    let run = LiveRun::start_on((tx, rx), m, SimConfig::default(), journal, options, watch);
+    let report = run.join().expect("the run ends");
+    let updates = updates.lock().expect("updates").clone();
+    (report, updates)
+}
+
+/// Operator commands answering the run: pause and resume after sample 1, skip on the way to
+/// sample 3, and (when `leave`) pause and detach on the way to sample 4.
+fn operator(leave: bool) -> impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static {
+    // Each pause is answered once, at the first snapshot that shows the run paused.
+    let (mut pauses, mut answered) = (0, 0);
+    move |update| match update {
+        Update::Log(_, text) if text.starts_with("sample 1/4") => vec![RunCommand::Pause],
+        Update::Log(_, text) if text.starts_with("sample 2/4") => vec![RunCommand::SkipSample],
+        Update::Log(_, text) if text.starts_with("replanned") => vec![RunCommand::Pause],
+        Update::Log(_, text) if text.starts_with("operator: pause") => {
+            pauses += 1;
+            Vec::new()
+        }
+        Update::Snapshot(s) if s.paused && answered < pauses => {
+            answered += 1;
+            match answered {
+                // Speed 0: as fast as the machine can (recorded all the same).
+                1 => vec![RunCommand::SetSpeed(0.0), RunCommand::Resume],
+                _ if leave => vec![RunCommand::Detach(Detach::Hangup)],
+                _ => vec![RunCommand::Resume],
+            }
+        }
+        _ => Vec::new(),
+    }
+}
+
+fn header() -> Header {
+    let path = Path::new("missions/demo.mission");
+    let text = std::fs::read_to_string(path).expect("mission text");
+    Header::new("demo", path, &text, 1)
+}
+
+fn lines(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).expect("journal");
+    text.lines().filter(|l| !l.contains("\"command\":\"detach\"")).map(String::from).collect()
+}
+
+#[test]
+fn a_left_run_resumes_to_exactly_the_run_that_was_never_left() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (left_path, whole_path) = (dir.path().join("left.jsonl"), dir.path().join("whole.jsonl"));
+    let journal = Journal::create(&left_path, &header()).expect("journal");
+    let (left, updates) = live(journal, operator(true));
+    assert_eq!(left.detached, Some(Detach::Hangup), "{left:#?}");
+    let logged: Vec<&str> = updates
+        .iter()
+        .filter_map(|u| match u {
+            Update::Log(_, text) => Some(text.as_str()),
+            _ => None,
+        })
+        .collect();
+    assert!(logged.iter().any(|t| t.starts_with("operator: skip")), "{logged:#?}");
+    assert!(
+        logged.iter().any(|t| t.starts_with("operator: speed: as fast as possible")),
+        "{logged:#?}"
+    );
+    assert_eq!(left.samples.len(), 3, "samples 1 and 2 done, sample 3 skipped: {logged:#?}");
+
+    let (journal, _) = Journal::resume(&left_path, &header()).expect("resumes");
+    let (resumed, updates) = live(journal, |_| Vec::new());
+    assert!(
+        updates.iter().any(|u| matches!(u, Update::Log(_, t) if t.starts_with("resumed"))),
+        "{updates:#?}"
+    );
+    let journal = Journal::create(&whole_path, &header()).expect("journal");
+    let (whole, _) = live(journal, operator(false));
+    assert_eq!(resumed, whole, "the resumed run is the run never left");
+    assert_eq!(ok(&whole), 3);
+    assert_eq!(lines(&left_path), lines(&whole_path), "the journals agree, line for line");
+}
