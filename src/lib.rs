@@ -3,7 +3,9 @@
 //! The pipeline, one module per stage (see ARCHITECTURE.md):
 //! [`field`] (rows, lanes, alleys, blocks) -> [`planner`] (the planners, the plan contract
 //! and its validator) -> [`batch`] (the plan-query JSON lines contract) -> [`bench`] (the
-//! paper's Table 1 and beyond).
+//! paper's Table 1 and beyond); [`mission`] (what operators write) -> [`program`] (planner
+//! calls and controller phases) -> [`sim`] (the runner, on a simulated robot) -> [`live`] (a
+//! run on its own thread, paced, commanded, journaled) -> [`tui`] (the terminal UI).
 //!
 //! Planning one query on the paper's field:
 //!

@@ -1,5 +1,5 @@
-//! The terminal UI's state and drawing (the first layer of `furrow run`; the live run
-//! behind it comes next). The UI reads [`Snapshot`]s of a run and answers keys with named
+//! The terminal UI of `furrow run`: its state, its drawing and its terminal loop. The UI
+//! reads [`Snapshot`]s of a live run ([`crate::live`]) and answers keys with named
 //! [`Action`]s that become [`RunCommand`]s for the run; it never changes the run itself.
 //!
 //! State and update logic ([`app`]) live apart from drawing ([`view`], `impl Widget for

@@ -11,4 +11,5 @@ mod properties;
 mod readme;
 mod sim;
 mod support;
+mod terminal;
 mod tui;

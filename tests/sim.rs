@@ -257,3 +257,51 @@ fn a_short_arm_cannot_reach_the_row() {
         r.samples[0]
     );
 }
+
+#[test]
+fn a_terminated_headless_run_stops_the_robot_and_resumes_from_its_journal() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let arg = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_furrow"))
+        .args(["run", "missions/demo.mission", "--headless", "--speed", "40"])
+        .args(["--journal", &arg("cut.jsonl")])
+        .current_dir(crate::support::ROOT)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("furrow run starts");
+    let journal = dir.path().join("cut.jsonl");
+    let samples_done = || {
+        std::fs::read_to_string(&journal).map_or(0, |t| t.matches("{\"kind\":\"sample\"").count())
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while samples_done() < 1 && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    let killed = std::process::Command::new("kill").args(["-TERM", &pid]).status();
+    assert!(killed.expect("kill runs").success());
+    let out = child.wait_with_output().expect("reaped");
+    let text = crate::support::stdout(&out);
+    assert_eq!(out.status.code(), Some(143), "{text}");
+    assert!(text.contains("left      furrow was terminated"), "{text}");
+    assert!(text.contains("resume with: furrow run missions/demo.mission --resume"), "{text}");
+    let lines = std::fs::read_to_string(&journal).expect("journal");
+    assert!(crate::terminal::paused_then_left(&lines, "terminate"), "{lines}");
+
+    let resumed = crate::support::furrow(
+        &[
+            "run",
+            "missions/demo.mission",
+            "--headless",
+            "--speed",
+            "0",
+            "--resume",
+            &arg("cut.jsonl"),
+        ],
+        "",
+    );
+    let text = crate::support::stdout(&resumed);
+    assert_eq!(resumed.status.code(), Some(0), "{text}{}", crate::support::stderr(&resumed));
+    assert!(text.contains("resumed: the journal was replayed"), "{text}");
+    assert!(text.contains("samples   ok=4"), "{text}");
+}

@@ -50,19 +50,21 @@ impl App {
         let heading = if s.heading_up { "up" } else { "down" };
         let arm_row = if s.heading_up { s.lane } else { s.lane + 1 };
         let to_end = if s.heading_up { s.row_length_m - pose.y_m } else { pose.y_m };
+        let rows = self.map.rows;
+        let between = match s.lane {
+            0 => "left of row 1".to_string(),
+            lane if lane >= rows && rows > 0 => format!("right of row {rows}"),
+            lane => format!("between rows {lane} and {}", lane + 1),
+        };
+        let arm = if (1..=rows).contains(&arm_row) || rows == 0 {
+            format!("arm faces row {arm_row}")
+        } else {
+            "arm faces no row".to_string()
+        };
         vec![
-            Line::raw(format!(
-                "lane {} of {} (between rows {} and {})",
-                s.lane,
-                s.lanes,
-                s.lane,
-                s.lane + 1
-            )),
+            Line::raw(format!("lane {} of {} ({between})", s.lane, s.lanes)),
             Line::raw(format!("y {:.1} of {:.0} m, heading {heading}", pose.y_m, s.row_length_m)),
-            Line::raw(format!(
-                "{:.1} m to the row end ahead; arm faces row {arm_row}",
-                to_end.max(0.0)
-            )),
+            Line::raw(format!("{:.1} m to the row end ahead; {arm}", to_end.max(0.0))),
         ]
     }
 
