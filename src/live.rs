@@ -263,6 +263,8 @@ struct Live<'m, W> {
     paused_by_script: bool,
     /// The replay ended paused and nobody is there to resume it: resume at the next wait.
     resume_on_wait: bool,
+    /// A journal error has detached the run.
+    left_for_journal: bool,
     options: LiveOptions,
     inbox: Receiver<RunCommand>,
     /// Commands received while pacing, for the next tick.
@@ -296,6 +298,7 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
             replay_over,
             paused_by_script: false,
             resume_on_wait: false,
+            left_for_journal: false,
             options,
             inbox,
             queued: VecDeque::new(),
@@ -350,6 +353,20 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
         }
     }
 
+    /// The replay is over: say so, and when it ended paused with no operator to ask, go on
+    /// at the next wait.
+    fn replay_ended(&mut self, status: &Status<'_>, paused: bool) {
+        self.replay_over = true;
+        let text = format!(
+            "resumed: the journal was replayed ({} of {} samples finished{})",
+            status.samples.len(),
+            self.mission.samples.len(),
+            if paused { "; it was left paused here" } else { "" }
+        );
+        (self.watch)(Update::Log(status.time_s, text));
+        self.resume_on_wait = paused && self.options.after_replay == AfterReplay::Go;
+    }
+
     /// Sends a snapshot, at most once a frame unless forced.
     fn publish(&mut self, status: &Status<'_>, force: bool) {
         if !force && self.published.is_some_and(|at| at.elapsed() < self.frame) {
@@ -402,22 +419,15 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
         }
         if self.journal_error.is_some() {
             // A journal that cannot be written (or belongs to another run) ends the run.
-            return Some(Directive::Detach { why: Detach::Quit }).filter(|_| !status.paused);
+            let first = !self.left_for_journal;
+            self.left_for_journal = true;
+            return first.then_some(Directive::Detach { why: Detach::Quit });
         }
         if !self.replay_over {
-            self.replay_over = true;
-            let text = format!(
-                "resumed: the journal was replayed ({} of {} samples finished)",
-                status.samples.len(),
-                self.mission.samples.len()
-            );
-            (self.watch)(Update::Log(status.time_s, text));
-            // A replay that ends on a pause is paused already (and goes on at once when
-            // there is no operator to ask).
-            match self.options.after_replay {
-                AfterReplay::Pause if !self.paused_by_script => return Some(Directive::Pause),
-                AfterReplay::Pause => {}
-                AfterReplay::Go => self.resume_on_wait = self.paused_by_script,
+            self.replay_ended(status, self.paused_by_script);
+            // A replay that ends on a pause is paused already.
+            if self.options.after_replay == AfterReplay::Pause && !self.paused_by_script {
+                return Some(Directive::Pause);
             }
         }
         // A sender that is gone (no UI) leaves the run to go on by itself.
@@ -441,14 +451,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
             return Directive::Detach { why: Detach::Quit };
         }
         if !self.replay_over {
-            self.replay_over = true;
-            let text = format!(
-                "resumed: the journal was replayed ({} of {} samples finished); it was left paused here",
-                status.samples.len(),
-                self.mission.samples.len()
-            );
-            (self.watch)(Update::Log(status.time_s, text));
-            self.resume_on_wait = self.options.after_replay == AfterReplay::Go;
+            self.replay_ended(status, true);
         }
         if self.resume_on_wait {
             self.resume_on_wait = false;

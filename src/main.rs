@@ -36,7 +36,7 @@ Exit codes:
   1  an error before or while running (mission errors, an abort, a bad journal)
   2  the mission ran, but samples failed or were skipped
   64 bad command line
-  129, 143  left on SIGHUP, SIGTERM (the journal resumes it)";
+  129, 130, 143  left on SIGHUP, SIGINT (headless), SIGTERM (the journal resumes it)";
 
 #[derive(Parser, Debug)]
 #[command(name = "furrow", version, about = "Mission-scripting engine for crop-row field robots", after_help = EXIT_CODES)]
@@ -403,13 +403,9 @@ fn run(
     }
     let (checked, mission, program) = compile_file(path)?;
     let extra = program_diagnostics(&program, &checked.map);
-    if !how.ui {
-        print_diagnostics(&checked, &extra);
-    }
+    // Printed before the UI takes the screen, so they are there again when it gives it back.
+    print_diagnostics(&checked, &extra);
     if extra.iter().any(|d| d.severity() == Severity::Error) {
-        if how.ui {
-            print_diagnostics(&checked, &extra);
-        }
         return Err(Failure::MissionErrors);
     }
     let config = SimConfig { seed: how.seed, ..SimConfig::default() };
@@ -439,7 +435,7 @@ fn run(
     let journal_file = journal.path().to_path_buf();
     let started = std::time::Instant::now();
     let (report, journal_problem, signal) = if how.ui {
-        let options = furrow::tui::term::UiOptions { speed: how.speed.max(0.25), fps: how.fps };
+        let options = furrow::tui::term::UiOptions { speed: how.speed, fps: how.fps };
         let outcome = furrow::tui::term::run(mission.clone(), config, journal, options)
             .map_err(|e| Failure::Output(format!("the terminal: {e}")))?;
         (outcome.report, outcome.journal_error, outcome.signal)
@@ -475,8 +471,8 @@ fn run(
             .map_err(|e| Failure::Output(format!("{}: {e}", out.display())))?;
     }
     match (signal, report.detached) {
-        (Some(furrow::sim::Detach::Hangup), _) => Err(Failure::Signal(129)),
-        (Some(furrow::sim::Detach::Terminate), _) => Err(Failure::Signal(143)),
+        // 128 + the signal's number, as shells report it.
+        (Some(signal), _) => Err(Failure::Signal(128 + signal as u8)),
         (_, Some(_)) => Ok(()),
         _ if report.aborted => Err(Failure::MissionErrors),
         _ if report.totals.failed + report.totals.skipped > 0 => Err(Failure::MissionWarnings),
@@ -484,14 +480,14 @@ fn run(
     }
 }
 
-/// A run without the UI: progress lines (phases at most once a second) on stdout. SIGHUP
-/// and SIGTERM pause the robot and leave the run, as in the UI.
+/// A run without the UI: progress lines (phases at most once a second) on stdout. SIGHUP,
+/// SIGTERM and SIGINT (Ctrl-C) pause the robot and leave the run, as in the UI.
 fn headless(
     mission: Mission,
     config: SimConfig,
     journal: journal::Journal,
     how: RunHow,
-) -> (Option<furrow::sim::Report>, Option<String>, Option<furrow::sim::Detach>) {
+) -> (Option<furrow::sim::Report>, Option<String>, Option<i32>) {
     use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
     use furrow::sim::Detach;
     let (tx, rx) = std::sync::mpsc::channel();
@@ -503,10 +499,8 @@ fn headless(
         }
     });
     let caught = std::sync::Arc::new(std::sync::Mutex::new(None));
-    let signals = signal_hook::iterator::Signals::new([
-        signal_hook::consts::SIGHUP,
-        signal_hook::consts::SIGTERM,
-    ]);
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let signals = signal_hook::iterator::Signals::new([SIGHUP, SIGTERM, SIGINT]);
     let handle = match signals {
         Ok(mut signals) => {
             let handle = signals.handle();
@@ -514,13 +508,13 @@ fn headless(
             let caught = caught.clone();
             std::thread::spawn(move || {
                 if let Some(signal) = signals.forever().next() {
-                    let why = if signal == signal_hook::consts::SIGHUP {
-                        Detach::Hangup
-                    } else {
-                        Detach::Terminate
+                    let why = match signal {
+                        SIGHUP => Detach::Hangup,
+                        SIGINT => Detach::Quit,
+                        _ => Detach::Terminate,
                     };
                     if let Ok(mut c) = caught.lock() {
-                        *c = Some(why);
+                        *c = Some(signal);
                     }
                     let _ = commands.send(RunCommand::Pause);
                     let _ = commands.send(RunCommand::Detach(why));

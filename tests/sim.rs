@@ -305,3 +305,26 @@ fn a_terminated_headless_run_stops_the_robot_and_resumes_from_its_journal() {
     assert!(text.contains("resumed: the journal was replayed"), "{text}");
     assert!(text.contains("samples   ok=4"), "{text}");
 }
+
+#[test]
+fn a_tampered_journal_stops_the_resumed_run_with_the_line_that_differs() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("demo.jsonl");
+    let arg = path.to_str().expect("utf-8");
+    let first = crate::support::furrow(&["sim", "missions/demo.mission", "--journal", arg], "");
+    assert_eq!(first.status.code(), Some(0));
+    let text = std::fs::read_to_string(&path).expect("journal");
+    let tampered = text.replacen("\"planned_m\":0.76", "\"planned_m\":0.77", 1);
+    assert_ne!(tampered, text, "the journal has the first switch's line");
+    std::fs::write(&path, &tampered).expect("written");
+    let resumed = crate::support::furrow(
+        &["run", "missions/demo.mission", "--headless", "--speed", "0", "--resume", arg],
+        "",
+    );
+    let err = crate::support::stderr(&resumed);
+    assert_eq!(resumed.status.code(), Some(1), "{err}");
+    assert!(err.contains("line 2 differs from the replayed run"), "{err}");
+    // Resuming drops the unfinished tail (the finish trip's phases) and appends nothing.
+    let now = std::fs::read_to_string(&path).expect("journal");
+    assert!(tampered.starts_with(&now) && now.ends_with("}\n"), "nothing appended: {now}");
+}

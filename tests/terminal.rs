@@ -45,6 +45,17 @@ impl Tmux {
             .unwrap_or_else(|e| panic!("tmux is needed for this test ({e}); .ci/run installs it"))
     }
 
+    /// Types `furrow run` of the demo mission into the shell, then the exit code's echo
+    /// (split, so the typed command does not show the marker itself).
+    fn furrow_run(&self, journal: &Path) {
+        let command = format!(
+            "cd {ROOT} && {} run missions/demo.mission --journal {}; echo furrow''-exit=$?",
+            env!("CARGO_BIN_EXE_furrow"),
+            journal.display()
+        );
+        self.keys(&[&command, "Enter"]);
+    }
+
     fn keys(&self, keys: &[&str]) {
         let mut args = vec!["send-keys", "-t", "e2e"];
         args.extend_from_slice(keys);
@@ -129,12 +140,7 @@ fn the_ui_runs_a_mission_in_a_real_terminal() {
     let dir = tempfile::tempdir().expect("tempdir");
     let journal = dir.path().join("e2e.journal.jsonl");
     let tmux = Tmux::start(100, 30);
-    let command = format!(
-        "cd {ROOT} && {} run missions/demo.mission --journal {}; echo furrow''-exit=$?",
-        env!("CARGO_BIN_EXE_furrow"),
-        journal.display()
-    );
-    tmux.keys(&[&command, "Enter"]);
+    tmux.furrow_run(&journal);
     let screen = tmux.wait_for("row position");
     assert!(screen.contains("demo | demo-8 | astar"), "{screen}");
     assert!(screen.contains("[RUNNING]"), "{screen}");
@@ -183,12 +189,7 @@ fn a_hangup_pauses_the_run_journals_it_and_gives_the_terminal_back() {
     let dir = tempfile::tempdir().expect("tempdir");
     let journal = dir.path().join("hup.journal.jsonl");
     let tmux = Tmux::start(100, 30);
-    let command = format!(
-        "cd {ROOT} && {} run missions/demo.mission --journal {}; echo furrow''-exit=$?",
-        env!("CARGO_BIN_EXE_furrow"),
-        journal.display()
-    );
-    tmux.keys(&[&command, "Enter"]);
+    tmux.furrow_run(&journal);
     tmux.wait_for("row position");
     let pid = pid_with(&journal.display().to_string()).expect("the furrow process");
     let hup = Command::new("kill").args(["-HUP", &pid.to_string()]).status();

@@ -350,7 +350,9 @@ impl App {
             }
             Action::Faster | Action::Slower if self.running() => {
                 let factor = if action == Action::Faster { 2.0 } else { 0.5 };
-                self.speed = (self.speed * factor).clamp(0.25, 1024.0);
+                // From "as fast as it goes" (0), slower and faster both start at 1x.
+                self.speed =
+                    if self.speed > 0.0 { (self.speed * factor).clamp(0.25, 1024.0) } else { 1.0 };
                 commands.push(RunCommand::SetSpeed(self.speed));
             }
             Action::SkipSample if self.running() => commands.push(RunCommand::SkipSample),

@@ -33,8 +33,8 @@ pub struct UiOptions {
 pub struct UiOutcome {
     pub report: Option<Report>,
     pub journal_error: Option<String>,
-    /// The signal that ended it, if one did.
-    pub signal: Option<Detach>,
+    /// The number of the signal that ended it, if one did.
+    pub signal: Option<i32>,
 }
 
 /// Puts the terminal back as it was: cooked mode, the main screen, a visible cursor.
@@ -144,7 +144,7 @@ pub fn run(
         match &event {
             UiEvent::Run(Update::Finished(f)) => finished = Some(f.journal_error.clone()),
             UiEvent::Signal(why) => {
-                signal = Some(*why);
+                signal = Some(if *why == Detach::Hangup { SIGHUP } else { SIGTERM });
                 if *why == Detach::Hangup {
                     screen = false;
                 }

@@ -33,6 +33,7 @@ impl App {
     fn header(&self) -> Line<'_> {
         let s = &self.snapshot;
         let eta = s.eta_s.map_or("-".to_string(), clock);
+        let speed = if self.speed > 0.0 { format!("{}x", self.speed) } else { "max".into() };
         Line::from(vec![
             Span::styled(" furrow ", Style::default().add_modifier(Modifier::REVERSED)),
             Span::raw(format!(" {} | {} | {} ", self.mission, self.field, self.snapshot.planner)),
@@ -40,7 +41,7 @@ impl App {
                 format!("[{}]", self.state.name()),
                 Style::default().add_modifier(Modifier::BOLD),
             ),
-            Span::raw(format!(" {} ETA {eta} {}x  ? help", clock(s.time_s), self.speed)),
+            Span::raw(format!(" {} ETA {eta} {speed}  ? help", clock(s.time_s))),
         ])
     }
 
