@@ -13,8 +13,9 @@ struct Tmux {
 }
 
 impl Tmux {
-    fn start(width: u16, height: u16) -> Tmux {
-        let tmux = Tmux { socket: format!("furrow-test-{}", std::process::id()) };
+    /// A server named after the test, so tests running side by side do not meet.
+    fn start(test: &str, width: u16, height: u16) -> Tmux {
+        let tmux = Tmux { socket: format!("furrow-{test}-{}", std::process::id()) };
         let (w, h) = (width.to_string(), height.to_string());
         let started = tmux.run(&[
             "new-session",
@@ -139,7 +140,7 @@ pub fn paused_then_left(journal: &str, why: &str) -> bool {
 fn the_ui_runs_a_mission_in_a_real_terminal() {
     let dir = tempfile::tempdir().expect("tempdir");
     let journal = dir.path().join("e2e.journal.jsonl");
-    let tmux = Tmux::start(100, 30);
+    let tmux = Tmux::start("ui", 100, 30);
     tmux.furrow_run(&journal);
     let screen = tmux.wait_for("row position");
     assert!(screen.contains("demo | demo-8 | astar"), "{screen}");
@@ -188,7 +189,7 @@ fn the_ui_runs_a_mission_in_a_real_terminal() {
 fn a_hangup_pauses_the_run_journals_it_and_gives_the_terminal_back() {
     let dir = tempfile::tempdir().expect("tempdir");
     let journal = dir.path().join("hup.journal.jsonl");
-    let tmux = Tmux::start(100, 30);
+    let tmux = Tmux::start("hangup", 100, 30);
     tmux.furrow_run(&journal);
     tmux.wait_for("row position");
     let pid = pid_with(&journal.display().to_string()).expect("the furrow process");
