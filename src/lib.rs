@@ -35,6 +35,7 @@ pub mod live;
 pub mod mission;
 pub mod planner;
 pub mod program;
+pub mod rl;
 pub mod sim;
 mod suggest;
 pub mod tui;
