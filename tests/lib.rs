@@ -3,6 +3,7 @@
 mod cli;
 mod fields;
 mod format;
+mod learning;
 mod missions;
 mod operate;
 mod paper;

@@ -8,10 +8,14 @@
 //! switch to lane `m - 1` (the paper's corridor `m - 1.5`), allowed only at a row end.
 //!
 //! Rewards, as the paper gives them: -0.2 per step in a corridor; -0.2 x rows traversed for a
-//! switch; -1.5 for turning or oscillating inside a corridor (and for any other illegal move,
+//! switch (at least -0.2: a turn-around in place is not free here); -1.5 for turning or oscillating inside a corridor (and for any other illegal move,
 //! which leaves the robot where it was); +20 when the goal plant is on the robot's left at the
-//! goal's position (the episode ends); +5, once, for switching into the nearer of the two goal
-//! lanes. An episode is truncated after `max_steps` steps.
+//! goal's position (the episode ends), +5 more when it got there by the nearer of the goal's
+//! two lanes (nearer to the start). An episode is truncated after `max_steps` steps.
+//!
+//! The paper pays the +5 for *choosing* the nearer lane; paid at the switch, it is a reward a
+//! learner farms by switching in and out (the observation cannot say it was paid), so here it
+//! is paid at the goal, as the authors' code does with its +10.
 //!
 //! Where the authors' code (Kantor-Lab/Crop_rl, `main_dqn.py`) differs, this follows the
 //! paper: their goal reward is +40 (+10 for the near side) against the paper's +20 (+5);
@@ -181,7 +185,8 @@ pub struct CropRowEnv {
     steps: u32,
     /// The last drive's direction of travel along the lane (+1 or -1), for oscillation.
     last_travel: Option<i32>,
-    near_side_paid: bool,
+    /// The lane the episode started in (for the near-side reward).
+    start_lane: u32,
 }
 
 impl CropRowEnv {
@@ -195,7 +200,7 @@ impl CropRowEnv {
             goal: Target { row: 1, y: 0 },
             steps: 0,
             last_travel: None,
-            near_side_paid: false,
+            start_lane: 1,
         };
         env.reset(0);
         env
@@ -257,7 +262,7 @@ impl CropRowEnv {
             Target { row: goal.row.clamp(1, c.rows), y: goal.y.clamp(0, c.sections as i32) };
         self.steps = 0;
         self.last_travel = None;
-        self.near_side_paid = false;
+        self.start_lane = self.state.lane;
         self.observation()
     }
 
@@ -275,6 +280,18 @@ impl CropRowEnv {
     /// Whether the robot stands at a row end.
     pub fn at_row_end(&self) -> bool {
         self.state.y == -1 || self.state.y == self.config.top()
+    }
+
+    /// Of the goal's two lanes (lane `row` facing up, lane `row - 1` facing down), the one
+    /// nearer to where the episode started (the lower on a tie).
+    pub fn near_goal_lane(&self) -> u32 {
+        let lanes = [self.goal.row - 1, self.goal.row];
+        let from = self.start_lane;
+        lanes
+            .into_iter()
+            .filter(|l| (1..self.config.rows).contains(l))
+            .min_by_key(|l| (l.abs_diff(from), *l))
+            .unwrap_or(self.goal.row.min(self.config.rows - 1))
     }
 
     /// Whether the goal plant is on the robot's left at the goal's position.
@@ -318,18 +335,33 @@ impl CropRowEnv {
         }
     }
 
+    /// Steps taken in this episode.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// One step of an action this environment does not have (a network built for a larger
+    /// field chose a lane beyond this one): illegal, the robot stays.
+    pub fn step_illegal(&mut self) -> Step {
+        self.finish_step(None)
+    }
+
     /// One step.
     pub fn step(&mut self, action: Action) -> Step {
+        self.finish_step(Some(action))
+    }
+
+    fn finish_step(&mut self, action: Option<Action>) -> Step {
         self.steps += 1;
         let before = self.state;
         let mut reward;
         let illegal;
-        match self.outcome(action) {
+        match action.and_then(|a| self.outcome(a).map(|next| (a, next))) {
             None => {
                 reward = ILLEGAL;
                 illegal = true;
             }
-            Some(next) => {
+            Some((action, next)) => {
                 illegal = false;
                 match action.motion {
                     Move::Forward | Move::Backward => {
@@ -341,16 +373,10 @@ impl CropRowEnv {
                         self.last_travel = Some(dir);
                     }
                     Move::Switch { lane } => {
-                        reward = STEP * lane.abs_diff(before.lane) as f32;
+                        // At least one step's cost: the paper's -0.2 x rows traversed leaves a
+                        // turn-around in place free, which a learner can idle on for ever.
+                        reward = STEP * lane.abs_diff(before.lane).max(1) as f32;
                         self.last_travel = None;
-                        let goal_lanes = [self.goal.row - 1, self.goal.row]
-                            .into_iter()
-                            .filter(|l| (1..self.config.rows).contains(l));
-                        let nearest = goal_lanes.min_by_key(|l| (l.abs_diff(before.lane), *l));
-                        if !self.near_side_paid && nearest == Some(lane) {
-                            self.near_side_paid = true;
-                            reward += NEAR_SIDE;
-                        }
                     }
                 }
                 self.state = next;
@@ -359,6 +385,9 @@ impl CropRowEnv {
         let terminated = self.at_goal();
         if terminated {
             reward += GOAL;
+            if self.state.lane == self.near_goal_lane() {
+                reward += NEAR_SIDE;
+            }
         }
         let truncated = !terminated && self.steps >= self.config.max_steps;
         Step { observation: self.observation(), reward, terminated, truncated, illegal }
@@ -485,21 +514,26 @@ mod tests {
     }
 
     #[test]
-    fn the_nearer_goal_lane_pays_once() {
+    fn the_nearer_goal_lane_pays_at_the_goal() {
         let mut e = env(8);
         // Goal row 4: lane 4 facing up or lane 3 facing down. From lane 7, lane 4 is nearer.
-        let goal = Target { row: 4, y: 3 };
+        let goal = Target { row: 4, y: 0 };
         e.reset_to(State { lane: 7, y: -1, orientation: Up }, goal);
+        assert_eq!(e.near_goal_lane(), 4);
         let s = e.step(act(Up, Switch { lane: 4 }));
-        assert!((s.reward - (3.0 * STEP + NEAR_SIDE)).abs() < 1e-6, "{}", s.reward);
-        let s = e.step(act(Up, Switch { lane: 3 }));
-        assert!((s.reward - STEP).abs() < 1e-6, "the far lane pays nothing: {}", s.reward);
-        let s = e.step(act(Up, Switch { lane: 4 }));
-        assert!((s.reward - STEP).abs() < 1e-6, "paid once: {}", s.reward);
+        assert!((s.reward - 3.0 * STEP).abs() < 1e-6, "nothing for the switch: {}", s.reward);
+        let s = e.step(act(Up, Forward));
+        assert!(s.terminated);
+        assert!((s.reward - (STEP + GOAL + NEAR_SIDE)).abs() < 1e-6, "{}", s.reward);
+        // By the far lane: the goal alone.
+        e.reset_to(State { lane: 7, y: -1, orientation: Up }, goal);
+        e.step(act(Down, Switch { lane: 3 }));
+        e.step(act(Down, Backward));
+        assert_eq!(e.state(), State { lane: 3, y: 0, orientation: Down });
+        assert!(e.at_goal());
         // The edge row 1 has one goal lane only (lane 1, facing up).
         e.reset_to(State { lane: 5, y: -1, orientation: Up }, Target { row: 1, y: 3 });
-        let s = e.step(act(Up, Switch { lane: 1 }));
-        assert!((s.reward - (4.0 * STEP + NEAR_SIDE)).abs() < 1e-6, "{}", s.reward);
+        assert_eq!(e.near_goal_lane(), 1);
     }
 
     #[test]
@@ -510,7 +544,8 @@ mod tests {
         e.reset_to(State { lane: 3, y: 3, orientation: Up }, goal);
         let s = e.step(act(Up, Forward));
         assert!(s.terminated && !s.truncated);
-        assert!((s.reward - (STEP + GOAL)).abs() < 1e-6);
+        // Lane 3 is the goal lane nearer to the start (it is the start).
+        assert!((s.reward - (STEP + GOAL + NEAR_SIDE)).abs() < 1e-6);
         e.reset_to(State { lane: 2, y: 5, orientation: Down }, goal);
         assert!(e.step(act(Down, Forward)).terminated);
         // The right side is not the goal: lane 2 facing up has row 2 on its left.

@@ -1,0 +1,670 @@
+//! Deep Q-learning with candle (CPU): an MLP Q-network, a replay buffer, a target network,
+//! epsilon-greedy exploration, the Huber loss and Adam.
+//!
+//! The network's input is the observation scaled to about [0, 1] (lanes and rows by the
+//! largest field it is built for, positions by the corridor's sections), so one network
+//! serves every stage of a curriculum; its output has one Q-value per action of that largest
+//! field ([`Action::count`]). With `mask` the agent chooses, and bootstraps, only among the
+//! actions legal in a state (the furrow formulation); without it, it must learn to avoid
+//! illegal ones from their penalty (the paper's).
+//!
+//! Weights are initialised from the config's seed (candle cannot seed its CPU generator), so a
+//! run is reproducible.
+
+use std::path::Path;
+
+use candle_core::{D, DType, Device, Tensor};
+use candle_nn::{AdamW, Linear, Module, Optimizer, ParamsAdamW, VarBuilder, VarMap, linear};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::env::{Action, CropRowEnv, EnvConfig, Observation};
+
+/// A failure of the network library.
+#[derive(Debug, thiserror::Error)]
+#[error("the Q-network: {0}")]
+pub struct DqnError(#[from] candle_core::Error);
+
+type Result<T> = std::result::Result<T, DqnError>;
+
+/// How to learn.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DqnConfig {
+    /// Hidden layer widths (ReLU between them). The paper: three of 1,024.
+    pub hidden: Vec<usize>,
+    /// The largest field the network is for; its output has `Action::count(max_rows)` values.
+    pub max_rows: u32,
+    /// Positions per corridor in the environment (for scaling the input).
+    pub sections: u32,
+    pub learning_rate: f64,
+    pub gamma: f64,
+    pub batch: usize,
+    pub buffer: usize,
+    /// Steps of random play before learning starts.
+    pub warmup: usize,
+    /// One gradient step every this many environment steps.
+    pub train_every: usize,
+    /// Copy the online network into the target network every this many steps.
+    pub target_every: usize,
+    pub epsilon_start: f64,
+    pub epsilon_end: f64,
+    /// Steps over which epsilon falls linearly from start to end.
+    pub epsilon_steps: usize,
+    /// Choose and bootstrap only among legal actions.
+    pub mask: bool,
+    /// Rewards are multiplied by this before learning, so Q-values stay near 1 where Adam's
+    /// steps are the right size (the goal's +20 would take thousands of steps to reach).
+    pub reward_scale: f32,
+    pub seed: u64,
+}
+
+impl DqnConfig {
+    /// A small network that learns small fields in seconds. Tuned on 5 rows (greedy success
+    /// after 70,000 steps, seeds 1-3: 94.8%, 93.8%, 98.6%; with gamma 0.99 or plain DQN it
+    /// stayed below 20%).
+    pub fn compact(max_rows: u32) -> DqnConfig {
+        DqnConfig {
+            hidden: vec![64, 64],
+            max_rows,
+            sections: 10,
+            learning_rate: 5e-4,
+            gamma: 0.95,
+            batch: 64,
+            buffer: 50_000,
+            warmup: 500,
+            train_every: 1,
+            target_every: 250,
+            epsilon_start: 1.0,
+            epsilon_end: 0.05,
+            epsilon_steps: 20_000,
+            mask: true,
+            reward_scale: 0.05,
+            seed: 1,
+        }
+    }
+
+    /// The paper's network: an MLP with three hidden layers of 1,024 units.
+    pub fn paper(max_rows: u32) -> DqnConfig {
+        DqnConfig { hidden: vec![1024, 1024, 1024], ..DqnConfig::compact(max_rows) }
+    }
+
+    pub fn epsilon(&self, step: usize) -> f64 {
+        let t = (step as f64 / self.epsilon_steps.max(1) as f64).min(1.0);
+        self.epsilon_start + t * (self.epsilon_end - self.epsilon_start)
+    }
+
+    fn actions(&self) -> usize {
+        Action::count(self.max_rows)
+    }
+}
+
+/// Inputs of the network for `config`.
+pub fn feature_count(config: &DqnConfig) -> usize {
+    let (rows, sections) = (config.max_rows as usize, config.sections as usize);
+    (rows - 1) + (sections + 3) + 2 + rows + (sections + 1)
+}
+
+/// The network's input for an observation: each of its five entries one-hot (lane, position,
+/// orientation, goal row, goal position), so that "this lane is the goal's" is a sum of
+/// weights rather than an equality the network must carve out of scaled numbers. (Scaled
+/// numbers were tried first: a 64-64 network stayed near random on 5 rows after 40,000
+/// steps.)
+pub fn features(config: &DqnConfig, obs: &Observation, out: &mut Vec<f32>) {
+    let (rows, sections) = (config.max_rows as usize, config.sections as usize);
+    let start = out.len();
+    out.resize(start + feature_count(config), 0.0);
+    let x = &mut out[start..];
+    let lane = (obs[0] + 0.5) as usize; // 1..=rows-1
+    let y = (obs[1] + 1.0) as usize; // 0..=sections+2
+    let orientation = obs[2] as usize;
+    let row = (obs[3] + 1.0) as usize; // 1..=rows
+    let goal_y = obs[4] as usize; // 0..=sections
+    let mut at = 0;
+    let mut hot = |index: usize, size: usize| {
+        if index < size {
+            x[at + index] = 1.0;
+        }
+        at += size;
+    };
+    hot(lane.wrapping_sub(1), rows - 1);
+    hot(y, sections + 3);
+    hot(orientation, 2);
+    hot(row.wrapping_sub(1), rows);
+    hot(goal_y, sections + 1);
+}
+
+/// An MLP with ReLU between layers.
+struct QNet {
+    layers: Vec<Linear>,
+}
+
+impl QNet {
+    fn new(vb: VarBuilder<'_>, config: &DqnConfig) -> Result<QNet> {
+        let mut widths = vec![feature_count(config)];
+        widths.extend(&config.hidden);
+        widths.push(config.actions());
+        let layers = widths
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| linear(w[0], w[1], vb.pp(format!("l{i}"))))
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        Ok(QNet { layers })
+    }
+
+    fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let mut x = x.clone();
+        for (i, layer) in self.layers.iter().enumerate() {
+            x = layer.forward(&x)?;
+            if i + 1 < self.layers.len() {
+                x = x.relu()?;
+            }
+        }
+        Ok(x)
+    }
+}
+
+/// Sets every variable of `varmap` from a seeded generator: weights and biases uniform in
+/// +-1/sqrt(fan-in), as PyTorch's `nn.Linear` does.
+fn seeded_init(varmap: &VarMap, seed: u64) -> Result<()> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let vars = varmap.data().lock().map_err(|_| candle_core::Error::Msg("poisoned".into()))?;
+    let mut names: Vec<&String> = vars.keys().collect();
+    names.sort();
+    for name in names {
+        let var = &vars[name];
+        let dims = var.dims().to_vec();
+        // Weights are (out, in); a bias (out) takes the fan-in of its layer's weight.
+        let fan_in = if dims.len() == 2 {
+            dims[1]
+        } else {
+            let weight = name.replace("bias", "weight");
+            vars.get(&weight).map_or(1, |w| w.dims()[1])
+        };
+        let bound = 1.0 / (fan_in as f32).sqrt();
+        let values: Vec<f32> =
+            (0..var.elem_count()).map(|_| rng.random_range(-bound..bound)).collect();
+        var.set(&Tensor::from_vec(values, dims, var.device())?)?;
+    }
+    Ok(())
+}
+
+/// A Q-network with its target network and optimiser.
+pub struct Agent {
+    config: DqnConfig,
+    device: Device,
+    varmap: VarMap,
+    net: QNet,
+    target_varmap: VarMap,
+    target: QNet,
+    optimizer: AdamW,
+}
+
+impl std::fmt::Debug for Agent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Agent").field("config", &self.config).finish_non_exhaustive()
+    }
+}
+
+impl Agent {
+    pub fn new(config: DqnConfig) -> Result<Agent> {
+        let device = Device::Cpu;
+        let varmap = VarMap::new();
+        let net = QNet::new(VarBuilder::from_varmap(&varmap, DType::F32, &device), &config)?;
+        seeded_init(&varmap, config.seed)?;
+        let target_varmap = VarMap::new();
+        let target =
+            QNet::new(VarBuilder::from_varmap(&target_varmap, DType::F32, &device), &config)?;
+        // Plain Adam: AdamW without weight decay.
+        let params =
+            ParamsAdamW { lr: config.learning_rate, weight_decay: 0.0, ..Default::default() };
+        let optimizer = AdamW::new(varmap.all_vars(), params)?;
+        let mut agent = Agent { config, device, varmap, net, target_varmap, target, optimizer };
+        agent.sync_target()?;
+        Ok(agent)
+    }
+
+    pub fn config(&self) -> &DqnConfig {
+        &self.config
+    }
+
+    /// Copies the online network's weights into the target network.
+    pub fn sync_target(&mut self) -> Result<()> {
+        let online =
+            self.varmap.data().lock().map_err(|_| candle_core::Error::Msg("poisoned".into()))?;
+        let target = self
+            .target_varmap
+            .data()
+            .lock()
+            .map_err(|_| candle_core::Error::Msg("poisoned".into()))?;
+        for (name, var) in online.iter() {
+            if let Some(t) = target.get(name) {
+                t.set(&var.as_tensor().copy()?)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn input(&self, obs: &[Observation]) -> Result<Tensor> {
+        let mut flat = Vec::with_capacity(obs.len() * feature_count(&self.config));
+        for o in obs {
+            features(&self.config, o, &mut flat);
+        }
+        let n = feature_count(&self.config);
+        Ok(Tensor::from_vec(flat, (obs.len(), n), &self.device)?)
+    }
+
+    /// The Q-values of one observation.
+    pub fn q_values(&self, obs: &Observation) -> Result<Vec<f32>> {
+        let q = self.net.forward(&self.input(std::slice::from_ref(obs))?)?;
+        Ok(q.squeeze(0)?.to_vec1::<f32>()?)
+    }
+
+    /// The greedy action index, among `legal` ones when given.
+    pub fn greedy(&self, obs: &Observation, legal: Option<&[bool]>) -> Result<usize> {
+        let q = self.q_values(obs)?;
+        let best = q
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| legal.is_none_or(|m| m.get(*i).copied().unwrap_or(false)))
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(0, |(i, _)| i);
+        Ok(best)
+    }
+
+    /// One gradient step on a batch; returns the loss.
+    fn learn(&mut self, batch: &Batch) -> Result<f32> {
+        let n = batch.actions.len();
+        let a = self.config.actions();
+        let obs = self.input(&batch.obs)?;
+        let next = self.input(&batch.next)?;
+        let q = self.net.forward(&obs)?;
+        let actions = Tensor::from_vec(batch.actions.clone(), (n, 1), &self.device)?;
+        let taken = q.gather(&actions, 1)?.squeeze(1)?;
+        // Double DQN: the online network picks the next action, the target network values it
+        // (plain DQN's max over the target network overestimates).
+        let offset: Vec<f32> = batch
+            .next_legal
+            .iter()
+            .map(|&l| if l || !self.config.mask { 0.0 } else { -1e6 })
+            .collect();
+        let offset = Tensor::from_vec(offset, (n, a), &self.device)?;
+        let online_next = self.net.forward(&next)?.detach().broadcast_add(&offset)?;
+        let pick = online_next.argmax_keepdim(D::Minus1)?;
+        let best_next = self.target.forward(&next)?.detach().gather(&pick, 1)?.squeeze(1)?;
+        let not_done: Vec<f32> = batch.done.iter().map(|&d| if d { 0.0 } else { 1.0 }).collect();
+        let not_done = Tensor::from_vec(not_done, n, &self.device)?;
+        let scale = self.config.reward_scale;
+        let rewards: Vec<f32> = batch.rewards.iter().map(|r| r * scale).collect();
+        let rewards = Tensor::from_vec(rewards, n, &self.device)?;
+        let target = (rewards + (best_next * not_done)?.affine(self.config.gamma, 0.0)?)?.detach();
+        let loss = candle_nn::loss::huber(&taken, &target, 1.0)?;
+        self.optimizer.backward_step(&loss)?;
+        Ok(loss.to_scalar::<f32>()?)
+    }
+
+    /// Saves the online network as safetensors.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        Ok(self.varmap.save(path)?)
+    }
+
+    /// Loads weights saved by [`Agent::save`] into this agent (and its target network).
+    pub fn load(&mut self, path: &Path) -> Result<()> {
+        self.varmap.load(path)?;
+        self.sync_target()
+    }
+}
+
+/// Transitions for one gradient step.
+#[derive(Debug, Default)]
+struct Batch {
+    obs: Vec<Observation>,
+    actions: Vec<u32>,
+    rewards: Vec<f32>,
+    next: Vec<Observation>,
+    done: Vec<bool>,
+    /// Row-major `batch x actions`.
+    next_legal: Vec<bool>,
+}
+
+/// A ring buffer of transitions.
+#[derive(Debug)]
+pub struct Replay {
+    capacity: usize,
+    actions_per: usize,
+    obs: Vec<Observation>,
+    actions: Vec<u32>,
+    rewards: Vec<f32>,
+    next: Vec<Observation>,
+    done: Vec<bool>,
+    next_legal: Vec<bool>,
+    at: usize,
+}
+
+impl Replay {
+    pub fn new(capacity: usize, actions_per: usize) -> Replay {
+        Replay {
+            capacity: capacity.max(1),
+            actions_per,
+            obs: Vec::new(),
+            actions: Vec::new(),
+            rewards: Vec::new(),
+            next: Vec::new(),
+            done: Vec::new(),
+            next_legal: Vec::new(),
+            at: 0,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+
+    /// Adds a transition; `next_legal` has one entry per action (padded with `false`).
+    pub fn push(
+        &mut self,
+        obs: Observation,
+        action: u32,
+        reward: f32,
+        next: Observation,
+        done: bool,
+        next_legal: &[bool],
+    ) {
+        let mut legal = vec![false; self.actions_per];
+        for (slot, &l) in legal.iter_mut().zip(next_legal) {
+            *slot = l;
+        }
+        if self.len() < self.capacity {
+            self.obs.push(obs);
+            self.actions.push(action);
+            self.rewards.push(reward);
+            self.next.push(next);
+            self.done.push(done);
+            self.next_legal.extend(legal);
+        } else {
+            let i = self.at;
+            self.obs[i] = obs;
+            self.actions[i] = action;
+            self.rewards[i] = reward;
+            self.next[i] = next;
+            self.done[i] = done;
+            self.next_legal[i * self.actions_per..(i + 1) * self.actions_per]
+                .copy_from_slice(&legal);
+        }
+        self.at = (self.at + 1) % self.capacity;
+    }
+
+    fn sample(&self, n: usize, rng: &mut ChaCha8Rng) -> Batch {
+        let mut b = Batch::default();
+        for _ in 0..n {
+            let i = rng.random_range(0..self.len());
+            b.obs.push(self.obs[i]);
+            b.actions.push(self.actions[i]);
+            b.rewards.push(self.rewards[i]);
+            b.next.push(self.next[i]);
+            b.done.push(self.done[i]);
+            b.next_legal.extend_from_slice(
+                &self.next_legal[i * self.actions_per..(i + 1) * self.actions_per],
+            );
+        }
+        b
+    }
+}
+
+/// One finished episode, for logs and curves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EpisodeLog {
+    pub episode: usize,
+    /// Rows of the environment (the curriculum stage).
+    pub rows: u32,
+    pub reward: f32,
+    pub success: bool,
+    pub steps: u32,
+    /// Mean loss of the gradient steps during the episode (0 before learning starts).
+    pub loss: f32,
+    pub epsilon: f64,
+    /// Environment steps so far.
+    pub total_steps: usize,
+}
+
+/// A training run: the agent, its replay buffer and its generator, stepped one environment
+/// step at a time so a caller can report progress, checkpoint or change the stage.
+#[derive(Debug)]
+pub struct Trainer {
+    pub agent: Agent,
+    replay: Replay,
+    rng: ChaCha8Rng,
+    env: CropRowEnv,
+    obs: Observation,
+    steps: usize,
+    episodes: usize,
+    episode_reward: f32,
+    episode_loss: (f32, usize),
+}
+
+impl Trainer {
+    pub fn new(config: DqnConfig, env: EnvConfig) -> Result<Trainer> {
+        let replay = Replay::new(config.buffer, config.actions());
+        let rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x9e37_79b9_7f4a_7c15);
+        let agent = Agent::new(config)?;
+        let mut env = CropRowEnv::new(env);
+        let obs = env.reset(agent.config.seed);
+        Ok(Trainer {
+            agent,
+            replay,
+            rng,
+            env,
+            obs,
+            steps: 0,
+            episodes: 0,
+            episode_reward: 0.0,
+            episode_loss: (0.0, 0),
+        })
+    }
+
+    /// Moves to another environment (a curriculum stage); the current episode is dropped.
+    pub fn set_env(&mut self, env: EnvConfig) {
+        self.env = CropRowEnv::new(env);
+        let seed = self.next_seed();
+        self.obs = self.env.reset(seed);
+        self.episode_reward = 0.0;
+        self.episode_loss = (0.0, 0);
+    }
+
+    pub fn env(&self) -> &CropRowEnv {
+        &self.env
+    }
+
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    fn next_seed(&mut self) -> u64 {
+        self.rng.random()
+    }
+
+    /// One environment step (and, when due, a gradient step and a target sync); returns the
+    /// episode that ended, if one did.
+    pub fn step(&mut self) -> Result<Option<EpisodeLog>> {
+        let config = self.agent.config.clone();
+        let rows = self.env.config().rows;
+        let legal = self.env.legal_mask();
+        let epsilon = config.epsilon(self.steps);
+        let index = if self.rng.random_bool(epsilon.clamp(0.0, 1.0)) {
+            if config.mask {
+                let choices: Vec<usize> = (0..legal.len()).filter(|&i| legal[i]).collect();
+                choices[self.rng.random_range(0..choices.len())]
+            } else {
+                self.rng.random_range(0..Action::count(rows))
+            }
+        } else {
+            self.agent.greedy(&self.obs, config.mask.then_some(legal.as_slice()))?
+        };
+        // Indices beyond this field's actions (a network for a larger field) are illegal.
+        let action = Action::from_index(index, config.max_rows).filter(|a| a.index(rows).is_some());
+        let step = match action {
+            Some(a) => self.env.step(a),
+            None => self.env.step_illegal(),
+        };
+        let next_legal = self.env.legal_mask();
+        let next_legal = pad(&next_legal, rows, config.max_rows);
+        self.replay.push(
+            self.obs,
+            index as u32,
+            step.reward,
+            step.observation,
+            step.terminated,
+            &next_legal,
+        );
+        self.obs = step.observation;
+        self.episode_reward += step.reward;
+        self.steps += 1;
+        if self.steps >= config.warmup && self.steps.is_multiple_of(config.train_every.max(1)) {
+            let batch = self.replay.sample(config.batch, &mut self.rng);
+            let loss = self.agent.learn(&batch)?;
+            self.episode_loss.0 += loss;
+            self.episode_loss.1 += 1;
+        }
+        if self.steps.is_multiple_of(config.target_every.max(1)) {
+            self.agent.sync_target()?;
+        }
+        if !(step.terminated || step.truncated) {
+            return Ok(None);
+        }
+        let log = EpisodeLog {
+            episode: self.episodes,
+            rows,
+            reward: self.episode_reward,
+            success: step.terminated,
+            steps: self.env.steps(),
+            loss: if self.episode_loss.1 == 0 {
+                0.0
+            } else {
+                self.episode_loss.0 / self.episode_loss.1 as f32
+            },
+            epsilon,
+            total_steps: self.steps,
+        };
+        self.episodes += 1;
+        self.episode_reward = 0.0;
+        self.episode_loss = (0.0, 0);
+        let seed = self.next_seed();
+        self.obs = self.env.reset(seed);
+        Ok(Some(log))
+    }
+}
+
+/// A field's legal mask in the action indices of a network for `max_rows` rows.
+pub fn pad(legal: &[bool], rows: u32, max_rows: u32) -> Vec<bool> {
+    let mut out = vec![false; Action::count(max_rows)];
+    for (i, &l) in legal.iter().enumerate() {
+        if let Some(j) = Action::from_index(i, rows).and_then(|a| a.index(max_rows)) {
+            out[j] = l;
+        }
+    }
+    out
+}
+
+/// The greedy policy's success rate on `episodes` seeded episodes of `env`.
+pub fn evaluate(agent: &Agent, env: EnvConfig, episodes: u64, seed: u64) -> Result<f64> {
+    let mut e = CropRowEnv::new(env);
+    let config = agent.config();
+    let mut ok = 0;
+    for k in 0..episodes {
+        let mut obs = e.reset(seed.wrapping_add(k));
+        loop {
+            let legal = pad(&e.legal_mask(), env.rows, config.max_rows);
+            let index = agent.greedy(&obs, config.mask.then_some(legal.as_slice()))?;
+            let action =
+                Action::from_index(index, config.max_rows).filter(|a| a.index(env.rows).is_some());
+            let step = match action {
+                Some(a) => e.step(a),
+                None => e.step_illegal(),
+            };
+            obs = step.observation;
+            if step.terminated {
+                ok += 1;
+            }
+            if step.terminated || step.truncated {
+                break;
+            }
+        }
+    }
+    Ok(ok as f64 / episodes.max(1) as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_replay_buffer_wraps_round() {
+        let mut r = Replay::new(3, 4);
+        for i in 0..5 {
+            r.push([i as f32; 5], i, 0.0, [0.0; 5], false, &[true]);
+        }
+        assert_eq!(r.len(), 3);
+        let mut kept: Vec<u32> = r.actions.clone();
+        kept.sort();
+        assert_eq!(kept, vec![2, 3, 4]);
+        assert_eq!(&r.next_legal[..4], &[true, false, false, false]);
+    }
+
+    #[test]
+    fn padding_keeps_each_action_at_its_index_in_the_larger_network() {
+        let legal: Vec<bool> = (0..Action::count(5)).map(|i| i % 3 == 0).collect();
+        let padded = pad(&legal, 5, 65);
+        for (i, &l) in legal.iter().enumerate() {
+            let a = Action::from_index(i, 5).expect("action");
+            assert_eq!(padded[a.index(65).expect("fits")], l);
+        }
+        assert_eq!(padded.iter().filter(|&&l| l).count(), legal.iter().filter(|&&l| l).count());
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_network() {
+        let a = Agent::new(DqnConfig::compact(5)).expect("agent");
+        let b = Agent::new(DqnConfig::compact(5)).expect("agent");
+        let obs = [1.5, 3.0, 0.0, 2.0, 4.0];
+        assert_eq!(a.q_values(&obs).expect("q"), b.q_values(&obs).expect("q"));
+        let c = Agent::new(DqnConfig { seed: 2, ..DqnConfig::compact(5) }).expect("agent");
+        assert_ne!(a.q_values(&obs).expect("q"), c.q_values(&obs).expect("q"));
+    }
+
+    #[test]
+    fn epsilon_falls_linearly() {
+        let c = DqnConfig::compact(5);
+        assert_eq!(c.epsilon(0), 1.0);
+        assert!((c.epsilon(10_000) - 0.525).abs() < 1e-9);
+        assert!((c.epsilon(50_000) - 0.05).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod learn_tests {
+    use super::*;
+
+    #[test]
+    fn a_repeated_terminal_reward_is_learned() {
+        let config = DqnConfig { hidden: vec![32], learning_rate: 1e-3, ..DqnConfig::compact(5) };
+        let mut agent = Agent::new(config).expect("agent");
+        let obs = [1.5, 3.0, 0.0, 2.0, 4.0];
+        let mut replay = Replay::new(10, Action::count(5));
+        replay.push(obs, 3, 20.0, obs, true, &[true; 12]);
+        replay.push(obs, 5, -20.0, obs, true, &[true; 12]);
+
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for _ in 0..500 {
+            let b = replay.sample(8, &mut rng);
+            agent.learn(&b).expect("learns");
+        }
+        let q = agent.q_values(&obs).expect("q");
+        // The reward scaled by 0.05.
+        assert!((q[3] - 1.0).abs() < 0.05, "{q:?}");
+        assert!((q[5] + 1.0).abs() < 0.05, "{q:?}");
+    }
+}
