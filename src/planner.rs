@@ -8,6 +8,7 @@
 //! Architecture invariant: planners do no I/O and read no clock. Callers time them.
 
 mod astar;
+pub mod dqn;
 mod heuristic;
 mod plan;
 mod plan_error;
