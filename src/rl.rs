@@ -9,5 +9,6 @@
 
 pub mod dqn;
 pub mod env;
+pub mod train;
 
 pub use env::{Action, CropRowEnv, EnvConfig, Move, Observation, Orientation, Step};

@@ -483,6 +483,16 @@ impl Trainer {
         self.steps
     }
 
+    pub fn episodes(&self) -> usize {
+        self.episodes
+    }
+
+    /// Sets the step and episode counts of a resumed run (epsilon follows the step count).
+    pub fn skip_to(&mut self, steps: usize, episodes: usize) {
+        self.steps = steps;
+        self.episodes = episodes;
+    }
+
     fn next_seed(&mut self) -> u64 {
         self.rng.random()
     }
