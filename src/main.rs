@@ -14,6 +14,8 @@ use furrow::mission::{
 };
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
+use furrow::rl::dqn::DqnConfig;
+use furrow::rl::train::Curriculum;
 use furrow::sim::{SimConfig, journal};
 
 const EXIT_CODES: &str = "Exit codes:
@@ -135,6 +137,47 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Train the DQN planner's network on the paper's environment with its curriculum (5
+    /// rows, +5 per stage, to 65). Work in progress: the `dqn` planner does not use it yet.
+    #[command(
+        after_help = "Exit codes:\n  0  trained\n  1  a checkpoint or log could not be read or written\n  64 bad command line"
+    )]
+    Train {
+        /// The network: compact (64-64) or paper (three layers of 1,024).
+        #[arg(long, value_parser = ["compact", "paper"], default_value = "compact")]
+        net: String,
+        /// Rows of the first stage.
+        #[arg(long, default_value_t = 5)]
+        from: u32,
+        /// Rows of the last stage.
+        #[arg(long, default_value_t = 65)]
+        to: u32,
+        /// Rows added per stage.
+        #[arg(long, default_value_t = 5)]
+        step: u32,
+        /// Environment steps per stage.
+        #[arg(long, default_value_t = 100_000)]
+        stage_steps: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Learn without the legal-action mask (the paper's formulation: illegal actions are
+        /// only penalised).
+        #[arg(long)]
+        no_mask: bool,
+        /// The checkpoint to write (safetensors, with a .json sidecar); never overwritten
+        /// unless it is the one resumed.
+        #[arg(long, default_value = "dqn.safetensors")]
+        out: PathBuf,
+        /// The per-episode CSV log (default: OUT with .csv), appended to on --resume.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Draw the learning curves to this SVG file at the end.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Go on from this checkpoint (its sidecar holds the run's settings) into --out.
+        #[arg(long)]
+        resume: Option<PathBuf>,
+    },
     /// Rewrite missions in the canonical layout, keeping comments.
     #[command(
         after_help = "Exit codes:\n  0  every file is canonical (or was rewritten)\n  1  --check found a file to reformat, or a file has syntax errors (it is left untouched)\n  64 bad command line"
@@ -243,6 +286,24 @@ fn main() -> ExitCode {
             run(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
         }
         Command::Convert { file, to } => convert(&file, &to),
+        Command::Train {
+            net,
+            from,
+            to,
+            step,
+            stage_steps,
+            seed,
+            no_mask,
+            out,
+            log,
+            plot,
+            resume,
+        } => {
+            let base = if net == "paper" { DqnConfig::paper(to) } else { DqnConfig::compact(to) };
+            let config = DqnConfig { seed, mask: !no_mask, ..base };
+            let curriculum = Curriculum { from, to, step, stage_steps };
+            train(config, curriculum, &out, log, plot.as_deref(), resume.as_deref())
+        }
         Command::Plan { mission: Some(mission), json, geojson, .. } => {
             plan_mission(&mission, json, geojson.as_deref())
         }
@@ -550,6 +611,104 @@ fn headless(
     let report = run.join();
     let signal = caught.lock().ok().and_then(|c| *c);
     (report, journal_error, signal)
+}
+
+/// `furrow train`: the curriculum with a progress bar, a CSV log, a checkpoint per stage.
+fn train(
+    config: DqnConfig,
+    curriculum: Curriculum,
+    out: &std::path::Path,
+    log: Option<PathBuf>,
+    plot: Option<&std::path::Path>,
+    resume: Option<&std::path::Path>,
+) -> Result<(), Failure> {
+    use furrow::rl::curves;
+    use furrow::rl::train::{Run, save};
+    let fail = |e: &dyn std::fmt::Display| {
+        eprintln!("error: {e}");
+        Failure::MissionErrors
+    };
+    if resume != Some(out) && (out.exists() || furrow::rl::train::sidecar(out).exists()) {
+        return Err(fail(&format!(
+            "{} exists; resume it with --resume {0} or choose another --out",
+            out.display()
+        )));
+    }
+    let mut run = match resume {
+        Some(from) => Run::resume(from).map_err(|e| fail(&e))?,
+        None => Run::new(config, curriculum).map_err(|e| fail(&e))?,
+    };
+    let log_path = log.unwrap_or_else(|| out.with_extension("csv"));
+    let mut csv = curves::CsvLog::open(&log_path)
+        .map_err(|e| fail(&format!("{}: {e}", log_path.display())))?;
+    let stages = run.checkpoint.curriculum.stages();
+    let total = (stages.len() * run.checkpoint.curriculum.stage_steps) as u64;
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, {per_sec}, eta {eta} | {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_position(run.trainer.steps() as u64);
+    let started = std::time::Instant::now();
+    let mut recent = std::collections::VecDeque::new();
+    let mut episodes = Vec::new();
+    let mut write_error = None;
+    let result = run.train(
+        |e| {
+            if let Err(err) = csv.write(e) {
+                write_error.get_or_insert(err);
+            }
+            recent.push_back((e.success, e.reward));
+            if recent.len() > 100 {
+                recent.pop_front();
+            }
+            let n = recent.len() as f64;
+            let ok = recent.iter().filter(|(s, _)| *s).count() as f64 / n;
+            let reward = recent.iter().map(|(_, r)| f64::from(*r)).sum::<f64>() / n;
+            bar.set_position(e.total_steps as u64);
+            bar.set_message(format!(
+                "{} rows, eps {:.2}, success {:.0}%, reward {reward:.1}",
+                e.rows,
+                e.epsilon,
+                100.0 * ok
+            ));
+            episodes.push(*e);
+        },
+        |r| {
+            save(&r.trainer, &r.checkpoint, out)?;
+            bar.println(format!(
+                "stage {} of {} done ({} rows): checkpoint {}",
+                r.checkpoint.stage,
+                stages.len(),
+                stages[r.checkpoint.stage - 1],
+                out.display()
+            ));
+            Ok(())
+        },
+    );
+    bar.finish_and_clear();
+    result.map_err(|e| fail(&e))?;
+    csv.flush().map_err(|e| fail(&e))?;
+    if let Some(e) = write_error {
+        return Err(fail(&format!("{}: {e}", log_path.display())));
+    }
+    say(&format!(
+        "trained {} steps in {:.0} s; checkpoint {}, log {}",
+        run.trainer.steps(),
+        started.elapsed().as_secs_f64(),
+        out.display(),
+        log_path.display()
+    ));
+    if let Some(plot) = plot {
+        // The whole run's curves, earlier stages of a resumed run included.
+        let all = curves::read_csv(&log_path).unwrap_or(episodes);
+        curves::plot_svg(&all, plot).map_err(|e| fail(&e))?;
+        say(&format!("curves: {}", plot.display()));
+    }
+    Ok(())
 }
 
 fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {

@@ -7,6 +7,7 @@
 //! real field onto the environment and the policy's actions back into legs is the `dqn`
 //! planner's job.
 
+pub mod curves;
 pub mod dqn;
 pub mod env;
 pub mod train;

@@ -35,3 +35,45 @@ fn a_short_training_run_learns_a_five_row_field() {
     let k = episodes.len() / 10;
     assert!(mean(&episodes[episodes.len() - k..]) > mean(&episodes[..k]) + 10.0);
 }
+
+#[test]
+fn furrow_train_writes_a_checkpoint_a_log_and_curves_and_never_overwrites() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("tiny.safetensors");
+    let svg = dir.path().join("curves.svg");
+    let (out_arg, svg_arg) = (out.to_str().expect("utf-8"), svg.to_str().expect("utf-8"));
+    let args = [
+        "train",
+        "--from",
+        "3",
+        "--to",
+        "5",
+        "--step",
+        "2",
+        "--stage-steps",
+        "600",
+        "--out",
+        out_arg,
+        "--plot",
+        svg_arg,
+    ];
+    let run = crate::support::furrow(&args, "");
+    let text = crate::support::stdout(&run);
+    assert_eq!(run.status.code(), Some(0), "{text}{}", crate::support::stderr(&run));
+    assert!(text.contains("trained 1200 steps"), "{text}");
+    assert!(out.exists() && dir.path().join("tiny.json").exists());
+    let csv = std::fs::read_to_string(dir.path().join("tiny.csv")).expect("log");
+    assert!(csv.starts_with(furrow::rl::curves::CSV_HEADER));
+    assert!(csv.lines().count() > 10, "{csv}");
+    assert!(std::fs::read_to_string(&svg).expect("svg").contains("success rate"));
+    let sidecar = std::fs::read_to_string(dir.path().join("tiny.json")).expect("sidecar");
+    assert!(sidecar.contains("\"stage\": 2"), "{sidecar}");
+
+    let again = crate::support::furrow(&args, "");
+    assert_eq!(again.status.code(), Some(1));
+    assert!(crate::support::stderr(&again).contains("exists; resume it with --resume"));
+    // Resuming a finished run trains nothing more and keeps the log.
+    let resumed = crate::support::furrow(&["train", "--resume", out_arg, "--out", out_arg], "");
+    assert_eq!(resumed.status.code(), Some(0), "{}", crate::support::stderr(&resumed));
+    assert_eq!(std::fs::read_to_string(dir.path().join("tiny.csv")).expect("log"), csv);
+}
