@@ -398,6 +398,8 @@ impl App {
             Action::Quit | Action::Confirm => {
                 commands = self.leave(Detach::Quit);
                 self.quit = true;
+                // The run brakes to rest before the UI goes: show the map, not the question.
+                self.overlay = Overlay::None;
             }
             Action::Cancel => self.overlay = Overlay::None,
             Action::TogglePause
@@ -441,6 +443,7 @@ mod tests {
         app.update(key(KeyCode::Char('q')));
         let quit = vec![RunCommand::Pause, RunCommand::Detach(Detach::Quit)];
         assert_eq!(app.update(key(KeyCode::Char('y'))), quit);
+        assert_eq!(app.overlay, Overlay::None, "no question while the robot brakes");
         assert!(app.quit);
     }
 
