@@ -196,11 +196,14 @@ mod tests {
         }
     }
 
+    fn paper() -> crate::field::Field {
+        crate::field::Field::from_yaml_str(builtin::yaml("paper-65").expect("field"), "t")
+            .expect("valid")
+    }
+
     #[test]
     fn positions_map_to_sections_and_back() {
-        let field =
-            crate::field::Field::from_yaml_str(builtin::yaml("paper-65").expect("field"), "t")
-                .expect("valid");
+        let field = paper();
         let m = Mapping::of(&field, 10, 65).expect("plain");
         assert_eq!((m.position(0.0), m.position(207.0)), (-1, 11));
         assert_eq!((m.position(10.0), m.position(11.0), m.position(196.0)), (0, 1, 9));
@@ -220,9 +223,7 @@ mod tests {
 
     #[test]
     fn a_rollout_becomes_a_valid_plan_ending_at_the_goal() {
-        let field =
-            crate::field::Field::from_yaml_str(builtin::yaml("paper-65").expect("field"), "t")
-                .expect("valid");
+        let field = paper();
         let m = Mapping::of(&field, 10, 65).expect("plain");
         let astar = PlannerKind::Astar.build(&field);
         let mut worst: f64 = 1.0;
@@ -263,9 +264,7 @@ mod tests {
                 Some(Action { orientation: Orientation::Down, motion: Move::Forward })
             }
         }
-        let field =
-            crate::field::Field::from_yaml_str(builtin::yaml("paper-65").expect("field"), "t")
-                .expect("valid");
+        let field = paper();
         let m = Mapping::of(&field, 10, 65).expect("plain");
         let start = Pose { lane: 3, y: 50.0, heading: Heading::Up };
         let goal = Goal { row: 30, y: 100.0 };

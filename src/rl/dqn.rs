@@ -327,41 +327,26 @@ struct Batch {
     next_legal: Vec<bool>,
 }
 
-/// A ring buffer of transitions.
+/// A ring buffer of transitions (stored as one big [`Batch`]).
 #[derive(Debug)]
 pub struct Replay {
     capacity: usize,
     actions_per: usize,
-    obs: Vec<Observation>,
-    actions: Vec<u32>,
-    rewards: Vec<f32>,
-    next: Vec<Observation>,
-    done: Vec<bool>,
-    next_legal: Vec<bool>,
+    data: Batch,
     at: usize,
 }
 
 impl Replay {
     pub fn new(capacity: usize, actions_per: usize) -> Replay {
-        Replay {
-            capacity: capacity.max(1),
-            actions_per,
-            obs: Vec::new(),
-            actions: Vec::new(),
-            rewards: Vec::new(),
-            next: Vec::new(),
-            done: Vec::new(),
-            next_legal: Vec::new(),
-            at: 0,
-        }
+        Replay { capacity: capacity.max(1), actions_per, data: Batch::default(), at: 0 }
     }
 
     pub fn len(&self) -> usize {
-        self.actions.len()
+        self.data.actions.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.actions.is_empty()
+        self.data.actions.is_empty()
     }
 
     /// Adds a transition; `next_legal` has one entry per action (padded with `false`).
@@ -378,38 +363,35 @@ impl Replay {
         for (slot, &l) in legal.iter_mut().zip(next_legal) {
             *slot = l;
         }
-        if self.len() < self.capacity {
-            self.obs.push(obs);
-            self.actions.push(action);
-            self.rewards.push(reward);
-            self.next.push(next);
-            self.done.push(done);
-            self.next_legal.extend(legal);
+        let full = self.len() >= self.capacity;
+        let d = &mut self.data;
+        if !full {
+            d.obs.push(obs);
+            d.actions.push(action);
+            d.rewards.push(reward);
+            d.next.push(next);
+            d.done.push(done);
+            d.next_legal.extend(legal);
         } else {
             let i = self.at;
-            self.obs[i] = obs;
-            self.actions[i] = action;
-            self.rewards[i] = reward;
-            self.next[i] = next;
-            self.done[i] = done;
-            self.next_legal[i * self.actions_per..(i + 1) * self.actions_per]
-                .copy_from_slice(&legal);
+            (d.obs[i], d.actions[i], d.rewards[i], d.next[i], d.done[i]) =
+                (obs, action, reward, next, done);
+            d.next_legal[i * self.actions_per..(i + 1) * self.actions_per].copy_from_slice(&legal);
         }
         self.at = (self.at + 1) % self.capacity;
     }
 
     fn sample(&self, n: usize, rng: &mut ChaCha8Rng) -> Batch {
+        let (d, per) = (&self.data, self.actions_per);
         let mut b = Batch::default();
         for _ in 0..n {
             let i = rng.random_range(0..self.len());
-            b.obs.push(self.obs[i]);
-            b.actions.push(self.actions[i]);
-            b.rewards.push(self.rewards[i]);
-            b.next.push(self.next[i]);
-            b.done.push(self.done[i]);
-            b.next_legal.extend_from_slice(
-                &self.next_legal[i * self.actions_per..(i + 1) * self.actions_per],
-            );
+            b.obs.push(d.obs[i]);
+            b.actions.push(d.actions[i]);
+            b.rewards.push(d.rewards[i]);
+            b.next.push(d.next[i]);
+            b.done.push(d.done[i]);
+            b.next_legal.extend_from_slice(&d.next_legal[i * per..(i + 1) * per]);
         }
         b
     }
@@ -618,10 +600,10 @@ mod tests {
             r.push([i as f32; 5], i, 0.0, [0.0; 5], false, &[true]);
         }
         assert_eq!(r.len(), 3);
-        let mut kept: Vec<u32> = r.actions.clone();
+        let mut kept: Vec<u32> = r.data.actions.clone();
         kept.sort();
         assert_eq!(kept, vec![2, 3, 4]);
-        assert_eq!(&r.next_legal[..4], &[true, false, false, false]);
+        assert_eq!(&r.data.next_legal[..4], &[true, false, false, false]);
     }
 
     #[test]
