@@ -479,31 +479,31 @@ impl Trainer {
         self.rng.random()
     }
 
+    /// Epsilon-greedy: a random action (a random legal one when masking) or the greedy one,
+    /// as an index among the network's outputs (the mask padded to the network's field).
+    fn choose(&mut self, epsilon: f64) -> Result<usize> {
+        let config = &self.agent.config;
+        let rows = self.env.config().rows;
+        let legal = pad(&self.env.legal_mask(), rows, config.max_rows);
+        if !self.rng.random_bool(epsilon.clamp(0.0, 1.0)) {
+            return self.agent.greedy(&self.obs, config.mask.then_some(legal.as_slice()));
+        }
+        Ok(if config.mask {
+            let choices: Vec<usize> = (0..legal.len()).filter(|&i| legal[i]).collect();
+            choices[self.rng.random_range(0..choices.len())]
+        } else {
+            self.rng.random_range(0..Action::count(config.max_rows))
+        })
+    }
+
     /// One environment step (and, when due, a gradient step and a target sync); returns the
     /// episode that ended, if one did.
     pub fn step(&mut self) -> Result<Option<EpisodeLog>> {
-        let config = self.agent.config.clone();
-        let rows = self.env.config().rows;
-        let legal = self.env.legal_mask();
-        let epsilon = config.epsilon(self.steps);
-        let index = if self.rng.random_bool(epsilon.clamp(0.0, 1.0)) {
-            if config.mask {
-                let choices: Vec<usize> = (0..legal.len()).filter(|&i| legal[i]).collect();
-                choices[self.rng.random_range(0..choices.len())]
-            } else {
-                self.rng.random_range(0..Action::count(rows))
-            }
-        } else {
-            self.agent.greedy(&self.obs, config.mask.then_some(legal.as_slice()))?
-        };
-        // Indices beyond this field's actions (a network for a larger field) are illegal.
-        let action = Action::from_index(index, config.max_rows).filter(|a| a.index(rows).is_some());
-        let step = match action {
-            Some(a) => self.env.step(a),
-            None => self.env.step_illegal(),
-        };
-        let next_legal = self.env.legal_mask();
-        let next_legal = pad(&next_legal, rows, config.max_rows);
+        let (max_rows, rows) = (self.agent.config.max_rows, self.env.config().rows);
+        let epsilon = self.agent.config.epsilon(self.steps);
+        let index = self.choose(epsilon)?;
+        let step = self.env.step_index(index, max_rows);
+        let next_legal = pad(&self.env.legal_mask(), rows, max_rows);
         self.replay.push(
             self.obs,
             index as u32,
@@ -515,13 +515,16 @@ impl Trainer {
         self.obs = step.observation;
         self.episode_reward += step.reward;
         self.steps += 1;
-        if self.steps >= config.warmup && self.steps.is_multiple_of(config.train_every.max(1)) {
-            let batch = self.replay.sample(config.batch, &mut self.rng);
+        let c = &self.agent.config;
+        let (warmup, every, batch, target_every) =
+            (c.warmup, c.train_every, c.batch, c.target_every);
+        if self.steps >= warmup && self.steps.is_multiple_of(every.max(1)) {
+            let batch = self.replay.sample(batch, &mut self.rng);
             let loss = self.agent.learn(&batch)?;
             self.episode_loss.0 += loss;
             self.episode_loss.1 += 1;
         }
-        if self.steps.is_multiple_of(config.target_every.max(1)) {
+        if self.steps.is_multiple_of(target_every.max(1)) {
             self.agent.sync_target()?;
         }
         if !(step.terminated || step.truncated) {
@@ -571,12 +574,7 @@ pub fn evaluate(agent: &Agent, env: EnvConfig, episodes: u64, seed: u64) -> Resu
         loop {
             let legal = pad(&e.legal_mask(), env.rows, config.max_rows);
             let index = agent.greedy(&obs, config.mask.then_some(legal.as_slice()))?;
-            let action =
-                Action::from_index(index, config.max_rows).filter(|a| a.index(env.rows).is_some());
-            let step = match action {
-                Some(a) => e.step(a),
-                None => e.step_illegal(),
-            };
+            let step = e.step_index(index, config.max_rows);
             obs = step.observation;
             if step.terminated {
                 ok += 1;
@@ -625,6 +623,19 @@ mod tests {
         assert_eq!(a.q_values(&obs).expect("q"), b.q_values(&obs).expect("q"));
         let c = Agent::new(DqnConfig { seed: 2, ..DqnConfig::compact(5) }).expect("agent");
         assert_ne!(a.q_values(&obs).expect("q"), c.q_values(&obs).expect("q"));
+    }
+
+    #[test]
+    fn a_network_for_a_larger_field_chooses_only_legal_actions_on_a_smaller_one() {
+        // A curriculum stage: a 7-row network on a 3-row field, masking.
+        let mut t = Trainer::new(DqnConfig::compact(7), EnvConfig::new(3)).expect("trainer");
+        for k in 0..400 {
+            let epsilon = if k % 2 == 0 { 1.0 } else { 0.0 };
+            let index = t.choose(epsilon).expect("chooses");
+            let step = t.env.clone().step_index(index, 7);
+            assert!(!step.illegal, "index {index} in {:?}", t.env.state());
+            t.step().expect("steps");
+        }
     }
 
     #[test]

@@ -340,10 +340,12 @@ impl CropRowEnv {
         self.steps
     }
 
-    /// One step of an action this environment does not have (a network built for a larger
-    /// field chose a lane beyond this one): illegal, the robot stays.
-    pub fn step_illegal(&mut self) -> Step {
-        self.finish_step(None)
+    /// One step of the action at `index` among the actions of a network built for
+    /// `network_rows` rows; an index naming a lane this field does not have is illegal.
+    pub fn step_index(&mut self, index: usize, network_rows: u32) -> Step {
+        let rows = self.config.rows;
+        let action = Action::from_index(index, network_rows).filter(|a| a.index(rows).is_some());
+        self.finish_step(action)
     }
 
     /// One step.
