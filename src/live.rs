@@ -50,6 +50,17 @@ pub enum Mark {
     Failed,
 }
 
+impl Mark {
+    /// The mark of a finished sample.
+    pub fn of(status: &SampleStatus) -> Mark {
+        match status {
+            SampleStatus::Ok { .. } => Mark::Done,
+            SampleStatus::Skipped { .. } => Mark::Skipped,
+            SampleStatus::Failed { .. } => Mark::Failed,
+        }
+    }
+}
+
 /// Where the run is, as often as the UI redraws.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Snapshot {
@@ -562,11 +573,7 @@ fn snapshot(mission: &Mission, status: &Status<'_>, plans: &PlanStats) -> Snapsh
     let mut marks = vec![Mark::Pending; mission.samples.len()];
     for s in status.samples {
         if let Some(mark) = marks.get_mut(s.index - 1) {
-            *mark = match s.status {
-                SampleStatus::Ok { .. } => Mark::Done,
-                SampleStatus::Skipped { .. } => Mark::Skipped,
-                SampleStatus::Failed { .. } => Mark::Failed,
-            };
+            *mark = Mark::of(&s.status);
         }
     }
     let step = if status.on_finish { None } else { program.steps.get(status.next) };

@@ -296,11 +296,7 @@ impl App {
         self.state = if report.detached.is_some() { self.state } else { state };
         for s in &report.samples {
             if let Some(mark) = self.snapshot.marks.get_mut(s.index - 1) {
-                *mark = match s.status {
-                    crate::sim::SampleStatus::Ok { .. } => Mark::Done,
-                    crate::sim::SampleStatus::Skipped { .. } => Mark::Skipped,
-                    crate::sim::SampleStatus::Failed { .. } => Mark::Failed,
-                };
+                *mark = Mark::of(&s.status);
             }
         }
         self.snapshot.samples_done = report.samples.len();
