@@ -166,33 +166,12 @@ mod tests {
     use crate::field::builtin;
     use crate::planner::{Destination, PlannerKind, validate_to};
 
-    /// Drive to the nearer row end, cross to the nearer goal lane facing the arm's way, drive
-    /// to the goal (a scripted stand-in for a trained network).
+    /// The scripted stand-in for a trained network.
     struct Scripted;
 
     impl Policy for Scripted {
         fn act(&self, env: &CropRowEnv) -> Option<Action> {
-            let (s, g) = (env.state(), env.goal());
-            let top = env.config().sections as i32 + 1;
-            let in_goal_lane = (s.orientation == Orientation::Up && s.lane == g.row)
-                || (s.orientation == Orientation::Down && s.lane + 1 == g.row);
-            let drive = |o: Orientation, towards_up: bool| {
-                let forward = (o == Orientation::Up) == towards_up;
-                Action {
-                    orientation: o,
-                    motion: if forward { Move::Forward } else { Move::Backward },
-                }
-            };
-            if in_goal_lane {
-                return Some(drive(s.orientation, g.y > s.y));
-            }
-            if env.at_row_end() {
-                let lane = env.near_goal_lane();
-                let o = if lane == g.row { Orientation::Up } else { Orientation::Down };
-                return Some(Action { orientation: o, motion: Move::Switch { lane } });
-            }
-            // To the nearer row end.
-            Some(drive(s.orientation, s.y > top / 2))
+            Some(crate::rl::env::scripted_action(env))
         }
     }
 

@@ -412,6 +412,29 @@ fn travel(action: Action) -> i32 {
     }
 }
 
+/// A scripted policy for tests: drive to the nearer row end, cross to the nearer goal lane
+/// facing the arm's way, drive to the goal.
+#[cfg(test)]
+pub(crate) fn scripted_action(env: &CropRowEnv) -> Action {
+    let (s, g) = (env.state(), env.goal());
+    let top = env.config().sections as i32 + 1;
+    let in_goal_lane = (s.orientation == Orientation::Up && s.lane == g.row)
+        || (s.orientation == Orientation::Down && s.lane + 1 == g.row);
+    let drive = |o: Orientation, towards_up: bool| {
+        let forward = (o == Orientation::Up) == towards_up;
+        Action { orientation: o, motion: if forward { Move::Forward } else { Move::Backward } }
+    };
+    if in_goal_lane {
+        drive(s.orientation, g.y > s.y)
+    } else if env.at_row_end() {
+        let lane = env.near_goal_lane();
+        let o = if lane == g.row { Orientation::Up } else { Orientation::Down };
+        Action { orientation: o, motion: Move::Switch { lane } }
+    } else {
+        drive(s.orientation, s.y > top / 2)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -609,41 +632,15 @@ mod tests {
     }
 
     #[test]
-    fn an_obvious_policy_reaches_every_goal() {
-        // Drive to the nearer row end, switch to the nearer goal lane facing the way that puts
-        // the plant on the left, drive to the goal: the environment is solvable everywhere.
+    fn a_scripted_policy_reaches_every_goal() {
+        // The environment is solvable everywhere, without an illegal move.
         let mut e = env(7);
         for seed in 0..500 {
             e.reset(seed);
             let mut done = false;
             for _ in 0..60 {
                 let (s, g) = (e.state(), e.goal());
-                let action = if e.at_row_end() {
-                    let lane = if s.lane >= g.row { g.row.min(6) } else { (g.row - 1).max(1) };
-                    let o = if lane == g.row { Up } else { Down };
-                    if s.lane == lane && s.orientation == o {
-                        let towards = if g.y > s.y { 1 } else { -1 };
-                        let forward = (o == Up) == (towards == 1);
-                        act(o, if forward { Forward } else { Backward })
-                    } else {
-                        act(o, Switch { lane })
-                    }
-                } else if e.at_goal() {
-                    unreachable!("terminated")
-                } else {
-                    // Inside: to the nearer row end, or on to the goal in the goal lane.
-                    let in_goal_lane = (s.orientation == Up && s.lane == g.row)
-                        || (s.orientation == Down && s.lane + 1 == g.row);
-                    let towards = if in_goal_lane {
-                        if g.y > s.y { 1 } else { -1 }
-                    } else if s.y <= 5 {
-                        -1
-                    } else {
-                        1
-                    };
-                    let forward = (s.orientation == Up) == (towards == 1);
-                    act(s.orientation, if forward { Forward } else { Backward })
-                };
+                let action = scripted_action(&e);
                 let step = e.step(action);
                 assert!(!step.illegal, "{action:?} in {s:?} to {g:?}");
                 if step.terminated {
