@@ -163,6 +163,19 @@ fn report_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).expect("report")).expect("JSON")
 }
 
+/// Completed samples in a journal (0 while it does not exist yet).
+fn samples_in(journal: &Path) -> usize {
+    std::fs::read_to_string(journal).map_or(0, |t| t.matches("{\"kind\":\"sample\"").count())
+}
+
+/// Waits until a running journal holds `n` samples, or `seconds` have passed.
+fn wait_for_samples(journal: &Path, n: usize, seconds: u64) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+    while samples_in(journal) < n && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
 #[test]
 fn a_killed_run_resumes_to_the_same_results() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -188,13 +201,8 @@ fn a_killed_run_resumes_to_the_same_results() {
         .spawn()
         .expect("furrow sim starts");
     let journal = dir.path().join("cut.jsonl");
-    let samples_done = || {
-        std::fs::read_to_string(&journal).map_or(0, |t| t.matches("{\"kind\":\"sample\"").count())
-    };
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while samples_done() < 3 && std::time::Instant::now() < deadline {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let samples_done = || samples_in(&journal);
+    wait_for_samples(&journal, 3, 120);
     child.kill().expect("killed");
     child.wait().expect("reaped");
     let done = samples_done();
@@ -270,13 +278,7 @@ fn a_terminated_headless_run_stops_the_robot_and_resumes_from_its_journal() {
         .spawn()
         .expect("furrow run starts");
     let journal = dir.path().join("cut.jsonl");
-    let samples_done = || {
-        std::fs::read_to_string(&journal).map_or(0, |t| t.matches("{\"kind\":\"sample\"").count())
-    };
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while samples_done() < 1 && std::time::Instant::now() < deadline {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    wait_for_samples(&journal, 1, 60);
     let pid = child.id().to_string();
     let killed = std::process::Command::new("kill").args(["-TERM", &pid]).status();
     assert!(killed.expect("kill runs").success());
