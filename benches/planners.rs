@@ -1,5 +1,6 @@
-//! One query of each planner on the paper's field, and astar on a wide field with alleys and
-//! blocks. Each iteration checks the planned length so the work cannot be optimised away.
+//! One query of each planner on the paper's field, astar on a wide field with alleys and
+//! blocks, and one forward pass of the DQN's network. Each iteration checks its result so the
+//! work cannot be optimised away.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -7,7 +8,9 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use furrow::bench::{random_queries, scaled_field};
 use furrow::field::Field;
-use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query};
+use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query, Shipped};
+use furrow::rl::dqn::Agent;
+use furrow::rl::{CropRowEnv, EnvConfig};
 
 fn paper_field() -> Field {
     Field::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fields/paper-65.yaml"))
@@ -21,16 +24,43 @@ fn one_query(c: &mut Criterion) {
         start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
         goal: Goal { row: 47, y: 30.0 },
     };
-    for kind in PlannerKind::ALL {
+    // dqn-paper does not reach this goal (its formulation does not learn 65 rows).
+    for kind in [PlannerKind::Heuristic, PlannerKind::Astar, PlannerKind::Dqn] {
         let planner = kind.build(&field);
+        let expected = planner.plan(&query).expect("plans").length_m;
+        assert!(kind == PlannerKind::Dqn || (expected - 141.32).abs() < 1e-9);
         c.bench_function(&format!("{kind}/paper-65/one-query"), |b| {
             b.iter(|| {
                 let plan = planner.plan(black_box(&query)).expect("plans");
-                assert!((plan.length_m - 141.32).abs() < 1e-9);
+                assert_eq!(plan.length_m, expected);
                 plan
             })
         });
     }
+}
+
+/// One forward pass of the shipped network: candle (as trained) against the nalgebra
+/// evaluation the planner uses, on the same input.
+fn dqn_forward(c: &mut Criterion) {
+    let model = Shipped::Relative.model().expect("shipped model");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let weights = dir.path().join("dqn.safetensors");
+    std::fs::write(&weights, include_bytes!("../models/dqn.safetensors")).expect("copied");
+    let mut agent = Agent::new(model.config().clone()).expect("agent");
+    agent.load(&weights).expect("loads");
+    let mut env = CropRowEnv::new(EnvConfig::new(65));
+    env.reset(7);
+    let mut input = Vec::new();
+    model.config().encode(&env, &mut input);
+    let q = model.q_values(&input);
+    c.bench_function("dqn-forward/nalgebra", |b| b.iter(|| model.q_values(black_box(&input))));
+    c.bench_function("dqn-forward/candle", |b| {
+        b.iter(|| {
+            let theirs = agent.q_values(black_box(&input)).expect("forward");
+            assert!((theirs[0] - q[0]).abs() < 1e-4);
+            theirs
+        })
+    });
 }
 
 fn random_batch(c: &mut Criterion) {
@@ -54,5 +84,5 @@ fn random_batch(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, one_query, random_batch);
+criterion_group!(benches, one_query, random_batch, dqn_forward);
 criterion_main!(benches);

@@ -1,16 +1,24 @@
 //! Probe: how well the compact DQN learns an environment of ROWS rows in STEPS steps
-//! (`cargo run --release --example dqn_probe -- ROWS STEPS [MAX_ROWS]`).
+//! (`cargo run --release --example dqn_probe -- ROWS STEPS [MAX_ROWS] [paper|relative]`).
 
-use furrow::rl::EnvConfig;
 use furrow::rl::dqn::{DqnConfig, Trainer, evaluate};
+use furrow::rl::{EnvConfig, Formulation};
 
 fn main() {
-    let args: Vec<u64> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let rows = args.first().copied().unwrap_or(10) as u32;
-    let steps = args.get(1).copied().unwrap_or(100_000) as usize;
-    let max_rows = args.get(2).copied().unwrap_or(u64::from(rows)) as u32;
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let number = |i: usize, default: u64| -> u64 {
+        args.get(i).and_then(|a| a.parse().ok()).unwrap_or(default)
+    };
+    let rows = number(0, 10) as u32;
+    let steps = number(1, 100_000) as usize;
+    let max_rows = number(2, u64::from(rows)) as u32;
+    let formulation = match args.get(3).map(String::as_str) {
+        Some("relative") => Formulation::Relative,
+        _ => Formulation::Paper,
+    };
     let env = EnvConfig::new(rows);
-    let config = DqnConfig { epsilon_steps: steps / 3, ..DqnConfig::compact(max_rows) };
+    let config =
+        DqnConfig { epsilon_steps: steps / 3, formulation, ..DqnConfig::compact(max_rows) };
     let mut trainer = Trainer::new(config, env).expect("trainer");
     let started = std::time::Instant::now();
     let mut next = steps / 5;

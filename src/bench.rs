@@ -9,13 +9,15 @@ mod plot;
 mod report;
 mod stats;
 
+use std::sync::Arc;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::batch::timed_plan;
 use crate::field::{Field, RawAlley, RawBlock, RawField};
-use crate::planner::{Goal, Heading, PlannerKind, Pose, Query, validate};
+use crate::planner::{Dqn, Goal, Heading, Model, Planner, PlannerKind, Pose, Query, validate};
 
 pub use plot::plot_svg;
 pub use report::render_text;
@@ -130,9 +132,8 @@ pub struct Report {
 /// Lengths agree within this.
 const SAME_LENGTH_M: f64 = 1e-6;
 
-/// Runs each planner over `queries`, validating every plan.
-fn run_planner(kind: PlannerKind, field: &Field, queries: &[Query]) -> PlannerRow {
-    let planner = kind.build(field);
+/// Runs a planner over `queries`, validating every plan.
+fn run_planner(name: &str, planner: &dyn Planner, field: &Field, queries: &[Query]) -> PlannerRow {
     // Warm caches and branch predictors so the first queries are not an outlier.
     for q in queries.iter().take(200) {
         let _ = planner.plan(q);
@@ -142,7 +143,7 @@ fn run_planner(kind: PlannerKind, field: &Field, queries: &[Query]) -> PlannerRo
     let mut invalid = 0;
     let mut violations = Vec::new();
     for (i, q) in queries.iter().enumerate() {
-        let (result, us) = timed_plan(planner.as_ref(), q);
+        let (result, us) = timed_plan(planner, q);
         times_us.push(us);
         let length = match result {
             Ok(plan) => match validate(field, q, &plan) {
@@ -160,9 +161,14 @@ fn run_planner(kind: PlannerKind, field: &Field, queries: &[Query]) -> PlannerRo
         lengths_m.push(length);
     }
     let succeeded = lengths_m.iter().flatten().count();
-    let mean_length_m = lengths_m.iter().flatten().sum::<f64>() / succeeded.max(1) as f64;
+    // No plan, no mean (an empty float sum is -0.0, which would print as a length).
+    let mean_length_m = if succeeded == 0 {
+        f64::NAN
+    } else {
+        lengths_m.iter().flatten().sum::<f64>() / succeeded as f64
+    };
     PlannerRow {
-        planner: kind.name().to_string(),
+        planner: name.to_string(),
         queries: queries.len(),
         succeeded,
         invalid,
@@ -190,7 +196,8 @@ fn compare(row: &mut PlannerRow, optimum: &[Option<f64>], reference: Option<&[f6
             optimal += usize::from((mine - best).abs() <= SAME_LENGTH_M);
         }
     }
-    row.ratio_mean = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
+    row.ratio_mean =
+        if ratios.is_empty() { f64::NAN } else { ratios.iter().sum::<f64>() / ratios.len() as f64 };
     row.ratio_max = ratios.iter().copied().fold(f64::NAN, f64::max);
     row.optimal_rate = optimal as f64 / row.queries.max(1) as f64;
     row.reference_matches = reference.map(|lengths| {
@@ -213,13 +220,21 @@ pub struct BenchConfig {
     /// Queries per synthetic field in the scaling table; 0 skips it.
     pub scale_queries: usize,
     pub seed: u64,
+    /// More DQN models to run beside the shipped planners, with their row names.
+    pub models: Vec<(String, Arc<Model>)>,
 }
 
 /// Runs the benchmark.
 pub fn run(field: &Field, config: &BenchConfig) -> Report {
     let queries = &config.queries;
-    let mut planners: Vec<PlannerRow> =
-        PlannerKind::ALL.iter().map(|&k| run_planner(k, field, queries)).collect();
+    let mut planners: Vec<PlannerRow> = PlannerKind::ALL
+        .iter()
+        .map(|&k| run_planner(k.name(), k.build(field).as_ref(), field, queries))
+        .collect();
+    for (name, model) in &config.models {
+        let planner = Dqn::new(PlannerKind::Dqn, field, Ok(model.clone()));
+        planners.push(run_planner(name, &planner, field, queries));
+    }
     let optimum = planners
         .iter()
         .find(|r| r.planner == PlannerKind::Astar.name())
@@ -234,7 +249,8 @@ pub fn run(field: &Field, config: &BenchConfig) -> Report {
             for rows in [65, 650, 6500] {
                 let field = scaled_field(rows, 50.0, blocks, config.seed);
                 let queries = random_queries(&field, config.scale_queries, config.seed);
-                let row = run_planner(PlannerKind::Astar, &field, &queries);
+                let astar = PlannerKind::Astar.build(&field);
+                let row = run_planner("astar", astar.as_ref(), &field, &queries);
                 scaling.push(ScaleRow {
                     field: field.name().to_string(),
                     rows,

@@ -14,6 +14,7 @@ use furrow::mission::{
 };
 use furrow::planner::{Goal, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
+use furrow::rl::Formulation;
 use furrow::rl::dqn::DqnConfig;
 use furrow::rl::train::Curriculum;
 use furrow::sim::{SimConfig, journal};
@@ -146,6 +147,14 @@ enum Command {
         /// The network: compact (64-64) or paper (three layers of 1,024).
         #[arg(long, value_parser = ["compact", "paper"], default_value = "compact")]
         net: String,
+        /// Hidden layer widths instead of --net's, e.g. 128,128.
+        #[arg(long, value_delimiter = ',')]
+        hidden: Option<Vec<usize>>,
+        /// What the network sees and does: relative (furrow's goal-relative lanes and
+        /// switches, independent of the field's size) or paper (the paper's observation and
+        /// one switch action per lane).
+        #[arg(long, value_parser = ["relative", "paper"], default_value = "relative")]
+        formulation: String,
         /// Rows of the first stage.
         #[arg(long, default_value_t = 5)]
         from: u32,
@@ -226,6 +235,10 @@ enum Command {
         /// Draw box plots of planning time and length to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Also run the DQN planner with this model (a `furrow train` checkpoint, with its
+        /// .json sidecar beside it); repeatable.
+        #[arg(long = "model")]
+        models: Vec<PathBuf>,
     },
 }
 
@@ -288,6 +301,8 @@ fn main() -> ExitCode {
         Command::Convert { file, to } => convert(&file, &to),
         Command::Train {
             net,
+            hidden,
+            formulation,
             from,
             to,
             step,
@@ -300,7 +315,12 @@ fn main() -> ExitCode {
             resume,
         } => {
             let base = if net == "paper" { DqnConfig::paper(to) } else { DqnConfig::compact(to) };
-            let config = DqnConfig { seed, mask: !no_mask, ..base };
+            let formulation = match formulation.as_str() {
+                "paper" => Formulation::Paper,
+                _ => Formulation::Relative,
+            };
+            let hidden = hidden.unwrap_or(base.hidden.clone());
+            let config = DqnConfig { seed, mask: !no_mask, formulation, hidden, ..base };
             let curriculum = Curriculum { from, to, step, stage_steps };
             train(config, curriculum, &out, log, plot.as_deref(), resume.as_deref())
         }
@@ -310,8 +330,19 @@ fn main() -> ExitCode {
         Command::Plan { field, planner, batch, from, to, json, .. } => {
             plan(field.as_deref().unwrap_or_default(), planner, batch, from.zip(to), json)
         }
-        Command::Bench { field, queries, seed, batch, reference, scale_queries, json, plot } => {
-            bench(&field, queries, seed, batch, reference, scale_queries, json, plot)
+        Command::Bench {
+            field,
+            queries,
+            seed,
+            batch,
+            reference,
+            scale_queries,
+            json,
+            plot,
+            models,
+        } => {
+            let what = BenchArgs { queries, seed, batch, reference, scale_queries, models };
+            bench(&field, what, json, plot)
         }
     };
     match result {
@@ -679,13 +710,22 @@ fn train(
         },
         |r| {
             save(&r.trainer, &r.checkpoint, out)?;
-            bar.println(format!(
-                "stage {} of {} done ({} rows): checkpoint {}",
+            let rows = stages[r.checkpoint.stage - 1];
+            let env = furrow::rl::EnvConfig::new(rows);
+            let greedy = furrow::rl::dqn::evaluate(&r.trainer.agent, env, 500, 1 << 40)?;
+            let line = format!(
+                "stage {} of {} done ({rows} rows): greedy success {:.1}% on 500 episodes; checkpoint {}",
                 r.checkpoint.stage,
                 stages.len(),
-                stages[r.checkpoint.stage - 1],
+                100.0 * greedy,
                 out.display()
-            ));
+            );
+            // A hidden bar (no terminal) drops its println; logs keep the line.
+            if bar.is_hidden() {
+                eprintln!("{line}");
+            } else {
+                bar.println(line);
+            }
             Ok(())
         },
     );
@@ -914,18 +954,28 @@ fn describe(
     s
 }
 
-#[allow(clippy::too_many_arguments)]
-fn bench(
-    field: &str,
+/// What `furrow bench` measures.
+struct BenchArgs {
     queries: usize,
     seed: u64,
-    batch_path: Option<String>,
+    batch: Option<String>,
     reference: Option<String>,
     scale_queries: usize,
-    json: bool,
-    plot: Option<PathBuf>,
-) -> Result<(), Failure> {
+    models: Vec<PathBuf>,
+}
+
+fn bench(field: &str, what: BenchArgs, json: bool, plot: Option<PathBuf>) -> Result<(), Failure> {
+    let BenchArgs { queries, seed, batch: batch_path, reference, scale_queries, models } = what;
     let field = field::resolve(field)?;
+    let models = models
+        .iter()
+        .map(|path| {
+            let model = furrow::planner::Model::load(path)
+                .map_err(|e| Failure::Input(miette::miette!("{e}")))?;
+            let name = path.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default();
+            Ok((format!("dqn:{name}"), std::sync::Arc::new(model)))
+        })
+        .collect::<Result<Vec<_>, Failure>>()?;
     let (queries, source) = match &batch_path {
         Some(path) => (batch::read_queries(path, open(path)?)?, path.clone()),
         None => (bench::random_queries(&field, queries, seed), format!("random, seed {seed}")),
@@ -953,7 +1003,7 @@ fn bench(
         }
         None => None,
     };
-    let config = BenchConfig { queries, source, reference, scale_queries, seed };
+    let config = BenchConfig { queries, source, reference, scale_queries, seed, models };
     let report = bench::run(&field, &config);
     let mut out = io::stdout().lock();
     if json {

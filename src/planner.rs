@@ -21,6 +21,7 @@ use std::str::FromStr;
 use crate::field::Field;
 
 pub use astar::Astar;
+pub use dqn::{Dqn, Model, ModelError, PolicyFailure, Shipped};
 pub use heuristic::Heuristic;
 pub use plan::{Action, Leg, Plan};
 pub use plan_error::PlanError;
@@ -47,16 +48,21 @@ pub enum PlannerKind {
     Heuristic,
     /// A* over the implicit lane/row-end/alley graph; optimal on every field.
     Astar,
+    /// The shipped Q-network in furrow's goal-relative formulation (`models/dqn`).
+    Dqn,
+    /// The shipped Q-network in the paper's formulation (`models/dqn-paper`).
+    DqnPaper,
 }
 
 impl PlannerKind {
-    pub const ALL: [PlannerKind; 2] = [PlannerKind::Heuristic, PlannerKind::Astar];
+    pub const ALL: [PlannerKind; 4] =
+        [PlannerKind::Heuristic, PlannerKind::Astar, PlannerKind::Dqn, PlannerKind::DqnPaper];
+
+    /// The names users write, in [`PlannerKind::ALL`]'s order.
+    pub const NAMES: [&'static str; 4] = ["heuristic", "astar", "dqn", "dqn-paper"];
 
     pub fn name(self) -> &'static str {
-        match self {
-            PlannerKind::Heuristic => "heuristic",
-            PlannerKind::Astar => "astar",
-        }
+        PlannerKind::NAMES[self as usize]
     }
 
     /// Builds this planner for `field`. Any per-field precomputation happens here.
@@ -64,7 +70,25 @@ impl PlannerKind {
         match self {
             PlannerKind::Heuristic => Box::new(Heuristic::new(field)),
             PlannerKind::Astar => Box::new(Astar::new(field)),
+            PlannerKind::Dqn => Box::new(Dqn::new(self, field, Shipped::Relative.model())),
+            PlannerKind::DqnPaper => Box::new(Dqn::new(self, field, Shipped::Paper.model())),
         }
+    }
+
+    /// The model a DQN planner ships with.
+    pub fn shipped(self) -> Option<Shipped> {
+        match self {
+            PlannerKind::Dqn => Some(Shipped::Relative),
+            PlannerKind::DqnPaper => Some(Shipped::Paper),
+            PlannerKind::Heuristic | PlannerKind::Astar => None,
+        }
+    }
+
+    /// Why this planner cannot plan on `field` at all (the DQN planners: a field with alleys
+    /// or blocks, or more rows than they were trained on), or `None`.
+    pub fn unfit(self, field: &Field) -> Option<String> {
+        let shipped = self.shipped()?;
+        dqn::fits(&shipped.model(), field).err().map(|e| e.to_string())
     }
 }
 
@@ -82,7 +106,7 @@ impl fmt::Display for PlannerKind {
 
 /// An unknown planner name.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown planner `{name}`; furrow has: heuristic, astar")]
+#[error("unknown planner `{name}`; furrow has: {}", PlannerKind::NAMES.join(", "))]
 pub struct UnknownPlanner {
     pub name: String,
 }

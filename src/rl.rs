@@ -10,6 +10,8 @@
 pub mod curves;
 pub mod dqn;
 pub mod env;
+pub mod formulation;
 pub mod train;
 
 pub use env::{Action, CropRowEnv, EnvConfig, Move, Observation, Orientation, Step};
+pub use formulation::Formulation;

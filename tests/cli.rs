@@ -167,10 +167,15 @@ fn bench_reports_every_planner_validated() {
     assert!(out.status.success(), "{}", stderr(&out));
     let report: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON report");
     let planners = report["planners"].as_array().expect("planners");
-    assert_eq!(planners.len(), 2);
+    assert_eq!(planners.len(), 4);
     for p in planners {
         assert_eq!(p["queries"], 300);
         assert_eq!(p["invalid"], 0, "{p}");
+    }
+    // The DQN planners cannot plan on a field with alleys: no plan, and no mean length.
+    for p in &planners[2..] {
+        assert_eq!(p["success_rate"], 0.0, "{p}");
+        assert!(p["mean_length_m"].is_null(), "{p}");
     }
     let astar = &planners[1];
     assert_eq!(astar["planner"], "astar");

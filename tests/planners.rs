@@ -198,3 +198,57 @@ fn regression_turn_around_at_an_alley_centre_inside_a_block() {
     let p = plan(PlannerKind::Astar, &field(yaml), &query(1, 8.0, Down, 1, 8.0)).unwrap();
     assert_eq!(p.legs, vec![Leg::Cross { y: 8.0, from_lane: 1, to_lane: 1, heading: Up }]);
 }
+
+#[test]
+fn the_shipped_dqn_plans_the_papers_field() {
+    // 2,000 of `furrow bench`'s random queries on paper-65 (a different seed): every plan
+    // passes the validator (support::plan), and the shipped model meets the targets
+    // on them, raw: success >= 99%, mean length <= 1.02 x astar's.
+    let f = furrow::field::resolve("paper-65").expect("shipped");
+    let queries = furrow::bench::random_queries(&f, 2_000, 99);
+    let (mut ok, mut ratio) = (0, 0.0);
+    for q in &queries {
+        let best = plan(PlannerKind::Astar, &f, q).expect("astar").length_m;
+        match plan(PlannerKind::Dqn, &f, q) {
+            Ok(p) => {
+                assert!(p.length_m >= best - 1e-6);
+                ok += 1;
+                ratio += p.length_m / best.max(1e-9);
+            }
+            Err(e) => assert!(
+                e.to_string().contains("did not reach the goal within 100 steps"),
+                "{q:?}: {e}"
+            ),
+        }
+    }
+    let success = f64::from(ok) / queries.len() as f64;
+    assert!(success >= 0.99, "success {success}");
+    assert!(ratio / f64::from(ok) <= 1.02, "mean ratio {}", ratio / f64::from(ok));
+}
+
+#[test]
+fn dqn_refuses_what_it_cannot_plan() {
+    // A field with alleys, a field wider than the model was trained for, an outer lane: each
+    // a typed error naming the reason, and a mission's finish pose goes to astar.
+    let iowa = furrow::field::resolve("iowa-corn").expect("shipped");
+    let q = query(3, 10.0, Up, 12, 45.0);
+    let e = plan(PlannerKind::Dqn, &iowa, &q).unwrap_err();
+    assert!(matches!(e, PlanError::Policy { planner: "dqn", .. }), "{e}");
+    assert!(e.to_string().contains("alleys"), "{e}");
+    let wide = field(
+        "name: wide\nrows: 80\nrow_spacing_m: 0.76\nrow_length_m: 100.0\nouter_lanes: false\n",
+    );
+    let e = plan(PlannerKind::Dqn, &wide, &q).unwrap_err();
+    assert!(e.to_string().contains("80 rows; this policy was trained for at most 65"), "{e}");
+    let outer = field(&PLAIN.replace("outer_lanes: false", "outer_lanes: true"));
+    let e = plan(PlannerKind::Dqn, &outer, &query(0, 10.0, Up, 3, 45.0)).unwrap_err();
+    assert!(e.to_string().contains("outside the environment's lanes"), "{e}");
+    let bad = plan(PlannerKind::Dqn, &wide, &query(99, 10.0, Up, 3, 45.0)).unwrap_err();
+    assert!(matches!(bad, PlanError::NoSuchLane { .. }), "{bad}");
+    let home = furrow::planner::Pose { lane: 1, y: 0.0, heading: Down };
+    let dest = furrow::planner::Destination::Pose(home);
+    let start = furrow::planner::Pose { lane: 20, y: 90.0, heading: Up };
+    let p = PlannerKind::Dqn.build(&iowa).plan_to(start, dest).expect("to a pose by astar");
+    let a = PlannerKind::Astar.build(&iowa).plan_to(start, dest).expect("astar");
+    assert_eq!(p.length_m, a.length_m);
+}

@@ -212,6 +212,23 @@ proptest! {
     }
 
     #[test]
+    fn dqn_plans_are_valid_or_typed_errors((field, q) in cases()) {
+        // Small random fields, with and without outer lanes, alleys and blocks: a plan the
+        // validator accepts (support::plan checks) and no shorter than the optimum, or an
+        // error saying why; never a panic.
+        let best = oracle(&field, &q);
+        for kind in [PlannerKind::Dqn, PlannerKind::DqnPaper] {
+            match plan(kind, &field, &q) {
+                Ok(p) => prop_assert!(p.length_m >= best.expect("a plan exists") - 1e-6),
+                Err(e) => prop_assert!(
+                    matches!(e, PlanError::Policy { .. } | PlanError::Unreachable { .. }),
+                    "{kind}: {e}"
+                ),
+            }
+        }
+    }
+
+    #[test]
     fn plans_to_a_pose_are_valid_and_optimal((field, q) in cases(), up in any::<bool>()) {
         // The goal's row as a lane (clamped onto the field), as a mission's finish pose.
         let lanes = field.lanes();

@@ -20,7 +20,7 @@ pub struct SourceMap {
     pub samples: Vec<Span>,
 }
 
-const PLANNERS: &[&str] = &["heuristic", "astar"];
+const PLANNERS: &[&str] = &PlannerKind::NAMES;
 const HEADINGS: &[&str] = &["up", "down"];
 const ORDERS: &[&str] = &["as-listed", "nearest"];
 const ON_UNREACHABLE: &[&str] = &["skip", "abort"];
@@ -93,7 +93,7 @@ impl Analyzer<'_> {
         }
         let field = raw.field.as_ref().and_then(|f| self.field(f));
         let planner = match &raw.planner {
-            Some(p) => self.planner(p),
+            Some(p) => self.planner(p, field.as_ref()),
             None => Some(PlannerKind::Astar),
         };
         let robot = self.robot(&raw.robot);
@@ -139,7 +139,7 @@ impl Analyzer<'_> {
                 // Without a field, still check what does not need one.
                 for s in &raw.samples {
                     if let Some(p) = &s.value.planner {
-                        self.planner(p);
+                        self.planner(p, None);
                     }
                 }
                 (Vec::new(), SourceMap::default())
@@ -170,9 +170,17 @@ impl Analyzer<'_> {
         }
     }
 
-    fn planner(&mut self, p: &Spanned<String>) -> Option<PlannerKind> {
-        match p.value.parse() {
-            Ok(kind) => Some(kind),
+    /// The planner named at `p`, which must be able to plan on `field` when it is known.
+    fn planner(&mut self, p: &Spanned<String>, field: Option<&Field>) -> Option<PlannerKind> {
+        match p.value.parse::<PlannerKind>() {
+            Ok(kind) => {
+                if let Some(why) = field.and_then(|f| kind.unfit(f)) {
+                    let field = field.map(|f| f.name().to_string()).unwrap_or_default();
+                    self.error(p.span, K::PlannerUnfit { planner: kind.name(), field, why });
+                    return None;
+                }
+                Some(kind)
+            }
             Err(_) => {
                 self.error(
                     p.span,
@@ -419,7 +427,7 @@ impl Analyzer<'_> {
         let mut map = SourceMap::default();
         for s in &raw.samples {
             let planner = match &s.value.planner {
-                Some(p) => match self.planner(p) {
+                Some(p) => match self.planner(p, Some(field)) {
                     Some(k) => Some(k),
                     None => continue,
                 },

@@ -60,6 +60,8 @@ pub enum MissionErrorKind {
         suggestion: Option<&'static str>,
         choices: &'static [&'static str],
     },
+    #[error("the `{planner}` planner cannot plan on field {field}: {why}")]
+    PlannerUnfit { planner: &'static str, field: String, why: String },
     #[error("the mission does not say {what}")]
     Missing { what: &'static str, example: &'static str },
     #[error("{what} is given twice")]
@@ -120,6 +122,7 @@ impl MissionErrorKind {
             K::DuplicateKey { .. } | K::Repeated { .. } => "again here",
             K::WrongType { .. } | K::NotPositive { .. } | K::BadCoordinate { .. } => "this value",
             K::UnknownChoice { .. } => "not known",
+            K::PlannerUnfit { .. } => "this planner",
             K::FieldNotFound { .. } | K::FieldInvalid { .. } | K::NoGeoReference { .. } => {
                 "this field"
             }
@@ -151,6 +154,7 @@ impl MissionErrorKind {
                 format!("did you mean \"{s}\"? choose one of: {}", choices.join(", "))
             }
             K::UnknownChoice { choices, .. } => format!("choose one of: {}", choices.join(", ")),
+            K::PlannerUnfit { .. } => "`astar` plans on every field".to_string(),
             K::FieldNotFound { searched, .. } => format!("looked for {}", searched.join(", ")),
             K::NoSuchLane { first, last, .. } => {
                 format!("its lanes are {first}..={last}; lane j runs between rows j and j+1")

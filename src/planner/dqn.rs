@@ -7,14 +7,28 @@
 //!
 //! The policy is any [`Policy`] (the trained network, or a scripted one in tests). A rollout
 //! that does not reach the goal, or an action the environment refuses, is a typed
-//! [`RolloutError`], never a plan; callers still validate the plans it returns.
+//! [`RolloutError`], never a plan.
+//!
+//! [`Dqn`] is the planner: a shipped [`Model`] rolled out for at most [`MAX_STEPS`] steps,
+//! its plan returned only when the validator accepts it. The network was trained to reach
+//! plants; a trip to a pose (a mission's finish) is planned by `astar`.
+
+mod model;
+
+use std::sync::Arc;
 
 use crate::field::Field;
 use crate::rl::env::{State, Target};
 use crate::rl::{Action, CropRowEnv, EnvConfig, Move, Orientation};
 
 use super::plan::{Plan, PlanBuilder};
-use super::query::{Goal, Heading, Pose};
+use super::query::{Goal, Heading, Pose, check_pose};
+use super::{Astar, Destination, PlanError, Planner, PlannerKind, validate_to};
+
+pub use model::{Model, ModelError, Shipped};
+
+/// Steps a rollout may take (the training environment's episode limit).
+pub const MAX_STEPS: u32 = 100;
 
 /// Chooses the next action in the environment's current state.
 pub trait Policy {
@@ -25,9 +39,7 @@ pub trait Policy {
 /// Why a rollout gave no plan.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RolloutError {
-    #[error(
-        "the field has alleys or blocked segments, which the DQN's environment cannot express; use astar"
-    )]
+    #[error("the field has alleys or blocked segments, which the DQN's environment cannot express")]
     FieldNotPlain,
     #[error("the field has {rows} rows; this policy was trained for at most {limit}")]
     TooManyRows { rows: u32, limit: u32 },
@@ -158,6 +170,71 @@ pub fn rollout(
     // The environment stops at the goal's section point; the robot stops at the goal.
     plan.drive(goal.y);
     Ok(plan.finish())
+}
+
+/// Why the DQN planner gave no plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PolicyFailure {
+    #[error(transparent)]
+    Rollout(#[from] RolloutError),
+    #[error("its model cannot be used: {0}")]
+    Model(#[from] ModelError),
+    #[error("its plan breaks the field's rules ({0}), so it is not returned")]
+    Rejected(String),
+}
+
+/// Why `model` cannot plan on `field` at all (its shape and size), as an error for the
+/// user; `Ok` says nothing about single queries.
+pub fn fits(model: &Result<Arc<Model>, ModelError>, field: &Field) -> Result<(), PolicyFailure> {
+    let model = model.as_ref().map_err(|e| e.clone())?;
+    Mapping::of(field, model.config().sections, model.trained_rows())?;
+    Ok(())
+}
+
+/// The DQN planner on one field.
+#[derive(Debug, Clone)]
+pub struct Dqn {
+    kind: PlannerKind,
+    field: Field,
+    model: Result<Arc<Model>, ModelError>,
+    astar: Astar,
+}
+
+impl Dqn {
+    /// The planner `kind` with `model` (a shipped one, or one just trained).
+    pub fn new(kind: PlannerKind, field: &Field, model: Result<Arc<Model>, ModelError>) -> Dqn {
+        Dqn { kind, field: field.clone(), model, astar: Astar::new(field) }
+    }
+
+    fn fail(&self, why: impl Into<PolicyFailure>) -> PlanError {
+        PlanError::Policy { planner: self.kind.name(), why: why.into() }
+    }
+}
+
+impl Planner for Dqn {
+    fn kind(&self) -> PlannerKind {
+        self.kind
+    }
+
+    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
+        check_pose(&self.field, start, "start")?;
+        dest.check(&self.field)?;
+        let Destination::Sample(goal) = dest else {
+            return self.astar.plan_to(start, dest);
+        };
+        if let Some(e) = PlanError::unreachable_on_field(&self.field, dest) {
+            return Err(e);
+        }
+        let model = self.model.as_ref().map_err(|e| self.fail(e.clone()))?;
+        let mapping = Mapping::of(&self.field, model.config().sections, model.trained_rows())
+            .map_err(|e| self.fail(e))?;
+        let plan = rollout(&self.field, mapping, model.as_ref(), start, goal, MAX_STEPS)
+            .map_err(|e| self.fail(e))?;
+        // Never an invalid plan marked ok.
+        validate_to(&self.field, start, dest, &plan)
+            .map_err(|v| self.fail(PolicyFailure::Rejected(v.to_string())))?;
+        Ok(plan)
+    }
 }
 
 #[cfg(test)]

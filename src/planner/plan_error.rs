@@ -19,6 +19,8 @@ pub enum PlanError {
     Unreachable { target: String, why: String },
     #[error("the heuristic cannot plan this query ({why}); use the `astar` planner")]
     NeedsAstar { why: String },
+    #[error("the `{planner}` planner found no plan: {why}")]
+    Policy { planner: &'static str, why: super::dqn::PolicyFailure },
 }
 
 impl PlanError {

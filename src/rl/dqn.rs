@@ -1,12 +1,11 @@
 //! Deep Q-learning with candle (CPU): an MLP Q-network, a replay buffer, a target network,
 //! epsilon-greedy exploration, the Huber loss and Adam.
 //!
-//! The network's input is the observation scaled to about [0, 1] (lanes and rows by the
-//! largest field it is built for, positions by the corridor's sections), so one network
-//! serves every stage of a curriculum; its output has one Q-value per action of that largest
-//! field ([`Action::count`]). With `mask` the agent chooses, and bootstraps, only among the
-//! actions legal in a state (the furrow formulation); without it, it must learn to avoid
-//! illegal ones from their penalty (the paper's).
+//! What the network sees and what its outputs mean is the config's [`Formulation`] (the
+//! paper's, or furrow's goal-relative one); either way one network, sized for the largest
+//! field of a curriculum, serves every stage. With `mask` the agent chooses, and bootstraps,
+//! only among the actions legal in a state; without it, it must learn to avoid illegal ones
+//! from their penalty (the paper's way).
 //!
 //! Weights are initialised from the config's seed (candle cannot seed its CPU generator), so a
 //! run is reproducible.
@@ -19,7 +18,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::env::{Action, CropRowEnv, EnvConfig, Observation};
+use super::env::{CropRowEnv, EnvConfig};
+use super::formulation::Formulation;
 
 /// A failure of the network library.
 #[derive(Debug, thiserror::Error)]
@@ -33,7 +33,11 @@ type Result<T> = std::result::Result<T, DqnError>;
 pub struct DqnConfig {
     /// Hidden layer widths (ReLU between them). The paper: three of 1,024.
     pub hidden: Vec<usize>,
-    /// The largest field the network is for; its output has `Action::count(max_rows)` values.
+    /// The network's input and output.
+    #[serde(default)]
+    pub formulation: Formulation,
+    /// The largest field the network is for (the paper's formulation sizes its input and
+    /// output by it; both formulations plan on no larger field).
     pub max_rows: u32,
     /// Positions per corridor in the environment (for scaling the input).
     pub sections: u32,
@@ -66,6 +70,7 @@ impl DqnConfig {
     pub fn compact(max_rows: u32) -> DqnConfig {
         DqnConfig {
             hidden: vec![64, 64],
+            formulation: Formulation::Paper,
             max_rows,
             sections: 10,
             learning_rate: 5e-4,
@@ -94,44 +99,31 @@ impl DqnConfig {
         self.epsilon_start + t * (self.epsilon_end - self.epsilon_start)
     }
 
-    fn actions(&self) -> usize {
-        Action::count(self.max_rows)
+    /// Outputs of the network.
+    pub fn actions(&self) -> usize {
+        self.formulation.outputs(self.max_rows)
     }
-}
 
-/// Inputs of the network for `config`.
-pub fn feature_count(config: &DqnConfig) -> usize {
-    let (rows, sections) = (config.max_rows as usize, config.sections as usize);
-    (rows - 1) + (sections + 3) + 2 + rows + (sections + 1)
-}
+    /// Inputs of the network.
+    pub fn inputs(&self) -> usize {
+        self.formulation.inputs(self.max_rows, self.sections)
+    }
 
-/// The network's input for an observation: each of its five entries one-hot (lane, position,
-/// orientation, goal row, goal position), so that "this lane is the goal's" is a sum of
-/// weights rather than an equality the network must carve out of scaled numbers. (Scaled
-/// numbers were tried first: a 64-64 network stayed near random on 5 rows after 40,000
-/// steps.)
-pub fn features(config: &DqnConfig, obs: &Observation, out: &mut Vec<f32>) {
-    let (rows, sections) = (config.max_rows as usize, config.sections as usize);
-    let start = out.len();
-    out.resize(start + feature_count(config), 0.0);
-    let x = &mut out[start..];
-    let lane = (obs[0] + 0.5) as usize; // 1..=rows-1
-    let y = (obs[1] + 1.0) as usize; // 0..=sections+2
-    let orientation = obs[2] as usize;
-    let row = (obs[3] + 1.0) as usize; // 1..=rows
-    let goal_y = obs[4] as usize; // 0..=sections
-    let mut at = 0;
-    let mut hot = |index: usize, size: usize| {
-        if index < size {
-            x[at + index] = 1.0;
-        }
-        at += size;
-    };
-    hot(lane.wrapping_sub(1), rows - 1);
-    hot(y, sections + 3);
-    hot(orientation, 2);
-    hot(row.wrapping_sub(1), rows);
-    hot(goal_y, sections + 1);
+    /// The network's input for the environment's state, appended to `out`.
+    pub fn encode(&self, env: &CropRowEnv, out: &mut Vec<f32>) {
+        self.formulation.encode(env, self.max_rows, out);
+    }
+
+    /// The legal outputs in the environment's state.
+    pub fn mask(&self, env: &CropRowEnv) -> Vec<bool> {
+        self.formulation.mask(env, self.max_rows)
+    }
+
+    /// One step of the environment with the action at output `index`.
+    pub fn step(&self, env: &mut CropRowEnv, index: usize) -> super::Step {
+        let action = self.formulation.action(index, env, self.max_rows);
+        env.step_or_refuse(action)
+    }
 }
 
 /// An MLP with ReLU between layers.
@@ -141,7 +133,7 @@ struct QNet {
 
 impl QNet {
     fn new(vb: VarBuilder<'_>, config: &DqnConfig) -> Result<QNet> {
-        let mut widths = vec![feature_count(config)];
+        let mut widths = vec![config.inputs()];
         widths.extend(&config.hidden);
         widths.push(config.actions());
         let layers = widths
@@ -245,24 +237,21 @@ impl Agent {
         Ok(())
     }
 
-    fn input(&self, obs: &[Observation]) -> Result<Tensor> {
-        let mut flat = Vec::with_capacity(obs.len() * feature_count(&self.config));
-        for o in obs {
-            features(&self.config, o, &mut flat);
-        }
-        let n = feature_count(&self.config);
-        Ok(Tensor::from_vec(flat, (obs.len(), n), &self.device)?)
+    /// `features` holds whole inputs, one after another.
+    fn input(&self, features: &[f32]) -> Result<Tensor> {
+        let n = self.config.inputs();
+        Ok(Tensor::from_vec(features.to_vec(), (features.len() / n, n), &self.device)?)
     }
 
-    /// The Q-values of one observation.
-    pub fn q_values(&self, obs: &Observation) -> Result<Vec<f32>> {
-        let q = self.net.forward(&self.input(std::slice::from_ref(obs))?)?;
+    /// The Q-values of one input.
+    pub fn q_values(&self, features: &[f32]) -> Result<Vec<f32>> {
+        let q = self.net.forward(&self.input(features)?)?;
         Ok(q.squeeze(0)?.to_vec1::<f32>()?)
     }
 
-    /// The greedy action index, among `legal` ones when given.
-    pub fn greedy(&self, obs: &Observation, legal: Option<&[bool]>) -> Result<usize> {
-        let q = self.q_values(obs)?;
+    /// The greedy output for one input, among `legal` ones when given.
+    pub fn greedy(&self, features: &[f32], legal: Option<&[bool]>) -> Result<usize> {
+        let q = self.q_values(features)?;
         let best = q
             .iter()
             .enumerate()
@@ -270,6 +259,14 @@ impl Agent {
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map_or(0, |(i, _)| i);
         Ok(best)
+    }
+
+    /// The greedy output in the environment's state (among the legal ones when masking).
+    pub fn act(&self, env: &CropRowEnv) -> Result<usize> {
+        let mut x = Vec::with_capacity(self.config.inputs());
+        self.config.encode(env, &mut x);
+        let legal = self.config.mask.then(|| self.config.mask(env));
+        self.greedy(&x, legal.as_deref())
     }
 
     /// One gradient step on a batch; returns the loss.
@@ -318,10 +315,12 @@ impl Agent {
 /// Transitions for one gradient step.
 #[derive(Debug, Default)]
 struct Batch {
-    obs: Vec<Observation>,
+    /// Row-major `batch x inputs`.
+    obs: Vec<f32>,
     actions: Vec<u32>,
     rewards: Vec<f32>,
-    next: Vec<Observation>,
+    /// Row-major `batch x inputs`.
+    next: Vec<f32>,
     done: Vec<bool>,
     /// Row-major `batch x actions`.
     next_legal: Vec<bool>,
@@ -331,14 +330,28 @@ struct Batch {
 #[derive(Debug)]
 pub struct Replay {
     capacity: usize,
+    inputs: usize,
     actions_per: usize,
     data: Batch,
     at: usize,
 }
 
+/// One transition: the network's inputs before and after, the output taken, the reward,
+/// whether the episode ended at the goal, and the legal outputs after.
+#[derive(Debug, Clone, Copy)]
+pub struct Transition<'t> {
+    pub obs: &'t [f32],
+    pub action: u32,
+    pub reward: f32,
+    pub next: &'t [f32],
+    pub done: bool,
+    pub next_legal: &'t [bool],
+}
+
 impl Replay {
-    pub fn new(capacity: usize, actions_per: usize) -> Replay {
-        Replay { capacity: capacity.max(1), actions_per, data: Batch::default(), at: 0 }
+    pub fn new(capacity: usize, inputs: usize, actions_per: usize) -> Replay {
+        let capacity = capacity.max(1);
+        Replay { capacity, inputs, actions_per, data: Batch::default(), at: 0 }
     }
 
     pub fn len(&self) -> usize {
@@ -349,47 +362,41 @@ impl Replay {
         self.data.actions.is_empty()
     }
 
-    /// Adds a transition; `next_legal` has one entry per action (padded with `false`).
-    pub fn push(
-        &mut self,
-        obs: Observation,
-        action: u32,
-        reward: f32,
-        next: Observation,
-        done: bool,
-        next_legal: &[bool],
-    ) {
+    /// Adds a transition; `next_legal` is padded with `false` (or cut) to the outputs.
+    pub fn push(&mut self, t: Transition<'_>) {
         let mut legal = vec![false; self.actions_per];
-        for (slot, &l) in legal.iter_mut().zip(next_legal) {
+        for (slot, &l) in legal.iter_mut().zip(t.next_legal) {
             *slot = l;
         }
+        let (n, per) = (self.inputs, self.actions_per);
         let full = self.len() >= self.capacity;
         let d = &mut self.data;
         if !full {
-            d.obs.push(obs);
-            d.actions.push(action);
-            d.rewards.push(reward);
-            d.next.push(next);
-            d.done.push(done);
+            d.obs.extend_from_slice(&t.obs[..n]);
+            d.actions.push(t.action);
+            d.rewards.push(t.reward);
+            d.next.extend_from_slice(&t.next[..n]);
+            d.done.push(t.done);
             d.next_legal.extend(legal);
         } else {
             let i = self.at;
-            (d.obs[i], d.actions[i], d.rewards[i], d.next[i], d.done[i]) =
-                (obs, action, reward, next, done);
-            d.next_legal[i * self.actions_per..(i + 1) * self.actions_per].copy_from_slice(&legal);
+            d.obs[i * n..(i + 1) * n].copy_from_slice(&t.obs[..n]);
+            d.next[i * n..(i + 1) * n].copy_from_slice(&t.next[..n]);
+            (d.actions[i], d.rewards[i], d.done[i]) = (t.action, t.reward, t.done);
+            d.next_legal[i * per..(i + 1) * per].copy_from_slice(&legal);
         }
         self.at = (self.at + 1) % self.capacity;
     }
 
-    fn sample(&self, n: usize, rng: &mut ChaCha8Rng) -> Batch {
-        let (d, per) = (&self.data, self.actions_per);
+    fn sample(&self, count: usize, rng: &mut ChaCha8Rng) -> Batch {
+        let (d, n, per) = (&self.data, self.inputs, self.actions_per);
         let mut b = Batch::default();
-        for _ in 0..n {
+        for _ in 0..count {
             let i = rng.random_range(0..self.len());
-            b.obs.push(d.obs[i]);
+            b.obs.extend_from_slice(&d.obs[i * n..(i + 1) * n]);
             b.actions.push(d.actions[i]);
             b.rewards.push(d.rewards[i]);
-            b.next.push(d.next[i]);
+            b.next.extend_from_slice(&d.next[i * n..(i + 1) * n]);
             b.done.push(d.done[i]);
             b.next_legal.extend_from_slice(&d.next_legal[i * per..(i + 1) * per]);
         }
@@ -421,7 +428,8 @@ pub struct Trainer {
     replay: Replay,
     rng: ChaCha8Rng,
     env: CropRowEnv,
-    obs: Observation,
+    /// The network's input in the current state.
+    obs: Vec<f32>,
     steps: usize,
     episodes: usize,
     episode_reward: f32,
@@ -430,29 +438,37 @@ pub struct Trainer {
 
 impl Trainer {
     pub fn new(config: DqnConfig, env: EnvConfig) -> Result<Trainer> {
-        let replay = Replay::new(config.buffer, config.actions());
+        let replay = Replay::new(config.buffer, config.inputs(), config.actions());
         let rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x9e37_79b9_7f4a_7c15);
         let agent = Agent::new(config)?;
         let mut env = CropRowEnv::new(env);
-        let obs = env.reset(agent.config.seed);
-        Ok(Trainer {
+        env.reset(agent.config.seed);
+        let mut trainer = Trainer {
             agent,
             replay,
             rng,
             env,
-            obs,
+            obs: Vec::new(),
             steps: 0,
             episodes: 0,
             episode_reward: 0.0,
             episode_loss: (0.0, 0),
-        })
+        };
+        trainer.observe();
+        Ok(trainer)
+    }
+
+    fn observe(&mut self) {
+        self.obs.clear();
+        self.agent.config.encode(&self.env, &mut self.obs);
     }
 
     /// Moves to another environment (a curriculum stage); the current episode is dropped.
     pub fn set_env(&mut self, env: EnvConfig) {
         self.env = CropRowEnv::new(env);
         let seed = self.next_seed();
-        self.obs = self.env.reset(seed);
+        self.env.reset(seed);
+        self.observe();
         self.episode_reward = 0.0;
         self.episode_loss = (0.0, 0);
     }
@@ -479,12 +495,10 @@ impl Trainer {
         self.rng.random()
     }
 
-    /// Epsilon-greedy: a random action (a random legal one when masking) or the greedy one,
-    /// as an index among the network's outputs (the mask padded to the network's field).
+    /// Epsilon-greedy: a random output (a random legal one when masking) or the greedy one.
     fn choose(&mut self, epsilon: f64) -> Result<usize> {
         let config = &self.agent.config;
-        let rows = self.env.config().rows;
-        let legal = pad(&self.env.legal_mask(), rows, config.max_rows);
+        let legal = config.mask(&self.env);
         if !self.rng.random_bool(epsilon.clamp(0.0, 1.0)) {
             return self.agent.greedy(&self.obs, config.mask.then_some(legal.as_slice()));
         }
@@ -492,27 +506,28 @@ impl Trainer {
             let choices: Vec<usize> = (0..legal.len()).filter(|&i| legal[i]).collect();
             choices[self.rng.random_range(0..choices.len())]
         } else {
-            self.rng.random_range(0..Action::count(config.max_rows))
+            self.rng.random_range(0..config.actions())
         })
     }
 
     /// One environment step (and, when due, a gradient step and a target sync); returns the
     /// episode that ended, if one did.
     pub fn step(&mut self) -> Result<Option<EpisodeLog>> {
-        let (max_rows, rows) = (self.agent.config.max_rows, self.env.config().rows);
+        let rows = self.env.config().rows;
         let epsilon = self.agent.config.epsilon(self.steps);
         let index = self.choose(epsilon)?;
-        let step = self.env.step_index(index, max_rows);
-        let next_legal = pad(&self.env.legal_mask(), rows, max_rows);
-        self.replay.push(
-            self.obs,
-            index as u32,
-            step.reward,
-            step.observation,
-            step.terminated,
-            &next_legal,
-        );
-        self.obs = step.observation;
+        let step = self.agent.config.step(&mut self.env, index);
+        let next_legal = self.agent.config.mask(&self.env);
+        let before = std::mem::take(&mut self.obs);
+        self.observe();
+        self.replay.push(Transition {
+            obs: &before,
+            action: index as u32,
+            reward: step.reward,
+            next: &self.obs,
+            done: step.terminated,
+            next_legal: &next_legal,
+        });
         self.episode_reward += step.reward;
         self.steps += 1;
         let c = &self.agent.config;
@@ -548,34 +563,21 @@ impl Trainer {
         self.episode_reward = 0.0;
         self.episode_loss = (0.0, 0);
         let seed = self.next_seed();
-        self.obs = self.env.reset(seed);
+        self.env.reset(seed);
+        self.observe();
         Ok(Some(log))
     }
-}
-
-/// A field's legal mask in the action indices of a network for `max_rows` rows.
-pub fn pad(legal: &[bool], rows: u32, max_rows: u32) -> Vec<bool> {
-    let mut out = vec![false; Action::count(max_rows)];
-    for (i, &l) in legal.iter().enumerate() {
-        if let Some(j) = Action::from_index(i, rows).and_then(|a| a.index(max_rows)) {
-            out[j] = l;
-        }
-    }
-    out
 }
 
 /// The greedy policy's success rate on `episodes` seeded episodes of `env`.
 pub fn evaluate(agent: &Agent, env: EnvConfig, episodes: u64, seed: u64) -> Result<f64> {
     let mut e = CropRowEnv::new(env);
-    let config = agent.config();
     let mut ok = 0;
     for k in 0..episodes {
-        let mut obs = e.reset(seed.wrapping_add(k));
+        e.reset(seed.wrapping_add(k));
         loop {
-            let legal = pad(&e.legal_mask(), env.rows, config.max_rows);
-            let index = agent.greedy(&obs, config.mask.then_some(legal.as_slice()))?;
-            let step = e.step_index(index, config.max_rows);
-            obs = step.observation;
+            let index = agent.act(&e)?;
+            let step = agent.config().step(&mut e, index);
             if step.terminated {
                 ok += 1;
             }
@@ -591,50 +593,63 @@ pub fn evaluate(agent: &Agent, env: EnvConfig, episodes: u64, seed: u64) -> Resu
 mod tests {
     use super::*;
 
+    /// The network's input for some state of a 5-row field.
+    pub(super) fn some_input(config: &DqnConfig) -> Vec<f32> {
+        let mut e = CropRowEnv::new(EnvConfig::new(5));
+        e.reset(3);
+        let mut x = Vec::new();
+        config.encode(&e, &mut x);
+        x
+    }
+
     #[test]
     fn the_replay_buffer_wraps_round() {
-        let mut r = Replay::new(3, 4);
+        let mut r = Replay::new(3, 2, 4);
         for i in 0..5 {
-            r.push([i as f32; 5], i, 0.0, [0.0; 5], false, &[true]);
+            let obs = [i as f32; 2];
+            let t = Transition {
+                obs: &obs,
+                action: i,
+                reward: 0.0,
+                next: &[0.0; 2],
+                done: false,
+                next_legal: &[true],
+            };
+            r.push(t);
         }
         assert_eq!(r.len(), 3);
         let mut kept: Vec<u32> = r.data.actions.clone();
         kept.sort();
         assert_eq!(kept, vec![2, 3, 4]);
+        // Slot 0 was overwritten by transition 3, its input with it.
+        assert_eq!((r.data.actions[0], &r.data.obs[..2]), (3, &[3.0, 3.0][..]));
         assert_eq!(&r.data.next_legal[..4], &[true, false, false, false]);
     }
 
     #[test]
-    fn padding_keeps_each_action_at_its_index_in_the_larger_network() {
-        let legal: Vec<bool> = (0..Action::count(5)).map(|i| i % 3 == 0).collect();
-        let padded = pad(&legal, 5, 65);
-        for (i, &l) in legal.iter().enumerate() {
-            let a = Action::from_index(i, 5).expect("action");
-            assert_eq!(padded[a.index(65).expect("fits")], l);
-        }
-        assert_eq!(padded.iter().filter(|&&l| l).count(), legal.iter().filter(|&&l| l).count());
-    }
-
-    #[test]
     fn the_same_seed_gives_the_same_network() {
-        let a = Agent::new(DqnConfig::compact(5)).expect("agent");
-        let b = Agent::new(DqnConfig::compact(5)).expect("agent");
-        let obs = [1.5, 3.0, 0.0, 2.0, 4.0];
-        assert_eq!(a.q_values(&obs).expect("q"), b.q_values(&obs).expect("q"));
-        let c = Agent::new(DqnConfig { seed: 2, ..DqnConfig::compact(5) }).expect("agent");
-        assert_ne!(a.q_values(&obs).expect("q"), c.q_values(&obs).expect("q"));
+        let config = DqnConfig::compact(5);
+        let x = some_input(&config);
+        let a = Agent::new(config.clone()).expect("agent");
+        let b = Agent::new(config.clone()).expect("agent");
+        assert_eq!(a.q_values(&x).expect("q"), b.q_values(&x).expect("q"));
+        let c = Agent::new(DqnConfig { seed: 2, ..config }).expect("agent");
+        assert_ne!(a.q_values(&x).expect("q"), c.q_values(&x).expect("q"));
     }
 
     #[test]
     fn a_network_for_a_larger_field_chooses_only_legal_actions_on_a_smaller_one() {
         // A curriculum stage: a 7-row network on a 3-row field, masking.
-        let mut t = Trainer::new(DqnConfig::compact(7), EnvConfig::new(3)).expect("trainer");
-        for k in 0..400 {
-            let epsilon = if k % 2 == 0 { 1.0 } else { 0.0 };
-            let index = t.choose(epsilon).expect("chooses");
-            let step = t.env.clone().step_index(index, 7);
-            assert!(!step.illegal, "index {index} in {:?}", t.env.state());
-            t.step().expect("steps");
+        for formulation in [Formulation::Paper, Formulation::Relative] {
+            let config = DqnConfig { formulation, ..DqnConfig::compact(7) };
+            let mut t = Trainer::new(config, EnvConfig::new(3)).expect("trainer");
+            for k in 0..400 {
+                let epsilon = if k % 2 == 0 { 1.0 } else { 0.0 };
+                let index = t.choose(epsilon).expect("chooses");
+                let step = t.agent.config().step(&mut t.env.clone(), index);
+                assert!(!step.illegal, "{formulation:?} {index} in {:?}", t.env.state());
+                t.step().expect("steps");
+            }
         }
     }
 
@@ -644,6 +659,14 @@ mod tests {
         assert_eq!(c.epsilon(0), 1.0);
         assert!((c.epsilon(10_000) - 0.525).abs() < 1e-9);
         assert!((c.epsilon(50_000) - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_config_without_a_formulation_reads_as_the_papers() {
+        let mut json = serde_json::to_value(DqnConfig::compact(5)).expect("json");
+        json.as_object_mut().expect("object").remove("formulation");
+        let config: DqnConfig = serde_json::from_value(json).expect("reads");
+        assert_eq!(config.formulation, Formulation::Paper);
     }
 }
 
@@ -655,17 +678,19 @@ mod learn_tests {
     fn a_repeated_terminal_reward_is_learned() {
         let config = DqnConfig { hidden: vec![32], learning_rate: 1e-3, ..DqnConfig::compact(5) };
         let mut agent = Agent::new(config).expect("agent");
-        let obs = [1.5, 3.0, 0.0, 2.0, 4.0];
-        let mut replay = Replay::new(10, Action::count(5));
-        replay.push(obs, 3, 20.0, obs, true, &[true; 12]);
-        replay.push(obs, 5, -20.0, obs, true, &[true; 12]);
-
+        let x = tests::some_input(agent.config());
+        let (n, a) = (agent.config().inputs(), agent.config().actions());
+        let mut replay = Replay::new(10, n, a);
+        for (action, reward) in [(3, 20.0), (5, -20.0)] {
+            let t = Transition { obs: &x, action, reward, next: &x, done: true, next_legal: &[] };
+            replay.push(t);
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for _ in 0..500 {
             let b = replay.sample(8, &mut rng);
             agent.learn(&b).expect("learns");
         }
-        let q = agent.q_values(&obs).expect("q");
+        let q = agent.q_values(&x).expect("q");
         // The reward scaled by 0.05.
         assert!((q[3] - 1.0).abs() < 0.05, "{q:?}");
         assert!((q[5] + 1.0).abs() < 0.05, "{q:?}");

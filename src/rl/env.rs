@@ -340,20 +340,14 @@ impl CropRowEnv {
         self.steps
     }
 
-    /// One step of the action at `index` among the actions of a network built for
-    /// `network_rows` rows; an index naming a lane this field does not have is illegal.
-    pub fn step_index(&mut self, index: usize, network_rows: u32) -> Step {
-        let rows = self.config.rows;
-        let action = Action::from_index(index, network_rows).filter(|a| a.index(rows).is_some());
-        self.finish_step(action)
-    }
-
     /// One step.
     pub fn step(&mut self, action: Action) -> Step {
-        self.finish_step(Some(action))
+        self.step_or_refuse(Some(action))
     }
 
-    fn finish_step(&mut self, action: Option<Action>) -> Step {
+    /// One step of a network's choice: `None` (an output naming nothing on this field, such
+    /// as a lane it does not have) is an illegal move.
+    pub fn step_or_refuse(&mut self, action: Option<Action>) -> Step {
         self.steps += 1;
         let before = self.state;
         let mut reward;
@@ -393,14 +387,6 @@ impl CropRowEnv {
         }
         let truncated = !terminated && self.steps >= self.config.max_steps;
         Step { observation: self.observation(), reward, terminated, truncated, illegal }
-    }
-
-    /// Every action index legal now, for masking (indices as [`Action::index`]).
-    pub fn legal_mask(&self) -> Vec<bool> {
-        let rows = self.config.rows;
-        (0..Action::count(rows))
-            .map(|i| Action::from_index(i, rows).is_some_and(|a| self.legal(a)))
-            .collect()
     }
 }
 
@@ -617,7 +603,7 @@ mod tests {
         let mut e = env(6);
         for seed in 0..200 {
             e.reset(seed);
-            let mask = e.legal_mask();
+            let mask = crate::rl::Formulation::Paper.mask(&e, 6);
             for (i, &legal) in mask.iter().enumerate() {
                 let mut probe = e.clone();
                 let action = Action::from_index(i, 6).expect("action");

@@ -174,10 +174,11 @@ mod tests {
         assert_eq!(resumed.checkpoint.stage, 1);
         assert_eq!(resumed.trainer.steps(), 300);
         assert_eq!(resumed.trainer.env().config().rows, 5);
-        let obs = [1.5, 3.0, 0.0, 2.0, 4.0];
+        let mut x = Vec::new();
+        resumed.trainer.agent.config().encode(resumed.trainer.env(), &mut x);
         assert_eq!(
-            resumed.trainer.agent.q_values(&obs).expect("q"),
-            run.trainer.agent.q_values(&obs).expect("q")
+            resumed.trainer.agent.q_values(&x).expect("q"),
+            run.trainer.agent.q_values(&x).expect("q")
         );
         assert!(matches!(
             Run::resume(&dir.path().join("none.safetensors")),

@@ -289,11 +289,15 @@ pub fn supervise<V: Vehicle, S: Supervisor>(
     }
 }
 
-/// The planner after `kind`, in [`PlannerKind::ALL`]'s order, wrapping round.
-pub fn next_planner(kind: PlannerKind) -> PlannerKind {
+/// The planner after `kind`, in [`PlannerKind::ALL`]'s order, wrapping round, passing over
+/// planners that cannot plan on `field` at all (the DQN planners on a field with alleys).
+pub fn next_planner(kind: PlannerKind, field: &crate::field::Field) -> PlannerKind {
     let all = PlannerKind::ALL;
     let at = all.iter().position(|k| *k == kind).unwrap_or(0);
-    all[(at + 1) % all.len()]
+    (1..=all.len())
+        .map(|k| all[(at + k) % all.len()])
+        .find(|k| k.unfit(field).is_none())
+        .unwrap_or(kind)
 }
 
 /// Directives taken and not yet carried out.
@@ -473,7 +477,10 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         let before = rest.iter().filter(|s| matches!(s.outcome, Outcome::Planned(_))).count();
         let current = self.s.planner.unwrap_or(self.s.program.planner);
         let (reason, asked) = if replan {
-            ("the operator asked for the next planner", Some(next_planner(current)))
+            (
+                "the operator asked for the next planner",
+                Some(next_planner(current, &self.mission.field)),
+            )
         } else {
             ("the operator skipped a sample", self.s.planner)
         };
