@@ -700,8 +700,10 @@ fn train(
             let ok = recent.iter().filter(|(s, _)| *s).count() as f64 / n;
             let reward = recent.iter().map(|(_, r)| f64::from(*r)).sum::<f64>() / n;
             bar.set_position(e.total_steps as u64);
+            let stage = stages.iter().position(|&r| r == e.rows).map_or(0, |i| i + 1);
             bar.set_message(format!(
-                "{} rows, eps {:.2}, success {:.0}%, reward {reward:.1}",
+                "stage {stage}/{}: {} rows, eps {:.2}, success {:.0}%, reward {reward:.1}",
+                stages.len(),
                 e.rows,
                 e.epsilon,
                 100.0 * ok

@@ -1,5 +1,6 @@
 //! The paper's own 10,000 queries (../shared/crop_rl/): both exact planners reproduce the
-//! paper's per-query lengths, except the 16 starts the conversion moved from y = -1 to 0.
+//! paper's per-query lengths, except the 16 starts the conversion moved from y = -1 to 0; the
+//! shipped DQN meets the targets on them.
 
 use std::io::BufReader;
 use std::path::PathBuf;
@@ -15,8 +16,7 @@ fn data_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(ROOT).join("../shared/crop_rl"))
 }
 
-#[test]
-fn exact_planners_match_the_papers_lengths() {
+fn paper_data() -> (Vec<furrow::planner::Query>, Vec<f64>) {
     let dir = data_dir();
     let open = |name: &str| {
         let path = dir.join(name);
@@ -34,7 +34,12 @@ fn exact_planners_match_the_papers_lengths() {
     let lengths = read_lengths(&path, file).expect("lengths parse");
     assert_eq!(queries.len(), 10_000);
     assert_eq!(lengths.len(), 10_000);
+    (queries, lengths)
+}
 
+#[test]
+fn exact_planners_match_the_papers_lengths() {
+    let (queries, lengths) = paper_data();
     let field = shipped("paper-65");
     for kind in [PlannerKind::Heuristic, PlannerKind::Astar] {
         let mut clamped = 0;
@@ -55,4 +60,23 @@ fn exact_planners_match_the_papers_lengths() {
         }
         assert_eq!(clamped, 16, "{kind}: exactly the 16 clamped starts differ, by 1 m");
     }
+}
+
+#[test]
+fn the_dqn_beats_the_papers_dqn_on_its_queries() {
+    // Raw success >= 99% (the paper's DQN: 96.33%) and a mean length within 2% of the
+    // optimum, every plan validated (support::plan).
+    let (queries, _) = paper_data();
+    let field = shipped("paper-65");
+    let (mut ok, mut ratio) = (0u32, 0.0);
+    for q in &queries {
+        let best = plan(PlannerKind::Astar, &field, q).expect("astar").length_m;
+        if let Ok(p) = plan(PlannerKind::Dqn, &field, q) {
+            ok += 1;
+            ratio += p.length_m / best.max(1e-9);
+        }
+    }
+    let success = f64::from(ok) / queries.len() as f64;
+    assert!(success >= 0.99, "success {success}");
+    assert!(ratio / f64::from(ok) <= 1.02, "mean ratio {}", ratio / f64::from(ok));
 }

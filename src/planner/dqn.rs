@@ -155,19 +155,21 @@ pub fn rollout(
             return Err(RolloutError::Illegal { action: format!("[{o}, {m}]"), step: steps });
         }
         let now = env.state();
-        match action.motion {
-            Move::Forward | Move::Backward => {
-                // A turn at a row end (the action's orientation differs) is a cross in place.
-                plan.cross(now.lane, heading(now.orientation));
-                // The drive that reaches the goal's section point goes to the goal itself,
-                // so snapping never adds a step past the goal and back.
-                let to = if env.at_goal() { goal.y } else { mapping.metres(now.y) };
-                plan.drive(to);
-            }
-            Move::Switch { lane } => plan.cross(lane, heading(now.orientation)),
+        if let Move::Forward | Move::Backward = action.motion {
+            // Every switch and turn at this row end since the last drive is one cross, to
+            // the lane and heading the robot drives on with: a switch facing one way and a
+            // turn to the other is a switch facing the other (the environment charges the
+            // same; the robot saves a turn-around), and two switches are the direct one.
+            plan.cross(now.lane, heading(now.orientation));
+            // The drive that reaches the goal's section point goes to the goal itself,
+            // so snapping never adds a step past the goal and back.
+            let to = if env.at_goal() { goal.y } else { mapping.metres(now.y) };
+            plan.drive(to);
         }
     }
     // The environment stops at the goal's section point; the robot stops at the goal.
+    let now = env.state();
+    plan.cross(now.lane, heading(now.orientation));
     plan.drive(goal.y);
     Ok(plan.finish())
 }
