@@ -27,9 +27,7 @@ pub enum ModelError {
     Format { file: String, why: String },
     #[error("{file}: the network has no tensor `{name}`; the sidecar describes another network")]
     Missing { file: String, name: String },
-    #[error(
-        "{file}: tensor `{name}` is {found:?}; the sidecar's network needs {expected:?} of F32"
-    )]
+    #[error("{file}: tensor `{name}` is {found}; the sidecar's network needs {expected:?} of F32")]
     Shape { file: String, name: String, found: String, expected: Vec<usize> },
     #[error("{file}: not a furrow training sidecar: {why}")]
     Sidecar { file: String, why: String },
