@@ -10,6 +10,7 @@
 mod astar;
 pub mod dqn;
 mod heuristic;
+pub mod hybrid;
 mod plan;
 mod plan_error;
 mod query;

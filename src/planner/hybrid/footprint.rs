@@ -1,0 +1,264 @@
+//! The robot on the grid: for each heading bin, the cells its wheel strips cover, as offsets
+//! from the cell of its centre, computed once; a collision check walks that list.
+//!
+//! A mask is conservative: it holds every cell whose centre lies within `inflation_m` of a
+//! wheel strip turned to the bin's heading, where the inflation covers the three ways the
+//! mask can be off the real robot: the robot's centre anywhere in its cell (half a cell
+//! diagonal), a band's edge resolved to a cell centre (half a cell diagonal more), and the
+//! heading anywhere in its bin (the farthest wheel corner swings by `r * sin(half a bin)`).
+//! So a pose the masks call clear is clear by the simulator's exact test
+//! (`sim::safety::check`), which the tests hold them to; the price is a few centimetres of
+//! clearance given away.
+
+use std::f64::consts::{PI, TAU};
+
+use super::grid::{Grid, Layer};
+use crate::mission::Robot;
+
+/// Heading bins, as Nav2's Smac planner and the issue use: 5 degrees each.
+pub const HEADING_BINS: usize = 72;
+
+/// The robot's wheel masks on a grid.
+#[derive(Debug, Clone)]
+pub struct Footprint {
+    resolution_m: f64,
+    inflation_m: f64,
+    /// Per heading bin, the (column, row) offsets of the cells the wheels may cover.
+    wheels: Vec<Vec<(i32, i32)>>,
+    /// Per heading bin, the lowest and highest row offset of the whole footprint (inflated).
+    rows: Vec<(i32, i32)>,
+    /// The bins facing along the rows (up and down), the only ones allowed among them.
+    along: [usize; 2],
+}
+
+impl Footprint {
+    /// The masks of `robot` on a grid of `resolution_m` cells with `bins` heading bins.
+    pub fn new(robot: &Robot, resolution_m: f64, bins: usize) -> Footprint {
+        let bins = bins.max(1);
+        let half_len = robot.length_m / 2.0;
+        let outer = robot.track_m / 2.0 + robot.wheel_width_m / 2.0;
+        let swing = half_len.hypot(outer) * (PI / bins as f64).sin();
+        let inflation_m = resolution_m * std::f64::consts::SQRT_2 + swing;
+        let reach = half_len.hypot(outer) + inflation_m;
+        let span = (reach / resolution_m).ceil() as i32 + 1;
+        let footprint = |yaw: f64| {
+            let pose = crate::control::Pose2 { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
+            crate::sim::safety::footprint(robot, pose)
+        };
+        let rows = (0..bins)
+            .map(|k| {
+                let quad = footprint(k as f64 * TAU / bins as f64);
+                let (lo, hi) = quad
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.1), h.max(p.1)));
+                let cell = |y: f64| (y / resolution_m).round() as i32;
+                (cell(lo - inflation_m), cell(hi + inflation_m))
+            })
+            .collect();
+        let wheels = (0..bins)
+            .map(|k| {
+                let yaw = k as f64 * TAU / bins as f64;
+                let strips = strips(robot, yaw);
+                let mut cells = Vec::new();
+                for dr in -span..=span {
+                    for dc in -span..=span {
+                        let p = (f64::from(dc) * resolution_m, f64::from(dr) * resolution_m);
+                        if strips.iter().any(|q| distance_to_quad(p, q) <= inflation_m) {
+                            cells.push((dc, dr));
+                        }
+                    }
+                }
+                cells
+            })
+            .collect();
+        let mut footprint = Footprint { resolution_m, inflation_m, wheels, rows, along: [0, 0] };
+        footprint.along = [footprint.bin(PI / 2.0), footprint.bin(-PI / 2.0)];
+        footprint
+    }
+
+    pub fn bins(&self) -> usize {
+        self.wheels.len()
+    }
+
+    /// How far the masks reach beyond the wheel strips.
+    pub fn inflation_m(&self) -> f64 {
+        self.inflation_m
+    }
+
+    pub fn resolution_m(&self) -> f64 {
+        self.resolution_m
+    }
+
+    /// The heading bin of a yaw (counter-clockwise from +x, any angle).
+    pub fn bin(&self, yaw_rad: f64) -> usize {
+        let n = self.wheels.len();
+        let k = (yaw_rad.rem_euclid(TAU) / TAU * n as f64).round() as usize;
+        k % n
+    }
+
+    /// The wheel cells of a heading bin, as offsets from the centre's cell.
+    pub fn wheel_cells(&self, bin: usize) -> &[(i32, i32)] {
+        &self.wheels[bin % self.wheels.len()]
+    }
+
+    /// Whether the robot at `(x, y, yaw)` in the field frame is clear on `grid`: no wheel
+    /// cell on a plant band or off the grid, its centre not in a blocked lane segment, and,
+    /// where any of it is among the planted rows, facing along them (the robot turns only
+    /// on headlands and in alleys, even where a turn would fit between the rows).
+    pub fn clear(&self, grid: &Grid, x_m: f64, y_m: f64, yaw_rad: f64) -> bool {
+        let Some((col, row)) = grid.cell_at(x_m, y_m) else { return false };
+        let (col, row) = (col as isize, row as isize);
+        if grid.occupied(Layer::Blocks, col, row) {
+            return false;
+        }
+        let bin = self.bin(yaw_rad);
+        let (lo, hi) = self.rows[bin];
+        if !self.along.contains(&bin) && grid.planted_between(row + lo as isize, row + hi as isize)
+        {
+            return false;
+        }
+        self.wheel_cells(bin)
+            .iter()
+            .all(|&(dc, dr)| !grid.occupied(Layer::Plants, col + dc as isize, row + dr as isize))
+    }
+}
+
+type Quad = [(f64, f64); 4];
+
+/// The two wheel strips of the robot centred at the origin, turned to `yaw`.
+fn strips(robot: &Robot, yaw: f64) -> [Quad; 2] {
+    let pose = crate::control::Pose2 { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
+    crate::sim::safety::wheel_strips(robot, pose)
+}
+
+/// The distance from `p` to a convex quad (0 inside).
+fn distance_to_quad(p: (f64, f64), q: &Quad) -> f64 {
+    let cross =
+        |a: (f64, f64), b: (f64, f64)| (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0);
+    let sides: Vec<f64> = (0..4).map(|i| cross(q[i], q[(i + 1) % 4])).collect();
+    if sides.iter().all(|&s| s >= 0.0) || sides.iter().all(|&s| s <= 0.0) {
+        return 0.0;
+    }
+    (0..4).map(|i| distance_to_segment(p, q[i], q[(i + 1) % 4])).fold(f64::INFINITY, f64::min)
+}
+
+fn distance_to_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 == 0.0 {
+        0.0
+    } else {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    };
+    (p.0 - (a.0 + t * dx)).hypot(p.1 - (a.1 + t * dy))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::FRAC_PI_2;
+
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::control::Pose2;
+    use crate::field::Field;
+    use crate::sim::safety;
+
+    fn paper() -> Field {
+        crate::field::resolve("paper-65").expect("shipped")
+    }
+
+    #[test]
+    fn headings_fall_into_five_degree_bins() {
+        let f = Footprint::new(&Robot::default(), 0.05, HEADING_BINS);
+        assert_eq!(f.bins(), 72);
+        assert_eq!(f.bin(0.0), 0);
+        assert_eq!(f.bin(FRAC_PI_2), 18);
+        assert_eq!(f.bin(-FRAC_PI_2), 54);
+        assert_eq!(f.bin(TAU - 0.01), 0);
+        assert_eq!(f.bin(2.4f64.to_radians()), 0);
+        assert_eq!(f.bin(2.6f64.to_radians()), 1);
+    }
+
+    #[test]
+    fn the_robot_fits_a_lane_and_turns_only_on_the_headland() {
+        let field = paper();
+        let robot = Robot::default();
+        let grid = Grid::of(&field, &robot, 0.05).expect("grid");
+        let f = Footprint::new(&robot, 0.05, HEADING_BINS);
+        let x = field.lane_x_m(10);
+        // Along the lane, either way: clear (0.29 m of clearance, less the inflation).
+        assert!(f.clear(&grid, x, 100.0, FRAC_PI_2));
+        assert!(f.clear(&grid, x, 100.0, -FRAC_PI_2));
+        // Across the rows, or part way round: not among the rows, although on this wide
+        // spacing the wheels would miss the bands.
+        assert!(!f.clear(&grid, x, 100.0, 0.0));
+        assert!(!f.clear(&grid, x, 100.0, 60f64.to_radians()));
+        assert!(!f.clear(&grid, x, 100.0, 85f64.to_radians()), "one bin off");
+        // Half out of the rows, turned: still among them.
+        assert!(!f.clear(&grid, x, 0.3, 0.0));
+        // Centred on a row, the chassis over its plants: the wheels, 0.75 m to either side,
+        // run in the lanes beside it, which is all the plants ask.
+        assert!(f.clear(&grid, field.row_x_m(10), 100.0, FRAC_PI_2));
+        // 0.44 m off the lane centre puts the right wheel on row 11's band.
+        assert!(!f.clear(&grid, x + 0.44, 100.0, FRAC_PI_2));
+        // On the headland it may face any way; beyond it, nothing.
+        for deg in [0.0, 45.0, 90.0, 135.0, 200.0] {
+            assert!(f.clear(&grid, x, -3.0, f64::to_radians(deg)), "{deg}");
+        }
+        assert!(!f.clear(&grid, x, -5.9, 0.0), "a wheel off the grid");
+        assert!(!f.clear(&grid, x, -7.0, FRAC_PI_2));
+    }
+
+    #[test]
+    fn a_blocked_segment_stops_the_centre_not_the_neighbours() {
+        let yaml = "name: b\nrows: 6\nrow_spacing_m: 0.76\nrow_length_m: 30.0\nblocked:\n  - { lane: 3, from_y_m: 10.0, to_y_m: 20.0 }\n";
+        let field = Field::from_yaml_str(yaml, "t").expect("valid");
+        let robot = Robot::default();
+        let grid = Grid::of(&field, &robot, 0.05).expect("grid");
+        let f = Footprint::new(&robot, 0.05, HEADING_BINS);
+        let up = FRAC_PI_2;
+        assert!(!f.clear(&grid, field.lane_x_m(3), 15.0, up));
+        assert!(f.clear(&grid, field.lane_x_m(3), 9.0, up));
+        // The default robot's wheels straddle the rows of a 0.76 m field: in lane 2 they run
+        // in lanes 1 and 3, past the block, which stops only the robot driving lane 3.
+        assert!(f.clear(&grid, field.lane_x_m(2), 15.0, up));
+        assert!(f.clear(&grid, field.lane_x_m(4), 15.0, up));
+    }
+
+    #[test]
+    fn a_pose_the_masks_call_clear_is_clear_by_the_exact_test() {
+        // Random poses among and near the rows of two fields: never a miss.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (field, res) in
+            [(paper(), 0.05), (crate::field::resolve("iowa-corn").expect("shipped"), 0.1)]
+        {
+            let robot = Robot::default();
+            let grid = Grid::of(&field, &robot, res).expect("grid");
+            let f = Footprint::new(&robot, res, HEADING_BINS);
+            let (mut clear, mut tried) = (0, 0);
+            while tried < 4_000 {
+                let lane = rng.random_range(field.lanes());
+                let pose = Pose2 {
+                    x_m: field.lane_x_m(lane) + rng.random_range(-0.6..0.6),
+                    y_m: rng.random_range(-4.0..field.row_length_m() + 4.0),
+                    // Half along the rows (where clear poses are), half any way.
+                    yaw_rad: if rng.random_bool(0.5) {
+                        FRAC_PI_2 * if rng.random_bool(0.5) { 1.0 } else { -1.0 }
+                            + rng.random_range(-0.08..0.08)
+                    } else {
+                        rng.random_range(0.0..TAU)
+                    },
+                };
+                tried += 1;
+                if f.clear(&grid, pose.x_m, pose.y_m, pose.yaw_rad) {
+                    clear += 1;
+                    let exact = safety::check(&field, &robot, pose);
+                    assert_eq!(exact.violated_row, None, "{pose:?} on {}", field.name());
+                }
+            }
+            assert!(clear > 200, "{clear} of {tried} clear on {}", field.name());
+        }
+    }
+}

@@ -1,0 +1,333 @@
+//! The field as an occupancy grid: square cells of a chosen size (default 5 cm) in the field
+//! frame, in two layers the robot meets differently.
+//!
+//! - **Plants**: every row's plant band (`row_width_m` wide, centred on the row) over its
+//!   planted stretches (the rows without the alleys). The robot's wheels must not touch
+//!   them; its chassis passes over them (as the simulator's crop-safety check has it).
+//! - **Blocks**: the blocked lane segments, as the corridor between the two rows' bands over
+//!   the block's stretch (an alley through a block stays free, as on the lane graph). The
+//!   robot's centre must not enter them: a block says a lane may not be driven, which is
+//!   about where the robot is, not what its wheels touch.
+//!
+//! Beside the layers, the grid knows which cell rows lie among the planted rows: there the
+//! robot may only face along the rows (it turns on headlands and in alleys only).
+//!
+//! The grid covers the rows and the headland beyond both row ends (`headland_m`), and beside
+//! the edge lanes as far as the robot's wheels reach when it drives them (at least half a
+//! row spacing); everything outside is occupied for both layers. The extent is rounded up
+//! to whole cells.
+//!
+//! A cell is occupied when its centre lies inside an occupied shape, so a shape's edge is
+//! resolved to half a cell; the footprint masks (`footprint.rs`) are inflated to make up for
+//! it.
+
+use fixedbitset::FixedBitSet;
+
+use crate::field::Field;
+use crate::mission::Robot;
+
+/// The default cell size: the paper's.
+pub const DEFAULT_RESOLUTION_M: f64 = 0.05;
+
+/// Which kind of occupancy a cell has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layer {
+    Plants,
+    Blocks,
+}
+
+/// A rasterized field.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    resolution_m: f64,
+    /// The field-frame position of cell (0, 0)'s lower left corner.
+    x0_m: f64,
+    y0_m: f64,
+    cols: usize,
+    rows: usize,
+    plants: FixedBitSet,
+    blocks: FixedBitSet,
+    /// Per cell row: whether it is among the planted rows (its centre's y in a planted
+    /// stretch), where the robot may only face along the rows.
+    planted_rows: Vec<bool>,
+}
+
+/// Why a grid could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GridError {
+    #[error("a grid resolution of {resolution_m} m; it must be a positive number of metres")]
+    Resolution { resolution_m: f64 },
+    #[error(
+        "field {field} at {resolution_m} m is {cells} cells, more than the {limit} this planner handles; use a coarser resolution"
+    )]
+    TooLarge { field: String, resolution_m: f64, cells: u64, limit: u64 },
+}
+
+/// The most cells a grid may have (two bit layers of 2^31 cells are 512 MiB).
+pub const MAX_CELLS: u64 = 1 << 31;
+
+impl Grid {
+    /// Rasterizes `field` for `robot` at `resolution_m`.
+    pub fn of(field: &Field, robot: &Robot, resolution_m: f64) -> Result<Grid, GridError> {
+        if !(resolution_m.is_finite() && resolution_m > 0.0) {
+            return Err(GridError::Resolution { resolution_m });
+        }
+        let spacing = field.row_spacing_m();
+        let lanes = field.lanes();
+        let beside = (spacing / 2.0).max(robot.track_m / 2.0 + robot.wheel_width_m / 2.0);
+        let x_lo = field.lane_x_m(*lanes.start()) - beside;
+        let x_hi = field.lane_x_m(*lanes.end()) + beside;
+        let (y_lo, y_hi) = (-field.headland_m(), field.row_length_m() + field.headland_m());
+        let cols = ((x_hi - x_lo) / resolution_m).ceil();
+        let rows = ((y_hi - y_lo) / resolution_m).ceil();
+        let cells = cols * rows;
+        if cells > MAX_CELLS as f64 {
+            return Err(GridError::TooLarge {
+                field: field.name().to_string(),
+                resolution_m,
+                cells: cells.min(u64::MAX as f64) as u64,
+                limit: MAX_CELLS,
+            });
+        }
+        let (cols, rows) = (cols as usize, rows as usize);
+        let n = cols * rows;
+        let mut grid = Grid {
+            resolution_m,
+            x0_m: x_lo,
+            y0_m: y_lo,
+            cols,
+            rows,
+            plants: FixedBitSet::with_capacity(n),
+            blocks: FixedBitSet::with_capacity(n),
+            planted_rows: vec![false; rows],
+        };
+        let half_band = field.row_width_m() / 2.0;
+        let planted = planted(field);
+        for (r, among) in grid.planted_rows.iter_mut().enumerate() {
+            let y = y_lo + (r as f64 + 0.5) * resolution_m;
+            *among = planted.iter().any(|&(a, b)| a <= y && y <= b);
+        }
+        for row in 1..=field.rows() {
+            let x = field.row_x_m(row);
+            for &(y0, y1) in &planted {
+                grid.fill(Layer::Plants, (x - half_band, x + half_band), (y0, y1));
+            }
+        }
+        for b in field.blocked() {
+            let x = field.lane_x_m(b.lane);
+            let corridor = (x - spacing / 2.0 + half_band, x + spacing / 2.0 - half_band);
+            // An alley through a block stays passable.
+            let mut from = b.from_y_m;
+            for a in field.alleys() {
+                let (a0, a1) = (a.y_m - a.width_m / 2.0, a.y_m + a.width_m / 2.0);
+                if a1 <= from || a0 >= b.to_y_m {
+                    continue;
+                }
+                grid.fill(Layer::Blocks, corridor, (from, a0));
+                from = a1;
+            }
+            grid.fill(Layer::Blocks, corridor, (from, b.to_y_m));
+        }
+        Ok(grid)
+    }
+
+    pub fn resolution_m(&self) -> f64 {
+        self.resolution_m
+    }
+
+    /// Columns (along x) and rows (along y).
+    pub fn size(&self) -> (usize, usize) {
+        (self.cols, self.rows)
+    }
+
+    pub fn cells(&self) -> usize {
+        self.cols * self.rows
+    }
+
+    /// Bytes the layers take.
+    pub fn memory_bytes(&self) -> usize {
+        2 * self.cells().div_ceil(8)
+    }
+
+    /// The field-frame position of cell (0, 0)'s lower left corner.
+    pub fn origin_m(&self) -> (f64, f64) {
+        (self.x0_m, self.y0_m)
+    }
+
+    /// The cell that contains the field-frame point `(x, y)`, if the grid does.
+    pub fn cell_at(&self, x_m: f64, y_m: f64) -> Option<(usize, usize)> {
+        let c = ((x_m - self.x0_m) / self.resolution_m).floor();
+        let r = ((y_m - self.y0_m) / self.resolution_m).floor();
+        let inside = c >= 0.0 && r >= 0.0 && c < self.cols as f64 && r < self.rows as f64;
+        inside.then_some((c as usize, r as usize))
+    }
+
+    /// The field-frame centre of a cell.
+    pub fn centre_m(&self, col: usize, row: usize) -> (f64, f64) {
+        let res = self.resolution_m;
+        (self.x0_m + (col as f64 + 0.5) * res, self.y0_m + (row as f64 + 0.5) * res)
+    }
+
+    /// Whether a cell is occupied in `layer`; every cell outside the grid is.
+    pub fn occupied(&self, layer: Layer, col: isize, row: isize) -> bool {
+        if col < 0 || row < 0 || col as usize >= self.cols || row as usize >= self.rows {
+            return true;
+        }
+        self.layer(layer).contains(row as usize * self.cols + col as usize)
+    }
+
+    /// Whether any cell row in `from..=to` lies among the planted rows.
+    pub fn planted_between(&self, from: isize, to: isize) -> bool {
+        let last = self.rows as isize - 1;
+        let (from, to) = (from.max(0), to.min(last));
+        from <= to && self.planted_rows[from as usize..=to as usize].iter().any(|&p| p)
+    }
+
+    /// Occupied cells of a layer.
+    pub fn count(&self, layer: Layer) -> usize {
+        self.layer(layer).count_ones(..)
+    }
+
+    fn layer(&self, layer: Layer) -> &FixedBitSet {
+        match layer {
+            Layer::Plants => &self.plants,
+            Layer::Blocks => &self.blocks,
+        }
+    }
+
+    /// Marks every cell whose centre lies inside `[x0, x1] x [y0, y1]`.
+    fn fill(&mut self, layer: Layer, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) {
+        let res = self.resolution_m;
+        // Cell k's centre is at origin + (k + 0.5) res: inside when it lies in [a, b].
+        let span = |a: f64, b: f64, origin: f64, len: usize| {
+            let first = ((a - origin) / res - 0.5).ceil().max(0.0);
+            let last = ((b - origin) / res - 0.5).floor().min(len as f64 - 1.0);
+            (first <= last).then_some((first as usize, last as usize))
+        };
+        let (Some((c0, c1)), Some((r0, r1))) =
+            (span(x0, x1, self.x0_m, self.cols), span(y0, y1, self.y0_m, self.rows))
+        else {
+            return;
+        };
+        let cols = self.cols;
+        let bits = match layer {
+            Layer::Plants => &mut self.plants,
+            Layer::Blocks => &mut self.blocks,
+        };
+        for r in r0..=r1 {
+            bits.insert_range(r * cols + c0..r * cols + c1 + 1);
+        }
+    }
+}
+
+/// The planted stretches of every row: `[0, L]` without the alleys.
+fn planted(field: &Field) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut from = 0.0;
+    for a in field.alleys() {
+        out.push((from, a.y_m - a.width_m / 2.0));
+        from = a.y_m + a.width_m / 2.0;
+    }
+    out.push((from, field.row_length_m()));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field(yaml: &str) -> Field {
+        Field::from_yaml_str(yaml, "t").expect("valid field")
+    }
+
+    /// 3 rows 1 m apart, 2 m long, 0.2 m bands, 1 m headlands, lanes 1 and 2 only.
+    const SMALL: &str = "name: small\nrows: 3\nrow_spacing_m: 1.0\nrow_length_m: 2.0\nouter_lanes: false\nheadland_m: 1.0\nrow_width_m: 0.2\n";
+
+    fn narrow() -> Robot {
+        Robot { track_m: 0.5, wheel_width_m: 0.1, ..Robot::default() }
+    }
+
+    #[test]
+    fn a_small_field_rasterizes_to_the_hand_computed_cells() {
+        let g = Grid::of(&field(SMALL), &narrow(), 0.1).expect("grid");
+        // x: lanes 1 and 2 at 0.5 and 1.5, half a spacing beside them: [0, 2] -> 20 columns;
+        // y: [-1, 3] -> 40 rows.
+        assert_eq!(g.size(), (20, 40));
+        assert_eq!(g.origin_m(), (0.0, -1.0));
+        // Row 2 at x = 1.0, band [0.9, 1.1]: the cells centred at 0.95 and 1.05 (columns 9
+        // and 10); rows 1 and 3 at the grid's edges: columns 0 and 19 (centres 0.05, 1.95).
+        // Along y the band runs [0, 2]: cell rows 10..=29 (centres -0.95 + 0.1 k).
+        for (col, row, plant) in [
+            (9, 10, true),
+            (10, 29, true),
+            (8, 15, false),
+            (11, 15, false),
+            (9, 9, false),
+            (9, 30, false),
+            (0, 20, true),
+            (1, 20, false),
+            (19, 20, true),
+        ] {
+            assert_eq!(g.occupied(Layer::Plants, col, row), plant, "cell ({col}, {row})");
+        }
+        // Rows 1 and 3 lie on the grid's edges: one column of each band is inside it.
+        assert_eq!(g.count(Layer::Plants), (1 + 2 + 1) * 20);
+        assert!(!g.planted_between(0, 9) && g.planted_between(9, 10) && g.planted_between(29, 35));
+        assert!(!g.planted_between(30, 39));
+        assert_eq!(g.count(Layer::Blocks), 0);
+        // Outside the grid, everything is occupied.
+        assert!(g.occupied(Layer::Plants, -1, 20) && g.occupied(Layer::Blocks, 5, 40));
+        assert_eq!(g.cell_at(0.95, 0.05), Some((9, 10)));
+        assert_eq!(g.cell_at(2.01, 0.0), None);
+        let (cx, cy) = g.centre_m(9, 10);
+        assert!((cx - 0.95).abs() < 1e-12 && (cy - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn alleys_cut_the_bands_and_blocks_fill_their_corridor() {
+        let yaml = format!(
+            "{SMALL}alleys:\n  - {{ y_m: 1.0, width_m: 0.4 }}\nblocked:\n  - {{ lane: 2, from_y_m: 0.5, to_y_m: 2.0 }}\n"
+        );
+        let g = Grid::of(&field(&yaml), &narrow(), 0.1).expect("grid");
+        // The alley [0.8, 1.2] leaves cell rows 18..=21 (centres 0.85..1.15) unplanted.
+        assert!(g.occupied(Layer::Plants, 9, 17));
+        assert!(!g.occupied(Layer::Plants, 9, 18) && !g.occupied(Layer::Plants, 9, 21));
+        assert!(g.occupied(Layer::Plants, 9, 22));
+        assert_eq!(g.count(Layer::Plants), (1 + 2 + 1) * 16);
+        assert!(!g.planted_between(18, 21) && g.planted_between(17, 21));
+        // Lane 2's corridor between the bands, [1.1, 1.9]: columns 11..=18. Its block
+        // [0.5, 2.0] without the alley: cell rows 15..=17 and 22..=29.
+        assert!(g.occupied(Layer::Blocks, 11, 15) && g.occupied(Layer::Blocks, 18, 29));
+        assert!(!g.occupied(Layer::Blocks, 11, 14) && !g.occupied(Layer::Blocks, 11, 18));
+        assert!(!g.occupied(Layer::Blocks, 10, 15) && !g.occupied(Layer::Blocks, 19, 15));
+        assert_eq!(g.count(Layer::Blocks), 8 * (3 + 8));
+    }
+
+    #[test]
+    fn the_grid_reaches_as_far_as_the_wheels_beside_the_edge_lanes() {
+        // Outer lanes on a narrow spacing: the default robot's wheels (1.5 m track) in lane 0
+        // reach 0.825 m beside its centre, more than half the 0.76 m spacing.
+        let yaml = "name: n\nrows: 4\nrow_spacing_m: 0.76\nrow_length_m: 10.0\n";
+        let g = Grid::of(&field(yaml), &Robot::default(), 0.05).expect("grid");
+        // Lanes 0..=4 at -0.38..=2.66: x in [-1.205, 3.485], 94 columns; y in [-6, 16].
+        assert!((g.origin_m().0 + 1.205).abs() < 1e-12);
+        assert_eq!(g.size(), (94, 440));
+    }
+
+    #[test]
+    fn the_papers_field_at_5_cm_has_about_the_papers_cell_count() {
+        let paper = crate::field::resolve("paper-65").expect("shipped");
+        let g = Grid::of(&paper, &Robot::default(), DEFAULT_RESOLUTION_M).expect("grid");
+        // 152.32 m by 219 m: 3047 x 4380 cells, 13.3 M (the paper: 13,220,388), 3.3 MB.
+        assert_eq!(g.size(), (3047, 4380));
+        assert!(g.memory_bytes() < 4 << 20);
+        assert!(matches!(
+            Grid::of(&paper, &Robot::default(), 0.0),
+            Err(GridError::Resolution { .. })
+        ));
+        assert!(matches!(
+            Grid::of(&paper, &Robot::default(), 0.001),
+            Err(GridError::TooLarge { .. })
+        ));
+    }
+}
