@@ -23,6 +23,8 @@ pub const HEADING_BINS: usize = 72;
 pub struct Footprint {
     resolution_m: f64,
     inflation_m: f64,
+    /// Half the footprint's diagonal: how far from its centre any part of the robot reaches.
+    reach_m: f64,
     /// Per heading bin, the (column, row) offsets of the cells the wheels may cover.
     wheels: Vec<Vec<(i32, i32)>>,
     /// Per heading bin, the lowest and highest row offset of the whole footprint (inflated).
@@ -71,7 +73,9 @@ impl Footprint {
                 cells
             })
             .collect();
-        let mut footprint = Footprint { resolution_m, inflation_m, wheels, rows, along: [0, 0] };
+        let reach_m = half_len.hypot(outer);
+        let mut footprint =
+            Footprint { resolution_m, inflation_m, reach_m, wheels, rows, along: [0, 0] };
         footprint.along = [footprint.bin(PI / 2.0), footprint.bin(-PI / 2.0)];
         footprint
     }
@@ -87,6 +91,30 @@ impl Footprint {
 
     pub fn resolution_m(&self) -> f64 {
         self.resolution_m
+    }
+
+    /// How far from its centre any part of the robot reaches.
+    pub fn reach_m(&self) -> f64 {
+        self.reach_m
+    }
+
+    /// How far beyond a row end the robot's centre must be for it to face any way there:
+    /// the largest reach along y of any heading's mask, and a cell for rounding.
+    pub fn clear_of_rows_m(&self) -> f64 {
+        let cells = self.rows.iter().map(|&(lo, hi)| hi.max(-lo)).max().unwrap_or(0);
+        f64::from(cells + 2) * self.resolution_m
+    }
+
+    /// How far beyond a row end (at least) the robot's centre must be before it may face
+    /// off the rows at all: the smallest reach along y of the masks of the headings that are
+    /// not along the rows, less a cell for rounding.
+    pub fn turn_margin_m(&self) -> f64 {
+        let cells = (0..self.bins())
+            .filter(|b| !self.along.contains(b))
+            .map(|b| self.rows[b].1.min(-self.rows[b].0))
+            .min()
+            .unwrap_or(0);
+        (f64::from(cells - 1) * self.resolution_m).max(0.0)
     }
 
     /// The heading bin of a yaw (counter-clockwise from +x, any angle).
@@ -179,6 +207,10 @@ mod tests {
         assert_eq!(f.bin(TAU - 0.01), 0);
         assert_eq!(f.bin(2.4f64.to_radians()), 0);
         assert_eq!(f.bin(2.6f64.to_radians()), 1);
+        // Turned by one bin the 1.4 m robot reaches 0.7 cos 5 + 0.825 sin 5 = 0.77 m along y,
+        // plus the inflation, less a cell.
+        let m = f.turn_margin_m();
+        assert!(m > 0.75 && m < 0.77 + f.inflation_m(), "{m}");
     }
 
     #[test]

@@ -1,0 +1,154 @@
+//! A hybrid A* path as poses: densified, checked against the field with the simulator's
+//! exact geometry (independent of the grid and its masks), and projected onto the plan
+//! contract's legs.
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+use crate::control::Pose2;
+use crate::field::Field;
+use crate::mission::Robot;
+use crate::planner::plan::{Plan, PlanBuilder};
+use crate::planner::{Heading, Pose};
+use crate::sim::safety;
+
+/// The poses between consecutive waypoints, at most `step_m` apart along a move and one
+/// `bin_rad` apart in a turn in place. Each pair of waypoints is a straight move (same yaw),
+/// a turn in place (same position) or a constant-curvature arc.
+pub fn densify(waypoints: &[Pose2], step_m: f64, bin_rad: f64) -> Vec<Pose2> {
+    let mut out: Vec<Pose2> = waypoints.first().copied().into_iter().collect();
+    for w in waypoints.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let turn = angle(b.yaw_rad - a.yaw_rad);
+        let chord = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
+        let n = if chord < 1e-9 {
+            (turn.abs() / bin_rad).ceil().max(1.0) as usize
+        } else {
+            (chord / step_m).ceil().max(1.0) as usize
+        };
+        for i in 1..=n {
+            let t = i as f64 / n as f64;
+            let p = if chord < 1e-9 || turn.abs() < 1e-12 {
+                Pose2 {
+                    x_m: a.x_m + t * (b.x_m - a.x_m),
+                    y_m: a.y_m + t * (b.y_m - a.y_m),
+                    yaw_rad: a.yaw_rad + t * turn,
+                }
+            } else {
+                // Along the arc: the chord subtends `turn`; the arc's centre lies on the
+                // chord's perpendicular bisector.
+                let r = chord / (2.0 * (turn / 2.0).sin());
+                let heading = (b.y_m - a.y_m).atan2(b.x_m - a.x_m) - turn / 2.0;
+                let (cx, cy) = (a.x_m - r * heading.sin(), a.y_m + r * heading.cos());
+                let phi = heading - FRAC_PI_2 + t * turn;
+                Pose2 {
+                    x_m: cx + r * phi.cos(),
+                    y_m: cy + r * phi.sin(),
+                    yaw_rad: a.yaw_rad + t * turn,
+                }
+            };
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// An angle in (-pi, pi].
+fn angle(a: f64) -> f64 {
+    let a = a.rem_euclid(TAU);
+    if a > PI { a - TAU } else { a }
+}
+
+/// Checks every pose: no wheel on the plants, the whole robot on the field's free area, and
+/// among the rows facing along them (within `heading_tol_rad`). The first bad pose, with why.
+pub fn check(
+    field: &Field,
+    robot: &Robot,
+    poses: &[Pose2],
+    heading_tol_rad: f64,
+) -> Result<(), String> {
+    let length = field.row_length_m();
+    for (i, &p) in poses.iter().enumerate() {
+        let exact = safety::check(field, robot, p);
+        if let Some(row) = exact.violated_row {
+            return Err(format!("pose {i} {p:?}: a wheel on row {row}"));
+        }
+        if !safety::inside_headland(field, robot, p) {
+            return Err(format!("pose {i} {p:?}: off the field's free area"));
+        }
+        let among = safety::footprint(robot, p).iter().any(|c| {
+            c.1 > 0.0
+                && c.1 < length
+                && !field.alleys().iter().any(|a| (c.1 - a.y_m).abs() < a.width_m / 2.0)
+        });
+        let off_rows = angle(p.yaw_rad - FRAC_PI_2).abs().min(angle(p.yaw_rad + FRAC_PI_2).abs());
+        if among && off_rows > heading_tol_rad {
+            return Err(format!("pose {i} {p:?}: turned between the rows"));
+        }
+    }
+    Ok(())
+}
+
+/// The plan contract's legs for a path from `start`: where the path faces along the rows at
+/// a lane's centre (within a quarter spacing), it is in that lane; everything between two
+/// such stretches is one cross at the row end or alley where the first left off. The path
+/// ends at the goal's y, `goal_y_m`.
+pub fn project(field: &Field, start: Pose, poses: &[Pose2], goal_y_m: f64) -> Plan {
+    let spacing = field.row_spacing_m();
+    let length = field.row_length_m();
+    let lanes = field.lanes();
+    let mut plan = PlanBuilder::new(start, spacing);
+    for p in poses {
+        let along =
+            angle(p.yaw_rad - FRAC_PI_2).abs() < 1e-6 || angle(p.yaw_rad + FRAC_PI_2).abs() < 1e-6;
+        let j = (p.x_m / spacing + 0.5).round();
+        if !along || j < f64::from(*lanes.start()) || j > f64::from(*lanes.end()) {
+            continue;
+        }
+        let lane = j as u32;
+        if (p.x_m - field.lane_x_m(lane)).abs() > spacing / 4.0 {
+            continue;
+        }
+        let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
+        plan.cross(lane, heading);
+        plan.drive(p.y_m.clamp(0.0, length));
+    }
+    plan.drive(goal_y_m);
+    plan.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn densified_arcs_stay_on_their_circle() {
+        let a = Pose2 { x_m: 0.0, y_m: 0.0, yaw_rad: 0.0 };
+        // A quarter circle of radius 1 to the left.
+        let b = Pose2 { x_m: 1.0, y_m: 1.0, yaw_rad: FRAC_PI_2 };
+        let poses = densify(&[a, b], 0.1, 0.1);
+        assert!(poses.len() > 10);
+        for p in &poses {
+            assert!(((p.x_m).hypot(p.y_m - 1.0) - 1.0).abs() < 1e-9, "{p:?}");
+        }
+        let last = poses.last().expect("poses");
+        assert!((last.x_m - 1.0).abs() < 1e-9 && (last.yaw_rad - FRAC_PI_2).abs() < 1e-9);
+        // A turn in place: one pose a bin.
+        let spin = densify(&[a, Pose2 { yaw_rad: 0.5, ..a }], 0.1, 0.1);
+        assert_eq!(spin.len(), 1 + 5);
+    }
+
+    #[test]
+    fn the_check_finds_wheels_on_plants_and_turns_between_rows() {
+        let field = crate::field::resolve("paper-65").expect("shipped");
+        let robot = Robot::default();
+        let x = field.lane_x_m(10);
+        let up = Pose2 { x_m: x, y_m: 50.0, yaw_rad: FRAC_PI_2 };
+        assert_eq!(check(&field, &robot, &[up], 0.01), Ok(()));
+        let on_row = Pose2 { x_m: field.row_x_m(10) + 0.75, ..up };
+        assert!(check(&field, &robot, &[up, on_row], 0.01).unwrap_err().contains("pose 1"));
+        let turned = Pose2 { yaw_rad: 0.3, ..up };
+        assert!(check(&field, &robot, &[turned], 0.01).unwrap_err().contains("between the rows"));
+        let headland = Pose2 { y_m: -3.0, yaw_rad: 0.3, ..up };
+        assert_eq!(check(&field, &robot, &[headland], 0.01), Ok(()));
+    }
+}

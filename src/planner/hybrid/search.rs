@@ -1,0 +1,716 @@
+//! The search: A* over continuous poses `(x, y, yaw)` binned into grid cells and heading
+//! bins, expanded by motion primitives, every pose along a primitive checked by the
+//! footprint masks.
+//!
+//! Primitives. Among the rows the robot only drives straight along its lane, forward or in
+//! reverse (it turns only on headlands and in alleys, `Footprint::clear` says so). On open
+//! ground: straight steps forward and in reverse, arcs forward and in reverse to either side
+//! (each turns three bins over `step_m`), and rotation in place by one bin.
+//!
+//! What makes it practical ([`Options::guided`]; off, it is the naive search the paper
+//! measured):
+//! - the heuristic is the lane graph's: from a pose among the rows, `astar`'s optimum from
+//!   that lane; from open ground, the shortest way into a goal lane through a row end or an
+//!   alley and along it. Both are lower bounds on the driven length (the lane graph crosses
+//!   between lanes for their lateral distance alone and turns for free); without guidance it
+//!   is the straight-line distance to the nearer goal pose;
+//! - analytic moves along a lane: from a pose among the rows facing along them, one
+//!   primitive drives straight to the goal (in a goal lane, facing the arm's way), or out of
+//!   the rows at either end or alley edge, where the next turn can start, instead of
+//!   `step_m` at a time; on open ground facing across the rows, one primitive lines the
+//!   robot up with the nearest lane centres to either side.
+//!
+//! Costs are metres driven, plus `rotation_cost_m` per bin turned in place (so the search
+//! does not dither); the heuristics ignore rotation, so they stay lower bounds.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+use super::footprint::Footprint;
+use super::grid::Grid;
+use crate::control::Pose2;
+use crate::field::Field;
+use crate::planner::{Astar, Destination, Goal, Heading, Planner, Pose};
+
+/// How to search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Length of one open-ground primitive.
+    pub step_m: f64,
+    /// Bins an arc turns over one step.
+    pub arc_bins: usize,
+    pub rotation_cost_m: f64,
+    /// Poses are the same search state within this many metres (and the same heading bin).
+    pub state_m: f64,
+    /// Expanded nodes before the search gives up.
+    pub max_nodes: usize,
+    /// The lane-graph heuristic and the analytic moves (off: the naive search).
+    pub guided: bool,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            step_m: 0.5,
+            arc_bins: 3,
+            rotation_cost_m: 0.05,
+            state_m: 0.1,
+            max_nodes: 2_000_000,
+            guided: true,
+        }
+    }
+}
+
+/// Why the search found no path.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SearchError {
+    #[error("the start pose is not clear: a wheel on the plants, or in a blocked segment")]
+    StartNotClear,
+    #[error("no goal pose is clear")]
+    GoalNotClear,
+    #[error("no path within {nodes} expanded nodes; raise the budget or coarsen the grid")]
+    Budget { nodes: usize },
+    #[error("no path exists on this grid")]
+    NoPath,
+}
+
+/// A found path: the poses, from the start to a goal pose, and the search's figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found {
+    pub poses: Vec<Pose2>,
+    /// Metres driven along `poses`.
+    pub driven_m: f64,
+    pub expanded: usize,
+}
+
+/// One goal pose: a lane's centre at the goal's y, facing the arm's way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Target {
+    lane: u32,
+    x_m: f64,
+    y_m: f64,
+    yaw_rad: f64,
+}
+
+/// The search on one grid.
+#[derive(Debug)]
+pub struct Search<'a> {
+    field: &'a Field,
+    grid: &'a Grid,
+    footprint: &'a Footprint,
+    astar: Astar,
+    options: Options,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    pose: Pose2,
+    g: f64,
+    /// Metres driven (g without the rotation costs).
+    driven_m: f64,
+    parent: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Open {
+    f: f64,
+    node: usize,
+}
+
+impl Eq for Open {}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // A min-heap on f; ties to the later node (deeper, nearer the goal).
+        other.f.total_cmp(&self.f).then(self.node.cmp(&other.node))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// The yaw of a heading along the lanes.
+pub fn yaw_of(heading: Heading) -> f64 {
+    match heading {
+        Heading::Up => FRAC_PI_2,
+        Heading::Down => -FRAC_PI_2,
+    }
+}
+
+impl<'a> Search<'a> {
+    pub fn new(
+        field: &'a Field,
+        grid: &'a Grid,
+        footprint: &'a Footprint,
+        options: Options,
+    ) -> Search<'a> {
+        Search { field, grid, footprint, astar: Astar::new(field), options }
+    }
+
+    /// A path from `start` to a pose with `goal`'s plant on the arm's side.
+    pub fn run(&self, start: Pose, goal: Goal) -> Result<Found, SearchError> {
+        let start = Pose2 {
+            x_m: self.field.lane_x_m(start.lane),
+            y_m: start.y,
+            yaw_rad: yaw_of(start.heading),
+        };
+        if !self.clear(start) {
+            return Err(SearchError::StartNotClear);
+        }
+        let targets: Vec<Target> = goal
+            .arm_lanes(self.field)
+            .map(|(lane, h)| Target {
+                lane,
+                x_m: self.field.lane_x_m(lane),
+                y_m: goal.y,
+                yaw_rad: yaw_of(h),
+            })
+            .filter(|t| self.clear(Pose2 { x_m: t.x_m, y_m: t.y_m, yaw_rad: t.yaw_rad }))
+            .collect();
+        if targets.is_empty() {
+            return Err(SearchError::GoalNotClear);
+        }
+        let mut nodes = vec![Node { pose: start, g: 0.0, driven_m: 0.0, parent: usize::MAX }];
+        let mut open = BinaryHeap::new();
+        let mut best: HashMap<(i64, i64, usize), f64> = HashMap::new();
+        open.push(Open { f: self.h(start, goal, &targets), node: 0 });
+        let mut expanded = 0;
+        while let Some(Open { node, .. }) = open.pop() {
+            let Node { pose, g, driven_m, .. } = nodes[node];
+            if let Some(&b) = best.get(&self.key(pose))
+                && b < g - 1e-9
+            {
+                continue;
+            }
+            if targets.iter().any(|t| self.at(pose, t)) {
+                return Ok(self.found(&nodes, node, expanded));
+            }
+            expanded += 1;
+            if expanded > self.options.max_nodes {
+                return Err(SearchError::Budget { nodes: self.options.max_nodes });
+            }
+            if self.options.guided
+                && let Some((rest, metres)) = self.shot(pose, &targets)
+            {
+                let mut found = self.found(&nodes, node, expanded);
+                found.poses.extend(rest);
+                found.driven_m += metres;
+                return Ok(found);
+            }
+            for (next, metres, turned) in self.successors(pose, &targets) {
+                let g2 = g + metres + turned * self.options.rotation_cost_m;
+                let key = self.key(next);
+                if best.get(&key).is_some_and(|&b| b <= g2 + 1e-9) {
+                    continue;
+                }
+                best.insert(key, g2);
+                let driven_m = driven_m + metres;
+                nodes.push(Node { pose: next, g: g2, driven_m, parent: node });
+                open.push(Open { f: g2 + self.h(next, goal, &targets), node: nodes.len() - 1 });
+            }
+        }
+        Err(SearchError::NoPath)
+    }
+
+    fn found(&self, nodes: &[Node], mut at: usize, expanded: usize) -> Found {
+        let mut poses = Vec::new();
+        let driven_m = nodes[at].driven_m;
+        while at != usize::MAX {
+            poses.push(nodes[at].pose);
+            at = nodes[at].parent;
+        }
+        poses.reverse();
+        Found { poses, driven_m, expanded }
+    }
+
+    fn key(&self, p: Pose2) -> (i64, i64, usize) {
+        let s = self.options.state_m;
+        ((p.x_m / s).round() as i64, (p.y_m / s).round() as i64, self.footprint.bin(p.yaw_rad))
+    }
+
+    fn clear(&self, p: Pose2) -> bool {
+        self.footprint.clear(self.grid, p.x_m, p.y_m, p.yaw_rad)
+    }
+
+    /// Whether `p` is at target `t`: the same lane centre (within a state cell), the same
+    /// heading bin, the goal's y (within a state cell).
+    fn at(&self, p: Pose2, t: &Target) -> bool {
+        let tol = self.options.state_m / 2.0 + 1e-9;
+        (p.x_m - t.x_m).abs() <= tol
+            && (p.y_m - t.y_m).abs() <= tol
+            && self.footprint.bin(p.yaw_rad) == self.footprint.bin(t.yaw_rad)
+    }
+
+    /// Whether the robot at `p` stands among the rows (so faces along them).
+    fn among_rows(&self, p: Pose2) -> bool {
+        let bin = self.footprint.bin(p.yaw_rad);
+        let along = [self.footprint.bin(FRAC_PI_2), self.footprint.bin(-FRAC_PI_2)];
+        along.contains(&bin) && self.inside_rows(p.y_m)
+    }
+
+    /// Whether y lies among the planted stretches (between the row ends, outside alleys).
+    fn inside_rows(&self, y: f64) -> bool {
+        y > 0.0
+            && y < self.field.row_length_m()
+            && !self.field.alleys().iter().any(|a| (y - a.y_m).abs() < a.width_m / 2.0)
+    }
+
+    /// The lane whose centre is nearest to x.
+    fn lane_at(&self, x: f64) -> u32 {
+        let lanes = self.field.lanes();
+        let j = (x / self.field.row_spacing_m() + 0.5).round();
+        (j.max(f64::from(*lanes.start())) as u32).min(*lanes.end())
+    }
+
+    /// The heuristic: a lower bound on the metres still to drive.
+    fn h(&self, p: Pose2, goal: Goal, targets: &[Target]) -> f64 {
+        let straight = targets
+            .iter()
+            .map(|t| (p.x_m - t.x_m).hypot(p.y_m - t.y_m))
+            .fold(f64::INFINITY, f64::min);
+        if !self.options.guided {
+            return straight;
+        }
+        // To turn at all the robot's centre must be this far beyond a row end; alleys are
+        // wide open, so a crossing there needs no margin.
+        let margin = self.footprint.turn_margin_m();
+        let bin = self.footprint.bin(p.yaw_rad);
+        if self.among_rows(p) {
+            let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
+            let pose = Pose { lane: self.lane_at(p.x_m), y: p.y_m, heading };
+            let Ok(plan) = self.astar.plan_to(pose, Destination::Sample(goal)) else {
+                return straight;
+            };
+            let straight_in = targets.iter().any(|t| {
+                t.lane == pose.lane
+                    && self.footprint.bin(t.yaw_rad) == bin
+                    && (plan.length_m - (t.y_m - p.y_m).abs()).abs() < 1e-9
+            });
+            // Without alleys, any other way out of the lane is over a row end: out beyond
+            // the margin, and back in.
+            let out_and_in =
+                if straight_in || !self.field.alleys().is_empty() { 0.0 } else { 2.0 * margin };
+            return (plan.length_m + out_and_in).max(straight);
+        }
+        // Open ground: into a goal lane at a crossing and along it. Over a row end, the last
+        // turn is at least the margin beyond it; the lane's centre may be entered up to half a
+        // spacing to its side (as far as the lane goes).
+        let half = self.field.row_spacing_m() / 2.0;
+        let length = self.field.row_length_m();
+        let mut best = f64::INFINITY;
+        for t in targets {
+            let lateral = ((p.x_m - t.x_m).abs() - half).max(0.0);
+            // In the goal lane's corridor facing the arm's way: maybe straight in.
+            if self.lane_at(p.x_m) == t.lane && self.footprint.bin(t.yaw_rad) == bin {
+                best = best.min((p.y_m - t.y_m).abs());
+            }
+            for &yc in self.field.crossings_y_m() {
+                let beyond = if yc <= 0.0 {
+                    -margin
+                } else if yc >= length {
+                    length + margin
+                } else {
+                    yc
+                };
+                best = best.min(lateral.hypot(p.y_m - beyond) + (beyond - t.y_m).abs());
+            }
+        }
+        // Both are lower bounds, so the larger is.
+        best.max(straight)
+    }
+
+    /// The moves from `p`, with the metres each drives and the bins it turns in place,
+    /// every pose along them clear.
+    fn successors(&self, p: Pose2, targets: &[Target]) -> Vec<(Pose2, f64, f64)> {
+        let o = self.options;
+        let mut out = Vec::new();
+        if self.among_rows(p) || (self.options.guided && self.along_a_lane(p)) {
+            self.lane_moves(p, targets, &mut out);
+            if self.among_rows(p) {
+                return out;
+            }
+        }
+        let bin = TAU / self.footprint.bins() as f64;
+        for dir in [1.0, -1.0] {
+            // Straight.
+            if let Some(q) = self.sweep(p, dir * o.step_m, 0.0) {
+                out.push((q, o.step_m, 0.0));
+            }
+            // Arcs to either side.
+            for side in [1.0, -1.0] {
+                let turn = side * o.arc_bins as f64 * bin;
+                if let Some(q) = self.sweep(p, dir * o.step_m, turn) {
+                    out.push((q, o.step_m, 0.0));
+                }
+            }
+        }
+        for side in [1.0, -1.0] {
+            let q = Pose2 { yaw_rad: (p.yaw_rad + side * bin).rem_euclid(TAU), ..p };
+            if self.clear(q) {
+                out.push((q, 0.0, 1.0));
+            }
+        }
+        if o.guided {
+            self.line_up(p, &mut out);
+            self.turn_to_cardinals(p, &mut out);
+        }
+        out
+    }
+
+    /// The analytic expansion: from `p`, the lane graph's kind of row change done directly,
+    /// if every pose on it is clear: (from among the rows, straight out past the turning
+    /// margin at either end or alley), turn to face across the rows, straight to a goal
+    /// lane's centre, turn to face the arm's way, straight in to the goal. The shortest clear
+    /// one, as the poses after `p` and the metres they drive.
+    fn shot(&self, p: Pose2, targets: &[Target]) -> Option<(Vec<Pose2>, f64)> {
+        let margin = self.exit_margin_m();
+        let length = self.field.row_length_m();
+        // Where the turns may happen: here, if the robot may turn here; else out of the rows.
+        let mut turn_at: Vec<f64> = Vec::new();
+        if self.among_rows(p) || self.along_a_lane(p) {
+            turn_at.push(-margin);
+            turn_at.push(length + margin);
+            turn_at.extend(self.field.alleys().iter().map(|a| a.y_m));
+        }
+        // Here: where it may turn, or (among the rows) straight in when no turn is needed.
+        turn_at.push(p.y_m);
+        let mut best: Option<(Vec<Pose2>, f64)> = None;
+        for &y_turn in &turn_at {
+            for t in targets {
+                let mut poses = Vec::new();
+                let mut at = p;
+                let mut metres = 0.0;
+                let mut ok = true;
+                // Straight along the current heading (or its reverse) to the turning y.
+                if (y_turn - at.y_m).abs() > 1e-9 {
+                    if at.yaw_rad.cos().abs() > 1e-6 {
+                        continue; // not facing along the rows: cannot get there straight
+                    }
+                    let q = Pose2 { y_m: y_turn, ..at };
+                    ok &= self.straight_clear(at, q);
+                    metres += (y_turn - at.y_m).abs();
+                    poses.push(q);
+                    at = q;
+                }
+                if (t.x_m - at.x_m).abs() > 1e-9 {
+                    let across = if t.x_m > at.x_m { 0.0 } else { std::f64::consts::PI };
+                    ok = ok && self.rotate_clear(at, across, &mut poses);
+                    at = Pose2 { yaw_rad: across, ..at };
+                    let q = Pose2 { x_m: t.x_m, ..at };
+                    ok = ok && self.straight_clear(at, q);
+                    metres += (t.x_m - at.x_m).abs();
+                    poses.push(q);
+                    at = q;
+                }
+                ok = ok && self.rotate_clear(at, t.yaw_rad, &mut poses);
+                at = Pose2 { yaw_rad: t.yaw_rad.rem_euclid(TAU), ..at };
+                let q = Pose2 { y_m: t.y_m, ..at };
+                ok = ok && self.straight_clear(at, q);
+                metres += (t.y_m - at.y_m).abs();
+                poses.push(q);
+                if ok && best.as_ref().is_none_or(|(_, m)| metres < *m) {
+                    best = Some((poses, metres));
+                }
+            }
+        }
+        best
+    }
+
+    /// Turns in place from `p` to `yaw` the shorter way, pushing the pose at each bin, if
+    /// every one is clear.
+    fn rotate_clear(&self, p: Pose2, yaw: f64, poses: &mut Vec<Pose2>) -> bool {
+        let bins = self.footprint.bins();
+        let step = TAU / bins as f64;
+        let (from, to) = (self.footprint.bin(p.yaw_rad), self.footprint.bin(yaw));
+        let ccw = (to + bins - from) % bins;
+        let (side, turns) = if ccw <= bins / 2 { (1.0, ccw) } else { (-1.0, bins - ccw) };
+        for k in 1..=turns {
+            let q = Pose2 { yaw_rad: (p.yaw_rad + side * k as f64 * step).rem_euclid(TAU), ..p };
+            if !self.clear(q) {
+                return false;
+            }
+            poses.push(q);
+        }
+        true
+    }
+
+    /// In place to each of the four headings along and across the rows, every bin on the
+    /// way clear (the turns a row change is made of, in one move instead of one bin each).
+    fn turn_to_cardinals(&self, p: Pose2, out: &mut Vec<(Pose2, f64, f64)>) {
+        let bins = self.footprint.bins();
+        let step = TAU / bins as f64;
+        let from = self.footprint.bin(p.yaw_rad);
+        for quarter in 0..4 {
+            let to = quarter * bins / 4;
+            let ccw = (to + bins - from) % bins;
+            if ccw <= 1 || bins - ccw <= 1 {
+                continue; // itself, or the one-bin rotations already made
+            }
+            let (side, turns) = if ccw <= bins / 2 { (1.0, ccw) } else { (-1.0, bins - ccw) };
+            let clear = (1..=turns)
+                .all(|k| self.clear(Pose2 { yaw_rad: p.yaw_rad + side * k as f64 * step, ..p }));
+            if clear {
+                let yaw = (to as f64 * step).rem_euclid(TAU);
+                out.push((Pose2 { yaw_rad: yaw, ..p }, 0.0, turns as f64));
+            }
+        }
+    }
+
+    /// Whether p faces along the rows at a lane centre (on open ground, about to enter).
+    fn along_a_lane(&self, p: Pose2) -> bool {
+        let bin = self.footprint.bin(p.yaw_rad);
+        let along = [self.footprint.bin(FRAC_PI_2), self.footprint.bin(-FRAC_PI_2)];
+        let x = self.field.lane_x_m(self.lane_at(p.x_m));
+        along.contains(&bin) && (p.x_m - x).abs() < 1e-6
+    }
+
+    /// Along the lane: straight steps, and (guided) straight to the goal or out of the rows.
+    fn lane_moves(&self, p: Pose2, targets: &[Target], out: &mut Vec<(Pose2, f64, f64)>) {
+        let o = self.options;
+        let up = p.yaw_rad.sin() > 0.0;
+        let yaw = yaw_of(if up { Heading::Up } else { Heading::Down });
+        let mut ends: Vec<f64> = vec![p.y_m + o.step_m, p.y_m - o.step_m];
+        if o.guided {
+            // Out of the rows far enough to turn: the footprint's reach beyond the row end
+            // or alley edge.
+            let reach = self.exit_margin_m();
+            let length = self.field.row_length_m();
+            ends.push(-reach);
+            ends.push(length + reach);
+            for a in self.field.alleys() {
+                ends.push(a.y_m);
+            }
+            for t in targets {
+                if (t.x_m - p.x_m).abs() < 1e-6
+                    && self.footprint.bin(t.yaw_rad) == self.footprint.bin(yaw)
+                {
+                    ends.push(t.y_m);
+                }
+            }
+        }
+        for y in ends {
+            let dy = y - p.y_m;
+            if dy.abs() < 1e-9 {
+                continue;
+            }
+            let q = Pose2 { x_m: p.x_m, y_m: y, yaw_rad: yaw };
+            if self.straight_clear(p, q) {
+                out.push((q, dy.abs(), 0.0));
+            }
+        }
+    }
+
+    /// How far beyond a row end the robot's centre goes before it turns, so that it may
+    /// face any way there: the masks' reach, rounded up to a state cell.
+    fn exit_margin_m(&self) -> f64 {
+        let s = self.options.state_m;
+        (self.footprint.clear_of_rows_m() / s).ceil() * s
+    }
+
+    /// On open ground facing across the rows: straight to the nearest lane centre on either
+    /// side.
+    fn line_up(&self, p: Pose2, out: &mut Vec<(Pose2, f64, f64)>) {
+        let bin = self.footprint.bin(p.yaw_rad);
+        let across = [self.footprint.bin(0.0), self.footprint.bin(std::f64::consts::PI)];
+        if !across.contains(&bin) {
+            return;
+        }
+        let s = self.field.row_spacing_m();
+        let lanes = self.field.lanes();
+        let j = p.x_m / s + 0.5;
+        for lane in [j.floor(), j.ceil(), j.floor() - 1.0, j.ceil() + 1.0] {
+            if lane < f64::from(*lanes.start()) || lane > f64::from(*lanes.end()) {
+                continue;
+            }
+            let x = self.field.lane_x_m(lane as u32);
+            let dx = x - p.x_m;
+            if dx.abs() < 1e-9 {
+                continue;
+            }
+            let q = Pose2 { x_m: x, ..p };
+            if self.straight_clear(p, q) {
+                out.push((q, dx.abs(), 0.0));
+            }
+        }
+    }
+
+    /// Whether every pose on the straight line from p to q (same yaw) is clear, checked
+    /// every grid cell.
+    fn straight_clear(&self, p: Pose2, q: Pose2) -> bool {
+        let d = (q.x_m - p.x_m).hypot(q.y_m - p.y_m);
+        let n = (d / self.grid.resolution_m()).ceil().max(1.0) as usize;
+        (1..=n).all(|i| {
+            let t = i as f64 / n as f64;
+            self.clear(Pose2 {
+                x_m: p.x_m + t * (q.x_m - p.x_m),
+                y_m: p.y_m + t * (q.y_m - p.y_m),
+                yaw_rad: q.yaw_rad,
+            })
+        })
+    }
+
+    /// The pose after driving `distance` (negative: reverse) while turning by `turn` (0:
+    /// straight), if every pose on the way is clear.
+    fn sweep(&self, p: Pose2, distance: f64, turn: f64) -> Option<Pose2> {
+        let n = (distance.abs() / self.grid.resolution_m()).ceil().max(1.0) as usize;
+        let mut q = p;
+        for i in 1..=n {
+            let t = i as f64 / n as f64;
+            q = advance(p, distance * t, turn * t);
+            if !self.clear(q) {
+                return None;
+            }
+        }
+        Some(Pose2 { yaw_rad: q.yaw_rad.rem_euclid(TAU), ..q })
+    }
+}
+
+/// The pose after driving `distance` along an arc that turns by `turn` (a straight line when
+/// `turn` is 0).
+fn advance(p: Pose2, distance: f64, turn: f64) -> Pose2 {
+    if turn.abs() < 1e-12 {
+        return Pose2 {
+            x_m: p.x_m + distance * p.yaw_rad.cos(),
+            y_m: p.y_m + distance * p.yaw_rad.sin(),
+            ..p
+        };
+    }
+    // Radius distance / turn; the chord from the arc's geometry.
+    let r = distance / turn;
+    let yaw = p.yaw_rad + turn;
+    Pose2 {
+        x_m: p.x_m + r * (yaw.sin() - p.yaw_rad.sin()),
+        y_m: p.y_m - r * (yaw.cos() - p.yaw_rad.cos()),
+        yaw_rad: yaw,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::Robot;
+
+    fn setup(yaml: &str, res: f64) -> (Field, Grid, Footprint) {
+        let field = Field::from_yaml_str(yaml, "t").expect("valid");
+        let robot = Robot::default();
+        let grid = Grid::of(&field, &robot, res).expect("grid");
+        let footprint = Footprint::new(&robot, res, super::super::footprint::HEADING_BINS);
+        (field, grid, footprint)
+    }
+
+    /// 8 rows 2.38 m apart (the paper's spacing), 30 m long, no outer lanes.
+    const SMALL: &str =
+        "name: s\nrows: 8\nrow_spacing_m: 2.38\nrow_length_m: 30.0\nouter_lanes: false\n";
+
+    #[test]
+    fn arcs_turn_by_their_angle_and_keep_their_length() {
+        let p = Pose2 { x_m: 1.0, y_m: 2.0, yaw_rad: 0.0 };
+        let q = advance(p, 1.0, FRAC_PI_2);
+        // A quarter circle of radius 2/pi.
+        let r = 2.0 / std::f64::consts::PI;
+        assert!((q.x_m - (1.0 + r)).abs() < 1e-12 && (q.y_m - (2.0 + r)).abs() < 1e-12);
+        assert!((q.yaw_rad - FRAC_PI_2).abs() < 1e-12);
+        let back = advance(p, -0.5, 0.0);
+        assert!((back.x_m - 0.5).abs() < 1e-12 && back.y_m == 2.0);
+    }
+
+    #[test]
+    fn straight_along_a_lane_is_the_lane_graphs_length() {
+        let (field, grid, footprint) = setup(SMALL, 0.05);
+        let search = Search::new(&field, &grid, &footprint, Options::default());
+        // Lane 3 facing up, goal row 3 at 20 m: drive straight up 15 m.
+        let found = search
+            .run(Pose { lane: 3, y: 5.0, heading: Heading::Up }, Goal { row: 3, y: 20.0 })
+            .expect("found");
+        assert!((found.driven_m - 15.0).abs() < 1e-9, "{}", found.driven_m);
+        assert!(found.expanded < 10, "{}", found.expanded);
+    }
+
+    #[test]
+    fn a_lane_change_goes_over_the_headland_and_every_pose_is_clear() {
+        let (field, grid, footprint) = setup(SMALL, 0.05);
+        let robot = Robot::default();
+        let search = Search::new(&field, &grid, &footprint, Options::default());
+        let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
+        let goal = Goal { row: 6, y: 6.0 };
+        let found = search.run(start, goal).expect("found");
+        let optimum = crate::planner::PlannerKind::Astar
+            .build(&field)
+            .plan_to(start, Destination::Sample(goal))
+            .expect("astar")
+            .length_m;
+        // Out of the rows at the bottom (4 m plus the turning margin, twice), across, in.
+        assert!(found.driven_m >= optimum - 1e-9, "{} < {optimum}", found.driven_m);
+        assert!(found.driven_m <= optimum + 4.0 * 2.0 + 2.0, "{} vs {optimum}", found.driven_m);
+        for p in &found.poses {
+            let exact = crate::sim::safety::check(&field, &robot, *p);
+            assert_eq!(exact.violated_row, None, "{p:?}");
+        }
+        let last = found.poses.last().expect("poses");
+        assert!((last.y_m - 6.0).abs() < 0.06);
+    }
+
+    #[test]
+    fn the_naive_search_finds_the_same_kind_of_path_with_far_more_nodes() {
+        // Lanes 2.5 m apart, so that the naive search's half-metre steps reach their centres.
+        let yaml = "name: s\nrows: 4\nrow_spacing_m: 2.5\nrow_length_m: 8.0\nouter_lanes: false\nheadland_m: 4.0\n";
+        let (field, grid, footprint) = setup(yaml, 0.1);
+        let start = Pose { lane: 1, y: 3.0, heading: Heading::Up };
+        let goal = Goal { row: 3, y: 4.0 };
+        let guided = Search::new(&field, &grid, &footprint, Options::default());
+        let naive = Options { guided: false, max_nodes: 400_000, ..Options::default() };
+        let naive = Search::new(&field, &grid, &footprint, naive);
+        let a = guided.run(start, goal).expect("guided");
+        let b = naive.run(start, goal).expect("naive");
+        assert!(b.expanded > a.expanded, "{} vs {}", b.expanded, a.expanded);
+    }
+
+    #[test]
+    fn plans_on_a_small_field_are_astars_and_every_pose_passes_the_exact_check() {
+        use rand::{Rng, SeedableRng};
+        let (field, grid, footprint) = setup(SMALL, 0.05);
+        let robot = Robot::default();
+        let search = Search::new(&field, &grid, &footprint, Options::default());
+        let astar = crate::planner::PlannerKind::Astar.build(&field);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..40 {
+            let heading = if rng.random_bool(0.5) { Heading::Up } else { Heading::Down };
+            let start =
+                Pose { lane: rng.random_range(1..=7), y: rng.random_range(0.0..30.0), heading };
+            let goal = Goal { row: rng.random_range(1..=8), y: rng.random_range(0.0..30.0) };
+            let found = search.run(start, goal).expect("found");
+            let poses = super::super::poses::densify(&found.poses, 0.05, TAU / 72.0);
+            super::super::poses::check(&field, &robot, &poses, 1e-6)
+                .unwrap_or_else(|e| panic!("{start:?} -> {goal:?}: {e}"));
+            let plan = super::super::poses::project(&field, start, &found.poses, goal.y);
+            let dest = Destination::Sample(goal);
+            let length = crate::planner::validate_to(&field, start, dest, &plan)
+                .unwrap_or_else(|v| panic!("{start:?} -> {goal:?}: {v}\n{plan:?}"));
+            let best = astar.plan_to(start, dest).expect("astar").length_m;
+            assert!((length - best).abs() < 1e-6, "{start:?} -> {goal:?}: {length} vs {best}");
+        }
+    }
+
+    #[test]
+    fn an_unclear_start_and_a_tiny_budget_are_errors() {
+        let (field, grid, footprint) = setup(SMALL, 0.05);
+        let tiny = Options { max_nodes: 3, guided: false, ..Options::default() };
+        let search = Search::new(&field, &grid, &footprint, tiny);
+        let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
+        let goal = Goal { row: 6, y: 6.0 };
+        assert_eq!(search.run(start, goal), Err(SearchError::Budget { nodes: 3 }));
+        // A goal inside a blocked stretch of both its lanes.
+        let yaml = format!(
+            "{SMALL}blocked:\n  - {{ lane: 5, from_y_m: 2.0, to_y_m: 9.0 }}\n  - {{ lane: 6, from_y_m: 2.0, to_y_m: 9.0 }}\n"
+        );
+        let (field, grid, footprint) = setup(&yaml, 0.05);
+        let search = Search::new(&field, &grid, &footprint, Options::default());
+        assert_eq!(search.run(start, goal), Err(SearchError::GoalNotClear));
+        let inside = Pose { lane: 5, y: 5.0, heading: Heading::Up };
+        assert_eq!(search.run(inside, goal), Err(SearchError::StartNotClear));
+    }
+}
