@@ -13,9 +13,10 @@
 //! robot may only face along the rows (it turns on headlands and in alleys only).
 //!
 //! The grid covers the rows and the headland beyond both row ends (`headland_m`), and beside
-//! the edge lanes as far as the robot's wheels reach when it drives them (at least half a
-//! row spacing); everything outside is occupied for both layers. The extent is rounded up
-//! to whole cells.
+//! the edge lanes half a spacing and a track width, room for the robot to turn at the edge
+//! lanes' ends (as the simulator's `inside_headland` allows); everything outside is occupied
+//! for both layers. Among the rows, that room beside the edge lanes is in the blocks layer:
+//! the robot's centre stays in the field's lanes. The extent is rounded up to whole cells.
 //!
 //! A cell is occupied when its centre lies inside an occupied shape, so a shape's edge is
 //! resolved to half a cell; the footprint masks (`footprint.rs`) are inflated to make up for
@@ -74,9 +75,11 @@ impl Grid {
         }
         let spacing = field.row_spacing_m();
         let lanes = field.lanes();
-        let beside = (spacing / 2.0).max(robot.track_m / 2.0 + robot.wheel_width_m / 2.0);
-        let x_lo = field.lane_x_m(*lanes.start()) - beside;
-        let x_hi = field.lane_x_m(*lanes.end()) + beside;
+        let (edge_lo, edge_hi) = (
+            field.lane_x_m(*lanes.start()) - spacing / 2.0,
+            field.lane_x_m(*lanes.end()) + spacing / 2.0,
+        );
+        let (x_lo, x_hi) = (edge_lo - robot.track_m, edge_hi + robot.track_m);
         let (y_lo, y_hi) = (-field.headland_m(), field.row_length_m() + field.headland_m());
         let cols = ((x_hi - x_lo) / resolution_m).ceil();
         let rows = ((y_hi - y_lo) / resolution_m).ceil();
@@ -112,6 +115,12 @@ impl Grid {
             for &(y0, y1) in &planted {
                 grid.fill(Layer::Plants, (x - half_band, x + half_band), (y0, y1));
             }
+        }
+        for &(y0, y1) in &planted {
+            // Beside the edge lanes, among the rows: no lane for the centre to be in.
+            let cell = resolution_m / 2.0;
+            grid.fill(Layer::Blocks, (x_lo, edge_lo - cell), (y0, y1));
+            grid.fill(Layer::Blocks, (edge_hi + cell, x_hi), (y0, y1));
         }
         for b in field.blocked() {
             let x = field.lane_x_m(b.lane);
@@ -250,36 +259,39 @@ mod tests {
     #[test]
     fn a_small_field_rasterizes_to_the_hand_computed_cells() {
         let g = Grid::of(&field(SMALL), &narrow(), 0.1).expect("grid");
-        // x: lanes 1 and 2 at 0.5 and 1.5, half a spacing beside them: [0, 2] -> 20 columns;
-        // y: [-1, 3] -> 40 rows.
-        assert_eq!(g.size(), (20, 40));
-        assert_eq!(g.origin_m(), (0.0, -1.0));
-        // Row 2 at x = 1.0, band [0.9, 1.1]: the cells centred at 0.95 and 1.05 (columns 9
-        // and 10); rows 1 and 3 at the grid's edges: columns 0 and 19 (centres 0.05, 1.95).
-        // Along y the band runs [0, 2]: cell rows 10..=29 (centres -0.95 + 0.1 k).
+        // x: lanes 1 and 2 at 0.5 and 1.5, their outer edges at 0 and 2, and a 0.5 m track
+        // beyond: [-0.5, 2.5] -> 30 columns; y: [-1, 3] -> 40 rows.
+        assert_eq!(g.size(), (30, 40));
+        assert_eq!(g.origin_m(), (-0.5, -1.0));
+        // Row 2 at x = 1.0, band [0.9, 1.1]: the cells centred at 0.95 and 1.05 (columns 14
+        // and 15); row 1 at 0: columns 4 and 5; row 3 at 2: columns 24 and 25. Along y the
+        // bands run [0, 2]: cell rows 10..=29 (centres -0.95 + 0.1 k).
         for (col, row, plant) in [
-            (9, 10, true),
-            (10, 29, true),
-            (8, 15, false),
-            (11, 15, false),
-            (9, 9, false),
-            (9, 30, false),
-            (0, 20, true),
-            (1, 20, false),
-            (19, 20, true),
+            (14, 10, true),
+            (15, 29, true),
+            (13, 15, false),
+            (16, 15, false),
+            (14, 9, false),
+            (14, 30, false),
+            (4, 20, true),
+            (6, 20, false),
+            (25, 20, true),
         ] {
             assert_eq!(g.occupied(Layer::Plants, col, row), plant, "cell ({col}, {row})");
         }
-        // Rows 1 and 3 lie on the grid's edges: one column of each band is inside it.
-        assert_eq!(g.count(Layer::Plants), (1 + 2 + 1) * 20);
+        assert_eq!(g.count(Layer::Plants), 3 * 2 * 20);
+        // Beside the edge lanes among the rows (x < 0 and x > 2): columns 0..=4 and 25..=29.
+        assert!(g.occupied(Layer::Blocks, 4, 15) && !g.occupied(Layer::Blocks, 5, 15));
+        assert!(g.occupied(Layer::Blocks, 25, 15) && !g.occupied(Layer::Blocks, 24, 15));
+        assert!(!g.occupied(Layer::Blocks, 0, 9), "the headland beside them is free");
+        assert_eq!(g.count(Layer::Blocks), 2 * 5 * 20);
         assert!(!g.planted_between(0, 9) && g.planted_between(9, 10) && g.planted_between(29, 35));
         assert!(!g.planted_between(30, 39));
-        assert_eq!(g.count(Layer::Blocks), 0);
         // Outside the grid, everything is occupied.
         assert!(g.occupied(Layer::Plants, -1, 20) && g.occupied(Layer::Blocks, 5, 40));
-        assert_eq!(g.cell_at(0.95, 0.05), Some((9, 10)));
-        assert_eq!(g.cell_at(2.01, 0.0), None);
-        let (cx, cy) = g.centre_m(9, 10);
+        assert_eq!(g.cell_at(0.95, 0.05), Some((14, 10)));
+        assert_eq!(g.cell_at(2.51, 0.0), None);
+        let (cx, cy) = g.centre_m(14, 10);
         assert!((cx - 0.95).abs() < 1e-12 && (cy - 0.05).abs() < 1e-12);
     }
 
@@ -290,36 +302,38 @@ mod tests {
         );
         let g = Grid::of(&field(&yaml), &narrow(), 0.1).expect("grid");
         // The alley [0.8, 1.2] leaves cell rows 18..=21 (centres 0.85..1.15) unplanted.
-        assert!(g.occupied(Layer::Plants, 9, 17));
-        assert!(!g.occupied(Layer::Plants, 9, 18) && !g.occupied(Layer::Plants, 9, 21));
-        assert!(g.occupied(Layer::Plants, 9, 22));
-        assert_eq!(g.count(Layer::Plants), (1 + 2 + 1) * 16);
+        assert!(g.occupied(Layer::Plants, 14, 17));
+        assert!(!g.occupied(Layer::Plants, 14, 18) && !g.occupied(Layer::Plants, 14, 21));
+        assert!(g.occupied(Layer::Plants, 14, 22));
+        assert_eq!(g.count(Layer::Plants), 3 * 2 * 16);
         assert!(!g.planted_between(18, 21) && g.planted_between(17, 21));
-        // Lane 2's corridor between the bands, [1.1, 1.9]: columns 11..=18. Its block
+        // Lane 2's corridor between the bands, [1.1, 1.9]: columns 16..=23. Its block
         // [0.5, 2.0] without the alley: cell rows 15..=17 and 22..=29.
-        assert!(g.occupied(Layer::Blocks, 11, 15) && g.occupied(Layer::Blocks, 18, 29));
-        assert!(!g.occupied(Layer::Blocks, 11, 14) && !g.occupied(Layer::Blocks, 11, 18));
-        assert!(!g.occupied(Layer::Blocks, 10, 15) && !g.occupied(Layer::Blocks, 19, 15));
-        assert_eq!(g.count(Layer::Blocks), 8 * (3 + 8));
+        assert!(g.occupied(Layer::Blocks, 16, 15) && g.occupied(Layer::Blocks, 23, 29));
+        assert!(!g.occupied(Layer::Blocks, 16, 14) && !g.occupied(Layer::Blocks, 16, 18));
+        assert!(!g.occupied(Layer::Blocks, 15, 15) && !g.occupied(Layer::Blocks, 24, 15));
+        // And beside the edge lanes, 10 columns by the 16 planted cell rows.
+        assert_eq!(g.count(Layer::Blocks), 8 * (3 + 8) + 10 * 16);
     }
 
     #[test]
-    fn the_grid_reaches_as_far_as_the_wheels_beside_the_edge_lanes() {
-        // Outer lanes on a narrow spacing: the default robot's wheels (1.5 m track) in lane 0
-        // reach 0.825 m beside its centre, more than half the 0.76 m spacing.
+    fn the_grid_reaches_a_track_beyond_the_edge_lanes() {
+        // Outer lanes on a narrow spacing: lanes 0..=4 at -0.38..=2.66, their outer edges at
+        // -0.76 and 3.04, and the default robot's 1.5 m track beyond: [-2.26, 4.54], 136
+        // columns; y in [-6, 16].
         let yaml = "name: n\nrows: 4\nrow_spacing_m: 0.76\nrow_length_m: 10.0\n";
         let g = Grid::of(&field(yaml), &Robot::default(), 0.05).expect("grid");
-        // Lanes 0..=4 at -0.38..=2.66: x in [-1.205, 3.485], 94 columns; y in [-6, 16].
-        assert!((g.origin_m().0 + 1.205).abs() < 1e-12);
-        assert_eq!(g.size(), (94, 440));
+        assert!((g.origin_m().0 + 2.26).abs() < 1e-12);
+        assert_eq!(g.size(), (136, 440));
     }
 
     #[test]
     fn the_papers_field_at_5_cm_has_about_the_papers_cell_count() {
         let paper = crate::field::resolve("paper-65").expect("shipped");
         let g = Grid::of(&paper, &Robot::default(), DEFAULT_RESOLUTION_M).expect("grid");
-        // 152.32 m by 219 m: 3047 x 4380 cells, 13.3 M (the paper: 13,220,388), 3.3 MB.
-        assert_eq!(g.size(), (3047, 4380));
+        // 152.32 m and a 1.5 m track either side by 219 m: 3107 x 4380 cells, 13.6 M (the
+        // paper: 13,220,388), 3.4 MB.
+        assert_eq!(g.size(), (3107, 4380));
         assert!(g.memory_bytes() < 4 << 20);
         assert!(matches!(
             Grid::of(&paper, &Robot::default(), 0.0),

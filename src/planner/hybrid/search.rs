@@ -43,6 +43,8 @@ pub struct Options {
     pub rotation_cost_m: f64,
     /// Poses are the same search state within this many metres (and the same heading bin).
     pub state_m: f64,
+    /// A pose this near a goal pose (in x and in y, with the same heading bin) has arrived.
+    pub goal_tolerance_m: f64,
     /// Expanded nodes before the search gives up.
     pub max_nodes: usize,
     /// The lane-graph heuristic and the analytic moves (off: the naive search).
@@ -56,6 +58,7 @@ impl Default for Options {
             arc_bins: 3,
             rotation_cost_m: 0.05,
             state_m: 0.1,
+            goal_tolerance_m: 0.15,
             max_nodes: 2_000_000,
             guided: true,
         }
@@ -236,10 +239,10 @@ impl<'a> Search<'a> {
         self.footprint.clear(self.grid, p.x_m, p.y_m, p.yaw_rad)
     }
 
-    /// Whether `p` is at target `t`: the same lane centre (within a state cell), the same
-    /// heading bin, the goal's y (within a state cell).
+    /// Whether `p` is at target `t`: at its lane centre and y within the goal tolerance, in
+    /// the same heading bin.
     fn at(&self, p: Pose2, t: &Target) -> bool {
-        let tol = self.options.state_m / 2.0 + 1e-9;
+        let tol = self.options.goal_tolerance_m + 1e-9;
         (p.x_m - t.x_m).abs() <= tol
             && (p.y_m - t.y_m).abs() <= tol
             && self.footprint.bin(p.yaw_rad) == self.footprint.bin(t.yaw_rad)

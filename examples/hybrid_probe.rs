@@ -1,0 +1,55 @@
+//! Probe: hybrid A* on a field at a resolution: grid size and build time, then planning time
+//! and nodes on random queries (`cargo run --release --example hybrid_probe -- FIELD RES N [naive]`).
+
+use std::time::Instant;
+
+use furrow::bench::random_queries;
+use furrow::mission::Robot;
+use furrow::planner::hybrid::footprint::{Footprint, HEADING_BINS};
+use furrow::planner::hybrid::grid::Grid;
+use furrow::planner::hybrid::search::{Options, Search};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let field =
+        furrow::field::resolve(args.first().map_or("paper-65", String::as_str)).expect("field");
+    let res: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(0.05);
+    let n: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(50);
+    let guided = args.get(3).map(String::as_str) != Some("naive");
+    let robot = Robot::default();
+    let t = Instant::now();
+    let grid = Grid::of(&field, &robot, res).expect("grid");
+    let footprint = Footprint::new(&robot, res, HEADING_BINS);
+    println!(
+        "{}: {:?} cells ({:.1} M), {:.1} MB, built in {:.0} ms",
+        field.name(),
+        grid.size(),
+        grid.cells() as f64 / 1e6,
+        grid.memory_bytes() as f64 / 1e6,
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    let budget = if guided { 2_000_000 } else { 300_000 };
+    let options = Options { guided, max_nodes: budget, ..Options::default() };
+    let search = Search::new(&field, &grid, &footprint, options);
+    let mut times = Vec::new();
+    let mut nodes = 0;
+    let mut failed = 0;
+    for q in random_queries(&field, n, 1) {
+        let t = Instant::now();
+        match search.run(q.start, q.goal) {
+            Ok(f) => nodes += f.expanded,
+            Err(e) => {
+                failed += 1;
+                eprintln!("{q:?}: {e}");
+            }
+        }
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "{n} queries: {failed} failed, median {:.2} ms, max {:.2} ms, mean nodes {:.1}",
+        times[times.len() / 2],
+        times[times.len() - 1],
+        nodes as f64 / n as f64
+    );
+}
