@@ -36,7 +36,7 @@ fn main() {
     let mut failed = 0;
     for q in random_queries(&field, n, 1) {
         let t = Instant::now();
-        match search.run(q.start, q.goal) {
+        match search.run(q.start, q.destination()) {
             Ok(f) => nodes += f.expanded,
             Err(e) => {
                 failed += 1;

@@ -17,6 +17,8 @@ use serde::Serialize;
 
 use crate::batch::timed_plan;
 use crate::field::{Field, RawAlley, RawBlock, RawField};
+use crate::planner::hybrid::Hybrid;
+use crate::planner::hybrid::search::Options as HybridOptions;
 use crate::planner::{Dqn, Goal, Heading, Model, Planner, PlannerKind, Pose, Query, validate};
 
 pub use plot::plot_svg;
@@ -118,6 +120,23 @@ pub struct ScaleRow {
     pub time_us: Summary,
 }
 
+/// `hybrid-astar` at one grid resolution, guided or naive.
+#[derive(Debug, Clone, Serialize)]
+pub struct HybridRow {
+    pub field: String,
+    /// `guided` (the lane-graph heuristic and analytic moves) or `naive`.
+    pub search: &'static str,
+    pub resolution_m: f64,
+    pub cells: usize,
+    pub grid_bytes: usize,
+    pub queries: usize,
+    pub success_rate: f64,
+    pub time_us: Summary,
+    pub mean_nodes: f64,
+    /// Length over `astar`'s, on queries both solved.
+    pub ratio_mean: f64,
+}
+
 /// Everything `furrow bench` measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
@@ -127,6 +146,87 @@ pub struct Report {
     pub source: String,
     pub planners: Vec<PlannerRow>,
     pub scaling: Vec<ScaleRow>,
+    pub hybrid: Vec<HybridRow>,
+}
+
+/// Hybrid A* on the bench field at 10 and 20 cm (the planner row is 5 cm), and guided
+/// against naive on a small field of the same spacing, where the naive search finishes.
+fn hybrid_table(
+    field: &Field,
+    queries: &[Query],
+    optimum: &[Option<f64>],
+    seed: u64,
+) -> Vec<HybridRow> {
+    let robot = crate::mission::Robot::default();
+    let mut rows = Vec::new();
+    for res in [0.1, 0.2] {
+        let planner = Hybrid::with(field, &robot, res, HybridOptions::default());
+        rows.push(hybrid_row(field, &planner, "guided", res, queries, optimum));
+    }
+    let small = Field::from_raw(RawField {
+        outer_lanes: Some(false),
+        ..RawField::plain("small-6x20", 6, field.row_spacing_m(), 20.0)
+    });
+    if let Ok(small) = small {
+        let qs = random_queries(&small, queries.len().min(20), seed);
+        let astar = PlannerKind::Astar.build(&small);
+        let best: Vec<Option<f64>> =
+            qs.iter().map(|q| astar.plan(q).ok().map(|p| p.length_m)).collect();
+        for (name, options) in [
+            ("guided", HybridOptions::default()),
+            (
+                "naive",
+                HybridOptions { guided: false, max_nodes: 300_000, ..HybridOptions::default() },
+            ),
+        ] {
+            let planner = Hybrid::with(&small, &robot, 0.1, options);
+            rows.push(hybrid_row(&small, &planner, name, 0.1, &qs, &best));
+        }
+    }
+    rows
+}
+
+fn hybrid_row(
+    field: &Field,
+    planner: &Hybrid,
+    search: &'static str,
+    resolution_m: f64,
+    queries: &[Query],
+    optimum: &[Option<f64>],
+) -> HybridRow {
+    let (cells, grid_bytes) = planner.grid().map_or((0, 0), |g| (g.cells(), g.memory_bytes()));
+    let mut times_us = Vec::with_capacity(queries.len());
+    let (mut ok, mut nodes, mut ratios) = (0, 0, Vec::new());
+    for (q, best) in queries.iter().zip(optimum.iter().chain(std::iter::repeat(&None))) {
+        let started = std::time::Instant::now();
+        let result = planner.plan_found(q.start, q.destination());
+        times_us.push(started.elapsed().as_secs_f64() * 1e6);
+        if let Ok((found, plan)) = result
+            && validate(field, q, &plan).is_ok()
+        {
+            ok += 1;
+            nodes += found.expanded;
+            if let Some(best) = best {
+                ratios.push(if *best > 0.0 { plan.length_m / best } else { 1.0 + plan.length_m });
+            }
+        }
+    }
+    HybridRow {
+        field: field.name().to_string(),
+        search,
+        resolution_m,
+        cells,
+        grid_bytes,
+        queries: queries.len(),
+        success_rate: ok as f64 / queries.len().max(1) as f64,
+        time_us: Summary::of(&times_us),
+        mean_nodes: nodes as f64 / ok.max(1) as f64,
+        ratio_mean: if ratios.is_empty() {
+            f64::NAN
+        } else {
+            ratios.iter().sum::<f64>() / ratios.len() as f64
+        },
+    }
 }
 
 /// Lengths agree within this.
@@ -222,14 +322,22 @@ pub struct BenchConfig {
     pub seed: u64,
     /// More DQN models to run beside the shipped planners, with their row names.
     pub models: Vec<(String, Arc<Model>)>,
+    /// Queries (the first ones) for `hybrid-astar` and its table; 0 skips both.
+    pub hybrid_queries: usize,
 }
 
 /// Runs the benchmark.
 pub fn run(field: &Field, config: &BenchConfig) -> Report {
     let queries = &config.queries;
+    let hybrid_queries = &queries[..config.hybrid_queries.min(queries.len())];
     let mut planners: Vec<PlannerRow> = PlannerKind::ALL
         .iter()
-        .map(|&k| run_planner(k.name(), k.build(field).as_ref(), field, queries))
+        .filter(|&&k| k != PlannerKind::HybridAstar || !hybrid_queries.is_empty())
+        .map(|&k| {
+            // Hybrid A* takes milliseconds a query: it runs on the first queries only.
+            let qs = if k == PlannerKind::HybridAstar { hybrid_queries } else { queries };
+            run_planner(k.name(), k.build(field).as_ref(), field, qs)
+        })
         .collect();
     for (name, model) in &config.models {
         let planner = Dqn::new(PlannerKind::Dqn, field, Ok(model.clone()));
@@ -263,6 +371,11 @@ pub fn run(field: &Field, config: &BenchConfig) -> Report {
             }
         }
     }
+    let hybrid = if hybrid_queries.is_empty() {
+        Vec::new()
+    } else {
+        hybrid_table(field, hybrid_queries, &optimum, config.seed)
+    };
     Report {
         field: field.name().to_string(),
         rows: field.rows(),
@@ -270,6 +383,7 @@ pub fn run(field: &Field, config: &BenchConfig) -> Report {
         source: config.source.clone(),
         planners,
         scaling,
+        hybrid,
     }
 }
 

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use crate::control::Pose2;
 use crate::field::Field;
-use crate::mission::Mission;
+use crate::mission::{Mission, Robot};
 use crate::planner::{Destination, Leg, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::program::text::{duration, metres, phase_brief};
 use crate::program::{self, Outcome, Phase, Program, Replan, Trip};
@@ -257,8 +257,10 @@ impl Planner for Timed {
     }
 }
 
-fn timed(stats: Arc<Mutex<PlanStats>>) -> impl Fn(PlannerKind, &Field) -> Box<dyn Planner> {
-    move |kind, field| Box::new(Timed { inner: kind.build(field), stats: stats.clone() })
+fn timed(stats: Arc<Mutex<PlanStats>>) -> impl Fn(PlannerKind, &Field, &Robot) -> Box<dyn Planner> {
+    move |kind, field, robot| {
+        Box::new(Timed { inner: kind.build_for(field, robot), stats: stats.clone() })
+    }
 }
 
 /// The supervisor of a live run.

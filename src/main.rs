@@ -235,6 +235,10 @@ enum Command {
         /// Draw box plots of planning time and length to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Queries (the first ones) for hybrid-astar, which takes milliseconds each, and its
+        /// table by resolution; 0 skips both.
+        #[arg(long, default_value_t = 1_000)]
+        hybrid_queries: usize,
         /// Also run the DQN planner with this model (a `furrow train` checkpoint, with its
         /// .json sidecar beside it); repeatable.
         #[arg(long = "model")]
@@ -340,8 +344,17 @@ fn main() -> ExitCode {
             json,
             plot,
             models,
+            hybrid_queries,
         } => {
-            let what = BenchArgs { queries, seed, batch, reference, scale_queries, models };
+            let what = BenchArgs {
+                queries,
+                seed,
+                batch,
+                reference,
+                scale_queries,
+                models,
+                hybrid_queries,
+            };
             bench(&field, what, json, plot)
         }
     };
@@ -964,10 +977,19 @@ struct BenchArgs {
     reference: Option<String>,
     scale_queries: usize,
     models: Vec<PathBuf>,
+    hybrid_queries: usize,
 }
 
 fn bench(field: &str, what: BenchArgs, json: bool, plot: Option<PathBuf>) -> Result<(), Failure> {
-    let BenchArgs { queries, seed, batch: batch_path, reference, scale_queries, models } = what;
+    let BenchArgs {
+        queries,
+        seed,
+        batch: batch_path,
+        reference,
+        scale_queries,
+        models,
+        hybrid_queries,
+    } = what;
     let field = field::resolve(field)?;
     let models = models
         .iter()
@@ -1005,7 +1027,8 @@ fn bench(field: &str, what: BenchArgs, json: bool, plot: Option<PathBuf>) -> Res
         }
         None => None,
     };
-    let config = BenchConfig { queries, source, reference, scale_queries, seed, models };
+    let config =
+        BenchConfig { queries, source, reference, scale_queries, seed, models, hybrid_queries };
     let report = bench::run(&field, &config);
     let mut out = io::stdout().lock();
     if json {

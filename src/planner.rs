@@ -20,6 +20,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::field::Field;
+use crate::mission::Robot;
 
 pub use astar::Astar;
 pub use dqn::{Dqn, Model, ModelError, PolicyFailure, Shipped};
@@ -53,26 +54,40 @@ pub enum PlannerKind {
     Dqn,
     /// The shipped Q-network in the paper's formulation (`models/dqn-paper`).
     DqnPaper,
+    /// Hybrid A* over the field's 5 cm occupancy grid, for the mission's robot.
+    HybridAstar,
 }
 
 impl PlannerKind {
-    pub const ALL: [PlannerKind; 4] =
-        [PlannerKind::Heuristic, PlannerKind::Astar, PlannerKind::Dqn, PlannerKind::DqnPaper];
+    pub const ALL: [PlannerKind; 5] = [
+        PlannerKind::Heuristic,
+        PlannerKind::Astar,
+        PlannerKind::Dqn,
+        PlannerKind::DqnPaper,
+        PlannerKind::HybridAstar,
+    ];
 
     /// The names users write, in [`PlannerKind::ALL`]'s order.
-    pub const NAMES: [&'static str; 4] = ["heuristic", "astar", "dqn", "dqn-paper"];
+    pub const NAMES: [&'static str; 5] = ["heuristic", "astar", "dqn", "dqn-paper", "hybrid-astar"];
 
     pub fn name(self) -> &'static str {
         PlannerKind::NAMES[self as usize]
     }
 
-    /// Builds this planner for `field`. Any per-field precomputation happens here.
+    /// Builds this planner for `field` and the default robot.
     pub fn build(self, field: &Field) -> Box<dyn Planner> {
+        self.build_for(field, &Robot::default())
+    }
+
+    /// Builds this planner for `field` and `robot` (only `hybrid-astar` looks at the robot:
+    /// its footprint). Any per-field precomputation happens here.
+    pub fn build_for(self, field: &Field, robot: &Robot) -> Box<dyn Planner> {
         match self {
             PlannerKind::Heuristic => Box::new(Heuristic::new(field)),
             PlannerKind::Astar => Box::new(Astar::new(field)),
             PlannerKind::Dqn => Box::new(Dqn::new(self, field, Shipped::Relative.model())),
             PlannerKind::DqnPaper => Box::new(Dqn::new(self, field, Shipped::Paper.model())),
+            PlannerKind::HybridAstar => Box::new(hybrid::Hybrid::new(field, robot)),
         }
     }
 
@@ -81,13 +96,20 @@ impl PlannerKind {
         match self {
             PlannerKind::Dqn => Some(Shipped::Relative),
             PlannerKind::DqnPaper => Some(Shipped::Paper),
-            PlannerKind::Heuristic | PlannerKind::Astar => None,
+            PlannerKind::Heuristic | PlannerKind::Astar | PlannerKind::HybridAstar => None,
         }
     }
 
     /// Why this planner cannot plan on `field` at all (the DQN planners: a field with alleys
-    /// or blocks, or more rows than they were trained on), or `None`.
+    /// or blocks, or more rows than they were trained on; hybrid A*: a field too large for
+    /// its grid), or `None`.
     pub fn unfit(self, field: &Field) -> Option<String> {
+        if self == PlannerKind::HybridAstar {
+            let robot = Robot::default();
+            return hybrid::grid::Grid::fits(field, &robot, hybrid::grid::DEFAULT_RESOLUTION_M)
+                .err()
+                .map(|e| e.to_string());
+        }
         let shipped = self.shipped()?;
         dqn::fits(&shipped.model(), field).err().map(|e| e.to_string())
     }

@@ -155,9 +155,10 @@ pub struct Totals {
     pub duration_s: f64,
 }
 
-/// Builds a planner of a kind for a field: [`PlannerKind::build`], or a wrapper of it (the
-/// live run wraps planners to time them; this module reads no clock itself).
-pub type BuildPlanner<'b> = &'b dyn Fn(PlannerKind, &Field) -> Box<dyn Planner>;
+/// Builds a planner of a kind for a field and the mission's robot: [`PlannerKind::build_for`],
+/// or a wrapper of it (the live run wraps planners to time them; this module reads no clock
+/// itself).
+pub type BuildPlanner<'b> = &'b dyn Fn(PlannerKind, &Field, &Robot) -> Box<dyn Planner>;
 
 /// The planners a compilation uses, built once for its field.
 struct Planners {
@@ -176,7 +177,8 @@ impl Planners {
         };
         kinds.sort();
         kinds.dedup();
-        Planners { built: kinds.into_iter().map(|k| (k, build(k, &mission.field))).collect(), only }
+        let built = kinds.into_iter().map(|k| (k, build(k, &mission.field, &mission.robot)));
+        Planners { built: built.collect(), only }
     }
 
     /// The kind that plans `sample` (`None`: the finish trip).
@@ -218,7 +220,7 @@ impl Replan {
 
 /// Compiles a mission into a program.
 pub fn compile(mission: &Mission) -> Program {
-    compile_with(mission, &Replan::all(mission), &|kind, field| kind.build(field))
+    compile_with(mission, &Replan::all(mission), &|kind, field, robot| kind.build_for(field, robot))
 }
 
 /// Compiles what `what` names of a mission, with planners from `build`.

@@ -158,6 +158,8 @@ fn bench_reports_every_planner_validated() {
             "300",
             "--scale-queries",
             "20",
+            "--hybrid-queries",
+            "12",
             "--json",
             "--plot",
             plot.to_str().expect("utf-8"),
@@ -167,13 +169,24 @@ fn bench_reports_every_planner_validated() {
     assert!(out.status.success(), "{}", stderr(&out));
     let report: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON report");
     let planners = report["planners"].as_array().expect("planners");
-    assert_eq!(planners.len(), 4);
+    assert_eq!(planners.len(), 5);
     for p in planners {
-        assert_eq!(p["queries"], 300);
+        let n = if p["planner"] == "hybrid-astar" { 12 } else { 300 };
+        assert_eq!(p["queries"], n);
         assert_eq!(p["invalid"], 0, "{p}");
     }
+    // Hybrid A* plans every query, through the alleys too, never longer than astar's.
+    let hybrid = &planners[4];
+    assert_eq!(
+        (hybrid["success_rate"].as_f64(), hybrid["ratio_mean"].as_f64()),
+        (Some(1.0), Some(1.0))
+    );
+    let table = report["hybrid"].as_array().expect("hybrid table");
+    assert_eq!(table.len(), 4);
+    assert_eq!((&table[3]["search"], &table[3]["queries"]), (&"naive".into(), &12.into()));
+    assert!(table[3]["mean_nodes"].as_f64() > table[2]["mean_nodes"].as_f64());
     // The DQN planners cannot plan on a field with alleys: no plan, and no mean length.
-    for p in &planners[2..] {
+    for p in &planners[2..4] {
         assert_eq!(p["success_rate"], 0.0, "{p}");
         assert!(p["mean_length_m"].is_null(), "{p}");
     }
@@ -186,8 +199,20 @@ fn bench_reports_every_planner_validated() {
     let svg = std::fs::read_to_string(&plot).expect("plot written");
     assert!(svg.starts_with("<svg") && svg.contains("heuristic") && svg.contains("astar"));
     // The text table names every planner and the paper's figures.
-    let out =
-        furrow(&["bench", "--field", "demo-8", "--queries", "200", "--scale-queries", "0"], "");
+    let out = furrow(
+        &[
+            "bench",
+            "--field",
+            "demo-8",
+            "--queries",
+            "200",
+            "--scale-queries",
+            "0",
+            "--hybrid-queries",
+            "5",
+        ],
+        "",
+    );
     let text = stdout(&out);
     assert!(
         text.contains("heuristic") && text.contains("astar") && text.contains("96.33%"),

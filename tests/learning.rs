@@ -111,8 +111,8 @@ fn furrow_train_writes_a_checkpoint_a_log_and_curves_and_never_overwrites() {
     let report: serde_json::Value =
         serde_json::from_str(&crate::support::stdout(&out)).expect("JSON report");
     let rows = report["planners"].as_array().expect("planners");
-    assert_eq!(rows.len(), 5);
-    assert_eq!(rows[4]["planner"], "dqn:tiny");
+    assert_eq!(rows.len(), 6);
+    assert_eq!(rows[5]["planner"], "dqn:tiny");
     assert!(rows.iter().all(|r| r["invalid"] == 0), "{rows:?}");
     let missing = dir.path().join("none.safetensors");
     let out = crate::support::furrow(

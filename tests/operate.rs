@@ -53,7 +53,9 @@ impl Supervisor for Script {
         self.held.pop_front().unwrap_or(Directive::Resume)
     }
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
-        let program = program::compile_with(mission, what, &|kind, field| kind.build(field));
+        let program = program::compile_with(mission, what, &|kind, field, robot| {
+            kind.build_for(field, robot)
+        });
         self.programs.push((what.clone(), program.clone()));
         program
     }
@@ -173,16 +175,18 @@ fn replanning_takes_the_next_planner() {
     let (report, _) = operated(&m, &mut script);
     assert_eq!(ok(&report), 4, "{report:#?}");
     let (what, program) = &script.programs[0];
-    assert_eq!(what.planner, Some(PlannerKind::Heuristic));
+    // After astar come the DQN planners, which cannot plan on demo-8 (it has an alley), so
+    // hybrid A*.
+    assert_eq!(what.planner, Some(PlannerKind::HybridAstar));
     assert_eq!(what.samples, vec![0, 1, 2, 3], "the current sample is planned again");
-    assert_eq!(program.planner, PlannerKind::Heuristic);
+    assert_eq!(program.planner, PlannerKind::HybridAstar);
     validate_replans(&m, &script.programs);
 }
 
 #[test]
 fn a_planner_that_reaches_fewer_samples_is_refused() {
     // Sample 2's lanes are open only around the alley: the heuristic (row ends only) cannot
-    // reach it, astar can.
+    // reach it, hybrid A* (the planner after the DQN ones, which cannot plan here) can.
     let dir = tempfile::tempdir().expect("tempdir");
     let field = dir.path().join("alley-only.yaml");
     std::fs::write(
@@ -191,7 +195,7 @@ fn a_planner_that_reaches_fewer_samples_is_refused() {
     )
     .expect("field written");
     let text = format!(
-        "mission \"m\" on field \"{}\"\nplanner astar\nstart at lane 1, 0 m, heading up\nsample row 2 at 5 m\nsample row 3 at 13 m\n",
+        "mission \"m\" on field \"{}\"\nplanner hybrid-astar\nstart at lane 1, 0 m, heading up\nsample row 2 at 5 m\nsample row 3 at 13 m\n",
         field.display()
     );
     let c = mission::check(mission::Source::new(Path::new("m.mission"), text));
@@ -199,7 +203,7 @@ fn a_planner_that_reaches_fewer_samples_is_refused() {
     let mut script = Script::new(&[(20, Directive::Replan)], &[]);
     let (report, _) = operated(&m, &mut script);
     assert_eq!(ok(&report), 2, "{report:#?}");
-    assert_eq!(script.programs.len(), 2, "heuristic tried, then astar again");
+    assert_eq!(script.programs.len(), 2, "heuristic tried, then hybrid-astar again");
     assert_eq!(script.programs[1].0.planner, None);
     let refused = script.events.iter().find_map(|e| match e {
         Event::Replanned { replan, .. } => Some(replan.clone()),
@@ -207,7 +211,7 @@ fn a_planner_that_reaches_fewer_samples_is_refused() {
     });
     let refused = refused.expect("a replan event");
     assert_eq!(refused.asked, PlannerKind::Heuristic);
-    assert_eq!(refused.planner, PlannerKind::Astar);
+    assert_eq!(refused.planner, PlannerKind::HybridAstar);
     let why = refused.refused.expect("refused");
     assert!(why.contains("heuristic plans only 1 of the 2"), "{why}");
     validate_replans(&m, &script.programs);

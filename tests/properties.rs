@@ -237,7 +237,9 @@ proptest! {
         let dest = Destination::Pose(Pose { lane, y: q.goal.y, heading });
         prop_assume!(dest.check(&field).is_ok());
         let best = oracle_to(&field, q.start, dest);
-        for kind in PlannerKind::ALL {
+        // Hybrid A* is tested on its own: the default robot does not fit these fields' narrow
+        // spacings.
+        for kind in PlannerKind::ALL.into_iter().filter(|k| *k != PlannerKind::HybridAstar) {
             match kind.build(&field).plan_to(q.start, dest) {
                 Ok(p) => {
                     let length = validate_to(&field, q.start, dest, &p).map_err(|v| TestCaseError::fail(format!("{kind}: {v}")))?;

@@ -26,7 +26,7 @@ pub fn render_text(report: &Report) -> String {
     );
     let _ = writeln!(
         out,
-        "{:<10} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>11} {:>10} {:>10}{}",
+        "{:<13} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>11} {:>10} {:>10}{}",
         "planner",
         "mean_us",
         "p50_us",
@@ -48,7 +48,7 @@ pub fn render_text(report: &Report) -> String {
             p.reference_matches.map(|m| format!("   {m}/{}", p.queries)).unwrap_or_default();
         let _ = writeln!(
             out,
-            "{:<10} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>11} {:>10} {:>10}{}",
+            "{:<13} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>11} {:>10} {:>10}{}",
             p.planner,
             num(p.time_us.mean, 3),
             num(p.time_us.p50, 3),
@@ -62,6 +62,10 @@ pub fn render_text(report: &Report) -> String {
             reference,
         );
     }
+    for p in report.planners.iter().filter(|p| p.queries < report.queries) {
+        let _ =
+            writeln!(out, "{}: the first {} queries only (--hybrid-queries)", p.planner, p.queries);
+    }
     for p in report.planners.iter().filter(|p| p.invalid > 0) {
         let _ = writeln!(out, "\n{}: {} plans failed validation:", p.planner, p.invalid);
         for v in &p.violations {
@@ -71,6 +75,44 @@ pub fn render_text(report: &Report) -> String {
     let _ = writeln!(out, "\nthe paper (Table 1, 10,000 queries on 65 rows; its own machine):");
     for (name, us, success) in PAPER {
         let _ = writeln!(out, "{name:<10} {us:>9} us mean, {success} success");
+    }
+    if !report.hybrid.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nhybrid-astar by grid resolution (the row above is 5 cm; guided: the lane-graph heuristic\nand analytic moves; naive: neither, on a small field where it finishes; 300,000 nodes at most):"
+        );
+        let _ = writeln!(
+            out,
+            "{:<12} {:<7} {:>6} {:>11} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9}",
+            "field",
+            "search",
+            "cell_m",
+            "cells",
+            "grid_MB",
+            "queries",
+            "success",
+            "mean_ms",
+            "p50_ms",
+            "p99_ms",
+            "nodes"
+        );
+        for h in &report.hybrid {
+            let _ = writeln!(
+                out,
+                "{:<12} {:<7} {:>6} {:>11} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9}",
+                h.field,
+                h.search,
+                num(h.resolution_m, 2),
+                h.cells,
+                num(h.grid_bytes as f64 / 1e6, 1),
+                h.queries,
+                pct(h.success_rate),
+                num(h.time_us.mean / 1e3, 3),
+                num(h.time_us.p50 / 1e3, 3),
+                num(h.time_us.p99 / 1e3, 3),
+                num(h.mean_nodes, 1),
+            );
+        }
     }
     if !report.scaling.is_empty() {
         let _ = writeln!(out, "\nastar scaling (2.38 m rows, 207 m long, a 2 m alley every 50 m):");

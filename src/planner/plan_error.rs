@@ -21,6 +21,8 @@ pub enum PlanError {
     NeedsAstar { why: String },
     #[error("the `{planner}` planner found no plan: {why}")]
     Policy { planner: &'static str, why: super::dqn::PolicyFailure },
+    #[error("the `hybrid-astar` planner found no plan: {why}")]
+    Hybrid { why: super::hybrid::HybridFailure },
 }
 
 impl PlanError {

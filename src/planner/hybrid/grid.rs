@@ -64,24 +64,40 @@ pub enum GridError {
     TooLarge { field: String, resolution_m: f64, cells: u64, limit: u64 },
 }
 
+/// Where a grid lies in the field frame: the outer edges of the edge lanes, the x bounds,
+/// the lower y bound, and its size in cells.
+struct Extent {
+    edges: (f64, f64),
+    x: (f64, f64),
+    y_lo: f64,
+    cols: usize,
+    rows: usize,
+}
+
 /// The most cells a grid may have (two bit layers of 2^31 cells are 512 MiB).
 pub const MAX_CELLS: u64 = 1 << 31;
 
 impl Grid {
-    /// Rasterizes `field` for `robot` at `resolution_m`.
-    pub fn of(field: &Field, robot: &Robot, resolution_m: f64) -> Result<Grid, GridError> {
+    /// Whether a grid of `field` for `robot` at `resolution_m` can be built (the cell
+    /// count), without building it.
+    pub fn fits(field: &Field, robot: &Robot, resolution_m: f64) -> Result<(), GridError> {
+        Grid::extent(field, robot, resolution_m).map(|_| ())
+    }
+
+    /// The grid's frame.
+    fn extent(field: &Field, robot: &Robot, resolution_m: f64) -> Result<Extent, GridError> {
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
             return Err(GridError::Resolution { resolution_m });
         }
         let spacing = field.row_spacing_m();
         let lanes = field.lanes();
-        let (edge_lo, edge_hi) = (
+        let edges = (
             field.lane_x_m(*lanes.start()) - spacing / 2.0,
             field.lane_x_m(*lanes.end()) + spacing / 2.0,
         );
-        let (x_lo, x_hi) = (edge_lo - robot.track_m, edge_hi + robot.track_m);
+        let x = (edges.0 - robot.track_m, edges.1 + robot.track_m);
         let (y_lo, y_hi) = (-field.headland_m(), field.row_length_m() + field.headland_m());
-        let cols = ((x_hi - x_lo) / resolution_m).ceil();
+        let cols = ((x.1 - x.0) / resolution_m).ceil();
         let rows = ((y_hi - y_lo) / resolution_m).ceil();
         let cells = cols * rows;
         if cells > MAX_CELLS as f64 {
@@ -92,7 +108,14 @@ impl Grid {
                 limit: MAX_CELLS,
             });
         }
-        let (cols, rows) = (cols as usize, rows as usize);
+        Ok(Extent { edges, x, y_lo, cols: cols as usize, rows: rows as usize })
+    }
+
+    /// Rasterizes `field` for `robot` at `resolution_m`.
+    pub fn of(field: &Field, robot: &Robot, resolution_m: f64) -> Result<Grid, GridError> {
+        let Extent { edges: (edge_lo, edge_hi), x: (x_lo, x_hi), y_lo, cols, rows } =
+            Grid::extent(field, robot, resolution_m)?;
+        let spacing = field.row_spacing_m();
         let n = cols * rows;
         let mut grid = Grid {
             resolution_m,

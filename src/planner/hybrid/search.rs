@@ -31,7 +31,7 @@ use super::footprint::Footprint;
 use super::grid::Grid;
 use crate::control::Pose2;
 use crate::field::Field;
-use crate::planner::{Astar, Destination, Goal, Heading, Planner, Pose};
+use crate::planner::{Astar, Destination, Heading, Planner, Pose};
 
 /// How to search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -154,8 +154,9 @@ impl<'a> Search<'a> {
         Search { field, grid, footprint, astar: Astar::new(field), options }
     }
 
-    /// A path from `start` to a pose with `goal`'s plant on the arm's side.
-    pub fn run(&self, start: Pose, goal: Goal) -> Result<Found, SearchError> {
+    /// A path from `start` to `dest`: a pose with a goal's plant on the arm's side, or a
+    /// given pose.
+    pub fn run(&self, start: Pose, dest: Destination) -> Result<Found, SearchError> {
         let start = Pose2 {
             x_m: self.field.lane_x_m(start.lane),
             y_m: start.y,
@@ -164,12 +165,14 @@ impl<'a> Search<'a> {
         if !self.clear(start) {
             return Err(SearchError::StartNotClear);
         }
-        let targets: Vec<Target> = goal
-            .arm_lanes(self.field)
+        let targets: Vec<Target> = dest
+            .end_states(self.field)
+            .into_iter()
+            .flatten()
             .map(|(lane, h)| Target {
                 lane,
                 x_m: self.field.lane_x_m(lane),
-                y_m: goal.y,
+                y_m: dest.y(),
                 yaw_rad: yaw_of(h),
             })
             .filter(|t| self.clear(Pose2 { x_m: t.x_m, y_m: t.y_m, yaw_rad: t.yaw_rad }))
@@ -180,7 +183,7 @@ impl<'a> Search<'a> {
         let mut nodes = vec![Node { pose: start, g: 0.0, driven_m: 0.0, parent: usize::MAX }];
         let mut open = BinaryHeap::new();
         let mut best: HashMap<(i64, i64, usize), f64> = HashMap::new();
-        open.push(Open { f: self.h(start, goal, &targets), node: 0 });
+        open.push(Open { f: self.h(start, dest, &targets), node: 0 });
         let mut expanded = 0;
         while let Some(Open { node, .. }) = open.pop() {
             let Node { pose, g, driven_m, .. } = nodes[node];
@@ -213,7 +216,7 @@ impl<'a> Search<'a> {
                 best.insert(key, g2);
                 let driven_m = driven_m + metres;
                 nodes.push(Node { pose: next, g: g2, driven_m, parent: node });
-                open.push(Open { f: g2 + self.h(next, goal, &targets), node: nodes.len() - 1 });
+                open.push(Open { f: g2 + self.h(next, dest, &targets), node: nodes.len() - 1 });
             }
         }
         Err(SearchError::NoPath)
@@ -270,7 +273,7 @@ impl<'a> Search<'a> {
     }
 
     /// The heuristic: a lower bound on the metres still to drive.
-    fn h(&self, p: Pose2, goal: Goal, targets: &[Target]) -> f64 {
+    fn h(&self, p: Pose2, dest: Destination, targets: &[Target]) -> f64 {
         let straight = targets
             .iter()
             .map(|t| (p.x_m - t.x_m).hypot(p.y_m - t.y_m))
@@ -285,7 +288,7 @@ impl<'a> Search<'a> {
         if self.among_rows(p) {
             let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
             let pose = Pose { lane: self.lane_at(p.x_m), y: p.y_m, heading };
-            let Ok(plan) = self.astar.plan_to(pose, Destination::Sample(goal)) else {
+            let Ok(plan) = self.astar.plan_to(pose, dest) else {
                 return straight;
             };
             let straight_in = targets.iter().any(|t| {
@@ -596,6 +599,11 @@ fn advance(p: Pose2, distance: f64, turn: f64) -> Pose2 {
 mod tests {
     use super::*;
     use crate::mission::Robot;
+    use crate::planner::Goal;
+
+    fn sample(row: u32, y: f64) -> Destination {
+        Destination::Sample(Goal { row, y })
+    }
 
     fn setup(yaml: &str, res: f64) -> (Field, Grid, Footprint) {
         let field = Field::from_yaml_str(yaml, "t").expect("valid");
@@ -627,7 +635,7 @@ mod tests {
         let search = Search::new(&field, &grid, &footprint, Options::default());
         // Lane 3 facing up, goal row 3 at 20 m: drive straight up 15 m.
         let found = search
-            .run(Pose { lane: 3, y: 5.0, heading: Heading::Up }, Goal { row: 3, y: 20.0 })
+            .run(Pose { lane: 3, y: 5.0, heading: Heading::Up }, sample(3, 20.0))
             .expect("found");
         assert!((found.driven_m - 15.0).abs() < 1e-9, "{}", found.driven_m);
         assert!(found.expanded < 10, "{}", found.expanded);
@@ -640,7 +648,7 @@ mod tests {
         let search = Search::new(&field, &grid, &footprint, Options::default());
         let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
         let goal = Goal { row: 6, y: 6.0 };
-        let found = search.run(start, goal).expect("found");
+        let found = search.run(start, Destination::Sample(goal)).expect("found");
         let optimum = crate::planner::PlannerKind::Astar
             .build(&field)
             .plan_to(start, Destination::Sample(goal))
@@ -667,8 +675,8 @@ mod tests {
         let guided = Search::new(&field, &grid, &footprint, Options::default());
         let naive = Options { guided: false, max_nodes: 400_000, ..Options::default() };
         let naive = Search::new(&field, &grid, &footprint, naive);
-        let a = guided.run(start, goal).expect("guided");
-        let b = naive.run(start, goal).expect("naive");
+        let a = guided.run(start, Destination::Sample(goal)).expect("guided");
+        let b = naive.run(start, Destination::Sample(goal)).expect("naive");
         assert!(b.expanded > a.expanded, "{} vs {}", b.expanded, a.expanded);
     }
 
@@ -685,7 +693,7 @@ mod tests {
             let start =
                 Pose { lane: rng.random_range(1..=7), y: rng.random_range(0.0..30.0), heading };
             let goal = Goal { row: rng.random_range(1..=8), y: rng.random_range(0.0..30.0) };
-            let found = search.run(start, goal).expect("found");
+            let found = search.run(start, Destination::Sample(goal)).expect("found");
             let poses = super::super::poses::densify(&found.poses, 0.05, TAU / 72.0);
             super::super::poses::check(&field, &robot, &poses, 1e-6)
                 .unwrap_or_else(|e| panic!("{start:?} -> {goal:?}: {e}"));
@@ -704,7 +712,7 @@ mod tests {
         let tiny = Options { max_nodes: 3, guided: false, ..Options::default() };
         let search = Search::new(&field, &grid, &footprint, tiny);
         let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
-        let goal = Goal { row: 6, y: 6.0 };
+        let goal = sample(6, 6.0);
         assert_eq!(search.run(start, goal), Err(SearchError::Budget { nodes: 3 }));
         // A goal inside a blocked stretch of both its lanes.
         let yaml = format!(
