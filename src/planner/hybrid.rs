@@ -1,5 +1,5 @@
-//! Hybrid A* over the field's occupancy grid (issue 7, in progress: not yet a planner users
-//! can name).
+//! `hybrid-astar`: hybrid A* over the field's occupancy grid, for the mission's robot.
+//! (Headland obstacles, which only a grid can see, are not yet in field files.)
 //!
 //! The paper tried a naive hybrid A* over the whole field at 5 cm a cell and found it too
 //! slow to use. [`grid`] rasterizes a field into layers of plant bands and blocked lane
