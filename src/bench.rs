@@ -133,6 +133,8 @@ pub struct HybridRow {
     pub success_rate: f64,
     pub time_us: Summary,
     pub mean_nodes: f64,
+    /// Paths with a pose the exact check refuses (a bug; should be 0).
+    pub bad_poses: usize,
     /// Length over `astar`'s, on queries both solved.
     pub ratio_mean: f64,
 }
@@ -186,6 +188,9 @@ fn hybrid_table(
     rows
 }
 
+/// One row of the hybrid table: every plan checked by the validator, and its pose path pose
+/// by pose with the simulator's exact geometry (wheels off the plants, on the free area, no
+/// turn between rows).
 fn hybrid_row(
     field: &Field,
     planner: &Hybrid,
@@ -196,14 +201,20 @@ fn hybrid_row(
 ) -> HybridRow {
     let (cells, grid_bytes) = planner.grid().map_or((0, 0), |g| (g.cells(), g.memory_bytes()));
     let mut times_us = Vec::with_capacity(queries.len());
-    let (mut ok, mut nodes, mut ratios) = (0, 0, Vec::new());
+    let (mut ok, mut nodes, mut ratios, mut bad_poses) = (0, 0, Vec::new(), 0);
+    let robot = crate::mission::Robot::default();
+    let bin = std::f64::consts::TAU / crate::planner::hybrid::footprint::HEADING_BINS as f64;
     for (q, best) in queries.iter().zip(optimum.iter().chain(std::iter::repeat(&None))) {
         let started = std::time::Instant::now();
         let result = planner.plan_found(q.start, q.destination());
         times_us.push(started.elapsed().as_secs_f64() * 1e6);
-        if let Ok((found, plan)) = result
-            && validate(field, q, &plan).is_ok()
-        {
+        let Ok((found, plan)) = result else { continue };
+        let poses = crate::planner::hybrid::poses::densify(&found.poses, resolution_m, bin);
+        if crate::planner::hybrid::poses::check(field, &robot, &poses, 1e-6).is_err() {
+            bad_poses += 1;
+            continue;
+        }
+        if validate(field, q, &plan).is_ok() {
             ok += 1;
             nodes += found.expanded;
             if let Some(best) = best {
@@ -221,6 +232,7 @@ fn hybrid_row(
         success_rate: ok as f64 / queries.len().max(1) as f64,
         time_us: Summary::of(&times_us),
         mean_nodes: nodes as f64 / ok.max(1) as f64,
+        bad_poses,
         ratio_mean: if ratios.is_empty() {
             f64::NAN
         } else {

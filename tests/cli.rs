@@ -185,6 +185,9 @@ fn bench_reports_every_planner_validated() {
     assert_eq!(table.len(), 4);
     assert_eq!((&table[3]["search"], &table[3]["queries"]), (&"naive".into(), &12.into()));
     assert!(table[3]["mean_nodes"].as_f64() > table[2]["mean_nodes"].as_f64());
+    // Every path it returns passes the exact pose check. (Its success at coarse cells on this
+    // narrow field is a figure, not a promise: the masks' inflation grows with the cell.)
+    assert!(table.iter().all(|h| h["bad_poses"] == 0), "{table:?}");
     // The DQN planners cannot plan on a field with alleys: no plan, and no mean length.
     for p in &planners[2..4] {
         assert_eq!(p["success_rate"], 0.0, "{p}");

@@ -252,3 +252,16 @@ fn dqn_refuses_what_it_cannot_plan() {
     let a = PlannerKind::Astar.build(&iowa).plan_to(start, dest).expect("astar");
     assert_eq!(p.length_m, a.length_m);
 }
+
+#[test]
+fn regression_hybrid_turns_inside_an_alley_but_crosses_at_its_centre() {
+    // The search may turn anywhere in an alley wide enough; the plan's cross must still be
+    // at the alley's centre, where the lane graph (and the validator) change lanes. On
+    // iowa-corn 2 of 200 queries starting in an alley were refused before the fix.
+    let yaml = "name: a\nrows: 6\nrow_spacing_m: 2.38\nrow_length_m: 40.0\nouter_lanes: false\nalleys:\n  - { y_m: 20.0, width_m: 4.0 }\n";
+    let q = query(2, 20.3, Up, 5, 21.0);
+    let p = plan(PlannerKind::HybridAstar, &field(yaml), &q).expect("hybrid plans");
+    assert!(p.legs.iter().all(|l| !matches!(l, Leg::Cross { y, .. } if *y != 20.0)), "{p:?}");
+    let best = plan(PlannerKind::Astar, &field(yaml), &q).expect("astar").length_m;
+    assert!((p.length_m - best).abs() < 1e-6, "{} vs {best}", p.length_m);
+}

@@ -114,6 +114,13 @@ pub fn render_text(report: &Report) -> String {
             );
         }
     }
+    for h in report.hybrid.iter().filter(|h| h.bad_poses > 0) {
+        let _ = writeln!(
+            out,
+            "{} {} at {} m: {} paths with a pose the exact check refuses",
+            h.field, h.search, h.resolution_m, h.bad_poses
+        );
+    }
     if !report.scaling.is_empty() {
         let _ = writeln!(out, "\nastar scaling (2.38 m rows, 207 m long, a 2 m alley every 50 m):");
         let _ = writeln!(

@@ -97,6 +97,14 @@ impl PlanBuilder {
         self.heading
     }
 
+    pub(crate) fn lane(&self) -> u32 {
+        self.lane
+    }
+
+    pub(crate) fn y(&self) -> f64 {
+        self.y
+    }
+
     /// Drives the current lane to `to_y`, keeping the heading.
     pub(crate) fn drive(&mut self, to_y: f64) {
         if to_y == self.y {

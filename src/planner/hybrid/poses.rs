@@ -90,8 +90,9 @@ pub fn check(
 
 /// The plan contract's legs for a path from `start`: where the path faces along the rows at
 /// a lane's centre (within a quarter spacing), it is in that lane; everything between two
-/// such stretches is one cross at the row end or alley where the first left off. The path
-/// ends at the goal's y, `goal_y_m`.
+/// such stretches is one cross at the row end or alley where the first left off (in an
+/// alley, at its centre, where the lane graph changes lanes: the path may have turned
+/// anywhere in it). The path ends at the goal's y, `goal_y_m`.
 pub fn project(field: &Field, start: Pose, poses: &[Pose2], goal_y_m: f64) -> Plan {
     let spacing = field.row_spacing_m();
     let length = field.row_length_m();
@@ -109,6 +110,12 @@ pub fn project(field: &Field, start: Pose, poses: &[Pose2], goal_y_m: f64) -> Pl
             continue;
         }
         let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
+        if (lane, heading) != (plan.lane(), plan.heading()) {
+            let y = plan.y();
+            if let Some(a) = field.alleys().iter().find(|a| (y - a.y_m).abs() < a.width_m / 2.0) {
+                plan.drive(a.y_m);
+            }
+        }
         plan.cross(lane, heading);
         plan.drive(p.y_m.clamp(0.0, length));
     }
