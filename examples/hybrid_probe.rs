@@ -30,7 +30,8 @@ fn main() {
     );
     let budget = if guided { 2_000_000 } else { 300_000 };
     let options = Options { guided, max_nodes: budget, ..Options::default() };
-    let search = Search::new(&field, &grid, &footprint, options);
+    let astar = furrow::planner::Astar::new(&field);
+    let search = Search::new(&field, &grid, &footprint, &astar, options);
     let mut times = Vec::new();
     let mut nodes = 0;
     let mut failed = 0;

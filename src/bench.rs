@@ -163,7 +163,7 @@ fn hybrid_table(
     let mut rows = Vec::new();
     for res in [0.1, 0.2] {
         let planner = Hybrid::with(field, &robot, res, HybridOptions::default());
-        rows.push(hybrid_row(field, &planner, "guided", res, queries, optimum));
+        rows.push(hybrid_row(field, &robot, &planner, "guided", res, queries, optimum));
     }
     let small = Field::from_raw(RawField {
         outer_lanes: Some(false),
@@ -182,7 +182,7 @@ fn hybrid_table(
             ),
         ] {
             let planner = Hybrid::with(&small, &robot, 0.1, options);
-            rows.push(hybrid_row(&small, &planner, name, 0.1, &qs, &best));
+            rows.push(hybrid_row(&small, &robot, &planner, name, 0.1, &qs, &best));
         }
     }
     rows
@@ -191,8 +191,10 @@ fn hybrid_table(
 /// One row of the hybrid table: every plan checked by the validator, and its pose path pose
 /// by pose with the simulator's exact geometry (wheels off the plants, on the free area, no
 /// turn between rows).
+#[allow(clippy::too_many_arguments)]
 fn hybrid_row(
     field: &Field,
+    robot: &crate::mission::Robot,
     planner: &Hybrid,
     search: &'static str,
     resolution_m: f64,
@@ -202,7 +204,6 @@ fn hybrid_row(
     let (cells, grid_bytes) = planner.grid().map_or((0, 0), |g| (g.cells(), g.memory_bytes()));
     let mut times_us = Vec::with_capacity(queries.len());
     let (mut ok, mut nodes, mut ratios, mut bad_poses) = (0, 0, Vec::new(), 0);
-    let robot = crate::mission::Robot::default();
     let bin = std::f64::consts::TAU / crate::planner::hybrid::footprint::HEADING_BINS as f64;
     for (q, best) in queries.iter().zip(optimum.iter().chain(std::iter::repeat(&None))) {
         let started = std::time::Instant::now();
@@ -210,7 +211,7 @@ fn hybrid_row(
         times_us.push(started.elapsed().as_secs_f64() * 1e6);
         let Ok((found, plan)) = result else { continue };
         let poses = crate::planner::hybrid::poses::densify(&found.poses, resolution_m, bin);
-        if crate::planner::hybrid::poses::check(field, &robot, &poses, 1e-6).is_err() {
+        if crate::planner::hybrid::poses::check(field, robot, &poses, 1e-6).is_err() {
             bad_poses += 1;
             continue;
         }
@@ -218,7 +219,7 @@ fn hybrid_row(
             ok += 1;
             nodes += found.expanded;
             if let Some(best) = best {
-                ratios.push(if *best > 0.0 { plan.length_m / best } else { 1.0 + plan.length_m });
+                ratios.push(ratio(plan.length_m, *best));
             }
         }
     }
@@ -233,11 +234,7 @@ fn hybrid_row(
         time_us: Summary::of(&times_us),
         mean_nodes: nodes as f64 / ok.max(1) as f64,
         bad_poses,
-        ratio_mean: if ratios.is_empty() {
-            f64::NAN
-        } else {
-            ratios.iter().sum::<f64>() / ratios.len() as f64
-        },
+        ratio_mean: mean_or_nan(&ratios),
     }
 }
 
@@ -297,6 +294,16 @@ fn run_planner(name: &str, planner: &dyn Planner, field: &Field, queries: &[Quer
     }
 }
 
+/// A plan's length over the optimum's (a zero-length optimum: 1 plus the length).
+fn ratio(length_m: f64, best_m: f64) -> f64 {
+    if best_m > 0.0 { length_m / best_m } else { 1.0 + length_m }
+}
+
+/// The mean, or NaN for none (an empty float sum is -0.0, which would print as a figure).
+fn mean_or_nan(values: &[f64]) -> f64 {
+    if values.is_empty() { f64::NAN } else { values.iter().sum::<f64>() / values.len() as f64 }
+}
+
 /// Fills in each row's comparison with the optimum (`optimum[i]`, astar's length) and with
 /// the reference lengths, when given.
 fn compare(row: &mut PlannerRow, optimum: &[Option<f64>], reference: Option<&[f64]>) {
@@ -304,12 +311,11 @@ fn compare(row: &mut PlannerRow, optimum: &[Option<f64>], reference: Option<&[f6
     let mut optimal = 0;
     for (mine, best) in row.lengths_m.iter().zip(optimum) {
         if let (Some(mine), Some(best)) = (mine, best) {
-            ratios.push(if *best > 0.0 { mine / best } else { 1.0 + mine });
+            ratios.push(ratio(*mine, *best));
             optimal += usize::from((mine - best).abs() <= SAME_LENGTH_M);
         }
     }
-    row.ratio_mean =
-        if ratios.is_empty() { f64::NAN } else { ratios.iter().sum::<f64>() / ratios.len() as f64 };
+    row.ratio_mean = mean_or_nan(&ratios);
     row.ratio_max = ratios.iter().copied().fold(f64::NAN, f64::max);
     row.optimal_rate = optimal as f64 / row.queries.max(1) as f64;
     row.reference_matches = reference.map(|lengths| {

@@ -297,6 +297,19 @@ impl Field {
         &self.crossings_y_m
     }
 
+    /// The planted stretches of every row, `[from, to]` ascending: `[0, L]` without the
+    /// alleys.
+    pub fn planted_stretches(&self) -> Vec<(f64, f64)> {
+        let mut out = Vec::with_capacity(self.alleys.len() + 1);
+        let mut from = 0.0;
+        for a in &self.alleys {
+            out.push((from, a.y_m - a.width_m / 2.0));
+            from = a.y_m + a.width_m / 2.0;
+        }
+        out.push((from, self.row_length_m));
+        out
+    }
+
     /// The blocks of one lane, ascending by `from_y_m`.
     pub fn blocks_in_lane(&self, lane: u32) -> &[Block] {
         let lo = self.blocked.partition_point(|b| b.lane < lane);

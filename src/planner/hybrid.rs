@@ -20,7 +20,7 @@ use crate::field::Field;
 use crate::mission::Robot;
 
 use super::query::check_pose;
-use super::{Destination, Plan, PlanError, Planner, PlannerKind, Pose, validate_to};
+use super::{Astar, Destination, Plan, PlanError, Planner, PlannerKind, Pose, validate_to};
 use footprint::{Footprint, HEADING_BINS};
 use grid::{DEFAULT_RESOLUTION_M, Grid, GridError};
 use search::{Options, Search, SearchError};
@@ -41,6 +41,8 @@ pub enum HybridFailure {
 pub struct Hybrid {
     field: Field,
     built: Result<Arc<(Grid, Footprint)>, GridError>,
+    /// For the search's heuristic, built once rather than per query.
+    astar: Astar,
     options: Options,
 }
 
@@ -53,7 +55,7 @@ impl Hybrid {
     pub fn with(field: &Field, robot: &Robot, resolution_m: f64, options: Options) -> Hybrid {
         let built = Grid::of(field, robot, resolution_m)
             .map(|grid| Arc::new((grid, Footprint::new(robot, resolution_m, HEADING_BINS))));
-        Hybrid { field: field.clone(), built, options }
+        Hybrid { field: field.clone(), built, astar: Astar::new(field), options }
     }
 
     /// The grid, if it could be built.
@@ -75,7 +77,7 @@ impl Hybrid {
         let fail = |why: HybridFailure| PlanError::Hybrid { why };
         let built = self.built.as_ref().map_err(|e| fail(e.clone().into()))?;
         let (grid, footprint) = (&built.0, &built.1);
-        let search = Search::new(&self.field, grid, footprint, self.options);
+        let search = Search::new(&self.field, grid, footprint, &self.astar, self.options);
         let found = search.run(start, dest).map_err(|e| fail(e.into()))?;
         let plan = poses::project(&self.field, start, &found.poses, dest.y());
         // Never an invalid plan marked ok.

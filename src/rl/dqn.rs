@@ -126,6 +126,16 @@ impl DqnConfig {
     }
 }
 
+/// The output with the largest Q-value, among the `legal` ones when given (`None` when none
+/// is legal).
+pub fn best_output(q: &[f32], legal: Option<&[bool]>) -> Option<usize> {
+    q.iter()
+        .enumerate()
+        .filter(|(i, _)| legal.is_none_or(|m| m.get(*i).copied().unwrap_or(false)))
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
+}
+
 /// An MLP with ReLU between layers.
 struct QNet {
     layers: Vec<Linear>,
@@ -251,14 +261,7 @@ impl Agent {
 
     /// The greedy output for one input, among `legal` ones when given.
     pub fn greedy(&self, features: &[f32], legal: Option<&[bool]>) -> Result<usize> {
-        let q = self.q_values(features)?;
-        let best = q
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| legal.is_none_or(|m| m.get(*i).copied().unwrap_or(false)))
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map_or(0, |(i, _)| i);
-        Ok(best)
+        Ok(best_output(&self.q_values(features)?, legal).unwrap_or(0))
     }
 
     /// The greedy output in the environment's state (among the legal ones when masking).

@@ -65,18 +65,6 @@ fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {
     values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
 }
 
-/// The planted stretches of every row: `[0, L]` without the alleys.
-fn planted(field: &Field) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    let mut from = 0.0;
-    for a in field.alleys() {
-        out.push((from, a.y_m - a.width_m / 2.0));
-        from = a.y_m + a.width_m / 2.0;
-    }
-    out.push((from, field.row_length_m()));
-    out
-}
-
 /// The result of checking one pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Check {
@@ -96,7 +84,7 @@ pub fn check(field: &Field, robot: &Robot, pose: Pose2) -> Check {
     }
     let s = field.row_spacing_m();
     let half_band = field.row_width_m() / 2.0;
-    let stretches = planted(field);
+    let stretches = field.planted_stretches();
     let mut violated_row = None;
     let mut clearance = f64::INFINITY;
     for strip in wheel_strips(robot, pose) {

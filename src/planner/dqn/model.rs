@@ -128,14 +128,8 @@ impl Policy for Model {
         let c = &self.config;
         let mut input = Vec::with_capacity(c.inputs());
         c.encode(env, &mut input);
-        let q = self.q_values(&input);
         let legal = c.mask.then(|| c.mask(env));
-        let best = q
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| legal.as_ref().is_none_or(|m| m[*i]))
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(i, _)| i)?;
+        let best = crate::rl::dqn::best_output(&self.q_values(&input), legal.as_deref())?;
         c.formulation.action(best, env, c.max_rows)
     }
 }

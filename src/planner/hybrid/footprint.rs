@@ -110,7 +110,7 @@ impl Footprint {
     /// not along the rows, less a cell for rounding.
     pub fn turn_margin_m(&self) -> f64 {
         let cells = (0..self.bins())
-            .filter(|b| !self.along.contains(b))
+            .filter(|&b| !self.faces_along(b))
             .map(|b| self.rows[b].1.min(-self.rows[b].0))
             .min()
             .unwrap_or(0);
@@ -122,6 +122,11 @@ impl Footprint {
         let n = self.wheels.len();
         let k = (yaw_rad.rem_euclid(TAU) / TAU * n as f64).round() as usize;
         k % n
+    }
+
+    /// Whether a heading bin faces along the rows (up or down).
+    pub fn faces_along(&self, bin: usize) -> bool {
+        self.along.contains(&bin)
     }
 
     /// The wheel cells of a heading bin, as offsets from the centre's cell.
@@ -141,8 +146,7 @@ impl Footprint {
         }
         let bin = self.bin(yaw_rad);
         let (lo, hi) = self.rows[bin];
-        if !self.along.contains(&bin) && grid.planted_between(row + lo as isize, row + hi as isize)
-        {
+        if !self.faces_along(bin) && grid.planted_between(row + lo as isize, row + hi as isize) {
             return false;
         }
         self.wheel_cells(bin)

@@ -128,7 +128,7 @@ impl Grid {
             planted_rows: vec![false; rows],
         };
         let half_band = field.row_width_m() / 2.0;
-        let planted = planted(field);
+        let planted = field.planted_stretches();
         for (r, among) in grid.planted_rows.iter_mut().enumerate() {
             let y = y_lo + (r as f64 + 0.5) * resolution_m;
             *among = planted.iter().any(|&(a, b)| a <= y && y <= b);
@@ -250,18 +250,6 @@ impl Grid {
             bits.insert_range(r * cols + c0..r * cols + c1 + 1);
         }
     }
-}
-
-/// The planted stretches of every row: `[0, L]` without the alleys.
-fn planted(field: &Field) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    let mut from = 0.0;
-    for a in field.alleys() {
-        out.push((from, a.y_m - a.width_m / 2.0));
-        from = a.y_m + a.width_m / 2.0;
-    }
-    out.push((from, field.row_length_m()));
-    out
 }
 
 #[cfg(test)]

@@ -102,7 +102,8 @@ pub struct Search<'a> {
     field: &'a Field,
     grid: &'a Grid,
     footprint: &'a Footprint,
-    astar: Astar,
+    /// The lane graph's planner on the same field, for the heuristic.
+    astar: &'a Astar,
     options: Options,
 }
 
@@ -145,13 +146,15 @@ pub fn yaw_of(heading: Heading) -> f64 {
 }
 
 impl<'a> Search<'a> {
+    /// A search on `grid`; `astar` must be built for `field`.
     pub fn new(
         field: &'a Field,
         grid: &'a Grid,
         footprint: &'a Footprint,
+        astar: &'a Astar,
         options: Options,
     ) -> Search<'a> {
-        Search { field, grid, footprint, astar: Astar::new(field), options }
+        Search { field, grid, footprint, astar, options }
     }
 
     /// A path from `start` to `dest`: a pose with a goal's plant on the arm's side, or a
@@ -253,9 +256,7 @@ impl<'a> Search<'a> {
 
     /// Whether the robot at `p` stands among the rows (so faces along them).
     fn among_rows(&self, p: Pose2) -> bool {
-        let bin = self.footprint.bin(p.yaw_rad);
-        let along = [self.footprint.bin(FRAC_PI_2), self.footprint.bin(-FRAC_PI_2)];
-        along.contains(&bin) && self.inside_rows(p.y_m)
+        self.footprint.faces_along(self.footprint.bin(p.yaw_rad)) && self.inside_rows(p.y_m)
     }
 
     /// Whether y lies among the planted stretches (between the row ends, outside alleys).
@@ -384,46 +385,49 @@ impl<'a> Search<'a> {
         }
         // Here: where it may turn, or (among the rows) straight in when no turn is needed.
         turn_at.push(p.y_m);
-        let mut best: Option<(Vec<Pose2>, f64)> = None;
-        for &y_turn in &turn_at {
-            for t in targets {
-                let mut poses = Vec::new();
-                let mut at = p;
-                let mut metres = 0.0;
-                let mut ok = true;
-                // Straight along the current heading (or its reverse) to the turning y.
-                if (y_turn - at.y_m).abs() > 1e-9 {
-                    if at.yaw_rad.cos().abs() > 1e-6 {
-                        continue; // not facing along the rows: cannot get there straight
-                    }
-                    let q = Pose2 { y_m: y_turn, ..at };
-                    ok &= self.straight_clear(at, q);
-                    metres += (y_turn - at.y_m).abs();
-                    poses.push(q);
-                    at = q;
-                }
-                if (t.x_m - at.x_m).abs() > 1e-9 {
-                    let across = if t.x_m > at.x_m { 0.0 } else { std::f64::consts::PI };
-                    ok = ok && self.rotate_clear(at, across, &mut poses);
-                    at = Pose2 { yaw_rad: across, ..at };
-                    let q = Pose2 { x_m: t.x_m, ..at };
-                    ok = ok && self.straight_clear(at, q);
-                    metres += (t.x_m - at.x_m).abs();
-                    poses.push(q);
-                    at = q;
-                }
-                ok = ok && self.rotate_clear(at, t.yaw_rad, &mut poses);
-                at = Pose2 { yaw_rad: t.yaw_rad.rem_euclid(TAU), ..at };
-                let q = Pose2 { y_m: t.y_m, ..at };
-                ok = ok && self.straight_clear(at, q);
-                metres += (t.y_m - at.y_m).abs();
-                poses.push(q);
-                if ok && best.as_ref().is_none_or(|(_, m)| metres < *m) {
-                    best = Some((poses, metres));
-                }
-            }
+        // Each candidate's length is known before any check, and the checks are most of a
+        // plan's time: check the shortest first and stop at the first clear one (the sort is
+        // stable, so ties keep this order).
+        let along = p.yaw_rad.cos().abs() <= 1e-6;
+        let mut candidates: Vec<(f64, f64, &Target)> = turn_at
+            .iter()
+            .flat_map(|&y| targets.iter().map(move |t| (y, t)))
+            // Getting to another y is a straight drive, so only when facing along the rows.
+            .filter(|&(y, _)| along || (y - p.y_m).abs() <= 1e-9)
+            .map(|(y, t)| ((y - p.y_m).abs() + (t.x_m - p.x_m).abs() + (t.y_m - y).abs(), y, t))
+            .collect();
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+        candidates
+            .into_iter()
+            .find_map(|(metres, y, t)| self.shot_poses(p, y, t).map(|poses| (poses, metres)))
+    }
+
+    /// One row change of [`Search::shot`]: the poses after `p`, if every one is clear.
+    fn shot_poses(&self, p: Pose2, y_turn: f64, t: &Target) -> Option<Vec<Pose2>> {
+        let mut poses = Vec::new();
+        let mut at = p;
+        // Straight along the current heading (or its reverse) to the turning y.
+        if (y_turn - at.y_m).abs() > 1e-9 {
+            let q = Pose2 { y_m: y_turn, ..at };
+            self.straight_clear(at, q).then_some(())?;
+            poses.push(q);
+            at = q;
         }
-        best
+        if (t.x_m - at.x_m).abs() > 1e-9 {
+            let across = if t.x_m > at.x_m { 0.0 } else { std::f64::consts::PI };
+            self.rotate_clear(at, across, &mut poses).then_some(())?;
+            at = Pose2 { yaw_rad: across, ..at };
+            let q = Pose2 { x_m: t.x_m, ..at };
+            self.straight_clear(at, q).then_some(())?;
+            poses.push(q);
+            at = q;
+        }
+        self.rotate_clear(at, t.yaw_rad, &mut poses).then_some(())?;
+        at = Pose2 { yaw_rad: t.yaw_rad.rem_euclid(TAU), ..at };
+        let q = Pose2 { y_m: t.y_m, ..at };
+        self.straight_clear(at, q).then_some(())?;
+        poses.push(q);
+        Some(poses)
     }
 
     /// Turns in place from `p` to `yaw` the shorter way, pushing the pose at each bin, if
@@ -447,31 +451,23 @@ impl<'a> Search<'a> {
     /// In place to each of the four headings along and across the rows, every bin on the
     /// way clear (the turns a row change is made of, in one move instead of one bin each).
     fn turn_to_cardinals(&self, p: Pose2, out: &mut Vec<(Pose2, f64, f64)>) {
-        let bins = self.footprint.bins();
-        let step = TAU / bins as f64;
-        let from = self.footprint.bin(p.yaw_rad);
-        for quarter in 0..4 {
-            let to = quarter * bins / 4;
-            let ccw = (to + bins - from) % bins;
-            if ccw <= 1 || bins - ccw <= 1 {
-                continue; // itself, or the one-bin rotations already made
-            }
-            let (side, turns) = if ccw <= bins / 2 { (1.0, ccw) } else { (-1.0, bins - ccw) };
-            let clear = (1..=turns)
-                .all(|k| self.clear(Pose2 { yaw_rad: p.yaw_rad + side * k as f64 * step, ..p }));
-            if clear {
-                let yaw = (to as f64 * step).rem_euclid(TAU);
-                out.push((Pose2 { yaw_rad: yaw, ..p }, 0.0, turns as f64));
+        let quarter = self.footprint.bins() / 4;
+        let step = TAU / self.footprint.bins() as f64;
+        for k in 0..4 {
+            let mut on_the_way = Vec::new();
+            let clear = self.rotate_clear(p, (k * quarter) as f64 * step, &mut on_the_way);
+            // Itself, or the one-bin rotations the caller already made, are not new moves.
+            if clear && let Some(&q) = on_the_way.last().filter(|_| on_the_way.len() > 1) {
+                let yaw = (k * quarter) as f64 * step;
+                out.push((Pose2 { yaw_rad: yaw, ..q }, 0.0, on_the_way.len() as f64));
             }
         }
     }
 
     /// Whether p faces along the rows at a lane centre (on open ground, about to enter).
     fn along_a_lane(&self, p: Pose2) -> bool {
-        let bin = self.footprint.bin(p.yaw_rad);
-        let along = [self.footprint.bin(FRAC_PI_2), self.footprint.bin(-FRAC_PI_2)];
         let x = self.field.lane_x_m(self.lane_at(p.x_m));
-        along.contains(&bin) && (p.x_m - x).abs() < 1e-6
+        self.footprint.faces_along(self.footprint.bin(p.yaw_rad)) && (p.x_m - x).abs() < 1e-6
     }
 
     /// Along the lane: straight steps, and (guided) straight to the goal or out of the rows.
@@ -632,7 +628,8 @@ mod tests {
     #[test]
     fn straight_along_a_lane_is_the_lane_graphs_length() {
         let (field, grid, footprint) = setup(SMALL, 0.05);
-        let search = Search::new(&field, &grid, &footprint, Options::default());
+        let astar = Astar::new(&field);
+        let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
         // Lane 3 facing up, goal row 3 at 20 m: drive straight up 15 m.
         let found = search
             .run(Pose { lane: 3, y: 5.0, heading: Heading::Up }, sample(3, 20.0))
@@ -645,7 +642,8 @@ mod tests {
     fn a_lane_change_goes_over_the_headland_and_every_pose_is_clear() {
         let (field, grid, footprint) = setup(SMALL, 0.05);
         let robot = Robot::default();
-        let search = Search::new(&field, &grid, &footprint, Options::default());
+        let astar = Astar::new(&field);
+        let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
         let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
         let goal = Goal { row: 6, y: 6.0 };
         let found = search.run(start, Destination::Sample(goal)).expect("found");
@@ -672,9 +670,10 @@ mod tests {
         let (field, grid, footprint) = setup(yaml, 0.1);
         let start = Pose { lane: 1, y: 3.0, heading: Heading::Up };
         let goal = Goal { row: 3, y: 4.0 };
-        let guided = Search::new(&field, &grid, &footprint, Options::default());
+        let astar = Astar::new(&field);
+        let guided = Search::new(&field, &grid, &footprint, &astar, Options::default());
         let naive = Options { guided: false, max_nodes: 400_000, ..Options::default() };
-        let naive = Search::new(&field, &grid, &footprint, naive);
+        let naive = Search::new(&field, &grid, &footprint, &astar, naive);
         let a = guided.run(start, Destination::Sample(goal)).expect("guided");
         let b = naive.run(start, Destination::Sample(goal)).expect("naive");
         assert!(b.expanded > a.expanded, "{} vs {}", b.expanded, a.expanded);
@@ -685,7 +684,8 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let (field, grid, footprint) = setup(SMALL, 0.05);
         let robot = Robot::default();
-        let search = Search::new(&field, &grid, &footprint, Options::default());
+        let astar = Astar::new(&field);
+        let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
         let astar = crate::planner::PlannerKind::Astar.build(&field);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for _ in 0..40 {
@@ -710,7 +710,8 @@ mod tests {
     fn an_unclear_start_and_a_tiny_budget_are_errors() {
         let (field, grid, footprint) = setup(SMALL, 0.05);
         let tiny = Options { max_nodes: 3, guided: false, ..Options::default() };
-        let search = Search::new(&field, &grid, &footprint, tiny);
+        let astar = Astar::new(&field);
+        let search = Search::new(&field, &grid, &footprint, &astar, tiny);
         let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
         let goal = sample(6, 6.0);
         assert_eq!(search.run(start, goal), Err(SearchError::Budget { nodes: 3 }));
@@ -719,7 +720,8 @@ mod tests {
             "{SMALL}blocked:\n  - {{ lane: 5, from_y_m: 2.0, to_y_m: 9.0 }}\n  - {{ lane: 6, from_y_m: 2.0, to_y_m: 9.0 }}\n"
         );
         let (field, grid, footprint) = setup(&yaml, 0.05);
-        let search = Search::new(&field, &grid, &footprint, Options::default());
+        let astar = Astar::new(&field);
+        let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
         assert_eq!(search.run(start, goal), Err(SearchError::GoalNotClear));
         let inside = Pose { lane: 5, y: 5.0, heading: Heading::Up };
         assert_eq!(search.run(inside, goal), Err(SearchError::StartNotClear));
