@@ -19,7 +19,7 @@ use std::path::Path;
 
 pub use field_error::{FieldError, FieldErrorKind};
 pub use geo::{Geo, GeoError, GeoReference};
-pub use raw::{RawAlley, RawBlock, RawField, RawOrigin};
+pub use raw::{RawAlley, RawBlock, RawField, RawObstacle, RawOrigin};
 
 /// A cross-alley: a gap through all rows centred at `y_m`, `width_m` wide, where the robot may
 /// move across lanes and turn.
@@ -38,12 +38,32 @@ pub struct Block {
     pub to_y_m: f64,
 }
 
+/// Something on a headland the robot must go around (a power pole, a parked trailer, a grass
+/// waterway): a simple polygon in the field frame, wholly beyond one row end.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obstacle {
+    pub name: String,
+    pub polygon: ::geo::Polygon<f64>,
+}
+
+impl Obstacle {
+    /// The `(min, max)` corners of its bounding box.
+    pub fn bounds(&self) -> ((f64, f64), (f64, f64)) {
+        use ::geo::BoundingRect;
+        // A validated obstacle has at least three finite corners.
+        let r = self.polygon.bounding_rect().unwrap_or(::geo::Rect::new((0.0, 0.0), (0.0, 0.0)));
+        ((r.min().x, r.min().y), (r.max().x, r.max().y))
+    }
+}
+
 /// A validated field. Invariants (checked by [`Field::from_raw`]):
 /// - `rows >= 1`, `row_spacing_m > 0`, `row_length_m > 0`, all finite;
 /// - at least one lane exists;
 /// - alleys lie strictly inside `(0, L)`, do not overlap, and are sorted by `y_m`;
 /// - blocks name existing lanes, satisfy `0 <= from < to <= L`, and are sorted by
-///   `(lane, from_y_m)`.
+///   `(lane, from_y_m)`;
+/// - obstacles are simple polygons of positive area, each wholly on one headland (`y <= 0` or
+///   `y >= L`) and reaching into it (within `headland_m` of the row end).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Field {
     name: String,
@@ -58,6 +78,7 @@ pub struct Field {
     headland_m: f64,
     row_width_m: f64,
     geo: Option<GeoReference>,
+    obstacles: Vec<Obstacle>,
 }
 
 /// The free headland beyond each row end when the field file does not say.
@@ -208,6 +229,13 @@ impl Field {
             }
         };
 
+        let obstacles = raw
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(index, o)| obstacle(index, o, length, headland_m))
+            .collect::<Result<Vec<_>, _>>()?;
+
         Ok(Field {
             name: raw.name,
             rows,
@@ -220,7 +248,13 @@ impl Field {
             headland_m,
             row_width_m,
             geo,
+            obstacles,
         })
+    }
+
+    /// The headland obstacles, as the file lists them.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
     }
 
     pub fn name(&self) -> &str {
@@ -332,6 +366,50 @@ impl Field {
             .find(|b| b.from_y_m < y && y < b.to_y_m)
             .filter(|_| !self.alleys.iter().any(|a| a.y_m == y))
     }
+}
+
+/// Checks one raw obstacle into an [`Obstacle`] on a field of rows `length` long.
+fn obstacle(
+    index: usize,
+    raw: &RawObstacle,
+    length: f64,
+    headland_m: f64,
+) -> Result<Obstacle, FieldErrorKind> {
+    use ::geo::{Validation, coord};
+    use FieldErrorKind as K;
+    let name = raw.name.clone().unwrap_or_else(|| format!("obstacles[{index}]"));
+    let values = raw.x_m.iter().chain(&raw.y_m).chain(raw.polygon.iter().flatten());
+    if values.flatten().any(|v| !v.is_finite()) {
+        return Err(K::ObstacleNotFinite { index, name });
+    }
+    let corners: Vec<[f64; 2]> = match (&raw.x_m, &raw.y_m, &raw.polygon) {
+        (Some([x0, x1]), Some([y0, y1]), None) => {
+            if !(x0 < x1 && y0 < y1) {
+                return Err(K::ObstacleEmpty { index, name });
+            }
+            vec![[*x0, *y0], [*x1, *y0], [*x1, *y1], [*x0, *y1]]
+        }
+        (None, None, Some(corners)) => corners.clone(),
+        _ => return Err(K::ObstacleShape { index, name }),
+    };
+    if corners.len() < 3 {
+        return Err(K::ObstaclePolygon { index, name, why: "it has fewer than 3 corners".into() });
+    }
+    let ring: Vec<::geo::Coord<f64>> =
+        corners.iter().map(|&[x, y]| coord! { x: x, y: y }).collect();
+    let polygon = ::geo::Polygon::new(::geo::LineString::new(ring), Vec::new());
+    if let Err(e) = polygon.check_validation() {
+        return Err(K::ObstaclePolygon { index, name, why: e.to_string() });
+    }
+    let o = Obstacle { name, polygon };
+    let ((_, y_lo), (_, y_hi)) = o.bounds();
+    if y_lo < length && y_hi > 0.0 {
+        return Err(K::ObstacleInRows { index, name: o.name, y_lo, y_hi, length_m: length });
+    }
+    if y_lo >= length + headland_m || y_hi <= -headland_m {
+        return Err(K::ObstacleBeyond { index, name: o.name, headland_m });
+    }
+    Ok(o)
 }
 
 fn lane_bounds(rows: u32, outer_lanes: bool) -> (u32, u32) {
@@ -461,6 +539,52 @@ mod tests {
             field(&format!("{BASE}colour: green\n")),
             Err(FieldErrorKind::Yaml { .. })
         ));
+    }
+
+    #[test]
+    fn obstacles_are_checked_polygons_on_the_headlands() {
+        let f = field(&format!(
+            "{BASE}obstacles:\n  - {{ name: pole, x_m: [1.0, 1.3], y_m: [-2.0, -1.7] }}\n  - {{ polygon: [[0, 10.5], [2, 10.5], [1, 12]] }}\n"
+        ))
+        .unwrap();
+        assert_eq!(f.obstacles().len(), 2);
+        assert_eq!(f.obstacles()[0].name, "pole");
+        assert_eq!(f.obstacles()[0].bounds(), ((1.0, -2.0), (1.3, -1.7)));
+        assert_eq!(f.obstacles()[1].name, "obstacles[1]");
+        let bad = |o: &str| field(&format!("{BASE}obstacles:\n  - {o}\n")).unwrap_err();
+        assert!(matches!(bad("{ x_m: [1, 2] }"), FieldErrorKind::ObstacleShape { index: 0, .. }));
+        assert!(matches!(
+            bad("{ x_m: [2, 1], y_m: [-2, -1] }"),
+            FieldErrorKind::ObstacleEmpty { .. }
+        ));
+        assert!(matches!(
+            bad("{ polygon: [[0, -1], [1, -1]] }"),
+            FieldErrorKind::ObstaclePolygon { .. }
+        ));
+        // A bow tie crosses itself.
+        assert!(matches!(
+            bad("{ polygon: [[0, -1], [1, -2], [1, -1], [0, -2]] }"),
+            FieldErrorKind::ObstaclePolygon { .. }
+        ));
+        assert!(matches!(
+            bad("{ x_m: [1, 2], y_m: [-1, 0.5] }"),
+            FieldErrorKind::ObstacleInRows { .. }
+        ));
+        assert!(matches!(
+            bad("{ x_m: [1, 2], y_m: [-9, -7] }"),
+            FieldErrorKind::ObstacleBeyond { .. }
+        ));
+        assert!(matches!(
+            bad("{ x_m: [1, .nan], y_m: [-2, -1] }"),
+            FieldErrorKind::ObstacleNotFinite { .. }
+        ));
+        // The error points at the obstacle's line.
+        let text = format!(
+            "{BASE}obstacles:\n  - {{ x_m: [1, 2], y_m: [-2, -1] }}\n  - {{ x_m: [1, 2] }}\n"
+        );
+        let e = Field::from_yaml_str(&text, "t.yaml").unwrap_err();
+        let span = miette::Diagnostic::labels(&e).and_then(|mut l| l.next()).expect("a label");
+        assert_eq!(span.offset(), text.rfind("- ").unwrap());
     }
 
     #[test]

@@ -90,6 +90,13 @@ pub struct Robot {
     pub yaw_rate_dps: f64,
 }
 
+impl Robot {
+    /// The radius of the circle the footprint sweeps turning in place: its half diagonal.
+    pub fn turn_radius_m(&self) -> f64 {
+        (self.length_m / 2.0).hypot((self.track_m + self.wheel_width_m) / 2.0)
+    }
+}
+
 impl Default for Robot {
     fn default() -> Self {
         Robot {

@@ -9,6 +9,7 @@
 
 mod astar;
 pub mod dqn;
+mod headland;
 mod heuristic;
 pub mod hybrid;
 mod plan;
@@ -28,7 +29,7 @@ pub use heuristic::Heuristic;
 pub use plan::{Action, Leg, Plan};
 pub use plan_error::PlanError;
 pub use query::{Destination, Goal, Heading, ParseQueryError, Pose, Query};
-pub use validate::{Violation, validate, validate_to};
+pub use validate::{Violation, validate, validate_for, validate_to};
 
 /// A path planner bound to one field.
 pub trait Planner: Send + Sync {
@@ -79,12 +80,13 @@ impl PlannerKind {
         self.build_for(field, &Robot::default())
     }
 
-    /// Builds this planner for `field` and `robot` (only `hybrid-astar` looks at the robot:
-    /// its footprint). Any per-field precomputation happens here.
+    /// Builds this planner for `field` and `robot` (the robot's size decides which row
+    /// switches headland obstacles obstruct; `hybrid-astar` plans with its footprint). Any
+    /// per-field precomputation happens here.
     pub fn build_for(self, field: &Field, robot: &Robot) -> Box<dyn Planner> {
         match self {
-            PlannerKind::Heuristic => Box::new(Heuristic::new(field)),
-            PlannerKind::Astar => Box::new(Astar::new(field)),
+            PlannerKind::Heuristic => Box::new(Heuristic::for_robot(field, robot)),
+            PlannerKind::Astar => Box::new(Astar::for_robot(field, robot)),
             PlannerKind::Dqn => Box::new(Dqn::new(self, field, Shipped::Relative.model())),
             PlannerKind::DqnPaper => Box::new(Dqn::new(self, field, Shipped::Paper.model())),
             PlannerKind::HybridAstar => Box::new(hybrid::Hybrid::new(field, robot)),

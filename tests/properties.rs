@@ -1,11 +1,12 @@
-//! Property tests on random fields with alleys and blocks, against an oracle: Dijkstra over
-//! an explicit graph of every (lane, y, heading) at every interesting y, written here and
-//! sharing nothing with the planners.
+//! Property tests on random fields with alleys, blocks and headland obstacles, against an
+//! oracle: Dijkstra over an explicit graph of every (lane, y, heading) at every interesting y,
+//! written here and sharing nothing with the planners.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use furrow::field::{Field, RawAlley, RawBlock, RawField};
+use furrow::field::{Field, RawAlley, RawBlock, RawField, RawObstacle};
+use furrow::mission::Robot;
 use furrow::planner::{
     Destination, Goal, Heading, PlanError, PlannerKind, Pose, Query, validate_to,
 };
@@ -31,6 +32,21 @@ fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
     ys.dedup();
     let lanes: Vec<u32> = field.lanes().collect();
     let (nl, ny) = (lanes.len(), ys.len());
+    // The lane-graph row switch at a row end sweeps from the row end to twice the turn radius
+    // plus the 0.3 m headland margin beyond it, over the lanes it joins widened by the turn
+    // radius; the obstacles here are rectangles, so their bounds are their shapes. Switching
+    // lane by lane sweeps the same union as one switch.
+    let r = Robot::default().turn_radius_m();
+    let depth = 2.0 * r + 0.3;
+    let clear = |y: f64, a: u32, b: u32| {
+        let (band_lo, band_hi) = if y == 0.0 { (-depth, 0.0) } else { (length, length + depth) };
+        let (x_lo, x_hi) = (field.lane_x_m(a.min(b)) - r, field.lane_x_m(a.max(b)) + r);
+        !field.obstacles().iter().any(|o| {
+            let ((ox0, oy0), (ox1, oy1)) = o.bounds();
+            ox0 < x_hi && ox1 > x_lo && oy0 < band_hi && oy1 > band_lo
+        })
+    };
+    let row_end = |y: f64| y == 0.0 || y == length;
     let id = |li: usize, yi: usize, h: usize| (li * ny + yi) * 2 + h;
     let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nl * ny * 2];
     for (li, &lane) in lanes.iter().enumerate() {
@@ -48,9 +64,12 @@ fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
                         edges[id(li, yi + 1, h)].push((from, b - a));
                     }
                 }
-                if crossings.contains(&ys[yi]) {
-                    edges[from].push((id(li, yi, 1 - h), 0.0));
-                    if li + 1 < nl {
+                let y = ys[yi];
+                if crossings.contains(&y) {
+                    if !row_end(y) || clear(y, lane, lane) {
+                        edges[from].push((id(li, yi, 1 - h), 0.0));
+                    }
+                    if li + 1 < nl && (!row_end(y) || clear(y, lane, lanes[li + 1])) {
                         for h2 in 0..2 {
                             edges[from].push((id(li + 1, yi, h2), field.row_spacing_m()));
                             edges[id(li + 1, yi, h2)].push((from, field.row_spacing_m()));
@@ -100,8 +119,8 @@ fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
     None
 }
 
-/// A random field: 2-12 rows, up to 3 alleys, up to 6 blocks; lengths on a 1 m grid so that
-/// ties between routes (the hard cases) are common.
+/// A random field: 2-12 rows, up to 3 alleys, up to 6 blocks, up to 2 rectangular headland
+/// obstacles; lengths on a 1 m grid so that ties between routes (the hard cases) are common.
 fn fields() -> impl Strategy<Value = Field> {
     (
         2u32..12,
@@ -110,37 +129,57 @@ fn fields() -> impl Strategy<Value = Field> {
         any::<bool>(),
         proptest::collection::vec(0.0f64..1.0, 0..3),
         proptest::collection::vec((0u32..13, 0u32..60, 1u32..15), 0..6),
+        proptest::collection::vec((any::<bool>(), -0.2f64..1.2, 0.1f64..3.0, 0.0f64..4.0), 0..3),
     )
-        .prop_filter_map("valid field", |(rows, spacing, length, outer, alleys, blocks)| {
-            let length = f64::from(length);
-            let mut alley_ys: Vec<f64> =
-                alleys.iter().map(|t| (1.0 + t * (length - 2.0)).round()).collect();
-            alley_ys.sort_by(f64::total_cmp);
-            alley_ys.dedup_by(|a, b| (*a - *b).abs() < 2.0);
-            let first = if outer { 0 } else { 1 };
-            let last = if outer { rows } else { rows - 1 };
-            let raw = RawField {
-                outer_lanes: Some(outer),
-                alleys: alley_ys
-                    .into_iter()
-                    .filter(|y| *y >= 1.0 && *y <= length - 1.0)
-                    .map(|y_m| RawAlley { y_m, width_m: 1.0 })
-                    .collect(),
-                blocked: blocks
-                    .into_iter()
-                    .map(|(lane, from, len)| {
-                        let from = f64::from(from).min(length - 1.0);
-                        RawBlock {
-                            lane: i64::from(first + lane % (last - first + 1)),
-                            from_y_m: from,
-                            to_y_m: (from + f64::from(len)).min(length),
-                        }
-                    })
-                    .collect(),
-                ..RawField::plain("random", i64::from(rows), f64::from(spacing) * 0.5, length)
-            };
-            Field::from_raw(raw).ok()
-        })
+        .prop_filter_map(
+            "valid field",
+            |(rows, spacing, length, outer, alleys, blocks, obstacles)| {
+                let length = f64::from(length);
+                let mut alley_ys: Vec<f64> =
+                    alleys.iter().map(|t| (1.0 + t * (length - 2.0)).round()).collect();
+                alley_ys.sort_by(f64::total_cmp);
+                alley_ys.dedup_by(|a, b| (*a - *b).abs() < 2.0);
+                let first = if outer { 0 } else { 1 };
+                let last = if outer { rows } else { rows - 1 };
+                let raw = RawField {
+                    outer_lanes: Some(outer),
+                    alleys: alley_ys
+                        .into_iter()
+                        .filter(|y| *y >= 1.0 && *y <= length - 1.0)
+                        .map(|y_m| RawAlley { y_m, width_m: 1.0 })
+                        .collect(),
+                    blocked: blocks
+                        .into_iter()
+                        .map(|(lane, from, len)| {
+                            let from = f64::from(from).min(length - 1.0);
+                            RawBlock {
+                                lane: i64::from(first + lane % (last - first + 1)),
+                                from_y_m: from,
+                                to_y_m: (from + f64::from(len)).min(length),
+                            }
+                        })
+                        .collect(),
+                    obstacles: obstacles
+                        .into_iter()
+                        .map(|(top, x, width, depth)| {
+                            let x_m = x * f64::from(rows * spacing) * 0.5;
+                            let y = if top { length + depth } else { -depth };
+                            RawObstacle {
+                                name: None,
+                                x_m: Some([x_m, x_m + width]),
+                                y_m: Some(
+                                    [y - 0.5, y + 0.5]
+                                        .map(|v| if top { v.max(length) } else { v.min(0.0) }),
+                                ),
+                                polygon: None,
+                            }
+                        })
+                        .collect(),
+                    ..RawField::plain("random", i64::from(rows), f64::from(spacing) * 0.5, length)
+                };
+                Field::from_raw(raw).ok()
+            },
+        )
 }
 
 /// A y: often a crossing or block end (the edge cases), otherwise anywhere on a 0.5 m grid.
@@ -204,7 +243,7 @@ proptest! {
             (Ok(_), Err(e)) => prop_assert!(false, "heuristic planned what astar calls {e}"),
             (Err(e), _) => prop_assert!(matches!(e, PlanError::NeedsAstar { .. } | PlanError::Unreachable { .. }), "{e}"),
         }
-        let plain = field.alleys().is_empty() && field.blocked().is_empty();
+        let plain = field.alleys().is_empty() && field.blocked().is_empty() && field.obstacles().is_empty();
         if plain {
             let (h, a) = (heuristic.expect("plain field"), astar.expect("plain field"));
             prop_assert!((h.length_m - a.length_m).abs() < 1e-9, "heuristic {} vs astar {}", h.length_m, a.length_m);

@@ -64,6 +64,20 @@ pub enum FieldErrorKind {
         "`blocked[{index}]` is empty or reversed: from_y_m {from_y_m} must be below to_y_m {to_y_m}"
     )]
     BlockEmpty { index: usize, from_y_m: f64, to_y_m: f64 },
+    #[error("obstacle `{name}` needs either `x_m` and `y_m` (a rectangle) or `polygon`")]
+    ObstacleShape { index: usize, name: String },
+    #[error("obstacle `{name}` is empty: each range in `x_m` and `y_m` must go from low to high")]
+    ObstacleEmpty { index: usize, name: String },
+    #[error("obstacle `{name}` has a coordinate that is not a finite number")]
+    ObstacleNotFinite { index: usize, name: String },
+    #[error("obstacle `{name}` is not a simple polygon: {why}")]
+    ObstaclePolygon { index: usize, name: String, why: String },
+    #[error(
+        "obstacle `{name}` reaches into the rows: it spans y {y_lo}..{y_hi}, and the rows run from 0 to {length_m}"
+    )]
+    ObstacleInRows { index: usize, name: String, y_lo: f64, y_hi: f64, length_m: f64 },
+    #[error("obstacle `{name}` lies beyond the headlands ({headland_m} m from the row ends)")]
+    ObstacleBeyond { index: usize, name: String, headland_m: f64 },
 }
 
 impl FieldErrorKind {
@@ -86,6 +100,12 @@ impl FieldErrorKind {
             K::RowTooWide { .. } => ("row_width_m", None, None),
             K::NotFinite { key, .. } => (key.split('.').next().unwrap_or(key), None, None),
             K::PartialGeo { .. } => ("name", None, None),
+            K::ObstacleShape { index, .. }
+            | K::ObstacleEmpty { index, .. }
+            | K::ObstacleNotFinite { index, .. }
+            | K::ObstaclePolygon { index, .. }
+            | K::ObstacleInRows { index, .. }
+            | K::ObstacleBeyond { index, .. } => return Some(("obstacles", Some(*index), None)),
             K::Io { .. } | K::NotFound { .. } | K::Yaml { .. } => return None,
         })
     }
@@ -112,6 +132,18 @@ impl FieldErrorKind {
             K::BlockOutside { .. } | K::BlockEmpty { .. } => {
                 "write the block as from_y_m < to_y_m, both between 0 and row_length_m".into()
             }
+            K::ObstacleShape { .. } | K::ObstacleEmpty { .. } => {
+                "for example `{ name: trailer, x_m: [10.0, 12.5], y_m: [-5.0, -2.0] }` or `{ name: pole, polygon: [[3.0, -2.0], [3.3, -2.0], [3.3, -1.7]] }`".into()
+            }
+            K::ObstaclePolygon { .. } => {
+                "list the corners once each, in order around the outline, without crossing edges".into()
+            }
+            K::ObstacleInRows { .. } => {
+                "headland obstacles lie beyond the row ends (all y <= 0 or all y >= row_length_m); for something in a lane, write a `blocked` stretch".into()
+            }
+            K::ObstacleBeyond { .. } => {
+                "the robot never drives there: remove the obstacle, or widen `headland_m` if the headland is deeper".into()
+            }
             _ => return None,
         })
     }
@@ -131,9 +163,11 @@ const FIELD_KEYS: &[&str] = &[
     "crs",
     "origin",
     "row_azimuth_deg",
+    "obstacles",
 ];
 const ALLEY_KEYS: &[&str] = &["y_m", "width_m"];
 const BLOCK_KEYS: &[&str] = &["lane", "from_y_m", "to_y_m"];
+const OBSTACLE_KEYS: &[&str] = &["name", "x_m", "y_m", "polygon"];
 
 /// Help for serde_yaml's messages: the nearest key for an unknown one, the form of a missing one.
 fn yaml_help(message: &str) -> Option<String> {
@@ -142,7 +176,7 @@ fn yaml_help(message: &str) -> Option<String> {
         rest.split('`').next().map(str::to_string)
     };
     if let Some(unknown) = quoted("unknown field `") {
-        let keys = [FIELD_KEYS, ALLEY_KEYS, BLOCK_KEYS]
+        let keys = [FIELD_KEYS, ALLEY_KEYS, BLOCK_KEYS, OBSTACLE_KEYS]
             .into_iter()
             .find(|keys| keys.iter().any(|k| message.contains(&format!("`{k}`"))))
             .unwrap_or(FIELD_KEYS);
@@ -224,8 +258,18 @@ fn find_sub(
     sub: Option<&str>,
 ) -> SourceSpan {
     let whole = SourceSpan::from((start, key.len()));
-    let (Some(index), Some(sub)) = (index, sub) else {
+    let Some(index) = index else {
         return whole;
+    };
+    let Some(sub) = sub else {
+        // The `index`-th item of a block-style list (`- ...` lines).
+        let mut offset = 0;
+        let mut items = value.split_inclusive('\n').filter_map(|line| {
+            let at = offset + line.len() - line.trim_start().len();
+            offset += line.len();
+            line.trim_start().starts_with("- ").then_some(at)
+        });
+        return items.nth(index).map_or(whole, |at| SourceSpan::from((start + at, 1)));
     };
     let needle = format!("{sub}:");
     value

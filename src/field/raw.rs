@@ -33,6 +33,25 @@ pub struct RawField {
     pub origin: Option<RawOrigin>,
     #[serde(default)]
     pub row_azimuth_deg: Option<f64>,
+    /// Things on the headlands the robot must go around: a power pole, a parked trailer, a
+    /// grass waterway.
+    #[serde(default)]
+    pub obstacles: Vec<RawObstacle>,
+}
+
+/// A headland obstacle: a rectangle (`x_m` and `y_m` ranges) or a polygon (its corners, in
+/// order), in the field frame.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObstacle {
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub x_m: Option<[f64; 2]>,
+    #[serde(default)]
+    pub y_m: Option<[f64; 2]>,
+    #[serde(default)]
+    pub polygon: Option<Vec<[f64; 2]>>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -73,6 +92,7 @@ impl RawField {
             crs: None,
             origin: None,
             row_azimuth_deg: None,
+            obstacles: Vec::new(),
         }
     }
 }

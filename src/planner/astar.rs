@@ -22,9 +22,11 @@
 use ordered_float::OrderedFloat;
 use pathfinding::directed::astar::astar;
 
+use super::headland::Headlands;
 use super::plan::PlanBuilder;
 use super::{Destination, Heading, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::field::Field;
+use crate::mission::Robot;
 
 type Cost = OrderedFloat<f64>;
 
@@ -34,10 +36,13 @@ const NONE: u32 = u32::MAX;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Node {
     Start,
-    /// Lane `lane` at crossing number `level` (an index into the field's crossings).
+    /// Lane `lane` at crossing number `level` (an index into the field's crossings), facing
+    /// `heading`. The heading matters only where an obstacle forbids turning around at a row
+    /// end; elsewhere a row switch sets it freely.
     At {
         lane: u32,
         level: u32,
+        heading: Heading,
     },
     /// The goal's y in lane `lane` (the goal heading follows from the lane).
     Goal {
@@ -53,10 +58,19 @@ pub struct Astar {
     /// that a block closes there, as inclusive `(first, last)` pairs, ascending. Memory grows
     /// with the number of blocks, not with the field's width.
     closed_runs: Vec<Vec<(u32, u32)>>,
+    /// Which row switches the headland obstacles leave possible.
+    headlands: Headlands,
 }
 
 impl Astar {
+    /// The planner for `field` and the default robot.
     pub fn new(field: &Field) -> Self {
+        Astar::for_robot(field, &Robot::default())
+    }
+
+    /// The planner for `field` and `robot`, whose size decides which row switches the
+    /// headland obstacles obstruct.
+    pub fn for_robot(field: &Field, robot: &Robot) -> Self {
         let crossings = field.crossings_y_m();
         let closed_runs = crossings
             .windows(2)
@@ -79,7 +93,7 @@ impl Astar {
                 runs
             })
             .collect();
-        Astar { field: field.clone(), closed_runs }
+        Astar { field: field.clone(), closed_runs, headlands: Headlands::new(field, robot) }
     }
 
     /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is
@@ -96,6 +110,20 @@ impl Astar {
             }
             _ => [lane, lane],
         }
+    }
+
+    /// The lanes in `first..=last` through which segment `k` is open that are nearest to
+    /// `lane` on either side (one lane when `lane` is outside the range).
+    fn open_within(&self, k: usize, lane: u32, first: u32, last: u32) -> [u32; 2] {
+        let inside = |l: u32| l != NONE && (first..=last).contains(&l);
+        let [below, above] = if lane < first {
+            [NONE, self.open_lanes(k, first)[1]]
+        } else if lane > last {
+            [self.open_lanes(k, last)[0], NONE]
+        } else {
+            self.open_lanes(k, lane)
+        };
+        [if inside(below) { below } else { NONE }, if inside(above) { above } else { NONE }]
     }
 }
 
@@ -126,13 +154,11 @@ impl Planner for Astar {
         let (goal_below, goal_above) = bracket(crossings, goal_y);
         let lateral = |a: u32, b: u32| f64::from(a.abs_diff(b)) * s;
 
+        let headlands = &self.headlands;
+        let open = headlands.is_open();
         let successors = |node: &Node| {
-            let mut out: [Option<(Node, Cost)>; 6] = [None; 6];
-            let mut n = 0;
-            let mut push = |node: Node, cost: f64| {
-                out[n] = Some((node, OrderedFloat(cost)));
-                n += 1;
-            };
+            let mut out: Vec<(Node, Cost)> = Vec::with_capacity(6);
+            let mut push = |node: Node, cost: f64| out.push((node, OrderedFloat(cost)));
             match *node {
                 Node::Start => {
                     for &(lane, heading) in &goal_lanes {
@@ -148,19 +174,24 @@ impl Planner for Astar {
                     for level in levels.into_iter().flatten() {
                         let y = crossings[level];
                         if !f.drive_blocked(start.lane, start.y, y) {
-                            push(
-                                Node::At { lane: start.lane, level: level as u32 },
-                                (start.y - y).abs(),
-                            );
+                            let at = Node::At {
+                                lane: start.lane,
+                                level: level as u32,
+                                heading: start.heading,
+                            };
+                            push(at, (start.y - y).abs());
                         }
                     }
                 }
-                Node::At { lane, level } => {
+                Node::At { lane, level, heading } => {
                     let level = level as usize;
                     let y = crossings[level];
                     if level == goal_below || level == goal_above {
-                        for &(g, _) in &goal_lanes {
-                            if !f.drive_blocked(g, y, goal_y) {
+                        for &(g, gh) in &goal_lanes {
+                            let stays = g == lane && gh == heading;
+                            if !f.drive_blocked(g, y, goal_y)
+                                && (stays || headlands.can_switch(f, y, lane, g))
+                            {
                                 push(Node::Goal { lane: g }, lateral(lane, g) + (y - goal_y).abs());
                             }
                         }
@@ -170,31 +201,65 @@ impl Planner for Astar {
                         level.checked_sub(1).map(|to| (to, to)),
                         (level + 1 < crossings.len()).then_some((level, level + 1)),
                     ];
+                    let here = headlands.class_of(f, y, lane);
                     for (segment, to) in neighbours.into_iter().flatten() {
                         let rise = (crossings[to] - y).abs();
-                        let [below, above] = self.open_lanes(segment, lane);
-                        if below != NONE {
-                            push(
-                                Node::At { lane: below, level: to as u32 },
-                                lateral(lane, below) + rise,
-                            );
+                        let way = if to > level { Heading::Up } else { Heading::Down };
+                        let mut go = |m: u32| {
+                            if m == NONE {
+                                return;
+                            }
+                            let at = |heading| Node::At { lane: m, level: to as u32, heading };
+                            // The heading after a switch is free; facing the way of travel
+                            // serves unless the next crossing forbids turning in lane `m`,
+                            // when arriving the other way round may be the only way.
+                            let pinned = !open && headlands.class_of(f, crossings[to], m).sealed;
+                            if m != lane {
+                                push(at(way), lateral(lane, m) + rise);
+                                if pinned {
+                                    push(at(way.flip()), lateral(lane, m) + rise);
+                                }
+                                return;
+                            }
+                            push(at(heading), rise);
+                            if pinned && !here.sealed {
+                                push(at(heading.flip()), rise);
+                            }
+                        };
+                        if open {
+                            // One class everywhere: the nearest open lane on each side.
+                            let [below, above] = self.open_lanes(segment, lane);
+                            go(below);
+                            if above != below {
+                                go(above);
+                            }
+                            continue;
                         }
-                        if above != NONE && above != below {
-                            push(
-                                Node::At { lane: above, level: to as u32 },
-                                lateral(lane, above) + rise,
-                            );
+                        // Lanes this crossing can switch to, by the class each belongs to at
+                        // the next crossing: the nearest open one per class on each side.
+                        let (first, last) =
+                            if here.sealed { (lane, lane) } else { (here.first, here.last) };
+                        for next in headlands.classes(f, crossings[to]) {
+                            let (lo, hi) = (next.first.max(first), next.last.min(last));
+                            if lo > hi {
+                                continue;
+                            }
+                            let [below, above] = self.open_within(segment, lane, lo, hi);
+                            go(below);
+                            if above != below {
+                                go(above);
+                            }
                         }
                     }
                 }
                 Node::Goal { .. } => {}
             }
-            out.into_iter().flatten()
+            out
         };
 
         let heuristic = |node: &Node| {
             OrderedFloat(match *node {
-                Node::At { lane, level } => {
+                Node::At { lane, level, .. } => {
                     let dy = (crossings[level as usize] - goal_y).abs();
                     goal_lanes
                         .iter()
@@ -208,24 +273,26 @@ impl Planner for Astar {
         let Some((path, _cost)) =
             astar(&Node::Start, successors, heuristic, |n| matches!(n, Node::Goal { .. }))
         else {
-            return Err(PlanError::Unreachable {
-                target: dest.to_string(),
-                why: "blocked segments cut every route to it".into(),
-            });
+            let obstacles = [0.0, f.row_length_m()].map(|y| headlands.names_at(f, y));
+            let obstacles: Vec<&str> =
+                obstacles.iter().map(String::as_str).filter(|n| !n.is_empty()).collect();
+            let why = if obstacles.is_empty() {
+                "blocked segments cut every route to it".to_string()
+            } else {
+                format!(
+                    "blocked segments and the headland obstacles ({}) cut every route of the lane graph's row switches; `hybrid-astar` can plan around the obstacles",
+                    obstacles.join(", ")
+                )
+            };
+            return Err(PlanError::Unreachable { target: dest.to_string(), why });
         };
 
         let mut plan = PlanBuilder::new(start, s);
-        let mut at = (start.lane, 0usize);
         for node in path.into_iter().skip(1) {
             match node {
-                Node::At { lane, level } => {
-                    let level = level as usize;
-                    if lane != at.0 {
-                        let heading = if level > at.1 { Heading::Up } else { Heading::Down };
-                        plan.cross(lane, heading);
-                    }
-                    plan.drive(crossings[level]);
-                    at = (lane, level);
+                Node::At { lane, level, heading } => {
+                    plan.cross(lane, heading);
+                    plan.drive(crossings[level as usize]);
                 }
                 Node::Goal { lane } => {
                     let heading = goal_lanes

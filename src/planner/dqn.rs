@@ -39,7 +39,9 @@ pub trait Policy {
 /// Why a rollout gave no plan.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RolloutError {
-    #[error("the field has alleys or blocked segments, which the DQN's environment cannot express")]
+    #[error(
+        "the field has alleys, blocked segments or headland obstacles, which the DQN's environment cannot express"
+    )]
     FieldNotPlain,
     #[error("the field has {rows} rows; this policy was trained for at most {limit}")]
     TooManyRows { rows: u32, limit: u32 },
@@ -64,7 +66,10 @@ pub struct Mapping {
 impl Mapping {
     /// The mapping of `field` for a policy trained on at most `limit` rows.
     pub fn of(field: &Field, sections: u32, limit: u32) -> Result<Mapping, RolloutError> {
-        if !field.alleys().is_empty() || !field.blocked().is_empty() {
+        if !field.alleys().is_empty()
+            || !field.blocked().is_empty()
+            || !field.obstacles().is_empty()
+        {
             return Err(RolloutError::FieldNotPlain);
         }
         if field.rows() > limit {

@@ -15,14 +15,18 @@
 //! four. Alleys are ignored (the plan stays valid but may be longer than `astar`'s); where a
 //! block stops every headland-only plan, the planner says that `astar` is needed.
 
+use super::headland::Headlands;
 use super::plan::PlanBuilder;
 use super::{Destination, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::field::Field;
+use crate::mission::Robot;
 
 /// The paper's heuristic planner.
 #[derive(Debug, Clone)]
 pub struct Heuristic {
     field: Field,
+    /// Which row switches the headland obstacles leave possible.
+    headlands: Headlands,
 }
 
 /// One headland-only route: an optional row end to cross at, and the goal lane and heading.
@@ -35,12 +39,20 @@ struct Route {
 }
 
 impl Heuristic {
+    /// The planner for `field` and the default robot.
     pub fn new(field: &Field) -> Self {
-        Heuristic { field: field.clone() }
+        Heuristic::for_robot(field, &Robot::default())
     }
 
-    /// The shortest headland-only route that no block stops, if any.
-    fn best_route(&self, start: Pose, dest: Destination) -> Option<Route> {
+    /// The planner for `field` and `robot`, whose size decides which row switches the
+    /// headland obstacles obstruct.
+    pub fn for_robot(field: &Field, robot: &Robot) -> Self {
+        Heuristic { field: field.clone(), headlands: Headlands::new(field, robot) }
+    }
+
+    /// The shortest headland-only route that no block stops (and, with `obstacles`, whose
+    /// row switch no headland obstacle obstructs), if any.
+    fn best_route(&self, start: Pose, dest: Destination, obstacles: bool) -> Option<Route> {
         let f = &self.field;
         let spacing = f.row_spacing_m();
         let goal_y = dest.y();
@@ -67,7 +79,12 @@ impl Heuristic {
                 continue;
             }
             for (lane, heading) in ends.clone() {
-                if f.drive_blocked(lane, end_y, goal_y) {
+                let stays = lane == start.lane && heading == start.heading;
+                if f.drive_blocked(lane, end_y, goal_y)
+                    || (obstacles
+                        && !stays
+                        && !self.headlands.can_switch(f, end_y, start.lane, lane))
+                {
                     continue;
                 }
                 let length_m = (start.y - end_y).abs()
@@ -93,9 +110,21 @@ impl Planner for Heuristic {
     fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
         super::query::check_pose(&self.field, start, "start")?;
         dest.check(&self.field)?;
-        let Some(route) = self.best_route(start, dest) else {
+        let Some(route) = self.best_route(start, dest, true) else {
             if let Some(e) = PlanError::unreachable_on_field(&self.field, dest) {
                 return Err(e);
+            }
+            if self.best_route(start, dest, false).is_some() {
+                let f = &self.field;
+                let names = [0.0, f.row_length_m()].map(|y| self.headlands.names_at(f, y));
+                let names: Vec<&str> =
+                    names.iter().map(String::as_str).filter(|n| !n.is_empty()).collect();
+                return Err(PlanError::NeedsAstar {
+                    why: format!(
+                        "the headland obstacles ({}) obstruct the row switch of every route over the row ends",
+                        names.join(", ")
+                    ),
+                });
             }
             return Err(PlanError::NeedsAstar {
                 why: "blocked segments stop every route over the row ends".into(),

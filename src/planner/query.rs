@@ -22,6 +22,14 @@ impl Heading {
         }
     }
 
+    /// The other way.
+    pub fn flip(self) -> Heading {
+        match self {
+            Heading::Up => Heading::Down,
+            Heading::Down => Heading::Up,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Heading::Up => "up",

@@ -4,9 +4,19 @@
 //! length and checks the goal condition. It shares no code with the planners (not even the
 //! field's block helpers), so a planner bug cannot hide behind a validator bug of the same
 //! origin.
+//!
+//! A row switch at a row end is the runner's manoeuvre (exit until the footprint is past the
+//! row end by the headland margin, turn in place, drive along the headland, turn, enter): it
+//! must not overlap a headland obstacle anywhere in the rectangle it sweeps, from the row end
+//! to twice the turn radius plus the margin beyond it, over the lanes it joins widened by the
+//! turn radius.
+
+use ::geo::{Area, BooleanOps, Rect};
 
 use super::{Destination, Heading, Leg, Plan, Pose, Query};
+use crate::control::ControlConfig;
 use crate::field::Field;
+use crate::mission::Robot;
 
 /// Positions closer than this are the same position.
 const EPS_M: f64 = 1e-9;
@@ -31,9 +41,36 @@ pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violat
     validate_to(field, query.start, query.destination(), plan)
 }
 
-/// Replays `plan` from `start` to `dest` on `field`. Returns the replayed length in metres.
+/// Replays `plan` from `start` to `dest` on `field` for the default robot. Returns the
+/// replayed length in metres.
 pub fn validate_to(
     field: &Field,
+    start: Pose,
+    dest: Destination,
+    plan: &Plan,
+) -> Result<f64, Violation> {
+    validate_for(field, &Robot::default(), start, dest, plan)
+}
+
+/// The headland obstacle a row switch at `y` between lanes `a` and `b` would run into.
+fn obstructed_by<'f>(field: &'f Field, robot: &Robot, y: f64, a: u32, b: u32) -> Option<&'f str> {
+    let r = robot.turn_radius_m();
+    let depth = 2.0 * r + ControlConfig::default().headland_margin_m;
+    let (xa, xb) = (field.lane_x_m(a), field.lane_x_m(b));
+    let (y0, y1) = if y <= EPS_M { (-depth, 0.0) } else { (y, y + depth) };
+    let swept = Rect::new((xa.min(xb) - r, y0), (xa.max(xb) + r, y1)).to_polygon();
+    field
+        .obstacles()
+        .iter()
+        .find(|o| o.polygon.intersection(&swept).unsigned_area() > 1e-12)
+        .map(|o| o.name.as_str())
+}
+
+/// Replays `plan` from `start` to `dest` on `field` for `robot`, whose size decides which row
+/// switches the headland obstacles obstruct. Returns the replayed length in metres.
+pub fn validate_for(
+    field: &Field,
+    robot: &Robot,
     start: Pose,
     dest: Destination,
     plan: &Plan,
@@ -102,6 +139,18 @@ pub fn validate_to(
                 }
                 if !field.has_lane(to_lane) {
                     return fail(at, format!("crosses to lane {to_lane}, which does not exist"));
+                }
+                let at_row_end = cy.abs() <= EPS_M || (cy - length).abs() <= EPS_M;
+                if at_row_end
+                    && !field.obstacles().is_empty()
+                    && let Some(name) = obstructed_by(field, robot, cy, from_lane, to_lane)
+                {
+                    return fail(
+                        at,
+                        format!(
+                            "the row switch at y {cy} from lane {from_lane} to lane {to_lane} runs into the headland obstacle `{name}`"
+                        ),
+                    );
                 }
                 driven += f64::from(from_lane.abs_diff(to_lane)) * spacing;
                 lane = to_lane;

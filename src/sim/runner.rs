@@ -799,9 +799,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         // Turning in place sweeps a circle of the footprint's half diagonal: all of it must
         // be clear of the rows before the turn.
         let robot = &self.mission.robot;
-        let half_diagonal =
-            (robot.length_m / 2.0).hypot((robot.track_m + robot.wheel_width_m) / 2.0);
-        let clear = half_diagonal + c.headland_margin_m;
+        let clear = robot.turn_radius_m() + c.headland_margin_m;
         let exit_y = match at {
             Crossing::Bottom => -clear,
             Crossing::Top => field.row_length_m() + clear,

@@ -1,0 +1,143 @@
+//! Which row switches the headland obstacles leave possible, for the lane-graph planners.
+//!
+//! The lane-graph planners (`heuristic`, `astar`, and `dqn` through them) switch rows with the
+//! paper's fixed manoeuvre, the one `sim::runner` drives by PID: exit the row until the whole
+//! footprint is past the row end by the headland margin, turn in place, drive along the
+//! headland, turn, enter. At a row end that manoeuvre sweeps the band from the row end to
+//! `2·r + margin` beyond it (`r` the footprint's half diagonal, the radius a turn in place
+//! sweeps), over the lanes it joins widened by `r` on each side. An obstacle whose part inside
+//! that band overlaps it obstructs the switch; a lane whose own end it overlaps is *sealed*:
+//! no switch and no turn-around there at all, though the robot may still drive to the row
+//! end and back. Going around an obstacle deeper in the headland is what the lane graph cannot
+//! express; `hybrid-astar` plans it.
+//!
+//! Per row end the lanes fall into *classes*: runs of lanes that can switch to one another,
+//! and sealed lanes, each a class of its own. Without obstacles a row end is one class.
+
+use ::geo::{BooleanOps, BoundingRect, Rect};
+
+use crate::control::ControlConfig;
+use crate::field::Field;
+use crate::mission::Robot;
+
+/// A run of lanes `first..=last` at one row end: switchable among themselves, or one sealed
+/// lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Class {
+    pub first: u32,
+    pub last: u32,
+    pub sealed: bool,
+}
+
+/// The classes of both row ends.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Headlands {
+    /// Bottom (`y = 0`) and top (`y = L`) row ends, each ascending by lane.
+    ends: [Vec<Class>; 2],
+    /// Every lane, one open class: an alley centre.
+    alley: [Class; 1],
+    /// The obstacle names per row end that obstruct anything, for messages.
+    names: [Vec<String>; 2],
+}
+
+/// How far beyond a row end the lane-graph row switch reaches: the turn circle's radius
+/// twice, plus the margin the runner keeps before turning.
+pub(crate) fn switch_depth_m(robot: &Robot) -> f64 {
+    2.0 * robot.turn_radius_m() + ControlConfig::default().headland_margin_m
+}
+
+impl Headlands {
+    pub(crate) fn new(field: &Field, robot: &Robot) -> Headlands {
+        let lanes = field.lanes();
+        let all = vec![Class { first: *lanes.start(), last: *lanes.end(), sealed: false }];
+        let alley = [all[0]];
+        let mut ends = [all.clone(), all];
+        let mut names = [Vec::new(), Vec::new()];
+        if field.obstacles().is_empty() {
+            return Headlands { ends, alley, names };
+        }
+        let r = robot.turn_radius_m();
+        let depth = switch_depth_m(robot);
+        let length = field.row_length_m();
+        let (x_lo, x_hi) =
+            (field.lane_x_m(*lanes.start()) - 1e3, field.lane_x_m(*lanes.end()) + 1e3);
+        for (end, (y0, y1)) in [(-depth, 0.0), (length, length + depth)].into_iter().enumerate() {
+            let band = Rect::new((x_lo, y0), (x_hi, y1)).to_polygon();
+            // x-extents of each obstacle's part inside the band, widened by the turn radius.
+            let mut closed: Vec<(f64, f64)> = Vec::new();
+            for o in field.obstacles() {
+                if let Some(r_box) = o.polygon.intersection(&band).bounding_rect() {
+                    // Touching the band's edge only is no overlap.
+                    if r_box.height() > 0.0 {
+                        closed.push((r_box.min().x - r, r_box.max().x + r));
+                        names[end].push(o.name.clone());
+                    }
+                }
+            }
+            if closed.is_empty() {
+                continue;
+            }
+            let shut = |x: f64| closed.iter().any(|&(a, b)| a <= x && x <= b);
+            // The obstacle between two adjacent lanes, if any, splits them apart.
+            let split = |xa: f64, xb: f64| closed.iter().any(|&(a, b)| a <= xb && b >= xa);
+            let mut classes: Vec<Class> = Vec::new();
+            for lane in lanes.clone() {
+                let x = field.lane_x_m(lane);
+                let sealed = shut(x);
+                match classes.last_mut() {
+                    Some(c) if !sealed && !c.sealed && !split(field.lane_x_m(c.last), x) => {
+                        c.last = lane
+                    }
+                    _ => classes.push(Class { first: lane, last: lane, sealed }),
+                }
+            }
+            ends[end] = classes;
+        }
+        Headlands { ends, alley, names }
+    }
+
+    /// Whether no obstacle obstructs any row switch.
+    pub(crate) fn is_open(&self) -> bool {
+        self.ends.iter().all(|c| c.len() == 1 && !c[0].sealed)
+    }
+
+    /// The row end at crossing `y` (0: bottom, 1: top), or `None` for an alley centre, where
+    /// nothing obstructs.
+    fn end(field: &Field, y: f64) -> Option<usize> {
+        if y == 0.0 {
+            Some(0)
+        } else if y == field.row_length_m() {
+            Some(1)
+        } else {
+            None
+        }
+    }
+
+    /// The classes at crossing `y`; an alley centre is one open class.
+    pub(crate) fn classes(&self, field: &Field, y: f64) -> &[Class] {
+        match Self::end(field, y) {
+            Some(end) => &self.ends[end],
+            None => &self.alley,
+        }
+    }
+
+    /// The class of `lane` at crossing `y`.
+    pub(crate) fn class_of(&self, field: &Field, y: f64, lane: u32) -> Class {
+        let classes = self.classes(field, y);
+        let at = classes.partition_point(|c| c.last < lane);
+        // Every lane of the field is in one class; a lane that is not is sealed.
+        classes.get(at).copied().unwrap_or(Class { first: lane, last: lane, sealed: true })
+    }
+
+    /// Whether the row switch at crossing `y` from lane `a` to lane `b` (a turn-around when
+    /// `a == b`) is free of obstacles.
+    pub(crate) fn can_switch(&self, field: &Field, y: f64, a: u32, b: u32) -> bool {
+        let c = self.class_of(field, y, a);
+        !c.sealed && (c.first..=c.last).contains(&b)
+    }
+
+    /// The obstacles that obstruct switches at crossing `y`, comma-separated.
+    pub(crate) fn names_at(&self, field: &Field, y: f64) -> String {
+        Self::end(field, y).map(|end| self.names[end].join(", ")).unwrap_or_default()
+    }
+}
