@@ -5,9 +5,8 @@ use std::time::Instant;
 
 use furrow::bench::random_queries;
 use furrow::mission::Robot;
-use furrow::planner::hybrid::footprint::{Footprint, HEADING_BINS};
-use furrow::planner::hybrid::grid::Grid;
-use furrow::planner::hybrid::search::{Options, Search};
+use furrow::planner::hybrid::Hybrid;
+use furrow::planner::hybrid::search::Options;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -17,9 +16,11 @@ fn main() {
     let n: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(50);
     let guided = args.get(3).map(String::as_str) != Some("naive");
     let robot = Robot::default();
+    let budget = if guided { 2_000_000 } else { 300_000 };
+    let options = Options { guided, max_nodes: budget, ..Options::default() };
     let t = Instant::now();
-    let grid = Grid::of(&field, &robot, res).expect("grid");
-    let footprint = Footprint::new(&robot, res, HEADING_BINS);
+    let planner = Hybrid::with(&field, &robot, res, options);
+    let grid = planner.grid().expect("grid");
     println!(
         "{}: {:?} cells ({:.1} M), {:.1} MB, built in {:.0} ms",
         field.name(),
@@ -28,29 +29,25 @@ fn main() {
         grid.memory_bytes() as f64 / 1e6,
         t.elapsed().as_secs_f64() * 1e3
     );
-    let budget = if guided { 2_000_000 } else { 300_000 };
-    let options = Options { guided, max_nodes: budget, ..Options::default() };
-    let astar = furrow::planner::Astar::new(&field);
-    let search = Search::new(&field, &grid, &footprint, &astar, options);
     let mut times = Vec::new();
     let mut nodes = 0;
     let mut failed = 0;
     for q in random_queries(&field, n, 1) {
         let t = Instant::now();
-        match search.run(q.start, q.destination()) {
-            Ok(f) => nodes += f.expanded,
+        match planner.plan_found(q.start, q.destination()) {
+            Ok((f, _)) => nodes += f.expanded,
             Err(e) => {
                 failed += 1;
                 eprintln!("{q:?}: {e}");
             }
         }
-        times.push(t.elapsed().as_secs_f64() * 1e3);
+        times.push((t.elapsed().as_secs_f64() * 1e3, q));
     }
-    times.sort_by(f64::total_cmp);
+    times.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (max, worst) = times[times.len() - 1];
     println!(
-        "{n} queries: {failed} failed, median {:.2} ms, max {:.2} ms, mean nodes {:.1}",
-        times[times.len() / 2],
-        times[times.len() - 1],
+        "{n} queries: {failed} failed, median {:.2} ms, max {max:.2} ms ({worst:?}), mean nodes {:.1}",
+        times[times.len() / 2].0,
         nodes as f64 / n as f64
     );
 }

@@ -257,6 +257,11 @@ impl Field {
         &self.obstacles
     }
 
+    /// This field with its headlands cleared of obstacles.
+    pub fn without_obstacles(&self) -> Field {
+        Field { obstacles: Vec::new(), ..self.clone() }
+    }
+
     pub fn name(&self) -> &str {
         &self.name
     }
@@ -424,6 +429,7 @@ pub mod builtin {
         ("paper-65", include_str!("../fields/paper-65.yaml")),
         ("iowa-corn", include_str!("../fields/iowa-corn.yaml")),
         ("demo-8", include_str!("../fields/demo-8.yaml")),
+        ("yard-12", include_str!("../fields/yard-12.yaml")),
     ];
 
     /// The YAML text of a shipped field, by name.

@@ -19,7 +19,7 @@ pub use text::render_text;
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Robot, Sample};
 use crate::planner::{
-    Destination, Goal, Heading, Leg, Plan, PlanError, Planner, PlannerKind, Pose,
+    Corner, Destination, Goal, Heading, Leg, Plan, PlanError, Planner, PlannerKind, Pose,
 };
 
 /// A compiled mission.
@@ -102,7 +102,8 @@ pub enum Phase {
         duration_s: f64,
     },
     /// Exit the row, turn, drive straight along the headland or alley, turn, enter: by PID.
-    /// A turn-around in place when `from_lane == to_lane`.
+    /// A turn-around in place when `from_lane == to_lane`. With `via` corners, around a
+    /// headland obstacle: out to the first corner, turn, straight to the next, and so on, in.
     SwitchLane {
         at: Crossing,
         /// The y of the crossing.
@@ -110,6 +111,8 @@ pub enum Phase {
         from_lane: u32,
         to_lane: u32,
         heading: Heading,
+        #[serde(skip_serializing_if = "Vec::is_empty")]
+        via: Vec<Corner>,
         length_m: f64,
         duration_s: f64,
     },
@@ -395,7 +398,7 @@ fn trip(field: &Field, robot: &Robot, from: Pose, plan: Plan, sample: Option<&Sa
                 });
                 end = Pose { lane, y: to_y, heading };
             }
-            Leg::Cross { y, from_lane, to_lane, heading } => {
+            Leg::Cross { y, from_lane, to_lane, heading, ref via } => {
                 let at = if y == 0.0 {
                     Crossing::Bottom
                 } else if y == field.row_length_m() {
@@ -403,14 +406,18 @@ fn trip(field: &Field, robot: &Robot, from: Pose, plan: Plan, sample: Option<&Sa
                 } else {
                     Crossing::Alley(y)
                 };
-                let length_m = f64::from(from_lane.abs_diff(to_lane)) * field.row_spacing_m();
-                let duration_s = robot.turn_s + length_m / robot.speed_mps;
+                let length_m = leg.length_m(field.row_spacing_m());
+                // `turn_s` is the two turns of a plain switch; a switch by corners turns at
+                // each.
+                let turns = (via.len() as f64 / 2.0).max(1.0);
+                let duration_s = turns * robot.turn_s + length_m / robot.speed_mps;
                 phases.push(Phase::SwitchLane {
                     at,
                     y,
                     from_lane,
                     to_lane,
                     heading,
+                    via: via.clone(),
                     length_m,
                     duration_s,
                 });

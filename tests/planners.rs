@@ -61,7 +61,7 @@ fn start_in_the_goal_lane() {
     // Wrong heading: out by the nearer row end, turn around, back in: 20 + 60.
     assert_eq!(both_lengths(PLAIN, query(3, 20.0, Down, 3, 60.0)), [80.0, 80.0]);
     let p = plan(PlannerKind::Astar, &field(PLAIN), &query(3, 20.0, Down, 3, 60.0)).unwrap();
-    assert!(p.legs.contains(&Leg::Cross { y: 0.0, from_lane: 3, to_lane: 3, heading: Up }));
+    assert!(p.legs.contains(&Leg::cross(0.0, 3, 3, Up)));
     // Already there.
     let p = plan(PlannerKind::Astar, &field(PLAIN), &query(3, 20.0, Up, 3, 20.0)).unwrap();
     assert!(p.legs.is_empty() && p.length_m == 0.0);
@@ -196,7 +196,7 @@ fn regression_goal_at_an_alley_centre_inside_a_block() {
 fn regression_turn_around_at_an_alley_centre_inside_a_block() {
     let yaml = "name: r\nrows: 2\nrow_spacing_m: 0.5\nrow_length_m: 11\nouter_lanes: false\nalleys: [{y_m: 8, width_m: 1}]\nblocked: [{lane: 1, from_y_m: 7, to_y_m: 11}]\n";
     let p = plan(PlannerKind::Astar, &field(yaml), &query(1, 8.0, Down, 1, 8.0)).unwrap();
-    assert_eq!(p.legs, vec![Leg::Cross { y: 8.0, from_lane: 1, to_lane: 1, heading: Up }]);
+    assert_eq!(p.legs, vec![Leg::cross(8.0, 1, 1, Up)]);
 }
 
 #[test]

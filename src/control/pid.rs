@@ -127,6 +127,39 @@ impl Switch {
         Switch { stages, heading: Pid::new(p.heading_kp, p.heading_ki, p.heading_kd) }
     }
 
+    /// The stages of a switch by corners, around a headland obstacle: from the lane at
+    /// `from_x` (at `crossing_y`, facing `from_up`) straight out to the first corner, at each
+    /// corner a turn in place to its yaw and a straight line (forward or reversing, as that
+    /// yaw faces) to the next, and from the last straight in to `(to_x, crossing_y)`.
+    /// `corners` are `(x, y, yaw)`.
+    pub fn by_corners(
+        config: &ControlConfig,
+        from_x: f64,
+        to_x: f64,
+        crossing_y: f64,
+        from_up: bool,
+        corners: &[(f64, f64, f64)],
+    ) -> Switch {
+        let mut stages = VecDeque::new();
+        let mut at = (from_x, crossing_y);
+        let mut yaw = facing_yaw(from_up);
+        let ends = corners.iter().map(|&(x, y, yaw)| ((x, y), Some(yaw)));
+        for (to, turn) in ends.chain(std::iter::once(((to_x, crossing_y), None))) {
+            let (dx, dy) = (to.0 - at.0, to.1 - at.1);
+            if dx.hypot(dy) > 1e-9 {
+                let forward = dx * yaw.cos() + dy * yaw.sin() > 0.0;
+                stages.push_back(Stage::Line { from: at, to, forward });
+            }
+            at = to;
+            if let Some(next) = turn {
+                stages.push_back(Stage::Turn { yaw_rad: next });
+                yaw = next;
+            }
+        }
+        let p = config.pid;
+        Switch { stages, heading: Pid::new(p.heading_kp, p.heading_ki, p.heading_kd) }
+    }
+
     /// The stage being executed, if any is left.
     pub fn stage(&self) -> Option<&Stage> {
         self.stages.front()

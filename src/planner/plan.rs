@@ -5,7 +5,15 @@
 //!   follows from heading and direction.
 //! - `cross`: a lateral move at a row end or alley centre from `from_lane` to `to_lane`;
 //!   `heading` is the heading the robot continues with. `from_lane == to_lane` is a
-//!   turn-around in place.
+//!   turn-around in place. Its length is the lateral distance; how far the row switch goes
+//!   out onto the headland to turn is the controller's business, as in the paper.
+//! - a `cross` at a row end may instead say exactly how it goes, by `via` corners (only
+//!   `hybrid-astar` writes them, where a headland obstacle is in the way of the plain row
+//!   switch): the robot drives straight out of `from_lane` to the first corner, at each
+//!   corner turns in place (the shorter way) to the corner's `yaw_deg` and drives straight,
+//!   forward or in reverse as that yaw faces, to the next; after the last corner (in
+//!   `to_lane`, facing `heading`) it drives straight in to the crossing's y. Such a cross's
+//!   length is the whole way it drives.
 //!
 //! The paper's compact encoding ([`Plan::actions`]) turns each leg into one `[orientation,
 //! move]` pair: orientation 0 = up, 1 = down (the heading during, or after, the leg); move 0 =
@@ -18,11 +26,60 @@ use serde::{Deserialize, Serialize};
 use super::{Heading, Pose};
 
 /// One leg of a plan. JSON: `{"kind":"drive",...}` or `{"kind":"cross",...}`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Leg {
-    Drive { lane: u32, from_y: f64, to_y: f64, heading: Heading },
-    Cross { y: f64, from_lane: u32, to_lane: u32, heading: Heading },
+    Drive {
+        lane: u32,
+        from_y: f64,
+        to_y: f64,
+        heading: Heading,
+    },
+    Cross {
+        y: f64,
+        from_lane: u32,
+        to_lane: u32,
+        heading: Heading,
+        /// The corners of a row switch that goes its own way around a headland obstacle;
+        /// empty (and left out of the JSON) for the plain row switch.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        via: Vec<Corner>,
+    },
+}
+
+/// A corner of a row switch's own way over the headland: where the robot turns in place,
+/// and the yaw it turns to (degrees counter-clockwise from +x: 90 faces up the rows).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Corner {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub yaw_deg: f64,
+}
+
+impl Leg {
+    /// A plain cross (the lane graph's row switch).
+    pub fn cross(y: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
+        Leg::Cross { y, from_lane, to_lane, heading, via: Vec::new() }
+    }
+
+    /// Metres this leg drives on a field with rows `spacing_m` apart.
+    pub fn length_m(&self, spacing_m: f64) -> f64 {
+        match self {
+            Leg::Drive { from_y, to_y, .. } => (to_y - from_y).abs(),
+            Leg::Cross { from_lane, to_lane, via, .. } if via.is_empty() => {
+                f64::from(from_lane.abs_diff(*to_lane)) * spacing_m
+            }
+            Leg::Cross { y, from_lane, to_lane, via, .. } => {
+                let x = |lane: u32| (f64::from(lane) - 0.5) * spacing_m;
+                let points = std::iter::once((x(*from_lane), *y))
+                    .chain(via.iter().map(|c| (c.x_m, c.y_m)))
+                    .chain(std::iter::once((x(*to_lane), *y)));
+                let points: Vec<(f64, f64)> = points.collect();
+                points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum()
+            }
+        }
+    }
 }
 
 /// The paper's `[orientation, move]` action.
@@ -125,26 +182,21 @@ impl PlanBuilder {
 
     /// Moves laterally at the current y to `to_lane` and continues with `heading`.
     pub(crate) fn cross(&mut self, to_lane: u32, heading: Heading) {
-        if to_lane == self.lane && heading == self.heading {
+        self.cross_via(to_lane, heading, Vec::new());
+    }
+
+    /// As [`PlanBuilder::cross`], by the row switch's own corners (none: the plain one).
+    pub(crate) fn cross_via(&mut self, to_lane: u32, heading: Heading, via: Vec<Corner>) {
+        if to_lane == self.lane && heading == self.heading && via.is_empty() {
             return;
         }
-        self.legs.push(Leg::Cross { y: self.y, from_lane: self.lane, to_lane, heading });
+        self.legs.push(Leg::Cross { y: self.y, from_lane: self.lane, to_lane, heading, via });
         self.lane = to_lane;
         self.heading = heading;
     }
 
     pub(crate) fn finish(self) -> Plan {
-        let spacing_m = self.spacing_m;
-        let length_m = self
-            .legs
-            .iter()
-            .map(|leg| match *leg {
-                Leg::Drive { from_y, to_y, .. } => (to_y - from_y).abs(),
-                Leg::Cross { from_lane, to_lane, .. } => {
-                    f64::from(from_lane.abs_diff(to_lane)) * spacing_m
-                }
-            })
-            .sum();
+        let length_m = self.legs.iter().map(|leg| leg.length_m(self.spacing_m)).sum();
         Plan { length_m, legs: self.legs }
     }
 }
@@ -161,10 +213,16 @@ impl std::fmt::Display for Leg {
                     heading.name()
                 )
             }
-            Leg::Cross { y, from_lane, to_lane, heading } if from_lane == to_lane => {
+            Leg::Cross { y, from_lane, to_lane, heading, ref via } if !via.is_empty() => write!(
+                f,
+                "switch at {y} m from lane {from_lane} to lane {to_lane} around a headland obstacle ({} corners), facing {}",
+                via.len(),
+                heading.name()
+            ),
+            Leg::Cross { y, from_lane, to_lane, heading, .. } if from_lane == to_lane => {
                 write!(f, "turn around at {y} m in lane {to_lane}, now facing {}", heading.name())
             }
-            Leg::Cross { y, from_lane, to_lane, heading } => write!(
+            Leg::Cross { y, from_lane, to_lane, heading, .. } => write!(
                 f,
                 "switch at {y} m from lane {from_lane} to lane {to_lane}, facing {}",
                 heading.name()
@@ -183,7 +241,7 @@ mod tests {
             length_m: 0.0,
             legs: vec![
                 Leg::Drive { lane: 3, from_y: 10.5, to_y: 207.0, heading: Heading::Up },
-                Leg::Cross { y: 207.0, from_lane: 3, to_lane: 11, heading: Heading::Down },
+                Leg::cross(207.0, 3, 11, Heading::Down),
                 Leg::Drive { lane: 11, from_y: 207.0, to_y: 45.0, heading: Heading::Down },
             ],
         };
@@ -194,10 +252,7 @@ mod tests {
     fn reverse_and_lane_zero() {
         let reverse = Leg::Drive { lane: 2, from_y: 5.0, to_y: 0.0, heading: Heading::Up };
         assert_eq!(reverse.action(), [0, 1]);
-        let plan = Plan {
-            length_m: 0.0,
-            legs: vec![Leg::Cross { y: 0.0, from_lane: 1, to_lane: 0, heading: Heading::Down }],
-        };
+        let plan = Plan { length_m: 0.0, legs: vec![Leg::cross(0.0, 1, 0, Heading::Down)] };
         assert_eq!(plan.actions(), None);
     }
 

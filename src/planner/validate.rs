@@ -66,6 +66,116 @@ fn obstructed_by<'f>(field: &'f Field, robot: &Robot, y: f64, a: u32, b: u32) ->
         .map(|o| o.name.as_str())
 }
 
+/// A row switch with its own corners, replayed pose by pose.
+struct Switch {
+    y: f64,
+    from_lane: u32,
+    to_lane: u32,
+    from: Heading,
+    to: Heading,
+}
+
+/// Sampling steps of a switch's replay: along a straight move, and of a turn in place.
+const SAMPLE_M: f64 = 0.01;
+const SAMPLE_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+impl Switch {
+    /// Drives the switch by its corners, checking every sampled pose: the footprint on the
+    /// field's free area, clear of every obstacle, and off the rows unless facing along
+    /// them. The metres driven, or what is wrong.
+    fn drive(&self, field: &Field, robot: &Robot, via: &[super::Corner]) -> Result<f64, String> {
+        use std::f64::consts::FRAC_PI_2;
+        let facing = |h: Heading| if h == Heading::Up { FRAC_PI_2 } else { -FRAC_PI_2 };
+        let (xa, xb) = (field.lane_x_m(self.from_lane), field.lane_x_m(self.to_lane));
+        let (first, last) = (via[0], via[via.len() - 1]);
+        if (first.x_m - xa).abs() > 1e-6 {
+            return Err(format!("its first corner is not in lane {}", self.from_lane));
+        }
+        if (last.x_m - xb).abs() > 1e-6 {
+            return Err(format!("its last corner is not in lane {}", self.to_lane));
+        }
+        let out = facing(self.to);
+        if wrap(last.yaw_deg.to_radians() - out).abs() > 1e-6 {
+            return Err(format!(
+                "its last corner does not face {:?}, the heading it ends with",
+                self.to
+            ));
+        }
+        let mut yaw = facing(self.from);
+        let mut at = (xa, self.y);
+        let mut driven = 0.0;
+        let targets = via.iter().map(|c| ((c.x_m, c.y_m), Some(c.yaw_deg.to_radians())));
+        for (i, (to, turn)) in targets.chain(std::iter::once(((xb, self.y), None))).enumerate() {
+            let (dx, dy) = (to.0 - at.0, to.1 - at.1);
+            let d = dx.hypot(dy);
+            if (dx * yaw.sin() - dy * yaw.cos()).abs() > 1e-6 * d.max(1.0) {
+                return Err(format!("it drives sideways to corner {i}"));
+            }
+            let n = (d / SAMPLE_M).ceil() as usize;
+            for k in 1..=n {
+                let t = k as f64 / n as f64;
+                pose_ok(field, robot, (at.0 + t * dx, at.1 + t * dy), yaw)
+                    .map_err(|e| format!("on the way to corner {i}: {e}"))?;
+            }
+            driven += d;
+            at = to;
+            if let Some(to_yaw) = turn {
+                let turn = wrap(to_yaw - yaw);
+                let n = (turn.abs() / SAMPLE_RAD).ceil() as usize;
+                for k in 1..=n {
+                    pose_ok(field, robot, at, yaw + turn * k as f64 / n as f64)
+                        .map_err(|e| format!("turning at corner {i}: {e}"))?;
+                }
+                yaw = to_yaw;
+            }
+        }
+        Ok(driven)
+    }
+}
+
+/// An angle in `[-pi, pi)`.
+fn wrap(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    (a + PI).rem_euclid(TAU) - PI
+}
+
+/// Whether the robot at `(x, y)` facing `yaw` is on the free area, clear of the obstacles,
+/// and off the rows unless it faces along them.
+fn pose_ok(field: &Field, robot: &Robot, (x, y): (f64, f64), yaw: f64) -> Result<(), String> {
+    let (c, s) = (yaw.cos(), yaw.sin());
+    let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
+    let corners = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].map(|(a, b)| {
+        (x + a * half_len * c - b * half_w * s, y + a * half_len * s + b * half_w * c)
+    });
+    let lanes = field.lanes();
+    let spacing = field.row_spacing_m();
+    let x_lo = field.lane_x_m(*lanes.start()) - spacing / 2.0 - robot.track_m;
+    let x_hi = field.lane_x_m(*lanes.end()) + spacing / 2.0 + robot.track_m;
+    let (y_lo, y_hi) = (-field.headland_m(), field.row_length_m() + field.headland_m());
+    if corners.iter().any(|&(px, py)| px < x_lo || px > x_hi || py < y_lo || py > y_hi) {
+        return Err("the robot leaves the field's free area".into());
+    }
+    let length = field.row_length_m();
+    let among = corners.iter().any(|&(_, py)| {
+        py > EPS_M
+            && py < length - EPS_M
+            && !field.alleys().iter().any(|a| (py - a.y_m).abs() < a.width_m / 2.0)
+    });
+    if among && c.abs() > 1e-6 {
+        return Err("the robot turns or drives across the rows".into());
+    }
+    let quad = ::geo::Polygon::new(
+        ::geo::LineString::from(corners.iter().map(|&(a, b)| (a, b)).collect::<Vec<_>>()),
+        Vec::new(),
+    );
+    if let Some(o) =
+        field.obstacles().iter().find(|o| ::geo::Intersects::intersects(&o.polygon, &quad))
+    {
+        return Err(format!("the robot runs into the headland obstacle `{}`", o.name));
+    }
+    Ok(())
+}
+
 /// Replays `plan` from `start` to `dest` on `field` for `robot`, whose size decides which row
 /// switches the headland obstacles obstruct. Returns the replayed length in metres.
 pub fn validate_for(
@@ -116,7 +226,7 @@ pub fn validate_for(
                 driven += (to_y - from_y).abs();
                 y = to_y;
             }
-            Leg::Cross { y: cy, from_lane, to_lane, heading: h } => {
+            Leg::Cross { y: cy, from_lane, to_lane, heading: h, ref via } => {
                 if from_lane != lane {
                     return fail(
                         at,
@@ -141,6 +251,19 @@ pub fn validate_for(
                     return fail(at, format!("crosses to lane {to_lane}, which does not exist"));
                 }
                 let at_row_end = cy.abs() <= EPS_M || (cy - length).abs() <= EPS_M;
+                if !via.is_empty() {
+                    if !at_row_end {
+                        return fail(at, format!("has corners at y {cy}, which is not a row end"));
+                    }
+                    let way = Switch { y: cy, from_lane, to_lane, from: heading, to: h };
+                    match way.drive(field, robot, via) {
+                        Ok(metres) => driven += metres,
+                        Err(what) => return fail(at, what),
+                    }
+                    lane = to_lane;
+                    heading = h;
+                    continue;
+                }
                 if at_row_end
                     && !field.obstacles().is_empty()
                     && let Some(name) = obstructed_by(field, robot, cy, from_lane, to_lane)
@@ -222,7 +345,7 @@ mod tests {
     }
 
     fn cross(y: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
-        Leg::Cross { y, from_lane, to_lane, heading }
+        Leg::cross(y, from_lane, to_lane, heading)
     }
 
     /// The replayed length, or the violation's message.

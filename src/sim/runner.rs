@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::pid::{Switch, facing_yaw};
 use crate::control::{Command, Estimator, Limits, Pose2, approach_speed, mpc, time_to_brake, wrap};
 use crate::mission::{Mission, OnUnreachable};
-use crate::planner::{Heading, PlannerKind, Pose};
+use crate::planner::{Corner, Heading, PlannerKind, Pose};
 use crate::program::{self, Crossing, Direction, Outcome, Phase, Program, Replan, Trip};
 
 use super::SimConfig;
@@ -532,13 +532,13 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
                     );
                     None
                 }
-                Phase::SwitchLane { at, y, from_lane, to_lane, heading, .. } => {
+                Phase::SwitchLane { at, y, from_lane, to_lane, heading, via, .. } => {
                     self.switch_lane(
                         *at,
                         *y,
-                        *from_lane,
-                        *to_lane,
+                        (*from_lane, *to_lane),
                         *heading == Heading::Up,
+                        via,
                         &mut stats,
                     );
                     None
@@ -679,6 +679,10 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
             } else if on_switch && !safety::inside_headland(field, robot, pose) {
                 stats.problem = Some((None, "the robot leaves the headland".to_string()));
                 stats.problem_at = Some((self.vehicle.time_s(), pose));
+            } else if let Some(o) = safety::obstacle_hit(field, robot, pose) {
+                stats.problem =
+                    Some((None, format!("the robot runs into the headland obstacle `{}`", o.name)));
+                stats.problem_at = Some((self.vehicle.time_s(), pose));
             }
         }
         self.poll();
@@ -789,9 +793,9 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         &mut self,
         at: Crossing,
         y: f64,
-        from_lane: u32,
-        to_lane: u32,
+        (from_lane, to_lane): (u32, u32),
         up: bool,
+        via: &[Corner],
         stats: &mut PhaseStats,
     ) {
         let c = self.config.control;
@@ -806,8 +810,18 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
             Crossing::Alley(alley_y) => alley_y,
         };
         let (from_x, to_x) = (field.lane_x_m(from_lane), field.lane_x_m(to_lane));
-        let lateral = (to_x - from_x).abs() + 2.0 * (exit_y - y).abs();
-        let mut switch = Switch::plan(&c, from_x, to_x, y, exit_y, self.s.facing_up, up);
+        let (lateral, mut switch) = if via.is_empty() {
+            let lateral = (to_x - from_x).abs() + 2.0 * (exit_y - y).abs();
+            (lateral, Switch::plan(&c, from_x, to_x, y, exit_y, self.s.facing_up, up))
+        } else {
+            let corners: Vec<(f64, f64, f64)> =
+                via.iter().map(|k| (k.x_m, k.y_m, k.yaw_deg.to_radians())).collect();
+            let mut way = vec![(from_x, y)];
+            way.extend(via.iter().map(|k| (k.x_m, k.y_m)));
+            way.push((to_x, y));
+            let lateral = way.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum();
+            (lateral, Switch::by_corners(&c, from_x, to_x, y, self.s.facing_up, &corners))
+        };
         let budget = self.step_budget(lateral + 10.0);
         for _ in 0..budget {
             let est = self.estimate();

@@ -1,4 +1,5 @@
-//! Crop safety: the robot's wheel footprints against the rows' plant bands.
+//! Crop safety: the robot's wheel footprints against the rows' plant bands, and its whole
+//! footprint against the headland obstacles.
 //!
 //! Each side's wheels are one strip `wheel_width_m` wide and `length_m` long, centred
 //! `track_m / 2` to the left and right of the robot's centreline. A row's plant band is
@@ -6,7 +7,7 @@
 //! corner of the robot lies between the row ends, no wheel strip may overlap a band.
 
 use crate::control::Pose2;
-use crate::field::Field;
+use crate::field::{Field, Obstacle};
 use crate::mission::Robot;
 
 /// Corners of a rectangle in the field frame.
@@ -109,6 +110,22 @@ pub fn check(field: &Field, robot: &Robot, pose: Pose2) -> Check {
         }
     }
     Check { violated_row, clearance_m: clearance.is_finite().then_some(clearance) }
+}
+
+/// The first headland obstacle the robot's footprint at `pose` overlaps (touching counts).
+pub fn obstacle_hit<'f>(field: &'f Field, robot: &Robot, pose: Pose2) -> Option<&'f Obstacle> {
+    use ::geo::Intersects;
+    if field.obstacles().is_empty() {
+        return None;
+    }
+    let quad = footprint(robot, pose);
+    let (x0, x1) = extent(quad.iter().map(|p| p.0));
+    let (y0, y1) = extent(quad.iter().map(|p| p.1));
+    let polygon = ::geo::Polygon::new(::geo::LineString::from(quad.to_vec()), Vec::new());
+    field.obstacles().iter().find(|o| {
+        let ((ox0, oy0), (ox1, oy1)) = o.bounds();
+        ox0 <= x1 && ox1 >= x0 && oy0 <= y1 && oy1 >= y0 && o.polygon.intersects(&polygon)
+    })
 }
 
 /// Whether the whole footprint stays on the field's free area: between the outer edges of

@@ -25,8 +25,16 @@ pub struct Footprint {
     inflation_m: f64,
     /// Half the footprint's diagonal: how far from its centre any part of the robot reaches.
     reach_m: f64,
-    /// Per heading bin, the (column, row) offsets of the cells the wheels may cover.
-    wheels: Vec<Vec<(i32, i32)>>,
+    /// Per heading bin, the cells the wheels may cover, as runs `(row, first column, last
+    /// column)` of offsets from the centre's cell: a check is a few word-sized bit tests
+    /// per cell row rather than one lookup per cell.
+    wheels: Vec<Vec<(i32, i32, i32)>>,
+    /// Per heading bin, the cells the whole footprint may cover, as runs `(row, first
+    /// column, last column)` of offsets (an inflated rectangle is convex, so each cell row of
+    /// it is one run).
+    body: Vec<Vec<(i32, i32, i32)>>,
+    /// How many cells from the centre's cell the body runs reach, at most.
+    body_span: isize,
     /// Per heading bin, the lowest and highest row offset of the whole footprint (inflated).
     rows: Vec<(i32, i32)>,
     /// The bins facing along the rows (up and down), the only ones allowed among them.
@@ -61,21 +69,51 @@ impl Footprint {
             .map(|k| {
                 let yaw = k as f64 * TAU / bins as f64;
                 let strips = strips(robot, yaw);
-                let mut cells = Vec::new();
+                let mut runs: Vec<(i32, i32, i32)> = Vec::new();
                 for dr in -span..=span {
                     for dc in -span..=span {
                         let p = (f64::from(dc) * resolution_m, f64::from(dr) * resolution_m);
-                        if strips.iter().any(|q| distance_to_quad(p, q) <= inflation_m) {
-                            cells.push((dc, dr));
+                        if !strips.iter().any(|q| distance_to_quad(p, q) <= inflation_m) {
+                            continue;
+                        }
+                        match runs.last_mut() {
+                            Some((r, _, last)) if *r == dr && *last + 1 == dc => *last = dc,
+                            _ => runs.push((dr, dc, dc)),
                         }
                     }
                 }
-                cells
+                runs
+            })
+            .collect();
+        let body = (0..bins)
+            .map(|k| {
+                let quad = footprint(k as f64 * TAU / bins as f64);
+                let mut runs = Vec::new();
+                for dr in -span..=span {
+                    let inside: Vec<i32> = (-span..=span)
+                        .filter(|&dc| {
+                            let p = (f64::from(dc) * resolution_m, f64::from(dr) * resolution_m);
+                            distance_to_quad(p, &quad) <= inflation_m
+                        })
+                        .collect();
+                    if let (Some(&lo), Some(&hi)) = (inside.first(), inside.last()) {
+                        runs.push((dr, lo, hi));
+                    }
+                }
+                runs
             })
             .collect();
         let reach_m = half_len.hypot(outer);
-        let mut footprint =
-            Footprint { resolution_m, inflation_m, reach_m, wheels, rows, along: [0, 0] };
+        let mut footprint = Footprint {
+            resolution_m,
+            inflation_m,
+            reach_m,
+            wheels,
+            body,
+            body_span: span as isize,
+            rows,
+            along: [0, 0],
+        };
         footprint.along = [footprint.bin(PI / 2.0), footprint.bin(-PI / 2.0)];
         footprint
     }
@@ -129,8 +167,9 @@ impl Footprint {
         self.along.contains(&bin)
     }
 
-    /// The wheel cells of a heading bin, as offsets from the centre's cell.
-    pub fn wheel_cells(&self, bin: usize) -> &[(i32, i32)] {
+    /// The wheel cells of a heading bin, as runs `(row, first column, last column)` of
+    /// offsets from the centre's cell.
+    pub fn wheel_runs(&self, bin: usize) -> &[(i32, i32, i32)] {
         &self.wheels[bin % self.wheels.len()]
     }
 
@@ -149,9 +188,76 @@ impl Footprint {
         if !self.faces_along(bin) && grid.planted_between(row + lo as isize, row + hi as isize) {
             return false;
         }
-        self.wheel_cells(bin)
-            .iter()
-            .all(|&(dc, dr)| !grid.occupied(Layer::Plants, col + dc as isize, row + dr as isize))
+        let wheels_clear = self.wheel_runs(bin).iter().all(|&(dr, lo, hi)| {
+            !grid.row_occupied(
+                Layer::Plants,
+                row + dr as isize,
+                col + lo as isize,
+                col + hi as isize,
+            )
+        });
+        wheels_clear && self.body_clear(grid, col, row, bin)
+    }
+
+    /// Whether the whole footprint (of heading bin `bin`, centred in cell `(col, row)`)
+    /// misses the obstacles: only looked at near one.
+    fn body_clear(&self, grid: &Grid, col: isize, row: isize, bin: usize) -> bool {
+        let span = self.body_span;
+        let near = grid.obstacle_boxes().iter().any(|&(c0, r0, c1, r1)| {
+            col + span >= c0 && col - span <= c1 && row + span >= r0 && row - span <= r1
+        });
+        !near
+            || self.body[bin % self.body.len()].iter().all(|&(dr, lo, hi)| {
+                let r = row + dr as isize;
+                !grid.any_in_row(Layer::Obstacles, r, col + lo as isize, col + hi as isize)
+            })
+    }
+}
+
+/// For each lane and facing (up, down), which cell rows the robot at the lane's centre is
+/// clear in, as prefix counts of the rows it is not: a straight drive along a lane is then
+/// checked in O(1) instead of cell row by cell row. Exact, since a pose's check depends only
+/// on its cell and heading bin.
+#[derive(Debug, Clone)]
+pub struct LaneTable {
+    first_lane: u32,
+    /// Per lane (from `first_lane`) and facing: `blocked[k]` = rows below `k` not clear.
+    blocked: Vec<[Vec<u32>; 2]>,
+}
+
+impl LaneTable {
+    /// The table of `field`'s lanes on `grid`.
+    pub fn new(field: &crate::field::Field, grid: &Grid, footprint: &Footprint) -> LaneTable {
+        let (_, rows) = grid.size();
+        let res = grid.resolution_m();
+        let blocked = field
+            .lanes()
+            .map(|lane| {
+                let x = field.lane_x_m(lane);
+                [PI / 2.0, -PI / 2.0].map(|yaw| {
+                    let mut prefix = Vec::with_capacity(rows + 1);
+                    prefix.push(0u32);
+                    let mut n = 0;
+                    for r in 0..rows {
+                        let y = grid.origin_m().1 + (r as f64 + 0.5) * res;
+                        n += u32::from(!footprint.clear(grid, x, y, yaw));
+                        prefix.push(n);
+                    }
+                    prefix
+                })
+            })
+            .collect();
+        LaneTable { first_lane: *field.lanes().start(), blocked }
+    }
+
+    /// Whether the robot at lane `lane`'s centre, facing up (or down), is clear in every cell
+    /// row from `r0` to `r1` (either order, inclusive). `None` for a lane or row the table
+    /// does not have.
+    pub fn clear(&self, lane: u32, up: bool, r0: usize, r1: usize) -> Option<bool> {
+        let table =
+            &self.blocked.get(lane.checked_sub(self.first_lane)? as usize)?[usize::from(!up)];
+        let (lo, hi) = (r0.min(r1), r0.max(r1));
+        (hi + 1 < table.len()).then(|| table[hi + 1] == table[lo])
     }
 }
 
@@ -296,5 +402,38 @@ mod tests {
             }
             assert!(clear > 200, "{clear} of {tried} clear on {}", field.name());
         }
+    }
+
+    #[test]
+    fn a_pose_the_masks_call_clear_misses_the_obstacles_by_the_exact_test() {
+        // Random poses around the yard's trailer and pole: a pose called clear never touches
+        // one, and near them some poses are clear and some are not.
+        let field = crate::field::resolve("yard-12").expect("shipped");
+        let robot = Robot::default();
+        let grid = Grid::of(&field, &robot, 0.05).expect("grid");
+        let f = Footprint::new(&robot, 0.05, HEADING_BINS);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let (mut clear, mut hit) = (0, 0);
+        for _ in 0..4_000 {
+            let pose = Pose2 {
+                x_m: rng.random_range(1.5..8.0),
+                y_m: rng.random_range(-7.0..-0.7),
+                yaw_rad: rng.random_range(0.0..TAU),
+            };
+            if f.clear(&grid, pose.x_m, pose.y_m, pose.yaw_rad) {
+                clear += 1;
+                assert_eq!(safety::obstacle_hit(&field, &robot, pose), None, "{pose:?}");
+            } else if safety::obstacle_hit(&field, &robot, pose).is_some() {
+                hit += 1;
+            }
+        }
+        assert!(clear > 500 && hit > 500, "{clear} clear, {hit} on the trailer");
+        // Beside the trailer by a hand's width more than the inflation: clear; touching it:
+        // not. The trailer spans x 3.6..5.9, y -4.5..-1.2; facing up, the robot reaches 0.825
+        // m to its sides.
+        let up = FRAC_PI_2;
+        let gap = f.inflation_m() + 0.05;
+        assert!(f.clear(&grid, 3.6 - 0.825 - gap, -3.0, up));
+        assert!(!f.clear(&grid, 3.6 - 0.8, -3.0, up));
     }
 }

@@ -8,6 +8,7 @@
 //!   the block's stretch (an alley through a block stays free, as on the lane graph). The
 //!   robot's centre must not enter them: a block says a lane may not be driven, which is
 //!   about where the robot is, not what its wheels touch.
+//! - **Obstacles**: the headland obstacles. No part of the robot may touch them.
 //!
 //! Beside the layers, the grid knows which cell rows lie among the planted rows: there the
 //! robot may only face along the rows (it turns on headlands and in alleys only).
@@ -35,6 +36,7 @@ pub const DEFAULT_RESOLUTION_M: f64 = 0.05;
 pub enum Layer {
     Plants,
     Blocks,
+    Obstacles,
 }
 
 /// A rasterized field.
@@ -48,6 +50,9 @@ pub struct Grid {
     rows: usize,
     plants: FixedBitSet,
     blocks: FixedBitSet,
+    obstacles: FixedBitSet,
+    /// The obstacles' bounding boxes in cells, `(col0, row0, col1, row1)` inclusive.
+    obstacle_boxes: Vec<(isize, isize, isize, isize)>,
     /// Per cell row: whether it is among the planted rows (its centre's y in a planted
     /// stretch), where the robot may only face along the rows.
     planted_rows: Vec<bool>,
@@ -74,7 +79,7 @@ struct Extent {
     rows: usize,
 }
 
-/// The most cells a grid may have (two bit layers of 2^31 cells are 512 MiB).
+/// The most cells a grid may have (three bit layers of 2^31 cells are 768 MiB).
 pub const MAX_CELLS: u64 = 1 << 31;
 
 impl Grid {
@@ -125,6 +130,9 @@ impl Grid {
             rows,
             plants: FixedBitSet::with_capacity(n),
             blocks: FixedBitSet::with_capacity(n),
+            // Only a field with obstacles pays for their layer.
+            obstacles: FixedBitSet::with_capacity(if field.obstacles().is_empty() { 0 } else { n }),
+            obstacle_boxes: Vec::new(),
             planted_rows: vec![false; rows],
         };
         let half_band = field.row_width_m() / 2.0;
@@ -160,7 +168,67 @@ impl Grid {
             }
             grid.fill(Layer::Blocks, corridor, (from, b.to_y_m));
         }
+        for o in field.obstacles() {
+            grid.fill_polygon(&o.polygon);
+        }
         Ok(grid)
+    }
+
+    /// Marks every cell whose centre lies inside (or on the edge of) `polygon` in the
+    /// obstacles layer, and keeps its bounding box.
+    fn fill_polygon(&mut self, polygon: &::geo::Polygon<f64>) {
+        use ::geo::{BoundingRect, Intersects};
+        let Some(b) = polygon.bounding_rect() else { return };
+        let res = self.resolution_m;
+        let col = |x: f64| ((x - self.x0_m) / res - 0.5).ceil() as isize;
+        let row = |y: f64| ((y - self.y0_m) / res - 0.5).ceil() as isize;
+        let (c0, r0) = (col(b.min().x).max(0), row(b.min().y).max(0));
+        let (c1, r1) = (
+            (col(b.max().x + res) - 1).min(self.cols as isize - 1),
+            (row(b.max().y + res) - 1).min(self.rows as isize - 1),
+        );
+        if c0 > c1 || r0 > r1 {
+            return;
+        }
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                let (x, y) = self.centre_m(c as usize, r as usize);
+                if polygon.intersects(&::geo::Point::new(x, y)) {
+                    self.obstacles.insert(r as usize * self.cols + c as usize);
+                }
+            }
+        }
+        self.obstacle_boxes.push((c0, r0, c1, r1));
+    }
+
+    /// Whether the field has headland obstacles.
+    pub fn has_obstacles(&self) -> bool {
+        !self.obstacle_boxes.is_empty()
+    }
+
+    /// The obstacles' bounding boxes in cells, `(col0, row0, col1, row1)` inclusive.
+    pub fn obstacle_boxes(&self) -> &[(isize, isize, isize, isize)] {
+        &self.obstacle_boxes
+    }
+
+    /// Whether any cell of cell row `row`, columns `c0..=c1`, is occupied in `layer`,
+    /// counting only the cells inside the grid.
+    pub fn any_in_row(&self, layer: Layer, row: isize, c0: isize, c1: isize) -> bool {
+        let (c0, c1) = (c0.max(0), c1.min(self.cols as isize - 1));
+        if row < 0 || row as usize >= self.rows || c0 > c1 {
+            return false;
+        }
+        let start = row as usize * self.cols;
+        let bits = self.layer(layer);
+        let end = (start + c1 as usize + 1).min(bits.len());
+        start + (c0 as usize) < end && bits.contains_any_in_range(start + c0 as usize..end)
+    }
+
+    /// Whether any cell of cell row `row`, columns `c0..=c1`, is occupied in `layer`, where
+    /// every cell outside the grid is.
+    pub fn row_occupied(&self, layer: Layer, row: isize, c0: isize, c1: isize) -> bool {
+        let outside = row < 0 || row as usize >= self.rows || c0 < 0 || c1 as usize >= self.cols;
+        outside || self.any_in_row(layer, row, c0, c1)
     }
 
     pub fn resolution_m(&self) -> f64 {
@@ -178,7 +246,7 @@ impl Grid {
 
     /// Bytes the layers take.
     pub fn memory_bytes(&self) -> usize {
-        2 * self.cells().div_ceil(8)
+        (self.plants.len() + self.blocks.len() + self.obstacles.len()).div_ceil(8)
     }
 
     /// The field-frame position of cell (0, 0)'s lower left corner.
@@ -205,6 +273,7 @@ impl Grid {
         if col < 0 || row < 0 || col as usize >= self.cols || row as usize >= self.rows {
             return true;
         }
+        // An empty obstacles layer holds no bits at all.
         self.layer(layer).contains(row as usize * self.cols + col as usize)
     }
 
@@ -224,6 +293,7 @@ impl Grid {
         match layer {
             Layer::Plants => &self.plants,
             Layer::Blocks => &self.blocks,
+            Layer::Obstacles => &self.obstacles,
         }
     }
 
@@ -245,6 +315,7 @@ impl Grid {
         let bits = match layer {
             Layer::Plants => &mut self.plants,
             Layer::Blocks => &mut self.blocks,
+            Layer::Obstacles => &mut self.obstacles,
         };
         for r in r0..=r1 {
             bits.insert_range(r * cols + c0..r * cols + c1 + 1);
@@ -354,5 +425,27 @@ mod tests {
             Grid::of(&paper, &Robot::default(), 0.001),
             Err(GridError::TooLarge { .. })
         ));
+    }
+
+    #[test]
+    fn an_obstacle_fills_the_cells_whose_centres_it_covers() {
+        // On SMALL at 0.1 m (origin -0.5, -1.0): a rectangle x 0.0..0.3, y -0.8..-0.58 covers
+        // the centres x 0.05, 0.15, 0.25 (columns 5..=7) and y -0.75, -0.65 (rows 2 and 3).
+        let yaml = format!("{SMALL}obstacles:\n  - {{ x_m: [0.0, 0.3], y_m: [-0.8, -0.58] }}\n");
+        let g = Grid::of(&field(&yaml), &narrow(), 0.1).expect("grid");
+        assert_eq!(g.count(Layer::Obstacles), 3 * 2);
+        for (col, row) in [(5, 2), (7, 3)] {
+            assert!(g.occupied(Layer::Obstacles, col, row), "({col}, {row})");
+        }
+        for (col, row) in [(4, 2), (8, 2), (5, 1), (5, 4)] {
+            assert!(!g.occupied(Layer::Obstacles, col, row), "({col}, {row})");
+        }
+        assert_eq!(g.obstacle_boxes().len(), 1);
+        assert!(
+            g.any_in_row(Layer::Obstacles, 2, 0, 5) && !g.any_in_row(Layer::Obstacles, 2, 8, 29)
+        );
+        // A field without obstacles pays nothing for the layer.
+        let plain = Grid::of(&field(SMALL), &narrow(), 0.1).expect("grid");
+        assert!(!plain.has_obstacles() && plain.memory_bytes() < g.memory_bytes());
     }
 }

@@ -7,7 +7,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use crate::control::Pose2;
 use crate::field::Field;
 use crate::mission::Robot;
-use crate::planner::plan::{Plan, PlanBuilder};
+use crate::planner::plan::{Corner, Plan, PlanBuilder};
 use crate::planner::{Heading, Pose};
 use crate::sim::safety;
 
@@ -58,8 +58,8 @@ fn angle(a: f64) -> f64 {
     if a > PI { a - TAU } else { a }
 }
 
-/// Checks every pose: no wheel on the plants, the whole robot on the field's free area, and
-/// among the rows facing along them (within `heading_tol_rad`). The first bad pose, with why.
+/// Checks every pose: no wheel on the plants, the whole robot on the field's free area and
+/// off the obstacles, and among the rows facing along them (within `heading_tol_rad`). The first bad pose, with why.
 pub fn check(
     field: &Field,
     robot: &Robot,
@@ -74,6 +74,9 @@ pub fn check(
         }
         if !safety::inside_headland(field, robot, p) {
             return Err(format!("pose {i} {p:?}: off the field's free area"));
+        }
+        if let Some(o) = safety::obstacle_hit(field, robot, p) {
+            return Err(format!("pose {i} {p:?}: on the headland obstacle `{}`", o.name));
         }
         let among = safety::footprint(robot, p).iter().any(|c| {
             c.1 > 0.0
@@ -93,12 +96,25 @@ pub fn check(
 /// such stretches is one cross at the row end or alley where the first left off (in an
 /// alley, at its centre, where the lane graph changes lanes: the path may have turned
 /// anywhere in it). The path ends at the goal's y, `goal_y_m`.
-pub fn project(field: &Field, start: Pose, poses: &[Pose2], goal_y_m: f64) -> Plan {
+///
+/// Where `obstructed(y, from, to)` says a headland obstacle is in the way of the plain row
+/// switch at row end `y`, the cross carries the path's own way instead, as corners: the
+/// places where it turned in place, and the yaw it turned to. (A path that arcs there has no
+/// such form; its cross stays plain, and the validator refuses it.)
+pub fn project(
+    field: &Field,
+    start: Pose,
+    poses: &[Pose2],
+    goal_y_m: f64,
+    obstructed: impl Fn(f64, u32, u32) -> bool,
+) -> Plan {
     let spacing = field.row_spacing_m();
     let length = field.row_length_m();
     let lanes = field.lanes();
     let mut plan = PlanBuilder::new(start, spacing);
-    for p in poses {
+    // The last pose in the current lane.
+    let mut left_at = 0;
+    for (i, p) in poses.iter().enumerate() {
         let along =
             angle(p.yaw_rad - FRAC_PI_2).abs() < 1e-6 || angle(p.yaw_rad + FRAC_PI_2).abs() < 1e-6;
         let j = (p.x_m / spacing + 0.5).round();
@@ -115,12 +131,51 @@ pub fn project(field: &Field, start: Pose, poses: &[Pose2], goal_y_m: f64) -> Pl
             if let Some(a) = field.alleys().iter().find(|a| (y - a.y_m).abs() < a.width_m / 2.0) {
                 plan.drive(a.y_m);
             }
+            let y = plan.y();
+            let at_end = y == 0.0 || y == length;
+            let via = if at_end && obstructed(y, plan.lane(), lane) {
+                corners(&poses[left_at..=i]).unwrap_or_default()
+            } else {
+                Vec::new()
+            };
+            plan.cross_via(lane, heading, via);
         }
-        plan.cross(lane, heading);
+        left_at = i;
         plan.drive(p.y_m.clamp(0.0, length));
     }
     plan.drive(goal_y_m);
     plan.finish()
+}
+
+/// The corners of a path made of straight moves and turns in place: each place it turns,
+/// with the yaw it turns to. `None` if it moves other than straight along its yaw.
+fn corners(poses: &[Pose2]) -> Option<Vec<Corner>> {
+    let mut out: Vec<Corner> = Vec::new();
+    for w in poses.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let moved = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
+        let turned = angle(b.yaw_rad - a.yaw_rad).abs();
+        if moved < 1e-9 {
+            if turned < 1e-9 {
+                continue;
+            }
+            // Along the rows exactly, as the lanes need.
+            let mut yaw_deg = angle(b.yaw_rad).to_degrees();
+            for along in [90.0, -90.0] {
+                if (yaw_deg - along).abs() < 1e-6 {
+                    yaw_deg = along;
+                }
+            }
+            let corner = Corner { x_m: a.x_m, y_m: a.y_m, yaw_deg };
+            match out.last_mut() {
+                Some(c) if c.x_m == a.x_m && c.y_m == a.y_m => c.yaw_deg = yaw_deg,
+                _ => out.push(corner),
+            }
+        } else if turned > 1e-9 {
+            return None;
+        }
+    }
+    Some(out)
 }
 
 #[cfg(test)]

@@ -23,11 +23,13 @@
 //! Costs are metres driven, plus `rotation_cost_m` per bin turned in place (so the search
 //! does not dither); the heuristics ignore rotation, so they stay lower bounds.
 
+use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
-use super::footprint::Footprint;
+use super::coarse::Coarse;
+use super::footprint::{Footprint, LaneTable};
 use super::grid::Grid;
 use crate::control::Pose2;
 use crate::field::Field;
@@ -40,6 +42,10 @@ pub struct Options {
     pub step_m: f64,
     /// Bins an arc turns over one step.
     pub arc_bins: usize,
+    /// Whether open ground has arcs among its moves. Off by default: the row switch the
+    /// robot drives (`control::pid`) is straight lines and turns in place, and a path of
+    /// those is one the robot can follow around an obstacle as it was planned.
+    pub arcs: bool,
     pub rotation_cost_m: f64,
     /// Poses are the same search state within this many metres (and the same heading bin).
     pub state_m: f64,
@@ -47,6 +53,13 @@ pub struct Options {
     pub goal_tolerance_m: f64,
     /// Expanded nodes before the search gives up.
     pub max_nodes: usize,
+    /// An analytic completion is taken once it costs at most this many times the least
+    /// cost any open node could still lead to, plus one full turn's rotation cost (1:
+    /// optimal on the search's moves but for the rotations). Without
+    /// obstacles the first completion is the lane graph's optimum and is taken at once;
+    /// around an obstacle the lower bound is loose, and proving the optimum would mean
+    /// expanding every pose and heading near it.
+    pub bound: f64,
     /// The lane-graph heuristic and the analytic moves (off: the naive search).
     pub guided: bool,
 }
@@ -56,10 +69,12 @@ impl Default for Options {
         Options {
             step_m: 0.5,
             arc_bins: 3,
+            arcs: false,
             rotation_cost_m: 0.05,
             state_m: 0.1,
             goal_tolerance_m: 0.15,
             max_nodes: 2_000_000,
+            bound: 1.1,
             guided: true,
         }
     }
@@ -104,6 +119,15 @@ pub struct Search<'a> {
     footprint: &'a Footprint,
     /// The lane graph's planner on the same field, for the heuristic.
     astar: &'a Astar,
+    /// The obstacle-aware distances to this search's goal, where the field has obstacles.
+    coarse: Option<&'a Coarse>,
+    /// Which stretches of the lanes are clear, for drives along them.
+    lanes: Option<&'a LaneTable>,
+    /// The grid's answers so far, by cell and heading bin: a search checks the same poses
+    /// many times over (every rotation in place, every candidate completion).
+    memo: RefCell<HashMap<(usize, usize, usize), bool>>,
+    /// The field's planted stretches, `[from, to]` along y.
+    planted: Vec<(f64, f64)>,
     options: Options,
 }
 
@@ -154,7 +178,29 @@ impl<'a> Search<'a> {
         astar: &'a Astar,
         options: Options,
     ) -> Search<'a> {
-        Search { field, grid, footprint, astar, options }
+        Search {
+            field,
+            grid,
+            footprint,
+            astar,
+            coarse: None,
+            lanes: None,
+            memo: RefCell::new(HashMap::new()),
+            planted: field.planted_stretches(),
+            options,
+        }
+    }
+
+    /// This search with drives along the lanes checked by `lanes` (built for the same field,
+    /// grid and footprint) instead of pose by pose.
+    pub fn with_lanes(self, lanes: &'a LaneTable) -> Search<'a> {
+        Search { lanes: Some(lanes), ..self }
+    }
+
+    /// This search with the obstacle-aware heuristic too: `coarse` must hold the distances
+    /// to the goal the search will be run for.
+    pub fn with_coarse(self, coarse: &'a Coarse) -> Search<'a> {
+        Search { coarse: Some(coarse), ..self }
     }
 
     /// A path from `start` to `dest`: a pose with a goal's plant on the arm's side, or a
@@ -188,7 +234,25 @@ impl<'a> Search<'a> {
         let mut best: HashMap<(i64, i64, usize), f64> = HashMap::new();
         open.push(Open { f: self.h(start, dest, &targets), node: 0 });
         let mut expanded = 0;
-        while let Some(Open { node, .. }) = open.pop() {
+        // The cheapest analytic completion so far: its total cost, the node it leaves from,
+        // the poses after that node and the metres they drive. It is the answer once no open
+        // node could lead to one cheaper by more than the bound allows (an obstacle can make
+        // the first completion found a long way round). The open list's least f is a lower
+        // bound on the optimum, so the answer costs at most `bound` times the optimum, plus
+        // one full turn's rotation cost, which the heuristics do not count.
+        let mut completion: Option<(f64, usize, Vec<Pose2>, f64)> = None;
+        loop {
+            let next_f = open.peek().map_or(f64::INFINITY, |o: &Open| o.f);
+            if let Some((total, _, _, _)) = &completion
+                && *total <= self.options.bound * next_f + self.turn_allowance_m() + 1e-9
+            {
+                let (_, at, rest, metres) = completion.take().expect("just matched");
+                let mut found = self.found(&nodes, at, expanded);
+                found.poses.extend(rest);
+                found.driven_m += metres;
+                return Ok(found);
+            }
+            let Some(Open { node, .. }) = open.pop() else { break };
             let Node { pose, g, driven_m, .. } = nodes[node];
             if let Some(&b) = best.get(&self.key(pose))
                 && b < g - 1e-9
@@ -202,13 +266,11 @@ impl<'a> Search<'a> {
             if expanded > self.options.max_nodes {
                 return Err(SearchError::Budget { nodes: self.options.max_nodes });
             }
-            if self.options.guided
-                && let Some((rest, metres)) = self.shot(pose, &targets)
-            {
-                let mut found = self.found(&nodes, node, expanded);
-                found.poses.extend(rest);
-                found.driven_m += metres;
-                return Ok(found);
+            if self.options.guided {
+                let bound = completion.as_ref().map_or(f64::INFINITY, |c| c.0 - g);
+                if let Some((rest, metres, cost)) = self.shot(pose, &targets, bound) {
+                    completion = Some((g + cost, node, rest, metres));
+                }
             }
             for (next, metres, turned) in self.successors(pose, &targets) {
                 let g2 = g + metres + turned * self.options.rotation_cost_m;
@@ -241,8 +303,26 @@ impl<'a> Search<'a> {
         ((p.x_m / s).round() as i64, (p.y_m / s).round() as i64, self.footprint.bin(p.yaw_rad))
     }
 
+    /// The rotation cost of one full turn in place, which the heuristics leave out.
+    fn turn_allowance_m(&self) -> f64 {
+        self.footprint.bins() as f64 * self.options.rotation_cost_m
+    }
+
+    /// Whether `p` is clear on the grid and, with its centre among the rows, on a lane's
+    /// centreline (the plan contract's drives follow it).
     fn clear(&self, p: Pose2) -> bool {
-        self.footprint.clear(self.grid, p.x_m, p.y_m, p.yaw_rad)
+        let on_lane = || (p.x_m - self.field.lane_x_m(self.lane_at(p.x_m))).abs() < 1e-6;
+        if self.inside_rows(p.y_m) && !on_lane() {
+            return false;
+        }
+        let Some((col, row)) = self.grid.cell_at(p.x_m, p.y_m) else { return false };
+        let key = (col, row, self.footprint.bin(p.yaw_rad));
+        if let Some(&known) = self.memo.borrow().get(&key) {
+            return known;
+        }
+        let clear = self.footprint.clear(self.grid, p.x_m, p.y_m, p.yaw_rad);
+        self.memo.borrow_mut().insert(key, clear);
+        clear
     }
 
     /// Whether `p` is at target `t`: at its lane centre and y within the goal tolerance, in
@@ -273,8 +353,18 @@ impl<'a> Search<'a> {
         (j.max(f64::from(*lanes.start())) as u32).min(*lanes.end())
     }
 
-    /// The heuristic: a lower bound on the metres still to drive.
+    /// The heuristic: a lower bound on the metres still to drive; the larger of the lane
+    /// graph's and (where the field has obstacles) the coarse grid's.
     fn h(&self, p: Pose2, dest: Destination, targets: &[Target]) -> f64 {
+        let lanes = self.h_lanes(p, dest, targets);
+        match (self.coarse, self.options.guided) {
+            (Some(c), true) => lanes.max(c.h(p.x_m, p.y_m)),
+            _ => lanes,
+        }
+    }
+
+    /// The lane graph's heuristic (or, unguided, the straight line).
+    fn h_lanes(&self, p: Pose2, dest: Destination, targets: &[Target]) -> f64 {
         let straight = targets
             .iter()
             .map(|t| (p.x_m - t.x_m).hypot(p.y_m - t.y_m))
@@ -308,6 +398,7 @@ impl<'a> Search<'a> {
         // spacing to its side (as far as the lane goes).
         let half = self.field.row_spacing_m() / 2.0;
         let length = self.field.row_length_m();
+        let planted = &self.planted;
         let mut best = f64::INFINITY;
         for t in targets {
             let lateral = ((p.x_m - t.x_m).abs() - half).max(0.0);
@@ -323,7 +414,13 @@ impl<'a> Search<'a> {
                 } else {
                     yc
                 };
-                best = best.min(lateral.hypot(p.y_m - beyond) + (beyond - t.y_m).abs());
+                // Through planted rows the robot only goes along them: lateral and along
+                // add up; on one headland or in one alley, the straight line.
+                let (lo, hi) = (p.y_m.min(beyond), p.y_m.max(beyond));
+                let through_rows = planted.iter().any(|&(a, b)| a < hi && b > lo);
+                let to_crossing =
+                    if through_rows { lateral + (hi - lo) } else { lateral.hypot(p.y_m - beyond) };
+                best = best.min(to_crossing + (beyond - t.y_m).abs());
             }
         }
         // Both are lower bounds, so the larger is.
@@ -348,7 +445,7 @@ impl<'a> Search<'a> {
                 out.push((q, o.step_m, 0.0));
             }
             // Arcs to either side.
-            for side in [1.0, -1.0] {
+            for side in [1.0, -1.0].into_iter().filter(|_| o.arcs) {
                 let turn = side * o.arc_bins as f64 * bin;
                 if let Some(q) = self.sweep(p, dir * o.step_m, turn) {
                     out.push((q, o.step_m, 0.0));
@@ -361,8 +458,10 @@ impl<'a> Search<'a> {
                 out.push((q, 0.0, 1.0));
             }
         }
+        // Lining up with a lane is a move of both searches: the rows are entered on a lane's
+        // centreline only.
+        self.line_up(p, &mut out);
         if o.guided {
-            self.line_up(p, &mut out);
             self.turn_to_cardinals(p, &mut out);
         }
         out
@@ -373,7 +472,7 @@ impl<'a> Search<'a> {
     /// margin at either end or alley), turn to face across the rows, straight to a goal
     /// lane's centre, turn to face the arm's way, straight in to the goal. The shortest clear
     /// one, as the poses after `p` and the metres they drive.
-    fn shot(&self, p: Pose2, targets: &[Target]) -> Option<(Vec<Pose2>, f64)> {
+    fn shot(&self, p: Pose2, targets: &[Target], below: f64) -> Option<(Vec<Pose2>, f64, f64)> {
         let margin = self.exit_margin_m();
         let length = self.field.row_length_m();
         // Where the turns may happen: here, if the robot may turn here; else out of the rows.
@@ -382,6 +481,16 @@ impl<'a> Search<'a> {
             turn_at.push(-margin);
             turn_at.push(length + margin);
             turn_at.extend(self.field.alleys().iter().map(|a| a.y_m));
+            if self.grid.has_obstacles() {
+                // Deeper into the headland, behind an obstacle, half a metre at a time.
+                let deepest = self.field.headland_m() - self.footprint.reach_m();
+                let mut depth = margin + 0.5;
+                while depth <= deepest {
+                    turn_at.push(-depth);
+                    turn_at.push(length + depth);
+                    depth += 0.5;
+                }
+            }
         }
         // Here: where it may turn, or (among the rows) straight in when no turn is needed.
         turn_at.push(p.y_m);
@@ -397,9 +506,23 @@ impl<'a> Search<'a> {
             .map(|(y, t)| ((y - p.y_m).abs() + (t.x_m - p.x_m).abs() + (t.y_m - y).abs(), y, t))
             .collect();
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
-        candidates
-            .into_iter()
-            .find_map(|(metres, y, t)| self.shot_poses(p, y, t).map(|poses| (poses, metres)))
+        let bin = TAU / self.footprint.bins() as f64;
+        candidates.into_iter().take_while(|c| c.0 < below).find_map(|(metres, y, t)| {
+            let poses = self.shot_poses(p, y, t)?;
+            // Its cost as the search counts it: the metres and the bins turned in place.
+            let mut turned = 0.0;
+            let mut at = p;
+            for q in &poses {
+                if (q.x_m - at.x_m).hypot(q.y_m - at.y_m) < 1e-12 {
+                    turned += ((q.yaw_rad - at.yaw_rad).rem_euclid(TAU))
+                        .min((at.yaw_rad - q.yaw_rad).rem_euclid(TAU))
+                        / bin;
+                }
+                at = *q;
+            }
+            let cost = metres + turned.round() * self.options.rotation_cost_m;
+            (cost < below).then_some((poses, metres, cost))
+        })
     }
 
     /// One row change of [`Search::shot`]: the poses after `p`, if every one is clear.
@@ -543,6 +666,20 @@ impl<'a> Search<'a> {
     /// Whether every pose on the straight line from p to q (same yaw) is clear, checked
     /// every grid cell.
     fn straight_clear(&self, p: Pose2, q: Pose2) -> bool {
+        if let Some(table) = self.lanes
+            && p.x_m == q.x_m
+            && self.footprint.faces_along(self.footprint.bin(q.yaw_rad))
+        {
+            let lane = self.lane_at(p.x_m);
+            let on_lane = (p.x_m - self.field.lane_x_m(lane)).abs() < 1e-6;
+            let rows = (self.grid.cell_at(p.x_m, p.y_m), self.grid.cell_at(q.x_m, q.y_m));
+            if on_lane
+                && let (Some((_, r0)), Some((_, r1))) = rows
+                && let Some(clear) = table.clear(lane, q.yaw_rad.sin() > 0.0, r0, r1)
+            {
+                return clear;
+            }
+        }
         let d = (q.x_m - p.x_m).hypot(q.y_m - p.y_m);
         let n = (d / self.grid.resolution_m()).ceil().max(1.0) as usize;
         (1..=n).all(|i| {
@@ -697,7 +834,8 @@ mod tests {
             let poses = super::super::poses::densify(&found.poses, 0.05, TAU / 72.0);
             super::super::poses::check(&field, &robot, &poses, 1e-6)
                 .unwrap_or_else(|e| panic!("{start:?} -> {goal:?}: {e}"));
-            let plan = super::super::poses::project(&field, start, &found.poses, goal.y);
+            let plan =
+                super::super::poses::project(&field, start, &found.poses, goal.y, |_, _, _| false);
             let dest = Destination::Sample(goal);
             let length = crate::planner::validate_to(&field, start, dest, &plan)
                 .unwrap_or_else(|v| panic!("{start:?} -> {goal:?}: {v}\n{plan:?}"));
