@@ -28,7 +28,7 @@ fn every_shipped_field_loads() {
         names.push(field.name().to_string());
     }
     names.sort();
-    assert_eq!(names, ["demo-8", "iowa-corn", "paper-65"]);
+    assert_eq!(names, ["demo-8", "iowa-corn", "paper-65", "yard-12"]);
     let paper =
         Field::load(std::path::Path::new(&format!("{ROOT}/fields/paper-65.yaml"))).expect("loads");
     assert_eq!((paper.rows(), paper.row_spacing_m(), paper.row_length_m()), (65, 2.38, 207.0));
@@ -37,6 +37,19 @@ fn every_shipped_field_loads() {
         Field::load(std::path::Path::new(&format!("{ROOT}/fields/iowa-corn.yaml"))).expect("loads");
     assert!(corn.outer_lanes() && !corn.alleys().is_empty() && !corn.blocked().is_empty());
     assert_eq!(corn.row_spacing_m(), 0.76);
+    let yard = crate::support::shipped("yard-12");
+    let names: Vec<&str> = yard.obstacles().iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["trailer", "power pole"]);
+}
+
+#[test]
+fn bad_obstacles() {
+    insta::assert_snapshot!(diagnostic(&format!(
+        "{HEAD}obstacles:\n  - {{ name: pole, x_m: [1.0, 1.3], y_m: [-2.0, -1.7] }}\n  - {{ name: trailer, x_m: [2.0, 4.0], y_m: [-3.0, 2.0] }}\n"
+    )));
+    insta::assert_snapshot!(diagnostic(&format!(
+        "{HEAD}obstacles:\n  - {{ name: bow tie, polygon: [[0, -1], [1, -2], [1, -1], [0, -2]] }}\n"
+    )));
 }
 
 #[test]

@@ -5,6 +5,7 @@ mod fields;
 mod format;
 mod learning;
 mod missions;
+mod obstacles;
 mod operate;
 mod paper;
 mod planners;

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use furrow::mission::{self, Checked, Mission, Order, Sample, Source};
-use furrow::planner::{Destination, Goal, Heading, Pose, validate_to};
+use furrow::planner::{Destination, Goal, Heading, Pose, validate_for};
 use furrow::program::{self, Outcome, Program};
 use proptest::prelude::*;
 
@@ -32,7 +32,7 @@ fn assert_valid(mission: &Mission, program: &Program) {
     for step in &program.steps {
         if let Outcome::Planned(trip) = &step.outcome {
             let dest = Destination::Sample(Goal { row: step.row, y: step.y_m });
-            let length = validate_to(&mission.field, at, dest, &trip.plan)
+            let length = validate_for(&mission.field, &mission.robot, at, dest, &trip.plan)
                 .unwrap_or_else(|v| panic!("{}: sample {}: {v}", mission.name, step.sample + 1));
             assert!((length - trip.length_m).abs() < 1e-6);
             let phases: f64 = trip.phases.iter().map(|p| p.length_m()).sum();
@@ -46,7 +46,7 @@ fn assert_valid(mission: &Mission, program: &Program) {
             mission::Finish::Pose(p) => p,
             mission::Finish::Stay => panic!("a finish trip for `finish stay`"),
         };
-        validate_to(&mission.field, at, Destination::Pose(home), &trip.plan)
+        validate_for(&mission.field, &mission.robot, at, Destination::Pose(home), &trip.plan)
             .expect("the finish trip replays");
     }
 }

@@ -91,7 +91,11 @@ fn push_trip(
             Phase::FollowLane { lane, to_y, .. } => {
                 path.push(lonlat(field.lane_x_m(*lane), *to_y)?)
             }
-            Phase::SwitchLane { to_lane, y, .. } => {
+            Phase::SwitchLane { to_lane, y, via, .. } => {
+                // A switch around an obstacle goes by its corners.
+                for c in via {
+                    path.push(lonlat(c.x_m, c.y_m)?);
+                }
                 path.push(lonlat(field.lane_x_m(*to_lane), *y)?)
             }
             Phase::Sample { .. } => {}

@@ -69,17 +69,22 @@ fn phase_line(phase: &Phase) -> String {
                 duration(*duration_s)
             )
         }
-        Phase::SwitchLane { at, from_lane, to_lane, heading, length_m, duration_s, .. } => {
+        Phase::SwitchLane {
+            at, from_lane, to_lane, heading, via, length_m, duration_s, ..
+        } => {
             let place = match at {
                 Crossing::Bottom => "at the bottom row end".to_string(),
                 Crossing::Top => "at the top row end".to_string(),
                 Crossing::Alley(y) => format!("in the alley at {y} m"),
             };
-            let what = if from_lane == to_lane {
+            let mut what = if from_lane == to_lane {
                 format!("turn around {place} in lane {to_lane}")
             } else {
                 format!("switch {place} from lane {from_lane} to lane {to_lane}")
             };
+            if !via.is_empty() {
+                what.push_str(&format!(" around a headland obstacle by {} corners", via.len()));
+            }
             format!(
                 "{what}, then face {}  [PID]  {length_m:.1} m, {}",
                 heading.name(),

@@ -1,0 +1,150 @@
+//! Headland obstacles: the lane-graph planners see the row switches they obstruct and plan
+//! another way or refuse; hybrid-astar drives around them, and its plan, replayed by the
+//! validator pose by pose, the exact footprint check and the simulator, never touches one.
+
+use furrow::field::Field;
+use furrow::mission::Robot;
+use furrow::planner::hybrid::{Hybrid, poses};
+use furrow::planner::{Corner, Heading::*, Leg, Plan, PlanError, PlannerKind, validate};
+
+use crate::support::{field, plan, query, shipped};
+
+/// The yard with a stack of bales on the top headland as well, behind the same lanes as the
+/// trailer: no row switch of the lane graph gets past either.
+fn walled() -> Field {
+    let text = std::fs::read_to_string(format!("{}/fields/yard-12.yaml", crate::support::ROOT))
+        .expect("shipped");
+    field(&format!("{text}  - {{ name: bales, x_m: [3.6, 5.9], y_m: [41.2, 44.5] }}\n"))
+}
+
+#[test]
+fn the_lane_graph_switches_elsewhere_and_hybrid_astar_goes_around() {
+    let yard = shipped("yard-12");
+    // From lane 3 at 10 m facing down to row 11 at 5 m: the plain switch at the bottom row
+    // end (10 + 7 lanes x 0.76 + 5 = 20.32 m) runs into the trailer.
+    let q = query(3, 10.0, Down, 11, 5.0);
+    let open = yard.without_obstacles();
+    assert!((plan(PlannerKind::Astar, &open, &q).expect("plans").length_m - 20.32).abs() < 1e-9);
+    // So the lane graph goes over the top row end: 30 + 5.32 + 35.
+    for kind in [PlannerKind::Heuristic, PlannerKind::Astar] {
+        let p = plan(kind, &yard, &q).unwrap_or_else(|e| panic!("{kind}: {e}"));
+        assert!((p.length_m - 70.32).abs() < 1e-9, "{kind}: {}", p.length_m);
+        assert!(p.legs.iter().all(|l| !matches!(l, Leg::Cross { y, .. } if *y == 0.0)));
+    }
+    // Hybrid A* goes around the trailer at the bottom: one cross with its corners, beyond
+    // the trailer's far side (y -4.5) by more than half the robot's width.
+    let p = plan(PlannerKind::HybridAstar, &yard, &q).expect("hybrid plans around");
+    let Some(Leg::Cross { y, from_lane: 3, to_lane: 10, via, .. }) =
+        p.legs.iter().find(|l| matches!(l, Leg::Cross { .. }))
+    else {
+        panic!("one cross from lane 3 to lane 10: {p:?}");
+    };
+    assert_eq!(*y, 0.0);
+    assert!(via.len() >= 2 && via.iter().any(|c| c.y_m < -4.5 - 0.825), "{via:?}");
+    assert!(p.length_m < 40.0, "around the trailer is shorter than over the top: {}", p.length_m);
+    // Every pose of the search's path is clear by the exact geometry.
+    let h = Hybrid::new(&yard, &Robot::default());
+    let (found, _) = h.plan_found(q.start, q.destination()).expect("plans");
+    let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());
+    assert_eq!(poses::check(&yard, &Robot::default(), &dense, 1e-6), Ok(()));
+}
+
+#[test]
+fn where_every_lane_graph_route_is_obstructed_the_errors_say_so() {
+    let f = walled();
+    let q = query(3, 10.0, Down, 11, 5.0);
+    match plan(PlannerKind::Heuristic, &f, &q) {
+        Err(PlanError::NeedsAstar { why }) => {
+            assert!(why.contains("trailer") && why.contains("bales"), "{why}")
+        }
+        other => panic!("the heuristic should refuse: {other:?}"),
+    }
+    match plan(PlannerKind::Astar, &f, &q) {
+        Err(PlanError::Unreachable { why, .. }) => {
+            assert!(why.contains("hybrid-astar") && why.contains("trailer"), "{why}")
+        }
+        other => panic!("astar should find no route: {other:?}"),
+    }
+    let p = plan(PlannerKind::HybridAstar, &f, &q).expect("hybrid-astar goes around");
+    assert!(p.legs.iter().any(|l| matches!(l, Leg::Cross { via, .. } if !via.is_empty())));
+    // The DQN planners know no obstacles: they refuse the field.
+    assert!(PlannerKind::Dqn.unfit(&f).is_some_and(|why| why.contains("obstacles")));
+}
+
+#[test]
+fn the_validator_refuses_a_switch_through_an_obstacle() {
+    let yard = shipped("yard-12");
+    let q = query(3, 10.0, Down, 11, 5.0);
+    let x = |lane: u32| yard.lane_x_m(lane);
+    let plain = Plan {
+        length_m: 10.0 + 7.0 * 0.76 + 5.0,
+        legs: vec![
+            Leg::Drive { lane: 3, from_y: 10.0, to_y: 0.0, heading: Down },
+            Leg::cross(0.0, 3, 10, Down),
+            Leg::Drive { lane: 10, from_y: 0.0, to_y: 5.0, heading: Down },
+        ],
+    };
+    let e = validate(&yard, &q, &plain).expect_err("through the trailer");
+    assert!(e.to_string().contains("obstacle `trailer`"), "{e}");
+    // Its own way, by corners: straight under the trailer is fine, through it is not.
+    let around = |depth: f64| {
+        let via = vec![
+            Corner { x_m: x(3), y_m: -depth, yaw_deg: 0.0 },
+            Corner { x_m: x(10), y_m: -depth, yaw_deg: -90.0 },
+        ];
+        let cross = Leg::Cross { y: 0.0, from_lane: 3, to_lane: 10, heading: Down, via };
+        let length_m = 10.0 + depth + 7.0 * 0.76 + depth + 5.0;
+        Plan { length_m, legs: vec![plain.legs[0].clone(), cross, plain.legs[2].clone()] }
+    };
+    let length = validate(&yard, &q, &around(6.0)).expect("6 m down clears the trailer");
+    assert!((length - (10.0 + 12.0 + 5.32 + 5.0)).abs() < 1e-9);
+    let e = validate(&yard, &q, &around(3.0)).expect_err("3 m down is inside it");
+    assert!(e.to_string().contains("trailer"), "{e}");
+    // A corner off its lane, or a last corner facing the wrong way, is refused too.
+    let mut bad = around(6.0);
+    if let Leg::Cross { via, .. } = &mut bad.legs[1] {
+        via[1].yaw_deg = 90.0;
+    }
+    assert!(validate(&yard, &q, &bad).expect_err("faces up").to_string().contains("does not face"));
+}
+
+#[test]
+fn the_simulator_drives_the_corners_and_stops_at_an_obstacle() {
+    use furrow::program::{self, Outcome, Phase};
+    use furrow::sim::{self, Noise, SimConfig, SimVehicle};
+    let m = furrow::mission::check_file(std::path::Path::new("missions/yard-12.mission"))
+        .mission
+        .expect("clean");
+    let p = program::compile(&m);
+    let corners: usize = p
+        .steps
+        .iter()
+        .filter_map(|s| match &s.outcome {
+            Outcome::Planned(trip) => Some(trip),
+            _ => None,
+        })
+        .flat_map(|t| &t.phases)
+        .map(|p| match p {
+            Phase::SwitchLane { via, .. } => via.len(),
+            _ => 0,
+        })
+        .sum();
+    assert!(corners >= 2, "the program switches around the trailer");
+    let config = SimConfig::default();
+    let run = |m: &furrow::mission::Mission, p: &program::Program| {
+        let mut v = SimVehicle::at_start(m, Noise::default(), 1);
+        sim::run(m, p, &config, &mut v, |_| {})
+    };
+    let report = run(&m, &p);
+    assert!(report.failures.is_empty(), "{:#?}", report.failures);
+    // The same mission planned as if the headland were empty, driven on the real one: the
+    // plain switch runs into the trailer, and the run says so.
+    let open = furrow::mission::Mission {
+        field: m.field.without_obstacles(),
+        planner: PlannerKind::Astar,
+        ..m.clone()
+    };
+    let report = run(&m, &program::compile(&open));
+    let said = format!("{:?}", report.failures);
+    assert!(said.contains("headland obstacle `trailer`"), "{said}");
+}
