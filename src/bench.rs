@@ -137,6 +137,8 @@ pub struct HybridRow {
     pub bad_poses: usize,
     /// Length over `astar`'s, on queries both solved.
     pub ratio_mean: f64,
+    /// Plans with a row switch around a headland obstacle (a cross with corners).
+    pub around: usize,
 }
 
 /// Everything `furrow bench` measured.
@@ -151,8 +153,9 @@ pub struct Report {
     pub hybrid: Vec<HybridRow>,
 }
 
-/// Hybrid A* on the bench field at 10 and 20 cm (the planner row is 5 cm), and guided
-/// against naive on a small field of the same spacing, where the naive search finishes.
+/// Hybrid A* on the bench field at 10 and 20 cm (the planner row is 5 cm), guided against
+/// naive on a small field of the same spacing, where the naive search finishes, and around
+/// the headland obstacles of the shipped yard field at 5 cm.
 fn hybrid_table(
     field: &Field,
     queries: &[Query],
@@ -178,12 +181,28 @@ fn hybrid_table(
             ("guided", HybridOptions::default()),
             (
                 "naive",
-                HybridOptions { guided: false, max_nodes: 300_000, ..HybridOptions::default() },
+                HybridOptions {
+                    guided: false,
+                    arcs: true,
+                    max_nodes: 300_000,
+                    ..HybridOptions::default()
+                },
             ),
         ] {
             let planner = Hybrid::with(&small, &robot, 0.1, options);
             rows.push(hybrid_row(&small, &robot, &planner, name, 0.1, &qs, &best));
         }
+    }
+    if let Some(yard) = crate::field::builtin::yaml("yard-12")
+        .and_then(|text| Field::from_yaml_str(text, "yard-12").ok())
+    {
+        let qs = random_queries(&yard, queries.len().min(200), seed);
+        let astar = PlannerKind::Astar.build(&yard);
+        let best: Vec<Option<f64>> =
+            qs.iter().map(|q| astar.plan(q).ok().map(|p| p.length_m)).collect();
+        let planner = Hybrid::new(&yard, &robot);
+        let res = crate::planner::hybrid::grid::DEFAULT_RESOLUTION_M;
+        rows.push(hybrid_row(&yard, &robot, &planner, "guided", res, &qs, &best));
     }
     rows
 }
@@ -203,7 +222,7 @@ fn hybrid_row(
 ) -> HybridRow {
     let (cells, grid_bytes) = planner.grid().map_or((0, 0), |g| (g.cells(), g.memory_bytes()));
     let mut times_us = Vec::with_capacity(queries.len());
-    let (mut ok, mut nodes, mut ratios, mut bad_poses) = (0, 0, Vec::new(), 0);
+    let (mut ok, mut nodes, mut ratios, mut bad_poses, mut around) = (0, 0, Vec::new(), 0, 0);
     let bin = std::f64::consts::TAU / crate::planner::hybrid::footprint::HEADING_BINS as f64;
     for (q, best) in queries.iter().zip(optimum.iter().chain(std::iter::repeat(&None))) {
         let started = std::time::Instant::now();
@@ -218,6 +237,8 @@ fn hybrid_row(
         if validate(field, q, &plan).is_ok() {
             ok += 1;
             nodes += found.expanded;
+            let corners = |l: &crate::planner::Leg| matches!(l, crate::planner::Leg::Cross { via, .. } if !via.is_empty());
+            around += usize::from(plan.legs.iter().any(corners));
             if let Some(best) = best {
                 ratios.push(ratio(plan.length_m, *best));
             }
@@ -235,6 +256,7 @@ fn hybrid_row(
         mean_nodes: nodes as f64 / ok.max(1) as f64,
         bad_poses,
         ratio_mean: mean_or_nan(&ratios),
+        around,
     }
 }
 

@@ -64,10 +64,11 @@ enum Command {
         /// A mission file (.mission or .yaml): print the program it compiles to.
         #[arg(conflicts_with_all = ["field", "batch", "from", "to"], required_unless_present = "field")]
         mission: Option<PathBuf>,
-        /// Field: a YAML file, a name in ./fields/, or a built-in field (paper-65, iowa-corn, demo-8).
+        /// Field: a YAML file, a name in ./fields/, or a built-in field (paper-65, iowa-corn,
+        /// demo-8, yard-12).
         #[arg(long)]
         field: Option<String>,
-        /// Planner: heuristic or astar.
+        /// Planner: heuristic, astar, dqn, dqn-paper or hybrid-astar.
         #[arg(long, default_value = "astar")]
         planner: PlannerKind,
         /// JSON-lines query file, or - for standard input; writes one JSON answer per line.
@@ -82,6 +83,10 @@ enum Command {
         /// Print JSON: the whole program, or the single query's answer.
         #[arg(long)]
         json: bool,
+        /// With `--planner hybrid-astar` and one query: also print the search's pose path
+        /// (x, y, yaw in the field frame), checked pose by pose with the exact footprint.
+        #[arg(long, requires = "from")]
+        poses: bool,
         /// Write the mission's path and samples as GeoJSON (WGS84) to this file; the field
         /// needs a geo-reference.
         #[arg(long, requires = "mission")]
@@ -330,6 +335,9 @@ fn main() -> ExitCode {
         }
         Command::Plan { mission: Some(mission), json, geojson, .. } => {
             plan_mission(&mission, json, geojson.as_deref())
+        }
+        Command::Plan { field, planner, from, to, json, poses: true, .. } => {
+            plan_poses(field.as_deref().unwrap_or_default(), planner, from.zip(to), json)
         }
         Command::Plan { field, planner, batch, from, to, json, .. } => {
             plan(field.as_deref().unwrap_or_default(), planner, batch, from.zip(to), json)
@@ -932,6 +940,83 @@ fn plan(
         }
         Err(e) => Err(Failure::Unplanned(e.to_string())),
     }
+}
+
+/// `furrow plan --poses`: one hybrid-astar query, with its pose path.
+fn plan_poses(
+    field: &str,
+    kind: PlannerKind,
+    single: Option<(Pose, Goal)>,
+    json: bool,
+) -> Result<(), Failure> {
+    use furrow::planner::hybrid::{Hybrid, poses};
+    if kind != PlannerKind::HybridAstar {
+        return Err(Failure::Input(miette::miette!(
+            help = "add --planner hybrid-astar",
+            "--poses needs the hybrid-astar planner: the `{kind}` planner plans on the lane graph, which has no poses"
+        )));
+    }
+    let field = field::resolve(field)?;
+    let Some((start, goal)) = single else {
+        return Err(Failure::Input(miette::miette!("--poses needs --from and --to")));
+    };
+    let robot = furrow::mission::Robot::default();
+    let planner = Hybrid::new(&field, &robot);
+    let query = Query { start, goal };
+    let started = std::time::Instant::now();
+    let result = planner.plan_found(start, query.destination());
+    let plan_us = started.elapsed().as_secs_f64() * 1e6;
+    let (found, plan) = match result {
+        Ok(found) => found,
+        Err(e) if json => {
+            let mut out = io::stdout().lock();
+            serde_json::to_writer(&mut out, &Answer::failed(&e))
+                .map_err(|e| Failure::Output(e.to_string()))?;
+            writeln!(out).map_err(output_error)?;
+            return Err(Failure::Unplanned(e.to_string()));
+        }
+        Err(e) => return Err(Failure::Unplanned(e.to_string())),
+    };
+    // Never a path printed that the exact geometry has not passed, between its waypoints too.
+    let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());
+    poses::check(&field, &robot, &dense, 1e-6)
+        .map_err(|why| Failure::Unplanned(format!("the path fails the pose check: {why}")))?;
+    let waypoints: Vec<serde_json::Value> = found
+        .poses
+        .iter()
+        .map(|p| {
+            serde_json::json!({
+                "x_m": p.x_m, "y_m": p.y_m, "yaw_deg": p.yaw_rad.to_degrees().rem_euclid(360.0)
+            })
+        })
+        .collect();
+    let mut out = io::stdout().lock();
+    if json {
+        let mut answer = serde_json::to_value(Answer::planned(plan, plan_us))
+            .map_err(|e| Failure::Output(e.to_string()))?;
+        answer["poses"] = serde_json::Value::Array(waypoints);
+        answer["expanded"] = found.expanded.into();
+        serde_json::to_writer(&mut out, &answer).map_err(|e| Failure::Output(e.to_string()))?;
+        return writeln!(out).map_err(output_error);
+    }
+    let mut text = describe(&field, kind, &query, &plan, plan_us);
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        text,
+        "{} poses ({} nodes expanded; every pose clear by the exact footprint check), x m, y m, yaw deg:",
+        found.poses.len(),
+        found.expanded
+    );
+    for p in &found.poses {
+        let _ = writeln!(
+            text,
+            "  {:8.3} {:8.3} {:6.1}",
+            p.x_m,
+            p.y_m,
+            p.yaw_rad.to_degrees().rem_euclid(360.0)
+        );
+    }
+    out.write_all(text.as_bytes()).map_err(output_error)
 }
 
 fn describe(

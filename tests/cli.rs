@@ -182,9 +182,14 @@ fn bench_reports_every_planner_validated() {
         (Some(1.0), Some(1.0))
     );
     let table = report["hybrid"].as_array().expect("hybrid table");
-    assert_eq!(table.len(), 4);
+    assert_eq!(table.len(), 5);
     assert_eq!((&table[3]["search"], &table[3]["queries"]), (&"naive".into(), &12.into()));
     assert!(table[3]["mean_nodes"].as_f64() > table[2]["mean_nodes"].as_f64());
+    // Around the yard's obstacles: every query planned, some around one, and shorter
+    // on the mean as long as astar's on the lane graph, which cannot go around.
+    let yard = &table[4];
+    assert_eq!((&yard["field"], &yard["success_rate"]), (&"yard-12".into(), &1.0.into()));
+    assert!(yard["around"].as_u64() > Some(0) && yard["ratio_mean"].as_f64() < Some(1.0), "{yard}");
     // Every path it returns passes the exact pose check. (Its success at coarse cells on this
     // narrow field is a figure, not a promise: the masks' inflation grows with the cell.)
     assert!(table.iter().all(|h| h["bad_poses"] == 0), "{table:?}");
@@ -221,4 +226,40 @@ fn bench_reports_every_planner_validated() {
         text.contains("heuristic") && text.contains("astar") && text.contains("96.33%"),
         "{text}"
     );
+}
+
+#[test]
+fn plan_poses_prints_the_checked_path_of_hybrid_astar() {
+    let args = [
+        "plan",
+        "--field",
+        "yard-12",
+        "--planner",
+        "hybrid-astar",
+        "--from",
+        "lane=3,y=10,heading=down",
+        "--to",
+        "row=11,y=5",
+        "--poses",
+    ];
+    let out = furrow(&[&args[..], &["--json"]].concat(), "");
+    assert!(out.status.success(), "{}", stderr(&out));
+    let answer: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    let poses = answer["poses"].as_array().expect("poses");
+    assert!(poses.len() > 4);
+    // The path starts at the query's start and goes around the trailer (beyond y -4.5).
+    assert_eq!((poses[0]["x_m"].as_f64(), poses[0]["y_m"].as_f64()), (Some(1.9), Some(10.0)));
+    assert!(poses.iter().any(|p| p["y_m"].as_f64().is_some_and(|y| y < -5.3)));
+    // The legs in the same answer are the plan contract, valid on the field.
+    let plan: furrow::planner::Plan = serde_json::from_value(answer.clone()).expect("a plan");
+    let q = crate::support::query(3, 10.0, furrow::planner::Heading::Down, 11, 5.0);
+    assert!(validate(&shipped("yard-12"), &q, &plan).is_ok());
+    let text = furrow(&args, "");
+    assert!(stdout(&text).contains("every pose clear by the exact footprint check"));
+    // The lane-graph planners have no poses to give.
+    let mut astar = args.to_vec();
+    astar[4] = "astar";
+    let out = furrow(&astar, "");
+    assert_eq!(out.status.code(), Some(3));
+    assert!(stderr(&out).contains("--poses needs the hybrid-astar planner"), "{}", stderr(&out));
 }

@@ -79,11 +79,11 @@ pub fn render_text(report: &Report) -> String {
     if !report.hybrid.is_empty() {
         let _ = writeln!(
             out,
-            "\nhybrid-astar by grid resolution (the row above is 5 cm; guided: the lane-graph heuristic\nand analytic moves; naive: neither, on a small field where it finishes; 300,000 nodes at most):"
+            "\nhybrid-astar by grid resolution (the row above is 5 cm; guided: the lane-graph and obstacle\nheuristics and analytic moves; naive: neither, on a small field where it finishes; 300,000\nnodes at most; yard-12 has headland obstacles: ratio is to astar's lane-graph plan there,\naround counts the plans that switch rows around an obstacle):"
         );
         let _ = writeln!(
             out,
-            "{:<12} {:<7} {:>6} {:>11} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9}",
+            "{:<12} {:<7} {:>6} {:>11} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>7} {:>7}",
             "field",
             "search",
             "cell_m",
@@ -94,12 +94,14 @@ pub fn render_text(report: &Report) -> String {
             "mean_ms",
             "p50_ms",
             "p99_ms",
-            "nodes"
+            "nodes",
+            "ratio",
+            "around"
         );
         for h in &report.hybrid {
             let _ = writeln!(
                 out,
-                "{:<12} {:<7} {:>6} {:>11} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9}",
+                "{:<12} {:<7} {:>6} {:>11} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>7} {:>7}",
                 h.field,
                 h.search,
                 num(h.resolution_m, 2),
@@ -111,6 +113,8 @@ pub fn render_text(report: &Report) -> String {
                 num(h.time_us.p50 / 1e3, 3),
                 num(h.time_us.p99 / 1e3, 3),
                 num(h.mean_nodes, 1),
+                num(h.ratio_mean, 4),
+                h.around,
             );
         }
     }

@@ -49,6 +49,9 @@ pub struct Hybrid {
     astar: Astar,
     /// Which plain row switches the obstacles obstruct (those crosses carry corners).
     headlands: Headlands,
+    /// The lane graph with the obstacles, for the search's multi-switch completions (where
+    /// the field has obstacles).
+    routes: Option<Astar>,
     /// The coarse cells of the obstacle-aware heuristic, where the field has obstacles, and
     /// the distances to the goals planned for most recently.
     coarse: Option<Arc<coarse::Cells>>,
@@ -84,6 +87,7 @@ impl Hybrid {
             built,
             astar: Astar::for_robot(&open, robot),
             headlands: Headlands::new(field, robot),
+            routes: (!field.obstacles().is_empty()).then(|| Astar::for_robot(field, robot)),
             coarse: (!field.obstacles().is_empty())
                 .then(|| Arc::new(coarse::Cells::new(field, robot))),
             cache: Arc::new(Mutex::new(Vec::new())),
@@ -138,9 +142,9 @@ impl Hybrid {
         let search = Search::new(&self.field, grid, footprint, &self.astar, self.options)
             .with_lanes(&built.2);
         let distances = self.distances(dest);
-        let search = match &distances {
-            Some(d) => search.with_coarse(d),
-            None => search,
+        let search = match (&distances, &self.routes) {
+            (Some(d), Some(routes)) => search.with_coarse(d).with_routes(routes),
+            _ => search,
         };
         let found = search.run(start, dest).map_err(|e| fail(e.into()))?;
         let obstructed = |y, a, b| !self.headlands.can_switch(&self.field, y, a, b);

@@ -13,6 +13,8 @@
 //!   off them, and then its footprint reaches at least that radius to either side of its
 //!   centre (so among the rows, and in a gap between the rows and an obstacle narrower than
 //!   the robot, it can only go along);
+//! - among the planted rows, a cell is open only if a lane's centreline runs through it (and
+//!   is clear there): the robot drives the lanes on their centres;
 //! - distances are 16-connected steps between cell centres (the eight neighbours and the
 //!   eight knight's moves), which overestimate a straight line by up to 2.7%, so they are
 //!   divided by 1.0274, and a cell's diagonal is taken off for the start and goal positions
@@ -100,15 +102,26 @@ impl Cells {
                         x > ox0 - reach && x < ox1 + reach && y > oy0 - reach && y < oy1 + reach
                     })
                     .collect();
+                let clear = |px: f64, py: f64| {
+                    let p = Point::new(px, py);
+                    near.iter().all(|o| Euclidean.distance(&p, &o.polygon) >= inscribed)
+                };
                 let (mut free, mut lateral) = (false, false);
                 for &dx in &offsets {
                     for &dy in &offsets {
-                        let p = Point::new(x + dx, y + dy);
-                        let clear =
-                            near.iter().all(|o| Euclidean.distance(&p, &o.polygon) >= inscribed);
-                        free |= clear;
-                        lateral |= clear && from_rows(y + dy) >= inscribed;
+                        let ok = clear(x + dx, y + dy);
+                        free |= ok;
+                        lateral |= ok && from_rows(y + dy) >= inscribed;
                     }
+                }
+                // Among the planted rows the centre is on a lane's centreline.
+                if from_rows(y) == 0.0 {
+                    let lane = ((x / spacing) + 0.5).round();
+                    let lane_x = (lane - 0.5) * spacing;
+                    let has_lane = lane >= f64::from(*lanes.start())
+                        && lane <= f64::from(*lanes.end())
+                        && (lane_x - x).abs() <= half;
+                    free = has_lane && offsets.iter().any(|&dy| clear(lane_x, y + dy));
                 }
                 cells.closed[i] = !free;
                 cells.among_rows[i] = !lateral;

@@ -92,7 +92,7 @@ pub fn check(
 }
 
 /// The plan contract's legs for a path from `start`: where the path faces along the rows at
-/// a lane's centre (within a quarter spacing), it is in that lane; everything between two
+/// a lane's centre, it is in that lane; everything between two
 /// such stretches is one cross at the row end or alley where the first left off (in an
 /// alley, at its centre, where the lane graph changes lanes: the path may have turned
 /// anywhere in it). The path ends at the goal's y, `goal_y_m`.
@@ -122,7 +122,9 @@ pub fn project(
             continue;
         }
         let lane = j as u32;
-        if (p.x_m - field.lane_x_m(lane)).abs() > spacing / 4.0 {
+        // The search enters and leaves the rows on lane centres only; an off-centre pose
+        // facing along them on the headland is part of a row switch.
+        if (p.x_m - field.lane_x_m(lane)).abs() > 1e-6 {
             continue;
         }
         let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };

@@ -60,6 +60,12 @@ pub struct Options {
     /// around an obstacle the lower bound is loose, and proving the optimum would mean
     /// expanding every pose and heading near it.
     pub bound: f64,
+    /// Nodes expanded after the first completion in search of a cheaper one before the
+    /// cheapest found is taken anyway. Around an obstacle the heuristics can be far below
+    /// the optimum, and proving `bound` would take most of a field's poses; this keeps the
+    /// worst case to a fraction of a second (an anytime search, cut by nodes, not by the
+    /// clock, so the result does not depend on the machine).
+    pub improve_nodes: usize,
     /// The lane-graph heuristic and the analytic moves (off: the naive search).
     pub guided: bool,
 }
@@ -75,6 +81,7 @@ impl Default for Options {
             goal_tolerance_m: 0.15,
             max_nodes: 2_000_000,
             bound: 1.1,
+            improve_nodes: 20_000,
             guided: true,
         }
     }
@@ -123,6 +130,9 @@ pub struct Search<'a> {
     coarse: Option<&'a Coarse>,
     /// Which stretches of the lanes are clear, for drives along them.
     lanes: Option<&'a LaneTable>,
+    /// The lane graph around the obstacles' row switches, for completions that switch rows
+    /// more than once (where the field has obstacles).
+    routes: Option<&'a Astar>,
     /// The grid's answers so far, by cell and heading bin: a search checks the same poses
     /// many times over (every rotation in place, every candidate completion).
     memo: RefCell<HashMap<(usize, usize, usize), bool>>,
@@ -185,10 +195,17 @@ impl<'a> Search<'a> {
             astar,
             coarse: None,
             lanes: None,
+            routes: None,
             memo: RefCell::new(HashMap::new()),
             planted: field.planted_stretches(),
             options,
         }
+    }
+
+    /// This search with completions along the lane graph's plans of `routes` (built for the
+    /// same field, with its obstacles).
+    pub fn with_routes(self, routes: &'a Astar) -> Search<'a> {
+        Search { routes: Some(routes), ..self }
     }
 
     /// This search with drives along the lanes checked by `lanes` (built for the same field,
@@ -241,10 +258,15 @@ impl<'a> Search<'a> {
         // bound on the optimum, so the answer costs at most `bound` times the optimum, plus
         // one full turn's rotation cost, which the heuristics do not count.
         let mut completion: Option<(f64, usize, Vec<Pose2>, f64)> = None;
+        // When the first completion was found, in expanded nodes.
+        let mut completion_at: Option<usize> = None;
         loop {
             let next_f = open.peek().map_or(f64::INFINITY, |o: &Open| o.f);
+            let improving =
+                completion_at.is_some_and(|at| expanded - at >= self.options.improve_nodes);
             if let Some((total, _, _, _)) = &completion
-                && *total <= self.options.bound * next_f + self.turn_allowance_m() + 1e-9
+                && (*total <= self.options.bound * next_f + self.turn_allowance_m() + 1e-9
+                    || improving)
             {
                 let (_, at, rest, metres) = completion.take().expect("just matched");
                 let mut found = self.found(&nodes, at, expanded);
@@ -270,6 +292,13 @@ impl<'a> Search<'a> {
                 let bound = completion.as_ref().map_or(f64::INFINITY, |c| c.0 - g);
                 if let Some((rest, metres, cost)) = self.shot(pose, &targets, bound) {
                     completion = Some((g + cost, node, rest, metres));
+                }
+                let bound = completion.as_ref().map_or(f64::INFINITY, |c| c.0 - g);
+                if let Some((rest, metres, cost)) = self.route_shot(pose, dest, bound) {
+                    completion = Some((g + cost, node, rest, metres));
+                }
+                if completion.is_some() {
+                    completion_at.get_or_insert(expanded);
                 }
             }
             for (next, metres, turned) in self.successors(pose, &targets) {
@@ -506,23 +535,97 @@ impl<'a> Search<'a> {
             .map(|(y, t)| ((y - p.y_m).abs() + (t.x_m - p.x_m).abs() + (t.y_m - y).abs(), y, t))
             .collect();
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let bin = TAU / self.footprint.bins() as f64;
         candidates.into_iter().take_while(|c| c.0 < below).find_map(|(metres, y, t)| {
             let poses = self.shot_poses(p, y, t)?;
-            // Its cost as the search counts it: the metres and the bins turned in place.
-            let mut turned = 0.0;
-            let mut at = p;
-            for q in &poses {
-                if (q.x_m - at.x_m).hypot(q.y_m - at.y_m) < 1e-12 {
-                    turned += ((q.yaw_rad - at.yaw_rad).rem_euclid(TAU))
-                        .min((at.yaw_rad - q.yaw_rad).rem_euclid(TAU))
-                        / bin;
-                }
-                at = *q;
-            }
-            let cost = metres + turned.round() * self.options.rotation_cost_m;
+            let cost = metres + self.rotation_cost(p, &poses);
             (cost < below).then_some((poses, metres, cost))
         })
+    }
+
+    /// The rotation cost of the turns in place along `poses` after `p`, as the search
+    /// counts it (per bin turned).
+    fn rotation_cost(&self, p: Pose2, poses: &[Pose2]) -> f64 {
+        let bin = TAU / self.footprint.bins() as f64;
+        let mut turned = 0.0;
+        let mut at = p;
+        for q in poses {
+            if (q.x_m - at.x_m).hypot(q.y_m - at.y_m) < 1e-12 {
+                turned += ((q.yaw_rad - at.yaw_rad).rem_euclid(TAU))
+                    .min((at.yaw_rad - q.yaw_rad).rem_euclid(TAU))
+                    / bin;
+            }
+            at = *q;
+        }
+        turned.round() * self.options.rotation_cost_m
+    }
+
+    /// The lane graph's own plan from `p` (in a lane), with its row switches as the robot
+    /// drives them, if every pose is clear: a completion that may switch rows more than
+    /// once, where an obstacle leaves no single switch to the goal. `routes` plans around
+    /// the row switches the obstacles obstruct.
+    fn route_shot(
+        &self,
+        p: Pose2,
+        dest: Destination,
+        below: f64,
+    ) -> Option<(Vec<Pose2>, f64, f64)> {
+        let routes = self.routes?;
+        if !(self.among_rows(p) || self.along_a_lane(p)) {
+            return None;
+        }
+        let length = self.field.row_length_m();
+        let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
+        // From the headland, back to the nearer row end first.
+        let y0 = p.y_m.clamp(0.0, length);
+        let plan = routes.plan_to(Pose { lane: self.lane_at(p.x_m), y: y0, heading }, dest).ok()?;
+        if plan.length_m + (p.y_m - y0).abs() >= below {
+            return None;
+        }
+        let margin = self.exit_margin_m();
+        let mut poses = Vec::new();
+        let mut at = p;
+        let mut metres = 0.0;
+        // Straight along the lane to `y`, if clear.
+        let drive = |at: Pose2, y: f64| {
+            let q = Pose2 { y_m: y, ..at };
+            self.straight_clear(at, q).then_some(q)
+        };
+        let mut legs =
+            vec![crate::planner::Leg::Drive { lane: 0, from_y: p.y_m, to_y: y0, heading }];
+        legs.extend(plan.legs.iter().cloned());
+        for leg in &legs {
+            match *leg {
+                crate::planner::Leg::Drive { to_y, .. } => {
+                    if (to_y - at.y_m).abs() > 1e-9 {
+                        let q = drive(at, to_y)?;
+                        metres += (to_y - at.y_m).abs();
+                        poses.push(q);
+                        at = q;
+                    }
+                }
+                crate::planner::Leg::Cross { y, to_lane, heading, .. } => {
+                    let turn_y = if y <= 0.0 {
+                        -margin
+                    } else if y >= length {
+                        length + margin
+                    } else {
+                        y
+                    };
+                    let t = Target {
+                        lane: to_lane,
+                        x_m: self.field.lane_x_m(to_lane),
+                        y_m: y,
+                        yaw_rad: yaw_of(heading),
+                    };
+                    let way = self.shot_poses(at, turn_y, &t)?;
+                    metres += 2.0 * (turn_y - y).abs() + (t.x_m - at.x_m).abs();
+                    at = *way.last()?;
+                    poses.extend(way);
+                }
+            }
+        }
+        let cost = metres + self.rotation_cost(p, &poses);
+        (cost < below).then_some((poses, metres, cost))
     }
 
     /// One row change of [`Search::shot`]: the poses after `p`, if every one is clear.
