@@ -181,12 +181,7 @@ fn hybrid_table(
             ("guided", HybridOptions::default()),
             (
                 "naive",
-                HybridOptions {
-                    guided: false,
-                    arcs: true,
-                    max_nodes: 300_000,
-                    ..HybridOptions::default()
-                },
+                HybridOptions { guided: false, max_nodes: 300_000, ..HybridOptions::default() },
             ),
         ] {
             let planner = Hybrid::with(&small, &robot, 0.1, options);

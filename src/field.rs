@@ -257,6 +257,15 @@ impl Field {
         &self.obstacles
     }
 
+    /// This field with more blocked stretches (valid ones: on existing lanes, inside the
+    /// rows, not empty), for planners that see an obstacle as a block.
+    pub(crate) fn with_blocks(&self, extra: impl IntoIterator<Item = Block>) -> Field {
+        let mut blocked = self.blocked.clone();
+        blocked.extend(extra);
+        blocked.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.from_y_m.total_cmp(&b.from_y_m)));
+        Field { blocked, ..self.clone() }
+    }
+
     /// This field with its headlands cleared of obstacles.
     pub fn without_obstacles(&self) -> Field {
         Field { obstacles: Vec::new(), ..self.clone() }

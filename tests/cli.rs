@@ -186,7 +186,7 @@ fn bench_reports_every_planner_validated() {
     assert_eq!((&table[3]["search"], &table[3]["queries"]), (&"naive".into(), &12.into()));
     assert!(table[3]["mean_nodes"].as_f64() > table[2]["mean_nodes"].as_f64());
     // Around the yard's obstacles: every query planned, some around one, and shorter
-    // on the mean as long as astar's on the lane graph, which cannot go around.
+    // on the mean than astar's on the lane graph, which cannot go around.
     let yard = &table[4];
     assert_eq!((&yard["field"], &yard["success_rate"]), (&"yard-12".into(), &1.0.into()));
     assert!(yard["around"].as_u64() > Some(0) && yard["ratio_mean"].as_f64() < Some(1.0), "{yard}");

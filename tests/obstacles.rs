@@ -148,3 +148,65 @@ fn the_simulator_drives_the_corners_and_stops_at_an_obstacle() {
     let said = format!("{:?}", report.failures);
     assert!(said.contains("headland obstacle `trailer`"), "{said}");
 }
+
+use proptest::prelude::*;
+
+/// A small corn field with one rectangular obstacle on a headland, anywhere from touching the
+/// row end to the headland's far side, and maybe a 3 m cross-alley and a blocked stretch.
+fn yards() -> impl Strategy<Value = Field> {
+    let obstacle = (any::<bool>(), 0.0f64..1.0, 0.3f64..3.0, 0.0f64..4.0, 0.3f64..3.0);
+    let extras = (any::<bool>(), proptest::option::of((0.0f64..1.0, 0.0f64..1.0, 1.0f64..8.0)));
+    (6u32..12, 15u32..40, obstacle, extras).prop_filter_map(
+        "valid field",
+        |(rows, length, (top, x, width, gap, depth), (alley, block))| {
+            let length = f64::from(length);
+            let x0 = x * f64::from(rows) * 0.76;
+            let (y0, y1) =
+                if top { (length + gap, length + gap + depth) } else { (-gap - depth, -gap) };
+            let mut yaml = format!(
+                "name: y\nrows: {rows}\nrow_spacing_m: 0.76\nrow_length_m: {length}\nheadland_m: 8.0\nobstacles:\n  - {{ x_m: [{x0}, {}], y_m: [{y0}, {y1}] }}\n",
+                x0 + width
+            );
+            if alley {
+                yaml.push_str(&format!("alleys: [{{ y_m: {}, width_m: 3.0 }}]\n", length / 2.0));
+            }
+            if let Some((lane, from, len)) = block {
+                let lane = (lane * f64::from(rows + 1)) as u32;
+                let from = from * (length - len).max(0.0);
+                yaml.push_str(&format!(
+                    "blocked: [{{ lane: {lane}, from_y_m: {from}, to_y_m: {} }}]\n",
+                    (from + len).min(length)
+                ));
+            }
+            Field::from_yaml_str(&yaml, "yard").ok()
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Whatever the obstacle (and alley and block), a hybrid-astar plan is valid, its every pose clear by the exact
+    /// geometry, and it plans wherever the lane graph does.
+    #[test]
+    fn hybrid_plans_are_valid_clear_and_as_complete_as_the_lane_graph(
+        f in yards(), s in (0.0f64..1.0, 0.0f64..1.0, any::<bool>()), g in (0.0f64..1.0, 0.0f64..1.0),
+    ) {
+        let lanes = f.lane_count();
+        let lane = f.lanes().start() + ((s.0 * f64::from(lanes)) as u32).min(lanes - 1);
+        let row = 1 + ((g.0 * f64::from(f.rows())) as u32).min(f.rows() - 1);
+        let heading = if s.2 { Up } else { Down };
+        let q = query(lane, s.1 * f.row_length_m(), heading, row, g.1 * f.row_length_m());
+        prop_assume!(q.check(&f).is_ok());
+        let astar = plan(PlannerKind::Astar, &f, &q);
+        let robot = Robot::default();
+        match Hybrid::new(&f, &robot).plan_found(q.start, q.destination()) {
+            Ok((found, p)) => {
+                prop_assert!(validate(&f, &q, &p).is_ok(), "{:?}", validate(&f, &q, &p));
+                let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());
+                prop_assert_eq!(poses::check(&f, &robot, &dense, 1e-6), Ok(()));
+            }
+            Err(e) => prop_assert!(astar.is_err(), "astar plans it, hybrid-astar says: {e}"),
+        }
+    }
+}

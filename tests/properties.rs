@@ -15,6 +15,41 @@ use proptest::prelude::*;
 
 use crate::support::plan;
 
+/// Every blocked stretch the lane graph must keep to, as `(lane, from, to)`: the field's, and
+/// where the default robot standing at a row end (reaching half its length beyond its centre,
+/// and its width to either side) would overlap an obstacle, the end of that lane as far as the
+/// overlap goes. The obstacles here are rectangles, so their bounds are their shapes.
+fn blocks(field: &Field) -> Vec<(u32, f64, f64)> {
+    let robot = Robot::default();
+    let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
+    let length = field.row_length_m();
+    let mut out: Vec<(u32, f64, f64)> =
+        field.blocked().iter().map(|b| (b.lane, b.from_y_m, b.to_y_m)).collect();
+    for lane in field.lanes() {
+        let x = field.lane_x_m(lane);
+        let (mut bottom, mut top) = (0.0f64, 0.0f64);
+        for o in field.obstacles() {
+            let ((ox0, oy0), (ox1, oy1)) = o.bounds();
+            if ox0 >= x + half_w || ox1 <= x - half_w {
+                continue;
+            }
+            if oy1 > -half_len && oy0 < 0.0 {
+                bottom = bottom.max(oy1.min(0.0) + half_len);
+            }
+            if oy0 < length + half_len && oy1 > length {
+                top = top.max(length + half_len - oy0.max(length));
+            }
+        }
+        if bottom > 0.0 {
+            out.push((lane, 0.0, bottom.min(length)));
+        }
+        if top > 0.0 {
+            out.push((lane, (length - top).max(0.0), length));
+        }
+    }
+    out
+}
+
 /// The shortest plan length by brute force, or `None` when the goal cannot be reached.
 fn oracle(field: &Field, q: &Query) -> Option<f64> {
     oracle_to(field, q.start, Destination::Sample(q.goal))
@@ -27,7 +62,8 @@ fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
         [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
     let mut ys: Vec<f64> = crossings.clone();
     ys.extend([start.y, dest.y()]);
-    ys.extend(field.blocked().iter().flat_map(|b| [b.from_y_m, b.to_y_m]));
+    let blocks = blocks(field);
+    ys.extend(blocks.iter().flat_map(|&(_, a, b)| [a, b]));
     ys.sort_by(f64::total_cmp);
     ys.dedup();
     let lanes: Vec<u32> = field.lanes().collect();
@@ -55,10 +91,7 @@ fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
                 let from = id(li, yi, h);
                 if yi + 1 < ny {
                     let (a, b) = (ys[yi], ys[yi + 1]);
-                    let open = !field
-                        .blocked()
-                        .iter()
-                        .any(|k| k.lane == lane && a < k.to_y_m && b > k.from_y_m);
+                    let open = !blocks.iter().any(|&(l, from, to)| l == lane && a < to && b > from);
                     if open {
                         edges[from].push((id(li, yi + 1, h), b - a));
                         edges[id(li, yi + 1, h)].push((from, b - a));
@@ -210,7 +243,15 @@ fn cases() -> impl Strategy<Value = (Field, Query)> {
                     start: Pose { lane, y: y_on(&field, sy), heading },
                     goal: Goal { row, y: y_on(&field, gy) },
                 };
-                q.check(&field).is_ok().then_some((field, q))
+                // Not standing inside a block, the field's or an obstacle's.
+                let inside = |lane: u32, y: f64| {
+                    blocks(&field).iter().any(|&(l, a, b)| l == lane && a < y && y < b)
+                };
+                let goal_free = Goal { row, y: q.goal.y }
+                    .arm_lanes(&field)
+                    .any(|(lane, _)| !inside(lane, q.goal.y));
+                let ok = q.check(&field).is_ok() && !inside(lane, q.start.y) && goal_free;
+                ok.then_some((field, q))
             },
         )
     })
@@ -275,6 +316,7 @@ proptest! {
         let heading = if up { Heading::Up } else { Heading::Down };
         let dest = Destination::Pose(Pose { lane, y: q.goal.y, heading });
         prop_assume!(dest.check(&field).is_ok());
+        prop_assume!(!blocks(&field).iter().any(|&(l, a, b)| l == lane && a < q.goal.y && q.goal.y < b));
         let best = oracle_to(&field, q.start, dest);
         // Hybrid A* is tested on its own: the default robot does not fit these fields' narrow
         // spacings.

@@ -79,7 +79,7 @@ pub fn render_text(report: &Report) -> String {
     if !report.hybrid.is_empty() {
         let _ = writeln!(
             out,
-            "\nhybrid-astar by grid resolution (the row above is 5 cm; guided: the lane-graph and obstacle\nheuristics and analytic moves; naive: neither, on a small field where it finishes; 300,000\nnodes at most; yard-12 has headland obstacles: ratio is to astar's lane-graph plan there,\naround counts the plans that switch rows around an obstacle):"
+            "\nhybrid-astar by grid resolution (the row above is 5 cm; guided: the lane-graph and obstacle\nheuristics and analytic moves; naive: neither, on a small field, within 300,000 nodes;\nyard-12 has headland obstacles: ratio is to astar's lane-graph plan there, around counts\nthe plans that switch rows around an obstacle):"
         );
         let _ = writeln!(
             out,

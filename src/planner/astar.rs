@@ -71,6 +71,8 @@ impl Astar {
     /// The planner for `field` and `robot`, whose size decides which row switches the
     /// headland obstacles obstruct.
     pub fn for_robot(field: &Field, robot: &Robot) -> Self {
+        let headlands = Headlands::new(field, robot);
+        let field = &super::headland::lane_graph_field(field, robot);
         let crossings = field.crossings_y_m();
         let closed_runs = crossings
             .windows(2)
@@ -93,7 +95,7 @@ impl Astar {
                 runs
             })
             .collect();
-        Astar { field: field.clone(), closed_runs, headlands: Headlands::new(field, robot) }
+        Astar { field: field.clone(), closed_runs, headlands }
     }
 
     /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is

@@ -13,11 +13,15 @@
 //!
 //! Per row end the lanes fall into *classes*: runs of lanes that can switch to one another,
 //! and sealed lanes, each a class of its own. Without obstacles a row end is one class.
+//!
+//! An obstacle closer to a row end than half the robot's length, in front of a lane, also
+//! keeps the robot's centre that far from the row end in that lane: the lane graph sees it as
+//! a blocked stretch of the lane ([`lane_graph_field`]).
 
 use ::geo::{BooleanOps, BoundingRect, Rect};
 
 use crate::control::ControlConfig;
-use crate::field::Field;
+use crate::field::{Block, Field};
 use crate::mission::Robot;
 
 /// A run of lanes `first..=last` at one row end: switchable among themselves, or one sealed
@@ -44,6 +48,39 @@ pub(crate) struct Headlands {
 /// twice, plus the margin the runner keeps before turning.
 pub(crate) fn switch_depth_m(robot: &Robot) -> f64 {
     2.0 * robot.turn_radius_m() + ControlConfig::default().headland_margin_m
+}
+
+/// `field` as the lane graph sees it for `robot`: where the robot standing at a row end would
+/// reach into an obstacle, the end of that lane is blocked, as far as it would reach.
+pub(crate) fn lane_graph_field(field: &Field, robot: &Robot) -> Field {
+    if field.obstacles().is_empty() {
+        return field.clone();
+    }
+    let half_len = robot.length_m / 2.0;
+    let half_w = (robot.track_m + robot.wheel_width_m) / 2.0;
+    let length = field.row_length_m();
+    let mut blocks = Vec::new();
+    for lane in field.lanes() {
+        let x = field.lane_x_m(lane);
+        for top in [false, true] {
+            // The footprint standing at the row end, facing along the lane.
+            let (y0, y1) = if top { (length, length + half_len) } else { (-half_len, 0.0) };
+            let standing = Rect::new((x - half_w, y0), (x + half_w, y1)).to_polygon();
+            let reach = field
+                .obstacles()
+                .iter()
+                .filter_map(|o| o.polygon.intersection(&standing).bounding_rect())
+                .filter(|b| b.width() > 0.0 && b.height() > 0.0)
+                .map(|b| if top { length + half_len - b.min().y } else { b.max().y + half_len })
+                .fold(0.0f64, f64::max)
+                .min(length);
+            if reach > 0.0 {
+                let (from_y_m, to_y_m) = if top { (length - reach, length) } else { (0.0, reach) };
+                blocks.push(Block { lane, from_y_m, to_y_m });
+            }
+        }
+    }
+    field.with_blocks(blocks)
 }
 
 impl Headlands {

@@ -47,7 +47,8 @@ impl Heuristic {
     /// The planner for `field` and `robot`, whose size decides which row switches the
     /// headland obstacles obstruct.
     pub fn for_robot(field: &Field, robot: &Robot) -> Self {
-        Heuristic { field: field.clone(), headlands: Headlands::new(field, robot) }
+        let headlands = Headlands::new(field, robot);
+        Heuristic { field: super::headland::lane_graph_field(field, robot), headlands }
     }
 
     /// The shortest headland-only route that no block stops (and, with `obstacles`, whose

@@ -66,6 +66,22 @@ fn obstructed_by<'f>(field: &'f Field, robot: &Robot, y: f64, a: u32, b: u32) ->
         .map(|o| o.name.as_str())
 }
 
+/// The headland obstacle the robot's footprint would overlap driving lane `lane` between
+/// `lo` and `hi` (it reaches half its length beyond its centre).
+fn drive_hits<'f>(field: &'f Field, robot: &Robot, lane: u32, lo: f64, hi: f64) -> Option<&'f str> {
+    if field.obstacles().is_empty() {
+        return None;
+    }
+    let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
+    let x = field.lane_x_m(lane);
+    let swept = Rect::new((x - half_w, lo - half_len), (x + half_w, hi + half_len)).to_polygon();
+    field
+        .obstacles()
+        .iter()
+        .find(|o| o.polygon.intersection(&swept).unsigned_area() > 1e-12)
+        .map(|o| o.name.as_str())
+}
+
 /// A row switch with its own corners, replayed pose by pose.
 struct Switch {
     y: f64,
@@ -220,6 +236,14 @@ pub fn validate_for(
                         format!(
                             "drives through the blocked segment {}..{} of lane {l}",
                             b.from_y_m, b.to_y_m
+                        ),
+                    );
+                }
+                if let Some(name) = drive_hits(field, robot, l, lo, hi) {
+                    return fail(
+                        at,
+                        format!(
+                            "drives lane {l} from {from_y} to {to_y} into the headland obstacle `{name}`"
                         ),
                     );
                 }

@@ -5,7 +5,8 @@
 //!   planted stretches (the rows without the alleys). The robot's wheels must not touch
 //!   them; its chassis passes over them (as the simulator's crop-safety check has it).
 //! - **Blocks**: the blocked lane segments, as the corridor between the two rows' bands over
-//!   the block's stretch (an alley through a block stays free, as on the lane graph). The
+//!   the block's stretch (where an alley crosses a block, the cell row of its centre line
+//!   stays free: the lane graph crosses there, and drives no further into the block). The
 //!   robot's centre must not enter them: a block says a lane may not be driven, which is
 //!   about where the robot is, not what its wheels touch.
 //! - **Obstacles**: the headland obstacles. No part of the robot may touch them.
@@ -156,17 +157,12 @@ impl Grid {
         for b in field.blocked() {
             let x = field.lane_x_m(b.lane);
             let corridor = (x - spacing / 2.0 + half_band, x + spacing / 2.0 - half_band);
-            // An alley through a block stays passable.
-            let mut from = b.from_y_m;
-            for a in field.alleys() {
-                let (a0, a1) = (a.y_m - a.width_m / 2.0, a.y_m + a.width_m / 2.0);
-                if a1 <= from || a0 >= b.to_y_m {
-                    continue;
-                }
-                grid.fill(Layer::Blocks, corridor, (from, a0));
-                from = a1;
+            grid.fill(Layer::Blocks, corridor, (b.from_y_m, b.to_y_m));
+            // Where an alley crosses the block, its centre line stays passable, as on the
+            // lane graph: the cell row that holds it.
+            for a in field.alleys().iter().filter(|a| b.from_y_m < a.y_m && a.y_m < b.to_y_m) {
+                grid.clear_row(Layer::Blocks, corridor, a.y_m);
             }
-            grid.fill(Layer::Blocks, corridor, (from, b.to_y_m));
         }
         for o in field.obstacles() {
             grid.fill_polygon(&o.polygon);
@@ -297,6 +293,24 @@ impl Grid {
         }
     }
 
+    /// Clears, in the cell row that holds `y`, the cells whose centres lie in `[x0, x1]`.
+    fn clear_row(&mut self, layer: Layer, (x0, x1): (f64, f64), y: f64) {
+        let res = self.resolution_m;
+        let Some((_, row)) = self.cell_at(x0.max(self.x0_m), y) else { return };
+        let first = ((x0 - self.x0_m) / res - 0.5).ceil().max(0.0) as usize;
+        let last = (((x1 - self.x0_m) / res - 0.5).floor() as usize).min(self.cols - 1);
+        if first > last {
+            return;
+        }
+        let cols = self.cols;
+        let bits = match layer {
+            Layer::Plants => &mut self.plants,
+            Layer::Blocks => &mut self.blocks,
+            Layer::Obstacles => &mut self.obstacles,
+        };
+        bits.remove_range(row * cols + first..row * cols + last + 1);
+    }
+
     /// Marks every cell whose centre lies inside `[x0, x1] x [y0, y1]`.
     fn fill(&mut self, layer: Layer, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) {
         let res = self.resolution_m;
@@ -390,12 +404,15 @@ mod tests {
         assert_eq!(g.count(Layer::Plants), 3 * 2 * 16);
         assert!(!g.planted_between(18, 21) && g.planted_between(17, 21));
         // Lane 2's corridor between the bands, [1.1, 1.9]: columns 16..=23. Its block
-        // [0.5, 2.0] without the alley: cell rows 15..=17 and 22..=29.
+        // [0.5, 2.0]: cell rows 15..=29 but for the alley's centre line y = 1.0, which lies on
+        // the edge between rows 19 and 20 and so in row 20.
         assert!(g.occupied(Layer::Blocks, 16, 15) && g.occupied(Layer::Blocks, 23, 29));
-        assert!(!g.occupied(Layer::Blocks, 16, 14) && !g.occupied(Layer::Blocks, 16, 18));
-        assert!(!g.occupied(Layer::Blocks, 15, 15) && !g.occupied(Layer::Blocks, 24, 15));
+        assert!(g.occupied(Layer::Blocks, 16, 18) && g.occupied(Layer::Blocks, 16, 19));
+        assert!(!g.occupied(Layer::Blocks, 16, 20) && !g.occupied(Layer::Blocks, 23, 20));
+        assert!(!g.occupied(Layer::Blocks, 16, 14) && !g.occupied(Layer::Blocks, 15, 15));
+        assert!(!g.occupied(Layer::Blocks, 24, 15));
         // And beside the edge lanes, 10 columns by the 16 planted cell rows.
-        assert_eq!(g.count(Layer::Blocks), 8 * (3 + 8) + 10 * 16);
+        assert_eq!(g.count(Layer::Blocks), 8 * (15 - 1) + 10 * 16);
     }
 
     #[test]
