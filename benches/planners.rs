@@ -1,6 +1,6 @@
-//! One query of each planner on the paper's field, astar on a wide field with alleys and
-//! blocks, and one forward pass of the DQN's network. Each iteration checks its result so the
-//! work cannot be optimised away.
+//! One query of each planner on the paper's field (hybrid-astar also around the yard's
+//! trailer), astar on a wide field with alleys and blocks, and one forward pass of the DQN's
+//! network. Each iteration checks its result so the work cannot be optimised away.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -33,6 +33,43 @@ fn one_query(c: &mut Criterion) {
             b.iter(|| {
                 let plan = planner.plan(black_box(&query)).expect("plans");
                 assert_eq!(plan.length_m, expected);
+                plan
+            })
+        });
+    }
+}
+
+/// hybrid-astar on the 5 cm grid: the paper's first query, and the yard's switch around the
+/// trailer (lane 3 at 10 m facing down to row 11 at 5 m).
+fn hybrid(c: &mut Criterion) {
+    let yard = Field::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fields/yard-12.yaml"))
+        .expect("yard-12 loads");
+    let cases = [
+        (
+            "paper-65",
+            paper_field(),
+            Query {
+                start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
+                goal: Goal { row: 47, y: 30.0 },
+            },
+        ),
+        (
+            "yard-12-around",
+            yard,
+            Query {
+                start: Pose { lane: 3, y: 10.0, heading: Heading::Down },
+                goal: Goal { row: 11, y: 5.0 },
+            },
+        ),
+    ];
+    for (name, field, query) in cases {
+        let planner = PlannerKind::HybridAstar.build(&field);
+        let expected = planner.plan(&query).expect("plans");
+        furrow::planner::validate(&field, &query, &expected).expect("valid");
+        c.bench_function(&format!("hybrid-astar/{name}/one-query"), |b| {
+            b.iter(|| {
+                let plan = planner.plan(black_box(&query)).expect("plans");
+                assert_eq!(plan.length_m, expected.length_m);
                 plan
             })
         });
@@ -84,5 +121,5 @@ fn random_batch(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, one_query, random_batch, dqn_forward);
+criterion_group!(benches, one_query, random_batch, hybrid, dqn_forward);
 criterion_main!(benches);
