@@ -295,42 +295,41 @@ impl Grid {
 
     /// Clears, in the cell row that holds `y`, the cells whose centres lie in `[x0, x1]`.
     fn clear_row(&mut self, layer: Layer, (x0, x1): (f64, f64), y: f64) {
-        let res = self.resolution_m;
-        let Some((_, row)) = self.cell_at(x0.max(self.x0_m), y) else { return };
-        let first = ((x0 - self.x0_m) / res - 0.5).ceil().max(0.0) as usize;
-        let last = (((x1 - self.x0_m) / res - 0.5).floor() as usize).min(self.cols - 1);
-        if first > last {
-            return;
-        }
-        let cols = self.cols;
-        let bits = match layer {
-            Layer::Plants => &mut self.plants,
-            Layer::Blocks => &mut self.blocks,
-            Layer::Obstacles => &mut self.obstacles,
-        };
-        bits.remove_range(row * cols + first..row * cols + last + 1);
-    }
-
-    /// Marks every cell whose centre lies inside `[x0, x1] x [y0, y1]`.
-    fn fill(&mut self, layer: Layer, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) {
-        let res = self.resolution_m;
-        // Cell k's centre is at origin + (k + 0.5) res: inside when it lies in [a, b].
-        let span = |a: f64, b: f64, origin: f64, len: usize| {
-            let first = ((a - origin) / res - 0.5).ceil().max(0.0);
-            let last = ((b - origin) / res - 0.5).floor().min(len as f64 - 1.0);
-            (first <= last).then_some((first as usize, last as usize))
-        };
-        let (Some((c0, c1)), Some((r0, r1))) =
-            (span(x0, x1, self.x0_m, self.cols), span(y0, y1, self.y0_m, self.rows))
+        let (Some((_, row)), Some((c0, c1))) =
+            (self.cell_at(x0.max(self.x0_m), y), self.span(x0, x1, self.x0_m, self.cols))
         else {
             return;
         };
         let cols = self.cols;
-        let bits = match layer {
+        self.layer_mut(layer).remove_range(row * cols + c0..row * cols + c1 + 1);
+    }
+
+    /// The first and last cell along one axis (cells of `len`, from `origin`) whose centres
+    /// lie in `[a, b]`: cell k's centre is at `origin + (k + 0.5) res`.
+    fn span(&self, a: f64, b: f64, origin: f64, len: usize) -> Option<(usize, usize)> {
+        let res = self.resolution_m;
+        let first = ((a - origin) / res - 0.5).ceil().max(0.0);
+        let last = ((b - origin) / res - 0.5).floor().min(len as f64 - 1.0);
+        (first <= last).then_some((first as usize, last as usize))
+    }
+
+    fn layer_mut(&mut self, layer: Layer) -> &mut FixedBitSet {
+        match layer {
             Layer::Plants => &mut self.plants,
             Layer::Blocks => &mut self.blocks,
             Layer::Obstacles => &mut self.obstacles,
+        }
+    }
+
+    /// Marks every cell whose centre lies inside `[x0, x1] x [y0, y1]`.
+    fn fill(&mut self, layer: Layer, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) {
+        let (Some((c0, c1)), Some((r0, r1))) =
+            (self.span(x0, x1, self.x0_m, self.cols), self.span(y0, y1, self.y0_m, self.rows))
+        else {
+            return;
         };
+        let cols = self.cols;
+        let bits = self.layer_mut(layer);
         for r in r0..=r1 {
             bits.insert_range(r * cols + c0..r * cols + c1 + 1);
         }

@@ -3,22 +3,32 @@
 //! footprint masks.
 //!
 //! Primitives. Among the rows the robot only drives straight along its lane, forward or in
-//! reverse (it turns only on headlands and in alleys, `Footprint::clear` says so). On open
-//! ground: straight steps forward and in reverse, arcs forward and in reverse to either side
-//! (each turns three bins over `step_m`), and rotation in place by one bin.
+//! reverse (it turns only on headlands and in alleys, `Footprint::clear` says so), and it
+//! enters the rows on a lane's centreline only. On open ground: straight steps forward and in
+//! reverse, rotation in place by one bin, and lining up with the nearest lane centres; arcs
+//! forward and in reverse to either side (each turning three bins over `step_m`) only with
+//! [`Options::arcs`], since the row switch the robot drives is lines and turns in place.
 //!
 //! What makes it practical ([`Options::guided`]; off, it is the naive search the paper
 //! measured):
-//! - the heuristic is the lane graph's: from a pose among the rows, `astar`'s optimum from
-//!   that lane; from open ground, the shortest way into a goal lane through a row end or an
-//!   alley and along it. Both are lower bounds on the driven length (the lane graph crosses
-//!   between lanes for their lateral distance alone and turns for free); without guidance it
-//!   is the straight-line distance to the nearer goal pose;
+//! - the heuristic is the larger of two lower bounds: the lane graph's (from a pose among the
+//!   rows, `astar`'s optimum without the obstacles from that lane; from open ground, the
+//!   shortest way into a goal lane through a row end or an alley and along it) and, where
+//!   the field has obstacles, the coarse grid's obstacle-aware distance (`coarse.rs`);
+//!   without guidance it is the straight-line distance to the nearer goal pose;
 //! - analytic moves along a lane: from a pose among the rows facing along them, one
 //!   primitive drives straight to the goal (in a goal lane, facing the arm's way), or out of
 //!   the rows at either end or alley edge, where the next turn can start, instead of
 //!   `step_m` at a time; on open ground facing across the rows, one primitive lines the
-//!   robot up with the nearest lane centres to either side.
+//!   robot up with the nearest lane centres to either side, and another turns it in place to
+//!   face along or across the rows;
+//! - analytic completions: from each expanded pose, the lane graph's kind of row change done
+//!   directly (at the row ends, in the alleys, and deeper into a headland behind an
+//!   obstacle), and, where the field has obstacles, the obstacle-aware lane graph's whole
+//!   plan; the cheapest completion is taken once it is within [`Options::bound`] of the open
+//!   list's least f, or after [`Options::improve_nodes`] more nodes;
+//! - drives along a lane are checked in O(1) by the lane tables, and every grid answer is
+//!   memoised for the search.
 //!
 //! Costs are metres driven, plus `rotation_cost_m` per bin turned in place (so the search
 //! does not dither); the heuristics ignore rotation, so they stay lower bounds.
@@ -262,13 +272,12 @@ impl<'a> Search<'a> {
         let mut completion_at: Option<usize> = None;
         loop {
             let next_f = open.peek().map_or(f64::INFINITY, |o: &Open| o.f);
-            let improving =
+            let done_improving =
                 completion_at.is_some_and(|at| expanded - at >= self.options.improve_nodes);
-            if let Some((total, _, _, _)) = &completion
-                && (*total <= self.options.bound * next_f + self.turn_allowance_m() + 1e-9
-                    || improving)
+            let near_enough = self.options.bound * next_f + self.turn_allowance_m() + 1e-9;
+            if let Some((_, at, rest, metres)) =
+                completion.take_if(|c| c.0 <= near_enough || done_improving)
             {
-                let (_, at, rest, metres) = completion.take().expect("just matched");
                 let mut found = self.found(&nodes, at, expanded);
                 found.poses.extend(rest);
                 found.driven_m += metres;
