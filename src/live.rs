@@ -505,17 +505,19 @@ fn map_x(lane: u32) -> f64 {
     f64::from(lane)
 }
 
-/// Corners of a trip's path on the map, from phase `from` on.
-fn path_of(trip: &Trip, from: usize, out: &mut Vec<(f64, f64)>) {
+/// Corners of a trip's path on the map, from phase `from` on, on a field of rows
+/// `spacing_m` apart (a switch around an obstacle by its corners).
+fn path_of(trip: &Trip, from: usize, spacing_m: f64, out: &mut Vec<(f64, f64)>) {
     for leg in trip.plan.legs.iter().skip(from) {
-        match *leg {
+        match leg {
             Leg::Drive { lane, from_y, to_y, .. } => {
-                out.push((map_x(lane), from_y));
-                out.push((map_x(lane), to_y));
+                out.push((map_x(*lane), *from_y));
+                out.push((map_x(*lane), *to_y));
             }
-            Leg::Cross { y, from_lane, to_lane, .. } => {
-                out.push((map_x(from_lane), y));
-                out.push((map_x(to_lane), y));
+            Leg::Cross { y, from_lane, to_lane, via, .. } => {
+                out.push((map_x(*from_lane), *y));
+                out.extend(via.iter().map(|c| (c.x_m / spacing_m + 0.5, c.y_m)));
+                out.push((map_x(*to_lane), *y));
             }
         }
     }
@@ -567,10 +569,10 @@ fn snapshot(mission: &Mission, status: &Status<'_>, plans: &PlanStats) -> Snapsh
     next_phases.truncate(3);
     let mut path = vec![(map_x(lane_at(field, pose.x_m)), pose.y_m)];
     if let Some(trip) = trip {
-        path_of(trip, phase_at, &mut path);
+        path_of(trip, phase_at, field.row_spacing_m(), &mut path);
     }
     for t in later_trips.take(2) {
-        path_of(t, 0, &mut path);
+        path_of(t, 0, field.row_spacing_m(), &mut path);
     }
     let mut marks = vec![Mark::Pending; mission.samples.len()];
     for s in status.samples {

@@ -128,3 +128,20 @@ fn any_size_draws_without_panic_and_small_ones_say_so() {
     }
     insta::assert_snapshot!("too_small_40x10", frame(&app, 40, 10));
 }
+
+#[test]
+fn the_whole_field_shows_the_headland_obstacles() {
+    // The yard's trailer and pole are outlined on the map; the same mission on the field
+    // without them draws less.
+    let m = mission("missions/yard-12.mission");
+    let open = furrow::mission::Mission { field: m.field.without_obstacles(), ..m.clone() };
+    let whole = |m: &furrow::mission::Mission| {
+        let mut app = App::for_mission(m);
+        press(&mut app, KeyCode::Char('f'));
+        frame(&app, 120, 40)
+    };
+    let (with, without) = (whole(&m), whole(&open));
+    let ink = |s: &str| s.chars().filter(|c| !c.is_whitespace()).count();
+    assert!(ink(&with) > ink(&without), "{with}");
+    insta::assert_snapshot!("yard_whole_field_120x40", with);
+}

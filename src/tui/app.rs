@@ -19,6 +19,8 @@ pub struct FieldMap {
     pub alleys: Vec<(f64, f64)>,
     /// Blocked stretches: (lane, from y, to y).
     pub blocks: Vec<(u32, f64, f64)>,
+    /// Headland obstacles: each outline's corners, in map units (lanes across, metres along).
+    pub obstacles: Vec<Vec<(f64, f64)>>,
     /// The mission's samples: (row, y), in the mission's order.
     pub samples: Vec<(u32, f64)>,
 }
@@ -34,6 +36,14 @@ impl FieldMap {
             headland_m: field.headland_m(),
             alleys: field.alleys().iter().map(|a| (a.y_m, a.width_m)).collect(),
             blocks: field.blocked().iter().map(|b| (b.lane, b.from_y_m, b.to_y_m)).collect(),
+            obstacles: field
+                .obstacles()
+                .iter()
+                .map(|o| {
+                    let s = field.row_spacing_m();
+                    o.polygon.exterior().coords().map(|c| (c.x / s + 0.5, c.y)).collect()
+                })
+                .collect(),
             samples: mission.samples.iter().map(|s| (s.row, s.y_m)).collect(),
         }
     }

@@ -182,6 +182,12 @@ impl App {
                 for y in [-m.headland_m, m.row_length_m + m.headland_m] {
                     line((left, y), (right, y));
                 }
+                // Headland obstacles, outlined (the ring closes on itself).
+                for outline in &m.obstacles {
+                    for pair in outline.windows(2) {
+                        line(pair[0], pair[1]);
+                    }
+                }
                 // The planned path ahead.
                 for pair in s.path.windows(2) {
                     line(pair[0], pair[1]);
