@@ -12,7 +12,7 @@ use furrow::field::{self, Field};
 use furrow::mission::{
     self, Checked, Mission, MissionError, MissionErrorKind, Severity, Source, SourceMap, Syntax,
 };
-use furrow::planner::{Goal, PlannerKind, Pose, Query};
+use furrow::planner::{Goal, PlanError, PlannerKind, Pose, Query};
 use furrow::program::{self, Outcome, Program};
 use furrow::rl::Formulation;
 use furrow::rl::dqn::DqnConfig;
@@ -932,14 +932,19 @@ fn plan(
             let text = describe(&field, kind, &query, &plan, plan_us);
             out.write_all(text.as_bytes()).map_err(output_error)
         }
-        Err(e) if json => {
-            serde_json::to_writer(&mut out, &Answer::failed(&e))
-                .map_err(|e| Failure::Output(e.to_string()))?;
-            writeln!(out).map_err(output_error)?;
-            Err(Failure::Unplanned(e.to_string()))
-        }
-        Err(e) => Err(Failure::Unplanned(e.to_string())),
+        Err(e) => unplanned(e, json),
     }
+}
+
+/// A query that could not be planned: its answer printed when `json`, and the failure.
+fn unplanned(e: PlanError, json: bool) -> Result<(), Failure> {
+    if json {
+        let mut out = io::stdout().lock();
+        serde_json::to_writer(&mut out, &Answer::failed(&e))
+            .map_err(|e| Failure::Output(e.to_string()))?;
+        writeln!(out).map_err(output_error)?;
+    }
+    Err(Failure::Unplanned(e.to_string()))
 }
 
 /// `furrow plan --poses`: one hybrid-astar query, with its pose path.
@@ -968,14 +973,7 @@ fn plan_poses(
     let plan_us = started.elapsed().as_secs_f64() * 1e6;
     let (found, plan) = match result {
         Ok(found) => found,
-        Err(e) if json => {
-            let mut out = io::stdout().lock();
-            serde_json::to_writer(&mut out, &Answer::failed(&e))
-                .map_err(|e| Failure::Output(e.to_string()))?;
-            writeln!(out).map_err(output_error)?;
-            return Err(Failure::Unplanned(e.to_string()));
-        }
-        Err(e) => return Err(Failure::Unplanned(e.to_string())),
+        Err(e) => return unplanned(e, json),
     };
     // Never a path printed that the exact geometry has not passed, between its waypoints too.
     let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());

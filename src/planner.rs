@@ -26,7 +26,7 @@ use crate::mission::Robot;
 pub use astar::Astar;
 pub use dqn::{Dqn, Model, ModelError, PolicyFailure, Shipped};
 pub use heuristic::Heuristic;
-pub use plan::{Action, Corner, Leg, Plan};
+pub use plan::{Action, Corner, Leg, Plan, corners_length_m};
 pub use plan_error::PlanError;
 pub use query::{Destination, Goal, Heading, ParseQueryError, Pose, Query};
 pub use validate::{Violation, validate, validate_for, validate_to};

@@ -82,14 +82,19 @@ impl Hybrid {
             Arc::new((grid, footprint, lanes))
         });
         let open = field.without_obstacles();
+        let obstacles = !field.obstacles().is_empty();
+        let coarse = built
+            .as_ref()
+            .ok()
+            .filter(|_| obstacles)
+            .map(|b| Arc::new(coarse::Cells::new(field, robot, &b.0)));
         Hybrid {
             field: field.clone(),
             built,
             astar: Astar::for_robot(&open, robot),
             headlands: Headlands::new(field, robot),
-            routes: (!field.obstacles().is_empty()).then(|| Astar::for_robot(field, robot)),
-            coarse: (!field.obstacles().is_empty())
-                .then(|| Arc::new(coarse::Cells::new(field, robot))),
+            routes: obstacles.then(|| Astar::for_robot(field, robot)),
+            coarse,
             cache: Arc::new(Mutex::new(Vec::new())),
             robot: *robot,
             options,

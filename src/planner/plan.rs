@@ -71,15 +71,24 @@ impl Leg {
                 f64::from(from_lane.abs_diff(*to_lane)) * spacing_m
             }
             Leg::Cross { y, from_lane, to_lane, via, .. } => {
+                // Lane j's centre, as `Field::lane_x_m` has it (a plan knows only the spacing).
                 let x = |lane: u32| (f64::from(lane) - 0.5) * spacing_m;
-                let points = std::iter::once((x(*from_lane), *y))
-                    .chain(via.iter().map(|c| (c.x_m, c.y_m)))
-                    .chain(std::iter::once((x(*to_lane), *y)));
-                let points: Vec<(f64, f64)> = points.collect();
-                points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum()
+                corners_length_m((x(*from_lane), *y), via, (x(*to_lane), *y))
             }
         }
     }
+}
+
+/// Metres a row switch by corners drives: from `from` straight out to the first corner,
+/// corner to corner, and from the last straight in to `to`.
+pub fn corners_length_m(from: (f64, f64), via: &[Corner], to: (f64, f64)) -> f64 {
+    let mut at = from;
+    let mut metres = 0.0;
+    for p in via.iter().map(|c| (c.x_m, c.y_m)).chain(std::iter::once(to)) {
+        metres += (p.0 - at.0).hypot(p.1 - at.1);
+        at = p;
+    }
+    metres
 }
 
 /// The paper's `[orientation, move]` action.

@@ -58,27 +58,24 @@ fn obstructed_by<'f>(field: &'f Field, robot: &Robot, y: f64, a: u32, b: u32) ->
     let depth = 2.0 * r + ControlConfig::default().headland_margin_m;
     let (xa, xb) = (field.lane_x_m(a), field.lane_x_m(b));
     let (y0, y1) = if y <= EPS_M { (-depth, 0.0) } else { (y, y + depth) };
-    let swept = Rect::new((xa.min(xb) - r, y0), (xa.max(xb) + r, y1)).to_polygon();
-    field
-        .obstacles()
-        .iter()
-        .find(|o| o.polygon.intersection(&swept).unsigned_area() > 1e-12)
-        .map(|o| o.name.as_str())
+    obstacle_in(field, Rect::new((xa.min(xb) - r, y0), (xa.max(xb) + r, y1)))
 }
 
 /// The headland obstacle the robot's footprint would overlap driving lane `lane` between
 /// `lo` and `hi` (it reaches half its length beyond its centre).
 fn drive_hits<'f>(field: &'f Field, robot: &Robot, lane: u32, lo: f64, hi: f64) -> Option<&'f str> {
-    if field.obstacles().is_empty() {
-        return None;
-    }
     let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
     let x = field.lane_x_m(lane);
-    let swept = Rect::new((x - half_w, lo - half_len), (x + half_w, hi + half_len)).to_polygon();
+    obstacle_in(field, Rect::new((x - half_w, lo - half_len), (x + half_w, hi + half_len)))
+}
+
+/// The first headland obstacle that overlaps `area` (touching is not overlapping).
+fn obstacle_in(field: &Field, area: Rect<f64>) -> Option<&str> {
+    let area = area.to_polygon();
     field
         .obstacles()
         .iter()
-        .find(|o| o.polygon.intersection(&swept).unsigned_area() > 1e-12)
+        .find(|o| o.polygon.intersection(&area).unsigned_area() > 1e-12)
         .map(|o| o.name.as_str())
 }
 

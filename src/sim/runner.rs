@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::pid::{Switch, facing_yaw};
 use crate::control::{Command, Estimator, Limits, Pose2, approach_speed, mpc, time_to_brake, wrap};
 use crate::mission::{Mission, OnUnreachable};
-use crate::planner::{Corner, Heading, PlannerKind, Pose};
+use crate::planner::{Corner, Heading, PlannerKind, Pose, corners_length_m};
 use crate::program::{self, Crossing, Direction, Outcome, Phase, Program, Replan, Trip};
 
 use super::SimConfig;
@@ -816,10 +816,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         } else {
             let corners: Vec<(f64, f64, f64)> =
                 via.iter().map(|k| (k.x_m, k.y_m, k.yaw_deg.to_radians())).collect();
-            let mut way = vec![(from_x, y)];
-            way.extend(via.iter().map(|k| (k.x_m, k.y_m)));
-            way.push((to_x, y));
-            let lateral = way.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum();
+            let lateral = corners_length_m((from_x, y), via, (to_x, y));
             (lateral, Switch::by_corners(&c, from_x, to_x, y, self.s.facing_up, &corners))
         };
         let budget = self.step_budget(lateral + 10.0);

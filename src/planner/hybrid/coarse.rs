@@ -26,6 +26,7 @@ use std::collections::BinaryHeap;
 use ::geo::{Distance, Euclidean, Point};
 use ordered_float::OrderedFloat;
 
+use super::grid::Grid;
 use crate::field::Field;
 use crate::mission::Robot;
 
@@ -63,15 +64,14 @@ pub struct Cells {
 }
 
 impl Cells {
-    /// The coarse cells of `field` for `robot`, over the same extent as the fine grid.
-    pub fn new(field: &Field, robot: &Robot) -> Cells {
+    /// The coarse cells of `field` for `robot`, over the extent of its fine `grid`.
+    pub fn new(field: &Field, robot: &Robot, grid: &Grid) -> Cells {
         let spacing = field.row_spacing_m();
         let lanes = field.lanes();
-        let x_lo = field.lane_x_m(*lanes.start()) - spacing / 2.0 - robot.track_m;
-        let x_hi = field.lane_x_m(*lanes.end()) + spacing / 2.0 + robot.track_m;
-        let (y_lo, y_hi) = (-field.headland_m(), field.row_length_m() + field.headland_m());
-        let cols = ((x_hi - x_lo) / CELL_M).ceil() as usize;
-        let rows = ((y_hi - y_lo) / CELL_M).ceil() as usize;
+        let (x_lo, y_lo) = grid.origin_m();
+        let (fine_cols, fine_rows) = grid.size();
+        let cells_of = |fine: usize| (fine as f64 * grid.resolution_m() / CELL_M).ceil() as usize;
+        let (cols, rows) = (cells_of(fine_cols), cells_of(fine_rows));
         let mut cells = Cells {
             x0_m: x_lo,
             y0_m: y_lo,
@@ -106,22 +106,29 @@ impl Cells {
                     let p = Point::new(px, py);
                     near.iter().all(|o| Euclidean.distance(&p, &o.polygon) >= inscribed)
                 };
-                let (mut free, mut lateral) = (false, false);
-                for &dx in &offsets {
-                    for &dy in &offsets {
-                        let ok = clear(x + dx, y + dy);
-                        free |= ok;
-                        lateral |= ok && from_rows(y + dy) >= inscribed;
+                let off_rows = |dy: &f64| from_rows(y + dy) >= inscribed;
+                let (mut free, mut lateral) = (near.is_empty(), false);
+                if free {
+                    // Nowhere near an obstacle: only the rows decide.
+                    lateral = offsets.iter().any(off_rows);
+                } else {
+                    for &dx in &offsets {
+                        for dy in &offsets {
+                            let ok = clear(x + dx, y + dy);
+                            free |= ok;
+                            lateral |= ok && off_rows(dy);
+                        }
                     }
                 }
                 // Among the planted rows the centre is on a lane's centreline.
                 if from_rows(y) == 0.0 {
-                    let lane = ((x / spacing) + 0.5).round();
-                    let lane_x = (lane - 0.5) * spacing;
-                    let has_lane = lane >= f64::from(*lanes.start())
-                        && lane <= f64::from(*lanes.end())
-                        && (lane_x - x).abs() <= half;
-                    free = has_lane && offsets.iter().any(|&dy| clear(lane_x, y + dy));
+                    let lane = (x / spacing + 0.5).round();
+                    let on_field =
+                        lane >= f64::from(*lanes.start()) && lane <= f64::from(*lanes.end());
+                    let lane_x = field.lane_x_m(lane.max(0.0) as u32);
+                    free = on_field
+                        && (lane_x - x).abs() <= half
+                        && offsets.iter().any(|&dy| clear(lane_x, y + dy));
                 }
                 cells.closed[i] = !free;
                 cells.among_rows[i] = !lateral;
@@ -218,7 +225,8 @@ mod tests {
     fn distances_go_around_an_obstacle_and_along_the_rows() {
         let field = crate::field::resolve("yard-12").expect("shipped");
         let robot = Robot::default();
-        let cells = Cells::new(&field, &robot);
+        let grid = Grid::of(&field, &robot, 0.05).expect("grid");
+        let cells = Cells::new(&field, &robot, &grid);
         // From lane 3's bottom end to lane 11's: the trailer is in the way on the headland,
         // and the rows cannot be crossed sideways, so the way is longer than the 6.08 m
         // between them.
@@ -230,7 +238,7 @@ mod tests {
         let up = coarse.h(x11, 20.0);
         assert!(up > 19.0 && up <= 21.0, "{up}");
         // Without obstacles the straight way is open.
-        let open = Cells::new(&field.without_obstacles(), &robot).distances(&[(x11, -1.0)]);
+        let open = Cells::new(&field.without_obstacles(), &robot, &grid).distances(&[(x11, -1.0)]);
         assert!(open.h(x3, -1.0) <= 6.08);
     }
 }
