@@ -1,14 +1,14 @@
 //! Which row switches the headland obstacles leave possible, for the lane-graph planners.
 //!
-//! The lane-graph planners (`heuristic`, `astar`, and `dqn` through them) switch rows with the
-//! paper's fixed manoeuvre, the one `sim::runner` drives by PID: exit the row until the whole
+//! The lane-graph planners (`heuristic` and `astar`; `dqn` refuses fields with obstacles)
+//! switch rows with the paper's fixed manoeuvre, the one `sim::runner` drives by PID: exit the row until the whole
 //! footprint is past the row end by the headland margin, turn in place, drive along the
 //! headland, turn, enter. At a row end that manoeuvre sweeps the band from the row end to
 //! `2·r + margin` beyond it (`r` the footprint's half diagonal, the radius a turn in place
 //! sweeps), over the lanes it joins widened by `r` on each side. An obstacle whose part inside
 //! that band overlaps it obstructs the switch; a lane whose own end it overlaps is *sealed*:
 //! no switch and no turn-around there at all, though the robot may still drive to the row
-//! end and back. Going around an obstacle deeper in the headland is what the lane graph cannot
+//! end (unless the obstacle is nearer than half its length, below) and back. Going around an obstacle deeper in the headland is what the lane graph cannot
 //! express; `hybrid-astar` plans it.
 //!
 //! Per row end the lanes fall into *classes*: runs of lanes that can switch to one another,
