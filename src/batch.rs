@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
 use crate::planner::{Action, Leg, Plan, PlanError, Planner, Query};
 
 /// One result line.
@@ -80,23 +81,47 @@ pub struct BatchSummary {
     pub planned: usize,
 }
 
-/// Reads queries from `input` and writes one answer line per query to `output`.
+/// How a batch writes its answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BatchOptions {
+    /// Flush each answer as it is written: for a caller that writes a query and waits for
+    /// its answer (a pipe or a terminal), not for a file read at full speed.
+    pub flush_each: bool,
+}
+
+/// Reads queries from `input` and writes one answer line per query to `output`. A line that
+/// is not a query (not UTF-8, over [`MAX_LINE_BYTES`], not the JSON of a query) is answered
+/// `ok:false` naming the line, and the batch goes on.
 pub fn run(
     planner: &dyn Planner,
     input: impl BufRead,
     mut output: impl Write,
+    options: BatchOptions,
 ) -> io::Result<BatchSummary> {
     let mut summary = BatchSummary::default();
-    for (i, line) in input.lines().enumerate() {
-        let line = line?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let answer = answer_line(planner, &line, i + 1);
+    for entry in BoundedLines::new(input, MAX_LINE_BYTES) {
+        let (line_no, raw) = entry?;
+        let answer = match raw {
+            RawLine::TooLong => Answer::failed(format!(
+                "line {line_no}, malformed query: longer than {} MiB",
+                MAX_LINE_BYTES >> 20
+            )),
+            RawLine::Line { bytes, .. } => match String::from_utf8(bytes) {
+                Ok(line) if line.trim().is_empty() => continue,
+                Ok(line) => answer_line(planner, &line, line_no),
+                Err(e) => Answer::failed(format!(
+                    "line {line_no}, column {}: malformed query: not UTF-8 text",
+                    e.utf8_error().valid_up_to() + 1
+                )),
+            },
+        };
         summary.queries += 1;
         summary.planned += usize::from(matches!(answer, Answer::Planned { .. }));
         serde_json::to_writer(&mut output, &answer)?;
         output.write_all(b"\n")?;
+        if options.flush_each {
+            output.flush()?;
+        }
     }
     output.flush()?;
     Ok(summary)
@@ -123,24 +148,30 @@ pub fn read_lengths(path: &str, input: impl BufRead) -> Result<Vec<f64>, BatchFi
     })
 }
 
-/// Parses every non-blank line of `input`; the first bad one is an error naming its line.
+/// Parses every non-blank line of `input`; the first bad one (not UTF-8, too long, or not
+/// what `parse` takes) is an error naming its line.
 fn read_lines<T>(
     path: &str,
     input: impl BufRead,
     parse: impl Fn(&str) -> Result<T, String>,
 ) -> Result<Vec<T>, BatchFileError> {
     let mut values = Vec::new();
-    for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| BatchFileError::Io { path: path.to_string(), source })?;
-        if line.trim().is_empty() {
+    for entry in BoundedLines::new(input, MAX_LINE_BYTES) {
+        let (line, raw) =
+            entry.map_err(|source| BatchFileError::Io { path: path.to_string(), source })?;
+        let bad = |problem: String| BatchFileError::Line { path: path.to_string(), line, problem };
+        let text = match raw {
+            RawLine::TooLong => {
+                return Err(bad(format!("longer than {} MiB", MAX_LINE_BYTES >> 20)));
+            }
+            RawLine::Line { bytes, .. } => {
+                String::from_utf8(bytes).map_err(|_| bad("not UTF-8 text".into()))?
+            }
+        };
+        if text.trim().is_empty() {
             continue;
         }
-        let value = parse(&line).map_err(|problem| BatchFileError::Line {
-            path: path.to_string(),
-            line: i + 1,
-            problem,
-        })?;
-        values.push(value);
+        values.push(parse(&text).map_err(bad)?);
     }
     Ok(values)
 }

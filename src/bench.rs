@@ -258,8 +258,30 @@ fn hybrid_row(
 /// Lengths agree within this.
 const SAME_LENGTH_M: f64 = 1e-6;
 
-/// Runs a planner over `queries`, validating every plan.
-fn run_planner(name: &str, planner: &dyn Planner, field: &Field, queries: &[Query]) -> PlannerRow {
+/// How far the benchmark is: `done` of `total` queries of the part named `what`.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress<'a> {
+    pub what: &'a str,
+    pub done: usize,
+    pub total: usize,
+}
+
+/// Where progress goes (a progress bar at the CLI; nothing in tests).
+pub type OnProgress<'a> = dyn FnMut(Progress<'_>) + 'a;
+
+/// Below this share of queries planned, a planner's lengths are too few to compare: its
+/// ratio to the optimum is not given (it would describe the few easy queries it solved).
+pub const MIN_COMPARED_SHARE: f64 = 0.05;
+
+/// Runs a planner over `queries`, validating every plan, telling `on_progress` every 100
+/// queries.
+fn run_planner(
+    name: &str,
+    planner: &dyn Planner,
+    field: &Field,
+    queries: &[Query],
+    on_progress: &mut OnProgress<'_>,
+) -> PlannerRow {
     // Warm caches and branch predictors so the first queries are not an outlier.
     for q in queries.iter().take(200) {
         let _ = planner.plan(q);
@@ -269,6 +291,9 @@ fn run_planner(name: &str, planner: &dyn Planner, field: &Field, queries: &[Quer
     let mut invalid = 0;
     let mut violations = Vec::new();
     for (i, q) in queries.iter().enumerate() {
+        if i % 100 == 0 {
+            on_progress(Progress { what: name, done: i, total: queries.len() });
+        }
         let (result, us) = timed_plan(planner, q);
         times_us.push(us);
         let length = match result {
@@ -332,8 +357,10 @@ fn compare(row: &mut PlannerRow, optimum: &[Option<f64>], reference: Option<&[f6
             optimal += usize::from((mine - best).abs() <= SAME_LENGTH_M);
         }
     }
-    row.ratio_mean = mean_or_nan(&ratios);
-    row.ratio_max = ratios.iter().copied().fold(f64::NAN, f64::max);
+    if row.success_rate >= MIN_COMPARED_SHARE {
+        row.ratio_mean = mean_or_nan(&ratios);
+        row.ratio_max = ratios.iter().copied().fold(f64::NAN, f64::max);
+    }
     row.optimal_rate = optimal as f64 / row.queries.max(1) as f64;
     row.reference_matches = reference.map(|lengths| {
         row.lengths_m
@@ -363,6 +390,15 @@ pub struct BenchConfig {
 
 /// Runs the benchmark.
 pub fn run(field: &Field, config: &BenchConfig) -> Report {
+    run_with_progress(field, config, &mut |_| {})
+}
+
+/// Runs the benchmark, telling `on_progress` how far each part is.
+pub fn run_with_progress(
+    field: &Field,
+    config: &BenchConfig,
+    on_progress: &mut OnProgress<'_>,
+) -> Report {
     let queries = &config.queries;
     let hybrid_queries = &queries[..config.hybrid_queries.min(queries.len())];
     let mut planners: Vec<PlannerRow> = PlannerKind::ALL
@@ -371,12 +407,12 @@ pub fn run(field: &Field, config: &BenchConfig) -> Report {
         .map(|&k| {
             // Hybrid A* takes milliseconds a query: it runs on the first queries only.
             let qs = if k == PlannerKind::HybridAstar { hybrid_queries } else { queries };
-            run_planner(k.name(), k.build(field).as_ref(), field, qs)
+            run_planner(k.name(), k.build(field).as_ref(), field, qs, on_progress)
         })
         .collect();
     for (name, model) in &config.models {
         let planner = Dqn::new(PlannerKind::Dqn, field, Ok(model.clone()));
-        planners.push(run_planner(name, &planner, field, queries));
+        planners.push(run_planner(name, &planner, field, queries, on_progress));
     }
     let optimum = planners
         .iter()
@@ -393,7 +429,8 @@ pub fn run(field: &Field, config: &BenchConfig) -> Report {
                 let field = scaled_field(rows, 50.0, blocks, config.seed);
                 let queries = random_queries(&field, config.scale_queries, config.seed);
                 let astar = PlannerKind::Astar.build(&field);
-                let row = run_planner("astar", astar.as_ref(), &field, &queries);
+                let what = format!("astar on {}", field.name());
+                let row = run_planner(&what, astar.as_ref(), &field, &queries, on_progress);
                 scaling.push(ScaleRow {
                     field: field.name().to_string(),
                     rows,
@@ -409,6 +446,7 @@ pub fn run(field: &Field, config: &BenchConfig) -> Report {
     let hybrid = if hybrid_queries.is_empty() {
         Vec::new()
     } else {
+        on_progress(Progress { what: "hybrid-astar table", done: 0, total: 1 });
         hybrid_table(field, hybrid_queries, &optimum, config.seed)
     };
     Report {

@@ -31,6 +31,8 @@ pub mod batch;
 pub mod bench;
 pub mod control;
 pub mod field;
+pub mod files;
+pub mod lines;
 pub mod live;
 pub mod mission;
 pub mod planner;

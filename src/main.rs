@@ -19,6 +19,21 @@ use furrow::rl::dqn::DqnConfig;
 use furrow::rl::train::Curriculum;
 use furrow::sim::{SimConfig, journal};
 
+/// `eprintln!` that never panics: with stderr closed (`furrow check m 2>&1 | head -1`) a
+/// diagnostic is lost, not the process.
+macro_rules! err_line {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(io::stderr(), $($arg)*);
+    }};
+}
+
+/// `eprint!` that never panics (see `err_line!`).
+macro_rules! err_text {
+    ($($arg:tt)*) => {{
+        let _ = write!(io::stderr(), $($arg)*);
+    }};
+}
+
 const EXIT_CODES: &str = "Exit codes:
   0  done: the mission is clean, the batch has every answer (ok or not)
   1  errors: the mission has errors, or the query could not be planned
@@ -39,7 +54,8 @@ Exit codes:
   1  an error before or while running (mission errors, an abort, a bad journal)
   2  the mission ran, but samples failed or were skipped
   64 bad command line
-  129, 130, 143  left on SIGHUP, SIGINT (headless), SIGTERM (the journal resumes it)";
+  129, 130, 131, 143  left on SIGHUP, SIGINT, SIGQUIT, SIGTERM: the robot was paused and the
+                      journal resumes it";
 
 #[derive(Parser, Debug)]
 #[command(name = "furrow", version, about = "Mission-scripting engine for crop-row field robots", after_help = EXIT_CODES)]
@@ -87,10 +103,15 @@ enum Command {
         /// (x, y, yaw in the field frame), checked pose by pose with the exact footprint.
         #[arg(long, requires = "from")]
         poses: bool,
-        /// Write the mission's path and samples as GeoJSON (WGS84) to this file; the field
-        /// needs a geo-reference.
+        /// Write the mission's start and samples as GeoJSON points (WGS84) to this file, and
+        /// its path as lines, one per trip, to NAME.path.geojson beside it (one geometry type a
+        /// file, as a shapefile needs); the field needs a geo-reference.
         #[arg(long, requires = "mission")]
         geojson: Option<PathBuf>,
+        /// Replace an existing output file (--json, --geojson, --plot); an input is never
+        /// replaced.
+        #[arg(long)]
+        force: bool,
     },
     /// Dry-run a mission on the simulated robot, with the paper's controllers.
     #[command(
@@ -108,7 +129,12 @@ enum Command {
         /// Write the full report as JSON to this file.
         #[arg(long)]
         json: Option<PathBuf>,
-        /// Journal file (default: NAME.journal.jsonl beside the mission, never overwriting one).
+        /// Replace an existing output file (--json, --geojson, --plot); an input is never
+        /// replaced.
+        #[arg(long)]
+        force: bool,
+        /// Journal file (default: runs/NAME.journal.jsonl beside the mission, never
+        /// overwriting one).
         #[arg(long, conflicts_with = "resume")]
         journal: Option<PathBuf>,
         /// Continue the run this journal recorded, from its last completed sample.
@@ -127,7 +153,8 @@ enum Command {
         /// Seed of the simulated noise; the same seed gives the same run, bit for bit.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Journal file (default: NAME.journal.jsonl beside the mission, never overwriting one).
+        /// Journal file (default: runs/NAME.journal.jsonl beside the mission, never
+        /// overwriting one).
         #[arg(long, conflicts_with = "resume")]
         journal: Option<PathBuf>,
         /// Continue the run this journal recorded, from where it was left (paused, in the UI).
@@ -142,11 +169,16 @@ enum Command {
         /// Write the full report as JSON to this file.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Replace an existing output file (--json, --geojson, --plot); an input is never
+        /// replaced.
+        #[arg(long)]
+        force: bool,
     },
     /// Train the DQN planner's network on the paper's environment with its curriculum (5
-    /// rows, +5 per stage, to 65). Work in progress: the `dqn` planner does not use it yet.
+    /// rows, +5 per stage, to 65); the shipped models/dqn.safetensors came from it, and
+    /// `furrow bench --model` measures a trained one.
     #[command(
-        after_help = "Exit codes:\n  0  trained\n  1  a checkpoint or log could not be read or written\n  64 bad command line"
+        after_help = "Exit codes:\n  0  trained\n  1  a bad network or curriculum, or a checkpoint or log could not be read or written\n  64 bad command line\n  130 interrupted (Ctrl-C or SIGTERM): the log and --plot are written, the checkpoint is the last finished stage's"
     )]
     Train {
         /// The network: compact (64-64) or paper (three layers of 1,024).
@@ -188,11 +220,17 @@ enum Command {
         /// Draw the learning curves to this SVG file at the end.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Replace an existing output file (--json, --geojson, --plot); an input is never
+        /// replaced.
+        #[arg(long)]
+        force: bool,
         /// Go on from this checkpoint (its sidecar holds the run's settings) into --out.
         #[arg(long)]
         resume: Option<PathBuf>,
     },
-    /// Rewrite missions in the canonical layout, keeping comments.
+    /// Rewrite missions in the canonical layout, keeping comments. Each file is replaced
+    /// atomically with its mode and owner kept; a symlink's target is formatted (the link
+    /// stays); read-only, hard-linked and non-regular files are refused.
     #[command(
         after_help = "Exit codes:\n  0  every file is canonical (or was rewritten)\n  1  --check found a file to reformat, or a file has syntax errors (it is left untouched)\n  64 bad command line"
     )]
@@ -240,6 +278,10 @@ enum Command {
         /// Draw box plots of planning time and length to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Replace an existing output file (--json, --geojson, --plot); an input is never
+        /// replaced.
+        #[arg(long)]
+        force: bool,
         /// Queries (the first ones) for hybrid-astar, which takes milliseconds each, and its
         /// table by resolution; 0 skips both.
         #[arg(long, default_value_t = 1_000)]
@@ -282,6 +324,10 @@ fn output_error(e: io::Error) -> Failure {
     Failure::Output(e.to_string())
 }
 
+fn output_failure(e: furrow::files::OutputError) -> Failure {
+    Failure::Output(e.to_string())
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -298,13 +344,13 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { missions } => check(&missions),
         Command::Fmt { files, check } => fmt(&files, check),
-        Command::Sim { mission, speed, seed, json, journal, resume } => {
-            let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false };
+        Command::Sim { mission, speed, seed, json, journal, resume, force } => {
+            let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false, force };
             run(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
         }
-        Command::Run { mission, speed, seed, journal, resume, headless, fps, json } => {
+        Command::Run { mission, speed, seed, journal, resume, headless, fps, json, force } => {
             let ui = !headless && io::stdout().is_terminal() && io::stdin().is_terminal();
-            let how = RunHow { speed, seed, fps, ui };
+            let how = RunHow { speed, seed, fps, ui, force };
             run(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
         }
         Command::Convert { file, to } => convert(&file, &to),
@@ -322,6 +368,7 @@ fn main() -> ExitCode {
             log,
             plot,
             resume,
+            force,
         } => {
             let base = if net == "paper" { DqnConfig::paper(to) } else { DqnConfig::compact(to) };
             let formulation = match formulation.as_str() {
@@ -331,10 +378,17 @@ fn main() -> ExitCode {
             let hidden = hidden.unwrap_or(base.hidden.clone());
             let config = DqnConfig { seed, mask: !no_mask, formulation, hidden, ..base };
             let curriculum = Curriculum { from, to, step, stage_steps };
-            train(config, curriculum, &out, log, plot.as_deref(), resume.as_deref())
+            train(
+                config,
+                curriculum,
+                &out,
+                log,
+                plot.as_deref().map(|p| (p, force)),
+                resume.as_deref(),
+            )
         }
-        Command::Plan { mission: Some(mission), json, geojson, .. } => {
-            plan_mission(&mission, json, geojson.as_deref())
+        Command::Plan { mission: Some(mission), json, geojson, force, .. } => {
+            plan_mission(&mission, json, geojson.as_deref().map(|g| (g, force)))
         }
         Command::Plan { field, planner, from, to, json, poses: true, .. } => {
             plan_poses(field.as_deref().unwrap_or_default(), planner, from.zip(to), json)
@@ -353,6 +407,7 @@ fn main() -> ExitCode {
             plot,
             models,
             hybrid_queries,
+            force,
         } => {
             let what = BenchArgs {
                 queries,
@@ -363,7 +418,7 @@ fn main() -> ExitCode {
                 models,
                 hybrid_queries,
             };
-            bench(&field, what, json, plot)
+            bench(&field, what, json, plot.map(|p| (p, force)))
         }
     };
     match result {
@@ -371,15 +426,15 @@ fn main() -> ExitCode {
         Err(Failure::MissionErrors) => ExitCode::from(1),
         Err(Failure::MissionWarnings) => ExitCode::from(2),
         Err(Failure::Unplanned(message)) => {
-            eprintln!("error: {message}");
+            err_line!("error: {message}");
             ExitCode::from(1)
         }
         Err(Failure::Input(report)) => {
-            eprintln!("{report:?}");
+            err_line!("{report:?}");
             ExitCode::from(3)
         }
         Err(Failure::Output(message)) => {
-            eprintln!("error: cannot write output: {message}");
+            err_line!("error: cannot write output: {message}");
             ExitCode::from(4)
         }
         Err(Failure::Usage) => ExitCode::from(64),
@@ -397,15 +452,15 @@ fn print_diagnostics(checked: &Checked, extra: &[MissionError]) {
     let terminal = io::stderr().is_terminal();
     let color = terminal && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
     let width = terminal.then(|| terminal_width().unwrap_or(100));
-    eprint!("{}", mission::render(&checked.source, &all, color, width));
+    err_text!("{}", mission::render(&checked.source, &all, color, width));
     let errors = all.iter().filter(|d| d.severity() == Severity::Error).count();
     let warnings = all.len() - errors;
     let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
     let name = checked.source.name();
     match (errors, warnings) {
-        (0, w) => eprintln!("warning: {name}: {}", count(w, "warning")),
-        (e, 0) => eprintln!("error: {name}: {}", count(e, "error")),
-        (e, w) => eprintln!("error: {name}: {}, {}", count(e, "error"), count(w, "warning")),
+        (0, w) => err_line!("warning: {name}: {}", count(w, "warning")),
+        (e, 0) => err_line!("error: {name}: {}", count(e, "error")),
+        (e, w) => err_line!("error: {name}: {}, {}", count(e, "error"), count(w, "warning")),
     }
 }
 
@@ -494,6 +549,8 @@ struct RunHow {
     fps: f64,
     /// The terminal UI (else progress lines).
     ui: bool,
+    /// Replace an existing --json file.
+    force: bool,
 }
 
 /// Progress goes to stdout; a closed pipe (`| head`) must not stop the run.
@@ -511,8 +568,11 @@ fn run(
 ) -> Result<(), Failure> {
     let valid = how.speed >= 0.0 && how.speed.is_finite() && how.fps > 0.0 && how.fps.is_finite();
     if !valid {
-        eprintln!("error: --speed must be 0 or more and --fps more than 0");
+        err_line!("error: --speed must be 0 or more and --fps more than 0");
         return Err(Failure::Usage);
+    }
+    if let Some(out) = json {
+        furrow::files::check_output(out, &[path], how.force).map_err(output_failure)?;
     }
     let (checked, mission, program) = compile_file(path)?;
     let extra = program_diagnostics(&program, &checked.map);
@@ -524,7 +584,7 @@ fn run(
     let config = SimConfig { seed: how.seed, ..SimConfig::default() };
     let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
     let journal_error = |e: journal::JournalError| {
-        eprintln!("error: {e}");
+        err_line!("error: {e}");
         Failure::MissionErrors
     };
     let journal = match resume {
@@ -538,8 +598,10 @@ fn run(
             journal
         }
         None => {
-            let file = journal_path
-                .map_or_else(|| journal::default_path(path), std::path::Path::to_path_buf);
+            let file = match journal_path {
+                Some(file) => file.to_path_buf(),
+                None => journal::default_path(path).map_err(journal_error)?,
+            };
             let journal = journal::Journal::create(&file, &header).map_err(journal_error)?;
             say(&format!("journal: {}", file.display()));
             journal
@@ -556,13 +618,13 @@ fn run(
         headless(mission.clone(), config, journal, how)
     };
     let Some(report) = report else {
-        eprintln!(
+        err_line!(
             "error: the run ended without a report (it panicked); the journal keeps what it did"
         );
         return Err(Failure::MissionErrors);
     };
     if let Some(e) = journal_problem {
-        eprintln!("error: {e}");
+        err_line!("error: {e}");
         return Err(Failure::MissionErrors);
     }
     let _ = write!(
@@ -570,6 +632,7 @@ fn run(
         "{}",
         furrow::sim::render_recap(&report, Some(started.elapsed().as_secs_f64()))
     );
+    say(&format!("journal: {}", journal_file.display()));
     if report.detached.is_some() {
         say(&format!(
             "resume with: furrow run {} --resume {}",
@@ -580,8 +643,8 @@ fn run(
     if let Some(out) = json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.to_string()))?;
-        std::fs::write(out, text + "\n")
-            .map_err(|e| Failure::Output(format!("{}: {e}", out.display())))?;
+        furrow::files::write_output(out, (text + "\n").as_bytes(), &[path], how.force)
+            .map_err(output_failure)?;
     }
     match (signal, report.detached) {
         // 128 + the signal's number, as shells report it.
@@ -602,7 +665,6 @@ fn headless(
     how: RunHow,
 ) -> (Option<furrow::sim::Report>, Option<String>, Option<i32>) {
     use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
-    use furrow::sim::Detach;
     let (tx, rx) = std::sync::mpsc::channel();
     let options = LiveOptions { speed: how.speed, fps: how.fps, after_replay: AfterReplay::Go };
     let run = LiveRun::start(mission, config, journal, options, move |update| {
@@ -612,8 +674,8 @@ fn headless(
         }
     });
     let caught = std::sync::Arc::new(std::sync::Mutex::new(None));
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-    let signals = signal_hook::iterator::Signals::new([SIGHUP, SIGTERM, SIGINT]);
+    use furrow::tui::term::{CAUGHT, detach_for};
+    let signals = signal_hook::iterator::Signals::new(CAUGHT);
     let handle = match signals {
         Ok(mut signals) => {
             let handle = signals.handle();
@@ -621,11 +683,7 @@ fn headless(
             let caught = caught.clone();
             std::thread::spawn(move || {
                 if let Some(signal) = signals.forever().next() {
-                    let why = match signal {
-                        SIGHUP => Detach::Hangup,
-                        SIGINT => Detach::Quit,
-                        _ => Detach::Terminate,
-                    };
+                    let why = detach_for(signal);
                     if let Ok(mut c) = caught.lock() {
                         *c = Some(signal);
                     }
@@ -636,7 +694,7 @@ fn headless(
             Some(handle)
         }
         Err(e) => {
-            eprintln!("warning: signals cannot be caught ({e}); SIGTERM ends furrow at once");
+            err_line!("warning: signals cannot be caught ({e}); SIGTERM ends furrow at once");
             None
         }
     };
@@ -671,13 +729,13 @@ fn train(
     curriculum: Curriculum,
     out: &std::path::Path,
     log: Option<PathBuf>,
-    plot: Option<&std::path::Path>,
+    plot: Option<(&std::path::Path, bool)>,
     resume: Option<&std::path::Path>,
 ) -> Result<(), Failure> {
     use furrow::rl::curves;
     use furrow::rl::train::{Run, save};
     let fail = |e: &dyn std::fmt::Display| {
-        eprintln!("error: {e}");
+        err_line!("error: {e}");
         Failure::MissionErrors
     };
     if resume != Some(out) && (out.exists() || furrow::rl::train::sidecar(out).exists()) {
@@ -685,6 +743,9 @@ fn train(
             "{} exists; resume it with --resume {0} or choose another --out",
             out.display()
         )));
+    }
+    if let Some((plot, force)) = plot {
+        furrow::files::check_output(plot, &[out], force).map_err(|e| fail(&e))?;
     }
     let mut run = match resume {
         Some(from) => Run::resume(from).map_err(|e| fail(&e))?,
@@ -698,12 +759,23 @@ fn train(
     let bar = indicatif::ProgressBar::new(total);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, {per_sec}, eta {eta} | {msg}",
+            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, {rate}, eta {eta} | {msg}",
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .with_key("rate", |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.0}/s", state.per_sec());
+        })
         .progress_chars("=> "),
     );
     bar.set_position(run.trainer.steps() as u64);
+    // Ctrl-C (or SIGTERM) stops at the next episode's end, so the log is flushed and the
+    // curves drawn for what was learnt; the checkpoint is the last finished stage's.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        if let Err(e) = signal_hook::flag::register(signal, interrupted.clone()) {
+            err_line!("warning: signals cannot be caught ({e}); Ctrl-C ends training at once");
+        }
+    }
     let started = std::time::Instant::now();
     let mut recent = std::collections::VecDeque::new();
     let mut episodes = Vec::new();
@@ -730,6 +802,11 @@ fn train(
                 100.0 * ok
             ));
             episodes.push(*e);
+            if interrupted.load(std::sync::atomic::Ordering::Relaxed) {
+                std::ops::ControlFlow::Break(())
+            } else {
+                std::ops::ControlFlow::Continue(())
+            }
         },
         |r| {
             save(&r.trainer, &r.checkpoint, out)?;
@@ -745,7 +822,7 @@ fn train(
             );
             // A hidden bar (no terminal) drops its println; logs keep the line.
             if bar.is_hidden() {
-                eprintln!("{line}");
+                err_line!("{line}");
             } else {
                 bar.println(line);
             }
@@ -753,10 +830,36 @@ fn train(
         },
     );
     bar.finish_and_clear();
-    result.map_err(|e| fail(&e))?;
     csv.flush().map_err(|e| fail(&e))?;
     if let Some(e) = write_error {
         return Err(fail(&format!("{}: {e}", log_path.display())));
+    }
+    let stopped = matches!(result, Err(furrow::rl::train::TrainError::Interrupted { .. }));
+    if !stopped {
+        result.map_err(|e| fail(&e))?;
+    }
+    let draw = |episodes: Vec<furrow::rl::dqn::EpisodeLog>| -> Result<(), Failure> {
+        if let Some((plot, force)) = plot {
+            // The whole run's curves, earlier stages of a resumed run included.
+            let all = curves::read_csv(&log_path).unwrap_or(episodes);
+            let svg = curves::plot_svg(&all).map_err(|e| fail(&e))?;
+            let inputs = [out, log_path.as_path()];
+            furrow::files::write_output(plot, svg.as_bytes(), &inputs, force)
+                .map_err(|e| fail(&e))?;
+            say(&format!("curves: {}", plot.display()));
+        }
+        Ok(())
+    };
+    if stopped {
+        say(&format!(
+            "interrupted after {} steps; log {}; the checkpoint is the last finished stage's ({}); go on with --resume {}",
+            run.trainer.steps(),
+            log_path.display(),
+            out.display(),
+            out.display()
+        ));
+        draw(episodes)?;
+        return Err(Failure::Signal(130));
     }
     say(&format!(
         "trained {} steps in {:.0} s; checkpoint {}, log {}",
@@ -765,13 +868,7 @@ fn train(
         out.display(),
         log_path.display()
     ));
-    if let Some(plot) = plot {
-        // The whole run's curves, earlier stages of a resumed run included.
-        let all = curves::read_csv(&log_path).unwrap_or(episodes);
-        curves::plot_svg(&all, plot).map_err(|e| fail(&e))?;
-        say(&format!("curves: {}", plot.display()));
-    }
-    Ok(())
+    draw(episodes)
 }
 
 fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {
@@ -784,17 +881,32 @@ fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {
             diagnostics,
         };
         if mission::syntax_of(path) == Syntax::Yaml {
-            eprintln!(
+            err_line!(
                 "error: {}: furrow fmt formats missions in the mission language (.mission); YAML is left as written",
                 path.display()
             );
             failed = true;
             continue;
         }
-        let text = match std::fs::read_to_string(path) {
+        // Checked before reading: a FIFO would block, and a file fmt cannot replace
+        // faithfully (read-only, hard-linked) is said at once, not after formatting.
+        let target = match furrow::files::rewritable(path) {
+            Ok(target) => target,
+            Err(e)
+                if check_only && !matches!(e, furrow::files::RewriteError::NotRegular { .. }) =>
+            {
+                path.to_path_buf()
+            }
+            Err(e) => {
+                err_line!("error: {e}");
+                failed = true;
+                continue;
+            }
+        };
+        let text = match std::fs::read_to_string(&target) {
             Ok(text) => text,
             Err(e) => {
-                eprintln!("error: {}: cannot read: {e}", path.display());
+                err_line!("error: {}: cannot read: {e}", path.display());
                 failed = true;
                 continue;
             }
@@ -804,7 +916,7 @@ fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {
             Ok(formatted) => formatted,
             Err(errors) => {
                 print_diagnostics(&checked(errors, source), &[]);
-                eprintln!("error: {}: not formatted, nothing was changed", path.display());
+                err_line!("error: {}: not formatted, nothing was changed", path.display());
                 failed = true;
                 continue;
             }
@@ -817,29 +929,14 @@ fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {
             let name = path.display().to_string();
             print!("{}", diff.unified_diff().header(&name, &format!("{name} (formatted)")));
             failed = true;
-        } else if let Err(e) = write_atomically(path, &formatted) {
-            eprintln!("error: {}: cannot write: {e}; the file is unchanged", path.display());
+        } else if let Err(e) = furrow::files::rewrite(&target, &formatted) {
+            err_line!("error: cannot write {e}; the file is unchanged");
             failed = true;
         } else {
-            eprintln!("formatted {}", path.display());
+            err_line!("formatted {}", path.display());
         }
     }
     if failed { Err(Failure::MissionErrors) } else { Ok(()) }
-}
-
-/// Replaces `path` with `text` so that a crash leaves either the old or the new file, never
-/// half of one: a temporary file in the same folder, then a rename. The file keeps its
-/// permissions.
-fn write_atomically(path: &std::path::Path, text: &str) -> io::Result<()> {
-    let dir =
-        path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    let permissions = std::fs::metadata(path)?.permissions();
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    tmp.write_all(text.as_bytes())?;
-    tmp.as_file().sync_all()?;
-    std::fs::set_permissions(tmp.path(), permissions)?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
 }
 
 fn convert(path: &std::path::Path, to: &str) -> Result<(), Failure> {
@@ -856,19 +953,32 @@ fn convert(path: &std::path::Path, to: &str) -> Result<(), Failure> {
     io::stdout().lock().write_all(text.as_bytes()).map_err(output_error)
 }
 
+/// The file of the path layer beside `--geojson FILE`: `NAME.path.geojson`.
+fn path_layer(points: &std::path::Path) -> PathBuf {
+    let stem = points.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    points.with_file_name(format!("{stem}.path.geojson"))
+}
+
 fn plan_mission(
     path: &std::path::Path,
     json: bool,
-    geojson: Option<&std::path::Path>,
+    geojson: Option<(&std::path::Path, bool)>,
 ) -> Result<(), Failure> {
+    let geojson = geojson.map(|(out, force)| (out, path_layer(out), force));
+    if let Some((out, lines, force)) = &geojson {
+        furrow::files::check_output(out, &[path], *force).map_err(output_failure)?;
+        furrow::files::check_output(lines, &[path], *force).map_err(output_failure)?;
+    }
     let (checked, mission, program) = compile_file(path)?;
-    if let Some(out) = geojson {
-        let value = program::to_geojson(&program, &mission)
+    if let Some((out, lines, force)) = &geojson {
+        let layers = program::to_geojson(&program, &mission)
             .map_err(|e| Failure::Unplanned(e.to_string()))?;
-        let text =
-            serde_json::to_string_pretty(&value).map_err(|e| Failure::Output(e.to_string()))?;
-        std::fs::write(out, text + "\n")
-            .map_err(|e| Failure::Output(format!("{}: {e}", out.display())))?;
+        for (file, value) in [(*out, &layers.points), (lines.as_path(), &layers.path)] {
+            let text =
+                serde_json::to_string_pretty(value).map_err(|e| Failure::Output(e.to_string()))?;
+            furrow::files::write_output(file, (text + "\n").as_bytes(), &[path], *force)
+                .map_err(output_failure)?;
+        }
     }
     let extra = program_diagnostics(&program, &checked.map);
     print_diagnostics(&checked, &extra);
@@ -892,6 +1002,18 @@ fn open(path: &str) -> Result<Box<dyn io::BufRead>, Failure> {
     Ok(Box::new(BufReader::new(file)))
 }
 
+/// Whether a batch input (`-` for standard input) is a regular file, read at full speed; a
+/// pipe, FIFO or terminal is a caller that may wait for each answer.
+fn regular_file(path: &str) -> bool {
+    let metadata = if path == "-" {
+        use std::os::fd::AsFd;
+        io::stdin().as_fd().try_clone_to_owned().map(File::from).and_then(|f| f.metadata())
+    } else {
+        std::fs::metadata(path)
+    };
+    metadata.is_ok_and(|m| m.file_type().is_file())
+}
+
 fn plan(
     field: &str,
     kind: PlannerKind,
@@ -904,7 +1026,8 @@ fn plan(
     if let Some(path) = batch_path {
         let input = open(&path)?;
         let stdout = io::stdout().lock();
-        batch::run(planner.as_ref(), input, io::BufWriter::new(stdout)).map_err(|e| {
+        let options = batch::BatchOptions { flush_each: !regular_file(&path) };
+        batch::run(planner.as_ref(), input, io::BufWriter::new(stdout), options).map_err(|e| {
             if e.kind() == io::ErrorKind::InvalidData {
                 Failure::Input(miette::miette!("cannot read {path}: {e}"))
             } else {
@@ -1063,7 +1186,12 @@ struct BenchArgs {
     hybrid_queries: usize,
 }
 
-fn bench(field: &str, what: BenchArgs, json: bool, plot: Option<PathBuf>) -> Result<(), Failure> {
+fn bench(
+    field: &str,
+    what: BenchArgs,
+    json: bool,
+    plot: Option<(PathBuf, bool)>,
+) -> Result<(), Failure> {
     let BenchArgs {
         queries,
         seed,
@@ -1073,6 +1201,15 @@ fn bench(field: &str, what: BenchArgs, json: bool, plot: Option<PathBuf>) -> Res
         models,
         hybrid_queries,
     } = what;
+    let inputs: Vec<&std::path::Path> = batch_path
+        .iter()
+        .chain(&reference)
+        .map(std::path::Path::new)
+        .chain(models.iter().map(PathBuf::as_path))
+        .collect();
+    if let Some((path, force)) = &plot {
+        furrow::files::check_output(path, &inputs, *force).map_err(output_failure)?;
+    }
     let field = field::resolve(field)?;
     let models = models
         .iter()
@@ -1112,7 +1249,18 @@ fn bench(field: &str, what: BenchArgs, json: bool, plot: Option<PathBuf>) -> Res
     };
     let config =
         BenchConfig { queries, source, reference, scale_queries, seed, models, hybrid_queries };
-    let report = bench::run(&field, &config);
+    // Progress on a terminal (stderr); indicatif draws nothing into a pipe or a log.
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} {msg}: {pos}/{len} queries")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let report = bench::run_with_progress(&field, &config, &mut |p| {
+        bar.set_message(p.what.to_string());
+        bar.set_length(p.total as u64);
+        bar.set_position(p.done as u64);
+    });
+    bar.finish_and_clear();
     let mut out = io::stdout().lock();
     if json {
         serde_json::to_writer_pretty(&mut out, &report)
@@ -1121,8 +1269,10 @@ fn bench(field: &str, what: BenchArgs, json: bool, plot: Option<PathBuf>) -> Res
     } else {
         out.write_all(bench::render_text(&report).as_bytes()).map_err(output_error)?;
     }
-    if let Some(path) = plot {
-        bench::plot_svg(&report, &path).map_err(Failure::Output)?;
+    if let Some((path, force)) = plot {
+        let svg = bench::plot_svg(&report).map_err(Failure::Output)?;
+        furrow::files::write_output(&path, svg.as_bytes(), &inputs, force)
+            .map_err(output_failure)?;
         if !json {
             writeln!(out, "\nbox plots written to {}", path.display()).map_err(output_error)?;
         }

@@ -1,7 +1,9 @@
 //! furrow's one integration-test binary: one module per feature.
 
+mod batch;
 mod cli;
 mod fields;
+mod files;
 mod format;
 mod learning;
 mod missions;

@@ -325,22 +325,60 @@ fn geojson_puts_the_path_on_the_earth() {
         "",
     );
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    let value: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&file).expect("written")).expect("JSON");
-    assert_eq!(value["type"], "FeatureCollection");
-    let features = value["features"].as_array().expect("features");
-    assert_eq!(features.len(), 2 + 3, "path, start and three samples");
-    assert_eq!(features[0]["geometry"]["type"], "LineString");
+    let read = |path: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(path).expect("written")).expect("JSON")
+    };
+    let points = read(&file);
+    assert_eq!(points["type"], "FeatureCollection");
+    let features = points["features"].as_array().expect("features");
+    assert_eq!(features.len(), 1 + 3, "start and three samples");
     // The start is where the mission's GPS start was (to the millimetre it was rounded to).
-    let start = &features[1]["geometry"]["coordinates"];
+    let start = &features[0]["geometry"]["coordinates"];
     assert!((start[0].as_f64().expect("lon") + 93.77396788).abs() < 1e-7, "{start}");
     assert!((start[1].as_f64().expect("lat") - 42.02029959).abs() < 1e-7, "{start}");
+    let path = read(&dir.path().join("path.path.geojson"));
+    let trips = path["features"].as_array().expect("features");
+    assert!(!trips.is_empty());
     // Every corner of the path is in the field (within 200 m of its origin).
-    for corner in features[0]["geometry"]["coordinates"].as_array().expect("coordinates") {
-        assert!((corner[1].as_f64().expect("lat") - 42.0203).abs() < 0.002, "{corner}");
+    for trip in trips {
+        assert_eq!(trip["geometry"]["type"], "LineString");
+        for corner in trip["geometry"]["coordinates"].as_array().expect("coordinates") {
+            assert!((corner[1].as_f64().expect("lat") - 42.0203).abs() < 0.002, "{corner}");
+        }
     }
+    let none = dir.path().join("none.geojson");
     let no_geo =
-        furrow(&["plan", "missions/demo.mission", "--geojson", file.to_str().expect("utf-8")], "");
+        furrow(&["plan", "missions/demo.mission", "--geojson", none.to_str().expect("utf-8")], "");
     assert_eq!(no_geo.status.code(), Some(1));
     assert!(stderr(&no_geo).contains("field demo-8 has no geo-reference"));
+}
+
+#[test]
+fn regression_geojson_mixes_geometry_types_and_has_float_noise() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("m.geojson");
+    let out = furrow(
+        &["plan", "missions/iowa-corn-gps.yaml", "--geojson", file.to_str().expect("utf-8")],
+        "",
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    for (name, kind) in [("m.geojson", "Point"), ("m.path.geojson", "LineString")] {
+        let text = std::fs::read_to_string(dir.path().join(name)).expect("written");
+        let value: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+        for f in value["features"].as_array().expect("features") {
+            assert_eq!(f["geometry"]["type"], kind, "{name}: one geometry type a file");
+            for (key, v) in f["properties"].as_object().expect("properties") {
+                if let Some(x) = v.as_f64() {
+                    assert_eq!((x * 1e3).round() / 1e3, x, "{name}: {key} = {x} is not rounded");
+                }
+            }
+        }
+    }
+    // Written again only with --force.
+    let again = furrow(
+        &["plan", "missions/iowa-corn-gps.yaml", "--geojson", file.to_str().expect("utf-8")],
+        "",
+    );
+    assert_eq!(again.status.code(), Some(4), "{}", stderr(&again));
+    assert!(stderr(&again).contains("--force"));
 }

@@ -201,3 +201,29 @@ fn a_hangup_pauses_the_run_journals_it_and_gives_the_terminal_back() {
     let text = std::fs::read_to_string(&journal).expect("journal");
     assert!(paused_then_left(&text, "hangup"), "{text}");
 }
+
+#[test]
+fn regression_sigint_or_sigquit_killed_the_ui_leaving_the_terminal_raw() {
+    for (signal, code, why) in [("INT", 130, "quit"), ("QUIT", 131, "terminate")] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let journal = dir.path().join("sig.journal.jsonl");
+        let tmux = Tmux::start(&format!("sig{signal}"), 100, 30);
+        tmux.furrow_run(&journal);
+        tmux.wait_for("row position");
+        let pid = pid_with(&journal.display().to_string()).expect("the furrow process");
+        let sent = Command::new("kill").args([&format!("-{signal}"), &pid.to_string()]).status();
+        assert!(sent.expect("kill runs").success());
+        let screen = tmux.wait_for("furrow-exit=");
+        assert!(screen.contains(&format!("furrow-exit={code}")), "SIG{signal}: {screen}");
+        assert!(!screen.contains("row position"), "SIG{signal}: the UI is gone: {screen}");
+        // The terminal is cooked again: the shell's own settings, echo and canonical input.
+        // (`grep -c` counts the raw-mode flags; the typed line shows `cooked=$(`, not this.)
+        tmux.keys(&[
+            "echo cooked=$(stty -a | tr ' ;' '\\n\\n' | grep -c -x -e -icanon -e -echo)",
+            "Enter",
+        ]);
+        tmux.wait_for("cooked=0");
+        let text = std::fs::read_to_string(&journal).expect("journal");
+        assert!(paused_then_left(&text, why), "SIG{signal}: {text}");
+    }
+}

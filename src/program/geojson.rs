@@ -1,6 +1,10 @@
-//! A program as GeoJSON in WGS84, for QGIS: the planned path as a LineString, the start and
-//! the samples as Points. Written with serde_json: a FeatureCollection of three geometry
-//! kinds is a few lines, and the `geojson` crate would add geo-types for nothing more.
+//! A program as GeoJSON in WGS84, for QGIS and GDAL: two FeatureCollections, each of one
+//! geometry type so that either converts to a shapefile as it is (`ogr2ogr -f "ESRI
+//! Shapefile"` takes one geometry type per layer): the start and the samples as Points, and
+//! the planned path as LineStrings, one per trip. Coordinates are rounded to 1e-9 degrees
+//! (0.1 mm) and metres to the millimetre, so no float noise (`673.5600000000001`) reaches a
+//! GIS table. Written with serde_json: the `geojson` crate would add geo-types for nothing
+//! more.
 
 use serde_json::{Value, json};
 
@@ -19,8 +23,28 @@ pub enum GeoJsonError {
     Geo(#[from] GeoError),
 }
 
-/// The path and samples of `program` as a GeoJSON FeatureCollection.
-pub fn to_geojson(program: &Program, mission: &Mission) -> Result<Value, GeoJsonError> {
+/// The two layers of a program.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeoJsonLayers {
+    /// The start and the samples: a FeatureCollection of Points.
+    pub points: Value,
+    /// The planned path: a FeatureCollection of LineStrings, one per trip (to a sample, or to
+    /// the finish).
+    pub path: Value,
+}
+
+/// A coordinate in degrees, to 1e-9 (0.1 mm).
+fn degrees(x: f64) -> f64 {
+    (x * 1e9).round() / 1e9
+}
+
+/// A distance in metres, to the millimetre.
+fn metres(x: f64) -> f64 {
+    (x * 1e3).round() / 1e3
+}
+
+/// The path and samples of `program` as GeoJSON layers.
+pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers, GeoJsonError> {
     let field = &mission.field;
     let reference = field
         .geo()
@@ -28,55 +52,63 @@ pub fn to_geojson(program: &Program, mission: &Mission) -> Result<Value, GeoJson
     let geo = reference.geo()?;
     let lonlat = |x: f64, y: f64| -> Result<Value, GeoError> {
         let (lat, lon) = geo.wgs84_from_field(x, y)?;
-        Ok(json!([lon, lat]))
+        Ok(json!([degrees(lon), degrees(lat)]))
     };
     let start = mission.start;
-    let mut path = vec![lonlat(field.lane_x_m(start.lane), start.y)?];
-    let trips = program
-        .steps
-        .iter()
-        .filter_map(|s| match &s.outcome {
-            Outcome::Planned(trip) => Some(trip),
-            _ => None,
-        })
-        .chain(program.finish.as_ref());
-    for trip in trips {
+    let mut from = lonlat(field.lane_x_m(start.lane), start.y)?;
+    let mut lines = Vec::new();
+    let trips = program.steps.iter().filter_map(|s| match &s.outcome {
+        Outcome::Planned(trip) => Some((Some(s), trip)),
+        _ => None,
+    });
+    for (step, trip) in trips.chain(program.finish.as_ref().map(|t| (None, t))) {
+        let mut path = vec![from.clone()];
         push_trip(&mut path, trip, lonlat, field)?;
-    }
-    let mut features = vec![
-        json!({
+        from = path.last().cloned().unwrap_or(from);
+        lines.push(json!({
             "type": "Feature",
             "geometry": { "type": "LineString", "coordinates": path },
-            "properties": { "kind": "path", "mission": program.mission, "length_m": program.totals.length_m },
-        }),
-        json!({
-            "type": "Feature",
-            "geometry": { "type": "Point", "coordinates": lonlat(field.lane_x_m(start.lane), start.y)? },
-            "properties": { "kind": "start", "lane": start.lane, "y_m": start.y, "heading": start.heading.name() },
-        }),
-    ];
+            "properties": {
+                "kind": if step.is_some() { "trip" } else { "finish" },
+                "sample": step.map(|s| s.sample + 1),
+                "length_m": metres(trip.length_m),
+            },
+        }));
+    }
+    let mut points = vec![json!({
+        "type": "Feature",
+        "geometry": { "type": "Point", "coordinates": lonlat(field.lane_x_m(start.lane), start.y)? },
+        "properties": {
+            "kind": "start", "mission": program.mission, "lane": start.lane,
+            "y_m": metres(start.y), "heading": start.heading.name(),
+            "path_length_m": metres(program.totals.length_m),
+        },
+    })];
     for step in &program.steps {
         let outcome = match step.outcome {
             Outcome::Planned(_) => "planned",
             Outcome::Skipped { .. } => "skipped",
             Outcome::Failed { .. } => "failed",
         };
-        let snap_m = mission.samples.get(step.sample).and_then(|s| s.gps).map(|g| g.snap_m);
-        features.push(json!({
+        let snap_m = mission.samples.get(step.sample).and_then(|s| s.gps).map(|g| metres(g.snap_m));
+        points.push(json!({
             "type": "Feature",
             "geometry": { "type": "Point", "coordinates": lonlat(field.row_x_m(step.row), step.y_m)? },
             "properties": {
                 "kind": "sample",
                 "index": step.sample + 1,
                 "row": step.row,
-                "y_m": step.y_m,
+                "y_m": metres(step.y_m),
                 "label": step.label,
                 "outcome": outcome,
                 "gps_snap_m": snap_m,
             },
         }));
     }
-    Ok(json!({ "type": "FeatureCollection", "features": features }))
+    Ok(GeoJsonLayers {
+        points: json!({ "type": "FeatureCollection", "features": points }),
+        path: json!({ "type": "FeatureCollection", "features": lines }),
+    })
 }
 
 /// Appends the corners of a trip: the end of every lane drive and every lane switch.

@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::dqn::EpisodeLog;
@@ -68,15 +69,28 @@ pub fn smooth(episodes: &[EpisodeLog], window: usize) -> Vec<(f64, f64, f64)> {
     out
 }
 
-/// Draws the learning curves (mean reward and success rate over the last 100 episodes) as
-/// an SVG.
-pub fn plot_svg(episodes: &[EpisodeLog], path: &Path) -> Result<(), String> {
-    draw(episodes, path).map_err(|e| format!("cannot draw {}: {e}", path.display()))
+/// Where each curriculum stage starts: (first episode, rows), in order.
+pub fn stage_starts(episodes: &[EpisodeLog]) -> Vec<(f64, u32)> {
+    let mut starts: Vec<(f64, u32)> = Vec::new();
+    for e in episodes {
+        if starts.last().is_none_or(|&(_, rows)| rows != e.rows) {
+            starts.push((e.episode as f64, e.rows));
+        }
+    }
+    starts
 }
 
-fn draw(episodes: &[EpisodeLog], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+/// Draws the learning curves (mean reward and success rate over the last 100 episodes) as
+/// an SVG, with a vertical line and the rows where each curriculum stage starts.
+pub fn plot_svg(episodes: &[EpisodeLog]) -> Result<String, String> {
+    let mut svg = String::new();
+    draw(episodes, &mut svg).map_err(|e| format!("cannot draw the curves: {e}"))?;
+    Ok(svg)
+}
+
+fn draw(episodes: &[EpisodeLog], svg: &mut String) -> Result<(), Box<dyn std::error::Error>> {
     let points = smooth(episodes, 100);
-    let root = SVGBackend::new(path, (1100, 500)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (1100, 500)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((1, 2));
     let last = points.last().map_or(1.0, |p| p.0.max(1.0));
@@ -89,6 +103,8 @@ fn draw(episodes: &[EpisodeLog], path: &Path) -> Result<(), Box<dyn std::error::
         .build_cartesian_2d(0.0..last, lo..hi)?;
     chart.configure_mesh().x_desc("episode").light_line_style(WHITE).draw()?;
     chart.draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.1)), &BLUE))?;
+    let stages = stage_starts(episodes);
+    draw_stages(&mut chart, &stages, (lo, hi))?;
     let mut chart = ChartBuilder::on(&panels[1])
         .caption("success rate (100 episodes)", ("sans-serif", 18))
         .margin(10)
@@ -97,7 +113,25 @@ fn draw(episodes: &[EpisodeLog], path: &Path) -> Result<(), Box<dyn std::error::
         .build_cartesian_2d(0.0..last, 0.0..1.0)?;
     chart.configure_mesh().x_desc("episode").light_line_style(WHITE).draw()?;
     chart.draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.2)), &RED))?;
+    draw_stages(&mut chart, &stages, (0.0, 1.0))?;
     root.present()?;
+    Ok(())
+}
+
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A grey line at each stage's first episode, labelled with its rows.
+fn draw_stages(
+    chart: &mut Chart<'_, '_>,
+    stages: &[(f64, u32)],
+    (lo, hi): (f64, f64),
+) -> Result<(), Box<dyn std::error::Error>> {
+    let grey = RGBColor(170, 170, 170);
+    for &(x, rows) in stages {
+        chart.draw_series(LineSeries::new([(x, lo), (x, hi)], grey))?;
+        let label = Text::new(format!("{rows} rows"), (x, hi), ("sans-serif", 11).into_font());
+        chart.draw_series(std::iter::once(label))?;
+    }
     Ok(())
 }
 
@@ -161,8 +195,10 @@ mod tests {
         let s = smooth(&episodes, 4);
         assert_eq!(s[0], (0.0, 20.0, 1.0));
         assert_eq!(s[9], (9.0, 0.0, 0.5));
-        let svg = dir.path().join("curves.svg");
-        plot_svg(&episodes, &svg).expect("draws");
-        assert!(std::fs::read_to_string(&svg).expect("svg").contains("success rate"));
+        let svg = plot_svg(&episodes).expect("draws");
+        assert!(svg.contains("success rate"));
+        // The stage boundary is drawn and labelled (one stage here).
+        assert!(svg.contains("5 rows"));
+        assert_eq!(stage_starts(&episodes), vec![(0.0, 5)]);
     }
 }

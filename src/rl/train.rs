@@ -56,6 +56,52 @@ pub enum TrainError {
     Io { path: String, source: std::io::Error },
     #[error("{path} is not a furrow checkpoint sidecar: {why}")]
     Sidecar { path: String, why: String },
+    #[error("{why}")]
+    Config { why: String },
+    #[error("interrupted after {steps} steps")]
+    Interrupted { steps: usize },
+}
+
+/// The widest hidden layer: 4,096 units (the paper's network has 1,024).
+pub const MAX_HIDDEN_WIDTH: usize = 4096;
+/// The most hidden layers.
+pub const MAX_HIDDEN_LAYERS: usize = 6;
+/// The most weights between hidden layers: 20 million, about 80 MB of weights, which the
+/// target network and Adam's two moments make four times that.
+pub const MAX_HIDDEN_WEIGHTS: usize = 20_000_000;
+/// The most rows a curriculum may reach.
+pub const MAX_ROWS: u32 = 1000;
+
+/// Checks a run's network and curriculum before anything is allocated, so a typo such as
+/// `--hidden 100000,100000` (40 GB) or `--hidden 0` is an error, not an abort.
+pub fn check(config: &DqnConfig, curriculum: &Curriculum) -> Result<(), TrainError> {
+    let fail = |why: String| Err(TrainError::Config { why });
+    let hidden = &config.hidden;
+    if hidden.is_empty() || hidden.len() > MAX_HIDDEN_LAYERS {
+        return fail(format!(
+            "the network needs 1 to {MAX_HIDDEN_LAYERS} hidden layers, not {}; for example --hidden 64,64",
+            hidden.len()
+        ));
+    }
+    if let Some(&w) = hidden.iter().find(|&&w| w == 0 || w > MAX_HIDDEN_WIDTH) {
+        return fail(format!(
+            "a hidden layer of {w} units: each needs 1 to {MAX_HIDDEN_WIDTH} (the paper's network has 1,024)"
+        ));
+    }
+    let weights: usize = hidden.windows(2).map(|p| p[0] * p[1]).sum();
+    if weights > MAX_HIDDEN_WEIGHTS {
+        return fail(format!(
+            "hidden layers {hidden:?} have {weights} weights between them; at most {MAX_HIDDEN_WEIGHTS} fit this machine's training (narrow the layers)"
+        ));
+    }
+    let c = curriculum;
+    if c.from < 2 || c.to < c.from || c.to > MAX_ROWS || c.step == 0 || c.stage_steps == 0 {
+        return fail(format!(
+            "the curriculum needs 2 <= --from <= --to <= {MAX_ROWS}, --step >= 1 and --stage-steps >= 1 (got from {}, to {}, step {}, stage steps {})",
+            c.from, c.to, c.step, c.stage_steps
+        ));
+    }
+    Ok(())
 }
 
 /// The sidecar of a weights file: `NAME.safetensors` -> `NAME.json`.
@@ -91,6 +137,7 @@ pub struct Run {
 
 impl Run {
     pub fn new(config: DqnConfig, curriculum: Curriculum) -> Result<Run, TrainError> {
+        check(&config, &curriculum)?;
         let stages = curriculum.stages();
         let config = DqnConfig { max_rows: *stages.last().unwrap_or(&5), ..config };
         let trainer = Trainer::new(config.clone(), EnvConfig::new(stages[0]))?;
@@ -101,6 +148,7 @@ impl Run {
     /// A run that goes on from the checkpoint at `weights`.
     pub fn resume(weights: &Path) -> Result<Run, TrainError> {
         let checkpoint = read_sidecar(weights)?;
+        check(&checkpoint.config, &checkpoint.curriculum)?;
         let stages = checkpoint.curriculum.stages();
         let rows = stages[checkpoint.stage.min(stages.len() - 1)];
         let mut trainer = Trainer::new(checkpoint.config.clone(), EnvConfig::new(rows))?;
@@ -109,11 +157,12 @@ impl Run {
         Ok(Run { trainer, checkpoint })
     }
 
-    /// Trains every remaining stage. `on_episode` sees each finished episode; `on_stage` is
-    /// called after each stage with the run (to checkpoint it).
+    /// Trains every remaining stage. `on_episode` sees each finished episode and may stop
+    /// the run (`Break`: `TrainError::Interrupted`, the checkpoint left at the last stage);
+    /// `on_stage` is called after each stage with the run (to checkpoint it).
     pub fn train(
         &mut self,
-        mut on_episode: impl FnMut(&EpisodeLog),
+        mut on_episode: impl FnMut(&EpisodeLog) -> std::ops::ControlFlow<()>,
         mut on_stage: impl FnMut(&Run) -> Result<(), TrainError>,
     ) -> Result<(), TrainError> {
         let stages = self.checkpoint.curriculum.stages();
@@ -125,8 +174,10 @@ impl Run {
             }
             let end = (self.checkpoint.stage + 1) * per;
             while self.trainer.steps() < end {
-                if let Some(log) = self.trainer.step()? {
-                    on_episode(&log);
+                if let Some(log) = self.trainer.step()?
+                    && on_episode(&log).is_break()
+                {
+                    return Err(TrainError::Interrupted { steps: self.trainer.steps() });
                 }
             }
             self.checkpoint.stage += 1;
@@ -153,6 +204,26 @@ mod tests {
     }
 
     #[test]
+    fn regression_train_hidden_huge_or_zero_is_refused_before_allocating() {
+        let curriculum = Curriculum { from: 5, to: 65, step: 5, stage_steps: 10 };
+        let refused = |hidden: Vec<usize>| {
+            let config = DqnConfig { hidden, ..DqnConfig::compact(65) };
+            match Run::new(config, curriculum) {
+                Err(TrainError::Config { why }) => why,
+                other => panic!("expected a config error, got {other:?}"),
+            }
+        };
+        assert!(refused(vec![100_000, 100_000]).contains("100000 units"));
+        assert!(refused(vec![0]).contains("0 units"));
+        assert!(refused(vec![]).contains("1 to 6 hidden layers"));
+        assert!(refused(vec![4096, 4096, 4096]).contains("weights"));
+        let bad = Curriculum { step: 0, ..curriculum };
+        assert!(matches!(Run::new(DqnConfig::compact(65), bad), Err(TrainError::Config { .. })));
+        // The paper's network is within the bounds.
+        assert!(check(&DqnConfig::paper(65), &curriculum).is_ok());
+    }
+
+    #[test]
     fn a_checkpoint_resumes_with_the_same_network_at_the_next_stage() {
         let dir = tempfile::tempdir().expect("tempdir");
         let weights = dir.path().join("tiny.safetensors");
@@ -162,7 +233,7 @@ mod tests {
         let mut stops = 0;
         // Stop after the first stage, as a killed run would.
         let _ = run.train(
-            |_| {},
+            |_| std::ops::ControlFlow::Continue(()),
             |r| {
                 save(&r.trainer, &r.checkpoint, &weights)?;
                 stops += 1;

@@ -9,13 +9,14 @@
 //! is refused with the first line that differs, never mixed in.
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
+use std::io::{BufReader, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::{Directive, Event, PhaseReport, ReplanReport, SampleReport};
+use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
 
 /// The first line of a journal: what run it belongs to.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -30,16 +31,52 @@ pub struct Header {
 }
 
 impl Header {
+    /// The header of a run of `mission_file` (its text `text`) with `seed`. The file is named
+    /// by its canonical path, so a resume finds it however the path is typed.
     pub fn new(mission: &str, mission_file: &Path, text: &str, seed: u64) -> Header {
         Header {
             kind: "header".into(),
             version: 1,
             mission: mission.to_string(),
-            mission_file: mission_file.display().to_string(),
+            mission_file: canonical(mission_file),
             mission_sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
             seed,
         }
     }
+
+    /// Whether a journal with this header records the run `other` describes: the same
+    /// mission text (its hash), the same file and the same seed. The file compares by its
+    /// canonical path, so `./m.mission`, an absolute path and a path from another directory
+    /// name the same mission (a journal written before paths were canonical holds the path as
+    /// typed, resolved from here).
+    pub fn same_run(&self, other: &Header) -> bool {
+        let same_file = self.mission_file == other.mission_file
+            || canonical(Path::new(&self.mission_file)) == other.mission_file;
+        self.kind == other.kind
+            && self.version == other.version
+            && self.mission == other.mission
+            && self.mission_sha256 == other.mission_sha256
+            && self.seed == other.seed
+            && same_file
+    }
+
+    /// One line naming the run, for errors: whatever the header holds is shown escaped and
+    /// cut on a character boundary.
+    fn summary(&self) -> String {
+        let hash: String = self.mission_sha256.chars().take(12).collect();
+        format!(
+            "mission {} ({}, sha256 {}..., seed {})",
+            self.mission.escape_debug(),
+            self.mission_file.escape_debug(),
+            hash.escape_debug(),
+            self.seed
+        )
+    }
+}
+
+/// A path as its canonical absolute form where it exists, else as given.
+fn canonical(path: &Path) -> String {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()).display().to_string()
 }
 
 /// One journal line after the header.
@@ -107,6 +144,10 @@ pub enum JournalError {
     #[error("{path} belongs to {what}, not to this run ({expected}); start a new journal")]
     OtherRun { path: String, what: String, expected: String },
     #[error(
+        "{path}: line {line} is damaged ({why}); a journal is only ever cut at its last line, so this one was changed after it was written. Nothing was changed: restore the journal from a copy, or start a new run with another --journal"
+    )]
+    Corrupt { path: String, line: usize, why: String },
+    #[error(
         "{path}: line {line} differs from the replayed run, so the journal does not belong to this mission and seed; start a new journal"
     )]
     Diverged { path: String, line: usize },
@@ -122,17 +163,25 @@ pub struct Journal {
     /// Line number of the next expected line (for errors).
     next_line: usize,
     diverged: Option<usize>,
+    /// Where a resumed journal is cut back to before its first new line.
+    truncate_at: Option<u64>,
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> JournalError + '_ {
     move |source| JournalError::Io { path: path.display().to_string(), source }
 }
 
-/// A free journal path beside the mission: `NAME.journal.jsonl`, or `NAME.journal.2.jsonl`
-/// and so on, so an earlier run's journal is never overwritten.
-pub fn default_path(mission_file: &Path) -> PathBuf {
+/// The folder that journals go to by default: `runs/` beside the mission, one place for a
+/// version-controlled missions folder to ignore.
+pub const RUNS_DIR: &str = "runs";
+
+/// A free journal path in `runs/` beside the mission (the folder made if missing):
+/// `runs/NAME.journal.jsonl`, or `runs/NAME.journal.2.jsonl` and so on, so an earlier run's
+/// journal is never overwritten.
+pub fn default_path(mission_file: &Path) -> Result<PathBuf, JournalError> {
     let stem = mission_file.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
-    let dir = mission_file.parent().unwrap_or(Path::new(""));
+    let dir = mission_file.parent().unwrap_or(Path::new("")).join(RUNS_DIR);
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
     let mut n = 1;
     loop {
         let name = if n == 1 {
@@ -142,7 +191,7 @@ pub fn default_path(mission_file: &Path) -> PathBuf {
         };
         let path = dir.join(name);
         if !path.exists() {
-            return path;
+            return Ok(path);
         }
         n += 1;
     }
@@ -164,6 +213,7 @@ impl Journal {
             expected: Default::default(),
             next_line: 2,
             diverged: None,
+            truncate_at: None,
         };
         let text = serde_json::to_string(header).unwrap_or_default();
         journal.write(&text, true)?;
@@ -172,25 +222,40 @@ impl Journal {
 
     /// Opens a journal to resume it. Returns the journal and a note about any recovery made
     /// (a torn last line, or phases of an unfinished sample, which the replay writes again).
+    ///
+    /// Nothing is written to the file until the replay has matched every line it keeps: a
+    /// refused resume (another run's journal, a damaged line, a replay that diverges) leaves
+    /// the journal byte for byte as it was. Only the last line may be torn (our writer ends
+    /// every line with a newline, so a line without one was cut off mid-write); any other line
+    /// that is not a journal line is refused, naming it, never silently dropped with all after it.
     pub fn resume(path: &Path, header: &Header) -> Result<(Journal, Option<String>), JournalError> {
         let file = File::open(path).map_err(io(path))?;
+        let name = || path.display().to_string();
         let mut lines: Vec<(u64, String)> = Vec::new();
         let mut offset = 0u64;
         let mut torn = false;
-        for raw in BufReader::new(file).split(b'\n') {
-            let raw = raw.map_err(io(path))?;
-            let complete = serde_json::from_slice::<serde_json::Value>(&raw).is_ok();
-            if !complete {
+        for entry in BoundedLines::new(BufReader::new(file), MAX_LINE_BYTES) {
+            let (line_no, raw) = entry.map_err(io(path))?;
+            let corrupt =
+                |why: &str| JournalError::Corrupt { path: name(), line: line_no, why: why.into() };
+            let (bytes, terminated) = match raw {
+                RawLine::Line { bytes, terminated } => (bytes, terminated),
+                RawLine::TooLong => return Err(corrupt("it is longer than 1 MiB")),
+            };
+            if !terminated {
+                // Cut off mid-write (even if what was written happens to parse): never
+                // synced, so never promised; the replay writes it again.
                 torn = true;
                 break;
             }
-            lines.push((offset, String::from_utf8_lossy(&raw).into_owned()));
-            offset += raw.len() as u64 + 1;
+            let text = String::from_utf8(bytes).map_err(|_| corrupt("it is not UTF-8 text"))?;
+            if serde_json::from_str::<serde_json::Value>(&text).is_err() {
+                return Err(corrupt("it is not a JSON line"));
+            }
+            offset += text.len() as u64 + 1;
+            lines.push((offset - text.len() as u64 - 1, text));
         }
-        let not_a_journal = |why: &str| JournalError::NotAJournal {
-            path: path.display().to_string(),
-            why: why.into(),
-        };
+        let not_a_journal = |why: &str| JournalError::NotAJournal { path: name(), why: why.into() };
         let why = if torn { "its first line is not a journal header" } else { "it is empty" };
         let (_, first) = lines.first().ok_or_else(|| not_a_journal(why))?;
         let found: Header = serde_json::from_str(first)
@@ -198,25 +263,11 @@ impl Journal {
         if found.kind != "header" || found.version != 1 {
             return Err(not_a_journal("its header is of another version"));
         }
-        if found != *header {
-            let what = format!(
-                "mission {} ({}, sha256 {}..., seed {})",
-                found.mission,
-                found.mission_file,
-                &found.mission_sha256[..12.min(found.mission_sha256.len())],
-                found.seed
-            );
-            let expected = format!(
-                "mission {} ({}, sha256 {}..., seed {})",
-                header.mission,
-                header.mission_file,
-                &header.mission_sha256[..12],
-                header.seed
-            );
+        if !found.same_run(header) {
             return Err(JournalError::OtherRun {
-                path: path.display().to_string(),
-                what,
-                expected,
+                path: name(),
+                what: found.summary(),
+                expected: header.summary(),
             });
         }
         // Keep everything up to the last completed sample or operator line (both synced);
@@ -228,10 +279,6 @@ impl Journal {
         let dropped = lines.len() - keep;
         let end = lines.get(keep).map_or(offset, |(o, _)| *o);
         let file = OpenOptions::new().read(true).write(true).open(path).map_err(io(path))?;
-        file.set_len(end).map_err(io(path))?;
-        let mut file = file;
-        file.seek(SeekFrom::End(0)).map_err(io(path))?;
-        file.sync_all().map_err(io(path))?;
         let note = match (torn, dropped) {
             (false, 0) => None,
             (true, 0) => Some("the last line was cut off mid-write; it was dropped".to_string()),
@@ -242,10 +289,15 @@ impl Journal {
             )),
         };
         let expected = lines[1..keep].iter().map(|(_, l)| l.clone()).collect();
-        Ok((
-            Journal { path: path.to_path_buf(), file, expected, next_line: 2, diverged: None },
-            note,
-        ))
+        let journal = Journal {
+            path: path.to_path_buf(),
+            file,
+            expected,
+            next_line: 2,
+            diverged: None,
+            truncate_at: Some(end),
+        };
+        Ok((journal, note))
     }
 
     /// Whether lines of the earlier run are still to be matched by the replay.
@@ -301,6 +353,12 @@ impl Journal {
     }
 
     fn write(&mut self, text: &str, sync: bool) -> Result<(), JournalError> {
+        // A resumed journal is cut back to what the replay matched only now, when the replay
+        // has accepted all of it and the run goes on.
+        if let Some(end) = self.truncate_at.take() {
+            self.file.set_len(end).map_err(io(&self.path))?;
+            self.file.seek(SeekFrom::End(0)).map_err(io(&self.path))?;
+        }
         self.file.write_all(text.as_bytes()).map_err(io(&self.path))?;
         self.file.write_all(b"\n").map_err(io(&self.path))?;
         self.file.flush().map_err(io(&self.path))?;

@@ -11,7 +11,10 @@ use crossterm::terminal::{EnterAlternateScreen, LeaveAlternateScreen};
 use crossterm::{cursor, execute, terminal};
 use ratatui::Terminal;
 use ratatui::backend::CrosstermBackend;
-use signal_hook::consts::{SIGHUP, SIGTERM};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicI32, Ordering};
+
+use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
 
 use super::app::{App, UiEvent, Update};
 use crate::live::{AfterReplay, LiveOptions, LiveRun};
@@ -68,6 +71,20 @@ fn enter() -> io::Result<(Guard, Terminal<CrosstermBackend<Stdout>>)> {
     Ok((guard, terminal))
 }
 
+/// The signals a run catches: each pauses the robot, journals the detach and restores the
+/// terminal before furrow exits with 128 + the signal's number.
+pub const CAUGHT: [i32; 4] = [SIGHUP, SIGTERM, SIGINT, SIGQUIT];
+
+/// Why a run is left on `signal`: a hangup is the terminal going away; SIGINT is the
+/// operator's interrupt (a quit); the others ask furrow to end.
+pub fn detach_for(signal: i32) -> Detach {
+    match signal {
+        SIGHUP => Detach::Hangup,
+        SIGINT => Detach::Quit,
+        _ => Detach::Terminate,
+    }
+}
+
 /// Runs `mission` live under the terminal UI until the operator quits (or a signal comes).
 pub fn run(
     mission: Mission,
@@ -76,13 +93,17 @@ pub fn run(
     options: UiOptions,
 ) -> io::Result<UiOutcome> {
     let (tx, rx) = mpsc::channel::<UiEvent>();
-    let mut signals = signal_hook::iterator::Signals::new([SIGHUP, SIGTERM])?;
+    // In raw mode Ctrl-C is a key, but SIGINT and SIGQUIT can still come from `kill` or a
+    // supervisor: every catchable signal that would end the process stops the robot first.
+    let mut signals = signal_hook::iterator::Signals::new(CAUGHT)?;
     let signal_handle = signals.handle();
     let to_ui = tx.clone();
+    let caught = Arc::new(AtomicI32::new(0));
+    let caught_by_watcher = caught.clone();
     std::thread::spawn(move || {
         for signal in signals.forever() {
-            let why = if signal == SIGHUP { Detach::Hangup } else { Detach::Terminate };
-            if to_ui.send(UiEvent::Signal(why)).is_err() {
+            caught_by_watcher.store(signal, Ordering::SeqCst);
+            if to_ui.send(UiEvent::Signal(detach_for(signal))).is_err() {
                 break;
             }
         }
@@ -144,7 +165,7 @@ pub fn run(
         match &event {
             UiEvent::Run(Update::Finished(f)) => finished = Some(f.journal_error.clone()),
             UiEvent::Signal(why) => {
-                signal = Some(if *why == Detach::Hangup { SIGHUP } else { SIGTERM });
+                signal = Some(caught.load(Ordering::SeqCst));
                 if *why == Detach::Hangup {
                     screen = false;
                 }
