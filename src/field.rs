@@ -12,13 +12,15 @@
 
 mod field_error;
 pub mod geo;
+pub mod limits;
 mod raw;
 
 use std::ops::RangeInclusive;
 use std::path::Path;
 
-pub use field_error::{FieldError, FieldErrorKind};
+pub use field_error::{FieldError, FieldErrorKind, number};
 pub use geo::{Geo, GeoError, GeoReference};
+use limits::Limit;
 pub use raw::{RawAlley, RawBlock, RawField, RawObstacle, RawOrigin};
 
 /// A cross-alley: a gap through all rows centred at `y_m`, `width_m` wide, where the robot may
@@ -92,62 +94,105 @@ impl Field {
         let origin = path.display().to_string();
         let text =
             std::fs::read_to_string(path).map_err(|source| FieldError::io(&origin, source))?;
-        Field::from_yaml_str(&text, &origin)
+        // A file not named as YAML that does not read as a field is not quoted in the error:
+        // a mission may name any file, `../../etc/passwd` too.
+        let named_yaml = path.extension().is_some_and(|e| e == "yaml" || e == "yml");
+        Field::parse(&text, &origin, named_yaml)
     }
 
-    /// Parses and validates field YAML; `origin` names the file in errors.
+    /// Parses and validates field YAML; `origin` names the file in errors. Every independent
+    /// problem of the file is reported (the first error carries the others).
     pub fn from_yaml_str(text: &str, origin: &str) -> Result<Field, FieldError> {
+        Field::parse(text, origin, true)
+    }
+
+    /// Parses field YAML; `quote` allows errors to show the text (YAML syntax errors).
+    fn parse(text: &str, origin: &str, quote: bool) -> Result<Field, FieldError> {
+        // A BOM and CR-only line endings, as in missions.
+        let text = limits::normalize(text.to_string());
+        let text = text.as_str();
+        // YAML that is not a mapping is not a field file: said without quoting it.
+        let value: serde_yaml::Value = match serde_yaml::from_str(text) {
+            Ok(value) => value,
+            Err(e) if quote => return Err(FieldError::yaml(origin, text, &e)),
+            Err(_) => return Err(FieldError::not_a_field_file(origin)),
+        };
+        let Some(map) = value.as_mapping() else {
+            return Err(FieldError::not_a_field_file(origin));
+        };
+        let key_errors = raw::key_errors(map);
+        if !key_errors.is_empty() {
+            return Err(FieldError::invalid_all(origin, text, key_errors));
+        }
         let raw: RawField =
             serde_yaml::from_str(text).map_err(|e| FieldError::yaml(origin, text, &e))?;
-        Field::from_raw(raw).map_err(|kind| FieldError::invalid(origin, text, kind))
+        Field::check(raw).map_err(|kinds| FieldError::invalid_all(origin, text, kinds))
     }
 
-    /// Checks a raw field into a [`Field`].
+    /// Checks a raw field into a [`Field`]; the first problem, if any.
     pub fn from_raw(raw: RawField) -> Result<Field, FieldErrorKind> {
+        Field::check(raw).map_err(|mut kinds| kinds.swap_remove(0))
+    }
+
+    /// Checks a raw field into a [`Field`], or every independent problem it has (never an
+    /// empty list).
+    pub fn check(raw: RawField) -> Result<Field, Vec<FieldErrorKind>> {
         use FieldErrorKind as K;
+        let mut errors = Vec::new();
+        let range = |errors: &mut Vec<K>, key: &str, value: f64, limit: &Limit| {
+            let ok = limit.admits(value);
+            if !ok {
+                errors.push(K::OutOfRange {
+                    key: key.to_string(),
+                    value,
+                    range: limit.range.clone(),
+                    why: limit.why,
+                });
+            }
+            ok
+        };
         if raw.name.trim().is_empty() {
-            return Err(K::EmptyName);
+            errors.push(K::EmptyName);
+        } else if let Some(c) = limits::unprintable(&raw.name) {
+            errors.push(K::Unprintable { what: "`name`".into(), code: limits::code_point(c) });
         }
         if raw.rows < 1 {
-            return Err(K::NoRows { rows: raw.rows });
+            errors.push(K::NoRows { rows: raw.rows });
+        } else if raw.rows > limits::MAX_ROWS {
+            errors.push(K::TooManyRows { rows: raw.rows });
         }
-        let rows = u32::try_from(raw.rows).map_err(|_| K::TooManyRows { rows: raw.rows })?;
-        for (key, value) in
-            [("row_spacing_m", raw.row_spacing_m), ("row_length_m", raw.row_length_m)]
-        {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(K::NotPositive { key, value });
-            }
-        }
+        let rows = u32::try_from(raw.rows.clamp(1, limits::MAX_ROWS)).unwrap_or(1);
+        let spacing_ok =
+            range(&mut errors, "row_spacing_m", raw.row_spacing_m, &limits::ROW_SPACING_M);
+        let length_ok = range(&mut errors, "row_length_m", raw.row_length_m, &limits::ROW_LENGTH_M);
         let headland_m = raw.headland_m.unwrap_or(DEFAULT_HEADLAND_M);
         let row_width_m = raw.row_width_m.unwrap_or(DEFAULT_ROW_WIDTH_M);
-        for (key, value) in [("headland_m", headland_m), ("row_width_m", row_width_m)] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(K::NotPositive { key, value });
-            }
-        }
-        if row_width_m >= raw.row_spacing_m {
-            return Err(K::RowTooWide { row_width_m, row_spacing_m: raw.row_spacing_m });
+        let headland_ok = range(&mut errors, "headland_m", headland_m, &limits::HEADLAND_M);
+        let width_ok = range(&mut errors, "row_width_m", row_width_m, &limits::ROW_WIDTH_M);
+        if spacing_ok && width_ok && row_width_m >= raw.row_spacing_m {
+            errors.push(K::RowTooWide { row_width_m, row_spacing_m: raw.row_spacing_m });
         }
         let outer_lanes = raw.outer_lanes.unwrap_or(true);
-        if rows == 1 && !outer_lanes {
-            return Err(K::NoLanes);
+        if raw.rows == 1 && !outer_lanes {
+            errors.push(K::NoLanes);
         }
         let length = raw.row_length_m;
 
         let mut alleys = Vec::with_capacity(raw.alleys.len());
         for (index, a) in raw.alleys.iter().enumerate() {
-            if !(a.width_m.is_finite() && a.width_m > 0.0) {
-                return Err(K::AlleyWidth { index, width_m: a.width_m });
+            let key = format!("alleys[{index}].width_m");
+            if !range(&mut errors, &key, a.width_m, &limits::ALLEY_WIDTH_M) || !length_ok {
+                continue;
             }
             let (lo, hi) = (a.y_m - a.width_m / 2.0, a.y_m + a.width_m / 2.0);
             if !(a.y_m.is_finite() && lo > 0.0 && hi < length) {
-                return Err(K::AlleyOutside {
+                errors.push(K::AlleyOutside {
                     index,
                     y_m: a.y_m,
                     width_m: a.width_m,
                     length_m: length,
                 });
+                continue;
             }
             alleys.push((index, Alley { y_m: a.y_m, width_m: a.width_m }));
         }
@@ -155,34 +200,38 @@ impl Field {
         for pair in alleys.windows(2) {
             let ((i, a), (k, b)) = (pair[0], pair[1]);
             if a.y_m + a.width_m / 2.0 >= b.y_m - b.width_m / 2.0 {
-                return Err(K::AlleysOverlap { first: i.min(k), second: i.max(k) });
+                errors.push(K::AlleysOverlap { first: i.min(k), second: i.max(k) });
             }
         }
         let alleys: Vec<Alley> = alleys.into_iter().map(|(_, a)| a).collect();
 
-        let (first_lane, last_lane) = lane_bounds(rows, outer_lanes);
+        let (first_lane, last_lane) = lane_bounds(rows, outer_lanes || rows == 1);
         let mut blocked = Vec::with_capacity(raw.blocked.len());
         for (index, b) in raw.blocked.iter().enumerate() {
-            let lane = u32::try_from(b.lane)
-                .ok()
-                .filter(|l| (first_lane..=last_lane).contains(l))
-                .ok_or(K::BlockLane { index, lane: b.lane, first_lane, last_lane })?;
+            let lane = u32::try_from(b.lane).ok().filter(|l| (first_lane..=last_lane).contains(l));
+            let Some(lane) = lane else {
+                errors.push(K::BlockLane { index, lane: b.lane, first_lane, last_lane });
+                continue;
+            };
+            if !length_ok {
+                continue;
+            }
             if !(b.from_y_m.is_finite()
                 && b.to_y_m.is_finite()
                 && 0.0 <= b.from_y_m
                 && b.to_y_m <= length)
             {
-                return Err(K::BlockOutside {
+                errors.push(K::BlockOutside {
                     index,
                     from_y_m: b.from_y_m,
                     to_y_m: b.to_y_m,
                     length_m: length,
                 });
+            } else if b.from_y_m >= b.to_y_m {
+                errors.push(K::BlockEmpty { index, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
+            } else {
+                blocked.push(Block { lane, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
             }
-            if b.from_y_m >= b.to_y_m {
-                return Err(K::BlockEmpty { index, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
-            }
-            blocked.push(Block { lane, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
         }
         blocked.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.from_y_m.total_cmp(&b.from_y_m)));
 
@@ -195,26 +244,30 @@ impl Field {
             (None, None, None) => None,
             (Some(crs), Some(origin), Some(azimuth)) => {
                 let code = crs.split_once(':');
+                let mut ok = true;
                 if !code.is_some_and(|(a, c)| {
                     !a.is_empty() && !c.is_empty() && c.chars().all(|ch| ch.is_ascii_digit())
                 }) {
-                    return Err(K::BadCrs { crs });
+                    errors.push(K::BadCrs { crs: crs.clone() });
+                    ok = false;
                 }
-                for (key, value) in [
-                    ("origin.easting_m", origin.easting_m),
-                    ("origin.northing_m", origin.northing_m),
-                    ("row_azimuth_deg", azimuth),
+                for (key, value, limit) in [
+                    ("origin.easting_m", origin.easting_m, &limits::CRS_COORDINATE_M),
+                    ("origin.northing_m", origin.northing_m, &limits::CRS_COORDINATE_M),
+                    ("row_azimuth_deg", azimuth, &limits::ROW_AZIMUTH_DEG),
                 ] {
-                    if !value.is_finite() {
-                        return Err(K::NotFinite { key, value });
-                    }
+                    ok &= range(&mut errors, key, value, limit);
                 }
-                Some(GeoReference {
+                let reference = GeoReference {
                     crs,
                     origin_easting_m: origin.easting_m,
                     origin_northing_m: origin.northing_m,
                     row_azimuth_deg: azimuth,
-                })
+                };
+                if ok && let Err(kind) = reference.check_projected() {
+                    errors.push(kind);
+                }
+                Some(reference)
             }
             (crs, origin, azimuth) => {
                 let missing: Vec<&'static str> = [
@@ -225,17 +278,23 @@ impl Field {
                 .into_iter()
                 .filter_map(|(k, m)| m.then_some(k))
                 .collect();
-                return Err(K::PartialGeo { missing: missing.join(", ") });
+                errors.push(K::PartialGeo { missing: missing.join(", ") });
+                None
             }
         };
 
-        let obstacles = raw
-            .obstacles
-            .iter()
-            .enumerate()
-            .map(|(index, o)| obstacle(index, o, length, headland_m))
-            .collect::<Result<Vec<_>, _>>()?;
-
+        let mut obstacles = Vec::with_capacity(raw.obstacles.len());
+        if length_ok && headland_ok {
+            for (index, o) in raw.obstacles.iter().enumerate() {
+                match obstacle(index, o, length, headland_m) {
+                    Ok(o) => obstacles.push(o),
+                    Err(kind) => errors.push(kind),
+                }
+            }
+        }
+        if !errors.is_empty() {
+            return Err(errors);
+        }
         Ok(Field {
             name: raw.name,
             rows,
@@ -392,9 +451,18 @@ fn obstacle(
     use ::geo::{Validation, coord};
     use FieldErrorKind as K;
     let name = raw.name.clone().unwrap_or_else(|| format!("obstacles[{index}]"));
+    if let Some(c) = limits::unprintable(&name) {
+        let what = format!("the name of obstacles[{index}]");
+        return Err(K::Unprintable { what, code: limits::code_point(c) });
+    }
     let values = raw.x_m.iter().chain(&raw.y_m).chain(raw.polygon.iter().flatten());
-    if values.flatten().any(|v| !v.is_finite()) {
+    if values.clone().flatten().any(|v| !v.is_finite()) {
         return Err(K::ObstacleNotFinite { index, name });
+    }
+    if let Some(&value) = values.flatten().find(|v| !limits::OBSTACLE_M.admits(**v)) {
+        let limit = limits::OBSTACLE_M;
+        let key = format!("obstacles[{index}]");
+        return Err(K::OutOfRange { key, value, range: limit.range, why: limit.why });
     }
     let corners: Vec<[f64; 2]> = match (&raw.x_m, &raw.y_m, &raw.polygon) {
         (Some([x0, x1]), Some([y0, y1]), None) => {
@@ -414,6 +482,11 @@ fn obstacle(
     let polygon = ::geo::Polygon::new(::geo::LineString::new(ring), Vec::new());
     if let Err(e) = polygon.check_validation() {
         return Err(K::ObstaclePolygon { index, name, why: e.to_string() });
+    }
+    // geo accepts a ring whose corners all lie on one line; the robot cannot go around a line.
+    if ::geo::Area::unsigned_area(&polygon) < 1e-6 {
+        let why = "it has no area (its corners lie on one line)".into();
+        return Err(K::ObstaclePolygon { index, name, why });
     }
     let o = Obstacle { name, polygon };
     let ((_, y_lo), (_, y_hi)) = o.bounds();
@@ -522,7 +595,7 @@ mod tests {
         ));
         assert!(matches!(
             field("name: t\nrows: 2\nrow_spacing_m: -1\nrow_length_m: 1\n"),
-            Err(FieldErrorKind::NotPositive { key: "row_spacing_m", .. })
+            Err(FieldErrorKind::OutOfRange { key, .. }) if key == "row_spacing_m"
         ));
         assert!(matches!(
             field("name: t\nrows: 1\nrow_spacing_m: 1\nrow_length_m: 1\nouter_lanes: false\n"),

@@ -188,6 +188,7 @@ pub fn check_file(path: &Path) -> Checked {
 
 /// Parses and checks a mission's text.
 pub fn check(source: Source) -> Checked {
+    let source = Source { text: crate::field::limits::normalize(source.text), ..source };
     let (raw, mut diagnostics) = parse(&source);
     let (mission, map) = match raw {
         Some(raw) => {

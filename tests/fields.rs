@@ -109,3 +109,63 @@ fn yaml_syntax_and_types() {
     ));
     insta::assert_snapshot!(diagnostic("name: bad\nrows: 3\n"));
 }
+
+#[test]
+fn regression_huge_spacing_is_out_of_range() {
+    // `row_spacing_m: 1e308` once answered `{"ok":true,"length_m":null}`.
+    let text = diagnostic("name: bad\nrows: 3\nrow_spacing_m: 1e308\nrow_length_m: 100.0\n");
+    assert!(text.contains("between 0.1 and 20"), "{text}");
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn regression_collinear_obstacle_is_refused() {
+    let text = diagnostic(&format!(
+        "{HEAD}obstacles:\n  - {{ name: line, polygon: [[0, -1], [1, -2], [2, -3]] }}\n"
+    ));
+    assert!(text.contains("it has no area"), "{text}");
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn regression_unknown_crs_is_refused() {
+    let text = diagnostic(&format!(
+        "{HEAD}crs: EPSG:99999999\norigin: {{ easting_m: 1.0, northing_m: 2.0 }}\nrow_azimuth_deg: 0.0\n"
+    ));
+    assert!(text.contains("not a CRS PROJ knows"), "{text}");
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn regression_geographic_crs_is_refused_with_the_utm_zone() {
+    let text = diagnostic(&format!(
+        "{HEAD}crs: EPSG:4326\norigin: {{ easting_m: -93.774, northing_m: 42.0203 }}\nrow_azimuth_deg: 0.0\n"
+    ));
+    assert!(text.contains("EPSG:32615 (UTM zone 15N)"), "{text}");
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn regression_every_field_error_is_reported() {
+    let text = diagnostic(
+        "name: bad\nrows: 3\nrow_spacng_m: 1\nrow_length_m: 10\nwidht: 2\nalleys: [{ y: 5, width_m: 1 }]\n",
+    );
+    for what in ["`row_spacng_m`", "`widht`", "`y` in `alleys[0]`", "missing `row_spacing_m`"] {
+        assert!(text.contains(what), "{what}: {text}");
+    }
+    insta::assert_snapshot!(text);
+    let e = Field::from_yaml_str("name: bad\nrows: 0\nrow_spacing_m: 0\nrow_length_m: -5\n", "b.yaml")
+        .expect_err("bad");
+    let lines: Vec<Option<usize>> = e.all().map(|e| e.line()).collect();
+    assert_eq!(lines, [Some(2), Some(3), Some(4)], "{e:?}");
+}
+
+#[test]
+fn regression_bom_and_cr_line_endings_are_read() {
+    let field = Field::from_yaml_str(
+        "\u{feff}name: bom\rrows: 3\rrow_spacing_m: 1.0\rrow_length_m: 10.0\r",
+        "fields/bom.yaml",
+    )
+    .expect("loads");
+    assert_eq!((field.name(), field.rows()), ("bom", 3));
+}

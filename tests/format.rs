@@ -158,3 +158,23 @@ fn convert_refuses_a_broken_file() {
     assert_eq!(out.status.code(), Some(1));
     assert!(stdout(&out).is_empty());
 }
+
+#[test]
+fn regression_convert_refuses_a_label_with_a_newline() {
+    // YAML can hold a newline in a label; the mission language cannot, so convert refuses
+    // it instead of writing a file that does not parse.
+    let out = furrow(&["convert", "tests/bad_missions/control_characters.yaml", "--to", "dsl"], "");
+    assert_eq!(out.status.code(), Some(1), "{}", stdout(&out));
+    assert!(stdout(&out).is_empty());
+    assert!(stderr(&out).contains("control character U+000A"), "{}", stderr(&out));
+}
+
+#[test]
+fn regression_signed_decimal_degrees_are_accepted() {
+    let signed = "sample at 42.0204, -93.7739\nstart at -33.86, 151.2, heading 0 deg\n";
+    let hemispheres = "sample at 42.0204 N, 93.7739 W\nstart at 33.86 S, 151.2 E, heading 0 deg\n";
+    assert_eq!(statements(signed), statements(hemispheres));
+    // The canonical layout keeps writing hemispheres.
+    let formatted = dsl::format_source(&Source::new("t.mission", signed)).expect("parses");
+    assert_eq!(formatted, hemispheres);
+}

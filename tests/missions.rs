@@ -344,3 +344,160 @@ fn geojson_puts_the_path_on_the_earth() {
     assert_eq!(no_geo.status.code(), Some(1));
     assert!(stderr(&no_geo).contains("field demo-8 has no geo-reference"));
 }
+
+/// `furrow check FILE` of a catalogue file: its exit code and what it printed.
+fn check_output(file: &str) -> (i32, String) {
+    let out = furrow(&["check", &format!("tests/bad_missions/{file}")], "");
+    (out.status.code().expect("exit code"), stderr(&out))
+}
+
+#[test]
+fn regression_robot_numbers_out_of_range_are_errors() {
+    let (code, text) = check_output("robot_out_of_range.yaml");
+    assert_eq!(code, 1, "{text}");
+    for key in ["`track_m` is 1e12;", "`length_m`", "`speed_mps` is 1e-300;", "`yaw_rate_dps`"]
+    {
+        assert!(text.contains(key), "{key}: {text}");
+    }
+    assert!(text.contains("a field robot's track is 0.3 to 5 m"), "{text}");
+    let (code, text) = check_output("robot_wheels_overlap.mission");
+    assert_eq!(code, 1);
+    assert!(text.contains("wider than the track"), "{text}");
+}
+
+#[test]
+fn regression_bom_is_accepted() {
+    for (name, text) in [
+        ("bom.yaml", "\u{feff}mission: bom\nfield: demo-8\nstart: { lane: 1, y_m: 0.0, heading: up }\nsamples:\n  - { row: 3, y_m: 12.0 }\n"),
+        ("bom.mission", "\u{feff}mission \"bom\" on field \"demo-8\"\nstart at lane 1, 0 m, heading up\nsample row 3 at 12 m\n"),
+    ] {
+        let c = mission::check(Source::new(name, text));
+        assert!(c.diagnostics.is_empty(), "{name}: {:#?}", c.diagnostics);
+        assert_eq!(c.mission.expect("clean").name, "bom");
+    }
+    let field = "\u{feff}name: bom\nrows: 3\nrow_spacing_m: 1.0\nrow_length_m: 10.0\n";
+    assert!(furrow::field::Field::from_yaml_str(field, "bom.yaml").is_ok());
+}
+
+#[test]
+fn regression_nul_byte_is_not_a_missing_start() {
+    let (code, text) = check_output("nul_byte.mission");
+    assert_eq!(code, 1);
+    assert!(!text.contains("does not say where the robot starts"), "{text}");
+    assert!(text.contains("`\\u{0}at`"), "the NUL is shown escaped: {text}");
+}
+
+#[test]
+fn regression_sample_with_row_and_gps_is_not_missing_row() {
+    let (_, text) = check_output("sample_row_and_gps.yaml");
+    assert!(!text.contains("missing `row`"), "{text}");
+    assert!(text.contains("gives both `row` and `lat` and `lon`"), "{text}");
+    assert!(text.contains("missing `lon`"), "{text}");
+}
+
+#[test]
+fn regression_second_mission_line_does_not_win() {
+    let (code, text) = check_output("second_mission_line.mission");
+    assert_eq!(code, 1);
+    assert!(text.contains("the `mission` line is given twice"), "{text}");
+    let text = "mission \"first\" on field \"demo-8\"\nmission \"second\" on field \"paper-65\"\n";
+    let (raw, _) = mission::parse(&Source::new("t.mission", text));
+    assert_eq!(raw.expect("raw").name.expect("a name").value, "first");
+}
+
+#[test]
+fn regression_second_yaml_document_is_an_error() {
+    let (code, text) = check_output("second_document.yaml");
+    assert_eq!(code, 1);
+    assert!(text.contains("second YAML document") && text.contains(":7:1]"), "{text}");
+}
+
+#[test]
+fn regression_cr_line_endings_count_lines() {
+    let (code, text) = check_output("cr_line_endings.mission");
+    assert_eq!(code, 1);
+    assert!(text.contains("cr_line_endings.mission:4:"), "{text}");
+}
+
+#[test]
+fn regression_samples_null_says_empty() {
+    let (_, text) = check_output("samples_null.yaml");
+    assert!(!text.contains("not ``"), "{text}");
+    assert!(text.contains("should be a list of samples, but nothing is given"), "{text}");
+}
+
+#[test]
+fn regression_field_not_a_field_file_is_not_quoted() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("secret"), "root:x:0:0:root:/root:/bin/bash\nhunter2\n")
+        .expect("written");
+    let mission = dir.path().join("m.yaml");
+    std::fs::write(
+        &mission,
+        "mission: m\nfield: ./secret\nstart: { lane: 1, y_m: 0.0, heading: up }\nsamples: []\n",
+    )
+    .expect("written");
+    let out = furrow(&["check", mission.to_str().expect("utf-8")], "");
+    let text = stderr(&out);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text.contains("is not a field file"), "{text}");
+    assert!(!text.contains("root:x") && !text.contains("hunter2"), "{text}");
+    let out = furrow(&["plan", "--field", dir.path().join("secret").to_str().expect("utf-8")], "");
+    assert!(!stderr(&out).contains("hunter2"), "{}", stderr(&out));
+}
+
+#[test]
+fn regression_field_errors_through_check_name_the_field_file_line() {
+    let (code, text) = check_output("field_unknown_keys.mission");
+    assert_eq!(code, 1);
+    assert!(text.contains("fields/typo.yaml is broken at line 4"), "{text}");
+    assert!(text.contains("did you mean `row_spacing_m`?"), "{text}");
+    assert!(text.contains("`colour`"), "every unknown key: {text}");
+    let (_, text) = check_output("field_bad_values.mission");
+    for what in ["`row_spacing_m` is 1e308", "`row_length_m` is -100", "`headland_m` is 0", "EPSG:99999999"] {
+        assert!(text.contains(what), "{what}: {text}");
+    }
+}
+
+#[test]
+fn regression_geographic_crs_is_refused() {
+    let (code, text) = check_output("field_geographic_crs.mission");
+    assert_eq!(code, 1);
+    assert!(text.contains("not a projected CRS"), "{text}");
+    assert!(text.contains("EPSG:32615 (UTM zone 15N)"), "{text}");
+}
+
+#[test]
+fn regression_gps_far_from_the_field_says_so() {
+    let (code, text) = check_output("gps_far_from_field.yaml");
+    assert_eq!(code, 1);
+    assert!(text.contains("m outside the field"), "{text}");
+    assert!(!text.contains("299.99955"), "{text}");
+}
+
+#[test]
+fn regression_missing_field_lists_every_shipped_field_once() {
+    let (_, text) = check_output("field_name_near_miss.yaml");
+    assert!(text.contains("did you mean \"yard-12\"?"), "{text}");
+    assert!(text.contains("(paper-65, iowa-corn, demo-8, yard-12)"), "{text}");
+    let help = text.lines().find(|l| l.contains("looked for")).expect("help");
+    assert_eq!(help.matches("tests/bad_missions/fields/yard-13.yaml").count(), 1, "{help}");
+    let c = mission::check(Source::new(
+        "m.yaml",
+        "mission: m\nfield: nowhere\nstart: { lane: 1, y_m: 0.0, heading: up }\n",
+    ));
+    let help = c.diagnostics[0].kind.help().expect("help");
+    assert_eq!(help.matches("fields/nowhere.yaml").count(), 2, "here and one folder up: {help}");
+}
+
+#[test]
+fn regression_control_characters_are_refused_and_never_printed() {
+    for file in ["control_characters.yaml", "control_characters.mission"] {
+        let (code, text) = check_output(file);
+        assert_eq!(code, 1, "{file}: {text}");
+        assert!(text.contains("control character U+"), "{file}: {text}");
+    }
+    let out = furrow(&["plan", "tests/bad_missions/control_characters.yaml"], "");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!out.stdout.contains(&0x1b) && !out.stdout.contains(&0x07));
+}

@@ -15,6 +15,9 @@ pub struct FieldError {
     span: Option<SourceSpan>,
     #[help]
     help: Option<String>,
+    /// The file's other errors, found in the same reading (miette draws them too).
+    #[related]
+    others: Vec<FieldError>,
 }
 
 /// What is wrong with a field, with the offending values.
@@ -32,8 +35,6 @@ pub enum FieldErrorKind {
     NoRows { rows: i64 },
     #[error("`rows` is {rows}; furrow supports at most 4294967295 rows")]
     TooManyRows { rows: i64 },
-    #[error("`{key}` is {value}; it must be a number greater than 0")]
-    NotPositive { key: &'static str, value: f64 },
     #[error("one row and `outer_lanes: false` leave no lane to drive")]
     NoLanes,
     #[error("`alleys[{index}].width_m` is {width_m}; it must be greater than 0")]
@@ -78,6 +79,42 @@ pub enum FieldErrorKind {
     ObstacleInRows { index: usize, name: String, y_lo: f64, y_hi: f64, length_m: f64 },
     #[error("obstacle `{name}` lies beyond the headlands ({headland_m} m from the row ends)")]
     ObstacleBeyond { index: usize, name: String, headland_m: f64 },
+    #[error("`{key}` is {}; it must be between {} and {}: {why}", number(.value), .range.start(), .range.end())]
+    OutOfRange {
+        key: String,
+        value: f64,
+        range: std::ops::RangeInclusive<f64>,
+        why: &'static str,
+    },
+    #[error("unknown key `{key}` in {context}")]
+    UnknownKey {
+        key: String,
+        context: String,
+        /// Where to find it: the top-level key it is under, and the list item.
+        under: Option<(&'static str, usize)>,
+        suggestion: Option<&'static str>,
+        allowed: &'static [&'static str],
+    },
+    #[error("the field file is missing `{key}`")]
+    MissingKey { key: &'static str },
+    #[error(
+        "this is not a field file: a field file is a YAML mapping of keys (`name`, `rows`, `row_spacing_m`, `row_length_m`, ...)"
+    )]
+    NotAFieldFile,
+    #[error("{what} contains the control character {code}, which furrow will not print")]
+    Unprintable { what: String, code: String },
+    #[error("`crs` {crs} is not a CRS PROJ knows: {message}")]
+    UnknownCrs { crs: String, message: String },
+    #[error(
+        "`crs` {crs} is a {kind}, not a projected CRS: the field frame is in metres, and its coordinates are not"
+    )]
+    NotProjected { crs: String, kind: String, utm: Option<String> },
+}
+
+/// A number as a person reads it back: `1e308` and `1e-300`, not three hundred digits.
+pub fn number(x: &f64) -> String {
+    let x = *x;
+    if x != 0.0 && !(1e-4..1e9).contains(&x.abs()) { format!("{x:e}") } else { format!("{x}") }
 }
 
 impl FieldErrorKind {
@@ -87,7 +124,6 @@ impl FieldErrorKind {
         Some(match self {
             K::EmptyName => ("name", None, None),
             K::NoRows { .. } | K::TooManyRows { .. } => ("rows", None, None),
-            K::NotPositive { key, .. } => (key, None, None),
             K::NoLanes => ("outer_lanes", None, None),
             K::AlleyWidth { index, .. } => ("alleys", Some(*index), Some("width_m")),
             K::AlleyOutside { index, .. } => ("alleys", Some(*index), Some("y_m")),
@@ -106,6 +142,22 @@ impl FieldErrorKind {
             | K::ObstaclePolygon { index, .. }
             | K::ObstacleInRows { index, .. }
             | K::ObstacleBeyond { index, .. } => return Some(("obstacles", Some(*index), None)),
+            K::OutOfRange { key, .. } => {
+                let (top, rest) = key.split_once('[').unwrap_or((key.as_str(), ""));
+                let top = FIELD_KEYS.iter().copied().find(|k| *k == top.split('.').next().unwrap_or(top))?;
+                let index = rest.split_once(']').and_then(|(i, _)| i.parse().ok());
+                let sub = key.rsplit_once('.').map(|(_, s)| s);
+                let sub = sub.and_then(|s| {
+                    [ALLEY_KEYS, BLOCK_KEYS, OBSTACLE_KEYS].concat().into_iter().find(|k| *k == s)
+                });
+                (top, index, sub)
+            }
+            K::MissingKey { .. } | K::NotAFieldFile => return None,
+            K::Unprintable { what, .. } if what.contains("obstacles[") => return None,
+            K::Unprintable { .. } => ("name", None, None),
+            K::UnknownCrs { .. } | K::NotProjected { .. } => ("crs", None, None),
+            K::UnknownKey { under: Some((top, index)), .. } => (top, Some(*index), None),
+            K::UnknownKey { .. } => return None,
             K::Io { .. } | K::NotFound { .. } | K::Yaml { .. } => return None,
         })
     }
@@ -141,6 +193,27 @@ impl FieldErrorKind {
             K::ObstacleInRows { .. } => {
                 "headland obstacles lie beyond the row ends (all y <= 0 or all y >= row_length_m); for something in a lane, write a `blocked` stretch".into()
             }
+            K::OutOfRange { .. } => "give the value in the unit its key names (`_m`: metres, `_deg`: degrees)".into(),
+            K::UnknownKey { suggestion: Some(s), allowed, .. } => {
+                format!("did you mean `{s}`? the keys here are: {}", allowed.join(", "))
+            }
+            K::UnknownKey { allowed, .. } => format!("the keys here are: {}", allowed.join(", ")),
+            K::MissingKey { key } => {
+                format!("add `{key}: ...`; see fields/paper-65.yaml for a complete field")
+            }
+            K::NotAFieldFile => {
+                "name a field file (fields/NAME.yaml), or a shipped field: paper-65, iowa-corn, demo-8, yard-12".into()
+            }
+            K::Unprintable { .. } => "remove it: names are printed on terminals and in plans".into(),
+            K::UnknownCrs { .. } => {
+                "name a projected CRS by its EPSG code, for example `crs: EPSG:32615` (UTM zone 15N)".into()
+            }
+            K::NotProjected { utm: Some(utm), .. } => format!(
+                "use the UTM zone of the field, {utm}, and give `origin` in its metres (easting_m, northing_m)"
+            ),
+            K::NotProjected { .. } => {
+                "use the field's UTM zone (EPSG:326ZZ north, EPSG:327ZZ south, ZZ = floor((lon + 180) / 6) + 1) and give `origin` in its metres".into()
+            }
             K::ObstacleBeyond { .. } => {
                 "the robot never drives there: remove the obstacle, or widen `headland_m` if the headland is deeper".into()
             }
@@ -150,7 +223,7 @@ impl FieldErrorKind {
 }
 
 /// Keys of a field file, of an alley and of a block, for did-you-mean.
-const FIELD_KEYS: &[&str] = &[
+pub(crate) const FIELD_KEYS: &[&str] = &[
     "name",
     "rows",
     "row_spacing_m",
@@ -165,9 +238,9 @@ const FIELD_KEYS: &[&str] = &[
     "row_azimuth_deg",
     "obstacles",
 ];
-const ALLEY_KEYS: &[&str] = &["y_m", "width_m"];
-const BLOCK_KEYS: &[&str] = &["lane", "from_y_m", "to_y_m"];
-const OBSTACLE_KEYS: &[&str] = &["name", "x_m", "y_m", "polygon"];
+pub(crate) const ALLEY_KEYS: &[&str] = &["y_m", "width_m"];
+pub(crate) const BLOCK_KEYS: &[&str] = &["lane", "from_y_m", "to_y_m"];
+pub(crate) const OBSTACLE_KEYS: &[&str] = &["name", "x_m", "y_m", "polygon"];
 
 /// Help for serde_yaml's messages: the nearest key for an unknown one, the form of a missing one.
 fn yaml_help(message: &str) -> Option<String> {
@@ -207,7 +280,41 @@ impl FieldError {
             kind,
             src: text.map(|t| NamedSource::new(origin, t.to_string())),
             span,
+            others: Vec::new(),
         }
+    }
+
+    /// This error and the file's others, in the order found.
+    pub fn all(&self) -> impl Iterator<Item = &FieldError> {
+        std::iter::once(self).chain(&self.others)
+    }
+
+    /// The 1-based line of the file the error points at, if it points.
+    pub fn line(&self) -> Option<usize> {
+        let (src, span) = (self.src.as_ref()?, self.span?);
+        let text = src.inner();
+        let before = text.get(..span.offset().min(text.len()))?;
+        Some(before.matches('\n').count() + 1)
+    }
+
+    /// The help line, if there is one.
+    pub fn help_text(&self) -> Option<&str> {
+        self.help.as_deref()
+    }
+
+    /// Every error of a checked file: the first carries the others.
+    pub(crate) fn invalid_all(origin: &str, text: &str, kinds: Vec<FieldErrorKind>) -> Self {
+        let mut errors = kinds.into_iter().map(|kind| Self::invalid(origin, text, kind));
+        let mut first = errors.next().unwrap_or_else(|| {
+            Self::new(origin, FieldErrorKind::NotAFieldFile, None, None)
+        });
+        first.others = errors.collect();
+        first
+    }
+
+    /// A file that is not a field file at all: said without quoting any of it.
+    pub(crate) fn not_a_field_file(origin: &str) -> Self {
+        Self::new(origin, FieldErrorKind::NotAFieldFile, None, None)
     }
 
     pub(crate) fn io(origin: &str, e: std::io::Error) -> Self {
@@ -224,7 +331,14 @@ impl FieldError {
     }
 
     pub(crate) fn invalid(origin: &str, text: &str, kind: FieldErrorKind) -> Self {
-        let span = kind.key().and_then(|(key, index, sub)| locate(text, key, index, sub));
+        let span = match &kind {
+            FieldErrorKind::UnknownKey { key, under: None, .. } => locate(text, key, None, None),
+            // The first `key:` under the list it is in (the message names the item).
+            FieldErrorKind::UnknownKey { key, under: Some((top, _)), .. } => {
+                locate(text, top, Some(0), Some(key))
+            }
+            _ => kind.key().and_then(|(key, index, sub)| locate(text, key, index, sub)),
+        };
         Self::new(origin, kind, Some(text), span)
     }
 }

@@ -50,6 +50,50 @@ impl GeoReference {
         )
     }
 
+    /// Whether PROJ knows the CRS and it is projected (in metres, as the field frame is):
+    /// a geographic CRS such as EPSG:4326 would read an origin in degrees as metres and put
+    /// every GPS point in the wrong place. For a geographic CRS the error names the UTM
+    /// zone of the origin (read as longitude and latitude) as the fix.
+    pub fn check_projected(&self) -> Result<(), super::FieldErrorKind> {
+        use super::FieldErrorKind as K;
+        let crs = self.crs.clone();
+        // PROJ's own words here are "Unknown error (code 4096)".
+        let message = "PROJ's database has no CRS of that code".to_string();
+        let object =
+            Proj::new(&self.crs).map_err(|_| K::UnknownCrs { crs: crs.clone(), message })?;
+        let json = object.to_projjson(Some(false), None, None).unwrap_or_default();
+        let kind = serde_json::from_str::<serde_json::Value>(&json)
+            .ok()
+            .and_then(|v| v.get("type").and_then(|t| t.as_str()).map(str::to_string))
+            .unwrap_or_default();
+        match kind.as_str() {
+            "ProjectedCRS" => Ok(()),
+            "" => Err(K::UnknownCrs { crs, message: "PROJ cannot describe it".into() }),
+            _ => {
+                let utm = self.origin_utm_zone();
+                let kind = match kind.as_str() {
+                    "GeographicCRS" => "geographic CRS (latitude and longitude in degrees)".into(),
+                    "GeodeticCRS" => "geocentric CRS".into(),
+                    other => format!("{other} (not a map projection)"),
+                };
+                Err(K::NotProjected { crs, kind, utm })
+            }
+        }
+    }
+
+    /// The UTM zone of the origin, read in the CRS as (longitude, latitude): `EPSG:32615
+    /// (UTM zone 15N)`.
+    fn origin_utm_zone(&self) -> Option<String> {
+        let to_wgs84 = Proj::new_known_crs(&self.crs, "EPSG:4326", None).ok()?;
+        let (lon, lat) = to_wgs84.convert((self.origin_easting_m, self.origin_northing_m)).ok()?;
+        if !((-180.0..=180.0).contains(&lon) && (-90.0..=90.0).contains(&lat)) {
+            return None;
+        }
+        let zone = (((lon + 180.0) / 6.0).floor() as u32 + 1).min(60);
+        let (base, hemisphere) = if lat >= 0.0 { (32600, 'N') } else { (32700, 'S') };
+        Some(format!("EPSG:{} (UTM zone {zone}{hemisphere})", base + zone))
+    }
+
     /// Sets up the PROJ transforms between WGS84 and this field's CRS.
     pub fn geo(&self) -> Result<Geo, GeoError> {
         let err =
@@ -142,6 +186,26 @@ mod tests {
         assert!((p.x - (435_919.332 + 100.0)).abs() < 1e-6 && (p.y - 4_652_319.856).abs() < 1e-6);
         let p = m.transform_point(&Point2::new(10.0, 0.0));
         assert!((p.x - 435_919.332).abs() < 1e-6 && (p.y - (4_652_319.856 - 10.0)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn regression_geographic_crs_is_refused_with_its_utm_zone() {
+        let mut geographic = iowa(0.0);
+        geographic.crs = "EPSG:4326".into();
+        (geographic.origin_easting_m, geographic.origin_northing_m) = (-93.774, 42.0203);
+        match geographic.check_projected() {
+            Err(crate::field::FieldErrorKind::NotProjected { utm, .. }) => {
+                assert_eq!(utm.as_deref(), Some("EPSG:32615 (UTM zone 15N)"));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(iowa(0.0).check_projected(), Ok(()));
+        let mut unknown = iowa(0.0);
+        unknown.crs = "EPSG:99999999".into();
+        assert!(matches!(
+            unknown.check_projected(),
+            Err(crate::field::FieldErrorKind::UnknownCrs { .. })
+        ));
     }
 
     #[test]

@@ -96,3 +96,44 @@ impl RawField {
         }
     }
 }
+
+/// The keys of a field file's origin.
+pub(crate) const ORIGIN_KEYS: &[&str] = &["easting_m", "northing_m"];
+
+/// Every unknown and missing key of a field file's mapping, found before serde reads it
+/// (serde stops at the first, and words it as a list of every key).
+pub(crate) fn key_errors(map: &serde_yaml::Mapping) -> Vec<super::FieldErrorKind> {
+    use super::FieldErrorKind as K;
+    use super::field_error::{ALLEY_KEYS, BLOCK_KEYS, FIELD_KEYS, OBSTACLE_KEYS};
+    let name = |k: &serde_yaml::Value| match k {
+        serde_yaml::Value::String(s) => s.clone(),
+        other => serde_yaml::to_string(other).unwrap_or_default().trim().to_string(),
+    };
+    let unknown = |key: String, context: String, under, allowed: &'static [&'static str]| {
+        K::UnknownKey { suggestion: crate::suggest::did_you_mean(&key, allowed), key, context, under, allowed }
+    };
+    let mut errors = Vec::new();
+    for key in map.keys().map(name).filter(|k| !FIELD_KEYS.contains(&k.as_str())) {
+        errors.push(unknown(key, "the field".into(), None, FIELD_KEYS));
+    }
+    for key in ["name", "rows", "row_spacing_m", "row_length_m"] {
+        if !map.contains_key(key) {
+            errors.push(K::MissingKey { key });
+        }
+    }
+    for (top, allowed) in [("alleys", ALLEY_KEYS), ("blocked", BLOCK_KEYS), ("obstacles", OBSTACLE_KEYS)] {
+        let Some(items) = map.get(top).and_then(serde_yaml::Value::as_sequence) else { continue };
+        for (index, item) in items.iter().enumerate() {
+            let Some(item) = item.as_mapping() else { continue };
+            for key in item.keys().map(name).filter(|k| !allowed.contains(&k.as_str())) {
+                errors.push(unknown(key, format!("`{top}[{index}]`"), Some((top, index)), allowed));
+            }
+        }
+    }
+    if let Some(origin) = map.get("origin").and_then(serde_yaml::Value::as_mapping) {
+        for key in origin.keys().map(name).filter(|k| !ORIGIN_KEYS.contains(&k.as_str())) {
+            errors.push(unknown(key, "`origin`".into(), Some(("origin", 0)), ORIGIN_KEYS));
+        }
+    }
+    errors
+}

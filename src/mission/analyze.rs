@@ -163,8 +163,10 @@ impl Analyzer<'_> {
     fn field(&mut self, name: &Spanned<String>) -> Option<Field> {
         match resolve_field(&name.value, self.source.dir()) {
             Ok(field) => Some(field),
-            Err(kind) => {
-                self.error(name.span, kind);
+            Err(kinds) => {
+                for kind in kinds {
+                    self.error(name.span, kind);
+                }
                 None
             }
         }
@@ -225,8 +227,13 @@ impl Analyzer<'_> {
         let mut robot = Robot::default();
         let mut ok = true;
         for (key, value) in settings {
-            if !(value.value.is_finite() && value.value > 0.0) {
-                self.error(value.span, K::NotPositive { key: key.yaml_key(), value: value.value });
+            let (range, why) = key.range();
+            if !range.contains(&value.value) {
+                let key = match self.syntax {
+                    Syntax::Yaml => format!("`{}`", key.yaml_key()),
+                    Syntax::Dsl => format!("`{}` (in {})", key.dsl_word().0, key.dsl_word().1),
+                };
+                self.error(value.span, K::OutOfRange { key, value: value.value, range, why });
                 ok = false;
                 continue;
             }
@@ -244,6 +251,13 @@ impl Analyzer<'_> {
                 RobotKey::YawRateDps => &mut robot.yaw_rate_dps,
             };
             *slot = value.value;
+        }
+        if ok && robot.wheel_width_m >= robot.track_m {
+            let span = settings.iter().find(|(k, _)| *k == RobotKey::WheelWidthM).map(|(_, v)| v.span);
+            let span = span.or(settings.iter().find(|(k, _)| *k == RobotKey::TrackM).map(|(_, v)| v.span));
+            let (wheel_width_m, track_m) = (robot.wheel_width_m, robot.track_m);
+            self.error(span.unwrap_or_default(), K::WheelsOverlap { wheel_width_m, track_m });
+            ok = false;
         }
         ok.then_some(robot)
     }
@@ -327,10 +341,8 @@ impl Analyzer<'_> {
                 let off_m = (x - field.lane_x_m(nearest)).abs();
                 let span = lat.span.to(lon.span);
                 if off_m > s / 2.0 {
-                    self.error(
-                        span,
-                        K::GpsFar { what, distance_m: off_m, nearest: format!("lane {nearest}") },
-                    );
+                    let (nearest, outside_m) = (format!("lane {nearest}"), outside_m(field, x, y));
+                    self.error(span, K::GpsFar { what, distance_m: off_m, nearest, outside_m });
                     return None;
                 }
                 let y = self.y_near_rows(y, span, field)?;
@@ -465,6 +477,7 @@ impl Analyzer<'_> {
                                 what: "sample",
                                 distance_m: snap_m,
                                 nearest: format!("row {row}"),
+                                outside_m: outside_m(field, x, y),
                             },
                         );
                         continue;
@@ -498,10 +511,19 @@ impl Analyzer<'_> {
     }
 }
 
+/// How far a point of the field frame lies outside the rectangle of the rows (0 inside).
+fn outside_m(field: &Field, x: f64, y: f64) -> f64 {
+    let x_max = field.row_x_m(field.rows());
+    let dx = (-x).max(x - x_max).max(0.0);
+    let dy = (-y).max(y - field.row_length_m()).max(0.0);
+    dx.hypot(dy)
+}
+
 /// Finds the field a mission names: a path (relative to the mission), or a name looked up as
 /// `fields/NAME.yaml` beside the mission, beside the mission's folder, and in the working
-/// directory, then among the shipped fields.
-pub fn resolve_field(name: &str, mission_dir: &Path) -> Result<Field, K> {
+/// directory, then among the shipped fields. A broken field file gives one error per problem,
+/// each naming the file's line.
+pub fn resolve_field(name: &str, mission_dir: &Path) -> Result<Field, Vec<K>> {
     let candidates: Vec<PathBuf> =
         if name.ends_with(".yaml") || name.ends_with(".yml") || name.contains('/') {
             vec![mission_dir.join(name), PathBuf::from(name)]
@@ -513,19 +535,34 @@ pub fn resolve_field(name: &str, mission_dir: &Path) -> Result<Field, K> {
                 Path::new("fields").join(&file),
             ]
         };
+    let invalid = |path: String, e: field::FieldError| -> Vec<K> {
+        e.all()
+            .map(|e| K::FieldInvalid {
+                path: path.clone(),
+                line: e.line(),
+                message: e.kind.to_string(),
+                help: e.help_text().map(str::to_string),
+            })
+            .collect()
+    };
     for path in &candidates {
         if path.is_file() {
-            return Field::load(path).map_err(|e| K::FieldInvalid {
-                path: path.display().to_string(),
-                message: e.kind.to_string(),
-            });
+            return Field::load(path).map_err(|e| invalid(path.display().to_string(), e));
         }
     }
     if let Some(text) = field::builtin::yaml(name) {
-        return Field::from_yaml_str(text, name)
-            .map_err(|e| K::FieldInvalid { path: name.to_string(), message: e.kind.to_string() });
+        return Field::from_yaml_str(text, name).map_err(|e| invalid(name.to_string(), e));
     }
-    let mut searched: Vec<String> = candidates.iter().map(|p| p.display().to_string()).collect();
-    searched.push("the shipped fields (paper-65, iowa-corn, demo-8)".into());
-    Err(K::FieldNotFound { name: name.to_string(), searched })
+    // The same file spelt two ways (`fields/x.yaml` and `./fields/x.yaml`) is listed once.
+    let mut searched: Vec<String> = Vec::new();
+    for path in &candidates {
+        let shown = path.strip_prefix(".").unwrap_or(path).display().to_string();
+        if !searched.contains(&shown) {
+            searched.push(shown);
+        }
+    }
+    let shipped: Vec<&'static str> = field::builtin::FIELDS.iter().map(|(n, _)| *n).collect();
+    searched.push(format!("the shipped fields ({})", shipped.join(", ")));
+    let suggestion = did_you_mean(name, &shipped);
+    Err(vec![K::FieldNotFound { name: name.to_string(), searched, suggestion }])
 }

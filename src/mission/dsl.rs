@@ -31,7 +31,8 @@ pub struct DslLine {
 
 /// The part a line that did not parse was meant to give, from its first word.
 fn first_word(text: &str) -> Option<Part> {
-    match text.split_whitespace().next()? {
+    // The leading letters only: `start\0at` (a NUL, any junk) still names the start.
+    match text.trim_start().split(|c: char| !c.is_ascii_alphabetic()).next()? {
         "mission" => Some(Part::Name),
         "start" => Some(Part::Start),
         "finish" => Some(Part::Finish),
@@ -58,11 +59,16 @@ pub fn parse(source: &Source) -> (DslFile, Vec<MissionError>) {
     let mut lines = Vec::new();
     let mut errors = Vec::new();
     let mut offset = 0;
-    for raw_line in source.text.split_inclusive('\n') {
-        let text = raw_line.trim_end_matches(['\n', '\r']);
+    for raw_line in split_lines(&source.text) {
+        // A byte order mark is no part of the first statement.
+        let (bom, text) = match raw_line.strip_prefix('\u{feff}') {
+            Some(rest) if offset == 0 => ('\u{feff}'.len_utf8(), rest),
+            _ => (0, raw_line),
+        };
+        let (at, text) = (offset + bom, text.trim_end_matches(['\n', '\r']));
         match MissionParser::parse(Rule::line, text) {
             Ok(mut pairs) => {
-                let line = pairs.next().map(|p| lower_line(p, offset, &mut errors));
+                let line = pairs.next().map(|p| lower_line(p, at, &mut errors));
                 lines.push(line.unwrap_or(DslLine {
                     statement: None,
                     comment: None,
@@ -70,7 +76,7 @@ pub fn parse(source: &Source) -> (DslFile, Vec<MissionError>) {
                 }));
             }
             Err(e) => {
-                errors.push(syntax_error(&e, text, offset));
+                errors.push(syntax_error(&e, text, at));
                 lines.push(DslLine {
                     statement: None,
                     comment: None,
@@ -81,6 +87,22 @@ pub fn parse(source: &Source) -> (DslFile, Vec<MissionError>) {
         offset += raw_line.len();
     }
     (DslFile { lines }, errors)
+}
+
+/// The lines of a text, each with its ending: LF, CRLF, or a lone CR (old Mac files).
+fn split_lines(text: &str) -> impl Iterator<Item = &str> {
+    let mut rest = text;
+    std::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        let end = rest.find(['\n', '\r']).map_or(rest.len(), |i| {
+            if rest[i..].starts_with("\r\n") { i + 2 } else { i + 1 }
+        });
+        let (line, tail) = rest.split_at(end);
+        rest = tail;
+        Some(line)
+    })
 }
 
 /// A pest error in words: what was expected here, and what was found.
@@ -103,14 +125,19 @@ fn syntax_error(e: &pest::error::Error<Rule>, text: &str, offset: usize) -> Miss
         [init @ .., last] => format!("{} or {last}", init.join(", ")),
     };
     let rest = &text[pos.min(text.len())..];
-    let found: String = rest.split_whitespace().next().unwrap_or("").chars().take(30).collect();
+    let word = rest.split_whitespace().next().unwrap_or("");
+    let len = word.chars().take(30).map(char::len_utf8).sum::<usize>();
+    // Control characters are shown escaped (`\0`, `\u{1b}`), never sent to the terminal.
+    let found: String = word.chars().take(30).flat_map(|c| {
+        let escaped: Vec<char> = if c.is_control() { c.escape_default().collect() } else { vec![c] };
+        escaped
+    }).collect();
     let expected = if found.is_empty() {
         format!("{expected}, but the line ends here")
     } else {
         format!("{expected}, found `{found}`")
     };
-    let len = found.len().max(1);
-    MissionError::new(Span::new(offset + pos, len), K::Syntax { expected })
+    MissionError::new(Span::new(offset + pos, len.max(1)), K::Syntax { expected })
 }
 
 /// What a grammar rule stands for, in words.
@@ -135,8 +162,8 @@ fn words(rule: Rule) -> &'static str {
         Rule::lane_pose | Rule::kw_lane => "`lane`",
         Rule::gps_pose | Rule::gps | Rule::latitude => "a latitude like `42.0203 N`",
         Rule::longitude => "a longitude like `93.7740 W`",
-        Rule::north_south => "`N` or `S`",
-        Rule::east_west => "`E` or `W`",
+        Rule::north_south => "`N` or `S` (or a signed latitude like `-33.86`)",
+        Rule::east_west => "`E` or `W` (or a signed longitude like `-93.77`)",
         Rule::order_choice => "`as listed` or `nearest`",
         Rule::row_target | Rule::kw_row => "`row`",
         Rule::rows_target | Rule::kw_rows => "`rows`",
@@ -342,7 +369,8 @@ fn pose(pair: &Pair<'_, Rule>, offset: usize) -> Option<RawPose> {
     })
 }
 
-/// Latitude and longitude, signed: north and east positive.
+/// Latitude and longitude, signed: north and east positive. A number written without its
+/// hemisphere keeps its sign.
 fn gps(pair: &Pair<'_, Rule>, offset: usize) -> Option<(Spanned<f64>, Spanned<f64>)> {
     let mut inner = pair.clone().into_inner();
     let signed = |p: Pair<'_, Rule>| {
@@ -360,7 +388,7 @@ fn gps(pair: &Pair<'_, Rule>, offset: usize) -> Option<(Spanned<f64>, Spanned<f6
 pub fn lower(file: &DslFile) -> (RawMission, Vec<MissionError>) {
     let mut raw = RawMission::empty(Syntax::Dsl);
     let mut errors = Vec::new();
-    let mut once = |slot_taken: bool, span: Span, what: &'static str| {
+    let once = |errors: &mut Vec<MissionError>, slot_taken: bool, span: Span, what| {
         if slot_taken {
             errors.push(MissionError::new(span, K::Repeated { what }));
         }
@@ -370,40 +398,59 @@ pub fn lower(file: &DslFile) -> (RawMission, Vec<MissionError>) {
         let at = stmt.span;
         match &stmt.value {
             Statement::Mission { name, field } => {
-                once(raw.name.is_some(), at, "the `mission` line");
-                raw.name = Some(name.clone());
-                raw.field = Some(field.clone());
+                // The first `mission` line counts; a second is an error, never a silent winner.
+                once(&mut errors, raw.name.is_some(), at, "the `mission` line");
+                for (what, text) in [("the mission's name", name), ("the field's name", field)] {
+                    unprintable(&mut errors, what, text);
+                }
+                if raw.name.is_none() {
+                    raw.name = Some(name.clone());
+                    raw.field = Some(field.clone());
+                }
             }
             Statement::Planner(p) => {
-                once(raw.planner.is_some(), at, "the planner");
+                once(&mut errors, raw.planner.is_some(), at, "the planner");
                 raw.planner = Some(p.clone());
             }
             Statement::Robot(settings) => {
                 for (key, value) in settings {
-                    once(raw.robot.iter().any(|(k, _)| k == key), value.span, "a robot setting");
+                    once(&mut errors, raw.robot.iter().any(|(k, _)| k == key), value.span, "a robot setting");
                     raw.robot.push((*key, value.clone()));
                 }
             }
             Statement::Start(pose) => {
-                once(raw.start.is_some(), at, "the start");
+                once(&mut errors, raw.start.is_some(), at, "the start");
                 raw.start = Some(Spanned::new(pose.clone(), at));
             }
             Statement::Order(o) => {
-                once(raw.order.is_some(), at, "the order");
+                once(&mut errors, raw.order.is_some(), at, "the order");
                 raw.order = Some(o.clone());
             }
             Statement::OnUnreachable(u) => {
-                once(raw.on_unreachable.is_some(), at, "`on unreachable`");
+                once(&mut errors, raw.on_unreachable.is_some(), at, "`on unreachable`");
                 raw.on_unreachable = Some(u.clone());
             }
             Statement::Finish(f) => {
-                once(raw.finish.is_some(), at, "the finish");
+                once(&mut errors, raw.finish.is_some(), at, "the finish");
                 raw.finish = Some(Spanned::new(f.clone(), at));
             }
-            Statement::Sample(s) => raw.samples.push(Spanned::new(s.clone(), at)),
+            Statement::Sample(s) => {
+                if let Some(label) = &s.label {
+                    unprintable(&mut errors, "the label", label);
+                }
+                raw.samples.push(Spanned::new(s.clone(), at));
+            }
         }
     }
     (raw, errors)
+}
+
+/// An error for a control character in a quoted text: it would reach a terminal as is.
+fn unprintable(errors: &mut Vec<MissionError>, what: &str, text: &Spanned<String>) {
+    if let Some(c) = crate::field::limits::unprintable(&text.value) {
+        let code = crate::field::limits::code_point(c);
+        errors.push(MissionError::new(text.span, K::Unprintable { what: what.to_string(), code }));
+    }
 }
 
 /// A number as furrow writes it: the shortest form that reads back the same (`45.2`, `0`).

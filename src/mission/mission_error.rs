@@ -51,7 +51,7 @@ pub enum MissionErrorKind {
     MissingKey { key: &'static str, context: &'static str, example: &'static str },
     #[error("`{key}` is given twice")]
     DuplicateKey { key: String },
-    #[error("`{key}` should be {expected}, not `{found}`")]
+    #[error("`{key}` should be {expected}, {}", not_found(.found))]
     WrongType { key: String, expected: &'static str, found: String },
     #[error("unknown {what} \"{found}\"")]
     UnknownChoice {
@@ -66,23 +66,31 @@ pub enum MissionErrorKind {
     Missing { what: &'static str, example: &'static str },
     #[error("{what} is given twice")]
     Repeated { what: &'static str },
-    #[error("`{key}` is {value}; it must be greater than 0")]
-    NotPositive { key: &'static str, value: f64 },
+    #[error("{key} is {}; it must be between {} and {}: {why}", crate::field::number(.value), .range.start(), .range.end())]
+    OutOfRange { key: String, value: f64, range: std::ops::RangeInclusive<f64>, why: &'static str },
+    #[error("the wheels ({wheel_width_m} m wide) are wider than the track ({track_m} m): they would overlap")]
+    WheelsOverlap { wheel_width_m: f64, track_m: f64 },
+    #[error("{what} contains the control character {code}, which furrow will not print")]
+    Unprintable { what: String, code: String },
+    #[error("the file holds a second YAML document; a mission is one document")]
+    SecondDocument,
+    #[error("a sample gives both {first} and {second}; it is either a row and y_m, a range of rows, or a GPS point")]
+    SampleTwoWays { first: &'static str, second: &'static str },
     #[error("no field file \"{name}\" was found")]
-    FieldNotFound { name: String, searched: Vec<String> },
-    #[error("the field file {path} is broken: {message}")]
-    FieldInvalid { path: String, message: String },
+    FieldNotFound { name: String, searched: Vec<String>, suggestion: Option<&'static str> },
+    #[error("the field file {path} is broken{}: {message}", .line.map(|l| format!(" at line {l}")).unwrap_or_default())]
+    FieldInvalid { path: String, line: Option<usize>, message: String, help: Option<String> },
     #[error("lane {lane} does not exist in field {field}")]
     NoSuchLane { lane: i64, field: String, first: u32, last: u32 },
     #[error("row {row} does not exist in field {field}")]
     NoSuchRow { row: i64, field: String, rows: u32 },
-    #[error("y {y} m is outside the rows of field {field}, which run from 0 to {length_m} m")]
+    #[error("y {} m is outside the rows of field {field}, which run from 0 to {} m", mm(.y), mm(.length_m))]
     OutsideRows { y: f64, field: String, length_m: f64 },
     #[error("the {what} is inside the blocked segment {from_y_m}..{to_y_m} m of lane {lane}")]
     InBlock { what: &'static str, lane: u32, from_y_m: f64, to_y_m: f64 },
-    #[error("row {row} at {y} m cannot be sampled: {why}")]
+    #[error("row {row} at {} m cannot be sampled: {why}", mm(.y))]
     SampleUnreachable { row: u32, y: f64, why: String },
-    #[error("row {row} at {y} m is sampled twice")]
+    #[error("row {row} at {} m is sampled twice", mm(.y))]
     DuplicateSample { row: u32, y: f64, first_line: usize },
     #[error("the range {first}..{last} has no rows")]
     EmptyRange { first: i64, last: i64 },
@@ -90,12 +98,12 @@ pub enum MissionErrorKind {
     NoGeoReference { field: String },
     #[error("{what} is {value}, which is not a {kind}")]
     BadCoordinate { what: &'static str, value: f64, kind: &'static str },
-    #[error("the {what} is {distance_m:.2} m from {nearest}, the nearest")]
-    GpsFar { what: &'static str, distance_m: f64, nearest: String },
+    #[error("the {what} is {}{distance_m:.2} m from {nearest}, the nearest", outside(.outside_m))]
+    GpsFar { what: &'static str, distance_m: f64, nearest: String, outside_m: f64 },
     /// A warning: a GPS sample was moved onto its row.
     #[error("this GPS point is {distance_m:.2} m from row {row}; it is snapped onto the row")]
     GpsSnapped { row: u32, distance_m: f64 },
-    #[error("heading {heading_deg} deg runs across the rows (they run at {azimuth_deg} deg)")]
+    #[error("heading {} deg runs across the rows (they run at {} deg)", mm(.heading_deg), mm(.azimuth_deg))]
     HeadingAcross { heading_deg: f64, azimuth_deg: f64 },
     #[error("{message}")]
     Geo { message: String },
@@ -105,6 +113,26 @@ pub enum MissionErrorKind {
     /// The mission aborts at this sample (`on_unreachable: abort`).
     #[error("the mission aborts at sample {index} (row {row} at {y} m): {why}")]
     Aborts { index: usize, row: u32, y: f64, why: String },
+}
+
+/// What a wrong value was: `not \`six\``, or that nothing was given (`samples: null`).
+fn not_found(found: &str) -> String {
+    if found.is_empty() { "but nothing is given".to_string() } else { format!("not `{found}`") }
+}
+
+/// A number in a message, to the millimetre (or thousandth): `300`, `45.2`, never
+/// `299.99955380351815`.
+fn mm(x: &f64) -> String {
+    format!("{}", (x * 1000.0).round() / 1000.0 + 0.0)
+}
+
+/// How far outside the field a GPS point is, when it is well outside: `1100 m outside the
+/// field and `.
+fn outside(outside_m: &f64) -> String {
+    if *outside_m < 1.0 {
+        return String::new();
+    }
+    format!("{} m outside the field and ", outside_m.round())
 }
 
 impl MissionErrorKind {
@@ -120,7 +148,13 @@ impl MissionErrorKind {
             K::UnknownKey { .. } => "unknown key",
             K::MissingKey { .. } | K::Missing { .. } => "in here",
             K::DuplicateKey { .. } | K::Repeated { .. } => "again here",
-            K::WrongType { .. } | K::NotPositive { .. } | K::BadCoordinate { .. } => "this value",
+            K::WrongType { .. }
+            | K::OutOfRange { .. }
+            | K::WheelsOverlap { .. }
+            | K::Unprintable { .. }
+            | K::BadCoordinate { .. } => "this value",
+            K::SecondDocument => "second document",
+            K::SampleTwoWays { .. } => "this sample",
             K::UnknownChoice { .. } => "not known",
             K::PlannerUnfit { .. } => "this planner",
             K::FieldNotFound { .. } | K::FieldInvalid { .. } | K::NoGeoReference { .. } => {
@@ -155,7 +189,24 @@ impl MissionErrorKind {
             }
             K::UnknownChoice { choices, .. } => format!("choose one of: {}", choices.join(", ")),
             K::PlannerUnfit { .. } => "`astar` plans on every field".to_string(),
+            K::OutOfRange { .. } => {
+                "check the number and its unit; leave the setting out for the Amiga's default".to_string()
+            }
+            K::WheelsOverlap { .. } => "the track is measured between the wheels' centres".to_string(),
+            K::Unprintable { code, .. } => format!(
+                "remove the {code}: names and labels are printed on terminals and written into mission files"
+            ),
+            K::SecondDocument => {
+                "remove the `---` line and what follows, or put the second mission in its own file".to_string()
+            }
+            K::SampleTwoWays { .. } => {
+                "split it into two samples, or keep one of the two".to_string()
+            }
+            K::FieldNotFound { searched, suggestion: Some(s), .. } => {
+                format!("did you mean \"{s}\"? looked for {}", searched.join(", "))
+            }
             K::FieldNotFound { searched, .. } => format!("looked for {}", searched.join(", ")),
+            K::FieldInvalid { help, .. } => return help.clone(),
             K::NoSuchLane { first, last, .. } => {
                 format!("its lanes are {first}..={last}; lane j runs between rows j and j+1")
             }

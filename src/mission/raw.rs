@@ -103,6 +103,26 @@ impl RobotKey {
         }
     }
 
+    /// The values an Amiga-class field robot can have for this setting, and why: a typo
+    /// such as `track_m: 1e12` or `speed_mps: 1e-300` is an error here, not a planner that
+    /// runs for minutes or an estimate of billions of hours.
+    pub fn range(self) -> (std::ops::RangeInclusive<f64>, &'static str) {
+        match self {
+            RobotKey::SpeedMps | RobotKey::ReverseSpeedMps => {
+                (0.05..=5.0, "a field robot drives at 0.05 to 5 m/s")
+            }
+            RobotKey::TurnS => (0.5..=600.0, "a row switch's turning takes 0.5 s to 10 min"),
+            RobotKey::DwellS => (0.1..=3600.0, "a sample takes 0.1 s to an hour"),
+            RobotKey::TrackM => (0.3..=5.0, "a field robot's track is 0.3 to 5 m"),
+            RobotKey::WheelWidthM => (0.02..=1.0, "a wheel is 2 cm to 1 m wide"),
+            RobotKey::ClearanceM => (0.05..=3.0, "a field robot's ground clearance is 5 cm to 3 m"),
+            RobotKey::LengthM => (0.3..=6.0, "a field robot is 0.3 to 6 m long"),
+            RobotKey::ArmReachM => (0.1..=5.0, "a sampling arm reaches 0.1 to 5 m"),
+            RobotKey::AccelMps2 => (0.01..=10.0, "a field robot accelerates at 0.01 to 10 m/s2"),
+            RobotKey::YawRateDps => (1.0..=360.0, "a field robot turns at 1 to 360 deg/s"),
+        }
+    }
+
     /// The DSL word and unit: `speed 1.0 m/s`.
     pub fn dsl_word(self) -> (&'static str, &'static str) {
         match self {

@@ -95,6 +95,9 @@ impl Reader<'_> {
             }
         };
         let whole = Span::new(0, self.source.text.find('\n').unwrap_or(self.source.text.len()));
+        if let Some(at) = second_document(&self.source.text) {
+            self.error(Span::new(at, 3), K::SecondDocument);
+        }
         let entries = self.entries(&root, "the mission", TOP_KEYS)?;
         let given = |k: &str| entries.iter().any(|(key, _)| key.value == k);
         let (has_name, has_field) = (given("mission"), given("field"));
@@ -219,6 +222,11 @@ impl Reader<'_> {
 
     fn string(&mut self, node: &Node, key: &str) -> Option<Spanned<String>> {
         let s = self.scalar(node, key, "a word or a quoted text")?;
+        if let Some(c) = crate::field::limits::unprintable(s) {
+            let (what, code) = (format!("`{key}`"), crate::field::limits::code_point(c));
+            self.error(self.span(node), K::Unprintable { what, code });
+            return None;
+        }
         Some(Spanned::new(s.to_string(), self.span(node)))
     }
 
@@ -389,6 +397,24 @@ impl Reader<'_> {
                 }
                 RawTarget::Gps { lat: self.number(lat, "lat")?, lon: self.number(lon, "lon")? }
             }
+            (None, None, Some(_), None) | (None, None, None, Some(_)) => {
+                let key = if get("lat").is_some() { "lon" } else { "lat" };
+                let example = "{ lat: 42.02031, lon: -93.77412 }";
+                self.error(span, K::MissingKey { key, context: "a GPS sample", example });
+                return None;
+            }
+            (row, rows, lat, lon) if [row, rows, lat.or(lon)].iter().flatten().count() > 1 => {
+                let given: Vec<&'static str> = [
+                    ("`row`", row.is_some()),
+                    ("`rows`", rows.is_some()),
+                    ("`lat` and `lon`", lat.is_some() || lon.is_some()),
+                ]
+                .into_iter()
+                .filter_map(|(k, g)| g.then_some(k))
+                .collect();
+                self.error(span, K::SampleTwoWays { first: given[0], second: given[1] });
+                return None;
+            }
             _ => {
                 self.error(span, K::MissingKey {
                     key: "row",
@@ -443,8 +469,37 @@ impl Reader<'_> {
     }
 }
 
+/// The offset of a `---` line that starts a second document (marked-yaml reads only the
+/// first and would drop the rest without a word). A `---` before any content starts the
+/// first document; one with nothing but comments after it is harmless.
+fn second_document(text: &str) -> Option<usize> {
+    let mut offset = 0;
+    let mut content = false;
+    let mut marker = None;
+    for line in text.split_inclusive('\n') {
+        let is_marker = line.starts_with("---")
+            && line[3..].chars().next().is_none_or(char::is_whitespace);
+        let blank = line.trim().is_empty() || line.trim_start().starts_with('#');
+        if is_marker {
+            if content && marker.is_none() {
+                marker = Some(offset);
+            }
+            content = true;
+        } else if !blank {
+            if marker.is_some() {
+                return marker;
+            }
+            content = true;
+        }
+        offset += line.len();
+    }
+    None
+}
+
 fn describe(node: &Node) -> String {
     match node {
+        // `samples: null`, `samples: ~` and `samples:` give nothing; saying "not ``" hid that.
+        Node::Scalar(s) if matches!(s.as_str().trim(), "" | "null" | "~") => String::new(),
         Node::Scalar(s) => s.as_str().to_string(),
         Node::Mapping(_) => "a mapping".into(),
         Node::Sequence(_) => "a list".into(),

@@ -1,0 +1,104 @@
+//! The ranges a field file's numbers must lie in, each with the reason, and the checks of
+//! text that fields and missions share: names are printed on terminals, and a BOM or old Mac
+//! line endings must not change what a file says.
+//!
+//! The ranges describe a real crop field worked by an Amiga-class robot; they are generous
+//! (vegetable beds to orchards), and they exist so that a typo such as `1e308` is an error
+//! naming the key rather than an overflow, a hang or a `null` deep inside a planner.
+
+use std::ops::RangeInclusive;
+
+/// A number's allowed range and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limit {
+    pub range: RangeInclusive<f64>,
+    pub why: &'static str,
+}
+
+impl Limit {
+    const fn new(min: f64, max: f64, why: &'static str) -> Limit {
+        Limit { range: min..=max, why }
+    }
+
+    /// Whether `value` is a finite number inside the range.
+    pub fn admits(&self, value: f64) -> bool {
+        self.range.contains(&value)
+    }
+}
+
+/// Most rows a field may have.
+pub const MAX_ROWS: i64 = 100_000;
+
+pub const ROW_SPACING_M: Limit =
+    Limit::new(0.1, 20.0, "crop rows are 0.1 m (vegetable beds) to 20 m (orchards) apart");
+pub const ROW_LENGTH_M: Limit =
+    Limit::new(1.0, 10_000.0, "a field's rows are 1 m to 10 km long");
+pub const HEADLAND_M: Limit =
+    Limit::new(0.5, 200.0, "a headland is 0.5 m to 200 m deep beyond the row ends");
+pub const ROW_WIDTH_M: Limit =
+    Limit::new(0.01, 20.0, "a row's plant band is 1 cm to 20 m wide (and narrower than the spacing)");
+pub const ALLEY_WIDTH_M: Limit =
+    Limit::new(0.1, 1_000.0, "a cross-alley is 0.1 m to 1 km wide");
+/// Projected coordinates: no point on the earth lies farther from a CRS's false origin.
+pub const CRS_COORDINATE_M: Limit = Limit::new(
+    -40_000_000.0,
+    40_000_000.0,
+    "a projected CRS's coordinates lie within 40,000 km of its origin",
+);
+pub const ROW_AZIMUTH_DEG: Limit =
+    Limit::new(-360.0, 360.0, "an azimuth is an angle clockwise from grid north, -360 to 360 degrees");
+/// An obstacle's corners: within the headlands, so within this of the field frame's origin.
+pub const OBSTACLE_M: Limit = Limit::new(
+    -2_000_000.0,
+    2_000_000.0,
+    "an obstacle's corners are metres in the field frame, within 2,000 km of row 1's bottom end",
+);
+
+/// The first character of `text` that must not be printed to a terminal or written into a
+/// mission file: a control character (newline, escape, bell, ...) or a bidirectional
+/// override, which would break a line or change what a terminal shows.
+pub fn unprintable(text: &str) -> Option<char> {
+    text.chars().find(|c| {
+        c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+    })
+}
+
+/// A mission's or field file's text as the parsers read it: without a leading UTF-8 byte order mark (which
+/// editors on Windows write, and which would otherwise become part of the first key), and
+/// with old Mac line endings (a lone CR) as LF, so that lines and columns count as an
+/// editor shows them. A CR becomes an LF of the same length, so nothing else moves.
+pub fn normalize(text: String) -> String {
+    let text = match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    };
+    if !text.contains('\r') {
+        return text;
+    }
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        out.push(if c == '\r' && chars.peek() != Some(&'\n') { '\n' } else { c });
+    }
+    out
+}
+
+/// A character as a person can type it back: `U+001B`.
+pub fn code_point(c: char) -> String {
+    format!("U+{:04X}", u32::from(c))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unprintable_finds_controls_and_overrides() {
+        assert_eq!(unprintable("plot-101 é"), None);
+        assert_eq!(unprintable("a\nb"), Some('\n'));
+        assert_eq!(unprintable("\u{1b}[31m"), Some('\u{1b}'));
+        assert_eq!(unprintable("x\u{202e}y"), Some('\u{202e}'));
+        assert_eq!(code_point('\u{7}'), "U+0007");
+        assert!(!ROW_SPACING_M.admits(f64::NAN) && !ROW_SPACING_M.admits(1e308));
+    }
+}
