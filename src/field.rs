@@ -114,7 +114,12 @@ impl Field {
         // YAML that is not a mapping is not a field file: said without quoting it.
         let value: serde_yaml::Value = match serde_yaml::from_str(text) {
             Ok(value) => value,
-            Err(e) if quote => return Err(FieldError::yaml(origin, text, &e)),
+            Err(e) if quote => {
+                // Read as a field, serde_yaml places a syntax error where it starts (`[3` at
+                // 2:7), not where the text ends.
+                let e = serde_yaml::from_str::<RawField>(text).err().unwrap_or(e);
+                return Err(FieldError::yaml(origin, text, &e));
+            }
             Err(_) => return Err(FieldError::not_a_field_file(origin)),
         };
         let Some(map) = value.as_mapping() else {
@@ -625,7 +630,7 @@ mod tests {
         ));
         assert!(matches!(
             field(&format!("{BASE}colour: green\n")),
-            Err(FieldErrorKind::Yaml { .. })
+            Err(FieldErrorKind::UnknownKey { .. })
         ));
     }
 

@@ -154,8 +154,9 @@ fn regression_every_field_error_is_reported() {
         assert!(text.contains(what), "{what}: {text}");
     }
     insta::assert_snapshot!(text);
-    let e = Field::from_yaml_str("name: bad\nrows: 0\nrow_spacing_m: 0\nrow_length_m: -5\n", "b.yaml")
-        .expect_err("bad");
+    let e =
+        Field::from_yaml_str("name: bad\nrows: 0\nrow_spacing_m: 0\nrow_length_m: -5\n", "b.yaml")
+            .expect_err("bad");
     let lines: Vec<Option<usize>> = e.all().map(|e| e.line()).collect();
     assert_eq!(lines, [Some(2), Some(3), Some(4)], "{e:?}");
 }

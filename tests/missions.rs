@@ -355,8 +355,7 @@ fn check_output(file: &str) -> (i32, String) {
 fn regression_robot_numbers_out_of_range_are_errors() {
     let (code, text) = check_output("robot_out_of_range.yaml");
     assert_eq!(code, 1, "{text}");
-    for key in ["`track_m` is 1e12;", "`length_m`", "`speed_mps` is 1e-300;", "`yaw_rate_dps`"]
-    {
+    for key in ["`track_m` is 1e12;", "`length_m`", "`speed_mps` is 1e-300;", "`yaw_rate_dps`"] {
         assert!(text.contains(key), "{key}: {text}");
     }
     assert!(text.contains("a field robot's track is 0.3 to 5 m"), "{text}");
@@ -368,8 +367,14 @@ fn regression_robot_numbers_out_of_range_are_errors() {
 #[test]
 fn regression_bom_is_accepted() {
     for (name, text) in [
-        ("bom.yaml", "\u{feff}mission: bom\nfield: demo-8\nstart: { lane: 1, y_m: 0.0, heading: up }\nsamples:\n  - { row: 3, y_m: 12.0 }\n"),
-        ("bom.mission", "\u{feff}mission \"bom\" on field \"demo-8\"\nstart at lane 1, 0 m, heading up\nsample row 3 at 12 m\n"),
+        (
+            "bom.yaml",
+            "\u{feff}mission: bom\nfield: demo-8\nstart: { lane: 1, y_m: 0.0, heading: up }\nsamples:\n  - { row: 3, y_m: 12.0 }\n",
+        ),
+        (
+            "bom.mission",
+            "\u{feff}mission \"bom\" on field \"demo-8\"\nstart at lane 1, 0 m, heading up\nsample row 3 at 12 m\n",
+        ),
     ] {
         let c = mission::check(Source::new(name, text));
         assert!(c.diagnostics.is_empty(), "{name}: {:#?}", c.diagnostics);
@@ -454,7 +459,9 @@ fn regression_field_errors_through_check_name_the_field_file_line() {
     assert!(text.contains("did you mean `row_spacing_m`?"), "{text}");
     assert!(text.contains("`colour`"), "every unknown key: {text}");
     let (_, text) = check_output("field_bad_values.mission");
-    for what in ["`row_spacing_m` is 1e308", "`row_length_m` is -100", "`headland_m` is 0", "EPSG:99999999"] {
+    for what in
+        ["`row_spacing_m` is 1e308", "`row_length_m` is -100", "`headland_m` is 0", "EPSG:99999999"]
+    {
         assert!(text.contains(what), "{what}: {text}");
     }
 }

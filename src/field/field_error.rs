@@ -80,12 +80,7 @@ pub enum FieldErrorKind {
     #[error("obstacle `{name}` lies beyond the headlands ({headland_m} m from the row ends)")]
     ObstacleBeyond { index: usize, name: String, headland_m: f64 },
     #[error("`{key}` is {}; it must be between {} and {}: {why}", number(.value), .range.start(), .range.end())]
-    OutOfRange {
-        key: String,
-        value: f64,
-        range: std::ops::RangeInclusive<f64>,
-        why: &'static str,
-    },
+    OutOfRange { key: String, value: f64, range: std::ops::RangeInclusive<f64>, why: &'static str },
     #[error("unknown key `{key}` in {context}")]
     UnknownKey {
         key: String,
@@ -144,7 +139,10 @@ impl FieldErrorKind {
             | K::ObstacleBeyond { index, .. } => return Some(("obstacles", Some(*index), None)),
             K::OutOfRange { key, .. } => {
                 let (top, rest) = key.split_once('[').unwrap_or((key.as_str(), ""));
-                let top = FIELD_KEYS.iter().copied().find(|k| *k == top.split('.').next().unwrap_or(top))?;
+                let top = FIELD_KEYS
+                    .iter()
+                    .copied()
+                    .find(|k| *k == top.split('.').next().unwrap_or(top))?;
                 let index = rest.split_once(']').and_then(|(i, _)| i.parse().ok());
                 let sub = key.rsplit_once('.').map(|(_, s)| s);
                 let sub = sub.and_then(|s| {
@@ -305,9 +303,9 @@ impl FieldError {
     /// Every error of a checked file: the first carries the others.
     pub(crate) fn invalid_all(origin: &str, text: &str, kinds: Vec<FieldErrorKind>) -> Self {
         let mut errors = kinds.into_iter().map(|kind| Self::invalid(origin, text, kind));
-        let mut first = errors.next().unwrap_or_else(|| {
-            Self::new(origin, FieldErrorKind::NotAFieldFile, None, None)
-        });
+        let mut first = errors
+            .next()
+            .unwrap_or_else(|| Self::new(origin, FieldErrorKind::NotAFieldFile, None, None));
         first.others = errors.collect();
         first
     }

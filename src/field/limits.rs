@@ -31,22 +31,26 @@ pub const MAX_ROWS: i64 = 100_000;
 
 pub const ROW_SPACING_M: Limit =
     Limit::new(0.1, 20.0, "crop rows are 0.1 m (vegetable beds) to 20 m (orchards) apart");
-pub const ROW_LENGTH_M: Limit =
-    Limit::new(1.0, 10_000.0, "a field's rows are 1 m to 10 km long");
+pub const ROW_LENGTH_M: Limit = Limit::new(1.0, 10_000.0, "a field's rows are 1 m to 10 km long");
 pub const HEADLAND_M: Limit =
     Limit::new(0.5, 200.0, "a headland is 0.5 m to 200 m deep beyond the row ends");
-pub const ROW_WIDTH_M: Limit =
-    Limit::new(0.01, 20.0, "a row's plant band is 1 cm to 20 m wide (and narrower than the spacing)");
-pub const ALLEY_WIDTH_M: Limit =
-    Limit::new(0.1, 1_000.0, "a cross-alley is 0.1 m to 1 km wide");
+pub const ROW_WIDTH_M: Limit = Limit::new(
+    0.01,
+    20.0,
+    "a row's plant band is 1 cm to 20 m wide (and narrower than the spacing)",
+);
+pub const ALLEY_WIDTH_M: Limit = Limit::new(0.1, 1_000.0, "a cross-alley is 0.1 m to 1 km wide");
 /// Projected coordinates: no point on the earth lies farther from a CRS's false origin.
 pub const CRS_COORDINATE_M: Limit = Limit::new(
     -40_000_000.0,
     40_000_000.0,
     "a projected CRS's coordinates lie within 40,000 km of its origin",
 );
-pub const ROW_AZIMUTH_DEG: Limit =
-    Limit::new(-360.0, 360.0, "an azimuth is an angle clockwise from grid north, -360 to 360 degrees");
+pub const ROW_AZIMUTH_DEG: Limit = Limit::new(
+    -360.0,
+    360.0,
+    "an azimuth is an angle clockwise from grid north, -360 to 360 degrees",
+);
 /// An obstacle's corners: within the headlands, so within this of the field frame's origin.
 pub const OBSTACLE_M: Limit = Limit::new(
     -2_000_000.0,
@@ -58,9 +62,8 @@ pub const OBSTACLE_M: Limit = Limit::new(
 /// mission file: a control character (newline, escape, bell, ...) or a bidirectional
 /// override, which would break a line or change what a terminal shows.
 pub fn unprintable(text: &str) -> Option<char> {
-    text.chars().find(|c| {
-        c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
-    })
+    text.chars()
+        .find(|c| c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}'))
 }
 
 /// A mission's or field file's text as the parsers read it: without a leading UTF-8 byte order mark (which

@@ -109,9 +109,14 @@ pub(crate) fn key_errors(map: &serde_yaml::Mapping) -> Vec<super::FieldErrorKind
         serde_yaml::Value::String(s) => s.clone(),
         other => serde_yaml::to_string(other).unwrap_or_default().trim().to_string(),
     };
-    let unknown = |key: String, context: String, under, allowed: &'static [&'static str]| {
-        K::UnknownKey { suggestion: crate::suggest::did_you_mean(&key, allowed), key, context, under, allowed }
-    };
+    let unknown =
+        |key: String, context: String, under, allowed: &'static [&'static str]| K::UnknownKey {
+            suggestion: crate::suggest::did_you_mean(&key, allowed),
+            key,
+            context,
+            under,
+            allowed,
+        };
     let mut errors = Vec::new();
     for key in map.keys().map(name).filter(|k| !FIELD_KEYS.contains(&k.as_str())) {
         errors.push(unknown(key, "the field".into(), None, FIELD_KEYS));
@@ -121,7 +126,9 @@ pub(crate) fn key_errors(map: &serde_yaml::Mapping) -> Vec<super::FieldErrorKind
             errors.push(K::MissingKey { key });
         }
     }
-    for (top, allowed) in [("alleys", ALLEY_KEYS), ("blocked", BLOCK_KEYS), ("obstacles", OBSTACLE_KEYS)] {
+    for (top, allowed) in
+        [("alleys", ALLEY_KEYS), ("blocked", BLOCK_KEYS), ("obstacles", OBSTACLE_KEYS)]
+    {
         let Some(items) = map.get(top).and_then(serde_yaml::Value::as_sequence) else { continue };
         for (index, item) in items.iter().enumerate() {
             let Some(item) = item.as_mapping() else { continue };

@@ -253,8 +253,10 @@ impl Analyzer<'_> {
             *slot = value.value;
         }
         if ok && robot.wheel_width_m >= robot.track_m {
-            let span = settings.iter().find(|(k, _)| *k == RobotKey::WheelWidthM).map(|(_, v)| v.span);
-            let span = span.or(settings.iter().find(|(k, _)| *k == RobotKey::TrackM).map(|(_, v)| v.span));
+            let span =
+                settings.iter().find(|(k, _)| *k == RobotKey::WheelWidthM).map(|(_, v)| v.span);
+            let span =
+                span.or(settings.iter().find(|(k, _)| *k == RobotKey::TrackM).map(|(_, v)| v.span));
             let (wheel_width_m, track_m) = (robot.wheel_width_m, robot.track_m);
             self.error(span.unwrap_or_default(), K::WheelsOverlap { wheel_width_m, track_m });
             ok = false;

@@ -96,9 +96,9 @@ fn split_lines(text: &str) -> impl Iterator<Item = &str> {
         if rest.is_empty() {
             return None;
         }
-        let end = rest.find(['\n', '\r']).map_or(rest.len(), |i| {
-            if rest[i..].starts_with("\r\n") { i + 2 } else { i + 1 }
-        });
+        let end = rest
+            .find(['\n', '\r'])
+            .map_or(rest.len(), |i| if rest[i..].starts_with("\r\n") { i + 2 } else { i + 1 });
         let (line, tail) = rest.split_at(end);
         rest = tail;
         Some(line)
@@ -128,10 +128,15 @@ fn syntax_error(e: &pest::error::Error<Rule>, text: &str, offset: usize) -> Miss
     let word = rest.split_whitespace().next().unwrap_or("");
     let len = word.chars().take(30).map(char::len_utf8).sum::<usize>();
     // Control characters are shown escaped (`\0`, `\u{1b}`), never sent to the terminal.
-    let found: String = word.chars().take(30).flat_map(|c| {
-        let escaped: Vec<char> = if c.is_control() { c.escape_default().collect() } else { vec![c] };
-        escaped
-    }).collect();
+    let found: String = word
+        .chars()
+        .take(30)
+        .flat_map(|c| {
+            let escaped: Vec<char> =
+                if c.is_control() { c.escape_default().collect() } else { vec![c] };
+            escaped
+        })
+        .collect();
     let expected = if found.is_empty() {
         format!("{expected}, but the line ends here")
     } else {
@@ -414,7 +419,12 @@ pub fn lower(file: &DslFile) -> (RawMission, Vec<MissionError>) {
             }
             Statement::Robot(settings) => {
                 for (key, value) in settings {
-                    once(&mut errors, raw.robot.iter().any(|(k, _)| k == key), value.span, "a robot setting");
+                    once(
+                        &mut errors,
+                        raw.robot.iter().any(|(k, _)| k == key),
+                        value.span,
+                        "a robot setting",
+                    );
                     raw.robot.push((*key, value.clone()));
                 }
             }

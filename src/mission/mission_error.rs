@@ -68,13 +68,17 @@ pub enum MissionErrorKind {
     Repeated { what: &'static str },
     #[error("{key} is {}; it must be between {} and {}: {why}", crate::field::number(.value), .range.start(), .range.end())]
     OutOfRange { key: String, value: f64, range: std::ops::RangeInclusive<f64>, why: &'static str },
-    #[error("the wheels ({wheel_width_m} m wide) are wider than the track ({track_m} m): they would overlap")]
+    #[error(
+        "the wheels ({wheel_width_m} m wide) are wider than the track ({track_m} m): they would overlap"
+    )]
     WheelsOverlap { wheel_width_m: f64, track_m: f64 },
     #[error("{what} contains the control character {code}, which furrow will not print")]
     Unprintable { what: String, code: String },
     #[error("the file holds a second YAML document; a mission is one document")]
     SecondDocument,
-    #[error("a sample gives both {first} and {second}; it is either a row and y_m, a range of rows, or a GPS point")]
+    #[error(
+        "a sample gives both {first} and {second}; it is either a row and y_m, a range of rows, or a GPS point"
+    )]
     SampleTwoWays { first: &'static str, second: &'static str },
     #[error("no field file \"{name}\" was found")]
     FieldNotFound { name: String, searched: Vec<String>, suggestion: Option<&'static str> },

@@ -477,8 +477,8 @@ fn second_document(text: &str) -> Option<usize> {
     let mut content = false;
     let mut marker = None;
     for line in text.split_inclusive('\n') {
-        let is_marker = line.starts_with("---")
-            && line[3..].chars().next().is_none_or(char::is_whitespace);
+        let is_marker =
+            line.starts_with("---") && line[3..].chars().next().is_none_or(char::is_whitespace);
         let blank = line.trim().is_empty() || line.trim_start().starts_with('#');
         if is_marker {
             if content && marker.is_none() {
