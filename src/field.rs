@@ -12,10 +12,13 @@
 
 mod field_error;
 pub mod geo;
+mod polygon;
 mod raw;
 
 use std::ops::RangeInclusive;
 use std::path::Path;
+
+use crate::input::ReadError;
 
 pub use field_error::{FieldError, FieldErrorKind};
 pub use geo::{Geo, GeoError, GeoReference};
@@ -81,22 +84,30 @@ pub struct Field {
     obstacles: Vec<Obstacle>,
 }
 
+/// Field files larger than this are refused, before they are parsed.
+pub const MAX_FIELD_BYTES: u64 = crate::input::MAX_FILE_BYTES;
+
 /// The free headland beyond each row end when the field file does not say.
 pub const DEFAULT_HEADLAND_M: f64 = 6.0;
 /// The plant band's width when the field file does not say.
 pub const DEFAULT_ROW_WIDTH_M: f64 = 0.15;
 
 impl Field {
-    /// Reads and validates a field file.
+    /// Reads and validates a field file of at most [`MAX_FIELD_BYTES`].
     pub fn load(path: &Path) -> Result<Field, FieldError> {
         let origin = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|source| FieldError::io(&origin, source))?;
+        let text = crate::input::read_text(path, MAX_FIELD_BYTES).map_err(|e| match e {
+            ReadError::Io(source) => FieldError::io(&origin, source),
+            ReadError::TooLarge { limit_bytes } => FieldError::too_large(&origin, limit_bytes),
+        })?;
         Field::from_yaml_str(&text, &origin)
     }
 
     /// Parses and validates field YAML; `origin` names the file in errors.
     pub fn from_yaml_str(text: &str, origin: &str) -> Result<Field, FieldError> {
+        if let Some(at) = crate::input::yaml_too_deep(text, crate::input::MAX_YAML_DEPTH) {
+            return Err(FieldError::too_deep(origin, text, at, crate::input::MAX_YAML_DEPTH));
+        }
         let raw: RawField =
             serde_yaml::from_str(text).map_err(|e| FieldError::yaml(origin, text, &e))?;
         Field::from_raw(raw).map_err(|kind| FieldError::invalid(origin, text, kind))
@@ -389,7 +400,7 @@ fn obstacle(
     length: f64,
     headland_m: f64,
 ) -> Result<Obstacle, FieldErrorKind> {
-    use ::geo::{Validation, coord};
+    use ::geo::coord;
     use FieldErrorKind as K;
     let name = raw.name.clone().unwrap_or_else(|| format!("obstacles[{index}]"));
     let values = raw.x_m.iter().chain(&raw.y_m).chain(raw.polygon.iter().flatten());
@@ -406,13 +417,17 @@ fn obstacle(
         (None, None, Some(corners)) => corners.clone(),
         _ => return Err(K::ObstacleShape { index, name }),
     };
+    if corners.len() > polygon::MAX_CORNERS {
+        let (corners, max) = (corners.len(), polygon::MAX_CORNERS);
+        return Err(K::ObstacleCorners { index, name, corners, max });
+    }
     if corners.len() < 3 {
         return Err(K::ObstaclePolygon { index, name, why: "it has fewer than 3 corners".into() });
     }
     let ring: Vec<::geo::Coord<f64>> =
         corners.iter().map(|&[x, y]| coord! { x: x, y: y }).collect();
     let polygon = ::geo::Polygon::new(::geo::LineString::new(ring), Vec::new());
-    if let Err(e) = polygon.check_validation() {
+    if let Err(e) = polygon::check_ring(polygon.exterior()) {
         return Err(K::ObstaclePolygon { index, name, why: e.to_string() });
     }
     let o = Obstacle { name, polygon };

@@ -791,15 +791,14 @@ fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {
             failed = true;
             continue;
         }
-        let text = match std::fs::read_to_string(path) {
-            Ok(text) => text,
+        let source = match Source::read(path) {
+            Ok(source) => source,
             Err(e) => {
                 eprintln!("error: {}: cannot read: {e}", path.display());
                 failed = true;
                 continue;
             }
         };
-        let source = Source::new(path, text);
         let formatted = match mission::dsl::format_source(&source) {
             Ok(formatted) => formatted,
             Err(errors) => {

@@ -20,6 +20,7 @@ pub mod yaml;
 use std::path::Path;
 
 use crate::field::Field;
+use crate::input::ReadError;
 use crate::planner::{PlannerKind, Pose};
 
 pub use crate::suggest::did_you_mean;
@@ -172,17 +173,16 @@ pub struct Checked {
 
 /// Reads, parses and checks a mission file.
 pub fn check_file(path: &Path) -> Checked {
-    match std::fs::read_to_string(path) {
-        Ok(text) => check(Source::new(path, text)),
-        Err(e) => Checked {
-            source: Source::new(path, ""),
-            mission: None,
-            map: SourceMap::default(),
-            diagnostics: vec![MissionError::new(
-                Span::default(),
-                MissionErrorKind::Io { message: e.to_string() },
-            )],
-        },
+    let kind = match Source::read(path) {
+        Ok(source) => return check(source),
+        Err(ReadError::TooLarge { limit_bytes }) => MissionErrorKind::TooLarge { limit_bytes },
+        Err(ReadError::Io(e)) => MissionErrorKind::Io { message: e.to_string() },
+    };
+    Checked {
+        source: Source::new(path, ""),
+        mission: None,
+        map: SourceMap::default(),
+        diagnostics: vec![MissionError::new(Span::default(), kind)],
     }
 }
 

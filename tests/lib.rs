@@ -3,6 +3,7 @@
 mod cli;
 mod fields;
 mod format;
+mod hostile_input;
 mod learning;
 mod missions;
 mod obstacles;

@@ -1,16 +1,19 @@
 //! Field-file errors: which file, which key, what is wrong, and how to fix it.
 
-use miette::{Diagnostic, NamedSource, SourceSpan};
+use miette::{Diagnostic, SourceSpan};
+
+use crate::snippet::Snippet;
 
 /// An error loading a field file. `origin` names the file; where the offending key can be
-/// found in the text, the error carries the source and a span for miette to draw.
+/// found in the text, the error carries a window of the text around it ([`Snippet`]: a place
+/// past column 65,535 draws too) and the span in that window, for miette to draw.
 #[derive(Debug, thiserror::Error, Diagnostic)]
 #[error("field {origin}: {kind}")]
 pub struct FieldError {
     pub origin: String,
     pub kind: FieldErrorKind,
     #[source_code]
-    src: Option<NamedSource<String>>,
+    src: Option<Snippet>,
     #[label("here")]
     span: Option<SourceSpan>,
     #[help]
@@ -22,10 +25,14 @@ pub struct FieldError {
 pub enum FieldErrorKind {
     #[error("cannot read the file: {message}")]
     Io { message: String },
+    #[error("the file is larger than {}, the most furrow reads", crate::input::size(*limit_bytes))]
+    TooLarge { limit_bytes: u64 },
     #[error("no such field file, no fields/{spec}.yaml here, and no built-in field of that name")]
     NotFound { spec: String },
     #[error("{message}")]
     Yaml { message: String },
+    #[error("lists and mappings are nested more than {max_depth} deep")]
+    TooDeep { max_depth: usize },
     #[error("`name` is empty")]
     EmptyName,
     #[error("`rows` is {rows}; a field needs at least 1 row")]
@@ -70,6 +77,8 @@ pub enum FieldErrorKind {
     ObstacleEmpty { index: usize, name: String },
     #[error("obstacle `{name}` has a coordinate that is not a finite number")]
     ObstacleNotFinite { index: usize, name: String },
+    #[error("obstacle `{name}` has {corners} corners; furrow takes at most {max}")]
+    ObstacleCorners { index: usize, name: String, corners: usize, max: usize },
     #[error("obstacle `{name}` is not a simple polygon: {why}")]
     ObstaclePolygon { index: usize, name: String, why: String },
     #[error(
@@ -104,9 +113,16 @@ impl FieldErrorKind {
             | K::ObstacleEmpty { index, .. }
             | K::ObstacleNotFinite { index, .. }
             | K::ObstaclePolygon { index, .. }
+            | K::ObstacleCorners { index, .. }
             | K::ObstacleInRows { index, .. }
             | K::ObstacleBeyond { index, .. } => return Some(("obstacles", Some(*index), None)),
-            K::Io { .. } | K::NotFound { .. } | K::Yaml { .. } => return None,
+            K::Io { .. }
+            | K::TooLarge { .. }
+            | K::TooDeep { .. }
+            | K::NotFound { .. }
+            | K::Yaml { .. } => {
+                return None;
+            }
         })
     }
 
@@ -117,6 +133,10 @@ impl FieldErrorKind {
                 "give a path to a field YAML file, or the name of a file in fields/".into()
             }
             K::Yaml { message } => return yaml_help(message),
+            K::TooDeep { .. } => {
+                "a field nests a few levels (an obstacle's polygon is a list of [x, y] lists); every `[` and `{` counts, in names and comments too".into()
+            }
+            K::TooLarge { .. } => "a field file is a few kilobytes of YAML: check that this is the field you meant".into(),
             K::NoLanes => "set `outer_lanes: true` or add rows".into(),
             K::BadCrs { .. } => "for example `crs: EPSG:32615` (UTM zone 15N)".into(),
             K::PartialGeo { .. } => {
@@ -135,6 +155,9 @@ impl FieldErrorKind {
             K::ObstacleShape { .. } | K::ObstacleEmpty { .. } => {
                 "for example `{ name: trailer, x_m: [10.0, 12.5], y_m: [-5.0, -2.0] }` or `{ name: pole, polygon: [[3.0, -2.0], [3.3, -2.0], [3.3, -1.7]] }`".into()
             }
+            K::ObstacleCorners { max, .. } => format!(
+                "simplify the outline to at most {max} corners; a few centimetres of detail do not change the robot's way around it"
+            ),
             K::ObstaclePolygon { .. } => {
                 "list the corners once each, in order around the outline, without crossing edges".into()
             }
@@ -201,17 +224,27 @@ impl FieldError {
         text: Option<&str>,
         span: Option<SourceSpan>,
     ) -> Self {
-        FieldError {
-            origin: origin.to_string(),
-            help: kind.help(),
-            kind,
-            src: text.map(|t| NamedSource::new(origin, t.to_string())),
-            span,
-        }
+        // The line index counts in u32; no file `Field::load` reads comes near that.
+        let text = text.filter(|t| t.len() < u32::MAX as usize);
+        let window = text.zip(span).map(|(text, span)| {
+            let index = line_index::LineIndex::new(text);
+            Snippet::new(origin, text, &index, span)
+        });
+        let (src, span) = window.map_or((None, None), |(s, span)| (Some(s), Some(span)));
+        FieldError { origin: origin.to_string(), help: kind.help(), kind, src, span }
     }
 
     pub(crate) fn io(origin: &str, e: std::io::Error) -> Self {
         Self::new(origin, FieldErrorKind::Io { message: e.to_string() }, None, None)
+    }
+
+    pub(crate) fn too_large(origin: &str, limit_bytes: u64) -> Self {
+        Self::new(origin, FieldErrorKind::TooLarge { limit_bytes }, None, None)
+    }
+
+    pub(crate) fn too_deep(origin: &str, text: &str, offset: usize, max_depth: usize) -> Self {
+        let span = SourceSpan::from((offset, 1));
+        Self::new(origin, FieldErrorKind::TooDeep { max_depth }, Some(text), Some(span))
     }
 
     pub(crate) fn not_found(spec: &str) -> Self {

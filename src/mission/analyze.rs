@@ -3,6 +3,7 @@
 //! Every check runs even after an earlier one failed, as long as it has what it needs, so
 //! one run reports every independent problem of a file.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
@@ -424,6 +425,8 @@ impl Analyzer<'_> {
 
     fn samples(&mut self, raw: &RawMission, field: &Field) -> (Vec<Sample>, SourceMap) {
         let mut samples: Vec<Sample> = Vec::new();
+        // The first sample at each (row, y), by index: one look-up per sample, not a scan.
+        let mut seen: HashMap<(u32, u64), usize> = HashMap::new();
         let mut map = SourceMap::default();
         for s in &raw.samples {
             let planner = match &s.value.planner {
@@ -485,10 +488,14 @@ impl Analyzer<'_> {
                     self.error(y_span, K::SampleUnreachable { row, y, why });
                     continue;
                 }
-                if let Some(i) = samples.iter().position(|o| o.row == row && o.y_m == y) {
+                let key = sample_key(row, y);
+                if let Some(&i) = key.and_then(|k| seen.get(&k)) {
                     let first_line = self.source.line_col(map.samples[i].offset).0;
                     self.error(s.span, K::DuplicateSample { row, y, first_line });
                     continue;
+                }
+                if let Some(k) = key {
+                    seen.insert(k, samples.len());
                 }
                 samples.push(Sample { row, y_m: y, label: label.clone(), planner, gps });
                 map.samples.push(s.span);
@@ -496,6 +503,14 @@ impl Analyzer<'_> {
         }
         (samples, map)
     }
+}
+
+/// The key two samples share when they are the same sample: the row, and the bits of y with
+/// -0 read as 0, so that keys are equal exactly when `row == row && y == y` (the check's
+/// tolerance is exact equality); none for a NaN y, which equals nothing.
+fn sample_key(row: u32, y_m: f64) -> Option<(u32, u64)> {
+    let y_m = if y_m == 0.0 { 0.0 } else { y_m };
+    (!y_m.is_nan()).then_some((row, y_m.to_bits()))
 }
 
 /// Finds the field a mission names: a path (relative to the mission), or a name looked up as

@@ -2,7 +2,9 @@
 //! compiling; warnings (skipped samples) do not. Each renders with miette, with the file,
 //! line and column, the source line, an underline and, where we can, help.
 
-use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource};
+use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, SourceSpan};
+
+use crate::snippet::Snippet;
 
 use super::source::{Source, Span};
 
@@ -36,6 +38,8 @@ impl MissionError {
 pub enum MissionErrorKind {
     #[error("cannot read the mission: {message}")]
     Io { message: String },
+    #[error("the mission file is larger than {}, the most furrow reads", crate::input::size(*limit_bytes))]
+    TooLarge { limit_bytes: u64 },
     #[error("this is not valid YAML: {message}")]
     Yaml { message: String },
     #[error("expected {expected}")]
@@ -135,7 +139,7 @@ impl MissionErrorKind {
             K::HeadingAcross { .. } => "this heading",
             K::DuplicateSample { .. } => "sampled again",
             K::EmptyRange { .. } => "empty range",
-            K::Io { .. } => "",
+            K::Io { .. } | K::TooLarge { .. } => "",
         }
     }
 
@@ -165,6 +169,7 @@ impl MissionErrorKind {
                 format!("the first is on line {first_line}; remove one of them")
             }
             K::EmptyRange { .. } => "write the lower row first, e.g. 40..44".to_string(),
+            K::TooLarge { .. } => "split the mission into several smaller files".to_string(),
             K::GpsFar { .. } => {
                 "check the coordinates (and the field's origin and row_azimuth_deg), or give the sample as a row and y".to_string()
             }
@@ -186,11 +191,13 @@ impl MissionErrorKind {
     }
 }
 
-/// A [`MissionError`] with its file, for miette to draw.
+/// A [`MissionError`] with the window of its file around it, for miette to draw.
 #[derive(Debug)]
 struct Located<'a> {
     error: &'a MissionError,
-    source: NamedSource<String>,
+    source: Snippet,
+    /// The error's span in the window.
+    span: SourceSpan,
 }
 
 impl std::fmt::Display for Located<'_> {
@@ -220,12 +227,13 @@ impl Diagnostic for Located<'_> {
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
         let label = self.error.kind.label();
         let label = (!label.is_empty()).then(|| label.to_string());
-        Some(Box::new(std::iter::once(LabeledSpan::new_with_span(label, self.error.span))))
+        Some(Box::new(std::iter::once(LabeledSpan::new_with_span(label, self.span))))
     }
 }
 
 /// Renders diagnostics of one file as miette draws them; `color` picks the theme, `width`
-/// wraps lines (`None`: no wrapping).
+/// wraps lines (`None`: no wrapping). Each is drawn from a [`Snippet`] of the file around it,
+/// so many diagnostics cost what they show, and a place past column 65,535 draws too.
 pub fn render(
     source: &Source,
     errors: &[MissionError],
@@ -240,10 +248,9 @@ pub fn render(
     };
     let mut out = String::new();
     for error in errors {
-        let located = Located {
-            error,
-            source: NamedSource::new(source.name(), source.text.clone()).with_language("yaml"),
-        };
+        let (snippet, span) =
+            Snippet::new(source.name(), &source.text, source.index(), error.span.into());
+        let located = Located { error, source: snippet.with_language("yaml"), span };
         let _ = handler.render_report(&mut out, &located);
     }
     out
