@@ -30,7 +30,7 @@ pub enum ReadError {
 /// A size for people: whole megabytes as `64 MB`, anything else in bytes.
 pub fn size(bytes: u64) -> String {
     const MB: u64 = 1024 * 1024;
-    if bytes >= MB && bytes % MB == 0 {
+    if bytes >= MB && bytes.is_multiple_of(MB) {
         format!("{} MB", bytes / MB)
     } else {
         format!("{bytes} bytes")
