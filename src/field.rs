@@ -13,10 +13,13 @@
 mod field_error;
 pub mod geo;
 pub mod limits;
+mod polygon;
 mod raw;
 
 use std::ops::RangeInclusive;
 use std::path::Path;
+
+use crate::input::ReadError;
 
 pub use field_error::{FieldError, FieldErrorKind, number};
 pub use geo::{Geo, GeoError, GeoReference};
@@ -83,17 +86,22 @@ pub struct Field {
     obstacles: Vec<Obstacle>,
 }
 
+/// Field files larger than this are refused, before they are parsed.
+pub const MAX_FIELD_BYTES: u64 = crate::input::MAX_FILE_BYTES;
+
 /// The free headland beyond each row end when the field file does not say.
 pub const DEFAULT_HEADLAND_M: f64 = 6.0;
 /// The plant band's width when the field file does not say.
 pub const DEFAULT_ROW_WIDTH_M: f64 = 0.15;
 
 impl Field {
-    /// Reads and validates a field file.
+    /// Reads and validates a field file of at most [`MAX_FIELD_BYTES`].
     pub fn load(path: &Path) -> Result<Field, FieldError> {
         let origin = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|source| FieldError::io(&origin, source))?;
+        let text = crate::input::read_text(path, MAX_FIELD_BYTES).map_err(|e| match e {
+            ReadError::Io(source) => FieldError::io(&origin, source),
+            ReadError::TooLarge { limit_bytes } => FieldError::too_large(&origin, limit_bytes),
+        })?;
         // A file not named as YAML that does not read as a field is not quoted in the error:
         // a mission may name any file, `../../etc/passwd` too.
         let named_yaml = path.extension().is_some_and(|e| e == "yaml" || e == "yml");
@@ -111,6 +119,10 @@ impl Field {
         // A BOM and CR-only line endings, as in missions.
         let text = limits::normalize(text.to_string());
         let text = text.as_str();
+        // Before libyaml, whose time grows with the square of the nesting.
+        if let Some(at) = crate::input::yaml_too_deep(text, crate::input::MAX_YAML_DEPTH) {
+            return Err(FieldError::too_deep(origin, text, at, crate::input::MAX_YAML_DEPTH));
+        }
         // YAML that is not a mapping is not a field file: said without quoting it.
         let value: serde_yaml::Value = match serde_yaml::from_str(text) {
             Ok(value) => value,
@@ -453,7 +465,7 @@ fn obstacle(
     length: f64,
     headland_m: f64,
 ) -> Result<Obstacle, FieldErrorKind> {
-    use ::geo::{Validation, coord};
+    use ::geo::coord;
     use FieldErrorKind as K;
     let name = raw.name.clone().unwrap_or_else(|| format!("obstacles[{index}]"));
     if let Some(c) = limits::unprintable(&name) {
@@ -479,13 +491,17 @@ fn obstacle(
         (None, None, Some(corners)) => corners.clone(),
         _ => return Err(K::ObstacleShape { index, name }),
     };
+    if corners.len() > polygon::MAX_CORNERS {
+        let (corners, max) = (corners.len(), polygon::MAX_CORNERS);
+        return Err(K::ObstacleCorners { index, name, corners, max });
+    }
     if corners.len() < 3 {
         return Err(K::ObstaclePolygon { index, name, why: "it has fewer than 3 corners".into() });
     }
     let ring: Vec<::geo::Coord<f64>> =
         corners.iter().map(|&[x, y]| coord! { x: x, y: y }).collect();
     let polygon = ::geo::Polygon::new(::geo::LineString::new(ring), Vec::new());
-    if let Err(e) = polygon.check_validation() {
+    if let Err(e) = polygon::check_ring(polygon.exterior()) {
         return Err(K::ObstaclePolygon { index, name, why: e.to_string() });
     }
     // geo accepts a ring whose corners all lie on one line; the robot cannot go around a line.

@@ -903,15 +903,16 @@ fn fmt(paths: &[PathBuf], check_only: bool) -> Result<(), Failure> {
                 continue;
             }
         };
-        let text = match std::fs::read_to_string(&target) {
-            Ok(text) => text,
+        // Read bounded (a mission file over the limit is refused), named as the user typed it.
+        let read = furrow::input::read_text(&target, furrow::mission::source::MAX_MISSION_BYTES);
+        let source = match read {
+            Ok(text) => Source::new(path, text),
             Err(e) => {
                 err_line!("error: {}: cannot read: {e}", path.display());
                 failed = true;
                 continue;
             }
         };
-        let source = Source::new(path, text);
         let formatted = match mission::dsl::format_source(&source) {
             Ok(formatted) => formatted,
             Err(errors) => {

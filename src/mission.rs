@@ -20,6 +20,7 @@ pub mod yaml;
 use std::path::Path;
 
 use crate::field::Field;
+use crate::input::ReadError;
 use crate::planner::{PlannerKind, Pose};
 
 pub use crate::suggest::did_you_mean;
@@ -172,23 +173,25 @@ pub struct Checked {
 
 /// Reads, parses and checks a mission file.
 pub fn check_file(path: &Path) -> Checked {
-    match std::fs::read_to_string(path) {
-        Ok(text) => check(Source::new(path, text)),
-        Err(e) => Checked {
-            source: Source::new(path, ""),
-            mission: None,
-            map: SourceMap::default(),
-            diagnostics: vec![MissionError::new(
-                Span::default(),
-                MissionErrorKind::Io { message: e.to_string() },
-            )],
-        },
+    let kind = match Source::read(path) {
+        Ok(source) => return check(source),
+        Err(ReadError::TooLarge { limit_bytes }) => MissionErrorKind::TooLarge { limit_bytes },
+        Err(ReadError::Io(e)) => MissionErrorKind::Io { message: e.to_string() },
+    };
+    Checked {
+        source: Source::new(path, ""),
+        mission: None,
+        map: SourceMap::default(),
+        diagnostics: vec![MissionError::new(Span::default(), kind)],
     }
 }
 
 /// Parses and checks a mission's text.
 pub fn check(source: Source) -> Checked {
-    let source = Source { text: crate::field::limits::normalize(source.text), ..source };
+    // A BOM and CR-only line endings read as an editor shows them (the line index is built
+    // again for the normalized text).
+    let text = crate::field::limits::normalize(source.text);
+    let source = Source::new(source.path, text);
     let (raw, mut diagnostics) = parse(&source);
     let (mission, map) = match raw {
         Some(raw) => {

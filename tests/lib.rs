@@ -5,6 +5,7 @@ mod cli;
 mod fields;
 mod files;
 mod format;
+mod hostile_input;
 mod learning;
 mod missions;
 mod obstacles;

@@ -1,20 +1,25 @@
 //! Field-file errors: which file, which key, what is wrong, and how to fix it.
 
-use miette::{Diagnostic, NamedSource, SourceSpan};
+use miette::{Diagnostic, SourceSpan};
+
+use crate::snippet::Snippet;
 
 /// An error loading a field file. `origin` names the file; where the offending key can be
-/// found in the text, the error carries the source and a span for miette to draw.
+/// found in the text, the error carries a window of the text around it ([`Snippet`]: a place
+/// past column 65,535 draws too) and the span in that window, for miette to draw.
 #[derive(Debug, thiserror::Error, Diagnostic)]
 #[error("field {origin}: {kind}")]
 pub struct FieldError {
     pub origin: String,
     pub kind: FieldErrorKind,
     #[source_code]
-    src: Option<NamedSource<String>>,
+    src: Option<Snippet>,
     #[label("here")]
     span: Option<SourceSpan>,
     #[help]
     help: Option<String>,
+    /// The file's 1-based line the span is on.
+    line: Option<usize>,
     /// The file's other errors, found in the same reading (miette draws them too).
     #[related]
     others: Vec<FieldError>,
@@ -25,10 +30,14 @@ pub struct FieldError {
 pub enum FieldErrorKind {
     #[error("cannot read the file: {message}")]
     Io { message: String },
+    #[error("the file is larger than {}, the most furrow reads", crate::input::size(*limit_bytes))]
+    TooLarge { limit_bytes: u64 },
     #[error("no such field file, no fields/{spec}.yaml here, and no built-in field of that name")]
     NotFound { spec: String },
     #[error("{message}")]
     Yaml { message: String },
+    #[error("lists and mappings are nested more than {max_depth} deep")]
+    TooDeep { max_depth: usize },
     #[error("`name` is empty")]
     EmptyName,
     #[error("`rows` is {rows}; a field needs at least 1 row")]
@@ -71,6 +80,8 @@ pub enum FieldErrorKind {
     ObstacleEmpty { index: usize, name: String },
     #[error("obstacle `{name}` has a coordinate that is not a finite number")]
     ObstacleNotFinite { index: usize, name: String },
+    #[error("obstacle `{name}` has {corners} corners; furrow takes at most {max}")]
+    ObstacleCorners { index: usize, name: String, corners: usize, max: usize },
     #[error("obstacle `{name}` is not a simple polygon: {why}")]
     ObstaclePolygon { index: usize, name: String, why: String },
     #[error(
@@ -135,6 +146,7 @@ impl FieldErrorKind {
             | K::ObstacleEmpty { index, .. }
             | K::ObstacleNotFinite { index, .. }
             | K::ObstaclePolygon { index, .. }
+            | K::ObstacleCorners { index, .. }
             | K::ObstacleInRows { index, .. }
             | K::ObstacleBeyond { index, .. } => return Some(("obstacles", Some(*index), None)),
             K::OutOfRange { key, .. } => {
@@ -156,7 +168,11 @@ impl FieldErrorKind {
             K::UnknownCrs { .. } | K::NotProjected { .. } => ("crs", None, None),
             K::UnknownKey { under: Some((top, index)), .. } => (top, Some(*index), None),
             K::UnknownKey { .. } => return None,
-            K::Io { .. } | K::NotFound { .. } | K::Yaml { .. } => return None,
+            K::Io { .. }
+            | K::TooLarge { .. }
+            | K::TooDeep { .. }
+            | K::NotFound { .. }
+            | K::Yaml { .. } => return None,
         })
     }
 
@@ -167,6 +183,10 @@ impl FieldErrorKind {
                 "give a path to a field YAML file, or the name of a file in fields/".into()
             }
             K::Yaml { message } => return yaml_help(message),
+            K::TooDeep { .. } => {
+                "a field nests a few levels (an obstacle's polygon is a list of [x, y] lists); every `[` and `{` counts, in names and comments too".into()
+            }
+            K::TooLarge { .. } => "a field file is a few kilobytes of YAML: check that this is the field you meant".into(),
             K::NoLanes => "set `outer_lanes: true` or add rows".into(),
             K::BadCrs { .. } => "for example `crs: EPSG:32615` (UTM zone 15N)".into(),
             K::PartialGeo { .. } => {
@@ -185,6 +205,9 @@ impl FieldErrorKind {
             K::ObstacleShape { .. } | K::ObstacleEmpty { .. } => {
                 "for example `{ name: trailer, x_m: [10.0, 12.5], y_m: [-5.0, -2.0] }` or `{ name: pole, polygon: [[3.0, -2.0], [3.3, -2.0], [3.3, -1.7]] }`".into()
             }
+            K::ObstacleCorners { max, .. } => format!(
+                "simplify the outline to at most {max} corners; a few centimetres of detail do not change the robot's way around it"
+            ),
             K::ObstaclePolygon { .. } => {
                 "list the corners once each, in order around the outline, without crossing edges".into()
             }
@@ -269,15 +292,26 @@ impl FieldError {
     fn new(
         origin: &str,
         kind: FieldErrorKind,
-        text: Option<&str>,
+        text: Option<(&str, &line_index::LineIndex)>,
         span: Option<SourceSpan>,
     ) -> Self {
+        // The line index counts in u32; no file `Field::load` reads comes near that.
+        let text = text.filter(|(t, _)| t.len() < u32::MAX as usize);
+        let mut line = None;
+        let window = text.zip(span).map(|((text, index), span)| {
+            let at = span.offset().min(text.len());
+            let at = line_index::TextSize::try_from(at).unwrap_or_default();
+            line = Some(index.line_col(at).line as usize + 1);
+            Snippet::new(origin, text, index, span)
+        });
+        let (src, span) = window.map_or((None, None), |(s, span)| (Some(s), Some(span)));
         FieldError {
             origin: origin.to_string(),
             help: kind.help(),
             kind,
-            src: text.map(|t| NamedSource::new(origin, t.to_string())),
+            src,
             span,
+            line,
             others: Vec::new(),
         }
     }
@@ -289,10 +323,7 @@ impl FieldError {
 
     /// The 1-based line of the file the error points at, if it points.
     pub fn line(&self) -> Option<usize> {
-        let (src, span) = (self.src.as_ref()?, self.span?);
-        let text = src.inner();
-        let before = text.get(..span.offset().min(text.len()))?;
-        Some(before.matches('\n').count() + 1)
+        self.line
     }
 
     /// The help line, if there is one.
@@ -302,7 +333,9 @@ impl FieldError {
 
     /// Every error of a checked file: the first carries the others.
     pub(crate) fn invalid_all(origin: &str, text: &str, kinds: Vec<FieldErrorKind>) -> Self {
-        let mut errors = kinds.into_iter().map(|kind| Self::invalid(origin, text, kind));
+        // One line index for all of them: a file with many errors is read once.
+        let index = line_index::LineIndex::new(text);
+        let mut errors = kinds.into_iter().map(|kind| Self::located(origin, text, &index, kind));
         let mut first = errors
             .next()
             .unwrap_or_else(|| Self::new(origin, FieldErrorKind::NotAFieldFile, None, None));
@@ -319,16 +352,35 @@ impl FieldError {
         Self::new(origin, FieldErrorKind::Io { message: e.to_string() }, None, None)
     }
 
+    pub(crate) fn too_large(origin: &str, limit_bytes: u64) -> Self {
+        Self::new(origin, FieldErrorKind::TooLarge { limit_bytes }, None, None)
+    }
+
+    pub(crate) fn too_deep(origin: &str, text: &str, offset: usize, max_depth: usize) -> Self {
+        let span = SourceSpan::from((offset, 1));
+        let index = line_index::LineIndex::new(text);
+        Self::new(origin, FieldErrorKind::TooDeep { max_depth }, Some((text, &index)), Some(span))
+    }
+
     pub(crate) fn not_found(spec: &str) -> Self {
         Self::new(spec, FieldErrorKind::NotFound { spec: spec.to_string() }, None, None)
     }
 
     pub(crate) fn yaml(origin: &str, text: &str, e: &serde_yaml::Error) -> Self {
         let span = e.location().map(|l| SourceSpan::from((l.index(), 1)));
-        Self::new(origin, FieldErrorKind::Yaml { message: e.to_string() }, Some(text), span)
+        let index = line_index::LineIndex::new(text);
+        let kind = FieldErrorKind::Yaml { message: e.to_string() };
+        Self::new(origin, kind, Some((text, &index)), span)
     }
 
-    pub(crate) fn invalid(origin: &str, text: &str, kind: FieldErrorKind) -> Self {
+    /// An invalid field, pointing at the key it is about, where that is found in `text`
+    /// (whose line index is `index`).
+    fn located(
+        origin: &str,
+        text: &str,
+        index: &line_index::LineIndex,
+        kind: FieldErrorKind,
+    ) -> Self {
         let span = match &kind {
             FieldErrorKind::UnknownKey { key, under: None, .. } => locate(text, key, None, None),
             // The first `key:` under the list it is in (the message names the item).
@@ -337,7 +389,7 @@ impl FieldError {
             }
             _ => kind.key().and_then(|(key, index, sub)| locate(text, key, index, sub)),
         };
-        Self::new(origin, kind, Some(text), span)
+        Self::new(origin, kind, Some((text, index)), span)
     }
 }
 
