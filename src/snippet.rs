@@ -54,6 +54,23 @@ struct WindowLine {
     tail_len: usize,
 }
 
+/// Appends `text` with every control character (and bidirectional override, which reorders
+/// what a terminal shows) replaced by a visible one of the same UTF-8 length, so a hostile
+/// file cannot send ESC or BEL to the terminal through a snippet, and spans keep their
+/// offsets: `?` for a one-byte control, `¿` for a two-byte one, U+FFFD for three bytes.
+fn push_visible(window: &mut String, text: &str) {
+    for c in text.chars() {
+        let bidi = ('\u{202a}'..='\u{202e}').contains(&c) || ('\u{2066}'..='\u{2069}').contains(&c);
+        let hidden = (c.is_control() && c != '\t') || bidi;
+        window.push(match (hidden, c.len_utf8()) {
+            (false, _) => c,
+            (true, 1) => '?',
+            (true, 2) => '\u{bf}',
+            (true, _) => '\u{fffd}',
+        });
+    }
+}
+
 impl Snippet {
     /// The window of `text` around `span` (byte offsets into `text`, clamped to it), and the
     /// span in the window's coordinates, which is what a label must carry: the span itself
@@ -100,7 +117,7 @@ impl Snippet {
                 kept_len: to - from,
                 tail_len: if to == content.len() { line_break.len() } else { 0 },
             });
-            window.push_str(&content[from..to]);
+            push_visible(&mut window, &content[from..to]);
             if to < content.len() {
                 window.push_str(CUT);
             }
@@ -214,6 +231,16 @@ fn floor_char_boundary(text: &str, offset: usize) -> usize {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn regression_control_bytes_in_a_snippet_reached_the_terminal() {
+        let text = "mission \"a\u{1b}[2J\u{7}\u{85}\u{202e}b\"\nnext\n";
+        let index = super::LineIndex::new(text);
+        let (snippet, span) = super::Snippet::new("m", text, &index, (9, 3).into());
+        assert_eq!(snippet.text, "mission \"a?[2J?\u{bf}\u{fffd}b\"\nnext\n");
+        assert_eq!(snippet.text.len(), text.len(), "offsets unchanged");
+        assert_eq!((span.offset(), span.len()), (9, 3));
+    }
+
     use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource};
 
     use super::*;
