@@ -232,16 +232,15 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
     let mut at = what.start;
     let mut steps = Vec::with_capacity(what.samples.len());
     let mut aborted_at = None;
-    let mut remaining = what.samples.clone();
-    while !remaining.is_empty() {
+    // A deque: taking the first sample is O(1), so a listed mission compiles in linear time
+    // (a Vec's remove(0) made 100,000 samples take a second of memmove).
+    let mut remaining: std::collections::VecDeque<usize> = what.samples.iter().copied().collect();
+    while let Some(&first) = remaining.front() {
         let (pick, result) = match mission.order {
-            Order::AsListed => {
-                let i = remaining[0];
-                (0, plan_sample(&planners, mission, at, &mission.samples[i]))
-            }
-            Order::Nearest => nearest(&planners, mission, at, &remaining),
+            Order::AsListed => (0, plan_sample(&planners, mission, at, &mission.samples[first])),
+            Order::Nearest => nearest(&planners, mission, at, remaining.make_contiguous()),
         };
-        let index = remaining.remove(pick);
+        let Some(index) = remaining.remove(pick) else { break };
         let sample = &mission.samples[index];
         let planner = planners.kind(mission, Some(sample));
         let outcome = match result {
