@@ -8,21 +8,22 @@
 //! ticks instead, unpaced, so a resumed run is exactly the run that was left.
 
 use std::collections::VecDeque;
+use std::f64::consts::FRAC_PI_2;
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::control::Pose2;
+use crate::control::{Pose2, wrap};
 use crate::field::Field;
 use crate::mission::{Mission, Robot};
-use crate::planner::{Destination, Leg, Plan, PlanError, Planner, PlannerKind, Pose};
-use crate::program::text::{duration, metres, phase_brief};
+use crate::planner::{Destination, Heading, Leg, Plan, PlanError, Planner, PlannerKind, Pose};
+use crate::program::text::{self, duration, metres, phase_brief};
 use crate::program::{self, Outcome, Phase, Program, Replan, Trip};
 use crate::sim::journal::{Journal, JournalError, OperatorLine};
 use crate::sim::{
     Detach, Directive, Event, Report, SampleStatus, SimConfig, SimVehicle, Status, Supervisor,
-    describe, supervise,
+    describe, next_planner, supervise,
 };
 
 /// What an operator asks of a live run.
@@ -33,6 +34,9 @@ pub enum RunCommand {
     /// Times real time; 0 runs as fast as the machine can.
     SetSpeed(f64),
     SkipSample,
+    /// Compute what a replan with the next planner would give, from where the robot is, and
+    /// show it (in the next snapshot's [`Snapshot::candidate`]); changes nothing in the run.
+    PreviewReplan,
     ReplanNextPlanner,
     /// Brake to rest and end the run (quit, hangup, terminate); the journal resumes it.
     Detach(Detach),
@@ -61,6 +65,54 @@ impl Mark {
     }
 }
 
+/// One planner's calls in a run: how many, how many planned, and their times.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlanTally {
+    pub planner: String,
+    pub calls: usize,
+    pub ok: usize,
+    pub last_us: f64,
+    pub mean_us: f64,
+    pub max_us: f64,
+}
+
+/// A replan computed to be shown, not applied (the `p` key's first press): what the next
+/// planner would plan from where the robot is, against what is left of the plan in use.
+/// Computing it changes nothing in the run, its journal or its replay.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Candidate {
+    /// The planner in use, and the one a replan asks for.
+    pub current: String,
+    pub planner: String,
+    /// When it was computed; the replans by then and the samples finished before it starts
+    /// (a replan since, or another sample finished, makes it stale).
+    pub time_s: f64,
+    pub replans: usize,
+    pub finished: usize,
+    /// The samples a replan plans again, and how many of them each plan reaches.
+    pub samples: usize,
+    pub current_planned: usize,
+    pub planned: usize,
+    /// Metres and ETA: what is left of the plan in use, and the candidate's from here.
+    pub current_m: f64,
+    pub current_eta_s: f64,
+    pub length_m: f64,
+    pub eta_s: f64,
+    /// Why a replan would not take it (it reaches fewer samples; nothing is left to plan).
+    pub refused: Option<String>,
+    /// Wall time the candidate took to plan.
+    pub compute_ms: f64,
+    /// Its path on the map, as [`Snapshot::path`].
+    pub path: Vec<(f64, f64)>,
+}
+
+impl Candidate {
+    /// How much longer than what is left of the plan in use, as a fraction (0.25: 25%).
+    pub fn longer_by(&self) -> f64 {
+        (self.length_m - self.current_m) / self.current_m.max(1.0)
+    }
+}
+
 /// Where the run is, as often as the UI redraws.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Snapshot {
@@ -80,23 +132,43 @@ pub struct Snapshot {
     pub target: Option<String>,
     pub action: Option<[u32; 2]>,
     pub next_phases: Vec<String>,
-    pub samples_done: usize,
+    /// Finished samples, apart: sampled, skipped, failed; of the mission's.
+    pub samples_ok: usize,
+    pub samples_skipped: usize,
+    pub samples_failed: usize,
     pub samples_total: usize,
-    pub plans: usize,
-    pub plans_ok: usize,
-    pub plan_us_last: f64,
-    pub plan_us_mean: f64,
-    pub plan_us_max: f64,
+    /// Planning calls per planner, in the order the planners were first used.
+    pub plans: Vec<PlanTally>,
+    /// Replans carried out so far (skips and planner changes).
+    pub replans: usize,
     pub planned_m: f64,
     pub driven_m: f64,
     pub remaining_m: f64,
-    pub cross_track_m: f64,
+    /// The cross-track error while a lane is followed (none in a row switch or at a sample),
+    /// and the largest so far: the largest "now" ever shown, and the report's figure.
+    pub cross_track_m: Option<f64>,
     pub cross_track_max_m: f64,
     pub min_clearance_m: Option<f64>,
     /// One per mission sample, in the mission's order.
     pub marks: Vec<Mark>,
-    /// The path ahead on the map: (lane, y in metres) corners.
+    /// The path ahead on the map: (lane, y in metres) corners, from the robot on.
     pub path: Vec<(f64, f64)>,
+    /// Where the robot has driven, on the map: corners, oldest first, ending at the robot.
+    pub trail: Vec<(f64, f64)>,
+    /// The answer to a [`RunCommand::PreviewReplan`], in the one snapshot sent after it.
+    pub candidate: Option<Box<Candidate>>,
+}
+
+impl Snapshot {
+    /// The samples finished so far, whatever became of them.
+    pub fn samples_finished(&self) -> usize {
+        self.samples_ok + self.samples_skipped + self.samples_failed
+    }
+
+    /// The calls of the planner in use, if it planned.
+    pub fn current_plans(&self) -> Option<&PlanTally> {
+        self.plans.iter().find(|t| t.planner == self.planner)
+    }
 }
 
 /// What a live run tells its watcher.
@@ -221,14 +293,52 @@ impl LiveRun {
     }
 }
 
-/// Planning calls and their times, shared by the timed planners of a run.
+/// Planning calls and their times, per planner, shared by the timed planners of a run.
 #[derive(Debug, Clone, Default)]
 struct PlanStats {
+    /// In the order the planners were first called.
+    planners: Vec<(PlannerKind, Tally)>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
     calls: usize,
     ok: usize,
     last_us: f64,
     total_us: f64,
     max_us: f64,
+}
+
+impl PlanStats {
+    fn add(&mut self, kind: PlannerKind, ok: bool, us: f64) {
+        let at = match self.planners.iter().position(|(k, _)| *k == kind) {
+            Some(at) => at,
+            None => {
+                self.planners.push((kind, Tally::default()));
+                self.planners.len() - 1
+            }
+        };
+        let t = &mut self.planners[at].1;
+        t.calls += 1;
+        t.ok += usize::from(ok);
+        t.last_us = us;
+        t.total_us += us;
+        t.max_us = t.max_us.max(us);
+    }
+
+    fn tallies(&self) -> Vec<PlanTally> {
+        self.planners
+            .iter()
+            .map(|(kind, t)| PlanTally {
+                planner: kind.name().to_string(),
+                calls: t.calls,
+                ok: t.ok,
+                last_us: t.last_us,
+                mean_us: if t.calls == 0 { 0.0 } else { t.total_us / t.calls as f64 },
+                max_us: t.max_us,
+            })
+            .collect()
+    }
 }
 
 /// A planner that times every call (the program module reads no clock).
@@ -247,11 +357,7 @@ impl Planner for Timed {
         let result = self.inner.plan_to(start, dest);
         let us = started.elapsed().as_secs_f64() * 1e6;
         if let Ok(mut s) = self.stats.lock() {
-            s.calls += 1;
-            s.ok += usize::from(result.is_ok());
-            s.last_us = us;
-            s.total_us += us;
-            s.max_us = s.max_us.max(us);
+            s.add(self.inner.kind(), result.is_ok(), us);
         }
         result
     }
@@ -290,6 +396,27 @@ struct Live<'m, W> {
     /// The tick of the last stop shown paused.
     paused_shown: Option<u64>,
     frame: Duration,
+    seen: Seen,
+    /// A replan candidate computed, for the next snapshot.
+    candidate: Option<Box<Candidate>>,
+}
+
+/// What the supervisor has seen of the run, tick by tick, beyond what a [`Status`] holds.
+#[derive(Debug, Default)]
+struct Seen {
+    /// The largest cross-track error at any tick (every "now" a snapshot can show).
+    cross_track_max_m: f64,
+    /// The robot's track so far, in the field frame (see [`extend_trail`]).
+    trail: Vec<(f64, f64)>,
+    replans: usize,
+}
+
+impl Seen {
+    fn observe(&mut self, status: &Status<'_>) {
+        self.cross_track_max_m =
+            self.cross_track_max_m.max(status.cross_track_m).max(status.max_cross_track_m);
+        extend_trail(&mut self.trail, (status.pose.x_m, status.pose.y_m));
+    }
 }
 
 impl<'m, W: FnMut(Update)> Live<'m, W> {
@@ -321,6 +448,8 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
             published: None,
             paused_shown: None,
             frame: Duration::from_secs_f64(1.0 / options.fps.clamp(0.1, 1000.0)),
+            seen: Seen::default(),
+            candidate: None,
         }
     }
 
@@ -340,6 +469,8 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
             }
             RunCommand::SkipSample => Directive::Skip,
             RunCommand::ReplanNextPlanner => Directive::Replan,
+            // `command`, `pace` and `wait` answer previews; no directive is taken for one.
+            RunCommand::PreviewReplan => unreachable!("a preview is answered, not directed"),
             RunCommand::Detach(why) => Directive::Detach { why },
         }
     }
@@ -359,6 +490,7 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
             }
             self.publish(status, false);
             match self.inbox.recv_timeout((due - now).min(self.frame)) {
+                Ok(RunCommand::PreviewReplan) => self.preview(status),
                 Ok(command) => self.queued.push_back(command),
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => break,
@@ -387,13 +519,38 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
         }
         self.published = Some(Instant::now());
         let stats = self.stats.lock().map(|s| s.clone()).unwrap_or_default();
-        let snapshot = snapshot(self.mission, status, &stats);
+        let mut snapshot = snapshot(self.mission, status, &stats, &self.seen);
+        snapshot.candidate = self.candidate.take();
         (self.watch)(Update::Snapshot(Box::new(snapshot)));
+    }
+
+    /// Answers a [`RunCommand::PreviewReplan`]: plans the candidate and sends it in a
+    /// snapshot. The run, its journal and its replay know nothing of it.
+    fn preview(&mut self, status: &Status<'_>) {
+        let started = Instant::now();
+        let mut candidate = candidate(self.mission, status, self.seen.replans);
+        candidate.compute_ms = started.elapsed().as_secs_f64() * 1e3;
+        self.candidate = Some(Box::new(candidate));
+        self.publish(status, true);
+    }
+
+    /// The next operator command that is a directive, answering previews on the way.
+    fn command(&mut self, status: &Status<'_>) -> Option<RunCommand> {
+        loop {
+            match self.queued.pop_front().or_else(|| self.inbox.try_recv().ok())? {
+                RunCommand::PreviewReplan => self.preview(status),
+                command => return Some(command),
+            }
+        }
     }
 }
 
 impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
     fn event(&mut self, event: &Event, status: &Status<'_>) {
+        self.seen.observe(status);
+        if matches!(event, Event::Replanned { .. }) {
+            self.seen.replans += 1;
+        }
         let new = match self.journal.record(event).and_then(|new| {
             self.journal.check()?;
             Ok(new)
@@ -421,6 +578,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
     }
 
     fn poll(&mut self, status: &Status<'_>) -> Option<Directive> {
+        self.seen.observe(status);
         if self.replaying() {
             if self.script.front().is_some_and(|o| o.tick == status.tick && !o.held) {
                 let directive = self.script.pop_front().map(|o| o.directive);
@@ -444,8 +602,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
             }
         }
         // A sender that is gone (no UI) leaves the run to go on by itself.
-        let command = self.queued.pop_front().or_else(|| self.inbox.try_recv().ok());
-        if let Some(command) = command {
+        if let Some(command) = self.command(status) {
             return Some(self.directive(command));
         }
         self.pace(status);
@@ -454,6 +611,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
     }
 
     fn wait(&mut self, status: &Status<'_>) -> Directive {
+        self.seen.observe(status);
         if self.replaying()
             && let Some(line) = self.script.pop_front()
         {
@@ -476,10 +634,16 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
             self.paused_shown = Some(status.tick);
             self.publish(status, true);
         }
-        let command = match self.queued.pop_front() {
-            Some(command) => command,
-            // Blocks: a paused run uses no processor time.
-            None => self.inbox.recv().unwrap_or(RunCommand::Detach(Detach::Quit)),
+        let command = loop {
+            let command = match self.queued.pop_front() {
+                Some(command) => command,
+                // Blocks: a paused run uses no processor time.
+                None => self.inbox.recv().unwrap_or(RunCommand::Detach(Detach::Quit)),
+            };
+            match command {
+                RunCommand::PreviewReplan => self.preview(status),
+                command => break command,
+            }
         };
         let directive = self.directive(command);
         if !matches!(directive, Directive::Pause | Directive::Speed { .. }) {
@@ -505,17 +669,28 @@ fn map_x(lane: u32) -> f64 {
     f64::from(lane)
 }
 
-/// Corners of a trip's path on the map, from phase `from` on, on a field of rows
-/// `spacing_m` apart (a switch around an obstacle by its corners).
-fn path_of(trip: &Trip, from: usize, spacing_m: f64, out: &mut Vec<(f64, f64)>) {
-    for leg in trip.plan.legs.iter().skip(from) {
+/// The map's x of a point `x_m` across the field (lane j's centre at j).
+fn map_x_of(field: &Field, x_m: f64) -> f64 {
+    x_m / field.row_spacing_m() + 0.5
+}
+
+/// Corners of a trip's path on the map, from leg `from` on, on a field of rows `spacing_m`
+/// apart (a switch around an obstacle by its corners). With `under_way`, leg `from` is
+/// being driven: its start is behind the robot and left out.
+fn path_of(trip: &Trip, from: usize, under_way: bool, spacing_m: f64, out: &mut Vec<(f64, f64)>) {
+    for (n, leg) in trip.plan.legs.iter().enumerate().skip(from) {
+        let current = under_way && n == from;
         match leg {
             Leg::Drive { lane, from_y, to_y, .. } => {
-                out.push((map_x(*lane), *from_y));
+                if !current {
+                    out.push((map_x(*lane), *from_y));
+                }
                 out.push((map_x(*lane), *to_y));
             }
             Leg::Cross { y, from_lane, to_lane, via, .. } => {
-                out.push((map_x(*from_lane), *y));
+                if !current {
+                    out.push((map_x(*from_lane), *y));
+                }
                 out.extend(via.iter().map(|c| (c.x_m / spacing_m + 0.5, c.y_m)));
                 out.push((map_x(*to_lane), *y));
             }
@@ -523,44 +698,93 @@ fn path_of(trip: &Trip, from: usize, spacing_m: f64, out: &mut Vec<(f64, f64)>) 
     }
 }
 
-/// What a status looks like to the UI.
-fn snapshot(mission: &Mission, status: &Status<'_>, plans: &PlanStats) -> Snapshot {
-    let field = &mission.field;
-    let pose = status.pose;
-    let trip = status.trip();
+/// The trips after the current one: the remaining steps' and the finish.
+fn later_trips<'s>(status: &'s Status<'_>) -> impl Iterator<Item = &'s Trip> + Clone {
     let program = status.program;
     let upcoming = program.steps.get(status.next + 1..).unwrap_or_default();
-    let later_trips = upcoming
+    upcoming
         .iter()
         .filter_map(|s| match &s.outcome {
             Outcome::Planned(trip) => Some(trip),
             _ => None,
         })
-        .chain(if status.on_finish { None } else { program.finish.as_ref() });
+        .chain(if status.on_finish { None } else { program.finish.as_ref() })
+}
+
+/// What is left of the current phase, as a fraction (1 before it starts).
+fn phase_left(status: &Status<'_>, phase: &Phase) -> f64 {
+    if status.phase.is_some() {
+        1.0 - (status.phase_driven_m / phase.length_m().max(1e-9)).min(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// Metres and seconds left of the program in use: the rest of this phase, the rest of this
+/// trip, the trips after it.
+fn remaining(status: &Status<'_>) -> (f64, f64) {
     let phase_at = status.phase.unwrap_or(0);
-    let current: Option<&Phase> = trip.and_then(|t| t.phases.get(phase_at));
-    // What is left: the rest of this phase, the rest of this trip, the trips after it.
-    let mut remaining_m = 0.0;
-    let mut remaining_s = 0.0;
-    if let Some(trip) = trip {
+    let (mut metres, mut seconds) = (0.0, 0.0);
+    if let Some(trip) = status.trip() {
         for (n, phase) in trip.phases.iter().enumerate().skip(phase_at) {
-            let done = if n == phase_at && status.phase.is_some() {
-                (status.phase_driven_m / phase.length_m().max(1e-9)).min(1.0)
-            } else {
-                0.0
-            };
-            remaining_m += phase.length_m() * (1.0 - done);
-            remaining_s += phase.duration_s() * (1.0 - done);
+            let left = if n == phase_at { phase_left(status, phase) } else { 1.0 };
+            metres += phase.length_m() * left;
+            seconds += phase.duration_s() * left;
         }
     }
-    for t in later_trips.clone() {
-        remaining_m += t.length_m;
-        remaining_s += t.duration_s;
+    for t in later_trips(status) {
+        metres += t.length_m;
+        seconds += t.duration_s;
     }
+    (metres, seconds)
+}
+
+/// The robot's track so far: corners in the field frame, kept few. A move goes on the
+/// last segment when it stays within a few centimetres of its line and keeps its way;
+/// moves of less than that (a turn in place) wait until they add up.
+fn extend_trail(trail: &mut Vec<(f64, f64)>, p: (f64, f64)) {
+    const TOLERANCE_M: f64 = 0.05;
+    const MOST: usize = 4096;
+    let Some(&b) = trail.last() else {
+        trail.push(p);
+        return;
+    };
+    let (bp, bp_m) = ((p.0 - b.0, p.1 - b.1), (p.0 - b.0).hypot(p.1 - b.1));
+    if bp_m < TOLERANCE_M {
+        return;
+    }
+    if let Some(&a) = trail.len().checked_sub(2).and_then(|i| trail.get(i)) {
+        let ab = (b.0 - a.0, b.1 - a.1);
+        let ab_m = ab.0.hypot(ab.1).max(1e-9);
+        // p's distance from the line a-b, and the cosine between a-b and b-p.
+        let off = (ab.0 * (p.1 - a.1) - ab.1 * (p.0 - a.0)).abs() / ab_m;
+        let along = (ab.0 * bp.0 + ab.1 * bp.1) / (ab_m * bp_m);
+        if off < TOLERANCE_M && along > 0.99 {
+            if let Some(last) = trail.last_mut() {
+                *last = p;
+            }
+            return;
+        }
+    }
+    if trail.len() >= MOST {
+        trail.drain(..MOST / 4);
+    }
+    trail.push(p);
+}
+
+/// What a status looks like to the UI.
+fn snapshot(mission: &Mission, status: &Status<'_>, plans: &PlanStats, seen: &Seen) -> Snapshot {
+    let field = &mission.field;
+    let pose = status.pose;
+    let trip = status.trip();
+    let program = status.program;
+    let phase_at = status.phase.unwrap_or(0);
+    let current: Option<&Phase> = trip.and_then(|t| t.phases.get(phase_at));
+    let (remaining_m, remaining_s) = remaining(status);
     let mut next_phases: Vec<String> = trip
         .map(|t| t.phases.iter().skip(phase_at + 1).map(phase_brief).collect())
         .unwrap_or_default();
-    for t in later_trips.clone() {
+    for t in later_trips(status) {
         if next_phases.len() >= 3 {
             break;
         }
@@ -569,15 +793,25 @@ fn snapshot(mission: &Mission, status: &Status<'_>, plans: &PlanStats) -> Snapsh
     next_phases.truncate(3);
     let mut path = vec![(map_x(lane_at(field, pose.x_m)), pose.y_m)];
     if let Some(trip) = trip {
-        path_of(trip, phase_at, field.row_spacing_m(), &mut path);
+        path_of(trip, phase_at, status.phase.is_some(), field.row_spacing_m(), &mut path);
     }
-    for t in later_trips.take(2) {
-        path_of(t, 0, field.row_spacing_m(), &mut path);
+    for t in later_trips(status).take(2) {
+        path_of(t, 0, false, field.row_spacing_m(), &mut path);
     }
+    let mut trail: Vec<(f64, f64)> =
+        seen.trail.iter().map(|&(x, y)| (map_x_of(field, x), y)).collect();
+    trail.push((map_x_of(field, pose.x_m), pose.y_m));
     let mut marks = vec![Mark::Pending; mission.samples.len()];
+    let (mut ok, mut skipped, mut failed) = (0, 0, 0);
     for s in status.samples {
-        if let Some(mark) = marks.get_mut(s.index - 1) {
-            *mark = Mark::of(&s.status);
+        let mark = Mark::of(&s.status);
+        match mark {
+            Mark::Done => ok += 1,
+            Mark::Skipped => skipped += 1,
+            _ => failed += 1,
+        }
+        if let Some(m) = marks.get_mut(s.index - 1) {
+            *m = mark;
         }
     }
     let step = if status.on_finish { None } else { program.steps.get(status.next) };
@@ -592,35 +826,285 @@ fn snapshot(mission: &Mission, status: &Status<'_>, plans: &PlanStats) -> Snapsh
         None if status.on_finish => Some("the finish".to_string()),
         None => None,
     };
+    let lane = lane_at(field, pose.x_m);
+    let following = matches!(current, Some(Phase::FollowLane { .. })) && status.phase.is_some();
     Snapshot {
         time_s: status.time_s,
         eta_s: trip.map(|_| status.time_s + remaining_s),
         paused: status.paused,
         planner: program.planner.to_string(),
         pose: Some(pose),
-        lane: lane_at(field, pose.x_m),
+        lane,
         lanes: *field.lanes().end(),
         row_length_m: field.row_length_m(),
         heading_up: pose.yaw_rad.sin() >= 0.0,
-        phase: current.map(phase_brief),
+        phase: current.map(|p| phase_in(p, lane, pose)),
         controller: current.map(Phase::controller),
         target,
         action: trip.zip(status.phase).and_then(|(t, n)| t.plan.legs.get(n)).map(Leg::action),
         next_phases,
-        samples_done: status.samples.len(),
+        samples_ok: ok,
+        samples_skipped: skipped,
+        samples_failed: failed,
         samples_total: mission.samples.len(),
-        plans: plans.calls,
-        plans_ok: plans.ok,
-        plan_us_last: plans.last_us,
-        plan_us_mean: if plans.calls == 0 { 0.0 } else { plans.total_us / plans.calls as f64 },
-        plan_us_max: plans.max_us,
+        plans: plans.tallies(),
+        replans: seen.replans,
         planned_m: status.planned_m,
         driven_m: status.driven_m,
         remaining_m,
-        cross_track_m: status.cross_track_m,
-        cross_track_max_m: status.max_cross_track_m,
+        cross_track_m: following.then_some(status.cross_track_m),
+        cross_track_max_m: seen.cross_track_max_m.max(status.max_cross_track_m),
         min_clearance_m: status.min_clearance_m,
         marks,
         path,
+        trail,
+        candidate: None,
+    }
+}
+
+/// The phase being driven, as the robot at `pose` in `lane` drives it (see
+/// [`text::phase_now`]): facing means within 10 degrees of the way the phase ends.
+fn phase_in(phase: &Phase, lane: u32, pose: Pose2) -> String {
+    let facing = match phase {
+        Phase::SwitchLane { heading, .. } => {
+            let yaw = if *heading == Heading::Up { FRAC_PI_2 } else { -FRAC_PI_2 };
+            wrap(pose.yaw_rad - yaw).abs() < 10f64.to_radians()
+        }
+        _ => true,
+    };
+    text::phase_now(phase, lane, facing)
+}
+
+/// What a replan with the next planner would give now (see [`Candidate`]): from where the
+/// runner would start it (the robot's place in a lane; the end of a row switch, which is
+/// finished first; the end of the trip at its sample) over the samples it would plan.
+fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) -> Candidate {
+    let program = status.program;
+    let field = &mission.field;
+    let current = program.planner;
+    let asked = next_planner(current, field);
+    let (current_m, current_s) = remaining(status);
+    let mut c = Candidate {
+        current: current.to_string(),
+        planner: asked.to_string(),
+        time_s: status.time_s,
+        replans,
+        finished: status.samples.len(),
+        current_m,
+        current_eta_s: status.time_s + current_s,
+        ..Candidate::default()
+    };
+    let trip = status.trip();
+    let phase = trip.zip(status.phase).and_then(|(t, n)| Some((t, n, t.phases.get(n)?)));
+    let pose = status.pose;
+    let here = Pose {
+        lane: lane_at(field, pose.x_m),
+        y: pose.y_m.clamp(0.0, field.row_length_m()),
+        heading: if pose.yaw_rad.sin() >= 0.0 { Heading::Up } else { Heading::Down },
+    };
+    // Where the replan starts, the first step it plans again, and what is driven before it.
+    let (start, first, lead_m, lead_s, mut path) = match phase {
+        Some((_, _, Phase::FollowLane { lane, heading, .. })) => {
+            let start = Pose { lane: *lane, y: here.y, heading: *heading };
+            (start, status.next, 0.0, 0.0, vec![(map_x(*lane), pose.y_m)])
+        }
+        Some((trip, n, p @ Phase::SwitchLane { to_lane, y, heading, .. })) => {
+            let left = phase_left(status, p);
+            let mut path = vec![(map_x(here.lane), pose.y_m)];
+            path_of(trip, n, true, field.row_spacing_m(), &mut path);
+            path.truncate(path.len().min(2 + trip.plan.legs.get(n).map_or(0, via_len)));
+            let start = Pose { lane: *to_lane, y: *y, heading: *heading };
+            (start, status.next, p.length_m() * left, p.duration_s() * left, path)
+        }
+        Some((trip, n, p @ Phase::Sample { .. })) if n + 1 == trip.phases.len() => {
+            // The sample being taken is finished before the replan.
+            c.finished += 1;
+            let left = phase_left(status, p);
+            let path = vec![(map_x(trip.end.lane), trip.end.y)];
+            (trip.end, status.next + 1, 0.0, p.duration_s() * left, path)
+        }
+        _ => (here, status.next, 0.0, 0.0, vec![(map_x(here.lane), pose.y_m)]),
+    };
+    let rest =
+        if status.on_finish { &[][..] } else { program.steps.get(first..).unwrap_or_default() };
+    let mut samples: Vec<usize> = rest.iter().map(|s| s.sample).collect();
+    samples.sort_unstable();
+    c.samples = samples.len();
+    c.current_planned = rest.iter().filter(|s| matches!(s.outcome, Outcome::Planned(_))).count();
+    if samples.is_empty() {
+        c.refused = Some("no sample is left to replan".to_string());
+        return c;
+    }
+    if asked == current {
+        c.refused = Some(format!("no other planner can plan on field {}", field.name()));
+        return c;
+    }
+    let what = Replan { start, samples, planner: Some(asked) };
+    let planned =
+        program::compile_with(mission, &what, &|kind, field, robot| kind.build_for(field, robot));
+    let t = &planned.totals;
+    c.planned = t.planned;
+    c.length_m = lead_m + t.length_m;
+    c.eta_s = status.time_s + lead_s + t.duration_s;
+    for step in &planned.steps {
+        if let Outcome::Planned(trip) = &step.outcome {
+            path_of(trip, 0, false, field.row_spacing_m(), &mut path);
+        }
+    }
+    if let Some(finish) = &planned.finish {
+        path_of(finish, 0, false, field.row_spacing_m(), &mut path);
+    }
+    c.path = path;
+    if t.planned < c.current_planned {
+        c.refused = Some(format!(
+            "{asked} plans only {} of the {} samples {current} planned; a replan keeps {current}",
+            t.planned, c.current_planned
+        ));
+    }
+    c
+}
+
+fn via_len(leg: &Leg) -> usize {
+    match leg {
+        Leg::Cross { via, .. } => via.len(),
+        Leg::Drive { .. } => 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn demo() -> (Mission, Program) {
+        let checked = crate::mission::check_file(std::path::Path::new("missions/demo.mission"));
+        let mission = checked.mission.expect("the demo mission checks");
+        let program = program::compile(&mission);
+        (mission, program)
+    }
+
+    /// A status at `pose` in phase `phase` of step `next`.
+    fn status<'p>(program: &'p Program, next: usize, phase: usize, pose: Pose2) -> Status<'p> {
+        Status {
+            tick: 1,
+            time_s: 100.0,
+            pose,
+            paused: false,
+            program,
+            next,
+            on_finish: false,
+            phase: Some(phase),
+            phase_driven_m: 0.4,
+            samples: &[],
+            planned_m: 0.0,
+            driven_m: 0.0,
+            cross_track_m: 0.0,
+            max_cross_track_m: 0.0,
+            min_clearance_m: None,
+        }
+    }
+
+    #[test]
+    fn the_turn_around_in_the_lane_switched_to_reads_turn_around() {
+        // demo-8 with astar: the switch in the alley at 15 m from lane 5 to lane 4 that ends
+        // facing up (the robot came down lane 5): in lane 4, the robot turns around there.
+        let (mission, program) = demo();
+        let at = program.steps.iter().enumerate().find_map(|(i, step)| match &step.outcome {
+            Outcome::Planned(trip) => trip
+                .phases
+                .iter()
+                .position(|p| {
+                    matches!(
+                        p,
+                        Phase::SwitchLane { from_lane: 5, to_lane: 4, heading: Heading::Up, .. }
+                    )
+                })
+                .map(|n| (i, n)),
+            _ => None,
+        });
+        let (next, phase) = at.expect("the demo's switch from lane 5 to lane 4");
+        let field = &mission.field;
+        let pose =
+            |lane: u32, yaw_rad: f64| Pose2 { x_m: field.lane_x_m(lane), y_m: 15.0, yaw_rad };
+        let shown = |pose: Pose2| {
+            let s = snapshot(
+                &mission,
+                &status(&program, next, phase, pose),
+                &PlanStats::default(),
+                &Seen::default(),
+            );
+            s.phase.expect("a phase")
+        };
+        // Leaving lane 5, facing across: a switch; in lane 4, still turning: a turn-around;
+        // facing up in lane 4: the switch's end.
+        assert_eq!(shown(pose(5, std::f64::consts::PI)), "switch in the alley at 15 m to lane 4");
+        assert_eq!(
+            shown(pose(4, std::f64::consts::PI)),
+            "turn around in the alley at 15 m in lane 4, to face up"
+        );
+        assert_eq!(shown(pose(4, FRAC_PI_2)), "switch in the alley at 15 m to lane 4");
+    }
+
+    #[test]
+    fn the_trail_keeps_corners_only() {
+        let mut trail = Vec::new();
+        for i in 0..=100 {
+            extend_trail(&mut trail, (1.0, f64::from(i) * 0.1));
+        }
+        for i in 1..=50 {
+            extend_trail(&mut trail, (1.0 + f64::from(i) * 0.02, 10.0));
+        }
+        for i in 1..=100 {
+            extend_trail(&mut trail, (2.0, 10.0 - f64::from(i) * 0.1));
+        }
+        // Up, across (a small step at a time), down: four corners, give or take one at the
+        // turn, each within the tolerance.
+        assert!(trail.len() <= 5, "{trail:?}");
+        let near = |q: (f64, f64)| trail.iter().any(|t| (t.0 - q.0).hypot(t.1 - q.1) <= 0.05);
+        assert!(
+            [(1.0, 0.0), (1.0, 10.0), (2.0, 10.0), (2.0, 0.0)].into_iter().all(near),
+            "{trail:?}"
+        );
+        assert_eq!((trail[0], trail[trail.len() - 1]), ((1.0, 0.0), (2.0, 0.0)));
+        // A sideways creep off a long segment is a corner, not a turn of the segment.
+        let mut trail = vec![(0.0, 0.0), (0.0, 60.0)];
+        for i in 1..=100 {
+            extend_trail(&mut trail, (f64::from(i) * 0.01, 60.0 + f64::from(i) * 1e-4));
+        }
+        assert_eq!(trail[1], (0.0, 60.0), "{trail:?}");
+    }
+
+    #[test]
+    fn the_path_ahead_starts_at_the_robot_not_behind_it() {
+        // Part way along a lane, the path is the robot, then the rest of that lane: not the
+        // lane's start, which is behind.
+        let (mission, program) = demo();
+        let (next, phase, lane, from_y, to_y) = program
+            .steps
+            .iter()
+            .enumerate()
+            .find_map(|(i, step)| match &step.outcome {
+                Outcome::Planned(trip) => {
+                    trip.phases.iter().enumerate().find_map(|(n, p)| match p {
+                        Phase::FollowLane { lane, from_y, to_y, .. }
+                            if (to_y - from_y).abs() > 5.0 =>
+                        {
+                            Some((i, n, *lane, *from_y, *to_y))
+                        }
+                        _ => None,
+                    })
+                }
+                _ => None,
+            })
+            .expect("a lane phase");
+        let y = (from_y + to_y) / 2.0;
+        let pose = Pose2 { x_m: mission.field.lane_x_m(lane), y_m: y, yaw_rad: FRAC_PI_2 };
+        let s = snapshot(
+            &mission,
+            &status(&program, next, phase, pose),
+            &PlanStats::default(),
+            &Seen::default(),
+        );
+        assert_eq!(&s.path[..2], &[(f64::from(lane), y), (f64::from(lane), to_y)]);
+        assert_eq!(s.cross_track_m, Some(0.0), "a lane is followed");
     }
 }

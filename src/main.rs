@@ -28,8 +28,9 @@ const EXIT_CODES: &str = "Exit codes:
   64 bad command line";
 
 const RUN_HELP: &str =
-    "Keys: space pause/resume, +/- speed, n skip sample, p replan with the next planner,
-f follow/whole field, arrows or hjkl pan, z/Z zoom, PgUp/PgDn log, ? help, q quit.
+    "Keys: space pause/resume, +/- speed, n skip sample, p show a replan with the next planner
+(p or Enter again applies it, y applies a much longer one, Esc keeps the plan), f follow/whole
+field, arrows or hjkl pan, z/Z zoom, e full-height log, PgUp/PgDn log, ? help, q quit.
 Quitting, SIGHUP (a dropped SSH connection) and SIGTERM stop the robot and keep the journal;
 `furrow run MISSION --resume JOURNAL` goes on from there. To keep a mission running across
 disconnects, start it inside tmux (`tmux new -s field`, reattach with `tmux attach -t field`).

@@ -8,7 +8,7 @@ use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 
 use furrow::control::Limits;
-use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
+use furrow::live::{AfterReplay, Candidate, LiveOptions, LiveRun, RunCommand, Snapshot, Update};
 use furrow::mission::{self, Mission};
 use furrow::planner::{Destination, Goal, Heading, PlannerKind, validate_to};
 use furrow::program::{self, Outcome, Program, Replan};
@@ -17,6 +17,8 @@ use furrow::sim::{
     Detach, Directive, Event, Report, SampleStatus, SimConfig, SimVehicle, Status, Supervisor,
     supervise,
 };
+
+use furrow::tui::{App, UiEvent};
 
 use crate::support::{Recording, mission};
 
@@ -235,6 +237,15 @@ fn live(
     journal: Journal,
     answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
 ) -> (Report, Vec<Update>) {
+    live_at(10.0, journal, answer)
+}
+
+/// [`live`] with `fps` snapshots a second at most.
+fn live_at(
+    fps: f64,
+    journal: Journal,
+    answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
+) -> (Report, Vec<Update>) {
     let m = mission("missions/demo.mission");
     let (tx, rx) = mpsc::channel();
     let updates = Arc::new(Mutex::new(Vec::new()));
@@ -247,7 +258,7 @@ fn live(
         }
         seen.lock().expect("updates").push(update);
     };
-    let options = LiveOptions { speed: 0.0, fps: 10.0, after_replay: AfterReplay::Go };
+    let options = LiveOptions { speed: 0.0, fps, after_replay: AfterReplay::Go };
     let run = LiveRun::start_on((tx, rx), m, SimConfig::default(), journal, options, watch);
     let report = run.join().expect("the run ends");
     let updates = updates.lock().expect("updates").clone();
@@ -323,4 +334,156 @@ fn a_left_run_resumes_to_exactly_the_run_that_was_never_left() {
     assert_eq!(resumed, whole, "the resumed run is the run never left");
     assert_eq!(ok(&whole), 3);
     assert_eq!(lines(&left_path), lines(&whole_path), "the journals agree, line for line");
+}
+
+fn snapshots(updates: &[Update]) -> impl Iterator<Item = &Snapshot> {
+    updates.iter().filter_map(|u| match u {
+        Update::Snapshot(s) => Some(s.as_ref()),
+        _ => None,
+    })
+}
+
+fn logged(updates: &[Update]) -> Vec<&str> {
+    updates
+        .iter()
+        .filter_map(|u| match u {
+            Update::Log(_, text) => Some(text.as_str()),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_tuis_max_cross_track_error_is_the_max_of_what_was_shown() {
+    // It was the largest of finished lane phases only: `0.006 m now, 0.000 m max`.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let journal = Journal::create(&dir.path().join("j.jsonl"), &header()).expect("journal");
+    let (report, updates) = live_at(1000.0, journal, |_| Vec::new());
+    let most = report.totals.max_cross_track_m;
+    let (mut shown, mut nows) = (0.0_f64, 0);
+    for s in snapshots(&updates) {
+        if let Some(now) = s.cross_track_m {
+            shown = shown.max(now);
+            nows += 1;
+        }
+        assert!(s.cross_track_max_m >= shown, "{} max, {shown} shown", s.cross_track_max_m);
+        assert!(s.cross_track_max_m <= most, "{} max, the report's {most}", s.cross_track_max_m);
+    }
+    assert!(nows > 0 && shown > 0.0, "{nows} snapshots in a lane");
+    // The UI ends on the report's figure.
+    let mut app = App::for_mission(&mission("missions/demo.mission"));
+    for update in updates {
+        app.update(UiEvent::Run(update));
+    }
+    assert_eq!(app.snapshot.cross_track_max_m, most);
+}
+
+#[test]
+fn plan_statistics_count_per_planner_and_skipped_samples_apart() {
+    // p (at once, as before the preview) after sample 1: hybrid-astar from then on; then n.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let journal = Journal::create(&dir.path().join("j.jsonl"), &header()).expect("journal");
+    let (report, updates) = live(journal, |update| match update {
+        Update::Log(_, t) if t.starts_with("sample 1/4") => vec![RunCommand::ReplanNextPlanner],
+        Update::Log(_, t) if t.starts_with("replanned (the operator asked") => {
+            vec![RunCommand::SkipSample]
+        }
+        _ => Vec::new(),
+    });
+    assert_eq!((report.totals.ok, report.totals.skipped), (3, 1), "{report:#?}");
+    let all: Vec<&Snapshot> = snapshots(&updates).collect();
+    let before = all.iter().rev().find(|s| s.replans == 0).expect("a snapshot before the replan");
+    let astar_before = before.current_plans().expect("astar planned").clone();
+    assert_eq!(astar_before.planner, "astar");
+    let last = all.last().expect("snapshots");
+    assert_eq!(last.planner, "hybrid-astar");
+    let hybrid = last.current_plans().expect("hybrid-astar planned");
+    let astar = last.plans.iter().find(|t| t.planner == "astar").expect("astar's calls");
+    assert_eq!(astar, &astar_before, "astar's calls stay astar's");
+    assert!(hybrid.calls >= 3, "{hybrid:?}");
+    let (calls, ok) = (astar.calls + hybrid.calls, astar.ok + hybrid.ok);
+    assert_eq!(
+        last.plans.iter().map(|t| (t.calls, t.ok)).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1)),
+        (calls, ok)
+    );
+    // Sampled, skipped and failed apart, not "4 of 4 done".
+    let counts = (last.samples_ok, last.samples_skipped, last.samples_failed);
+    assert_eq!(counts, (3, 1, 0));
+    assert_eq!(last.samples_finished(), 4);
+}
+
+/// `answer`, and a replan preview at every sample and at every stop (once per stop).
+fn with_previews(
+    mut answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
+) -> impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static {
+    let mut asked_here = false;
+    move |update| {
+        let mut commands = Vec::new();
+        match update {
+            Update::Log(_, text) if text.starts_with("sample ") => {
+                commands.push(RunCommand::PreviewReplan)
+            }
+            Update::Snapshot(s) if s.paused && !asked_here => {
+                asked_here = true;
+                commands.push(RunCommand::PreviewReplan);
+            }
+            Update::Snapshot(s) if !s.paused => asked_here = false,
+            _ => {}
+        }
+        commands.extend(answer(update));
+        commands
+    }
+}
+
+#[test]
+fn a_replan_preview_changes_nothing_in_the_run_its_journal_or_its_replay() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = |name: &str| dir.path().join(name);
+    let journal = Journal::create(&path("plain.jsonl"), &header()).expect("journal");
+    let (plain, _) = live(journal, operator(false));
+    let journal = Journal::create(&path("previewed.jsonl"), &header()).expect("journal");
+    let (previewed, updates) = live(journal, with_previews(operator(false)));
+    assert_eq!(previewed, plain, "previews change nothing in the run");
+    assert_eq!(lines(&path("previewed.jsonl")), lines(&path("plain.jsonl")));
+    let candidates: Vec<&Candidate> =
+        snapshots(&updates).filter_map(|s| s.candidate.as_deref()).collect();
+    assert!(candidates.len() >= 4, "{}", candidates.len());
+    let first = candidates[0];
+    assert_eq!((first.current.as_str(), first.planner.as_str()), ("astar", "hybrid-astar"));
+    assert_eq!((first.samples, first.current_planned, first.planned), (3, 3, 3));
+    assert!(first.refused.is_none() && first.length_m > 0.0 && first.path.len() > 2);
+    assert!(first.eta_s > first.time_s && first.current_eta_s > first.time_s);
+    // On the way to the finish nothing is left to replan.
+    let last = candidates.last().expect("candidates");
+    assert_eq!(last.refused.as_deref(), Some("no sample is left to replan"), "{last:?}");
+    // A left run with previews resumes to the run never left (and never previewed).
+    let journal = Journal::create(&path("left.jsonl"), &header()).expect("journal");
+    let (left, _) = live(journal, with_previews(operator(true)));
+    assert!(left.detached.is_some());
+    let (journal, _) = Journal::resume(&path("left.jsonl"), &header()).expect("resumes");
+    let (resumed, _) = live(journal, |_| Vec::new());
+    assert_eq!(resumed, plain);
+    assert_eq!(lines(&path("left.jsonl")), lines(&path("plain.jsonl")));
+}
+
+#[test]
+fn a_previewed_replan_is_applied_by_the_second_press_as_one_replan() {
+    // The UI's two presses of p: a preview after sample 1, the replan when it is shown.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let journal = Journal::create(&dir.path().join("j.jsonl"), &header()).expect("journal");
+    let (report, updates) = live(journal, |update| match update {
+        Update::Log(_, t) if t.starts_with("sample 1/4") => vec![RunCommand::PreviewReplan],
+        Update::Snapshot(s) if s.candidate.is_some() => vec![RunCommand::ReplanNextPlanner],
+        _ => Vec::new(),
+    });
+    assert_eq!(ok(&report), 4, "{report:#?}");
+    let text = std::fs::read_to_string(dir.path().join("j.jsonl")).expect("journal");
+    assert_eq!(text.matches("\"command\":\"replan\"").count(), 1, "{text}");
+    assert_eq!(text.matches("\"kind\":\"replan\"").count(), 1, "{text}");
+    let candidate = snapshots(&updates).find_map(|s| s.candidate.clone()).expect("a candidate");
+    let replanned = logged(&updates).into_iter().find(|t| t.starts_with("replanned"));
+    let replanned = replanned.expect("a replan");
+    let planned =
+        format!("hybrid-astar plans {} of {} samples", candidate.planned, candidate.samples);
+    assert!(replanned.contains(&planned), "{replanned} / {candidate:?}");
 }

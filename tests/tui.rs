@@ -2,7 +2,7 @@
 
 use crossterm::event::{KeyCode, KeyEvent};
 use furrow::control::Pose2;
-use furrow::live::{Finished, Mark};
+use furrow::live::{Finished, Mark, PlanTally};
 use furrow::program;
 use furrow::sim::{self, SimConfig};
 use furrow::tui::{App, Snapshot, UiEvent, Update};
@@ -11,52 +11,73 @@ use ratatui::backend::TestBackend;
 
 use crate::support::mission;
 
-/// The UI of the iowa-corn mission, part way to its first sample.
+/// The UI of the iowa-corn mission on its way to its third sample: the first sampled, the
+/// second skipped (the robot was in lane 13 below it), the rest replanned from there.
 fn app() -> App {
     let m = mission("missions/iowa-corn.mission");
     let mut app = App::for_mission(&m);
     let mut marks = vec![Mark::Pending; m.samples.len()];
     marks[0] = Mark::Done;
-    marks[1] = Mark::Current;
-    marks[2] = Mark::Skipped;
+    marks[1] = Mark::Skipped;
+    marks[2] = Mark::Current;
     app.update(UiEvent::Run(Update::Snapshot(Box::new(Snapshot {
         time_s: 754.0,
-        eta_s: Some(880.0),
+        eta_s: Some(1640.0),
         paused: false,
         planner: "astar".into(),
-        pose: Some(Pose2 { x_m: 8.74, y_m: 45.2, yaw_rad: std::f64::consts::FRAC_PI_2 }),
-        lane: 12,
+        pose: Some(Pose2 { x_m: 9.5, y_m: 45.0, yaw_rad: std::f64::consts::FRAC_PI_2 }),
+        lane: 13,
         lanes: 48,
         row_length_m: 180.0,
         heading_up: true,
-        phase: Some("follow lane 12 to 60.0 m, forward".into()),
+        phase: Some("follow lane 13 to 60.0 m, forward".into()),
         controller: Some("MPC"),
-        target: Some("sample 2: row 12 at 60.0 m \"plot-102\"".into()),
+        target: Some("sample 3: row 30 at 120.0 m".into()),
         action: Some([0, 0]),
         next_phases: vec![
-            "sample row 12 at 60.0 m".into(),
-            "switch at the bottom row end to lane 13".into(),
+            "switch in the alley at 60 m to lane 30".into(),
+            "follow lane 30 to 120.0 m, forward".into(),
+            "sample row 30 at 120.0 m".into(),
         ],
-        samples_done: 1,
+        samples_ok: 1,
+        samples_skipped: 1,
+        samples_failed: 0,
         samples_total: 9,
-        plans: 2,
-        plans_ok: 2,
-        plan_us_last: 0.8,
-        plan_us_mean: 0.7,
-        plan_us_max: 0.9,
+        plans: vec![
+            PlanTally {
+                planner: "astar".into(),
+                calls: 3,
+                ok: 3,
+                last_us: 0.8,
+                mean_us: 0.7,
+                max_us: 0.9,
+            },
+            PlanTally {
+                planner: "heuristic".into(),
+                calls: 2,
+                ok: 2,
+                last_us: 0.3,
+                mean_us: 0.3,
+                max_us: 0.4,
+            },
+        ],
+        replans: 1,
         planned_m: 669.0,
-        driven_m: 61.2,
+        driven_m: 136.2,
         remaining_m: 608.0,
-        cross_track_m: 0.004,
+        cross_track_m: Some(0.004),
         cross_track_max_m: 0.012,
         min_clearance_m: Some(0.19),
         marks,
-        path: vec![(12.0, 45.2), (12.0, 60.0), (12.0, 60.0), (12.0, 0.0), (13.0, 0.0)],
+        path: vec![(13.0, 45.0), (13.0, 60.0), (30.0, 60.0), (30.0, 120.0)],
+        trail: vec![(4.0, 0.0), (12.0, 0.0), (12.0, 45.2), (12.0, 0.0), (13.0, 0.0), (13.0, 45.0)],
+        candidate: None,
     }))));
     for (t, line) in [
         (0.0, "planned 9 of 9 samples with astar: 669 m, est. 25 min 10 s"),
         (380.0, "sample 1/9 row 12 at 45.2 m: ok, stopped 0.004 m from it"),
         (402.0, "operator: skip the current sample"),
+        (403.0, "sample 2/9 row 13 at 52 m: skipped: skipped by the operator"),
         (403.0, "replanned (the operator skipped a sample): astar plans 7 of 7 samples, 601 m"),
     ] {
         app.update(UiEvent::Run(Update::Log(t, line.into())));
@@ -120,7 +141,8 @@ fn any_size_draws_without_panic_and_small_ones_say_so() {
             for h in [1, 2, 5, 15, 16, 24, 41] {
                 let text = frame(&app, w, h);
                 if w >= 60 && h >= 16 {
-                    assert!(text.contains("furrow"), "{w}x{h}");
+                    // The header is never cut short of its help hint.
+                    assert!(text.contains("? help"), "{w}x{h}: {text}");
                 }
             }
         }
@@ -131,8 +153,8 @@ fn any_size_draws_without_panic_and_small_ones_say_so() {
 
 #[test]
 fn the_whole_field_shows_the_headland_obstacles() {
-    // The yard's trailer and pole are outlined on the map; the same mission on the field
-    // without them draws less.
+    // The yard's trailer and pole (left of row 1, beyond the lanes) are drawn on the map as
+    // `%`; the same mission on the field without them has none.
     let m = mission("missions/yard-12.mission");
     let open = furrow::mission::Mission { field: m.field.without_obstacles(), ..m.clone() };
     let whole = |m: &furrow::mission::Mission| {
@@ -141,7 +163,173 @@ fn the_whole_field_shows_the_headland_obstacles() {
         frame(&app, 120, 40)
     };
     let (with, without) = (whole(&m), whole(&open));
-    let ink = |s: &str| s.chars().filter(|c| !c.is_whitespace()).count();
-    assert!(ink(&with) > ink(&without), "{with}");
+    // The map is the frame's left 54 columns at 120x40.
+    let obstacle =
+        |s: &str| s.lines().flat_map(|l| l.chars().take(54)).filter(|c| *c == '%').count();
+    assert!(obstacle(&with) > 0 && obstacle(&without) == 0, "{with}");
     insta::assert_snapshot!("yard_whole_field_120x40", with);
+}
+
+/// The map panel's inner lines of a frame: the map is the frame's left `width` columns.
+fn map_lines(text: &str, width: usize) -> Vec<Vec<char>> {
+    let lines: Vec<Vec<char>> = text
+        .lines()
+        .map(|l| l.trim_matches('"').chars().take(width).collect::<Vec<char>>())
+        .collect();
+    // Below the header and the map's top border, above its bottom border.
+    let end = lines.iter().skip(2).position(|l| l.first() == Some(&'└')).map_or(2, |p| p + 2);
+    lines[2..end].iter().map(|l| l[1..l.len() - 1].to_vec()).collect()
+}
+
+fn cols_of(line: &[char], c: char) -> Vec<usize> {
+    line.iter().enumerate().filter(|(_, x)| **x == c).map(|(i, _)| i).collect()
+}
+
+#[test]
+fn the_header_fits_80_columns_with_the_speed_and_the_help_hint() {
+    let mut app = app();
+    app.speed = 30.0;
+    for w in 60..=130 {
+        let text = frame(&app, w, 24);
+        let header = text.lines().next().unwrap_or_default().trim_matches('"').trim_end();
+        assert!(header.ends_with("30x  ? help"), "{w}: {header}");
+        assert!(header.contains("[RUNNING] 00:12:34 ETA 00:27:20"), "{w}: {header}");
+        assert!(header.contains("astar"), "{w}: {header}");
+    }
+    // At 80 columns the field goes first, and at 120 nothing.
+    let at = |app: &App, w| frame(app, w, 24).lines().next().unwrap_or_default().to_string();
+    assert!(at(&app, 80).contains("furrow  nitrate-v6 | astar [RUNNING]"), "{}", at(&app, 80));
+    assert!(at(&app, 120).contains("nitrate-v6 | iowa-corn | astar"), "{}", at(&app, 120));
+    // A long mission name is shortened, never the hint.
+    app.mission = "nitrate-survey-of-the-north-block-2025".into();
+    let header = at(&app, 70);
+    assert!(
+        header.contains(" nitrate-survey") && header.contains("~ | astar [RUNNING]"),
+        "{header}"
+    );
+    assert!(header.trim_matches('"').trim_end().ends_with("? help"), "{header}");
+}
+
+#[test]
+fn the_current_action_keeps_its_then_lines_at_80x24() {
+    let text = frame(&app(), 80, 24);
+    for then in [
+        "then switch in the alley at 60 m to lane 30",
+        "then follow lane 30 to 120.0 m, forward",
+        "then sample row 30 at 120.0 m",
+    ] {
+        assert!(text.contains(then), "{then}: {text}");
+    }
+    assert!(text.contains("follow lane 13 to 60.0 m, forward [MPC], action [0, 0]"), "{text}");
+}
+
+#[test]
+fn the_event_log_wraps_its_long_lines_and_e_shows_it_full_height() {
+    let mut app = app();
+    let text = frame(&app, 80, 24);
+    // The replan line, too long for 78 columns, is wrapped, not cut.
+    assert!(text.contains("astar plans 7 of 7"), "{text}");
+    assert!(text.contains("         samples, 601 m"), "{text}");
+    press(&mut app, KeyCode::Char('e'));
+    let text = frame(&app, 80, 24);
+    insta::assert_snapshot!("events_full_80x24", text);
+    for (_, line) in &app.log {
+        let start: String = line.chars().take(30).collect();
+        assert!(text.contains(&start), "{start}: {text}");
+    }
+    assert!(!text.contains("plan statistics"), "the log takes the screen");
+    press(&mut app, KeyCode::Char('e'));
+    assert!(frame(&app, 80, 24).contains("plan statistics"));
+}
+
+#[test]
+fn the_map_draws_evenly_spaced_rows_at_every_zoom() {
+    for (w, h, map_width) in [(80, 24, 22), (100, 30, 45), (120, 40, 54)] {
+        for zoom in [1.0, 2.0, 4.0, 8.0, 16.0, 64.0] {
+            let mut app = app();
+            app.zoom = zoom;
+            let text = frame(&app, w, h);
+            let lines = map_lines(&text, map_width);
+            let rows = lines.iter().map(|l| cols_of(l, '│')).max_by_key(Vec::len);
+            let rows = rows.unwrap_or_default();
+            assert!(rows.len() >= 2, "{w}x{h} at {zoom}x: {text}");
+            let gaps: Vec<usize> = rows.windows(2).map(|p| p[1] - p[0]).collect();
+            assert!(gaps.iter().all(|g| *g == gaps[0] && *g >= 2), "{w}x{h} at {zoom}x: {text}");
+            // No row runs along the panel's border.
+            assert!(rows[0] > 0 && *rows.last().unwrap_or(&0) < map_width - 3, "{text}");
+        }
+    }
+}
+
+#[test]
+fn the_map_draws_the_path_apart_from_the_rows_and_the_driven_part_apart_from_the_path() {
+    // Lane 13 at 45 m, heading up: driven from 0 m (`.`), ahead to 60 m (`:`); the rows `│`.
+    let text = frame(&app(), 80, 24);
+    let lines = map_lines(&text, 22);
+    let robot = lines.iter().position(|l| l.contains(&'^')).expect("the robot");
+    let col = cols_of(&lines[robot], '^')[0];
+    let column: Vec<char> = lines.iter().map(|l| l[col]).collect();
+    let (above, below) = (&column[..robot], &column[robot + 1..]);
+    assert!(above.contains(&':') && !above.contains(&'.'), "{column:?}: {text}");
+    assert!(below.iter().all(|c| *c == '.'), "{column:?}: {text}");
+    // Beside the robot's lane, the rows; the path is in no row's column.
+    assert_eq!(lines[robot + 2][col - 1], '│', "{text}");
+    assert_eq!(lines[robot + 2][col + 1], '│', "{text}");
+}
+
+#[test]
+fn the_whole_field_of_48_rows_is_drawn_by_every_kth_row_with_its_scale() {
+    let mut app = app();
+    press(&mut app, KeyCode::Char('f'));
+    let text = frame(&app, 80, 24);
+    assert!(text.contains("every 5th row"), "{text}");
+    let lines = map_lines(&text, 22);
+    // Rows 5, 10, ..., 45: nine, spaced alike; not a solid block.
+    let rows = cols_of(&lines[3], '│');
+    assert_eq!(rows.len(), 9, "{text}");
+    assert!(rows.windows(2).all(|p| p[1] - p[0] == 2), "{text}");
+    let ink = lines.iter().flatten().filter(|c| !c.is_whitespace()).count();
+    assert!(ink < lines.len() * 20 * 2 / 3, "{text}");
+}
+
+#[test]
+fn a_replan_candidate_is_shown_against_the_plan_in_use_before_it_is_applied() {
+    use furrow::live::{Candidate, RunCommand};
+    let mut app = app();
+    assert_eq!(
+        app.update(UiEvent::Key(KeyEvent::from(KeyCode::Char('p')))),
+        vec![RunCommand::PreviewReplan]
+    );
+    insta::assert_snapshot!("replan_asked_80x24", frame(&app, 80, 24));
+    // astar -> hybrid-astar -> heuristic on the issue's run: 1,272 m against 601 m.
+    let candidate = Candidate {
+        current: "astar".into(),
+        planner: "heuristic".into(),
+        time_s: 754.0,
+        replans: 1,
+        finished: 2,
+        samples: 7,
+        current_planned: 7,
+        planned: 7,
+        current_m: 601.0,
+        current_eta_s: 1313.0,
+        length_m: 1272.0,
+        eta_s: 2598.0,
+        refused: None,
+        compute_ms: 1.2,
+        path: vec![(13.0, 45.0), (13.0, 0.0), (20.0, 0.0), (20.0, 100.0)],
+    };
+    let mut snapshot = app.snapshot.clone();
+    snapshot.candidate = Some(Box::new(candidate));
+    app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
+    let text = frame(&app, 80, 24);
+    insta::assert_snapshot!("replan_much_longer_80x24", text);
+    assert!(text.contains("+671 m (+112%), ETA +21 min 25 s"), "{text}");
+    // Its path is on the map (+), apart from the plan's (:).
+    assert!(map_lines(&text, 22).iter().flatten().any(|c| *c == '+'), "{text}");
+    assert!(app.update(UiEvent::Key(KeyEvent::from(KeyCode::Char('p')))).is_empty());
+    assert_eq!(
+        app.update(UiEvent::Key(KeyEvent::from(KeyCode::Char('y')))),
+        vec![RunCommand::ReplanNextPlanner]
+    );
 }

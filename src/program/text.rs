@@ -41,11 +41,7 @@ pub fn phase_brief(phase: &Phase) -> String {
             format!("follow lane {lane} to {to_y:.1} m, {way}")
         }
         Phase::SwitchLane { at, from_lane, to_lane, .. } => {
-            let place = match at {
-                Crossing::Bottom => "at the bottom row end".to_string(),
-                Crossing::Top => "at the top row end".to_string(),
-                Crossing::Alley(y) => format!("in the alley at {y} m"),
-            };
+            let place = place(at);
             if from_lane == to_lane {
                 format!("turn around {place}")
             } else {
@@ -53,6 +49,30 @@ pub fn phase_brief(phase: &Phase) -> String {
             }
         }
         Phase::Sample { row, y, .. } => format!("sample row {row} at {y:.1} m"),
+    }
+}
+
+/// A phase in a few words as the robot drives it, in `lane`, `facing` (already facing the
+/// way the phase ends) or not: a row switch that ends facing the other way is, once the
+/// robot is in the lane it switches to, a turn-around there (`turn around in the alley at 15
+/// m in lane 4, to face up`), not a switch to the lane it is in.
+pub fn phase_now(phase: &Phase, lane: u32, facing: bool) -> String {
+    match phase {
+        Phase::SwitchLane { at, from_lane, to_lane, heading, .. }
+            if from_lane != to_lane && lane == *to_lane && !facing =>
+        {
+            format!("turn around {} in lane {to_lane}, to face {}", place(at), heading.name())
+        }
+        _ => phase_brief(phase),
+    }
+}
+
+/// Where a row switch happens: `at the bottom row end`, `in the alley at 15 m`.
+fn place(at: &Crossing) -> String {
+    match at {
+        Crossing::Bottom => "at the bottom row end".to_string(),
+        Crossing::Top => "at the top row end".to_string(),
+        Crossing::Alley(y) => format!("in the alley at {y} m"),
     }
 }
 
@@ -72,11 +92,7 @@ fn phase_line(phase: &Phase) -> String {
         Phase::SwitchLane {
             at, from_lane, to_lane, heading, via, length_m, duration_s, ..
         } => {
-            let place = match at {
-                Crossing::Bottom => "at the bottom row end".to_string(),
-                Crossing::Top => "at the top row end".to_string(),
-                Crossing::Alley(y) => format!("in the alley at {y} m"),
-            };
+            let place = place(at);
             let mut what = if from_lane == to_lane {
                 format!("turn around {place} in lane {to_lane}")
             } else {
@@ -201,5 +217,26 @@ mod tests {
         assert_eq!(metres(1834.4), "1,834 m");
         assert_eq!(metres(999.0), "999 m");
         assert_eq!(metres(1234567.0), "1,234,567 m");
+    }
+
+    #[test]
+    fn the_turn_around_in_the_lane_switched_to_reads_turn_around() {
+        // demo-8's switch from lane 5 to lane 4 in the alley, ending facing up.
+        let switch = Phase::SwitchLane {
+            at: Crossing::Alley(15.0),
+            y: 15.0,
+            from_lane: 5,
+            to_lane: 4,
+            heading: crate::planner::Heading::Up,
+            via: Vec::new(),
+            length_m: 0.76,
+            duration_s: 9.0,
+        };
+        assert_eq!(phase_now(&switch, 5, false), "switch in the alley at 15 m to lane 4");
+        assert_eq!(
+            phase_now(&switch, 4, false),
+            "turn around in the alley at 15 m in lane 4, to face up"
+        );
+        assert_eq!(phase_now(&switch, 4, true), "switch in the alley at 15 m to lane 4");
     }
 }

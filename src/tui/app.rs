@@ -2,9 +2,18 @@
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
-pub use crate::live::{Mark, RunCommand, Snapshot, Update};
+pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Update};
 use crate::mission::Mission;
+use crate::program::text::{duration, metres};
 use crate::sim::{Detach, Report, render_recap};
+
+/// A replan candidate longer than what is left of the plan in use by more than this
+/// fraction (and [`REPLAN_SLACK_M`]) is applied only with `y`, not with a second `p`.
+pub const REPLAN_LONGER_LIMIT: f64 = 0.25;
+
+/// Metres a candidate may be longer whatever the fraction (near the end, a few metres are
+/// a large fraction of what is left).
+pub const REPLAN_SLACK_M: f64 = 10.0;
 
 /// The field as the map draws it: across the rows in lane units (lane j at x = j, row k at
 /// x = k - 1/2), along them in metres.
@@ -77,8 +86,34 @@ pub enum Overlay {
     None,
     Help,
     ConfirmQuit,
+    /// A replan candidate against the plan in use (the `p` key).
+    Replan,
     /// The run's recap, once it has ended.
     Recap,
+}
+
+/// Where a replan asked for with `p` is. The first `p` asks the run for a candidate (which
+/// changes nothing); with it shown, a second `p` (or Enter) applies it, unless it is much
+/// longer ([`REPLAN_LONGER_LIMIT`]): then only `y` does.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReplanStep {
+    Idle,
+    /// Asked for, not yet come.
+    Asked,
+    Shown(Box<Candidate>),
+    /// Sent to the run, which replans at its next safe point: after `replans` replans.
+    Applying {
+        planner: String,
+        replans: usize,
+    },
+}
+
+impl Candidate {
+    /// Longer than the plan in use by more than [`REPLAN_LONGER_LIMIT`] and
+    /// [`REPLAN_SLACK_M`]: a second `p` does not apply it, `y` does.
+    pub fn much_longer(&self) -> bool {
+        self.length_m - self.current_m > (REPLAN_LONGER_LIMIT * self.current_m).max(REPLAN_SLACK_M)
+    }
 }
 
 /// What the map shows.
@@ -111,6 +146,8 @@ pub enum Action {
     ScrollLog {
         back: bool,
     },
+    /// The event log over the whole screen, or back to its panel.
+    ToggleLog,
     Help,
     Quit,
     Confirm,
@@ -141,6 +178,15 @@ pub fn action_for(key: KeyEvent, overlay: Overlay) -> Option<Action> {
             _ => None,
         };
     }
+    // The replan question leaves the run going: its own keys, then every other one.
+    if overlay == Overlay::Replan {
+        match key.code {
+            KeyCode::Char('p') | KeyCode::Enter => return Some(Action::ReplanNextPlanner),
+            KeyCode::Char('y') => return Some(Action::Confirm),
+            KeyCode::Char('n') | KeyCode::Esc => return Some(Action::Cancel),
+            _ => {}
+        }
+    }
     Some(match key.code {
         KeyCode::Char(' ') => Action::TogglePause,
         KeyCode::Char('+') | KeyCode::Char('=') => Action::Faster,
@@ -156,6 +202,7 @@ pub fn action_for(key: KeyEvent, overlay: Overlay) -> Option<Action> {
         KeyCode::Char('Z') => Action::ZoomOut,
         KeyCode::PageUp => Action::ScrollLog { back: true },
         KeyCode::PageDown => Action::ScrollLog { back: false },
+        KeyCode::Char('e') => Action::ToggleLog,
         KeyCode::Char('?') => Action::Help,
         KeyCode::Char('q') => Action::Quit,
         KeyCode::Esc => Action::Cancel,
@@ -168,14 +215,16 @@ pub const KEYS: &[(&str, &str)] = &[
     ("space", "pause / resume (the robot stops safely first)"),
     ("+ / -", "simulation speed up / down"),
     ("n", "skip the current sample"),
-    ("p", "replan the remaining samples with the next planner"),
+    ("p", "replan with the next planner: shows it; p or Enter applies it"),
+    ("y", "apply a shown replan that is much longer"),
     ("f", "follow the robot / show the whole field"),
     ("arrows, hjkl", "pan the map"),
     ("z / Z", "zoom in / out"),
+    ("e", "the event log full height / back"),
     ("PgUp / PgDn", "scroll the event log"),
     ("?", "this help"),
     ("q, Ctrl-C", "quit (asks while a mission runs)"),
-    ("Esc", "close this overlay"),
+    ("Esc", "close this overlay; with a replan shown (or n), keep the plan in use"),
 ];
 
 /// The UI's whole state.
@@ -196,9 +245,59 @@ pub struct App {
     pub log_back: usize,
     /// A pause or resume sent and not yet seen in a snapshot.
     pub pause_sent: Option<bool>,
+    /// The `p` key's replan.
+    pub replan: ReplanStep,
+    /// The event log over the whole screen.
+    pub log_full: bool,
+    /// The last log line is a view change (the next one replaces it).
+    view_noted: bool,
     /// The recap, once the run has ended.
     pub recap: Option<String>,
     pub quit: bool,
+}
+
+/// A key as the log names it.
+pub fn key_name(key: KeyEvent) -> String {
+    let name = match key.code {
+        KeyCode::Char(' ') => "space".to_string(),
+        KeyCode::Char(c) => c.to_string(),
+        KeyCode::Left => "Left".into(),
+        KeyCode::Right => "Right".into(),
+        KeyCode::Up => "Up".into(),
+        KeyCode::Down => "Down".into(),
+        KeyCode::PageUp => "PgUp".into(),
+        KeyCode::PageDown => "PgDn".into(),
+        KeyCode::Enter => "Enter".into(),
+        KeyCode::Esc => "Esc".into(),
+        KeyCode::F(n) => format!("F{n}"),
+        other => format!("{other:?}"),
+    };
+    if key.modifiers.contains(KeyModifiers::CONTROL) { format!("Ctrl-{name}") } else { name }
+}
+
+impl Action {
+    /// The key the help lists first for this action (for log lines of actions not from a
+    /// key press).
+    fn key(self) -> &'static str {
+        match self {
+            Action::TogglePause => "space",
+            Action::Faster => "+",
+            Action::Slower => "-",
+            Action::SkipSample => "n",
+            Action::ReplanNextPlanner => "p",
+            Action::ToggleFollow => "f",
+            Action::Pan { .. } => "arrow",
+            Action::ZoomIn => "z",
+            Action::ZoomOut => "Z",
+            Action::ScrollLog { back: true } => "PgUp",
+            Action::ScrollLog { back: false } => "PgDn",
+            Action::ToggleLog => "e",
+            Action::Help => "?",
+            Action::Quit => "q",
+            Action::Confirm => "y",
+            Action::Cancel => "Esc",
+        }
+    }
 }
 
 impl App {
@@ -216,6 +315,9 @@ impl App {
             log: Vec::new(),
             log_back: 0,
             pause_sent: None,
+            replan: ReplanStep::Idle,
+            log_full: false,
+            view_noted: false,
             recap: None,
             quit: false,
         }
@@ -231,10 +333,41 @@ impl App {
     }
 
     fn note(&mut self, time_s: f64, text: String) {
+        self.view_noted = false;
         self.log.push((time_s, text));
         // A scrolled-back log stays where the operator put it.
         if self.log_back > 0 {
             self.log_back += 1;
+        }
+    }
+
+    /// A line about a key the operator pressed, at the run's time.
+    fn note_key(&mut self, key: &str, text: impl std::fmt::Display) {
+        self.note(self.snapshot.time_s, format!("key {key}: {text}"));
+    }
+
+    /// A key that did nothing, and why.
+    fn ignored(&mut self, key: &str, why: impl std::fmt::Display) {
+        self.note(self.snapshot.time_s, format!("key {key} ignored: {why}"));
+    }
+
+    /// A change of the map's view: one line for a run of them (the last replaces the one
+    /// before), so panning does not push the run's events out of the log.
+    fn note_view(&mut self, key: &str) {
+        let view = match self.view {
+            View::Follow => format!("map follows the robot, zoom {}x", self.zoom),
+            View::Whole => "map shows the whole field".to_string(),
+            View::Free { x, y } => {
+                format!("map centred at lane {x:.1}, {y:.0} m, zoom {}x", self.zoom)
+            }
+        };
+        let line = (self.snapshot.time_s, format!("key {key}: {view}"));
+        match self.log.last_mut() {
+            Some(last) if self.view_noted => *last = line,
+            _ => {
+                self.note(line.0, line.1);
+                self.view_noted = true;
+            }
         }
     }
 
@@ -246,8 +379,13 @@ impl App {
     pub fn update(&mut self, event: UiEvent) -> Vec<RunCommand> {
         match event {
             UiEvent::Tick => Vec::new(),
-            UiEvent::Run(Update::Snapshot(snapshot)) => {
+            UiEvent::Run(Update::Snapshot(mut snapshot)) => {
+                let candidate = snapshot.candidate.take();
                 self.snapshot = *snapshot;
+                if let Some(candidate) = candidate {
+                    self.candidate_came(candidate);
+                }
+                self.replan_still_holds();
                 if self.running() {
                     match self.pause_sent {
                         Some(paused) if paused != self.snapshot.paused => {}
@@ -275,10 +413,22 @@ impl App {
                 self.quit = true;
                 self.leave(why)
             }
-            UiEvent::Key(key) => match action_for(key, self.overlay) {
-                Some(action) => self.act(action),
-                None => Vec::new(),
-            },
+            UiEvent::Key(key) => {
+                let name = key_name(key);
+                match action_for(key, self.overlay) {
+                    Some(action) => self.act_on(action, &name),
+                    None => {
+                        let why = match self.overlay {
+                            Overlay::ConfirmQuit => {
+                                "the quit question is open (y quits, n goes on)"
+                            }
+                            _ => "no such key (? lists them)",
+                        };
+                        self.ignored(&name, why);
+                        Vec::new()
+                    }
+                }
+            }
         }
     }
 
@@ -309,14 +459,23 @@ impl App {
                 *mark = Mark::of(&s.status);
             }
         }
-        self.snapshot.samples_done = report.samples.len();
-        self.snapshot.time_s = report.totals.sim_time_s;
+        let t = &report.totals;
+        self.snapshot.samples_ok = t.ok;
+        self.snapshot.samples_skipped = t.skipped;
+        self.snapshot.samples_failed = t.failed;
+        self.snapshot.time_s = t.sim_time_s;
+        self.snapshot.cross_track_m = None;
+        self.snapshot.cross_track_max_m = self.snapshot.cross_track_max_m.max(t.max_cross_track_m);
         self.snapshot.phase = None;
         self.snapshot.controller = None;
         self.snapshot.action = None;
         self.snapshot.next_phases.clear();
         self.snapshot.path.clear();
         self.snapshot.eta_s = None;
+        self.replan = ReplanStep::Idle;
+        if self.overlay == Overlay::Replan {
+            self.overlay = Overlay::None;
+        }
         let mut recap = render_recap(report, None).trim_start().to_string();
         if let Some(e) = journal_error {
             recap.push_str(&format!("journal   {e}\n"));
@@ -340,9 +499,125 @@ impl App {
         }
     }
 
+    /// A replan candidate came from the run: show it, if it is still wanted.
+    fn candidate_came(&mut self, candidate: Box<Candidate>) {
+        // Asked for and then closed with Esc: not wanted any more.
+        if !matches!(self.replan, ReplanStep::Asked | ReplanStep::Shown(_)) {
+            return;
+        }
+        let c = &candidate;
+        let text = match &c.refused {
+            Some(why) => format!("replan candidate: {why}"),
+            None => {
+                let dt = c.eta_s - c.current_eta_s;
+                format!(
+                    "replan candidate: {} {} against {} {} ({}, ETA {}); {}",
+                    c.planner,
+                    metres(c.length_m),
+                    c.current,
+                    metres(c.current_m),
+                    signed_percent(c.longer_by()),
+                    signed(dt.round(), duration(dt.abs())),
+                    if c.much_longer() {
+                        format!("much longer: y applies it, Esc keeps {}", c.current)
+                    } else {
+                        format!("p applies it, Esc keeps {}", c.current)
+                    }
+                )
+            }
+        };
+        self.note(self.snapshot.time_s, text);
+        self.replan = ReplanStep::Shown(candidate);
+    }
+
+    /// Drops a candidate the run has gone past (a replan or a finished sample since), and
+    /// ends an applied replan once the run has carried it out.
+    fn replan_still_holds(&mut self) {
+        let s = &self.snapshot;
+        let why = match &self.replan {
+            ReplanStep::Shown(c) if s.replans != c.replans => Some("the run replanned since"),
+            ReplanStep::Shown(c) if s.samples_finished() > c.finished => {
+                Some("a sample finished since")
+            }
+            ReplanStep::Applying { replans, .. } if s.replans > *replans => {
+                self.replan = ReplanStep::Idle;
+                None
+            }
+            _ => None,
+        };
+        if let Some(why) = why {
+            self.note(s.time_s, format!("replan candidate dropped: {why}; p plans a new one"));
+            self.replan = ReplanStep::Idle;
+            if self.overlay == Overlay::Replan {
+                self.overlay = Overlay::None;
+            }
+        }
+    }
+
+    /// `p`: ask for a candidate; with one shown, apply it.
+    fn replan_key(&mut self, key: &str, confirmed: bool) -> Vec<RunCommand> {
+        // A candidate hidden behind another overlay is shown again, not applied unseen.
+        if matches!(self.replan, ReplanStep::Shown(_)) && self.overlay != Overlay::Replan {
+            self.overlay = Overlay::Replan;
+            self.note_key(key, "the replan candidate again (p applies it, Esc closes it)");
+            return Vec::new();
+        }
+        match &self.replan {
+            ReplanStep::Idle => {
+                self.replan = ReplanStep::Asked;
+                self.overlay = Overlay::Replan;
+                self.note_key(key, "replan preview with the next planner (nothing changes yet)");
+                vec![RunCommand::PreviewReplan]
+            }
+            ReplanStep::Asked => {
+                self.overlay = Overlay::Replan;
+                self.ignored(key, "the replan candidate is still being planned");
+                Vec::new()
+            }
+            ReplanStep::Shown(c) if c.refused.is_some() => {
+                let why = c.refused.clone().unwrap_or_default();
+                self.ignored(key, format!("nothing to apply: {why}"));
+                Vec::new()
+            }
+            ReplanStep::Shown(c) if c.much_longer() && !confirmed => {
+                let text = format!(
+                    "{}'s plan is {}% longer than what is left of {}'s (the limit is {:.0}%); y applies it anyway, Esc keeps {}",
+                    c.planner,
+                    (100.0 * c.longer_by()).round(),
+                    c.current,
+                    100.0 * REPLAN_LONGER_LIMIT,
+                    c.current
+                );
+                self.ignored(key, text);
+                Vec::new()
+            }
+            ReplanStep::Shown(c) => {
+                let (planner, current) = (c.planner.clone(), c.current.clone());
+                self.note_key(
+                    key,
+                    format!("replan with {planner} instead of {current} (the robot stops first)"),
+                );
+                self.replan = ReplanStep::Applying { planner, replans: self.snapshot.replans };
+                self.overlay = Overlay::None;
+                vec![RunCommand::ReplanNextPlanner]
+            }
+            ReplanStep::Applying { planner, .. } => {
+                let text = format!("the replan with {planner} is under way");
+                self.ignored(key, text);
+                Vec::new()
+            }
+        }
+    }
+
     /// Carries out an operator's action. Commands to the run are logged by the run itself
-    /// (from its journal), so the log shows what the run did, not only what was asked.
+    /// (from its journal), so the log shows what the run did, not only what was asked; what
+    /// only the UI does (a replan shown, the map moved) and keys that did nothing are logged
+    /// here.
     pub fn act(&mut self, action: Action) -> Vec<RunCommand> {
+        self.act_on(action, action.key())
+    }
+
+    fn act_on(&mut self, action: Action, key: &str) -> Vec<RunCommand> {
         let mut commands = Vec::new();
         match action {
             Action::TogglePause if self.running() => {
@@ -357,16 +632,34 @@ impl App {
             Action::Faster | Action::Slower if self.running() => {
                 let factor = if action == Action::Faster { 2.0 } else { 0.5 };
                 // From "as fast as it goes" (0), slower and faster both start at 1x.
-                self.speed =
+                let speed =
                     if self.speed > 0.0 { (self.speed * factor).clamp(0.25, 1024.0) } else { 1.0 };
-                commands.push(RunCommand::SetSpeed(self.speed));
+                if speed == self.speed {
+                    self.ignored(key, format!("the speed is at its limit, {speed}x"));
+                } else {
+                    self.speed = speed;
+                    commands.push(RunCommand::SetSpeed(self.speed));
+                }
             }
             Action::SkipSample if self.running() => commands.push(RunCommand::SkipSample),
             Action::ReplanNextPlanner if self.running() => {
-                commands.push(RunCommand::ReplanNextPlanner)
+                commands = self.replan_key(key, false);
+            }
+            Action::Confirm if self.overlay == Overlay::Replan && self.running() => {
+                commands = self.replan_key(key, true);
+            }
+            Action::Cancel if self.overlay == Overlay::Replan => {
+                let what = match &self.replan {
+                    ReplanStep::Asked => "the replan candidate is not wanted any more",
+                    _ => "the replan candidate was not applied",
+                };
+                self.note_key(key, format!("{what}; {} stays", self.snapshot.planner));
+                self.replan = ReplanStep::Idle;
+                self.overlay = Overlay::None;
             }
             Action::ToggleFollow => {
                 self.view = if self.view == View::Follow { View::Whole } else { View::Follow };
+                self.note_view(key);
             }
             Action::Pan { dx, dy } => {
                 let (x, y) = self.centre();
@@ -378,6 +671,7 @@ impl App {
                     (f64::from(self.map.rows) / 8.0 / zoom, self.map.row_length_m / 8.0 / zoom);
                 self.view =
                     View::Free { x: x + f64::from(dx) * step_x, y: y + f64::from(dy) * step_y };
+                self.note_view(key);
             }
             Action::ZoomIn | Action::ZoomOut => {
                 if self.view == View::Whole {
@@ -385,11 +679,17 @@ impl App {
                     self.view = View::Free { x, y };
                     self.zoom = 1.0;
                 }
-                self.zoom = if action == Action::ZoomIn {
+                let zoom = if action == Action::ZoomIn {
                     (self.zoom * 2.0).min(64.0)
                 } else {
                     (self.zoom / 2.0).max(1.0)
                 };
+                if zoom == self.zoom {
+                    self.ignored(key, format!("the zoom is at its limit, {zoom}x"));
+                } else {
+                    self.zoom = zoom;
+                    self.note_view(key);
+                }
             }
             Action::ScrollLog { back } => {
                 let most = self.log.len().saturating_sub(1);
@@ -399,6 +699,7 @@ impl App {
                     self.log_back.saturating_sub(5)
                 };
             }
+            Action::ToggleLog => self.log_full = !self.log_full,
             Action::Help => self.overlay = Overlay::Help,
             Action::Quit if self.running() => self.overlay = Overlay::ConfirmQuit,
             Action::Quit | Action::Confirm => {
@@ -412,10 +713,41 @@ impl App {
             | Action::Faster
             | Action::Slower
             | Action::SkipSample
-            | Action::ReplanNextPlanner => {}
+            | Action::ReplanNextPlanner => {
+                let why = format!("the run has ended ({})", self.state.name().to_lowercase());
+                self.ignored(key, why);
+            }
         }
         commands
     }
+}
+
+/// `+671 m (+112%), ETA +21 min 25 s`: a candidate against the plan in use.
+pub fn signed_change(c: &Candidate) -> String {
+    let (dm, dt) = (c.length_m - c.current_m, c.eta_s - c.current_eta_s);
+    format!(
+        "{} ({}), ETA {}",
+        signed(dm.round(), metres(dm.abs())),
+        signed_percent(c.longer_by()),
+        signed(dt.round(), duration(dt.abs()))
+    )
+}
+
+/// `text` with the sign of `v` (`+` for nothing).
+fn signed(v: f64, text: String) -> String {
+    format!("{}{text}", if v < 0.0 { "-" } else { "+" })
+}
+
+/// `+112%`, `-3%`, `+0%` (never `-0%`).
+fn signed_percent(fraction: f64) -> String {
+    let percent = (100.0 * fraction).round();
+    signed(percent, format!("{}%", percent.abs()))
+}
+
+/// `00:21:53`.
+pub fn clock(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    format!("{:02}:{:02}:{:02}", s / 3600, (s % 3600) / 60, s % 60)
 }
 
 #[cfg(test)]
@@ -505,5 +837,125 @@ mod tests {
         app.update(key(KeyCode::PageDown));
         app.update(key(KeyCode::PageDown));
         assert_eq!(app.log_back, 0);
+    }
+
+    fn candidate(length_m: f64) -> Candidate {
+        Candidate {
+            current: "astar".into(),
+            planner: "hybrid-astar".into(),
+            samples: 7,
+            current_planned: 7,
+            planned: 7,
+            current_m: 601.0,
+            current_eta_s: 1313.0,
+            length_m,
+            eta_s: 1313.0 + (length_m - 601.0),
+            ..Candidate::default()
+        }
+    }
+
+    fn with_candidate(c: Candidate) -> UiEvent {
+        UiEvent::Run(Update::Snapshot(Box::new(Snapshot {
+            planner: "astar".into(),
+            candidate: Some(Box::new(c)),
+            ..Snapshot::default()
+        })))
+    }
+
+    fn last_log(app: &App) -> &str {
+        app.log.last().map_or("", |(_, t)| t.as_str())
+    }
+
+    #[test]
+    fn replan_with_p_is_shown_first_and_applied_on_the_second_press() {
+        let mut app = App::new("m", "f", "astar");
+        assert_eq!(app.update(key(KeyCode::Char('p'))), vec![RunCommand::PreviewReplan]);
+        assert_eq!(app.overlay, Overlay::Replan);
+        assert!(last_log(&app).starts_with("key p: replan preview"), "{:?}", app.log);
+        // A second quick press, before the candidate came: logged, not sent.
+        assert!(app.update(key(KeyCode::Char('p'))).is_empty());
+        assert_eq!(last_log(&app), "key p ignored: the replan candidate is still being planned");
+        app.update(with_candidate(candidate(640.0)));
+        assert!(matches!(app.replan, ReplanStep::Shown(_)));
+        assert_eq!(
+            last_log(&app),
+            "replan candidate: hybrid-astar 640 m against astar 601 m (+6%, ETA +39 s); p applies it, Esc keeps astar"
+        );
+        assert_eq!(app.update(key(KeyCode::Char('p'))), vec![RunCommand::ReplanNextPlanner]);
+        assert_eq!(app.overlay, Overlay::None);
+        // Until the run has replanned, another p is refused with a line.
+        assert!(app.update(key(KeyCode::Char('p'))).is_empty());
+        assert_eq!(last_log(&app), "key p ignored: the replan with hybrid-astar is under way");
+        app.update(UiEvent::Run(Update::Snapshot(Box::new(Snapshot {
+            replans: 1,
+            ..Snapshot::default()
+        }))));
+        assert_eq!(app.replan, ReplanStep::Idle);
+    }
+
+    #[test]
+    fn replan_with_p_refuses_a_much_longer_plan_unless_confirmed() {
+        // astar -> hybrid-astar at 1,272 m against 601 m: p does not apply it, y does.
+        let mut app = App::new("m", "f", "astar");
+        app.update(key(KeyCode::Char('p')));
+        app.update(with_candidate(candidate(1272.0)));
+        assert!(app.update(key(KeyCode::Char('p'))).is_empty());
+        assert!(last_log(&app).contains("112% longer"), "{}", last_log(&app));
+        assert!(app.update(key(KeyCode::Enter)).is_empty());
+        assert_eq!(app.overlay, Overlay::Replan);
+        assert_eq!(app.update(key(KeyCode::Char('y'))), vec![RunCommand::ReplanNextPlanner]);
+        // Esc keeps the plan: nothing is sent.
+        let mut app = App::new("m", "f", "astar");
+        app.update(key(KeyCode::Char('p')));
+        app.update(with_candidate(candidate(1272.0)));
+        assert!(app.update(key(KeyCode::Esc)).is_empty());
+        assert_eq!((app.overlay, &app.replan), (Overlay::None, &ReplanStep::Idle));
+        assert_eq!(last_log(&app), "key Esc: the replan candidate was not applied; astar stays");
+        // A candidate that comes after Esc is not shown.
+        app.update(with_candidate(candidate(640.0)));
+        assert_eq!(app.replan, ReplanStep::Idle);
+    }
+
+    #[test]
+    fn replan_candidates_go_stale_when_the_run_moves_on() {
+        let mut app = App::new("m", "f", "astar");
+        app.update(key(KeyCode::Char('p')));
+        app.update(with_candidate(candidate(640.0)));
+        app.update(UiEvent::Run(Update::Snapshot(Box::new(Snapshot {
+            samples_skipped: 1,
+            ..Snapshot::default()
+        }))));
+        assert_eq!(app.replan, ReplanStep::Idle);
+        assert!(last_log(&app).starts_with("replan candidate dropped: a sample finished"));
+        assert!(app.update(key(KeyCode::Char('p'))).contains(&RunCommand::PreviewReplan));
+    }
+
+    #[test]
+    fn keys_that_do_nothing_say_so() {
+        let mut app = App::new("m", "f", "astar");
+        app.update(key(KeyCode::Char('w')));
+        assert_eq!(last_log(&app), "key w ignored: no such key (? lists them)");
+        app.zoom = 1.0;
+        app.update(key(KeyCode::Char('Z')));
+        assert_eq!(last_log(&app), "key Z ignored: the zoom is at its limit, 1x");
+        app.state = RunState::Done;
+        assert!(app.update(key(KeyCode::Char('n'))).is_empty());
+        assert_eq!(last_log(&app), "key n ignored: the run has ended (done)");
+        // View keys: one line for a run of them.
+        let before = app.log.len();
+        app.update(key(KeyCode::Char('z')));
+        app.update(key(KeyCode::Char('z')));
+        app.update(key(KeyCode::Left));
+        assert_eq!(app.log.len(), before + 1);
+        assert!(last_log(&app).starts_with("key Left: map centred at lane"), "{}", last_log(&app));
+    }
+
+    #[test]
+    fn e_toggles_the_full_height_log() {
+        let mut app = App::new("m", "f", "astar");
+        app.update(key(KeyCode::Char('e')));
+        assert!(app.log_full);
+        app.update(key(KeyCode::Char('e')));
+        assert!(!app.log_full);
     }
 }
