@@ -576,6 +576,11 @@ fn run(
         furrow::files::check_output(out, &[path], how.force).map_err(output_failure)?;
     }
     let (checked, mission, program) = compile_file(path)?;
+    // The field file is an input too; known once the mission is checked, before the run.
+    let inputs = inputs_of(path, &checked);
+    if let Some(out) = json {
+        furrow::files::check_output(out, &inputs, how.force).map_err(output_failure)?;
+    }
     let extra = program_diagnostics(&program, &checked.map);
     // Printed before the UI takes the screen, so they are there again when it gives it back.
     print_diagnostics(&checked, &extra);
@@ -644,7 +649,7 @@ fn run(
     if let Some(out) = json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.to_string()))?;
-        furrow::files::write_output(out, (text + "\n").as_bytes(), &[path], how.force)
+        furrow::files::write_output(out, (text + "\n").as_bytes(), &inputs, how.force)
             .map_err(output_failure)?;
     }
     match (signal, report.detached) {
@@ -955,6 +960,11 @@ fn convert(path: &std::path::Path, to: &str) -> Result<(), Failure> {
     io::stdout().lock().write_all(text.as_bytes()).map_err(output_error)
 }
 
+/// The files a mission command reads: the mission and its field file (if not shipped).
+fn inputs_of<'a>(path: &'a std::path::Path, checked: &'a Checked) -> Vec<&'a std::path::Path> {
+    std::iter::once(path).chain(checked.map.field_file.as_deref()).collect()
+}
+
 /// The file of the path layer beside `--geojson FILE`: `NAME.path.geojson`.
 fn path_layer(points: &std::path::Path) -> PathBuf {
     let stem = points.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -972,13 +982,14 @@ fn plan_mission(
         furrow::files::check_output(lines, &[path], *force).map_err(output_failure)?;
     }
     let (checked, mission, program) = compile_file(path)?;
+    let inputs = inputs_of(path, &checked);
     if let Some((out, lines, force)) = &geojson {
         let layers = program::to_geojson(&program, &mission)
             .map_err(|e| Failure::Unplanned(e.to_string()))?;
         for (file, value) in [(*out, &layers.points), (lines.as_path(), &layers.path)] {
             let text =
                 serde_json::to_string_pretty(value).map_err(|e| Failure::Output(e.to_string()))?;
-            furrow::files::write_output(file, (text + "\n").as_bytes(), &[path], *force)
+            furrow::files::write_output(file, (text + "\n").as_bytes(), &inputs, *force)
                 .map_err(output_failure)?;
         }
     }

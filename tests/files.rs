@@ -152,6 +152,18 @@ fn regression_report_outputs_overwrote_the_mission() {
         assert_eq!(std::fs::read_to_string(&mission).expect("mission"), text, "{args:?}");
     }
     assert!(!journal.exists(), "refused before the run started");
+    // The mission's field file is an input too.
+    let field = format!("{ROOT}/fields/iowa-corn.yaml");
+    let copy = dir.path().join("iowa-corn.yaml");
+    std::fs::copy(&field, &copy).expect("field copied");
+    let field_text = std::fs::read_to_string(&copy).expect("field");
+    let on_field = dir.path().join("f.mission");
+    std::fs::write(&on_field, format!("mission \"f\" on field \"{}\"\nstart at lane 1, 0 m, heading up\nsample row 2 at 5 m\n", copy.display()))
+        .expect("mission");
+    let out = furrow(&["sim", arg(&on_field), "--json", arg(&copy), "--force"], "");
+    assert_eq!(out.status.code(), Some(4), "{}", stderr(&out));
+    assert!(stderr(&out).contains("is an input of this command"), "{}", stderr(&out));
+    assert_eq!(std::fs::read_to_string(&copy).expect("field"), field_text);
     // Another existing file is replaced only with --force.
     let report = dir.path().join("r.json");
     std::fs::write(&report, "keep").expect("report");

@@ -19,6 +19,9 @@ use crate::planner::{Destination, Goal, Heading, PlanError, PlannerKind, Pose};
 pub struct SourceMap {
     /// The span of each sample of [`Mission::samples`] (a range's samples share one).
     pub samples: Vec<Span>,
+    /// The field file the mission was checked against (none for a shipped field): an input
+    /// that no output may replace.
+    pub field_file: Option<PathBuf>,
 }
 
 const PLANNERS: &[&str] = &PlannerKind::NAMES;
@@ -32,6 +35,8 @@ struct Analyzer<'a> {
     errors: Vec<MissionError>,
     /// The field's PROJ transforms, set up on the first GPS position (`None` until then).
     geo: Option<Result<Geo, GeoError>>,
+    /// The field file read, if the field came from one.
+    field_file: Option<PathBuf>,
 }
 
 /// A GPS sample farther than this from its row is snapped with a warning.
@@ -47,7 +52,8 @@ pub fn analyze(
     raw: &RawMission,
     source: &Source,
 ) -> (Option<Mission>, SourceMap, Vec<MissionError>) {
-    let mut a = Analyzer { source, syntax: raw.syntax, errors: Vec::new(), geo: None };
+    let mut a =
+        Analyzer { source, syntax: raw.syntax, errors: Vec::new(), geo: None, field_file: None };
     let mission = a.mission(raw);
     (
         mission.as_ref().map(|(m, _)| m.clone()),
@@ -158,12 +164,16 @@ impl Analyzer<'_> {
             finish: finish?,
             samples,
         };
+        let map = SourceMap { field_file: self.field_file.clone(), ..map };
         Some((mission, map))
     }
 
     fn field(&mut self, name: &Spanned<String>) -> Option<Field> {
         match resolve_field(&name.value, self.source.dir()) {
-            Ok(field) => Some(field),
+            Ok((field, file)) => {
+                self.field_file = file;
+                Some(field)
+            }
             Err(kinds) => {
                 for kind in kinds {
                     self.error(name.span, kind);
@@ -539,8 +549,9 @@ fn sample_key(row: u32, y_m: f64) -> Option<(u32, u64)> {
 /// Finds the field a mission names: a path (relative to the mission), or a name looked up as
 /// `fields/NAME.yaml` beside the mission, beside the mission's folder, and in the working
 /// directory, then among the shipped fields. A broken field file gives one error per problem,
-/// each naming the file's line.
-pub fn resolve_field(name: &str, mission_dir: &Path) -> Result<Field, Vec<K>> {
+/// each naming the file's line. Returns the field and the file it came from (none for a
+/// shipped field).
+pub fn resolve_field(name: &str, mission_dir: &Path) -> Result<(Field, Option<PathBuf>), Vec<K>> {
     let candidates: Vec<PathBuf> =
         if name.ends_with(".yaml") || name.ends_with(".yml") || name.contains('/') {
             vec![mission_dir.join(name), PathBuf::from(name)]
@@ -564,11 +575,15 @@ pub fn resolve_field(name: &str, mission_dir: &Path) -> Result<Field, Vec<K>> {
     };
     for path in &candidates {
         if path.is_file() {
-            return Field::load(path).map_err(|e| invalid(path.display().to_string(), e));
+            return Field::load(path)
+                .map(|field| (field, Some(path.clone())))
+                .map_err(|e| invalid(path.display().to_string(), e));
         }
     }
     if let Some(text) = field::builtin::yaml(name) {
-        return Field::from_yaml_str(text, name).map_err(|e| invalid(name.to_string(), e));
+        return Field::from_yaml_str(text, name)
+            .map(|field| (field, None))
+            .map_err(|e| invalid(name.to_string(), e));
     }
     // The same file spelt two ways (`fields/x.yaml` and `./fields/x.yaml`) is listed once.
     let mut searched: Vec<String> = Vec::new();
