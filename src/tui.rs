@@ -7,6 +7,7 @@
 //! `TestBackend`.
 
 pub mod app;
+mod map;
 pub mod term;
 pub mod view;
 
