@@ -61,7 +61,7 @@ pub fn plan(kind: PlannerKind, field: &Field, q: &Query) -> Result<Plan, PlanErr
 }
 
 /// The example missions in `missions/` (mission files only: a dry run leaves its journal
-/// beside them).
+/// in `missions/runs/`).
 pub fn example_missions() -> Vec<std::path::PathBuf> {
     let mut paths: Vec<std::path::PathBuf> = std::fs::read_dir(format!("{ROOT}/missions"))
         .expect("missions/ exists")
