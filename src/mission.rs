@@ -188,10 +188,14 @@ pub fn check_file(path: &Path) -> Checked {
 
 /// Parses and checks a mission's text.
 pub fn check(source: Source) -> Checked {
-    // A BOM and CR-only line endings read as an editor shows them (the line index is built
-    // again for the normalized text).
-    let text = crate::field::limits::normalize(source.text);
-    let source = Source::new(source.path, text);
+    // A BOM and CR-only line endings read as an editor shows them; only such a text is
+    // rebuilt (with its line index), the usual one is taken as it is.
+    let source = if crate::field::limits::needs_normalizing(&source.text) {
+        let text = crate::field::limits::normalize(source.text);
+        Source::new(source.path, text)
+    } else {
+        source
+    };
     let (raw, mut diagnostics) = parse(&source);
     let (mission, map) = match raw {
         Some(raw) => {

@@ -66,6 +66,11 @@ pub fn unprintable(text: &str) -> Option<char> {
         .find(|c| c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}'))
 }
 
+/// Whether [`normalize`] may change `text` (a BOM, or a carriage return).
+pub fn needs_normalizing(text: &str) -> bool {
+    text.starts_with('\u{feff}') || text.contains('\r')
+}
+
 /// A mission's or field file's text as the parsers read it: without a leading UTF-8 byte order mark (which
 /// editors on Windows write, and which would otherwise become part of the first key), and
 /// with old Mac line endings (a lone CR) as LF, so that lines and columns count as an
