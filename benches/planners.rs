@@ -11,6 +11,7 @@ use furrow::field::Field;
 use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query, Shipped};
 use furrow::rl::dqn::Agent;
 use furrow::rl::{CropRowEnv, EnvConfig};
+use furrow::robot::Robot;
 
 fn paper_field() -> Field {
     Field::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fields/paper-65.yaml"))
@@ -26,7 +27,7 @@ fn one_query(c: &mut Criterion) {
     };
     // dqn-paper does not reach this goal (its formulation does not learn 65 rows).
     for kind in [PlannerKind::Heuristic, PlannerKind::Astar, PlannerKind::Dqn] {
-        let planner = kind.build(&field);
+        let planner = kind.build(&field, &Robot::AMIGA);
         let expected = planner.plan(&query).expect("plans").length_m;
         assert!(kind == PlannerKind::Dqn || (expected - 141.32).abs() < 1e-9);
         c.bench_function(&format!("{kind}/paper-65/one-query"), |b| {
@@ -63,9 +64,9 @@ fn hybrid(c: &mut Criterion) {
         ),
     ];
     for (name, field, query) in cases {
-        let planner = PlannerKind::HybridAstar.build(&field);
+        let planner = PlannerKind::HybridAstar.build(&field, &Robot::AMIGA);
         let expected = planner.plan(&query).expect("plans");
-        furrow::planner::validate(&field, &query, &expected).expect("valid");
+        furrow::planner::validate(&field, &Robot::AMIGA, &query, &expected).expect("valid");
         c.bench_function(&format!("hybrid-astar/{name}/one-query"), |b| {
             b.iter(|| {
                 let plan = planner.plan(black_box(&query)).expect("plans");
@@ -106,7 +107,7 @@ fn random_batch(c: &mut Criterion) {
         ("6500-rows-alleys-blocks", scaled_field(6500, 50.0, true, 1)),
     ] {
         let queries = random_queries(&field, 256, 7);
-        let astar = PlannerKind::Astar.build(&field);
+        let astar = PlannerKind::Astar.build(&field, &Robot::AMIGA);
         let expected: Vec<f64> =
             queries.iter().map(|q| astar.plan(q).expect("plans").length_m).collect();
         let mut i = 0;

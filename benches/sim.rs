@@ -6,13 +6,14 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use furrow::control::{Command, ControlConfig, Limits, mpc};
-use furrow::mission::{self, Robot};
+use furrow::mission;
 use furrow::program;
+use furrow::robot::Robot;
 use furrow::sim::{self, SimConfig};
 
 fn mpc_solve(c: &mut Criterion) {
     let config = ControlConfig::default();
-    let limits = Limits::of(&Robot::default());
+    let limits = Limits::of(&Robot::AMIGA);
     let input = mpc::MpcInput {
         lateral_m: 0.04,
         heading_rad: -0.02,

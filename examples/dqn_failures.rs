@@ -13,7 +13,8 @@ fn main() {
     let count = args.get(1).and_then(|n| n.parse().ok()).unwrap_or(10_000);
     let model = Model::load(path.as_ref()).expect("the model loads");
     let field = furrow::field::resolve("paper-65").expect("shipped field");
-    let planner = Dqn::new(PlannerKind::Dqn, &field, Ok(Arc::new(model)));
+    let planner =
+        Dqn::new(PlannerKind::Dqn, &field, &furrow::robot::Robot::AMIGA, Ok(Arc::new(model)));
     let mut why: BTreeMap<String, usize> = BTreeMap::new();
     for q in random_queries(&field, count, 1) {
         if let Err(e) = planner.plan(&q) {

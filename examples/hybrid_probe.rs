@@ -4,9 +4,9 @@
 use std::time::Instant;
 
 use furrow::bench::random_queries;
-use furrow::mission::Robot;
 use furrow::planner::hybrid::Hybrid;
 use furrow::planner::hybrid::search::Options;
+use furrow::robot::Robot;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -15,7 +15,7 @@ fn main() {
     let res: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(0.05);
     let n: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(50);
     let guided = args.get(3).map(String::as_str) != Some("naive");
-    let robot = Robot::default();
+    let robot = Robot::AMIGA;
     let budget = if guided { 2_000_000 } else { 300_000 };
     let options = Options { guided, max_nodes: budget, ..Options::default() };
     let t = Instant::now();

@@ -11,7 +11,7 @@ fn main() {
     let heading = if a[3] == "up" { Heading::Up } else { Heading::Down };
     let row: u32 = a[4].parse().expect("row");
     let gy: f64 = a[5].parse().expect("goal y");
-    let h = Hybrid::new(&field, &furrow::mission::Robot::default());
+    let h = Hybrid::new(&field, &furrow::robot::Robot::AMIGA);
     let t = std::time::Instant::now();
     match h.plan_found(Pose { lane, y, heading }, Destination::Sample(Goal { row, y: gy })) {
         Ok((f, p)) => {

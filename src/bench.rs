@@ -20,6 +20,7 @@ use crate::field::{Field, RawAlley, RawBlock, RawField};
 use crate::planner::hybrid::Hybrid;
 use crate::planner::hybrid::search::Options as HybridOptions;
 use crate::planner::{Dqn, Goal, Heading, Model, Planner, PlannerKind, Pose, Query, validate};
+use crate::robot::Robot;
 
 pub use plot::plot_svg;
 pub use report::render_text;
@@ -161,8 +162,9 @@ fn hybrid_table(
     queries: &[Query],
     optimum: &[Option<f64>],
     seed: u64,
+    robot: &Robot,
 ) -> Vec<HybridRow> {
-    let robot = crate::mission::Robot::default();
+    let robot = *robot;
     let mut rows = Vec::new();
     for res in [0.1, 0.2] {
         let planner = Hybrid::with(field, &robot, res, HybridOptions::default());
@@ -174,7 +176,7 @@ fn hybrid_table(
     });
     if let Ok(small) = small {
         let qs = random_queries(&small, queries.len().min(20), seed);
-        let astar = PlannerKind::Astar.build(&small);
+        let astar = PlannerKind::Astar.build(&small, &robot);
         let best: Vec<Option<f64>> =
             qs.iter().map(|q| astar.plan(q).ok().map(|p| p.length_m)).collect();
         for (name, options) in [
@@ -192,7 +194,7 @@ fn hybrid_table(
         .and_then(|text| Field::from_yaml_str(text, "yard-12").ok())
     {
         let qs = random_queries(&yard, queries.len().min(200), seed);
-        let astar = PlannerKind::Astar.build(&yard);
+        let astar = PlannerKind::Astar.build(&yard, &robot);
         let best: Vec<Option<f64>> =
             qs.iter().map(|q| astar.plan(q).ok().map(|p| p.length_m)).collect();
         let planner = Hybrid::new(&yard, &robot);
@@ -208,7 +210,7 @@ fn hybrid_table(
 #[allow(clippy::too_many_arguments)]
 fn hybrid_row(
     field: &Field,
-    robot: &crate::mission::Robot,
+    robot: &Robot,
     planner: &Hybrid,
     search: &'static str,
     resolution_m: f64,
@@ -229,7 +231,7 @@ fn hybrid_row(
             bad_poses += 1;
             continue;
         }
-        if validate(field, q, &plan).is_ok() {
+        if validate(field, robot, q, &plan).is_ok() {
             ok += 1;
             nodes += found.expanded;
             let corners = |l: &crate::planner::Leg| matches!(l, crate::planner::Leg::Cross { via, .. } if !via.is_empty());
@@ -279,6 +281,7 @@ fn run_planner(
     name: &str,
     planner: &dyn Planner,
     field: &Field,
+    robot: &Robot,
     queries: &[Query],
     on_progress: &mut OnProgress<'_>,
 ) -> PlannerRow {
@@ -297,7 +300,7 @@ fn run_planner(
         let (result, us) = timed_plan(planner, q);
         times_us.push(us);
         let length = match result {
-            Ok(plan) => match validate(field, q, &plan) {
+            Ok(plan) => match validate(field, robot, q, &plan) {
                 Ok(length) => Some(length),
                 Err(v) => {
                     invalid += 1;
@@ -382,6 +385,8 @@ pub struct BenchConfig {
     /// Queries per synthetic field in the scaling table; 0 skips it.
     pub scale_queries: usize,
     pub seed: u64,
+    /// The robot every planner plans for and every plan is validated for.
+    pub robot: Robot,
     /// More DQN models to run beside the shipped planners, with their row names.
     pub models: Vec<(String, Arc<Model>)>,
     /// Queries (the first ones) for `hybrid-astar` and its table; 0 skips both.
@@ -399,7 +404,7 @@ pub fn run_with_progress(
     config: &BenchConfig,
     on_progress: &mut OnProgress<'_>,
 ) -> Report {
-    let queries = &config.queries;
+    let (queries, robot) = (&config.queries, &config.robot);
     let hybrid_queries = &queries[..config.hybrid_queries.min(queries.len())];
     let mut planners: Vec<PlannerRow> = PlannerKind::ALL
         .iter()
@@ -407,12 +412,12 @@ pub fn run_with_progress(
         .map(|&k| {
             // Hybrid A* takes milliseconds a query: it runs on the first queries only.
             let qs = if k == PlannerKind::HybridAstar { hybrid_queries } else { queries };
-            run_planner(k.name(), k.build(field).as_ref(), field, qs, on_progress)
+            run_planner(k.name(), k.build(field, robot).as_ref(), field, robot, qs, on_progress)
         })
         .collect();
     for (name, model) in &config.models {
-        let planner = Dqn::new(PlannerKind::Dqn, field, Ok(model.clone()));
-        planners.push(run_planner(name, &planner, field, queries, on_progress));
+        let planner = Dqn::new(PlannerKind::Dqn, field, robot, Ok(model.clone()));
+        planners.push(run_planner(name, &planner, field, robot, queries, on_progress));
     }
     let optimum = planners
         .iter()
@@ -428,9 +433,9 @@ pub fn run_with_progress(
             for rows in [65, 650, 6500] {
                 let field = scaled_field(rows, 50.0, blocks, config.seed);
                 let queries = random_queries(&field, config.scale_queries, config.seed);
-                let astar = PlannerKind::Astar.build(&field);
+                let astar = PlannerKind::Astar.build(&field, robot);
                 let what = format!("astar on {}", field.name());
-                let row = run_planner(&what, astar.as_ref(), &field, &queries, on_progress);
+                let row = run_planner(&what, astar.as_ref(), &field, robot, &queries, on_progress);
                 scaling.push(ScaleRow {
                     field: field.name().to_string(),
                     rows,
@@ -447,7 +452,7 @@ pub fn run_with_progress(
         Vec::new()
     } else {
         on_progress(Progress { what: "hybrid-astar table", done: 0, total: 1 });
-        hybrid_table(field, hybrid_queries, &optimum, config.seed)
+        hybrid_table(field, hybrid_queries, &optimum, config.seed, robot)
     };
     Report {
         field: field.name().to_string(),

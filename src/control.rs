@@ -12,16 +12,7 @@ pub mod pid;
 
 use serde::Serialize;
 
-use crate::mission::Robot;
-
-/// A pose in the field frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Pose2 {
-    pub x_m: f64,
-    pub y_m: f64,
-    /// Counter-clockwise from +x.
-    pub yaw_rad: f64,
-}
+use crate::robot::{FieldPose, Robot};
 
 /// A command to the drive: forward speed (negative: reverse) and yaw rate.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -91,8 +82,6 @@ pub struct ControlConfig {
     /// Slowest approach speed, so that the last centimetres do not take forever. A drive
     /// brakes when braking from its speed ends nearest its target.
     pub creep_mps: f64,
-    /// How far beyond the row end the whole footprint must be before turning on the headland.
-    pub headland_margin_m: f64,
     /// Share of each new measurement the pose filter takes ([`Estimator`]).
     pub estimator_gain: f64,
 }
@@ -104,7 +93,6 @@ impl Default for ControlConfig {
             mpc: mpc::MpcConfig::default(),
             pid: pid::PidConfig::default(),
             creep_mps: 0.05,
-            headland_margin_m: 0.3,
             estimator_gain: 0.15,
         }
     }
@@ -115,7 +103,7 @@ impl Default for ControlConfig {
 /// white RTK-like noise of 2 cm it roughly halves the noise the controllers see.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimator {
-    pose: Option<Pose2>,
+    pose: Option<FieldPose>,
     gain: f64,
 }
 
@@ -125,18 +113,18 @@ impl Estimator {
     }
 
     /// Folds in a measurement taken after `command` was applied for `dt_s`.
-    pub fn update(&mut self, measured: Pose2, command: Command, dt_s: f64) -> Pose2 {
+    pub fn update(&mut self, measured: FieldPose, command: Command, dt_s: f64) -> FieldPose {
         let next = match self.pose {
             None => measured,
             Some(p) => {
                 let yaw = p.yaw_rad + command.yaw_rate_rps * dt_s;
                 let mid = p.yaw_rad + 0.5 * command.yaw_rate_rps * dt_s;
-                let predicted = Pose2 {
+                let predicted = FieldPose {
                     x_m: p.x_m + command.speed_mps * mid.cos() * dt_s,
                     y_m: p.y_m + command.speed_mps * mid.sin() * dt_s,
                     yaw_rad: yaw,
                 };
-                Pose2 {
+                FieldPose {
                     x_m: predicted.x_m + self.gain * (measured.x_m - predicted.x_m),
                     y_m: predicted.y_m + self.gain * (measured.y_m - predicted.y_m),
                     yaw_rad: wrap(
@@ -203,7 +191,7 @@ mod tests {
 
     #[test]
     fn clamp_respects_every_limit() {
-        let limits = Limits::of(&Robot::default());
+        let limits = Limits::of(&Robot::AMIGA);
         let prev = Command { speed_mps: 0.2, yaw_rate_rps: 0.0 };
         let c = limits.clamp(prev, Command { speed_mps: 5.0, yaw_rate_rps: -9.0 }, 0.1);
         assert!(limits.admits(prev, c, 0.1));

@@ -14,7 +14,7 @@
 //! use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query, validate};
 //!
 //! let field = Field::from_yaml_str(builtin::yaml("paper-65").unwrap(), "paper-65")?;
-//! let planner = PlannerKind::Astar.build(&field);
+//! let planner = PlannerKind::Astar.build(&field, &Robot::AMIGA);
 //! let query = Query {
 //!     start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
 //!     goal: Goal { row: 47, y: 30.0 },
@@ -23,7 +23,7 @@
 //! // Back out by the bottom row end, 14 lanes across, into lane 46 facing down.
 //! assert!((plan.length_m - (78.0 + 14.0 * 2.38 + 30.0)).abs() < 1e-9);
 //! assert_eq!(plan.actions(), Some(vec![[0, 1], [1, 47], [1, 1]]));
-//! assert!(validate(&field, &query, &plan).is_ok());
+//! assert!(validate(&field, &Robot::AMIGA, &query, &plan).is_ok());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
@@ -39,6 +39,7 @@ pub mod mission;
 pub mod planner;
 pub mod program;
 pub mod rl;
+pub mod robot;
 pub mod sim;
 mod snippet;
 mod suggest;

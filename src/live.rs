@@ -14,12 +14,14 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::control::{Pose2, wrap};
+use crate::control::wrap;
 use crate::field::Field;
-use crate::mission::{Mission, Robot};
+use crate::mission::Mission;
 use crate::planner::{Destination, Heading, Leg, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::program::text::{self, duration, metres, phase_brief};
 use crate::program::{self, Outcome, Phase, Program, Replan, Trip};
+use crate::robot::FieldPose;
+use crate::robot::Robot;
 use crate::sim::journal::{Journal, JournalError, OperatorLine};
 use crate::sim::{
     Detach, Directive, Event, Report, SampleStatus, SimConfig, SimVehicle, Status, Supervisor,
@@ -120,7 +122,7 @@ pub struct Snapshot {
     pub eta_s: Option<f64>,
     pub paused: bool,
     pub planner: String,
-    pub pose: Option<Pose2>,
+    pub pose: Option<FieldPose>,
     /// The lane the robot is in, and the field's lane count.
     pub lane: u32,
     pub lanes: u32,
@@ -365,7 +367,7 @@ impl Planner for Timed {
 
 fn timed(stats: Arc<Mutex<PlanStats>>) -> impl Fn(PlannerKind, &Field, &Robot) -> Box<dyn Planner> {
     move |kind, field, robot| {
-        Box::new(Timed { inner: kind.build_for(field, robot), stats: stats.clone() })
+        Box::new(Timed { inner: kind.build(field, robot), stats: stats.clone() })
     }
 }
 
@@ -864,7 +866,7 @@ fn snapshot(mission: &Mission, status: &Status<'_>, plans: &PlanStats, seen: &Se
 
 /// The phase being driven, as the robot at `pose` in `lane` drives it (see
 /// [`text::phase_now`]): facing means within 10 degrees of the way the phase ends.
-fn phase_in(phase: &Phase, lane: u32, pose: Pose2) -> String {
+fn phase_in(phase: &Phase, lane: u32, pose: FieldPose) -> String {
     let facing = match phase {
         Phase::SwitchLane { heading, .. } => {
             let yaw = if *heading == Heading::Up { FRAC_PI_2 } else { -FRAC_PI_2 };
@@ -882,7 +884,7 @@ fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) -> Candidat
     let program = status.program;
     let field = &mission.field;
     let current = program.planner;
-    let asked = next_planner(current, field);
+    let asked = next_planner(current, field, &mission.robot);
     let (current_m, current_s) = remaining(status);
     let mut c = Candidate {
         current: current.to_string(),
@@ -941,7 +943,7 @@ fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) -> Candidat
     }
     let what = Replan { start, samples, planner: Some(asked) };
     let planned =
-        program::compile_with(mission, &what, &|kind, field, robot| kind.build_for(field, robot));
+        program::compile_with(mission, &what, &|kind, field, robot| kind.build(field, robot));
     let t = &planned.totals;
     c.planned = t.planned;
     c.length_m = lead_m + t.length_m;
@@ -983,7 +985,7 @@ mod tests {
     }
 
     /// A status at `pose` in phase `phase` of step `next`.
-    fn status<'p>(program: &'p Program, next: usize, phase: usize, pose: Pose2) -> Status<'p> {
+    fn status<'p>(program: &'p Program, next: usize, phase: usize, pose: FieldPose) -> Status<'p> {
         Status {
             tick: 1,
             time_s: 100.0,
@@ -1024,8 +1026,8 @@ mod tests {
         let (next, phase) = at.expect("the demo's switch from lane 5 to lane 4");
         let field = &mission.field;
         let pose =
-            |lane: u32, yaw_rad: f64| Pose2 { x_m: field.lane_x_m(lane), y_m: 15.0, yaw_rad };
-        let shown = |pose: Pose2| {
+            |lane: u32, yaw_rad: f64| FieldPose { x_m: field.lane_x_m(lane), y_m: 15.0, yaw_rad };
+        let shown = |pose: FieldPose| {
             let s = snapshot(
                 &mission,
                 &status(&program, next, phase, pose),
@@ -1097,7 +1099,7 @@ mod tests {
             })
             .expect("a lane phase");
         let y = (from_y + to_y) / 2.0;
-        let pose = Pose2 { x_m: mission.field.lane_x_m(lane), y_m: y, yaw_rad: FRAC_PI_2 };
+        let pose = FieldPose { x_m: mission.field.lane_x_m(lane), y_m: y, yaw_rad: FRAC_PI_2 };
         let s = snapshot(
             &mission,
             &status(&program, next, phase, pose),

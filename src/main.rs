@@ -321,6 +321,10 @@ impl From<BatchFileError> for Failure {
     }
 }
 
+/// The robot of the commands that plan without a mission (`plan --field`, `plan --batch`,
+/// `bench`): the Amiga profile a mission starts from, as their help says.
+const ROBOT_WITHOUT_MISSION: furrow::robot::Robot = furrow::robot::Robot::AMIGA;
+
 fn output_error(e: io::Error) -> Failure {
     Failure::Output(e.to_string())
 }
@@ -1035,7 +1039,7 @@ fn plan(
     json: bool,
 ) -> Result<(), Failure> {
     let field = field::resolve(field)?;
-    let planner = kind.build(&field);
+    let planner = kind.build(&field, &ROBOT_WITHOUT_MISSION);
     if let Some(path) = batch_path {
         let input = open(&path)?;
         let stdout = io::stdout().lock();
@@ -1101,7 +1105,7 @@ fn plan_poses(
     let Some((start, goal)) = single else {
         return Err(Failure::Input(miette::miette!("--poses needs --from and --to")));
     };
-    let robot = furrow::mission::Robot::default();
+    let robot = ROBOT_WITHOUT_MISSION;
     let planner = Hybrid::new(&field, &robot);
     let query = Query { start, goal };
     let started = std::time::Instant::now();
@@ -1260,8 +1264,16 @@ fn bench(
         }
         None => None,
     };
-    let config =
-        BenchConfig { queries, source, reference, scale_queries, seed, models, hybrid_queries };
+    let config = BenchConfig {
+        queries,
+        source,
+        reference,
+        scale_queries,
+        seed,
+        robot: ROBOT_WITHOUT_MISSION,
+        models,
+        hybrid_queries,
+    };
     // Progress on a terminal (stderr); indicatif draws nothing into a pipe or a log.
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(

@@ -22,6 +22,7 @@ use std::path::Path;
 use crate::field::Field;
 use crate::input::ReadError;
 use crate::planner::{PlannerKind, Pose};
+use crate::robot::Robot;
 
 pub use crate::suggest::did_you_mean;
 pub use analyze::{SourceMap, analyze};
@@ -64,56 +65,6 @@ pub struct GpsPoint {
     pub lon_deg: f64,
     /// Distance from the point to the row it was snapped to.
     pub snap_m: f64,
-}
-
-/// The robot profile. Defaults describe a farm-ng Amiga set up for stalk sampling; set
-/// them from your robot.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Robot {
-    pub speed_mps: f64,
-    pub reverse_speed_mps: f64,
-    /// Time of the turning in one row switch (both 90 degree turns, or one turn-around).
-    pub turn_s: f64,
-    /// Time standing at a sample.
-    pub dwell_s: f64,
-    /// Distance between the centres of the left and right wheels.
-    pub track_m: f64,
-    pub wheel_width_m: f64,
-    /// Ground clearance under the chassis.
-    pub clearance_m: f64,
-    /// Length of the footprint along the heading.
-    pub length_m: f64,
-    /// How far from the robot's centreline, to its left, the arm reaches.
-    pub arm_reach_m: f64,
-    /// Largest speed change per second, forward or reverse.
-    pub accel_mps2: f64,
-    /// Largest turn rate.
-    pub yaw_rate_dps: f64,
-}
-
-impl Robot {
-    /// The radius of the circle the footprint sweeps turning in place: its half diagonal.
-    pub fn turn_radius_m(&self) -> f64 {
-        (self.length_m / 2.0).hypot((self.track_m + self.wheel_width_m) / 2.0)
-    }
-}
-
-impl Default for Robot {
-    fn default() -> Self {
-        Robot {
-            speed_mps: 1.0,
-            reverse_speed_mps: 0.5,
-            turn_s: 8.0,
-            dwell_s: 30.0,
-            track_m: 1.5,
-            wheel_width_m: 0.15,
-            clearance_m: 0.75,
-            length_m: 1.4,
-            arm_reach_m: 1.6,
-            accel_mps2: 0.5,
-            yaw_rate_dps: 30.0,
-        }
-    }
 }
 
 /// The order samples are visited in.

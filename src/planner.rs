@@ -21,7 +21,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::field::Field;
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 pub use astar::Astar;
 pub use dqn::{Dqn, Model, ModelError, PolicyFailure, Shipped};
@@ -29,7 +29,7 @@ pub use heuristic::Heuristic;
 pub use plan::{Action, Corner, Leg, Plan, corners_length_m};
 pub use plan_error::PlanError;
 pub use query::{Destination, Goal, Heading, ParseQueryError, Pose, Query};
-pub use validate::{Violation, validate, validate_for, validate_to};
+pub use validate::{Violation, validate, validate_to};
 
 /// A path planner bound to one field.
 pub trait Planner: Send + Sync {
@@ -75,20 +75,15 @@ impl PlannerKind {
         PlannerKind::NAMES[self as usize]
     }
 
-    /// Builds this planner for `field` and the default robot.
-    pub fn build(self, field: &Field) -> Box<dyn Planner> {
-        self.build_for(field, &Robot::default())
-    }
-
     /// Builds this planner for `field` and `robot` (the robot's size decides which row
     /// switches headland obstacles obstruct; `hybrid-astar` plans with its footprint). Any
     /// per-field precomputation happens here.
-    pub fn build_for(self, field: &Field, robot: &Robot) -> Box<dyn Planner> {
+    pub fn build(self, field: &Field, robot: &Robot) -> Box<dyn Planner> {
         match self {
-            PlannerKind::Heuristic => Box::new(Heuristic::for_robot(field, robot)),
-            PlannerKind::Astar => Box::new(Astar::for_robot(field, robot)),
-            PlannerKind::Dqn => Box::new(Dqn::new(self, field, Shipped::Relative.model())),
-            PlannerKind::DqnPaper => Box::new(Dqn::new(self, field, Shipped::Paper.model())),
+            PlannerKind::Heuristic => Box::new(Heuristic::new(field, robot)),
+            PlannerKind::Astar => Box::new(Astar::new(field, robot)),
+            PlannerKind::Dqn => Box::new(Dqn::new(self, field, robot, Shipped::Relative.model())),
+            PlannerKind::DqnPaper => Box::new(Dqn::new(self, field, robot, Shipped::Paper.model())),
             PlannerKind::HybridAstar => Box::new(hybrid::Hybrid::new(field, robot)),
         }
     }
@@ -104,11 +99,10 @@ impl PlannerKind {
 
     /// Why this planner cannot plan on `field` at all (the DQN planners: a field with alleys
     /// or blocks, or more rows than they were trained on; hybrid A*: a field too large for
-    /// its grid), or `None`.
-    pub fn unfit(self, field: &Field) -> Option<String> {
+    /// its grid for `robot`), or `None`.
+    pub fn unfit(self, field: &Field, robot: &Robot) -> Option<String> {
         if self == PlannerKind::HybridAstar {
-            let robot = Robot::default();
-            return hybrid::grid::Grid::fits(field, &robot, hybrid::grid::DEFAULT_RESOLUTION_M)
+            return hybrid::grid::Grid::fits(field, robot, hybrid::grid::DEFAULT_RESOLUTION_M)
                 .err()
                 .map(|e| e.to_string());
         }

@@ -17,10 +17,11 @@ use crate::field::Field;
 pub use geojson::{GeoJsonError, to_geojson};
 pub use text::render_text;
 
-use crate::mission::{Finish, Mission, OnUnreachable, Order, Robot, Sample};
+use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};
 use crate::planner::{
     Corner, Destination, Goal, Heading, Leg, Plan, PlanError, Planner, PlannerKind, Pose,
 };
+use crate::robot::Robot;
 
 /// A compiled mission.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -158,7 +159,7 @@ pub struct Totals {
     pub duration_s: f64,
 }
 
-/// Builds a planner of a kind for a field and the mission's robot: [`PlannerKind::build_for`],
+/// Builds a planner of a kind for a field and the mission's robot: [`PlannerKind::build`],
 /// or a wrapper of it (the live run wraps planners to time them; this module reads no clock
 /// itself).
 pub type BuildPlanner<'b> = &'b dyn Fn(PlannerKind, &Field, &Robot) -> Box<dyn Planner>;
@@ -223,7 +224,7 @@ impl Replan {
 
 /// Compiles a mission into a program.
 pub fn compile(mission: &Mission) -> Program {
-    compile_with(mission, &Replan::all(mission), &|kind, field, robot| kind.build_for(field, robot))
+    compile_with(mission, &Replan::all(mission), &|kind, field, robot| kind.build(field, robot))
 }
 
 /// Compiles what `what` names of a mission, with planners from `build`.

@@ -8,7 +8,7 @@
 pub mod journal;
 mod report;
 mod runner;
-pub mod safety;
+
 pub mod vehicle;
 
 use serde::Serialize;

@@ -4,6 +4,7 @@ use furrow::batch::Answer;
 use furrow::planner::{Query, validate};
 
 use crate::support::{furrow, shipped, stderr, stdout};
+use furrow::robot::Robot;
 
 #[test]
 fn batch_answers_every_line_in_order() {
@@ -35,7 +36,7 @@ not json
                 assert!(*ok && *plan_us >= 0.0);
                 let plan = furrow::planner::Plan { length_m: *length_m, legs: legs.clone() };
                 let query = query.expect("only valid queries are planned");
-                assert!(validate(&field, &query, &plan).is_ok());
+                assert!(validate(&field, &Robot::AMIGA, &query, &plan).is_ok());
                 assert_eq!(actions, &plan.actions());
             }
         }
@@ -253,7 +254,7 @@ fn plan_poses_prints_the_checked_path_of_hybrid_astar() {
     // The legs in the same answer are the plan contract, valid on the field.
     let plan: furrow::planner::Plan = serde_json::from_value(answer.clone()).expect("a plan");
     let q = crate::support::query(3, 10.0, furrow::planner::Heading::Down, 11, 5.0);
-    assert!(validate(&shipped("yard-12"), &q, &plan).is_ok());
+    assert!(validate(&shipped("yard-12"), &Robot::AMIGA, &q, &plan).is_ok());
     let text = furrow(&args, "");
     assert!(stdout(&text).contains("every pose clear by the exact footprint check"));
     // The lane-graph planners have no poses to give.

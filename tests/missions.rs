@@ -5,11 +5,12 @@
 use std::path::{Path, PathBuf};
 
 use furrow::mission::{self, Checked, Mission, Order, Sample, Source};
-use furrow::planner::{Destination, Goal, Heading, Pose, validate_for};
+use furrow::planner::{Destination, Goal, Heading, Pose, validate_to};
 use furrow::program::{self, Outcome, Program};
 use proptest::prelude::*;
 
 use crate::support::{ROOT, furrow, shipped, stderr};
+use furrow::robot::Robot;
 
 /// A mission file's path relative to the repository root (the tests' working directory),
 /// so that diagnostics and snapshots name it the same way on every machine.
@@ -32,7 +33,7 @@ fn assert_valid(mission: &Mission, program: &Program) {
     for step in &program.steps {
         if let Outcome::Planned(trip) = &step.outcome {
             let dest = Destination::Sample(Goal { row: step.row, y: step.y_m });
-            let length = validate_for(&mission.field, &mission.robot, at, dest, &trip.plan)
+            let length = validate_to(&mission.field, &mission.robot, at, dest, &trip.plan)
                 .unwrap_or_else(|v| panic!("{}: sample {}: {v}", mission.name, step.sample + 1));
             assert!((length - trip.length_m).abs() < 1e-6);
             let phases: f64 = trip.phases.iter().map(|p| p.length_m()).sum();
@@ -46,7 +47,7 @@ fn assert_valid(mission: &Mission, program: &Program) {
             mission::Finish::Pose(p) => p,
             mission::Finish::Stay => panic!("a finish trip for `finish stay`"),
         };
-        validate_for(&mission.field, &mission.robot, at, Destination::Pose(home), &trip.plan)
+        validate_to(&mission.field, &mission.robot, at, Destination::Pose(home), &trip.plan)
             .expect("the finish trip replays");
     }
 }
@@ -145,7 +146,7 @@ fn plan_prints_the_program() {
 /// The greedy order by brute force: at every step plan every remaining sample and take the
 /// shortest, ties to the one listed first.
 fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
-    let planner = mission.planner.build(&mission.field);
+    let planner = mission.planner.build(&mission.field, &Robot::AMIGA);
     let mut at = mission.start;
     let mut remaining: Vec<usize> = (0..mission.samples.len()).collect();
     let mut order = Vec::new();

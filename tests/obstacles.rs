@@ -3,9 +3,9 @@
 //! validator pose by pose, the exact footprint check and the simulator, never touches one.
 
 use furrow::field::Field;
-use furrow::mission::Robot;
 use furrow::planner::hybrid::{Hybrid, poses};
 use furrow::planner::{Corner, Heading::*, Leg, Plan, PlanError, PlannerKind, validate};
+use furrow::robot::Robot;
 
 use crate::support::{field, plan, query, shipped};
 
@@ -43,10 +43,10 @@ fn the_lane_graph_switches_elsewhere_and_hybrid_astar_goes_around() {
     assert!(via.len() >= 2 && via.iter().any(|c| c.y_m < -4.5 - 0.825), "{via:?}");
     assert!(p.length_m < 40.0, "around the trailer is shorter than over the top: {}", p.length_m);
     // Every pose of the search's path is clear by the exact geometry.
-    let h = Hybrid::new(&yard, &Robot::default());
+    let h = Hybrid::new(&yard, &Robot::AMIGA);
     let (found, _) = h.plan_found(q.start, q.destination()).expect("plans");
     let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());
-    assert_eq!(poses::check(&yard, &Robot::default(), &dense, 1e-6), Ok(()));
+    assert_eq!(poses::check(&yard, &Robot::AMIGA, &dense, 1e-6), Ok(()));
 }
 
 #[test]
@@ -68,7 +68,7 @@ fn where_every_lane_graph_route_is_obstructed_the_errors_say_so() {
     let p = plan(PlannerKind::HybridAstar, &f, &q).expect("hybrid-astar goes around");
     assert!(p.legs.iter().any(|l| matches!(l, Leg::Cross { via, .. } if !via.is_empty())));
     // The DQN planners know no obstacles: they refuse the field.
-    assert!(PlannerKind::Dqn.unfit(&f).is_some_and(|why| why.contains("obstacles")));
+    assert!(PlannerKind::Dqn.unfit(&f, &Robot::AMIGA).is_some_and(|why| why.contains("obstacles")));
 }
 
 #[test]
@@ -84,7 +84,7 @@ fn the_validator_refuses_a_switch_through_an_obstacle() {
             Leg::Drive { lane: 10, from_y: 0.0, to_y: 5.0, heading: Down },
         ],
     };
-    let e = validate(&yard, &q, &plain).expect_err("through the trailer");
+    let e = validate(&yard, &Robot::AMIGA, &q, &plain).expect_err("through the trailer");
     assert!(e.to_string().contains("obstacle `trailer`"), "{e}");
     // Its own way, by corners: straight under the trailer is fine, through it is not.
     let around = |depth: f64| {
@@ -96,16 +96,22 @@ fn the_validator_refuses_a_switch_through_an_obstacle() {
         let length_m = 10.0 + depth + 7.0 * 0.76 + depth + 5.0;
         Plan { length_m, legs: vec![plain.legs[0].clone(), cross, plain.legs[2].clone()] }
     };
-    let length = validate(&yard, &q, &around(6.0)).expect("6 m down clears the trailer");
+    let length =
+        validate(&yard, &Robot::AMIGA, &q, &around(6.0)).expect("6 m down clears the trailer");
     assert!((length - (10.0 + 12.0 + 5.32 + 5.0)).abs() < 1e-9);
-    let e = validate(&yard, &q, &around(3.0)).expect_err("3 m down is inside it");
+    let e = validate(&yard, &Robot::AMIGA, &q, &around(3.0)).expect_err("3 m down is inside it");
     assert!(e.to_string().contains("trailer"), "{e}");
     // A corner off its lane, or a last corner facing the wrong way, is refused too.
     let mut bad = around(6.0);
     if let Leg::Cross { via, .. } = &mut bad.legs[1] {
         via[1].yaw_deg = 90.0;
     }
-    assert!(validate(&yard, &q, &bad).expect_err("faces up").to_string().contains("does not face"));
+    assert!(
+        validate(&yard, &Robot::AMIGA, &q, &bad)
+            .expect_err("faces up")
+            .to_string()
+            .contains("does not face")
+    );
 }
 
 #[test]
@@ -199,14 +205,110 @@ proptest! {
         let q = query(lane, s.1 * f.row_length_m(), heading, row, g.1 * f.row_length_m());
         prop_assume!(q.check(&f).is_ok());
         let astar = plan(PlannerKind::Astar, &f, &q);
-        let robot = Robot::default();
+        let robot = Robot::AMIGA;
         match Hybrid::new(&f, &robot).plan_found(q.start, q.destination()) {
             Ok((found, p)) => {
-                prop_assert!(validate(&f, &q, &p).is_ok(), "{:?}", validate(&f, &q, &p));
+                prop_assert!(validate(&f, &Robot::AMIGA, &q, &p).is_ok(), "{:?}", validate(&f, &Robot::AMIGA, &q, &p));
                 let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());
                 prop_assert_eq!(poses::check(&f, &robot, &dense, 1e-6), Ok(()));
             }
             Err(e) => prop_assert!(astar.is_err(), "astar plans it, hybrid-astar says: {e}"),
         }
+    }
+}
+
+/// A vehicle that records the farthest it drove beyond each row end (true poses).
+struct Reach {
+    inner: furrow::sim::SimVehicle,
+    row_length_m: f64,
+    below_m: f64,
+    above_m: f64,
+}
+
+impl furrow::sim::Vehicle for Reach {
+    fn estimate(&mut self) -> furrow::robot::FieldPose {
+        self.inner.estimate()
+    }
+    fn true_pose(&self) -> furrow::robot::FieldPose {
+        self.inner.true_pose()
+    }
+    fn send(&mut self, command: furrow::control::Command) {
+        self.inner.send(command);
+    }
+    fn advance(&mut self, dt_s: f64) {
+        self.inner.advance(dt_s);
+        let y = self.inner.true_pose().y_m;
+        self.below_m = self.below_m.max(-y);
+        self.above_m = self.above_m.max(y - self.row_length_m);
+    }
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+}
+
+/// Regression: the planners and the validator took the row switch's depth from the
+/// controllers' default margin while the runner took it from its own configuration, so a
+/// robot set to keep a larger margin was planned through switches it then drove into. Now
+/// the margin is the mission's robot setting, and the lane graph, the validator and the
+/// runner all read `Robot::switch_depth_m`.
+#[test]
+fn regression_planner_validator_and_runner_disagreed_on_the_switch_depth() {
+    use furrow::program::{self, Outcome};
+    use furrow::sim::{self, Noise, SimConfig, SimVehicle};
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A pallet on the bottom headland 3 to 5 m below the row end, behind lanes 3 to 10:
+    // beyond the Amiga's switch (2 x 1.08 + 0.3 = 2.46 m), within one with a 1.5 m margin.
+    let yard = std::fs::read_to_string(format!("{}/fields/yard-12.yaml", crate::support::ROOT))
+        .expect("shipped");
+    let yard = &yard[..yard.find("obstacles:").expect("obstacles")];
+    let field_yaml =
+        format!("{yard}obstacles:\n  - {{ name: pallet, x_m: [3.6, 5.9], y_m: [-5.0, -3.0] }}\n");
+    std::fs::write(dir.path().join("pallet.yaml"), field_yaml).expect("field written");
+    let mission = |robot: &str| {
+        let text = format!(
+            "mission \"deep\" on field \"pallet.yaml\"\n{robot}start at lane 3, 10 m, heading down\nsample row 11 at 5 m\n"
+        );
+        let path = dir.path().join("deep.mission");
+        let c = furrow::mission::check(furrow::mission::Source::new(&path, text));
+        c.mission.unwrap_or_else(|| panic!("{:#?}", c.diagnostics))
+    };
+    for (robot, margin_m, planned_m) in [("", 0.3, 20.32), ("robot margin 1.5 m\n", 1.5, 70.32)] {
+        let m = mission(robot);
+        assert_eq!(m.robot.headland_margin_m, margin_m);
+        let depth_m = m.robot.switch_depth_m();
+        // Planned: the bottom switch only where it clears the pallet.
+        let p = program::compile(&m);
+        let Outcome::Planned(trip) = &p.steps[0].outcome else {
+            panic!("planned: {:?}", p.steps[0].outcome);
+        };
+        assert!((trip.length_m - planned_m).abs() < 1e-9, "margin {margin_m}: {}", trip.length_m);
+        // Validated with the same depth: the plain bottom switch (lane 3 to lane 10) is
+        // refused exactly when the depth reaches the pallet.
+        let q = query(3, 10.0, Down, 11, 5.0);
+        assert_eq!(validate(&m.field, &m.robot, &q, &trip.plan), Ok(planned_m));
+        let bottom = Plan {
+            length_m: 20.32,
+            legs: vec![
+                Leg::Drive { lane: 3, from_y: 10.0, to_y: 0.0, heading: Down },
+                Leg::cross(0.0, 3, 10, Down),
+                Leg::Drive { lane: 10, from_y: 0.0, to_y: 5.0, heading: Down },
+            ],
+        };
+        let refused = validate(&m.field, &m.robot, &q, &bottom).is_err();
+        assert_eq!(refused, depth_m > 3.0, "margin {margin_m}, depth {depth_m}");
+        // Driven with the same depth: the robot's centre goes the margin and one turn radius
+        // beyond the row end, so its turning circle reaches the depth and no farther.
+        let config = SimConfig { noise: Noise::default(), seed: 1, ..SimConfig::default() };
+        let mut v = Reach {
+            inner: SimVehicle::at_start(&m, Noise::default(), 1),
+            row_length_m: m.field.row_length_m(),
+            below_m: 0.0,
+            above_m: 0.0,
+        };
+        let report = sim::run(&m, &p, &config, &mut v, |_| {});
+        assert!(report.failures.is_empty(), "{:#?}", report.failures);
+        let driven_m = v.below_m.max(v.above_m) + m.robot.turn_radius_m();
+        assert!((driven_m - depth_m).abs() < 0.05, "drove {driven_m} m deep, planned {depth_m}");
     }
 }

@@ -21,6 +21,7 @@ use furrow::sim::{
 use furrow::tui::{App, UiEvent};
 
 use crate::support::{Recording, mission};
+use furrow::robot::Robot;
 
 /// Directives at fixed ticks; while paused, the next held one (or resume).
 struct Script {
@@ -55,9 +56,8 @@ impl Supervisor for Script {
         self.held.pop_front().unwrap_or(Directive::Resume)
     }
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
-        let program = program::compile_with(mission, what, &|kind, field, robot| {
-            kind.build_for(field, robot)
-        });
+        let program =
+            program::compile_with(mission, what, &|kind, field, robot| kind.build(field, robot));
         self.programs.push((what.clone(), program.clone()));
         program
     }
@@ -78,7 +78,7 @@ fn validate_replans(m: &Mission, programs: &[(Replan, Program)]) {
         for step in &program.steps {
             if let Outcome::Planned(trip) = &step.outcome {
                 let goal = Destination::Sample(Goal { row: step.row, y: step.y_m });
-                validate_to(&m.field, at, goal, &trip.plan)
+                validate_to(&m.field, &Robot::AMIGA, at, goal, &trip.plan)
                     .unwrap_or_else(|v| panic!("replanned trip to sample {}: {v}", step.sample));
                 at = trip.end;
             }

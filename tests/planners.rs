@@ -3,6 +3,7 @@
 use furrow::planner::{Heading::*, Leg, PlanError, PlannerKind, Query};
 
 use crate::support::{field, plan, query};
+use furrow::robot::Robot;
 
 const BOTH: [PlannerKind; 2] = [PlannerKind::Heuristic, PlannerKind::Astar];
 
@@ -137,7 +138,7 @@ fn unreachable_goals_are_errors() {
 fn bad_queries_are_typed_errors() {
     let f = field(PLAIN);
     for kind in BOTH {
-        let planner = kind.build(&f);
+        let planner = kind.build(&f, &Robot::AMIGA);
         let cases = [
             (query(0, 1.0, Up, 1, 1.0), "lane 0 does not exist"),
             (query(9, 1.0, Up, 1, 1.0), "lane 9 does not exist"),
@@ -248,8 +249,11 @@ fn dqn_refuses_what_it_cannot_plan() {
     let home = furrow::planner::Pose { lane: 1, y: 0.0, heading: Down };
     let dest = furrow::planner::Destination::Pose(home);
     let start = furrow::planner::Pose { lane: 20, y: 90.0, heading: Up };
-    let p = PlannerKind::Dqn.build(&iowa).plan_to(start, dest).expect("to a pose by astar");
-    let a = PlannerKind::Astar.build(&iowa).plan_to(start, dest).expect("astar");
+    let p = PlannerKind::Dqn
+        .build(&iowa, &Robot::AMIGA)
+        .plan_to(start, dest)
+        .expect("to a pose by astar");
+    let a = PlannerKind::Astar.build(&iowa, &Robot::AMIGA).plan_to(start, dest).expect("astar");
     assert_eq!(p.length_m, a.length_m);
 }
 

@@ -6,10 +6,10 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use furrow::field::{Field, RawAlley, RawBlock, RawField, RawObstacle};
-use furrow::mission::Robot;
 use furrow::planner::{
     Destination, Goal, Heading, PlanError, PlannerKind, Pose, Query, validate_to,
 };
+use furrow::robot::Robot;
 use ordered_float::OrderedFloat;
 use proptest::prelude::*;
 
@@ -20,7 +20,7 @@ use crate::support::plan;
 /// and its width to either side) would overlap an obstacle, the end of that lane as far as the
 /// overlap goes. The obstacles here are rectangles, so their bounds are their shapes.
 fn blocks(field: &Field) -> Vec<(u32, f64, f64)> {
-    let robot = Robot::default();
+    let robot = Robot::AMIGA;
     let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
     let length = field.row_length_m();
     let mut out: Vec<(u32, f64, f64)> =
@@ -72,7 +72,7 @@ fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
     // plus the 0.3 m headland margin beyond it, over the lanes it joins widened by the turn
     // radius; the obstacles here are rectangles, so their bounds are their shapes. Switching
     // lane by lane sweeps the same union as one switch.
-    let r = Robot::default().turn_radius_m();
+    let r = Robot::AMIGA.turn_radius_m();
     let depth = 2.0 * r + 0.3;
     let clear = |y: f64, a: u32, b: u32| {
         let (band_lo, band_hi) = if y == 0.0 { (-depth, 0.0) } else { (length, length + depth) };
@@ -321,9 +321,9 @@ proptest! {
         // Hybrid A* is tested on its own: the default robot does not fit these fields' narrow
         // spacings.
         for kind in PlannerKind::ALL.into_iter().filter(|k| *k != PlannerKind::HybridAstar) {
-            match kind.build(&field).plan_to(q.start, dest) {
+            match kind.build(&field, &Robot::AMIGA).plan_to(q.start, dest) {
                 Ok(p) => {
-                    let length = validate_to(&field, q.start, dest, &p).map_err(|v| TestCaseError::fail(format!("{kind}: {v}")))?;
+                    let length = validate_to(&field, &Robot::AMIGA, q.start, dest, &p).map_err(|v| TestCaseError::fail(format!("{kind}: {v}")))?;
                     let best = best.expect("a plan exists, so the oracle finds one");
                     prop_assert!(length >= best - 1e-6);
                     if kind == PlannerKind::Astar {

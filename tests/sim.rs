@@ -3,9 +3,10 @@
 
 use std::path::Path;
 
-use furrow::control::{Command, Limits, Pose2};
+use furrow::control::{Command, Limits};
 use furrow::mission::{self, Mission};
 use furrow::program::{self, Program};
+use furrow::robot::FieldPose;
 use furrow::sim::{self, Noise, Report, SampleStatus, SimConfig, SimVehicle};
 
 use crate::support::{Recording, mission};
@@ -43,7 +44,7 @@ fn reverse_following_converges_from_an_offset() {
     let m = paper_mission("start at lane 10, 100 m, heading up\nsample row 10 at 50 m\n");
     let p = program::compile(&m);
     let config = SimConfig::default();
-    let start = Pose2 {
+    let start = FieldPose {
         x_m: m.field.lane_x_m(10) + 0.10,
         y_m: 100.0,
         yaw_rad: std::f64::consts::FRAC_PI_2,

@@ -5,6 +5,7 @@ use std::process::{Command, Output, Stdio};
 
 use furrow::field::Field;
 use furrow::planner::{Goal, Heading, Plan, PlanError, PlannerKind, Pose, Query, validate};
+use furrow::robot::Robot;
 
 /// The repository root.
 pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -50,9 +51,9 @@ pub fn query(lane: u32, y: f64, heading: Heading, row: u32, goal_y: f64) -> Quer
 /// Plans `q` with `kind` and, when a plan comes back, checks it with the validator and
 /// checks that its reported length is the replayed one.
 pub fn plan(kind: PlannerKind, field: &Field, q: &Query) -> Result<Plan, PlanError> {
-    let result = kind.build(field).plan(q);
+    let result = kind.build(field, &Robot::AMIGA).plan(q);
     if let Ok(plan) = &result {
-        let length = validate(field, q, plan).unwrap_or_else(|v| {
+        let length = validate(field, &Robot::AMIGA, q, plan).unwrap_or_else(|v| {
             panic!("{kind} produced an invalid plan for {q:?}: {v}\n{plan:#?}")
         });
         assert!((length - plan.length_m).abs() < 1e-6);
@@ -91,10 +92,10 @@ impl Recording {
 }
 
 impl furrow::sim::Vehicle for Recording {
-    fn estimate(&mut self) -> furrow::control::Pose2 {
+    fn estimate(&mut self) -> furrow::robot::FieldPose {
         self.inner.estimate()
     }
-    fn true_pose(&self) -> furrow::control::Pose2 {
+    fn true_pose(&self) -> furrow::robot::FieldPose {
         self.inner.true_pose()
     }
     fn send(&mut self, command: furrow::control::Command) {

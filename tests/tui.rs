@@ -1,9 +1,9 @@
 //! Whole frames of the terminal UI, drawn with ratatui's TestBackend (snapshots).
 
 use crossterm::event::{KeyCode, KeyEvent};
-use furrow::control::Pose2;
 use furrow::live::{Finished, Mark, PlanTally};
 use furrow::program;
+use furrow::robot::FieldPose;
 use furrow::sim::{self, SimConfig};
 use furrow::tui::{App, Snapshot, UiEvent, Update};
 use ratatui::Terminal;
@@ -25,7 +25,7 @@ fn app() -> App {
         eta_s: Some(1640.0),
         paused: false,
         planner: "astar".into(),
-        pose: Some(Pose2 { x_m: 9.5, y_m: 45.0, yaw_rad: std::f64::consts::FRAC_PI_2 }),
+        pose: Some(FieldPose { x_m: 9.5, y_m: 45.0, yaw_rad: std::f64::consts::FRAC_PI_2 }),
         lane: 13,
         lanes: 48,
         row_length_m: 180.0,

@@ -215,7 +215,7 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mission::Robot;
+    use crate::robot::Robot;
 
     fn input(lateral_m: f64, heading_rad: f64, forward: bool) -> MpcInput {
         let v = if forward { 1.0 } else { -0.5 };
@@ -230,7 +230,7 @@ mod tests {
 
     #[test]
     fn steers_back_towards_the_lane() {
-        let limits = Limits::of(&Robot::default());
+        let limits = Limits::of(&Robot::AMIGA);
         let config = MpcConfig::default();
         // 10 cm to the left of the lane, facing along it: turn right (negative yaw rate).
         let c = solve(&config, &limits, 0.1, &input(0.10, 0.0, true)).expect("solves");
@@ -246,7 +246,7 @@ mod tests {
 
     #[test]
     fn respects_the_limits() {
-        let limits = Limits::of(&Robot::default());
+        let limits = Limits::of(&Robot::AMIGA);
         let config = MpcConfig::default();
         for (e, psi) in [(2.0, 0.0), (-2.0, 0.8), (0.0, -1.2)] {
             let i = input(e, psi, true);

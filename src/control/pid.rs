@@ -11,7 +11,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use serde::Serialize;
 
-use super::{Command, ControlConfig, Limits, Pose2, approach_speed, time_to_brake, wrap};
+use super::{Command, ControlConfig, FieldPose, Limits, approach_speed, time_to_brake, wrap};
 
 /// PID gains of the row switch.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -168,7 +168,7 @@ impl Switch {
     /// The next command, or `None` once every stage is done (and the robot has stopped).
     pub fn command(
         &mut self,
-        est: Pose2,
+        est: FieldPose,
         previous: Command,
         limits: &Limits,
         config: &ControlConfig,

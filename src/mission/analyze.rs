@@ -9,9 +9,10 @@ use std::path::{Path, PathBuf};
 use super::mission_error::{MissionError, MissionErrorKind as K};
 use super::raw::{Part, RawFinish, RawMission, RawPose, RawTarget, RobotKey, Syntax};
 use super::source::{Source, Span, Spanned};
-use super::{Finish, GpsPoint, Mission, OnUnreachable, Order, Robot, Sample, did_you_mean};
+use super::{Finish, GpsPoint, Mission, OnUnreachable, Order, Sample, did_you_mean};
 use crate::field::{self, Field, Geo, GeoError};
 use crate::planner::{Destination, Goal, Heading, PlanError, PlannerKind, Pose};
+use crate::robot::Robot;
 
 /// Where each part of a checked mission was written, for later diagnostics (the
 /// interpreter's skipped samples) without putting spans into [`Mission`].
@@ -99,11 +100,12 @@ impl Analyzer<'_> {
             );
         }
         let field = raw.field.as_ref().and_then(|f| self.field(f));
+        let robot = self.robot(&raw.robot);
+        let fit = field.as_ref().zip(robot.as_ref());
         let planner = match &raw.planner {
-            Some(p) => self.planner(p, field.as_ref()),
+            Some(p) => self.planner(p, fit),
             None => Some(PlannerKind::Astar),
         };
-        let robot = self.robot(&raw.robot);
         // The DSL writes `order as listed` where YAML writes `order: as-listed`.
         let orders = self.example_list(ORDERS, &["as listed", "nearest"]);
         let order = self.choice(raw.order.as_ref(), "order", orders).map(|o| match o {
@@ -141,7 +143,7 @@ impl Analyzer<'_> {
             }
         };
         let (samples, map) = match &field {
-            Some(f) => self.samples(raw, f),
+            Some(f) => self.samples(raw, f, robot.as_ref()),
             None => {
                 // Without a field, still check what does not need one.
                 for s in &raw.samples {
@@ -183,12 +185,17 @@ impl Analyzer<'_> {
         }
     }
 
-    /// The planner named at `p`, which must be able to plan on `field` when it is known.
-    fn planner(&mut self, p: &Spanned<String>, field: Option<&Field>) -> Option<PlannerKind> {
+    /// The planner named at `p`, which must be able to plan on the field for the robot when
+    /// both are known.
+    fn planner(
+        &mut self,
+        p: &Spanned<String>,
+        fit: Option<(&Field, &Robot)>,
+    ) -> Option<PlannerKind> {
         match p.value.parse::<PlannerKind>() {
             Ok(kind) => {
-                if let Some(why) = field.and_then(|f| kind.unfit(f)) {
-                    let field = field.map(|f| f.name().to_string()).unwrap_or_default();
+                if let Some((why, field)) = fit.and_then(|(f, r)| Some((kind.unfit(f, r)?, f))) {
+                    let field = field.name().to_string();
                     self.error(p.span, K::PlannerUnfit { planner: kind.name(), field, why });
                     return None;
                 }
@@ -235,7 +242,7 @@ impl Analyzer<'_> {
     }
 
     fn robot(&mut self, settings: &[(RobotKey, Spanned<f64>)]) -> Option<Robot> {
-        let mut robot = Robot::default();
+        let mut robot = Robot::AMIGA;
         let mut ok = true;
         for (key, value) in settings {
             let (range, why) = key.range();
@@ -260,6 +267,7 @@ impl Analyzer<'_> {
                 RobotKey::ArmReachM => &mut robot.arm_reach_m,
                 RobotKey::AccelMps2 => &mut robot.accel_mps2,
                 RobotKey::YawRateDps => &mut robot.yaw_rate_dps,
+                RobotKey::HeadlandMarginM => &mut robot.headland_margin_m,
             };
             *slot = value.value;
         }
@@ -447,14 +455,19 @@ impl Analyzer<'_> {
         Some(((y * 1000.0).round() / 1000.0).clamp(0.0, length))
     }
 
-    fn samples(&mut self, raw: &RawMission, field: &Field) -> (Vec<Sample>, SourceMap) {
+    fn samples(
+        &mut self,
+        raw: &RawMission,
+        field: &Field,
+        robot: Option<&Robot>,
+    ) -> (Vec<Sample>, SourceMap) {
         let mut samples: Vec<Sample> = Vec::new();
         // The first sample at each (row, y), by index: one look-up per sample, not a scan.
         let mut seen: HashMap<(u32, u64), usize> = HashMap::new();
         let mut map = SourceMap::default();
         for s in &raw.samples {
             let planner = match &s.value.planner {
-                Some(p) => match self.planner(p, Some(field)) {
+                Some(p) => match self.planner(p, robot.map(|r| (field, r))) {
                     Some(k) => Some(k),
                     None => continue,
                 },

@@ -161,7 +161,7 @@ fn words(rule: Rule) -> &'static str {
         Rule::sample_stmt | Rule::kw_sample => "`sample`",
         Rule::comment => "a comment",
         Rule::robot_setting | Rule::robot_word => {
-            "a robot setting (speed, reverse, turn, dwell, track, wheel, clearance, length, reach, accel or yaw-rate)"
+            "a robot setting (speed, reverse, turn, dwell, track, wheel, clearance, length, reach, accel, yaw-rate or margin)"
         }
         Rule::unit => "a unit (m, m/s, m/s2, s, deg or deg/s)",
         Rule::lane_pose | Rule::kw_lane => "`lane`",

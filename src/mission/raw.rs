@@ -69,10 +69,11 @@ pub enum RobotKey {
     ArmReachM,
     AccelMps2,
     YawRateDps,
+    HeadlandMarginM,
 }
 
 impl RobotKey {
-    pub const ALL: [RobotKey; 11] = [
+    pub const ALL: [RobotKey; 12] = [
         RobotKey::SpeedMps,
         RobotKey::ReverseSpeedMps,
         RobotKey::TurnS,
@@ -84,6 +85,7 @@ impl RobotKey {
         RobotKey::ArmReachM,
         RobotKey::AccelMps2,
         RobotKey::YawRateDps,
+        RobotKey::HeadlandMarginM,
     ];
 
     /// The YAML key.
@@ -100,6 +102,7 @@ impl RobotKey {
             RobotKey::ArmReachM => "arm_reach_m",
             RobotKey::AccelMps2 => "accel_mps2",
             RobotKey::YawRateDps => "yaw_rate_dps",
+            RobotKey::HeadlandMarginM => "headland_margin_m",
         }
     }
 
@@ -120,6 +123,9 @@ impl RobotKey {
             RobotKey::ArmReachM => (0.1..=5.0, "a sampling arm reaches 0.1 to 5 m"),
             RobotKey::AccelMps2 => (0.01..=10.0, "a field robot accelerates at 0.01 to 10 m/s2"),
             RobotKey::YawRateDps => (1.0..=360.0, "a field robot turns at 1 to 360 deg/s"),
+            RobotKey::HeadlandMarginM => {
+                (0.0..=5.0, "a row switch turns 0 to 5 m clear of the row ends")
+            }
         }
     }
 
@@ -137,6 +143,7 @@ impl RobotKey {
             RobotKey::ArmReachM => ("reach", "m"),
             RobotKey::AccelMps2 => ("accel", "m/s2"),
             RobotKey::YawRateDps => ("yaw-rate", "deg/s"),
+            RobotKey::HeadlandMarginM => ("margin", "m"),
         }
     }
 }

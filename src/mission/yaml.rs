@@ -35,6 +35,7 @@ const ROBOT_KEYS: &[&str] = &[
     "arm_reach_m",
     "accel_mps2",
     "yaw_rate_dps",
+    "headland_margin_m",
 ];
 const LANE_POSE_KEYS: &[&str] = &["lane", "y_m", "heading"];
 const GPS_POSE_KEYS: &[&str] = &["lat", "lon", "heading_deg"];

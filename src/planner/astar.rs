@@ -26,7 +26,7 @@ use super::headland::Headlands;
 use super::plan::PlanBuilder;
 use super::{Destination, Heading, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::field::Field;
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 type Cost = OrderedFloat<f64>;
 
@@ -63,14 +63,9 @@ pub struct Astar {
 }
 
 impl Astar {
-    /// The planner for `field` and the default robot.
-    pub fn new(field: &Field) -> Self {
-        Astar::for_robot(field, &Robot::default())
-    }
-
     /// The planner for `field` and `robot`, whose size decides which row switches the
     /// headland obstacles obstruct.
-    pub fn for_robot(field: &Field, robot: &Robot) -> Self {
+    pub fn new(field: &Field, robot: &Robot) -> Self {
         let headlands = Headlands::new(field, robot);
         let field = &super::headland::lane_graph_field(field, robot);
         let crossings = field.crossings_y_m();

@@ -20,6 +20,7 @@ use std::sync::Arc;
 use crate::field::Field;
 use crate::rl::env::{State, Target};
 use crate::rl::{Action, CropRowEnv, EnvConfig, Move, Orientation};
+use crate::robot::Robot;
 
 use super::plan::{Plan, PlanBuilder};
 use super::query::{Goal, Heading, Pose, check_pose};
@@ -203,14 +204,21 @@ pub fn fits(model: &Result<Arc<Model>, ModelError>, field: &Field) -> Result<(),
 pub struct Dqn {
     kind: PlannerKind,
     field: Field,
+    robot: Robot,
     model: Result<Arc<Model>, ModelError>,
     astar: Astar,
 }
 
 impl Dqn {
-    /// The planner `kind` with `model` (a shipped one, or one just trained).
-    pub fn new(kind: PlannerKind, field: &Field, model: Result<Arc<Model>, ModelError>) -> Dqn {
-        Dqn { kind, field: field.clone(), model, astar: Astar::new(field) }
+    /// The planner `kind` with `model` (a shipped one, or one just trained), for `robot`
+    /// (its plans are validated for it; trips to a pose go to `astar` for it).
+    pub fn new(
+        kind: PlannerKind,
+        field: &Field,
+        robot: &Robot,
+        model: Result<Arc<Model>, ModelError>,
+    ) -> Dqn {
+        Dqn { kind, field: field.clone(), robot: *robot, model, astar: Astar::new(field, robot) }
     }
 
     fn fail(&self, why: impl Into<PolicyFailure>) -> PlanError {
@@ -238,7 +246,7 @@ impl Planner for Dqn {
         let plan = rollout(&self.field, mapping, model.as_ref(), start, goal, MAX_STEPS)
             .map_err(|e| self.fail(e))?;
         // Never an invalid plan marked ok.
-        validate_to(&self.field, start, dest, &plan)
+        validate_to(&self.field, &self.robot, start, dest, &plan)
             .map_err(|v| self.fail(PolicyFailure::Rejected(v.to_string())))?;
         Ok(plan)
     }
@@ -288,7 +296,7 @@ mod tests {
     fn a_rollout_becomes_a_valid_plan_ending_at_the_goal() {
         let field = paper();
         let m = Mapping::of(&field, 10, 65).expect("plain");
-        let astar = PlannerKind::Astar.build(&field);
+        let astar = PlannerKind::Astar.build(&field, &Robot::AMIGA);
         let mut worst: f64 = 1.0;
         for (lane, y, h, row, gy) in [
             (3, 10.5, Heading::Up, 12, 45.0),
@@ -301,7 +309,7 @@ mod tests {
             let goal = Goal { row, y: gy };
             let plan = rollout(&field, m, &Scripted, start, goal, 100).expect("reaches");
             let dest = Destination::Sample(goal);
-            let length = validate_to(&field, start, dest, &plan).expect("valid");
+            let length = validate_to(&field, &Robot::AMIGA, start, dest, &plan).expect("valid");
             let best = astar.plan_to(start, dest).expect("astar").length_m;
             worst = worst.max(length / best);
             assert!(length >= best - 1e-9);

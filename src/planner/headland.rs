@@ -20,9 +20,8 @@
 
 use ::geo::{BooleanOps, BoundingRect, Rect};
 
-use crate::control::ControlConfig;
 use crate::field::{Block, Field};
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 /// A run of lanes `first..=last` at one row end: switchable among themselves, or one sealed
 /// lane.
@@ -42,12 +41,6 @@ pub(crate) struct Headlands {
     alley: [Class; 1],
     /// The obstacle names per row end that obstruct anything, for messages.
     names: [Vec<String>; 2],
-}
-
-/// How far beyond a row end the lane-graph row switch reaches: the turn circle's radius
-/// twice, plus the margin the runner keeps before turning.
-pub(crate) fn switch_depth_m(robot: &Robot) -> f64 {
-    2.0 * robot.turn_radius_m() + ControlConfig::default().headland_margin_m
 }
 
 /// `field` as the lane graph sees it for `robot`: where the robot standing at a row end would
@@ -94,7 +87,7 @@ impl Headlands {
             return Headlands { ends, alley, names };
         }
         let r = robot.turn_radius_m();
-        let depth = switch_depth_m(robot);
+        let depth = robot.switch_depth_m();
         let length = field.row_length_m();
         let (x_lo, x_hi) =
             (field.lane_x_m(*lanes.start()) - 1e3, field.lane_x_m(*lanes.end()) + 1e3);

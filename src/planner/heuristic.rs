@@ -19,7 +19,7 @@ use super::headland::Headlands;
 use super::plan::PlanBuilder;
 use super::{Destination, Plan, PlanError, Planner, PlannerKind, Pose};
 use crate::field::Field;
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 /// The paper's heuristic planner.
 #[derive(Debug, Clone)]
@@ -39,14 +39,9 @@ struct Route {
 }
 
 impl Heuristic {
-    /// The planner for `field` and the default robot.
-    pub fn new(field: &Field) -> Self {
-        Heuristic::for_robot(field, &Robot::default())
-    }
-
     /// The planner for `field` and `robot`, whose size decides which row switches the
     /// headland obstacles obstruct.
-    pub fn for_robot(field: &Field, robot: &Robot) -> Self {
+    pub fn new(field: &Field, robot: &Robot) -> Self {
         let headlands = Headlands::new(field, robot);
         Heuristic { field: super::headland::lane_graph_field(field, robot), headlands }
     }

@@ -19,11 +19,11 @@ pub mod search;
 use std::sync::{Arc, Mutex};
 
 use crate::field::Field;
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 use super::headland::Headlands;
 use super::query::check_pose;
-use super::{Astar, Destination, Plan, PlanError, Planner, PlannerKind, Pose, validate_for};
+use super::{Astar, Destination, Plan, PlanError, Planner, PlannerKind, Pose, validate_to};
 use footprint::{Footprint, HEADING_BINS, LaneTable};
 use grid::{DEFAULT_RESOLUTION_M, Grid, GridError};
 use search::{Options, Search, SearchError};
@@ -91,9 +91,9 @@ impl Hybrid {
         Hybrid {
             field: field.clone(),
             built,
-            astar: Astar::for_robot(&open, robot),
+            astar: Astar::new(&open, robot),
             headlands: Headlands::new(field, robot),
-            routes: obstacles.then(|| Astar::for_robot(field, robot)),
+            routes: obstacles.then(|| Astar::new(field, robot)),
             coarse,
             cache: Arc::new(Mutex::new(Vec::new())),
             robot: *robot,
@@ -155,7 +155,7 @@ impl Hybrid {
         let obstructed = |y, a, b| !self.headlands.can_switch(&self.field, y, a, b);
         let plan = poses::project(&self.field, start, &found.poses, dest.y(), obstructed);
         // Never an invalid plan marked ok.
-        validate_for(&self.field, &self.robot, start, dest, &plan)
+        validate_to(&self.field, &self.robot, start, dest, &plan)
             .map_err(|v| fail(HybridFailure::Rejected(v.to_string())))?;
         Ok((found, plan))
     }

@@ -14,9 +14,8 @@
 use ::geo::{Area, BooleanOps, Rect};
 
 use super::{Destination, Heading, Leg, Plan, Pose, Query};
-use crate::control::ControlConfig;
 use crate::field::Field;
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 /// Positions closer than this are the same position.
 const EPS_M: f64 = 1e-9;
@@ -36,26 +35,20 @@ pub struct Violation {
     pub what: String,
 }
 
-/// Replays `plan` for `query` on `field`. Returns the replayed length in metres.
-pub fn validate(field: &Field, query: &Query, plan: &Plan) -> Result<f64, Violation> {
-    validate_to(field, query.start, query.destination(), plan)
-}
-
-/// Replays `plan` from `start` to `dest` on `field` for the default robot. Returns the
-/// replayed length in metres.
-pub fn validate_to(
+/// Replays `plan` for `query` on `field` for `robot`. Returns the replayed length in metres.
+pub fn validate(
     field: &Field,
-    start: Pose,
-    dest: Destination,
+    robot: &Robot,
+    query: &Query,
     plan: &Plan,
 ) -> Result<f64, Violation> {
-    validate_for(field, &Robot::default(), start, dest, plan)
+    validate_to(field, robot, query.start, query.destination(), plan)
 }
 
 /// The headland obstacle a row switch at `y` between lanes `a` and `b` would run into.
 fn obstructed_by<'f>(field: &'f Field, robot: &Robot, y: f64, a: u32, b: u32) -> Option<&'f str> {
     let r = robot.turn_radius_m();
-    let depth = 2.0 * r + ControlConfig::default().headland_margin_m;
+    let depth = robot.switch_depth_m();
     let (xa, xb) = (field.lane_x_m(a), field.lane_x_m(b));
     let (y0, y1) = if y <= EPS_M { (-depth, 0.0) } else { (y, y + depth) };
     obstacle_in(field, Rect::new((xa.min(xb) - r, y0), (xa.max(xb) + r, y1)))
@@ -191,7 +184,7 @@ fn pose_ok(field: &Field, robot: &Robot, (x, y): (f64, f64), yaw: f64) -> Result
 
 /// Replays `plan` from `start` to `dest` on `field` for `robot`, whose size decides which row
 /// switches the headland obstacles obstruct. Returns the replayed length in metres.
-pub fn validate_for(
+pub fn validate_to(
     field: &Field,
     robot: &Robot,
     start: Pose,
@@ -371,7 +364,7 @@ mod tests {
 
     /// The replayed length, or the violation's message.
     fn check(q: Query, legs: Vec<Leg>, length_m: f64) -> Result<f64, String> {
-        validate(&field(), &q, &Plan { length_m, legs }).map_err(|v| v.to_string())
+        validate(&field(), &Robot::AMIGA, &q, &Plan { length_m, legs }).map_err(|v| v.to_string())
     }
 
     #[test]

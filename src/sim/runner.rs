@@ -11,14 +11,15 @@
 use serde::{Deserialize, Serialize};
 
 use crate::control::pid::{Switch, facing_yaw};
-use crate::control::{Command, Estimator, Limits, Pose2, approach_speed, mpc, time_to_brake, wrap};
+use crate::control::{Command, Estimator, Limits, approach_speed, mpc, time_to_brake, wrap};
 use crate::mission::{Mission, OnUnreachable};
 use crate::planner::{Corner, Heading, PlannerKind, Pose, corners_length_m};
 use crate::program::{self, Crossing, Direction, Outcome, Phase, Program, Replan, Trip};
+use crate::robot::{FieldPose, Robot, clearance};
 
 use super::SimConfig;
 use super::report::{Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals};
-use super::safety;
+
 use super::vehicle::Vehicle;
 
 /// What the runner reports as it goes (for progress lines, the journal and the UI).
@@ -113,7 +114,7 @@ pub struct Status<'a> {
     /// Ticks so far: one per control period, and one at each sample's dwell.
     pub tick: u64,
     pub time_s: f64,
-    pub pose: Pose2,
+    pub pose: FieldPose,
     pub paused: bool,
     /// The program being driven; `program.steps[next..]` are still to do.
     pub program: &'a Program,
@@ -155,7 +156,7 @@ pub trait Supervisor {
     fn wait(&mut self, status: &Status<'_>) -> Directive;
     /// Compiles a replan (a supervisor may wrap the planners, to time them).
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
-        program::compile_with(mission, what, &|kind, field, robot| kind.build_for(field, robot))
+        program::compile_with(mission, what, &|kind, field, robot| kind.build(field, robot))
     }
 }
 
@@ -290,13 +291,14 @@ pub fn supervise<V: Vehicle, S: Supervisor>(
 }
 
 /// The planner after `kind`, in [`PlannerKind::ALL`]'s order, wrapping round, passing over
-/// planners that cannot plan on `field` at all (the DQN planners on a field with alleys).
-pub fn next_planner(kind: PlannerKind, field: &crate::field::Field) -> PlannerKind {
+/// planners that cannot plan on `field` for `robot` at all (the DQN planners on a field with
+/// alleys).
+pub fn next_planner(kind: PlannerKind, field: &crate::field::Field, robot: &Robot) -> PlannerKind {
     let all = PlannerKind::ALL;
     let at = all.iter().position(|k| *k == kind).unwrap_or(0);
     (1..=all.len())
         .map(|k| all[(at + k) % all.len()])
-        .find(|k| k.unfit(field).is_none())
+        .find(|k| k.unfit(field, robot).is_none())
         .unwrap_or(kind)
 }
 
@@ -395,7 +397,7 @@ struct PhaseStats {
     min_clearance: Option<f64>,
     /// The first problem of the phase: (row touched, why).
     problem: Option<(Option<u32>, String)>,
-    problem_at: Option<(f64, Pose2)>,
+    problem_at: Option<(f64, FieldPose)>,
 }
 
 impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
@@ -479,7 +481,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         let (reason, asked) = if replan {
             (
                 "the operator asked for the next planner",
-                Some(next_planner(current, &self.mission.field)),
+                Some(next_planner(current, &self.mission.field, &self.mission.robot)),
             )
         } else {
             ("the operator skipped a sample", self.s.planner)
@@ -633,7 +635,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
     }
 
     /// Lateral distance from the lane a phase ends in.
-    fn lateral_error(&self, phase: &Phase, end: Pose2) -> f64 {
+    fn lateral_error(&self, phase: &Phase, end: FieldPose) -> f64 {
         let lane = match phase {
             Phase::FollowLane { lane, .. } => *lane,
             Phase::SwitchLane { to_lane, .. } => *to_lane,
@@ -642,12 +644,12 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         (end.x_m - self.mission.field.lane_x_m(lane)).abs()
     }
 
-    fn heading_error(&self, pose: Pose2) -> f64 {
+    fn heading_error(&self, pose: FieldPose) -> f64 {
         wrap(pose.yaw_rad - facing_yaw(self.s.facing_up)).abs()
     }
 
     /// The filtered pose estimate.
-    fn estimate(&mut self) -> Pose2 {
+    fn estimate(&mut self) -> FieldPose {
         let measured = self.vehicle.estimate();
         self.s.estimator.update(measured, self.s.previous, self.config.control.dt_s)
     }
@@ -666,7 +668,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         self.s.phase_driven += moved;
         let field = &self.mission.field;
         let robot = &self.mission.robot;
-        let check = safety::check(field, robot, pose);
+        let check = clearance::check(field, robot, pose);
         if let Some(c) = check.clearance_m {
             stats.min_clearance = Some(stats.min_clearance.map_or(c, |m: f64| m.min(c)));
             self.s.min_clearance = Some(self.s.min_clearance.map_or(c, |m: f64| m.min(c)));
@@ -676,10 +678,10 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
                 stats.problem =
                     Some((Some(row), format!("a wheel runs over the plants of row {row}")));
                 stats.problem_at = Some((self.vehicle.time_s(), pose));
-            } else if on_switch && !safety::inside_headland(field, robot, pose) {
+            } else if on_switch && !clearance::inside_headland(field, robot, pose) {
                 stats.problem = Some((None, "the robot leaves the headland".to_string()));
                 stats.problem_at = Some((self.vehicle.time_s(), pose));
-            } else if let Some(o) = safety::obstacle_hit(field, robot, pose) {
+            } else if let Some(o) = clearance::obstacle_hit(field, robot, pose) {
                 stats.problem =
                     Some((None, format!("the robot runs into the headland obstacle `{}`", o.name)));
                 stats.problem_at = Some((self.vehicle.time_s(), pose));
@@ -803,7 +805,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         // Turning in place sweeps a circle of the footprint's half diagonal: all of it must
         // be clear of the rows before the turn.
         let robot = &self.mission.robot;
-        let clear = robot.turn_radius_m() + c.headland_margin_m;
+        let clear = robot.switch_exit_m();
         let exit_y = match at {
             Crossing::Bottom => -clear,
             Crossing::Top => field.row_length_m() + clear,

@@ -7,15 +7,16 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
-use crate::control::{Command, Limits, Pose2};
+use crate::control::{Command, Limits};
+use crate::robot::FieldPose;
 
 /// A robot the runner can drive.
 pub trait Vehicle {
     /// The pose estimate the controllers use (RTK-GPS and IMU on the robot).
-    fn estimate(&mut self) -> Pose2;
+    fn estimate(&mut self) -> FieldPose;
     /// The pose the checks use. The simulator knows the truth; a real robot would report its
     /// best estimate here.
-    fn true_pose(&self) -> Pose2;
+    fn true_pose(&self) -> FieldPose;
     /// Sends a speed and yaw-rate command, held until the next one.
     fn send(&mut self, command: Command);
     /// Lets `dt_s` seconds pass.
@@ -46,7 +47,7 @@ impl Noise {
 /// The simulated skid-steer robot.
 #[derive(Debug, Clone)]
 pub struct SimVehicle {
-    pose: Pose2,
+    pose: FieldPose,
     applied: Command,
     commanded: Command,
     limits: Limits,
@@ -56,7 +57,7 @@ pub struct SimVehicle {
 }
 
 impl SimVehicle {
-    pub fn new(pose: Pose2, limits: Limits, noise: Noise, seed: u64) -> SimVehicle {
+    pub fn new(pose: FieldPose, limits: Limits, noise: Noise, seed: u64) -> SimVehicle {
         SimVehicle {
             pose,
             applied: Command::default(),
@@ -71,7 +72,7 @@ impl SimVehicle {
     /// The robot standing at the mission's start pose, at rest, at time 0.
     pub fn at_start(mission: &crate::mission::Mission, noise: Noise, seed: u64) -> SimVehicle {
         let start = mission.start;
-        let pose = Pose2 {
+        let pose = FieldPose {
             x_m: mission.field.lane_x_m(start.lane),
             y_m: start.y,
             yaw_rad: crate::control::pid::facing_yaw(start.heading == crate::planner::Heading::Up),
@@ -91,16 +92,16 @@ impl SimVehicle {
 }
 
 impl Vehicle for SimVehicle {
-    fn estimate(&mut self) -> Pose2 {
+    fn estimate(&mut self) -> FieldPose {
         let (p, y) = (self.noise.position_m, self.noise.yaw_rad);
-        Pose2 {
+        FieldPose {
             x_m: self.pose.x_m + self.gauss(p),
             y_m: self.pose.y_m + self.gauss(p),
             yaw_rad: self.pose.yaw_rad + self.gauss(y),
         }
     }
 
-    fn true_pose(&self) -> Pose2 {
+    fn true_pose(&self) -> FieldPose {
         self.pose
     }
 

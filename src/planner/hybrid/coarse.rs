@@ -28,7 +28,7 @@ use ordered_float::OrderedFloat;
 
 use super::grid::Grid;
 use crate::field::Field;
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 /// The coarse cell: fine enough to see a gap the robot fits through, coarse enough that a
 /// Dijkstra over the headlands and rows of a field takes milliseconds.
@@ -224,7 +224,7 @@ mod tests {
     #[test]
     fn distances_go_around_an_obstacle_and_along_the_rows() {
         let field = crate::field::resolve("yard-12").expect("shipped");
-        let robot = Robot::default();
+        let robot = Robot::AMIGA;
         let grid = Grid::of(&field, &robot, 0.05).expect("grid");
         let cells = Cells::new(&field, &robot, &grid);
         // From lane 3's bottom end to lane 11's: the trailer is in the way on the headland,

@@ -7,13 +7,13 @@
 //! diagonal), a band's edge resolved to a cell centre (half a cell diagonal more), and the
 //! heading anywhere in its bin (the farthest wheel corner swings by `r * sin(half a bin)`).
 //! So a pose the masks call clear is clear by the simulator's exact test
-//! (`sim::safety::check`), which the tests hold them to; the price is a few centimetres of
+//! (`robot::clearance::check`), which the tests hold them to; the price is a few centimetres of
 //! clearance given away.
 
 use std::f64::consts::{PI, TAU};
 
 use super::grid::{Grid, Layer};
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 /// Heading bins, as Nav2's Smac planner and the issue use: 5 degrees each.
 pub const HEADING_BINS: usize = 72;
@@ -52,8 +52,8 @@ impl Footprint {
         let reach = half_len.hypot(outer) + inflation_m;
         let span = (reach / resolution_m).ceil() as i32 + 1;
         let footprint = |yaw: f64| {
-            let pose = crate::control::Pose2 { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
-            crate::sim::safety::footprint(robot, pose)
+            let pose = crate::robot::FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
+            crate::robot::clearance::footprint(robot, pose)
         };
         let rows = (0..bins)
             .map(|k| {
@@ -265,8 +265,8 @@ type Quad = [(f64, f64); 4];
 
 /// The two wheel strips of the robot centred at the origin, turned to `yaw`.
 fn strips(robot: &Robot, yaw: f64) -> [Quad; 2] {
-    let pose = crate::control::Pose2 { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
-    crate::sim::safety::wheel_strips(robot, pose)
+    let pose = crate::robot::FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
+    crate::robot::clearance::wheel_strips(robot, pose)
 }
 
 /// The distance from `p` to a convex quad (0 inside).
@@ -299,9 +299,9 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
-    use crate::control::Pose2;
     use crate::field::Field;
-    use crate::sim::safety;
+    use crate::robot::FieldPose;
+    use crate::robot::clearance;
 
     fn paper() -> Field {
         crate::field::resolve("paper-65").expect("shipped")
@@ -309,7 +309,7 @@ mod tests {
 
     #[test]
     fn headings_fall_into_five_degree_bins() {
-        let f = Footprint::new(&Robot::default(), 0.05, HEADING_BINS);
+        let f = Footprint::new(&Robot::AMIGA, 0.05, HEADING_BINS);
         assert_eq!(f.bins(), 72);
         assert_eq!(f.bin(0.0), 0);
         assert_eq!(f.bin(FRAC_PI_2), 18);
@@ -326,7 +326,7 @@ mod tests {
     #[test]
     fn the_robot_fits_a_lane_and_turns_only_on_the_headland() {
         let field = paper();
-        let robot = Robot::default();
+        let robot = Robot::AMIGA;
         let grid = Grid::of(&field, &robot, 0.05).expect("grid");
         let f = Footprint::new(&robot, 0.05, HEADING_BINS);
         let x = field.lane_x_m(10);
@@ -357,7 +357,7 @@ mod tests {
     fn a_blocked_segment_stops_the_centre_not_the_neighbours() {
         let yaml = "name: b\nrows: 6\nrow_spacing_m: 0.76\nrow_length_m: 30.0\nblocked:\n  - { lane: 3, from_y_m: 10.0, to_y_m: 20.0 }\n";
         let field = Field::from_yaml_str(yaml, "t").expect("valid");
-        let robot = Robot::default();
+        let robot = Robot::AMIGA;
         let grid = Grid::of(&field, &robot, 0.05).expect("grid");
         let f = Footprint::new(&robot, 0.05, HEADING_BINS);
         let up = FRAC_PI_2;
@@ -376,13 +376,13 @@ mod tests {
         for (field, res) in
             [(paper(), 0.05), (crate::field::resolve("iowa-corn").expect("shipped"), 0.1)]
         {
-            let robot = Robot::default();
+            let robot = Robot::AMIGA;
             let grid = Grid::of(&field, &robot, res).expect("grid");
             let f = Footprint::new(&robot, res, HEADING_BINS);
             let (mut clear, mut tried) = (0, 0);
             while tried < 4_000 {
                 let lane = rng.random_range(field.lanes());
-                let pose = Pose2 {
+                let pose = FieldPose {
                     x_m: field.lane_x_m(lane) + rng.random_range(-0.6..0.6),
                     y_m: rng.random_range(-4.0..field.row_length_m() + 4.0),
                     // Half along the rows (where clear poses are), half any way.
@@ -396,7 +396,7 @@ mod tests {
                 tried += 1;
                 if f.clear(&grid, pose.x_m, pose.y_m, pose.yaw_rad) {
                     clear += 1;
-                    let exact = safety::check(&field, &robot, pose);
+                    let exact = clearance::check(&field, &robot, pose);
                     assert_eq!(exact.violated_row, None, "{pose:?} on {}", field.name());
                 }
             }
@@ -409,21 +409,21 @@ mod tests {
         // Random poses around the yard's trailer and pole: a pose called clear never touches
         // one, and near them some poses are clear and some are not.
         let field = crate::field::resolve("yard-12").expect("shipped");
-        let robot = Robot::default();
+        let robot = Robot::AMIGA;
         let grid = Grid::of(&field, &robot, 0.05).expect("grid");
         let f = Footprint::new(&robot, 0.05, HEADING_BINS);
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let (mut clear, mut hit) = (0, 0);
         for _ in 0..4_000 {
-            let pose = Pose2 {
+            let pose = FieldPose {
                 x_m: rng.random_range(1.5..8.0),
                 y_m: rng.random_range(-7.0..-0.7),
                 yaw_rad: rng.random_range(0.0..TAU),
             };
             if f.clear(&grid, pose.x_m, pose.y_m, pose.yaw_rad) {
                 clear += 1;
-                assert_eq!(safety::obstacle_hit(&field, &robot, pose), None, "{pose:?}");
-            } else if safety::obstacle_hit(&field, &robot, pose).is_some() {
+                assert_eq!(clearance::obstacle_hit(&field, &robot, pose), None, "{pose:?}");
+            } else if clearance::obstacle_hit(&field, &robot, pose).is_some() {
                 hit += 1;
             }
         }

@@ -27,7 +27,7 @@
 use fixedbitset::FixedBitSet;
 
 use crate::field::Field;
-use crate::mission::Robot;
+use crate::robot::Robot;
 
 /// The default cell size: the paper's.
 pub const DEFAULT_RESOLUTION_M: f64 = 0.05;
@@ -348,7 +348,7 @@ mod tests {
     const SMALL: &str = "name: small\nrows: 3\nrow_spacing_m: 1.0\nrow_length_m: 2.0\nouter_lanes: false\nheadland_m: 1.0\nrow_width_m: 0.2\n";
 
     fn narrow() -> Robot {
-        Robot { track_m: 0.5, wheel_width_m: 0.1, ..Robot::default() }
+        Robot { track_m: 0.5, wheel_width_m: 0.1, ..Robot::AMIGA }
     }
 
     #[test]
@@ -420,7 +420,7 @@ mod tests {
         // -0.76 and 3.04, and the default robot's 1.5 m track beyond: [-2.26, 4.54], 136
         // columns; y in [-6, 16].
         let yaml = "name: n\nrows: 4\nrow_spacing_m: 0.76\nrow_length_m: 10.0\n";
-        let g = Grid::of(&field(yaml), &Robot::default(), 0.05).expect("grid");
+        let g = Grid::of(&field(yaml), &Robot::AMIGA, 0.05).expect("grid");
         assert!((g.origin_m().0 + 2.26).abs() < 1e-12);
         assert_eq!(g.size(), (136, 440));
     }
@@ -428,19 +428,13 @@ mod tests {
     #[test]
     fn the_papers_field_at_5_cm_has_about_the_papers_cell_count() {
         let paper = crate::field::resolve("paper-65").expect("shipped");
-        let g = Grid::of(&paper, &Robot::default(), DEFAULT_RESOLUTION_M).expect("grid");
+        let g = Grid::of(&paper, &Robot::AMIGA, DEFAULT_RESOLUTION_M).expect("grid");
         // 152.32 m and a 1.5 m track either side by 219 m: 3107 x 4380 cells, 13.6 M (the
         // paper: 13,220,388), 3.4 MB.
         assert_eq!(g.size(), (3107, 4380));
         assert!(g.memory_bytes() < 4 << 20);
-        assert!(matches!(
-            Grid::of(&paper, &Robot::default(), 0.0),
-            Err(GridError::Resolution { .. })
-        ));
-        assert!(matches!(
-            Grid::of(&paper, &Robot::default(), 0.001),
-            Err(GridError::TooLarge { .. })
-        ));
+        assert!(matches!(Grid::of(&paper, &Robot::AMIGA, 0.0), Err(GridError::Resolution { .. })));
+        assert!(matches!(Grid::of(&paper, &Robot::AMIGA, 0.001), Err(GridError::TooLarge { .. })));
     }
 
     #[test]

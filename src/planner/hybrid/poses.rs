@@ -4,18 +4,18 @@
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use crate::control::Pose2;
 use crate::field::Field;
-use crate::mission::Robot;
 use crate::planner::plan::{Corner, Plan, PlanBuilder};
 use crate::planner::{Heading, Pose};
-use crate::sim::safety;
+use crate::robot::FieldPose;
+use crate::robot::Robot;
+use crate::robot::clearance;
 
 /// The poses between consecutive waypoints, at most `step_m` apart along a move and one
 /// `bin_rad` apart in a turn in place. Each pair of waypoints is a straight move (same yaw),
 /// a turn in place (same position) or a constant-curvature arc.
-pub fn densify(waypoints: &[Pose2], step_m: f64, bin_rad: f64) -> Vec<Pose2> {
-    let mut out: Vec<Pose2> = waypoints.first().copied().into_iter().collect();
+pub fn densify(waypoints: &[FieldPose], step_m: f64, bin_rad: f64) -> Vec<FieldPose> {
+    let mut out: Vec<FieldPose> = waypoints.first().copied().into_iter().collect();
     for w in waypoints.windows(2) {
         let (a, b) = (w[0], w[1]);
         let turn = angle(b.yaw_rad - a.yaw_rad);
@@ -28,7 +28,7 @@ pub fn densify(waypoints: &[Pose2], step_m: f64, bin_rad: f64) -> Vec<Pose2> {
         for i in 1..=n {
             let t = i as f64 / n as f64;
             let p = if chord < 1e-9 || turn.abs() < 1e-12 {
-                Pose2 {
+                FieldPose {
                     x_m: a.x_m + t * (b.x_m - a.x_m),
                     y_m: a.y_m + t * (b.y_m - a.y_m),
                     yaw_rad: a.yaw_rad + t * turn,
@@ -40,7 +40,7 @@ pub fn densify(waypoints: &[Pose2], step_m: f64, bin_rad: f64) -> Vec<Pose2> {
                 let heading = (b.y_m - a.y_m).atan2(b.x_m - a.x_m) - turn / 2.0;
                 let (cx, cy) = (a.x_m - r * heading.sin(), a.y_m + r * heading.cos());
                 let phi = heading - FRAC_PI_2 + t * turn;
-                Pose2 {
+                FieldPose {
                     x_m: cx + r * phi.cos(),
                     y_m: cy + r * phi.sin(),
                     yaw_rad: a.yaw_rad + t * turn,
@@ -63,22 +63,22 @@ fn angle(a: f64) -> f64 {
 pub fn check(
     field: &Field,
     robot: &Robot,
-    poses: &[Pose2],
+    poses: &[FieldPose],
     heading_tol_rad: f64,
 ) -> Result<(), String> {
     let length = field.row_length_m();
     for (i, &p) in poses.iter().enumerate() {
-        let exact = safety::check(field, robot, p);
+        let exact = clearance::check(field, robot, p);
         if let Some(row) = exact.violated_row {
             return Err(format!("pose {i} {p:?}: a wheel on row {row}"));
         }
-        if !safety::inside_headland(field, robot, p) {
+        if !clearance::inside_headland(field, robot, p) {
             return Err(format!("pose {i} {p:?}: off the field's free area"));
         }
-        if let Some(o) = safety::obstacle_hit(field, robot, p) {
+        if let Some(o) = clearance::obstacle_hit(field, robot, p) {
             return Err(format!("pose {i} {p:?}: on the headland obstacle `{}`", o.name));
         }
-        let among = safety::footprint(robot, p).iter().any(|c| {
+        let among = clearance::footprint(robot, p).iter().any(|c| {
             c.1 > 0.0
                 && c.1 < length
                 && !field.alleys().iter().any(|a| (c.1 - a.y_m).abs() < a.width_m / 2.0)
@@ -104,7 +104,7 @@ pub fn check(
 pub fn project(
     field: &Field,
     start: Pose,
-    poses: &[Pose2],
+    poses: &[FieldPose],
     goal_y_m: f64,
     obstructed: impl Fn(f64, u32, u32) -> bool,
 ) -> Plan {
@@ -151,7 +151,7 @@ pub fn project(
 
 /// The corners of a path made of straight moves and turns in place: each place it turns,
 /// with the yaw it turns to. `None` if it moves other than straight along its yaw.
-fn corners(poses: &[Pose2]) -> Option<Vec<Corner>> {
+fn corners(poses: &[FieldPose]) -> Option<Vec<Corner>> {
     let mut out: Vec<Corner> = Vec::new();
     for w in poses.windows(2) {
         let (a, b) = (w[0], w[1]);
@@ -186,9 +186,9 @@ mod tests {
 
     #[test]
     fn densified_arcs_stay_on_their_circle() {
-        let a = Pose2 { x_m: 0.0, y_m: 0.0, yaw_rad: 0.0 };
+        let a = FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad: 0.0 };
         // A quarter circle of radius 1 to the left.
-        let b = Pose2 { x_m: 1.0, y_m: 1.0, yaw_rad: FRAC_PI_2 };
+        let b = FieldPose { x_m: 1.0, y_m: 1.0, yaw_rad: FRAC_PI_2 };
         let poses = densify(&[a, b], 0.1, 0.1);
         assert!(poses.len() > 10);
         for p in &poses {
@@ -197,22 +197,22 @@ mod tests {
         let last = poses.last().expect("poses");
         assert!((last.x_m - 1.0).abs() < 1e-9 && (last.yaw_rad - FRAC_PI_2).abs() < 1e-9);
         // A turn in place: one pose a bin.
-        let spin = densify(&[a, Pose2 { yaw_rad: 0.5, ..a }], 0.1, 0.1);
+        let spin = densify(&[a, FieldPose { yaw_rad: 0.5, ..a }], 0.1, 0.1);
         assert_eq!(spin.len(), 1 + 5);
     }
 
     #[test]
     fn the_check_finds_wheels_on_plants_and_turns_between_rows() {
         let field = crate::field::resolve("paper-65").expect("shipped");
-        let robot = Robot::default();
+        let robot = Robot::AMIGA;
         let x = field.lane_x_m(10);
-        let up = Pose2 { x_m: x, y_m: 50.0, yaw_rad: FRAC_PI_2 };
+        let up = FieldPose { x_m: x, y_m: 50.0, yaw_rad: FRAC_PI_2 };
         assert_eq!(check(&field, &robot, &[up], 0.01), Ok(()));
-        let on_row = Pose2 { x_m: field.row_x_m(10) + 0.75, ..up };
+        let on_row = FieldPose { x_m: field.row_x_m(10) + 0.75, ..up };
         assert!(check(&field, &robot, &[up, on_row], 0.01).unwrap_err().contains("pose 1"));
-        let turned = Pose2 { yaw_rad: 0.3, ..up };
+        let turned = FieldPose { yaw_rad: 0.3, ..up };
         assert!(check(&field, &robot, &[turned], 0.01).unwrap_err().contains("between the rows"));
-        let headland = Pose2 { y_m: -3.0, yaw_rad: 0.3, ..up };
+        let headland = FieldPose { y_m: -3.0, yaw_rad: 0.3, ..up };
         assert_eq!(check(&field, &robot, &[headland], 0.01), Ok(()));
     }
 }

@@ -41,9 +41,9 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 use super::coarse::Coarse;
 use super::footprint::{Footprint, LaneTable};
 use super::grid::Grid;
-use crate::control::Pose2;
 use crate::field::Field;
 use crate::planner::{Astar, Destination, Heading, Planner, Pose};
+use crate::robot::FieldPose;
 
 /// How to search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,7 +113,7 @@ pub enum SearchError {
 /// A found path: the poses, from the start to a goal pose, and the search's figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Found {
-    pub poses: Vec<Pose2>,
+    pub poses: Vec<FieldPose>,
     /// Metres driven along `poses`.
     pub driven_m: f64,
     pub expanded: usize,
@@ -153,7 +153,7 @@ pub struct Search<'a> {
 
 #[derive(Debug, Clone, Copy)]
 struct Node {
-    pose: Pose2,
+    pose: FieldPose,
     g: f64,
     /// Metres driven (g without the rotation costs).
     driven_m: f64,
@@ -233,7 +233,7 @@ impl<'a> Search<'a> {
     /// A path from `start` to `dest`: a pose with a goal's plant on the arm's side, or a
     /// given pose.
     pub fn run(&self, start: Pose, dest: Destination) -> Result<Found, SearchError> {
-        let start = Pose2 {
+        let start = FieldPose {
             x_m: self.field.lane_x_m(start.lane),
             y_m: start.y,
             yaw_rad: yaw_of(start.heading),
@@ -251,7 +251,7 @@ impl<'a> Search<'a> {
                 y_m: dest.y(),
                 yaw_rad: yaw_of(h),
             })
-            .filter(|t| self.clear(Pose2 { x_m: t.x_m, y_m: t.y_m, yaw_rad: t.yaw_rad }))
+            .filter(|t| self.clear(FieldPose { x_m: t.x_m, y_m: t.y_m, yaw_rad: t.yaw_rad }))
             .collect();
         if targets.is_empty() {
             return Err(SearchError::GoalNotClear);
@@ -267,7 +267,7 @@ impl<'a> Search<'a> {
         // the first completion found a long way round). The open list's least f is a lower
         // bound on the optimum, so the answer costs at most `bound` times the optimum, plus
         // one full turn's rotation cost, which the heuristics do not count.
-        let mut completion: Option<(f64, usize, Vec<Pose2>, f64)> = None;
+        let mut completion: Option<(f64, usize, Vec<FieldPose>, f64)> = None;
         // When the first completion was found, in expanded nodes.
         let mut completion_at: Option<usize> = None;
         loop {
@@ -336,7 +336,7 @@ impl<'a> Search<'a> {
         Found { poses, driven_m, expanded }
     }
 
-    fn key(&self, p: Pose2) -> (i64, i64, usize) {
+    fn key(&self, p: FieldPose) -> (i64, i64, usize) {
         let s = self.options.state_m;
         ((p.x_m / s).round() as i64, (p.y_m / s).round() as i64, self.footprint.bin(p.yaw_rad))
     }
@@ -348,7 +348,7 @@ impl<'a> Search<'a> {
 
     /// Whether `p` is clear on the grid and, with its centre among the rows, on a lane's
     /// centreline (the plan contract's drives follow it).
-    fn clear(&self, p: Pose2) -> bool {
+    fn clear(&self, p: FieldPose) -> bool {
         let on_lane = || (p.x_m - self.field.lane_x_m(self.lane_at(p.x_m))).abs() < 1e-6;
         if self.inside_rows(p.y_m) && !on_lane() {
             return false;
@@ -365,7 +365,7 @@ impl<'a> Search<'a> {
 
     /// Whether `p` is at target `t`: at its lane centre and y within the goal tolerance, in
     /// the same heading bin.
-    fn at(&self, p: Pose2, t: &Target) -> bool {
+    fn at(&self, p: FieldPose, t: &Target) -> bool {
         let tol = self.options.goal_tolerance_m + 1e-9;
         (p.x_m - t.x_m).abs() <= tol
             && (p.y_m - t.y_m).abs() <= tol
@@ -373,7 +373,7 @@ impl<'a> Search<'a> {
     }
 
     /// Whether the robot at `p` stands among the rows (so faces along them).
-    fn among_rows(&self, p: Pose2) -> bool {
+    fn among_rows(&self, p: FieldPose) -> bool {
         self.footprint.faces_along(self.footprint.bin(p.yaw_rad)) && self.inside_rows(p.y_m)
     }
 
@@ -393,7 +393,7 @@ impl<'a> Search<'a> {
 
     /// The heuristic: a lower bound on the metres still to drive; the larger of the lane
     /// graph's and (where the field has obstacles) the coarse grid's.
-    fn h(&self, p: Pose2, dest: Destination, targets: &[Target]) -> f64 {
+    fn h(&self, p: FieldPose, dest: Destination, targets: &[Target]) -> f64 {
         let lanes = self.h_lanes(p, dest, targets);
         match (self.coarse, self.options.guided) {
             (Some(c), true) => lanes.max(c.h(p.x_m, p.y_m)),
@@ -402,7 +402,7 @@ impl<'a> Search<'a> {
     }
 
     /// The lane graph's heuristic (or, unguided, the straight line).
-    fn h_lanes(&self, p: Pose2, dest: Destination, targets: &[Target]) -> f64 {
+    fn h_lanes(&self, p: FieldPose, dest: Destination, targets: &[Target]) -> f64 {
         let straight = targets
             .iter()
             .map(|t| (p.x_m - t.x_m).hypot(p.y_m - t.y_m))
@@ -467,7 +467,7 @@ impl<'a> Search<'a> {
 
     /// The moves from `p`, with the metres each drives and the bins it turns in place,
     /// every pose along them clear.
-    fn successors(&self, p: Pose2, targets: &[Target]) -> Vec<(Pose2, f64, f64)> {
+    fn successors(&self, p: FieldPose, targets: &[Target]) -> Vec<(FieldPose, f64, f64)> {
         let o = self.options;
         let mut out = Vec::new();
         if self.among_rows(p) || (self.options.guided && self.along_a_lane(p)) {
@@ -491,7 +491,7 @@ impl<'a> Search<'a> {
             }
         }
         for side in [1.0, -1.0] {
-            let q = Pose2 { yaw_rad: (p.yaw_rad + side * bin).rem_euclid(TAU), ..p };
+            let q = FieldPose { yaw_rad: (p.yaw_rad + side * bin).rem_euclid(TAU), ..p };
             if self.clear(q) {
                 out.push((q, 0.0, 1.0));
             }
@@ -510,7 +510,12 @@ impl<'a> Search<'a> {
     /// margin at either end or alley), turn to face across the rows, straight to a goal
     /// lane's centre, turn to face the arm's way, straight in to the goal. The shortest clear
     /// one, as the poses after `p` and the metres they drive.
-    fn shot(&self, p: Pose2, targets: &[Target], below: f64) -> Option<(Vec<Pose2>, f64, f64)> {
+    fn shot(
+        &self,
+        p: FieldPose,
+        targets: &[Target],
+        below: f64,
+    ) -> Option<(Vec<FieldPose>, f64, f64)> {
         let margin = self.exit_margin_m();
         let length = self.field.row_length_m();
         // Where the turns may happen: here, if the robot may turn here; else out of the rows.
@@ -553,7 +558,7 @@ impl<'a> Search<'a> {
 
     /// The rotation cost of the turns in place along `poses` after `p`, as the search
     /// counts it (per bin turned).
-    fn rotation_cost(&self, p: Pose2, poses: &[Pose2]) -> f64 {
+    fn rotation_cost(&self, p: FieldPose, poses: &[FieldPose]) -> f64 {
         let bin = TAU / self.footprint.bins() as f64;
         let mut turned = 0.0;
         let mut at = p;
@@ -574,10 +579,10 @@ impl<'a> Search<'a> {
     /// the row switches the obstacles obstruct.
     fn route_shot(
         &self,
-        p: Pose2,
+        p: FieldPose,
         dest: Destination,
         below: f64,
-    ) -> Option<(Vec<Pose2>, f64, f64)> {
+    ) -> Option<(Vec<FieldPose>, f64, f64)> {
         let routes = self.routes?;
         if !(self.among_rows(p) || self.along_a_lane(p)) {
             return None;
@@ -595,8 +600,8 @@ impl<'a> Search<'a> {
         let mut at = p;
         let mut metres = 0.0;
         // Straight along the lane to `y`, if clear.
-        let drive = |at: Pose2, y: f64| {
-            let q = Pose2 { y_m: y, ..at };
+        let drive = |at: FieldPose, y: f64| {
+            let q = FieldPose { y_m: y, ..at };
             self.straight_clear(at, q).then_some(q)
         };
         let mut legs =
@@ -638,12 +643,12 @@ impl<'a> Search<'a> {
     }
 
     /// One row change of [`Search::shot`]: the poses after `p`, if every one is clear.
-    fn shot_poses(&self, p: Pose2, y_turn: f64, t: &Target) -> Option<Vec<Pose2>> {
+    fn shot_poses(&self, p: FieldPose, y_turn: f64, t: &Target) -> Option<Vec<FieldPose>> {
         let mut poses = Vec::new();
         let mut at = p;
         // Straight along the current heading (or its reverse) to the turning y.
         if (y_turn - at.y_m).abs() > 1e-9 {
-            let q = Pose2 { y_m: y_turn, ..at };
+            let q = FieldPose { y_m: y_turn, ..at };
             self.straight_clear(at, q).then_some(())?;
             poses.push(q);
             at = q;
@@ -651,15 +656,15 @@ impl<'a> Search<'a> {
         if (t.x_m - at.x_m).abs() > 1e-9 {
             let across = if t.x_m > at.x_m { 0.0 } else { std::f64::consts::PI };
             self.rotate_clear(at, across, &mut poses).then_some(())?;
-            at = Pose2 { yaw_rad: across, ..at };
-            let q = Pose2 { x_m: t.x_m, ..at };
+            at = FieldPose { yaw_rad: across, ..at };
+            let q = FieldPose { x_m: t.x_m, ..at };
             self.straight_clear(at, q).then_some(())?;
             poses.push(q);
             at = q;
         }
         self.rotate_clear(at, t.yaw_rad, &mut poses).then_some(())?;
-        at = Pose2 { yaw_rad: t.yaw_rad.rem_euclid(TAU), ..at };
-        let q = Pose2 { y_m: t.y_m, ..at };
+        at = FieldPose { yaw_rad: t.yaw_rad.rem_euclid(TAU), ..at };
+        let q = FieldPose { y_m: t.y_m, ..at };
         self.straight_clear(at, q).then_some(())?;
         poses.push(q);
         Some(poses)
@@ -667,14 +672,15 @@ impl<'a> Search<'a> {
 
     /// Turns in place from `p` to `yaw` the shorter way, pushing the pose at each bin, if
     /// every one is clear.
-    fn rotate_clear(&self, p: Pose2, yaw: f64, poses: &mut Vec<Pose2>) -> bool {
+    fn rotate_clear(&self, p: FieldPose, yaw: f64, poses: &mut Vec<FieldPose>) -> bool {
         let bins = self.footprint.bins();
         let step = TAU / bins as f64;
         let (from, to) = (self.footprint.bin(p.yaw_rad), self.footprint.bin(yaw));
         let ccw = (to + bins - from) % bins;
         let (side, turns) = if ccw <= bins / 2 { (1.0, ccw) } else { (-1.0, bins - ccw) };
         for k in 1..=turns {
-            let q = Pose2 { yaw_rad: (p.yaw_rad + side * k as f64 * step).rem_euclid(TAU), ..p };
+            let q =
+                FieldPose { yaw_rad: (p.yaw_rad + side * k as f64 * step).rem_euclid(TAU), ..p };
             if !self.clear(q) {
                 return false;
             }
@@ -685,7 +691,7 @@ impl<'a> Search<'a> {
 
     /// In place to each of the four headings along and across the rows, every bin on the
     /// way clear (the turns a row change is made of, in one move instead of one bin each).
-    fn turn_to_cardinals(&self, p: Pose2, out: &mut Vec<(Pose2, f64, f64)>) {
+    fn turn_to_cardinals(&self, p: FieldPose, out: &mut Vec<(FieldPose, f64, f64)>) {
         let quarter = self.footprint.bins() / 4;
         let step = TAU / self.footprint.bins() as f64;
         for k in 0..4 {
@@ -694,19 +700,19 @@ impl<'a> Search<'a> {
             // Itself, or the one-bin rotations the caller already made, are not new moves.
             if clear && let Some(&q) = on_the_way.last().filter(|_| on_the_way.len() > 1) {
                 let yaw = (k * quarter) as f64 * step;
-                out.push((Pose2 { yaw_rad: yaw, ..q }, 0.0, on_the_way.len() as f64));
+                out.push((FieldPose { yaw_rad: yaw, ..q }, 0.0, on_the_way.len() as f64));
             }
         }
     }
 
     /// Whether p faces along the rows at a lane centre (on open ground, about to enter).
-    fn along_a_lane(&self, p: Pose2) -> bool {
+    fn along_a_lane(&self, p: FieldPose) -> bool {
         let x = self.field.lane_x_m(self.lane_at(p.x_m));
         self.footprint.faces_along(self.footprint.bin(p.yaw_rad)) && (p.x_m - x).abs() < 1e-6
     }
 
     /// Along the lane: straight steps, and (guided) straight to the goal or out of the rows.
-    fn lane_moves(&self, p: Pose2, targets: &[Target], out: &mut Vec<(Pose2, f64, f64)>) {
+    fn lane_moves(&self, p: FieldPose, targets: &[Target], out: &mut Vec<(FieldPose, f64, f64)>) {
         let o = self.options;
         let up = p.yaw_rad.sin() > 0.0;
         let yaw = yaw_of(if up { Heading::Up } else { Heading::Down });
@@ -734,7 +740,7 @@ impl<'a> Search<'a> {
             if dy.abs() < 1e-9 {
                 continue;
             }
-            let q = Pose2 { x_m: p.x_m, y_m: y, yaw_rad: yaw };
+            let q = FieldPose { x_m: p.x_m, y_m: y, yaw_rad: yaw };
             if self.straight_clear(p, q) {
                 out.push((q, dy.abs(), 0.0));
             }
@@ -750,7 +756,7 @@ impl<'a> Search<'a> {
 
     /// On open ground facing across the rows: straight to the nearest lane centre on either
     /// side.
-    fn line_up(&self, p: Pose2, out: &mut Vec<(Pose2, f64, f64)>) {
+    fn line_up(&self, p: FieldPose, out: &mut Vec<(FieldPose, f64, f64)>) {
         let bin = self.footprint.bin(p.yaw_rad);
         let across = [self.footprint.bin(0.0), self.footprint.bin(std::f64::consts::PI)];
         if !across.contains(&bin) {
@@ -768,7 +774,7 @@ impl<'a> Search<'a> {
             if dx.abs() < 1e-9 {
                 continue;
             }
-            let q = Pose2 { x_m: x, ..p };
+            let q = FieldPose { x_m: x, ..p };
             if self.straight_clear(p, q) {
                 out.push((q, dx.abs(), 0.0));
             }
@@ -777,7 +783,7 @@ impl<'a> Search<'a> {
 
     /// Whether every pose on the straight line from p to q (same yaw) is clear, checked
     /// every grid cell.
-    fn straight_clear(&self, p: Pose2, q: Pose2) -> bool {
+    fn straight_clear(&self, p: FieldPose, q: FieldPose) -> bool {
         if let Some(table) = self.lanes
             && p.x_m == q.x_m
             && self.footprint.faces_along(self.footprint.bin(q.yaw_rad))
@@ -796,7 +802,7 @@ impl<'a> Search<'a> {
         let n = (d / self.grid.resolution_m()).ceil().max(1.0) as usize;
         (1..=n).all(|i| {
             let t = i as f64 / n as f64;
-            self.clear(Pose2 {
+            self.clear(FieldPose {
                 x_m: p.x_m + t * (q.x_m - p.x_m),
                 y_m: p.y_m + t * (q.y_m - p.y_m),
                 yaw_rad: q.yaw_rad,
@@ -806,7 +812,7 @@ impl<'a> Search<'a> {
 
     /// The pose after driving `distance` (negative: reverse) while turning by `turn` (0:
     /// straight), if every pose on the way is clear.
-    fn sweep(&self, p: Pose2, distance: f64, turn: f64) -> Option<Pose2> {
+    fn sweep(&self, p: FieldPose, distance: f64, turn: f64) -> Option<FieldPose> {
         let n = (distance.abs() / self.grid.resolution_m()).ceil().max(1.0) as usize;
         let mut q = p;
         for i in 1..=n {
@@ -816,15 +822,15 @@ impl<'a> Search<'a> {
                 return None;
             }
         }
-        Some(Pose2 { yaw_rad: q.yaw_rad.rem_euclid(TAU), ..q })
+        Some(FieldPose { yaw_rad: q.yaw_rad.rem_euclid(TAU), ..q })
     }
 }
 
 /// The pose after driving `distance` along an arc that turns by `turn` (a straight line when
 /// `turn` is 0).
-fn advance(p: Pose2, distance: f64, turn: f64) -> Pose2 {
+fn advance(p: FieldPose, distance: f64, turn: f64) -> FieldPose {
     if turn.abs() < 1e-12 {
-        return Pose2 {
+        return FieldPose {
             x_m: p.x_m + distance * p.yaw_rad.cos(),
             y_m: p.y_m + distance * p.yaw_rad.sin(),
             ..p
@@ -833,7 +839,7 @@ fn advance(p: Pose2, distance: f64, turn: f64) -> Pose2 {
     // Radius distance / turn; the chord from the arc's geometry.
     let r = distance / turn;
     let yaw = p.yaw_rad + turn;
-    Pose2 {
+    FieldPose {
         x_m: p.x_m + r * (yaw.sin() - p.yaw_rad.sin()),
         y_m: p.y_m - r * (yaw.cos() - p.yaw_rad.cos()),
         yaw_rad: yaw,
@@ -843,8 +849,8 @@ fn advance(p: Pose2, distance: f64, turn: f64) -> Pose2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mission::Robot;
     use crate::planner::Goal;
+    use crate::robot::Robot;
 
     fn sample(row: u32, y: f64) -> Destination {
         Destination::Sample(Goal { row, y })
@@ -852,7 +858,7 @@ mod tests {
 
     fn setup(yaml: &str, res: f64) -> (Field, Grid, Footprint) {
         let field = Field::from_yaml_str(yaml, "t").expect("valid");
-        let robot = Robot::default();
+        let robot = Robot::AMIGA;
         let grid = Grid::of(&field, &robot, res).expect("grid");
         let footprint = Footprint::new(&robot, res, super::super::footprint::HEADING_BINS);
         (field, grid, footprint)
@@ -864,7 +870,7 @@ mod tests {
 
     #[test]
     fn arcs_turn_by_their_angle_and_keep_their_length() {
-        let p = Pose2 { x_m: 1.0, y_m: 2.0, yaw_rad: 0.0 };
+        let p = FieldPose { x_m: 1.0, y_m: 2.0, yaw_rad: 0.0 };
         let q = advance(p, 1.0, FRAC_PI_2);
         // A quarter circle of radius 2/pi.
         let r = 2.0 / std::f64::consts::PI;
@@ -877,7 +883,7 @@ mod tests {
     #[test]
     fn straight_along_a_lane_is_the_lane_graphs_length() {
         let (field, grid, footprint) = setup(SMALL, 0.05);
-        let astar = Astar::new(&field);
+        let astar = Astar::new(&field, &Robot::AMIGA);
         let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
         // Lane 3 facing up, goal row 3 at 20 m: drive straight up 15 m.
         let found = search
@@ -890,14 +896,14 @@ mod tests {
     #[test]
     fn a_lane_change_goes_over_the_headland_and_every_pose_is_clear() {
         let (field, grid, footprint) = setup(SMALL, 0.05);
-        let robot = Robot::default();
-        let astar = Astar::new(&field);
+        let robot = Robot::AMIGA;
+        let astar = Astar::new(&field, &Robot::AMIGA);
         let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
         let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
         let goal = Goal { row: 6, y: 6.0 };
         let found = search.run(start, Destination::Sample(goal)).expect("found");
         let optimum = crate::planner::PlannerKind::Astar
-            .build(&field)
+            .build(&field, &Robot::AMIGA)
             .plan_to(start, Destination::Sample(goal))
             .expect("astar")
             .length_m;
@@ -905,7 +911,7 @@ mod tests {
         assert!(found.driven_m >= optimum - 1e-9, "{} < {optimum}", found.driven_m);
         assert!(found.driven_m <= optimum + 4.0 * 2.0 + 2.0, "{} vs {optimum}", found.driven_m);
         for p in &found.poses {
-            let exact = crate::sim::safety::check(&field, &robot, *p);
+            let exact = crate::robot::clearance::check(&field, &robot, *p);
             assert_eq!(exact.violated_row, None, "{p:?}");
         }
         let last = found.poses.last().expect("poses");
@@ -919,7 +925,7 @@ mod tests {
         let (field, grid, footprint) = setup(yaml, 0.1);
         let start = Pose { lane: 1, y: 3.0, heading: Heading::Up };
         let goal = Goal { row: 3, y: 4.0 };
-        let astar = Astar::new(&field);
+        let astar = Astar::new(&field, &Robot::AMIGA);
         let guided = Search::new(&field, &grid, &footprint, &astar, Options::default());
         let naive = Options { guided: false, max_nodes: 400_000, ..Options::default() };
         let naive = Search::new(&field, &grid, &footprint, &astar, naive);
@@ -932,10 +938,10 @@ mod tests {
     fn plans_on_a_small_field_are_astars_and_every_pose_passes_the_exact_check() {
         use rand::{Rng, SeedableRng};
         let (field, grid, footprint) = setup(SMALL, 0.05);
-        let robot = Robot::default();
-        let astar = Astar::new(&field);
+        let robot = Robot::AMIGA;
+        let astar = Astar::new(&field, &Robot::AMIGA);
         let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
-        let astar = crate::planner::PlannerKind::Astar.build(&field);
+        let astar = crate::planner::PlannerKind::Astar.build(&field, &Robot::AMIGA);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for _ in 0..40 {
             let heading = if rng.random_bool(0.5) { Heading::Up } else { Heading::Down };
@@ -949,7 +955,7 @@ mod tests {
             let plan =
                 super::super::poses::project(&field, start, &found.poses, goal.y, |_, _, _| false);
             let dest = Destination::Sample(goal);
-            let length = crate::planner::validate_to(&field, start, dest, &plan)
+            let length = crate::planner::validate_to(&field, &Robot::AMIGA, start, dest, &plan)
                 .unwrap_or_else(|v| panic!("{start:?} -> {goal:?}: {v}\n{plan:?}"));
             let best = astar.plan_to(start, dest).expect("astar").length_m;
             assert!((length - best).abs() < 1e-6, "{start:?} -> {goal:?}: {length} vs {best}");
@@ -960,7 +966,7 @@ mod tests {
     fn an_unclear_start_and_a_tiny_budget_are_errors() {
         let (field, grid, footprint) = setup(SMALL, 0.05);
         let tiny = Options { max_nodes: 3, guided: false, ..Options::default() };
-        let astar = Astar::new(&field);
+        let astar = Astar::new(&field, &Robot::AMIGA);
         let search = Search::new(&field, &grid, &footprint, &astar, tiny);
         let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
         let goal = sample(6, 6.0);
@@ -970,7 +976,7 @@ mod tests {
             "{SMALL}blocked:\n  - {{ lane: 5, from_y_m: 2.0, to_y_m: 9.0 }}\n  - {{ lane: 6, from_y_m: 2.0, to_y_m: 9.0 }}\n"
         );
         let (field, grid, footprint) = setup(&yaml, 0.05);
-        let astar = Astar::new(&field);
+        let astar = Astar::new(&field, &Robot::AMIGA);
         let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
         assert_eq!(search.run(start, goal), Err(SearchError::GoalNotClear));
         let inside = Pose { lane: 5, y: 5.0, heading: Heading::Up };

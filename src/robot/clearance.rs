@@ -6,15 +6,15 @@
 //! `row_width_m` wide, centred on the row, from y = 0 to y = L except in the alleys. While any
 //! corner of the robot lies between the row ends, no wheel strip may overlap a band.
 
-use crate::control::Pose2;
 use crate::field::{Field, Obstacle};
-use crate::mission::Robot;
+use crate::robot::FieldPose;
+use crate::robot::Robot;
 
 /// Corners of a rectangle in the field frame.
 type Quad = [(f64, f64); 4];
 
 /// The two wheel strips of the robot at `pose`.
-pub fn wheel_strips(robot: &Robot, pose: Pose2) -> [Quad; 2] {
+pub fn wheel_strips(robot: &Robot, pose: FieldPose) -> [Quad; 2] {
     let (c, s) = (pose.yaw_rad.cos(), pose.yaw_rad.sin());
     let half_len = robot.length_m / 2.0;
     let half_w = robot.wheel_width_m / 2.0;
@@ -35,7 +35,7 @@ pub fn wheel_strips(robot: &Robot, pose: Pose2) -> [Quad; 2] {
 }
 
 /// The corners of the whole footprint (track plus a wheel width, by the length).
-pub fn footprint(robot: &Robot, pose: Pose2) -> Quad {
+pub fn footprint(robot: &Robot, pose: FieldPose) -> Quad {
     let [left, right] = wheel_strips(robot, pose);
     [left[1], left[2], right[3], right[0]]
 }
@@ -77,7 +77,7 @@ pub struct Check {
 }
 
 /// Checks the robot at `pose` against the field's plant bands.
-pub fn check(field: &Field, robot: &Robot, pose: Pose2) -> Check {
+pub fn check(field: &Field, robot: &Robot, pose: FieldPose) -> Check {
     let length = field.row_length_m();
     let among_rows = footprint(robot, pose).iter().any(|p| p.1 > 0.0 && p.1 < length);
     if !among_rows {
@@ -113,7 +113,7 @@ pub fn check(field: &Field, robot: &Robot, pose: Pose2) -> Check {
 }
 
 /// The first headland obstacle the robot's footprint at `pose` overlaps (touching counts).
-pub fn obstacle_hit<'f>(field: &'f Field, robot: &Robot, pose: Pose2) -> Option<&'f Obstacle> {
+pub fn obstacle_hit<'f>(field: &'f Field, robot: &Robot, pose: FieldPose) -> Option<&'f Obstacle> {
     use ::geo::Intersects;
     if field.obstacles().is_empty() {
         return None;
@@ -130,7 +130,7 @@ pub fn obstacle_hit<'f>(field: &'f Field, robot: &Robot, pose: Pose2) -> Option<
 
 /// Whether the whole footprint stays on the field's free area: between the outer edges of
 /// the outermost lanes and within the headlands.
-pub fn inside_headland(field: &Field, robot: &Robot, pose: Pose2) -> bool {
+pub fn inside_headland(field: &Field, robot: &Robot, pose: FieldPose) -> bool {
     let lanes = field.lanes();
     let s = field.row_spacing_m();
     let (xmin, xmax) =
@@ -154,8 +154,8 @@ mod tests {
     #[test]
     fn the_default_robot_fits_a_paper_lane() {
         let field = paper();
-        let robot = Robot::default();
-        let pose = Pose2 { x_m: field.lane_x_m(10), y_m: 100.0, yaw_rad: FRAC_PI_2 };
+        let robot = Robot::AMIGA;
+        let pose = FieldPose { x_m: field.lane_x_m(10), y_m: 100.0, yaw_rad: FRAC_PI_2 };
         let c = check(&field, &robot, pose);
         assert_eq!(c.violated_row, None);
         // Wheels at lane centre +-0.75 m, rows at +-1.19 m: 0.44 - 0.075 - 0.075 = 0.29 m.
@@ -165,8 +165,8 @@ mod tests {
     #[test]
     fn a_too_wide_robot_runs_over_the_row_beside_it() {
         let field = paper();
-        let robot = Robot { track_m: 2.38, ..Robot::default() };
-        let pose = Pose2 { x_m: field.lane_x_m(10), y_m: 100.0, yaw_rad: FRAC_PI_2 };
+        let robot = Robot { track_m: 2.38, ..Robot::AMIGA };
+        let pose = FieldPose { x_m: field.lane_x_m(10), y_m: 100.0, yaw_rad: FRAC_PI_2 };
         let c = check(&field, &robot, pose);
         // Facing up, the left wheels run on row 10, the right on row 11; left is found first.
         assert_eq!(c.violated_row, Some(10));
@@ -176,10 +176,10 @@ mod tests {
     #[test]
     fn the_headland_is_free() {
         let field = paper();
-        let robot = Robot { track_m: 2.38, ..Robot::default() };
-        let pose = Pose2 { x_m: 13.0, y_m: -2.0, yaw_rad: 0.0 };
+        let robot = Robot { track_m: 2.38, ..Robot::AMIGA };
+        let pose = FieldPose { x_m: 13.0, y_m: -2.0, yaw_rad: 0.0 };
         assert_eq!(check(&field, &robot, pose), Check { violated_row: None, clearance_m: None });
         assert!(inside_headland(&field, &robot, pose));
-        assert!(!inside_headland(&field, &robot, Pose2 { y_m: -7.0, ..pose }));
+        assert!(!inside_headland(&field, &robot, FieldPose { y_m: -7.0, ..pose }));
     }
 }
