@@ -1,7 +1,8 @@
 //! furrow: mission-scripting engine and terminal UI for crop-row field robots.
 //!
 //! The pipeline, one module per stage (see ARCHITECTURE.md):
-//! [`field`] (rows, lanes, alleys, blocks) -> [`planner`] (the planners, the plan contract
+//! [`field`] (rows, lanes, alleys, blocks) and [`robot`] (the profile, its footprint, how
+//! deep a row switch reaches) -> [`planner`] (the planners, the plan contract
 //! and its validator) -> [`batch`] (the plan-query JSON lines contract) -> [`bench`] (the
 //! paper's Table 1 and beyond); [`mission`] (what operators write) -> [`program`] (planner
 //! calls and controller phases) -> [`sim`] (the runner, on a simulated robot) -> [`live`] (a
@@ -12,9 +13,12 @@
 //! ```
 //! use furrow::field::{Field, builtin};
 //! use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query, validate};
+//! use furrow::robot::Robot;
 //!
 //! let field = Field::from_yaml_str(builtin::yaml("paper-65").unwrap(), "paper-65")?;
-//! let planner = PlannerKind::Astar.build(&field, &Robot::AMIGA);
+//! // The robot decides which row switches headland obstacles obstruct.
+//! let robot = Robot::AMIGA;
+//! let planner = PlannerKind::Astar.build(&field, &robot);
 //! let query = Query {
 //!     start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
 //!     goal: Goal { row: 47, y: 30.0 },
@@ -23,7 +27,7 @@
 //! // Back out by the bottom row end, 14 lanes across, into lane 46 facing down.
 //! assert!((plan.length_m - (78.0 + 14.0 * 2.38 + 30.0)).abs() < 1e-9);
 //! assert_eq!(plan.actions(), Some(vec![[0, 1], [1, 47], [1, 1]]));
-//! assert!(validate(&field, &Robot::AMIGA, &query, &plan).is_ok());
+//! assert!(validate(&field, &robot, &query, &plan).is_ok());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
