@@ -10,6 +10,9 @@
 //! Weights are initialised from the config's seed (candle cannot seed its CPU generator), so a
 //! run is reproducible.
 
+mod replay;
+mod trainer;
+
 use std::path::Path;
 
 use candle_core::{D, DType, Device, Tensor};
@@ -18,8 +21,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::env::{CropRowEnv, EnvConfig};
+use super::env::CropRowEnv;
 use super::formulation::Formulation;
+use replay::Batch;
+pub use replay::{Replay, Transition};
+pub use trainer::{EpisodeLog, Trainer, evaluate};
 
 /// A failure of the network library.
 #[derive(Debug, thiserror::Error)]
@@ -315,286 +321,10 @@ impl Agent {
     }
 }
 
-/// Transitions for one gradient step.
-#[derive(Debug, Default)]
-struct Batch {
-    /// Row-major `batch x inputs`.
-    obs: Vec<f32>,
-    actions: Vec<u32>,
-    rewards: Vec<f32>,
-    /// Row-major `batch x inputs`.
-    next: Vec<f32>,
-    done: Vec<bool>,
-    /// Row-major `batch x actions`.
-    next_legal: Vec<bool>,
-}
-
-/// A ring buffer of transitions (stored as one big [`Batch`]).
-#[derive(Debug)]
-pub struct Replay {
-    capacity: usize,
-    inputs: usize,
-    actions_per: usize,
-    data: Batch,
-    at: usize,
-}
-
-/// One transition: the network's inputs before and after, the output taken, the reward,
-/// whether the episode ended at the goal, and the legal outputs after.
-#[derive(Debug, Clone, Copy)]
-pub struct Transition<'t> {
-    pub obs: &'t [f32],
-    pub action: u32,
-    pub reward: f32,
-    pub next: &'t [f32],
-    pub done: bool,
-    pub next_legal: &'t [bool],
-}
-
-impl Replay {
-    pub fn new(capacity: usize, inputs: usize, actions_per: usize) -> Replay {
-        let capacity = capacity.max(1);
-        Replay { capacity, inputs, actions_per, data: Batch::default(), at: 0 }
-    }
-
-    pub fn len(&self) -> usize {
-        self.data.actions.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.data.actions.is_empty()
-    }
-
-    /// Adds a transition; `next_legal` is padded with `false` (or cut) to the outputs.
-    pub fn push(&mut self, t: Transition<'_>) {
-        let mut legal = vec![false; self.actions_per];
-        for (slot, &l) in legal.iter_mut().zip(t.next_legal) {
-            *slot = l;
-        }
-        let (n, per) = (self.inputs, self.actions_per);
-        let full = self.len() >= self.capacity;
-        let d = &mut self.data;
-        if !full {
-            d.obs.extend_from_slice(&t.obs[..n]);
-            d.actions.push(t.action);
-            d.rewards.push(t.reward);
-            d.next.extend_from_slice(&t.next[..n]);
-            d.done.push(t.done);
-            d.next_legal.extend(legal);
-        } else {
-            let i = self.at;
-            d.obs[i * n..(i + 1) * n].copy_from_slice(&t.obs[..n]);
-            d.next[i * n..(i + 1) * n].copy_from_slice(&t.next[..n]);
-            (d.actions[i], d.rewards[i], d.done[i]) = (t.action, t.reward, t.done);
-            d.next_legal[i * per..(i + 1) * per].copy_from_slice(&legal);
-        }
-        self.at = (self.at + 1) % self.capacity;
-    }
-
-    fn sample(&self, count: usize, rng: &mut ChaCha8Rng) -> Batch {
-        let (d, n, per) = (&self.data, self.inputs, self.actions_per);
-        let mut b = Batch::default();
-        for _ in 0..count {
-            let i = rng.random_range(0..self.len());
-            b.obs.extend_from_slice(&d.obs[i * n..(i + 1) * n]);
-            b.actions.push(d.actions[i]);
-            b.rewards.push(d.rewards[i]);
-            b.next.extend_from_slice(&d.next[i * n..(i + 1) * n]);
-            b.done.push(d.done[i]);
-            b.next_legal.extend_from_slice(&d.next_legal[i * per..(i + 1) * per]);
-        }
-        b
-    }
-}
-
-/// One finished episode, for logs and curves.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct EpisodeLog {
-    pub episode: usize,
-    /// Rows of the environment (the curriculum stage).
-    pub rows: u32,
-    pub reward: f32,
-    pub success: bool,
-    pub steps: u32,
-    /// Mean loss of the gradient steps during the episode (0 before learning starts).
-    pub loss: f32,
-    pub epsilon: f64,
-    /// Environment steps so far.
-    pub total_steps: usize,
-}
-
-/// A training run: the agent, its replay buffer and its generator, stepped one environment
-/// step at a time so a caller can report progress, checkpoint or change the stage.
-#[derive(Debug)]
-pub struct Trainer {
-    pub agent: Agent,
-    replay: Replay,
-    rng: ChaCha8Rng,
-    env: CropRowEnv,
-    /// The network's input in the current state.
-    obs: Vec<f32>,
-    steps: usize,
-    episodes: usize,
-    episode_reward: f32,
-    episode_loss: (f32, usize),
-}
-
-impl Trainer {
-    pub fn new(config: DqnConfig, env: EnvConfig) -> Result<Trainer> {
-        let replay = Replay::new(config.buffer, config.inputs(), config.actions());
-        let rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x9e37_79b9_7f4a_7c15);
-        let agent = Agent::new(config)?;
-        let mut env = CropRowEnv::new(env);
-        env.reset(agent.config.seed);
-        let mut trainer = Trainer {
-            agent,
-            replay,
-            rng,
-            env,
-            obs: Vec::new(),
-            steps: 0,
-            episodes: 0,
-            episode_reward: 0.0,
-            episode_loss: (0.0, 0),
-        };
-        trainer.observe();
-        Ok(trainer)
-    }
-
-    fn observe(&mut self) {
-        self.obs.clear();
-        self.agent.config.encode(&self.env, &mut self.obs);
-    }
-
-    /// Moves to another environment (a curriculum stage); the current episode is dropped.
-    pub fn set_env(&mut self, env: EnvConfig) {
-        self.env = CropRowEnv::new(env);
-        let seed = self.next_seed();
-        self.env.reset(seed);
-        self.observe();
-        self.episode_reward = 0.0;
-        self.episode_loss = (0.0, 0);
-    }
-
-    pub fn env(&self) -> &CropRowEnv {
-        &self.env
-    }
-
-    pub fn steps(&self) -> usize {
-        self.steps
-    }
-
-    pub fn episodes(&self) -> usize {
-        self.episodes
-    }
-
-    /// Sets the step and episode counts of a resumed run (epsilon follows the step count).
-    pub fn skip_to(&mut self, steps: usize, episodes: usize) {
-        self.steps = steps;
-        self.episodes = episodes;
-    }
-
-    fn next_seed(&mut self) -> u64 {
-        self.rng.random()
-    }
-
-    /// Epsilon-greedy: a random output (a random legal one when masking) or the greedy one.
-    fn choose(&mut self, epsilon: f64) -> Result<usize> {
-        let config = &self.agent.config;
-        let legal = config.mask(&self.env);
-        if !self.rng.random_bool(epsilon.clamp(0.0, 1.0)) {
-            return self.agent.greedy(&self.obs, config.mask.then_some(legal.as_slice()));
-        }
-        Ok(if config.mask {
-            let choices: Vec<usize> = (0..legal.len()).filter(|&i| legal[i]).collect();
-            choices[self.rng.random_range(0..choices.len())]
-        } else {
-            self.rng.random_range(0..config.actions())
-        })
-    }
-
-    /// One environment step (and, when due, a gradient step and a target sync); returns the
-    /// episode that ended, if one did.
-    pub fn step(&mut self) -> Result<Option<EpisodeLog>> {
-        let rows = self.env.config().rows;
-        let epsilon = self.agent.config.epsilon(self.steps);
-        let index = self.choose(epsilon)?;
-        let step = self.agent.config.step(&mut self.env, index);
-        let next_legal = self.agent.config.mask(&self.env);
-        let before = std::mem::take(&mut self.obs);
-        self.observe();
-        self.replay.push(Transition {
-            obs: &before,
-            action: index as u32,
-            reward: step.reward,
-            next: &self.obs,
-            done: step.terminated,
-            next_legal: &next_legal,
-        });
-        self.episode_reward += step.reward;
-        self.steps += 1;
-        let c = &self.agent.config;
-        let (warmup, every, batch, target_every) =
-            (c.warmup, c.train_every, c.batch, c.target_every);
-        if self.steps >= warmup && self.steps.is_multiple_of(every.max(1)) {
-            let batch = self.replay.sample(batch, &mut self.rng);
-            let loss = self.agent.learn(&batch)?;
-            self.episode_loss.0 += loss;
-            self.episode_loss.1 += 1;
-        }
-        if self.steps.is_multiple_of(target_every.max(1)) {
-            self.agent.sync_target()?;
-        }
-        if !(step.terminated || step.truncated) {
-            return Ok(None);
-        }
-        let log = EpisodeLog {
-            episode: self.episodes,
-            rows,
-            reward: self.episode_reward,
-            success: step.terminated,
-            steps: self.env.steps(),
-            loss: if self.episode_loss.1 == 0 {
-                0.0
-            } else {
-                self.episode_loss.0 / self.episode_loss.1 as f32
-            },
-            epsilon,
-            total_steps: self.steps,
-        };
-        self.episodes += 1;
-        self.episode_reward = 0.0;
-        self.episode_loss = (0.0, 0);
-        let seed = self.next_seed();
-        self.env.reset(seed);
-        self.observe();
-        Ok(Some(log))
-    }
-}
-
-/// The greedy policy's success rate on `episodes` seeded episodes of `env`.
-pub fn evaluate(agent: &Agent, env: EnvConfig, episodes: u64, seed: u64) -> Result<f64> {
-    let mut e = CropRowEnv::new(env);
-    let mut ok = 0;
-    for k in 0..episodes {
-        e.reset(seed.wrapping_add(k));
-        loop {
-            let index = agent.act(&e)?;
-            let step = agent.config().step(&mut e, index);
-            if step.terminated {
-                ok += 1;
-            }
-            if step.terminated || step.truncated {
-                break;
-            }
-        }
-    }
-    Ok(ok as f64 / episodes.max(1) as f64)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rl::env::EnvConfig;
 
     /// The network's input for some state of a 5-row field.
     pub(super) fn some_input(config: &DqnConfig) -> Vec<f32> {
@@ -606,30 +336,6 @@ mod tests {
     }
 
     #[test]
-    fn the_replay_buffer_wraps_round() {
-        let mut r = Replay::new(3, 2, 4);
-        for i in 0..5 {
-            let obs = [i as f32; 2];
-            let t = Transition {
-                obs: &obs,
-                action: i,
-                reward: 0.0,
-                next: &[0.0; 2],
-                done: false,
-                next_legal: &[true],
-            };
-            r.push(t);
-        }
-        assert_eq!(r.len(), 3);
-        let mut kept: Vec<u32> = r.data.actions.clone();
-        kept.sort();
-        assert_eq!(kept, vec![2, 3, 4]);
-        // Slot 0 was overwritten by transition 3, its input with it.
-        assert_eq!((r.data.actions[0], &r.data.obs[..2]), (3, &[3.0, 3.0][..]));
-        assert_eq!(&r.data.next_legal[..4], &[true, false, false, false]);
-    }
-
-    #[test]
     fn the_same_seed_gives_the_same_network() {
         let config = DqnConfig::compact(5);
         let x = some_input(&config);
@@ -638,22 +344,6 @@ mod tests {
         assert_eq!(a.q_values(&x).expect("q"), b.q_values(&x).expect("q"));
         let c = Agent::new(DqnConfig { seed: 2, ..config }).expect("agent");
         assert_ne!(a.q_values(&x).expect("q"), c.q_values(&x).expect("q"));
-    }
-
-    #[test]
-    fn a_network_for_a_larger_field_chooses_only_legal_actions_on_a_smaller_one() {
-        // A curriculum stage: a 7-row network on a 3-row field, masking.
-        for formulation in [Formulation::Paper, Formulation::Relative] {
-            let config = DqnConfig { formulation, ..DqnConfig::compact(7) };
-            let mut t = Trainer::new(config, EnvConfig::new(3)).expect("trainer");
-            for k in 0..400 {
-                let epsilon = if k % 2 == 0 { 1.0 } else { 0.0 };
-                let index = t.choose(epsilon).expect("chooses");
-                let step = t.agent.config().step(&mut t.env.clone(), index);
-                assert!(!step.illegal, "{formulation:?} {index} in {:?}", t.env.state());
-                t.step().expect("steps");
-            }
-        }
     }
 
     #[test]
