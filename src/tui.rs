@@ -7,8 +7,11 @@
 //! `TestBackend`.
 
 pub mod app;
+mod field_map;
+mod keys;
 mod map;
 pub mod term;
+mod text;
 pub mod view;
 
 pub use app::{

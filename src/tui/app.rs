@@ -1,7 +1,11 @@
-//! The UI's state, its one closed event type, and the key map.
+//! The UI's state and its one closed event type (the key map is in `keys.rs`).
 
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use crossterm::event::KeyEvent;
 
+pub use super::field_map::FieldMap;
+pub use super::keys::{Action, KEYS, action_for, key_name};
+pub use super::text::{clock, signed_change};
+use super::text::{signed, signed_percent};
 pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Update};
 use crate::mission::Mission;
 use crate::program::text::{duration, metres};
@@ -14,49 +18,6 @@ pub const REPLAN_LONGER_LIMIT: f64 = 0.25;
 /// Metres a candidate may be longer whatever the fraction (near the end, a few metres are
 /// a large fraction of what is left).
 pub const REPLAN_SLACK_M: f64 = 10.0;
-
-/// The field as the map draws it: across the rows in lane units (lane j at x = j, row k at
-/// x = k - 1/2), along them in metres.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct FieldMap {
-    pub rows: u32,
-    pub first_lane: u32,
-    pub last_lane: u32,
-    pub row_length_m: f64,
-    pub headland_m: f64,
-    /// Alleys: (y of the centre, width).
-    pub alleys: Vec<(f64, f64)>,
-    /// Blocked stretches: (lane, from y, to y).
-    pub blocks: Vec<(u32, f64, f64)>,
-    /// Headland obstacles: each outline's corners, in map units (lanes across, metres along).
-    pub obstacles: Vec<Vec<(f64, f64)>>,
-    /// The mission's samples: (row, y), in the mission's order.
-    pub samples: Vec<(u32, f64)>,
-}
-
-impl FieldMap {
-    pub fn of(mission: &Mission) -> FieldMap {
-        let field = &mission.field;
-        FieldMap {
-            rows: field.rows(),
-            first_lane: *field.lanes().start(),
-            last_lane: *field.lanes().end(),
-            row_length_m: field.row_length_m(),
-            headland_m: field.headland_m(),
-            alleys: field.alleys().iter().map(|a| (a.y_m, a.width_m)).collect(),
-            blocks: field.blocked().iter().map(|b| (b.lane, b.from_y_m, b.to_y_m)).collect(),
-            obstacles: field
-                .obstacles()
-                .iter()
-                .map(|o| {
-                    let s = field.row_spacing_m();
-                    o.polygon.exterior().coords().map(|c| (c.x / s + 0.5, c.y)).collect()
-                })
-                .collect(),
-            samples: mission.samples.iter().map(|s| (s.row, s.y_m)).collect(),
-        }
-    }
-}
 
 /// Where the run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -127,33 +88,6 @@ pub enum View {
     Free { x: f64, y: f64 },
 }
 
-/// Every thing an operator can ask for; keys map to these.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Action {
-    TogglePause,
-    Faster,
-    Slower,
-    SkipSample,
-    ReplanNextPlanner,
-    ToggleFollow,
-    Pan {
-        dx: i8,
-        dy: i8,
-    },
-    ZoomIn,
-    ZoomOut,
-    /// Scroll the event log back (older) or forward.
-    ScrollLog {
-        back: bool,
-    },
-    /// The event log over the whole screen, or back to its panel.
-    ToggleLog,
-    Help,
-    Quit,
-    Confirm,
-    Cancel,
-}
-
 /// The one event type that drives the UI loop.
 #[derive(Debug, Clone, PartialEq)]
 pub enum UiEvent {
@@ -165,67 +99,6 @@ pub enum UiEvent {
     /// A signal asked the UI to leave (SIGHUP, SIGTERM).
     Signal(Detach),
 }
-
-/// The key map: every key the help overlay lists.
-pub fn action_for(key: KeyEvent, overlay: Overlay) -> Option<Action> {
-    if key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c') {
-        return Some(Action::Quit);
-    }
-    if overlay == Overlay::ConfirmQuit {
-        return match key.code {
-            KeyCode::Char('y') | KeyCode::Enter => Some(Action::Confirm),
-            KeyCode::Char('n') | KeyCode::Esc | KeyCode::Char('q') => Some(Action::Cancel),
-            _ => None,
-        };
-    }
-    // The replan question leaves the run going: its own keys, then every other one.
-    if overlay == Overlay::Replan {
-        match key.code {
-            KeyCode::Char('p') | KeyCode::Enter => return Some(Action::ReplanNextPlanner),
-            KeyCode::Char('y') => return Some(Action::Confirm),
-            KeyCode::Char('n') | KeyCode::Esc => return Some(Action::Cancel),
-            _ => {}
-        }
-    }
-    Some(match key.code {
-        KeyCode::Char(' ') => Action::TogglePause,
-        KeyCode::Char('+') | KeyCode::Char('=') => Action::Faster,
-        KeyCode::Char('-') => Action::Slower,
-        KeyCode::Char('n') => Action::SkipSample,
-        KeyCode::Char('p') => Action::ReplanNextPlanner,
-        KeyCode::Char('f') => Action::ToggleFollow,
-        KeyCode::Left | KeyCode::Char('h') => Action::Pan { dx: -1, dy: 0 },
-        KeyCode::Right | KeyCode::Char('l') => Action::Pan { dx: 1, dy: 0 },
-        KeyCode::Up | KeyCode::Char('k') => Action::Pan { dx: 0, dy: 1 },
-        KeyCode::Down | KeyCode::Char('j') => Action::Pan { dx: 0, dy: -1 },
-        KeyCode::Char('z') => Action::ZoomIn,
-        KeyCode::Char('Z') => Action::ZoomOut,
-        KeyCode::PageUp => Action::ScrollLog { back: true },
-        KeyCode::PageDown => Action::ScrollLog { back: false },
-        KeyCode::Char('e') => Action::ToggleLog,
-        KeyCode::Char('?') => Action::Help,
-        KeyCode::Char('q') => Action::Quit,
-        KeyCode::Esc => Action::Cancel,
-        _ => return None,
-    })
-}
-
-/// The keys, for the help overlay.
-pub const KEYS: &[(&str, &str)] = &[
-    ("space", "pause / resume (the robot stops safely first)"),
-    ("+ / -", "simulation speed up / down"),
-    ("n", "skip the current sample"),
-    ("p", "replan with the next planner: shows it; p or Enter applies it"),
-    ("y", "apply a shown replan that is much longer"),
-    ("f", "follow the robot / show the whole field"),
-    ("arrows, hjkl", "pan the map"),
-    ("z / Z", "zoom in / out"),
-    ("e", "the event log full height / back"),
-    ("PgUp / PgDn", "scroll the event log"),
-    ("?", "this help"),
-    ("q, Ctrl-C", "quit (asks while a mission runs)"),
-    ("Esc", "close this overlay; with a replan shown (or n), keep the plan in use"),
-];
 
 /// The UI's whole state.
 #[derive(Debug, Clone, PartialEq)]
@@ -254,50 +127,6 @@ pub struct App {
     /// The recap, once the run has ended.
     pub recap: Option<String>,
     pub quit: bool,
-}
-
-/// A key as the log names it.
-pub fn key_name(key: KeyEvent) -> String {
-    let name = match key.code {
-        KeyCode::Char(' ') => "space".to_string(),
-        KeyCode::Char(c) => c.to_string(),
-        KeyCode::Left => "Left".into(),
-        KeyCode::Right => "Right".into(),
-        KeyCode::Up => "Up".into(),
-        KeyCode::Down => "Down".into(),
-        KeyCode::PageUp => "PgUp".into(),
-        KeyCode::PageDown => "PgDn".into(),
-        KeyCode::Enter => "Enter".into(),
-        KeyCode::Esc => "Esc".into(),
-        KeyCode::F(n) => format!("F{n}"),
-        other => format!("{other:?}"),
-    };
-    if key.modifiers.contains(KeyModifiers::CONTROL) { format!("Ctrl-{name}") } else { name }
-}
-
-impl Action {
-    /// The key the help lists first for this action (for log lines of actions not from a
-    /// key press).
-    fn key(self) -> &'static str {
-        match self {
-            Action::TogglePause => "space",
-            Action::Faster => "+",
-            Action::Slower => "-",
-            Action::SkipSample => "n",
-            Action::ReplanNextPlanner => "p",
-            Action::ToggleFollow => "f",
-            Action::Pan { .. } => "arrow",
-            Action::ZoomIn => "z",
-            Action::ZoomOut => "Z",
-            Action::ScrollLog { back: true } => "PgUp",
-            Action::ScrollLog { back: false } => "PgDn",
-            Action::ToggleLog => "e",
-            Action::Help => "?",
-            Action::Quit => "q",
-            Action::Confirm => "y",
-            Action::Cancel => "Esc",
-        }
-    }
 }
 
 impl App {
@@ -722,240 +551,5 @@ impl App {
     }
 }
 
-/// `+671 m (+112%), ETA +21 min 25 s`: a candidate against the plan in use.
-pub fn signed_change(c: &Candidate) -> String {
-    let (dm, dt) = (c.length_m - c.current_m, c.eta_s - c.current_eta_s);
-    format!(
-        "{} ({}), ETA {}",
-        signed(dm.round(), metres(dm.abs())),
-        signed_percent(c.longer_by()),
-        signed(dt.round(), duration(dt.abs()))
-    )
-}
-
-/// `text` with the sign of `v` (`+` for nothing).
-fn signed(v: f64, text: String) -> String {
-    format!("{}{text}", if v < 0.0 { "-" } else { "+" })
-}
-
-/// `+112%`, `-3%`, `+0%` (never `-0%`).
-fn signed_percent(fraction: f64) -> String {
-    let percent = (100.0 * fraction).round();
-    signed(percent, format!("{}%", percent.abs()))
-}
-
-/// `00:21:53`.
-pub fn clock(seconds: f64) -> String {
-    let s = seconds.max(0.0).round() as u64;
-    format!("{:02}:{:02}:{:02}", s / 3600, (s % 3600) / 60, s % 60)
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn key(code: KeyCode) -> UiEvent {
-        UiEvent::Key(KeyEvent::from(code))
-    }
-
-    fn snapshot(paused: bool) -> UiEvent {
-        UiEvent::Run(Update::Snapshot(Box::new(Snapshot { paused, ..Snapshot::default() })))
-    }
-
-    #[test]
-    fn pause_resume_and_quit_with_confirmation() {
-        let mut app = App::new("m", "f", "astar");
-        assert_eq!(app.update(key(KeyCode::Char(' '))), vec![RunCommand::Pause]);
-        assert_eq!(app.state, RunState::Paused);
-        // A snapshot from before the run took the pause does not undo it on the screen.
-        app.update(snapshot(false));
-        assert_eq!(app.state, RunState::Paused);
-        app.update(snapshot(true));
-        assert_eq!(app.pause_sent, None);
-        assert_eq!(app.update(key(KeyCode::Char(' '))), vec![RunCommand::Resume]);
-        assert!(app.update(key(KeyCode::Char('q'))).is_empty());
-        assert_eq!(app.overlay, Overlay::ConfirmQuit);
-        assert!(!app.quit);
-        app.update(key(KeyCode::Esc));
-        assert_eq!(app.overlay, Overlay::None);
-        app.update(key(KeyCode::Char('q')));
-        let quit = vec![RunCommand::Pause, RunCommand::Detach(Detach::Quit)];
-        assert_eq!(app.update(key(KeyCode::Char('y'))), quit);
-        assert_eq!(app.overlay, Overlay::None, "no question while the robot brakes");
-        assert!(app.quit);
-    }
-
-    #[test]
-    fn a_run_that_starts_paused_shows_paused() {
-        let mut app = App::new("m", "f", "astar");
-        app.update(snapshot(true));
-        assert_eq!(app.state, RunState::Paused);
-        assert_eq!(app.update(key(KeyCode::Char(' '))), vec![RunCommand::Resume]);
-    }
-
-    #[test]
-    fn signals_detach_the_run() {
-        let mut app = App::new("m", "f", "astar");
-        let commands = app.update(UiEvent::Signal(Detach::Hangup));
-        assert_eq!(commands, vec![RunCommand::Pause, RunCommand::Detach(Detach::Hangup)]);
-        assert!(app.quit);
-    }
-
-    #[test]
-    fn speed_zoom_pan_and_views() {
-        let mut app = App::new("m", "f", "astar");
-        app.map.rows = 16;
-        app.map.row_length_m = 80.0;
-        assert_eq!(app.update(key(KeyCode::Char('+'))), vec![RunCommand::SetSpeed(2.0)]);
-        assert_eq!(app.update(key(KeyCode::Char('-'))), vec![RunCommand::SetSpeed(1.0)]);
-        assert_eq!(app.view, View::Follow);
-        app.update(key(KeyCode::Char('f')));
-        assert_eq!(app.view, View::Whole);
-        assert_eq!(app.centre(), (8.0, 40.0));
-        app.update(key(KeyCode::Left));
-        assert_eq!(app.view, View::Free { x: 6.0, y: 40.0 });
-        app.update(key(KeyCode::Char('z')));
-        assert_eq!(app.zoom, 2.0);
-        app.update(key(KeyCode::Char('k')));
-        assert_eq!(app.view, View::Free { x: 6.0, y: 45.0 });
-        app.update(key(KeyCode::Char('f')));
-        assert_eq!(app.view, View::Follow);
-        let ctrl_c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
-        assert_eq!(action_for(ctrl_c, Overlay::None), Some(Action::Quit));
-    }
-
-    #[test]
-    fn the_log_scrolls_and_stays_put_while_scrolled() {
-        let mut app = App::new("m", "f", "astar");
-        for i in 0..20 {
-            app.update(UiEvent::Run(Update::Log(f64::from(i), format!("line {i}"))));
-        }
-        app.update(key(KeyCode::PageUp));
-        assert_eq!(app.log_back, 5);
-        app.update(UiEvent::Run(Update::Log(20.0, "new".into())));
-        assert_eq!(app.log_back, 6);
-        app.update(key(KeyCode::PageDown));
-        app.update(key(KeyCode::PageDown));
-        assert_eq!(app.log_back, 0);
-    }
-
-    fn candidate(length_m: f64) -> Candidate {
-        Candidate {
-            current: "astar".into(),
-            planner: "hybrid-astar".into(),
-            samples: 7,
-            current_planned: 7,
-            planned: 7,
-            current_m: 601.0,
-            current_eta_s: 1313.0,
-            length_m,
-            eta_s: 1313.0 + (length_m - 601.0),
-            ..Candidate::default()
-        }
-    }
-
-    fn with_candidate(c: Candidate) -> UiEvent {
-        UiEvent::Run(Update::Snapshot(Box::new(Snapshot {
-            planner: "astar".into(),
-            candidate: Some(Box::new(c)),
-            ..Snapshot::default()
-        })))
-    }
-
-    fn last_log(app: &App) -> &str {
-        app.log.last().map_or("", |(_, t)| t.as_str())
-    }
-
-    #[test]
-    fn replan_with_p_is_shown_first_and_applied_on_the_second_press() {
-        let mut app = App::new("m", "f", "astar");
-        assert_eq!(app.update(key(KeyCode::Char('p'))), vec![RunCommand::PreviewReplan]);
-        assert_eq!(app.overlay, Overlay::Replan);
-        assert!(last_log(&app).starts_with("key p: replan preview"), "{:?}", app.log);
-        // A second quick press, before the candidate came: logged, not sent.
-        assert!(app.update(key(KeyCode::Char('p'))).is_empty());
-        assert_eq!(last_log(&app), "key p ignored: the replan candidate is still being planned");
-        app.update(with_candidate(candidate(640.0)));
-        assert!(matches!(app.replan, ReplanStep::Shown(_)));
-        assert_eq!(
-            last_log(&app),
-            "replan candidate: hybrid-astar 640 m against astar 601 m (+6%, ETA +39 s); p applies it, Esc keeps astar"
-        );
-        assert_eq!(app.update(key(KeyCode::Char('p'))), vec![RunCommand::ReplanNextPlanner]);
-        assert_eq!(app.overlay, Overlay::None);
-        // Until the run has replanned, another p is refused with a line.
-        assert!(app.update(key(KeyCode::Char('p'))).is_empty());
-        assert_eq!(last_log(&app), "key p ignored: the replan with hybrid-astar is under way");
-        app.update(UiEvent::Run(Update::Snapshot(Box::new(Snapshot {
-            replans: 1,
-            ..Snapshot::default()
-        }))));
-        assert_eq!(app.replan, ReplanStep::Idle);
-    }
-
-    #[test]
-    fn replan_with_p_refuses_a_much_longer_plan_unless_confirmed() {
-        // astar -> hybrid-astar at 1,272 m against 601 m: p does not apply it, y does.
-        let mut app = App::new("m", "f", "astar");
-        app.update(key(KeyCode::Char('p')));
-        app.update(with_candidate(candidate(1272.0)));
-        assert!(app.update(key(KeyCode::Char('p'))).is_empty());
-        assert!(last_log(&app).contains("112% longer"), "{}", last_log(&app));
-        assert!(app.update(key(KeyCode::Enter)).is_empty());
-        assert_eq!(app.overlay, Overlay::Replan);
-        assert_eq!(app.update(key(KeyCode::Char('y'))), vec![RunCommand::ReplanNextPlanner]);
-        // Esc keeps the plan: nothing is sent.
-        let mut app = App::new("m", "f", "astar");
-        app.update(key(KeyCode::Char('p')));
-        app.update(with_candidate(candidate(1272.0)));
-        assert!(app.update(key(KeyCode::Esc)).is_empty());
-        assert_eq!((app.overlay, &app.replan), (Overlay::None, &ReplanStep::Idle));
-        assert_eq!(last_log(&app), "key Esc: the replan candidate was not applied; astar stays");
-        // A candidate that comes after Esc is not shown.
-        app.update(with_candidate(candidate(640.0)));
-        assert_eq!(app.replan, ReplanStep::Idle);
-    }
-
-    #[test]
-    fn replan_candidates_go_stale_when_the_run_moves_on() {
-        let mut app = App::new("m", "f", "astar");
-        app.update(key(KeyCode::Char('p')));
-        app.update(with_candidate(candidate(640.0)));
-        app.update(UiEvent::Run(Update::Snapshot(Box::new(Snapshot {
-            samples_skipped: 1,
-            ..Snapshot::default()
-        }))));
-        assert_eq!(app.replan, ReplanStep::Idle);
-        assert!(last_log(&app).starts_with("replan candidate dropped: a sample finished"));
-        assert!(app.update(key(KeyCode::Char('p'))).contains(&RunCommand::PreviewReplan));
-    }
-
-    #[test]
-    fn keys_that_do_nothing_say_so() {
-        let mut app = App::new("m", "f", "astar");
-        app.update(key(KeyCode::Char('w')));
-        assert_eq!(last_log(&app), "key w ignored: no such key (? lists them)");
-        app.zoom = 1.0;
-        app.update(key(KeyCode::Char('Z')));
-        assert_eq!(last_log(&app), "key Z ignored: the zoom is at its limit, 1x");
-        app.state = RunState::Done;
-        assert!(app.update(key(KeyCode::Char('n'))).is_empty());
-        assert_eq!(last_log(&app), "key n ignored: the run has ended (done)");
-        // View keys: one line for a run of them.
-        let before = app.log.len();
-        app.update(key(KeyCode::Char('z')));
-        app.update(key(KeyCode::Char('z')));
-        app.update(key(KeyCode::Left));
-        assert_eq!(app.log.len(), before + 1);
-        assert!(last_log(&app).starts_with("key Left: map centred at lane"), "{}", last_log(&app));
-    }
-
-    #[test]
-    fn e_toggles_the_full_height_log() {
-        let mut app = App::new("m", "f", "astar");
-        app.update(key(KeyCode::Char('e')));
-        assert!(app.log_full);
-        app.update(key(KeyCode::Char('e')));
-        assert!(!app.log_full);
-    }
-}
+mod tests;
