@@ -25,7 +25,7 @@ use crate::robot::Robot;
 use crate::sim::journal::{Journal, JournalError, OperatorLine};
 use crate::sim::{
     Detach, Directive, Event, Report, SampleStatus, SimConfig, SimVehicle, Status, Supervisor,
-    describe, next_planner, supervise,
+    describe, supervise,
 };
 
 /// What an operator asks of a live run.
@@ -884,7 +884,7 @@ fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) -> Candidat
     let program = status.program;
     let field = &mission.field;
     let current = program.planner;
-    let asked = next_planner(current, field, &mission.robot);
+    let asked = program::next_planner(current, field, &mission.robot);
     let (current_m, current_s) = remaining(status);
     let mut c = Candidate {
         current: current.to_string(),
@@ -957,11 +957,9 @@ fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) -> Candidat
         path_of(finish, 0, false, field.row_spacing_m(), &mut path);
     }
     c.path = path;
-    if t.planned < c.current_planned {
-        c.refused = Some(format!(
-            "{asked} plans only {} of the {} samples {current} planned; a replan keeps {current}",
-            t.planned, c.current_planned
-        ));
+    // The runner's policy: a replan that plans fewer samples is refused.
+    if let Some(fewer) = program::fewer_samples(&planned, asked, current, c.current_planned) {
+        c.refused = Some(format!("{fewer}; a replan keeps {current}"));
     }
     c
 }

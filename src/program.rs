@@ -9,12 +9,14 @@
 //! does no I/O and reads no clock, so a program is a pure function of its mission.
 
 mod geojson;
+mod replan;
 pub mod text;
 
 use serde::Serialize;
 
 use crate::field::Field;
 pub use geojson::{GeoJsonError, to_geojson};
+pub use replan::{FewerSamples, Replan, fewer_samples, next_planner};
 pub use text::render_text;
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};
@@ -197,28 +199,6 @@ impl Planners {
             .find(|(k, _)| *k == kind)
             .map(|(_, p)| p.as_ref())
             .expect("Planners::new builds every planner the mission names")
-    }
-}
-
-/// What to compile: by default the whole mission from its start; a live run replans the
-/// samples still to do from where the robot stands, possibly with another planner.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Replan {
-    pub start: Pose,
-    /// Indices into [`Mission::samples`], in the mission's order.
-    pub samples: Vec<usize>,
-    /// Plan every sample (and the finish) with this planner instead of the mission's.
-    pub planner: Option<PlannerKind>,
-}
-
-impl Replan {
-    /// The whole mission.
-    pub fn all(mission: &Mission) -> Replan {
-        Replan {
-            start: mission.start,
-            samples: (0..mission.samples.len()).collect(),
-            planner: None,
-        }
     }
 }
 

@@ -20,9 +20,7 @@ use crate::program::Program;
 pub use report::{
     Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, describe, render_recap,
 };
-pub use runner::{
-    Detach, Directive, Event, ReplanReport, Status, Supervisor, next_planner, run, supervise,
-};
+pub use runner::{Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise};
 pub use vehicle::{Noise, SimVehicle, Vehicle};
 
 /// How to simulate.

@@ -15,7 +15,8 @@ use clarabel::solver::{
 };
 use serde::Serialize;
 
-use super::{Command, Limits};
+use super::{Command, ControlConfig, Limits, approach_speed, time_to_brake, wrap};
+use crate::robot::FieldPose;
 
 /// MPC weights and horizon.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -212,6 +213,86 @@ pub fn solve(
     }
 }
 
+/// Following one lane to a stop, by MPC: the lane, the way along it, and the speed horizon the
+/// QP tracks (approach speeds that slow down into the stop), as [`super::pid::Switch`] is a row
+/// switch. The caller brakes to rest when [`LaneFollower::command`] says the stop is near.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaneFollower {
+    lane_x_m: f64,
+    to_y_m: f64,
+    /// Facing up the rows (+y).
+    up: bool,
+    forward: bool,
+}
+
+impl LaneFollower {
+    /// Following the lane at `lane_x_m` to `to_y_m`, facing up (`up`) or down, driving
+    /// `forward` or in reverse.
+    pub fn new(lane_x_m: f64, to_y_m: f64, up: bool, forward: bool) -> LaneFollower {
+        LaneFollower { lane_x_m, to_y_m, up, forward }
+    }
+
+    /// The yaw the robot keeps along the lane.
+    pub fn facing_yaw(&self) -> f64 {
+        super::pid::facing_yaw(self.up)
+    }
+
+    /// The next command from the pose estimate `est`, or `None` when braking from the
+    /// previous command's speed ends nearest the stop (the caller brings the robot to rest);
+    /// an error when the QP was not solved (the caller stops the robot).
+    pub fn command(
+        &self,
+        est: FieldPose,
+        previous: Command,
+        limits: &Limits,
+        config: &ControlConfig,
+    ) -> Option<Result<Command, MpcError>> {
+        let dt = config.dt_s;
+        // Travel along +y when facing up and driving forward, or facing down and reversing.
+        let travel = if self.up == self.forward { 1.0 } else { -1.0 };
+        let remaining = (self.to_y_m - est.y_m) * travel;
+        if time_to_brake(remaining, previous.speed_mps, limits.accel_mps2, dt) {
+            return None;
+        }
+        let lateral_m = if self.up { self.lane_x_m - est.x_m } else { est.x_m - self.lane_x_m };
+        Some(solve(
+            &config.mpc,
+            limits,
+            dt,
+            &self.input(lateral_m, est, previous, remaining, limits, config),
+        ))
+    }
+
+    /// The QP's input: the errors, and the speed reference over the horizon, each step the
+    /// approach speed for what would be left of the lane after the steps before it.
+    fn input(
+        &self,
+        lateral_m: f64,
+        est: FieldPose,
+        previous: Command,
+        remaining_m: f64,
+        limits: &Limits,
+        config: &ControlConfig,
+    ) -> MpcInput {
+        let sign = if self.forward { 1.0 } else { -1.0 };
+        let top = if self.forward { limits.speed_mps } else { limits.reverse_speed_mps };
+        let mut speed_ref_mps = Vec::with_capacity(config.mpc.horizon);
+        let mut left = remaining_m;
+        for _ in 0..config.mpc.horizon {
+            let v = approach_speed(left, top, limits.accel_mps2, config.creep_mps);
+            speed_ref_mps.push(sign * v);
+            left -= v * config.dt_s;
+        }
+        MpcInput {
+            lateral_m,
+            heading_rad: wrap(est.yaw_rad - self.facing_yaw()),
+            previous,
+            speed_ref_mps,
+            forward: self.forward,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,5 +334,28 @@ mod tests {
             let c = solve(&config, &limits, 0.1, &i).expect("solves");
             assert!(limits.admits(i.previous, c, 0.1), "{c:?}");
         }
+    }
+
+    #[test]
+    fn a_lane_follower_brakes_into_its_stop() {
+        let limits = Limits::of(&Robot::AMIGA);
+        let config = ControlConfig::default();
+        let up = FieldPose { x_m: 2.0, y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
+        let cruising = Command { speed_mps: 1.0, yaw_rate_rps: 0.0 };
+        // Facing up, forward to y = 20: far from the stop, it drives on at speed.
+        let f = LaneFollower::new(2.0, 20.0, true, true);
+        let c = f.command(up, cruising, &limits, &config).expect("drives").expect("solves");
+        assert!(c.speed_mps > 0.9 && limits.admits(cruising, c, config.dt_s), "{c:?}");
+        // 0.5 m short of it at 1 m/s (braking takes 1 m at 0.5 m/s2): time to brake.
+        let near = FieldPose { y_m: 19.5, ..up };
+        assert_eq!(f.command(near, cruising, &limits, &config), None);
+        // Reversing down the rows from y = 10 to y = 20 travels +y too; its horizon is
+        // reverse speeds, all of one sign.
+        let down = FieldPose { yaw_rad: -std::f64::consts::FRAC_PI_2, ..up };
+        let back = LaneFollower::new(2.0, 20.0, false, false);
+        let input = back.input(0.0, down, Command::default(), 10.0, &limits, &config);
+        assert_eq!(input.speed_ref_mps.len(), config.mpc.horizon);
+        assert!(input.speed_ref_mps.iter().all(|v| *v < 0.0 && *v >= -limits.reverse_speed_mps));
+        assert!(input.heading_rad.abs() < 1e-12 && !input.forward);
     }
 }

@@ -1,0 +1,199 @@
+//! Executing a program's phases: following a lane by MPC ([`LaneFollower`]), switching rows
+//! by PID ([`Switch`]), and standing at a sample, each one control period at a time through
+//! the runner's [`Runner::step`], stopping where a directive asks.
+
+use crate::control::mpc::LaneFollower;
+use crate::control::pid::{Switch, facing_yaw};
+use crate::control::{Command, wrap};
+use crate::planner::{Corner, Heading, corners_length_m};
+use crate::program::{Crossing, Phase, Trip};
+use crate::robot::FieldPose;
+
+use super::measure::{PhaseStats, Problem};
+use super::{Runner, Supervisor, Vehicle};
+
+impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
+    /// Lateral distance from the lane a phase ends in.
+    pub(super) fn lateral_error(&self, phase: &Phase, end: FieldPose) -> f64 {
+        let lane = match phase {
+            Phase::FollowLane { lane, .. } => *lane,
+            Phase::SwitchLane { to_lane, .. } => *to_lane,
+            Phase::Sample { .. } => return 0.0,
+        };
+        (end.x_m - self.mission.field.lane_x_m(lane)).abs()
+    }
+
+    pub(super) fn heading_error(&self, pose: FieldPose) -> f64 {
+        wrap(pose.yaw_rad - facing_yaw(self.s.drive.facing_up)).abs()
+    }
+
+    /// Steps a phase may take before it is called stuck.
+    pub(super) fn step_budget(&self, length_m: f64) -> usize {
+        let slowest =
+            self.mission.robot.reverse_speed_mps.min(self.mission.robot.speed_mps).max(0.01);
+        ((5.0 * length_m / slowest + 120.0) / self.config.control.dt_s) as usize
+    }
+
+    /// Follows the lane to `to_y` by MPC, braking into the stop; a pause brakes to rest in
+    /// the lane and waits, a skip, replan or detach leaves the phase there.
+    pub(super) fn follow_lane(
+        &mut self,
+        lane: u32,
+        to_y: f64,
+        up: bool,
+        forward: bool,
+        stats: &mut PhaseStats,
+    ) {
+        let c = self.config.control;
+        let lane_x = self.mission.field.lane_x_m(lane);
+        let follower = LaneFollower::new(lane_x, to_y, up, forward);
+        let face = follower.facing_yaw();
+        self.s.drive.facing_up = up;
+        let start = self.vehicle.true_pose();
+        let mut budget = self.step_budget((to_y - start.y_m).abs());
+        loop {
+            let mut arrived = true;
+            while budget > 0 {
+                budget -= 1;
+                let est = self.estimate();
+                let command =
+                    match follower.command(est, self.s.drive.previous, &self.s.drive.limits, &c) {
+                        None => break,
+                        Some(Ok(command)) => command,
+                        Some(Err(e)) => {
+                            let (time_s, pose) = (self.vehicle.time_s(), self.vehicle.true_pose());
+                            stats.flag(Problem { row: None, why: e.to_string(), time_s, pose });
+                            break;
+                        }
+                    };
+                self.step(command, stats, false);
+                let truth = self.vehicle.true_pose();
+                let xte = (truth.x_m - lane_x).abs();
+                self.s.measure.xte_now_m = xte;
+                stats.lane_step(xte, wrap(truth.yaw_rad - face).abs());
+                let p = self.s.op.pending;
+                if p.pause || p.leaves_trip() {
+                    arrived = false;
+                    break;
+                }
+            }
+            self.stop(stats, false);
+            let p = self.s.op.pending;
+            if arrived || p.leaves_trip() {
+                break;
+            }
+            // Paused in the lane: wait, then drive on (or leave the trip).
+            self.hold();
+            if self.s.op.pending.leaves_trip() {
+                break;
+            }
+        }
+        self.s.measure.lane_phase(stats);
+    }
+
+    /// Switches rows by PID: the plain manoeuvre, or the corners of a switch around an
+    /// obstacle. Finished before a skip or replan; a pause or detach stops it where it is.
+    pub(super) fn switch_lane(
+        &mut self,
+        at: Crossing,
+        y: f64,
+        (from_lane, to_lane): (u32, u32),
+        up: bool,
+        via: &[Corner],
+        stats: &mut PhaseStats,
+    ) {
+        let c = self.config.control;
+        let field = &self.mission.field;
+        // Turning in place sweeps a circle of the footprint's half diagonal: all of it must
+        // be clear of the rows before the turn.
+        let robot = &self.mission.robot;
+        let clear = robot.switch_exit_m();
+        let exit_y = match at {
+            Crossing::Bottom => -clear,
+            Crossing::Top => field.row_length_m() + clear,
+            Crossing::Alley(alley_y) => alley_y,
+        };
+        let (from_x, to_x) = (field.lane_x_m(from_lane), field.lane_x_m(to_lane));
+        let (lateral, mut switch) = if via.is_empty() {
+            let lateral = (to_x - from_x).abs() + 2.0 * (exit_y - y).abs();
+            (lateral, Switch::plan(&c, from_x, to_x, y, exit_y, self.s.drive.facing_up, up))
+        } else {
+            let corners: Vec<(f64, f64, f64)> =
+                via.iter().map(|k| (k.x_m, k.y_m, k.yaw_deg.to_radians())).collect();
+            let lateral = corners_length_m((from_x, y), via, (to_x, y));
+            (lateral, Switch::by_corners(&c, from_x, to_x, y, self.s.drive.facing_up, &corners))
+        };
+        let budget = self.step_budget(lateral + 10.0);
+        for _ in 0..budget {
+            let est = self.estimate();
+            let Some(command) =
+                switch.command(est, self.s.drive.previous, &self.s.drive.limits, &c)
+            else {
+                break;
+            };
+            self.step(command, stats, true);
+            // A row switch is finished before a skip or replan (the planners start in a
+            // lane); a pause or a detach stops it where it is.
+            if self.s.op.pending.pause || self.s.op.pending.detach.is_some() {
+                self.stop(stats, true);
+                if self.s.op.pending.detach.is_some() {
+                    return;
+                }
+                self.hold();
+                if self.s.op.pending.detach.is_some() {
+                    return;
+                }
+            }
+        }
+        if switch.stage().is_some() {
+            let why = "the row switch did not finish in time".to_string();
+            let (time_s, pose) = (self.vehicle.time_s(), self.vehicle.true_pose());
+            stats.flag(Problem { row: None, why, time_s, pose });
+        }
+        self.stop(stats, true);
+        self.s.drive.facing_up = up;
+    }
+
+    /// Checks that the robot stands at the sample with the row on the arm side, then dwells.
+    pub(super) fn sample(
+        &mut self,
+        trip: &Trip,
+        row: u32,
+        y: f64,
+        dwell_s: f64,
+    ) -> Result<(), String> {
+        let pose = self.vehicle.true_pose();
+        let field = &self.mission.field;
+        let lane_x = field.lane_x_m(trip.end.lane);
+        let tol = self.config.sample_tol_m;
+        let heading = wrap(pose.yaw_rad - facing_yaw(trip.end.heading == Heading::Up)).abs();
+        let reach = self.mission.robot.arm_reach_m;
+        let result = if (pose.y_m - y).abs() > tol {
+            Err(format!(
+                "stopped {:.3} m from the sample's y (tolerance {tol} m)",
+                (pose.y_m - y).abs()
+            ))
+        } else if (pose.x_m - lane_x).abs() > tol {
+            Err(format!(
+                "stopped {:.3} m off lane {}'s centre (tolerance {tol} m)",
+                (pose.x_m - lane_x).abs(),
+                trip.end.lane
+            ))
+        } else if (pose.x_m - field.row_x_m(row)).abs() > reach {
+            let d = (pose.x_m - field.row_x_m(row)).abs();
+            Err(format!("row {row} is {d:.2} m away, beyond the arm's reach of {reach} m"))
+        } else if heading > 10.0_f64.to_radians() {
+            Err(format!(
+                "stopped {:.1} deg askew; the row is not on the arm's side",
+                heading.to_degrees()
+            ))
+        } else {
+            Ok(())
+        };
+        // A tick at the dwell, so a supervisor sees (and paces) the sampling.
+        self.poll();
+        self.vehicle.send(Command::default());
+        self.vehicle.advance(dwell_s);
+        result
+    }
+}
