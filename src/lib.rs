@@ -48,3 +48,4 @@ pub mod sim;
 mod snippet;
 mod suggest;
 pub mod tui;
+pub mod units;

@@ -721,7 +721,7 @@ fn headless(
             Update::Snapshot(_) => None,
         };
         if let Some((t, text)) = line {
-            say(&format!("[{}] {text}", program::text::duration(t)));
+            say(&format!("[{}] {text}", furrow::units::duration(t)));
             last_line = std::time::Instant::now();
         }
     }

@@ -6,7 +6,7 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use super::{Directive, Event};
-use crate::program::text::{duration, metres};
+use crate::units::{duration, metres};
 
 /// Everything a run measured.
 #[derive(Debug, Clone, PartialEq, Serialize)]

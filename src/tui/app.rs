@@ -8,8 +8,8 @@ pub use super::text::{clock, signed_change};
 use super::text::{signed, signed_percent};
 pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Update};
 use crate::mission::Mission;
-use crate::program::text::{duration, metres};
 use crate::sim::{Detach, Report, render_recap};
+use crate::units::{duration, metres};
 
 /// A replan candidate longer than what is left of the plan in use by more than this
 /// fraction (and [`REPLAN_SLACK_M`]) is applied only with `y`, not with a second `p`.

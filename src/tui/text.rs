@@ -2,7 +2,7 @@
 //! and clock times.
 
 use crate::live::Candidate;
-use crate::program::text::{duration, metres};
+use crate::units::{duration, metres};
 
 /// `+671 m (+112%), ETA +21 min 25 s`: a candidate against the plan in use.
 pub fn signed_change(c: &Candidate) -> String {

@@ -11,7 +11,7 @@ use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget, Wrap};
 use super::app::{
     App, Candidate, KEYS, Overlay, REPLAN_LONGER_LIMIT, ReplanStep, clock, signed_change,
 };
-use crate::program::text::metres;
+use crate::units::metres;
 
 /// The map's symbols (also in the help overlay).
 pub const LEGEND: &str = " ^v robot <> arm : path ahead . driven + replan o to do @ next * done x skipped ! failed # blocked % obstacle ";
