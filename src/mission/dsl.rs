@@ -10,6 +10,10 @@ use super::mission_error::{MissionError, MissionErrorKind as K};
 use super::raw::{Part, RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
 use super::source::{Source, Span, Spanned};
 
+mod print;
+
+pub use print::{format, format_source, statement_text, write};
+
 #[derive(pest_derive::Parser)]
 #[grammar = "../grammar/mission.pest"]
 struct MissionParser;
@@ -461,145 +465,4 @@ fn unprintable(errors: &mut Vec<MissionError>, what: &str, text: &Spanned<String
         let code = crate::field::limits::code_point(c);
         errors.push(MissionError::new(text.span, K::Unprintable { what: what.to_string(), code }));
     }
-}
-
-/// A number as furrow writes it: the shortest form that reads back the same (`45.2`, `0`).
-fn num(x: f64) -> String {
-    format!("{x}")
-}
-
-fn quoted(s: &str) -> String {
-    format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""))
-}
-
-fn pose_text(pose: &RawPose) -> String {
-    match pose {
-        RawPose::Lane { lane, y_m, heading } => {
-            format!("lane {}, {} m, heading {}", lane.value, num(y_m.value), heading.value)
-        }
-        RawPose::Gps { lat, lon, heading_deg } => {
-            format!("{}, heading {} deg", gps_text(lat.value, lon.value), num(heading_deg.value))
-        }
-    }
-}
-
-fn gps_text(lat: f64, lon: f64) -> String {
-    let ns = if lat < 0.0 { "S" } else { "N" };
-    let ew = if lon < 0.0 { "W" } else { "E" };
-    format!("{} {ns}, {} {ew}", num(lat.abs()), num(lon.abs()))
-}
-
-/// One statement in the canonical layout.
-pub fn statement_text(stmt: &Statement) -> String {
-    match stmt {
-        Statement::Mission { name, field } => {
-            format!("mission {} on field {}", quoted(&name.value), quoted(&field.value))
-        }
-        Statement::Planner(p) => format!("planner {}", p.value),
-        Statement::Robot(settings) => {
-            let parts: Vec<String> = settings
-                .iter()
-                .map(|(key, value)| {
-                    let (word, unit) = key.dsl_word();
-                    format!("{word} {} {unit}", num(value.value))
-                })
-                .collect();
-            format!("robot {}", parts.join(", "))
-        }
-        Statement::Start(pose) => format!("start at {}", pose_text(pose)),
-        Statement::Order(o) => format!("order {}", o.value.replace('-', " ")),
-        Statement::OnUnreachable(u) => format!("on unreachable {}", u.value),
-        Statement::Finish(RawFinish::Stay) => "finish stay".to_string(),
-        Statement::Finish(RawFinish::Start) => "finish at start".to_string(),
-        Statement::Finish(RawFinish::Pose(p)) => format!("finish at {}", pose_text(p)),
-        Statement::Sample(s) => {
-            let mut out = match &s.target {
-                RawTarget::Row { row, y_m } => {
-                    format!("sample row {} at {} m", row.value, num(y_m.value))
-                }
-                RawTarget::Rows { first, last, y_m, .. } => {
-                    format!("sample rows {}..{} at {} m", first.value, last.value, num(y_m.value))
-                }
-                RawTarget::Gps { lat, lon } => {
-                    format!("sample at {}", gps_text(lat.value, lon.value))
-                }
-            };
-            if let Some(label) = &s.label {
-                out.push_str(&format!(" as {}", quoted(&label.value)));
-            }
-            if let Some(planner) = &s.planner {
-                out.push_str(&format!(" using {}", planner.value));
-            }
-            out
-        }
-    }
-}
-
-/// The canonical layout of a parsed file (`furrow fmt`): one statement per line, single
-/// spaces, units and keywords spelled one way, trailing comments two spaces after the
-/// statement, runs of blank lines as one, no blank lines at either end. Comments are kept
-/// word for word. Formatting a formatted file changes nothing.
-pub fn format(file: &DslFile) -> String {
-    let mut lines: Vec<String> = Vec::with_capacity(file.lines.len());
-    for line in &file.lines {
-        let comment = line.comment.as_deref().map(str::trim_end);
-        let text = match (&line.statement, comment) {
-            (Some(stmt), Some(c)) => format!("{}  {c}", statement_text(&stmt.value)),
-            (Some(stmt), None) => statement_text(&stmt.value),
-            (None, Some(c)) => c.to_string(),
-            (None, None) => String::new(),
-        };
-        let blank = text.is_empty();
-        if blank && lines.last().is_none_or(String::is_empty) {
-            continue;
-        }
-        lines.push(text);
-    }
-    while lines.last().is_some_and(String::is_empty) {
-        lines.pop();
-    }
-    let mut out = lines.join("\n");
-    out.push('\n');
-    out
-}
-
-/// The canonical layout of a mission file's text, or its syntax errors (then nothing may be
-/// rewritten: a line that does not parse would be lost).
-pub fn format_source(source: &Source) -> Result<String, Vec<MissionError>> {
-    let (file, errors) = parse(source);
-    if errors.is_empty() { Ok(format(&file)) } else { Err(errors) }
-}
-
-/// A raw mission (read from YAML) in the mission language, parts in the canonical order.
-pub fn write(raw: &RawMission) -> String {
-    let mut stmts = Vec::new();
-    if let (Some(name), Some(field)) = (&raw.name, &raw.field) {
-        stmts.push(Statement::Mission { name: name.clone(), field: field.clone() });
-    }
-    if let Some(p) = &raw.planner {
-        stmts.push(Statement::Planner(p.clone()));
-    }
-    if !raw.robot.is_empty() {
-        stmts.push(Statement::Robot(raw.robot.clone()));
-    }
-    if let Some(s) = &raw.start {
-        stmts.push(Statement::Start(s.value.clone()));
-    }
-    if let Some(o) = &raw.order {
-        stmts.push(Statement::Order(o.clone()));
-    }
-    if let Some(u) = &raw.on_unreachable {
-        stmts.push(Statement::OnUnreachable(u.clone()));
-    }
-    if let Some(f) = &raw.finish {
-        stmts.push(Statement::Finish(f.value.clone()));
-    }
-    let mut out: Vec<String> = stmts.iter().map(statement_text).collect();
-    if !raw.samples.is_empty() {
-        out.push(String::new());
-        out.extend(raw.samples.iter().map(|s| statement_text(&Statement::Sample(s.value.clone()))));
-    }
-    let mut text = out.join("\n");
-    text.push('\n');
-    text
 }
