@@ -204,7 +204,12 @@ impl Planners {
 
 /// Compiles a mission into a program.
 pub fn compile(mission: &Mission) -> Program {
-    compile_with(mission, &Replan::all(mission), &|kind, field, robot| kind.build(field, robot))
+    compile_part(mission, &Replan::all(mission))
+}
+
+/// Compiles what `what` names of a mission (a replan), with the planners as they are built.
+pub fn compile_part(mission: &Mission, what: &Replan) -> Program {
+    compile_with(mission, what, &|kind, field, robot| kind.build(field, robot))
 }
 
 /// Compiles what `what` names of a mission, with planners from `build`.

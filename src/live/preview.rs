@@ -110,8 +110,7 @@ pub(super) fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) 
         return c;
     }
     let what = Replan { start, samples, planner: Some(asked) };
-    let planned =
-        program::compile_with(mission, &what, &|kind, field, robot| kind.build(field, robot));
+    let planned = program::compile_part(mission, &what);
     let t = &planned.totals;
     c.planned = t.planned;
     c.length_m = lead_m + t.length_m;

@@ -145,7 +145,7 @@ pub trait Supervisor {
     fn wait(&mut self, status: &Status<'_>) -> Directive;
     /// Compiles a replan (a supervisor may wrap the planners, to time them).
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
-        program::compile_with(mission, what, &|kind, field, robot| kind.build(field, robot))
+        program::compile_part(mission, what)
     }
 }
 
