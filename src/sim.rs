@@ -18,7 +18,7 @@ use crate::mission::Mission;
 use crate::program::Program;
 
 pub use report::{
-    Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, describe, render_recap,
+    Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, event_line, render_recap,
 };
 pub use runner::{Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise};
 pub use vehicle::{Noise, SimVehicle, Vehicle};

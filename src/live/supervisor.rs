@@ -15,7 +15,7 @@ use super::{AfterReplay, Candidate, Finished, LiveOptions, RunCommand, Update};
 use crate::mission::Mission;
 use crate::program::{self, Program, Replan};
 use crate::sim::journal::{Journal, JournalError, OperatorLine};
-use crate::sim::{Detach, Directive, Event, Report, Status, Supervisor, describe};
+use crate::sim::{Detach, Directive, Event, Report, Status, Supervisor, event_line};
 
 /// The supervisor of a live run.
 pub(super) struct Live<'m, W> {
@@ -204,7 +204,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
         };
         let routine = matches!(event, Event::PhaseDone { .. });
         if new {
-            let (time_s, text) = describe(event, self.mission.samples.len());
+            let (time_s, text) = event_line(event, self.mission.samples.len());
             (self.watch)(if routine {
                 Update::Progress(time_s, text)
             } else {

@@ -182,7 +182,7 @@ impl Reader<'_> {
         allowed: &'static [&'static str],
     ) -> Option<Entries<'n>> {
         let Some(map) = node.as_mapping() else {
-            let found = describe(node);
+            let found = node_kind(node);
             self.error(
                 self.span(node),
                 K::WrongType { key: context.to_string(), expected: "a mapping of keys", found },
@@ -217,7 +217,7 @@ impl Reader<'_> {
             None => {
                 self.error(
                     self.span(node),
-                    K::WrongType { key: key.to_string(), expected, found: describe(node) },
+                    K::WrongType { key: key.to_string(), expected, found: node_kind(node) },
                 );
                 None
             }
@@ -359,7 +359,7 @@ impl Reader<'_> {
                 K::WrongType {
                     key: "samples".into(),
                     expected: "a list of samples",
-                    found: describe(node),
+                    found: node_kind(node),
                 },
             );
             return Vec::new();
@@ -500,7 +500,7 @@ fn second_document(text: &str) -> Option<usize> {
     None
 }
 
-fn describe(node: &Node) -> String {
+fn node_kind(node: &Node) -> String {
     match node {
         // `samples: null`, `samples: ~` and `samples:` give nothing; saying "not ``" hid that.
         Node::Scalar(s) if matches!(s.as_str().trim(), "" | "null" | "~") => String::new(),

@@ -105,7 +105,7 @@ pub struct Totals {
 
 /// One line about an event, for progress output and the UI's log; `total` is the mission's
 /// sample count. Returns the event's time and the text.
-pub fn describe(event: &Event, total: usize) -> (f64, String) {
+pub fn event_line(event: &Event, total: usize) -> (f64, String) {
     match event {
         Event::SampleDone { time_s, sample } => {
             let what = match &sample.status {
