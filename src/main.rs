@@ -619,14 +619,19 @@ fn run(
     };
     let journal_file = journal.path().to_path_buf();
     let started = std::time::Instant::now();
-    let (report, journal_problem, signal) = if how.ui {
-        let options = furrow::tui::term::UiOptions { speed: how.speed, fps: how.fps };
-        let outcome = furrow::tui::term::run(mission.clone(), config, journal, options)
-            .map_err(|e| Failure::Output(format!("the terminal: {e}")))?;
-        (outcome.report, outcome.journal_error, outcome.signal)
+    let options = furrow::tui::term::UiOptions { speed: how.speed, fps: how.fps };
+    let outcome = if how.ui {
+        furrow::tui::term::run(mission.clone(), config, journal, options)
+            .map_err(|e| Failure::Output(format!("the terminal: {e}")))?
     } else {
-        headless(mission.clone(), config, journal, how)
+        let (run, watching) =
+            furrow::tui::headless::start(mission.clone(), config, journal, options);
+        if let Err(e) = watching {
+            err_line!("warning: signals cannot be caught ({e}); SIGTERM ends furrow at once");
+        }
+        run.finish(say)
     };
+    let furrow::tui::term::UiOutcome { report, journal_error: journal_problem, signal } = outcome;
     let Some(report) = report else {
         err_line!(
             "error: the run ended without a report (it panicked); the journal keeps what it did"
@@ -664,73 +669,6 @@ fn run(
         _ if report.totals.failed + report.totals.skipped > 0 => Err(Failure::MissionWarnings),
         _ => Ok(()),
     }
-}
-
-/// A run without the UI: progress lines (phases at most once a second) on stdout. SIGHUP,
-/// SIGTERM and SIGINT (Ctrl-C) pause the robot and leave the run, as in the UI.
-fn headless(
-    mission: Mission,
-    config: SimConfig,
-    journal: journal::Journal,
-    how: RunHow,
-) -> (Option<furrow::sim::Report>, Option<String>, Option<i32>) {
-    use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
-    let (tx, rx) = std::sync::mpsc::channel();
-    let options = LiveOptions { speed: how.speed, fps: how.fps, after_replay: AfterReplay::Go };
-    let run = LiveRun::start(mission, config, journal, options, move |update| {
-        // Snapshots are for the UI.
-        if !matches!(update, Update::Snapshot(_)) {
-            let _ = tx.send(update);
-        }
-    });
-    let caught = std::sync::Arc::new(std::sync::Mutex::new(None));
-    use furrow::tui::term::{CAUGHT, detach_for};
-    let signals = signal_hook::iterator::Signals::new(CAUGHT);
-    let handle = match signals {
-        Ok(mut signals) => {
-            let handle = signals.handle();
-            let commands = run.commands();
-            let caught = caught.clone();
-            std::thread::spawn(move || {
-                if let Some(signal) = signals.forever().next() {
-                    let why = detach_for(signal);
-                    if let Ok(mut c) = caught.lock() {
-                        *c = Some(signal);
-                    }
-                    let _ = commands.send(RunCommand::Pause);
-                    let _ = commands.send(RunCommand::Detach(why));
-                }
-            });
-            Some(handle)
-        }
-        Err(e) => {
-            err_line!("warning: signals cannot be caught ({e}); SIGTERM ends furrow at once");
-            None
-        }
-    };
-    let mut last_line = std::time::Instant::now();
-    let mut journal_error = None;
-    for update in rx {
-        let line = match update {
-            Update::Progress(..) if last_line.elapsed().as_secs_f64() < 1.0 => None,
-            Update::Log(t, text) | Update::Progress(t, text) => Some((t, text)),
-            Update::Finished(finished) => {
-                journal_error = finished.journal_error;
-                None
-            }
-            Update::Snapshot(_) => None,
-        };
-        if let Some((t, text)) = line {
-            say(&format!("[{}] {text}", furrow::units::duration(t)));
-            last_line = std::time::Instant::now();
-        }
-    }
-    if let Some(handle) = handle {
-        handle.close();
-    }
-    let report = run.join();
-    let signal = caught.lock().ok().and_then(|c| *c);
-    (report, journal_error, signal)
 }
 
 /// `furrow train`: the curriculum with a progress bar, a CSV log, a checkpoint per stage.

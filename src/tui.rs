@@ -4,12 +4,16 @@
 //!
 //! State and update logic ([`app`]) live apart from drawing ([`view`], `impl Widget for
 //! &App`), so the logic is tested without a terminal and whole frames with ratatui's
-//! `TestBackend`.
+//! `TestBackend`. [`term`] is the terminal edge; [`headless`] is the same run without a
+//! terminal (progress lines for the caller to print), ending in the same [`term::UiOutcome`];
+//! both catch the signals of [`signals`] with its one watcher.
 
 pub mod app;
 mod field_map;
+pub mod headless;
 mod keys;
 mod map;
+pub mod signals;
 pub mod term;
 mod text;
 pub mod view;

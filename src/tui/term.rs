@@ -1,6 +1,8 @@
 //! The terminal edge of `furrow run`: raw mode and the alternate screen (restored on every
 //! way out: normal exit, panic, SIGTERM, SIGHUP), one event loop fed by a key reader, the
-//! live run and a signal watcher, and a redraw only on change, at most `fps` times a second.
+//! live run and the signal watcher of [`super::signals`], and a redraw only on change, at
+//! most `fps` times a second. Without a terminal, [`super::headless`] runs the same live run
+//! with progress lines and returns the same [`UiOutcome`].
 
 use std::io::{self, Stdout, Write};
 use std::sync::mpsc;
@@ -14,9 +16,8 @@ use ratatui::backend::CrosstermBackend;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicI32, Ordering};
 
-use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
-
 use super::app::{App, UiEvent, Update};
+use super::signals::{self, detach_for};
 use crate::live::{AfterReplay, LiveOptions, LiveRun};
 use crate::mission::Mission;
 use crate::sim::journal::Journal;
@@ -31,7 +32,7 @@ pub struct UiOptions {
     pub fps: f64,
 }
 
-/// How the UI ended.
+/// How the UI (or a headless run) ended.
 #[derive(Debug)]
 pub struct UiOutcome {
     pub report: Option<Report>,
@@ -71,20 +72,6 @@ fn enter() -> io::Result<(Guard, Terminal<CrosstermBackend<Stdout>>)> {
     Ok((guard, terminal))
 }
 
-/// The signals a run catches: each pauses the robot, journals the detach and restores the
-/// terminal before furrow exits with 128 + the signal's number.
-pub const CAUGHT: [i32; 4] = [SIGHUP, SIGTERM, SIGINT, SIGQUIT];
-
-/// Why a run is left on `signal`: a hangup is the terminal going away; SIGINT is the
-/// operator's interrupt (a quit); the others ask furrow to end.
-pub fn detach_for(signal: i32) -> Detach {
-    match signal {
-        SIGHUP => Detach::Hangup,
-        SIGINT => Detach::Quit,
-        _ => Detach::Terminate,
-    }
-}
-
 /// Runs `mission` live under the terminal UI until the operator quits (or a signal comes).
 pub fn run(
     mission: Mission,
@@ -95,19 +82,13 @@ pub fn run(
     let (tx, rx) = mpsc::channel::<UiEvent>();
     // In raw mode Ctrl-C is a key, but SIGINT and SIGQUIT can still come from `kill` or a
     // supervisor: every catchable signal that would end the process stops the robot first.
-    let mut signals = signal_hook::iterator::Signals::new(CAUGHT)?;
-    let signal_handle = signals.handle();
     let to_ui = tx.clone();
     let caught = Arc::new(AtomicI32::new(0));
     let caught_by_watcher = caught.clone();
-    std::thread::spawn(move || {
-        for signal in signals.forever() {
-            caught_by_watcher.store(signal, Ordering::SeqCst);
-            if to_ui.send(UiEvent::Signal(detach_for(signal))).is_err() {
-                break;
-            }
-        }
-    });
+    let watcher = signals::watch(move |signal| {
+        caught_by_watcher.store(signal, Ordering::SeqCst);
+        to_ui.send(UiEvent::Signal(detach_for(signal))).is_ok()
+    })?;
     let (guard, mut terminal) = enter()?;
     let to_ui = tx.clone();
     std::thread::spawn(move || {
@@ -178,7 +159,7 @@ pub fn run(
         dirty = true;
     }
     drop(guard);
-    signal_handle.close();
+    watcher.close();
     let report = run.join();
     Ok(UiOutcome { report, journal_error: finished.flatten(), signal })
 }

@@ -1,0 +1,96 @@
+//! `furrow run` without the terminal UI (`--headless`, or no terminal): the same live run,
+//! its log as progress lines, and the same [`UiOutcome`] as [`super::term::run`]. SIGHUP,
+//! SIGTERM and SIGINT (Ctrl-C) pause the robot and leave the run, as in the UI, through the
+//! one watcher of [`super::signals`]. It prints nothing itself: the caller gets each line.
+
+use std::io;
+use std::sync::mpsc::Receiver;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use super::signals::{self, Watcher, detach_for};
+use super::term::{UiOptions, UiOutcome};
+use crate::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
+use crate::mission::Mission;
+use crate::units::duration;
+use crate::sim::SimConfig;
+use crate::sim::journal::Journal;
+
+/// A headless run, started: [`Headless::finish`] follows it to its end.
+#[derive(Debug)]
+pub struct Headless {
+    run: LiveRun,
+    updates: Receiver<Update>,
+    /// None if the signals could not be caught.
+    watcher: Option<Watcher>,
+    /// The signal that left the run, once one has.
+    caught: Arc<Mutex<Option<i32>>>,
+}
+
+/// Starts `mission` live, going on at once after a resumed journal's replay (there is no
+/// operator to resume it), and the signal watcher. The `Err` says the signals cannot be
+/// caught: the run goes on without them, and the caller says so (before any progress line).
+pub fn start(
+    mission: Mission,
+    config: SimConfig,
+    journal: Journal,
+    options: UiOptions,
+) -> (Headless, io::Result<()>) {
+    let (tx, updates) = std::sync::mpsc::channel();
+    let options =
+        LiveOptions { speed: options.speed, fps: options.fps, after_replay: AfterReplay::Go };
+    let run = LiveRun::start(mission, config, journal, options, move |update| {
+        // Snapshots are for the UI.
+        if !matches!(update, Update::Snapshot(_)) {
+            let _ = tx.send(update);
+        }
+    });
+    let caught = Arc::new(Mutex::new(None));
+    let commands = run.commands();
+    let caught_by_watcher = caught.clone();
+    // The first signal leaves the run; the watcher's work is then done.
+    let watched = signals::watch(move |signal| {
+        if let Ok(mut c) = caught_by_watcher.lock() {
+            *c = Some(signal);
+        }
+        let _ = commands.send(RunCommand::Pause);
+        let _ = commands.send(RunCommand::Detach(detach_for(signal)));
+        false
+    });
+    let (watcher, watching) = match watched {
+        Ok(watcher) => (Some(watcher), Ok(())),
+        Err(e) => (None, Err(e)),
+    };
+    (Headless { run, updates, watcher, caught }, watching)
+}
+
+impl Headless {
+    /// Follows the run to its end, handing `on_line` each log line as `[TIME] TEXT`; routine
+    /// progress lines at most once a second, so a long run's output stays readable.
+    pub fn finish(self, mut on_line: impl FnMut(&str)) -> UiOutcome {
+        let Headless { run, updates, watcher, caught } = self;
+        let mut last_line = Instant::now();
+        let mut journal_error = None;
+        for update in updates {
+            let line = match update {
+                Update::Progress(..) if last_line.elapsed().as_secs_f64() < 1.0 => None,
+                Update::Log(t, text) | Update::Progress(t, text) => Some((t, text)),
+                Update::Finished(finished) => {
+                    journal_error = finished.journal_error;
+                    None
+                }
+                Update::Snapshot(_) => None,
+            };
+            if let Some((t, text)) = line {
+                on_line(&format!("[{}] {text}", duration(t)));
+                last_line = Instant::now();
+            }
+        }
+        if let Some(watcher) = watcher {
+            watcher.close();
+        }
+        let report = run.join();
+        let signal = caught.lock().ok().and_then(|c| *c);
+        UiOutcome { report, journal_error, signal }
+    }
+}
