@@ -6,7 +6,8 @@
 //! and its validator) -> [`batch`] (the plan-query JSON lines contract) -> [`bench`] (the
 //! paper's Table 1 and beyond); [`mission`] (what operators write) -> [`program`] (planner
 //! calls and controller phases) -> [`sim`] (the runner, on a simulated robot) -> [`live`] (a
-//! run on its own thread, paced, commanded, journaled) -> [`tui`] (the terminal UI).
+//! run on its own thread, paced, commanded, journaled) -> [`tui`] (the terminal UI). [`cli`]
+//! is the `furrow` command's edge, the one module that prints.
 //!
 //! Planning one query on the paper's field:
 //!
@@ -33,6 +34,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod cli;
 pub mod control;
 pub mod field;
 pub mod files;

@@ -1,0 +1,34 @@
+//! `furrow check`: every problem of each mission, its program compiled but not printed.
+
+use std::path::PathBuf;
+
+use super::CliError;
+use super::common::{compile_file, print_diagnostics, program_diagnostics, verdict};
+
+/// The arguments of `furrow check`.
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// Mission files (.mission or .yaml).
+    #[arg(required = true)]
+    missions: Vec<PathBuf>,
+}
+
+/// Checks every mission; the worst of their verdicts (errors over warnings) is the exit.
+pub fn check(args: CheckArgs) -> Result<(), CliError> {
+    let mut worst = Ok(());
+    for path in &args.missions {
+        let result = compile_file(path).and_then(|(checked, _, program)| {
+            let extra = program_diagnostics(&program, &checked.map);
+            print_diagnostics(&checked, &extra);
+            verdict(&checked, &extra)
+        });
+        worst = match (worst, result) {
+            (Err(CliError::MissionErrors), _) | (_, Err(CliError::MissionErrors)) => {
+                Err(CliError::MissionErrors)
+            }
+            (Err(e), _) | (_, Err(e)) => Err(e),
+            (Ok(()), Ok(())) => Ok(()),
+        };
+    }
+    worst
+}

@@ -1,0 +1,287 @@
+//! `furrow plan`: a mission's program (text, JSON, GeoJSON layers), or one query or a batch
+//! of JSON-lines queries planned on a field; `--poses` adds hybrid-astar's pose path.
+
+use std::fs::File;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use super::CliError;
+use super::common::{
+    ROBOT_WITHOUT_MISSION, compile_file, inputs_of, open, output_error, output_failure,
+    print_diagnostics, program_diagnostics, verdict,
+};
+use crate::batch::{self, Answer};
+use crate::field::{self, Field};
+use crate::planner::{Goal, PlanError, PlannerKind, Pose, Query};
+use crate::program;
+
+/// The arguments of `furrow plan`.
+#[derive(clap::Args, Debug)]
+pub struct PlanArgs {
+    /// A mission file (.mission or .yaml): print the program it compiles to.
+    #[arg(conflicts_with_all = ["field", "batch", "from", "to"], required_unless_present = "field")]
+    mission: Option<PathBuf>,
+    /// Field: a YAML file, a name in ./fields/, or a built-in field (paper-65, iowa-corn,
+    /// demo-8, yard-12).
+    #[arg(long)]
+    field: Option<String>,
+    /// Planner: heuristic, astar, dqn, dqn-paper or hybrid-astar.
+    #[arg(long, default_value = "astar")]
+    planner: PlannerKind,
+    /// JSON-lines query file, or - for standard input; writes one JSON answer per line.
+    #[arg(long, conflicts_with_all = ["from", "to"], required_unless_present_any = ["mission", "from"])]
+    batch: Option<String>,
+    /// Start pose, e.g. "lane=3,y=10.5,heading=up".
+    #[arg(long, requires = "to")]
+    from: Option<Pose>,
+    /// Sampling point, e.g. "row=12,y=45".
+    #[arg(long, requires = "from")]
+    to: Option<Goal>,
+    /// Print JSON: the whole program, or the single query's answer.
+    #[arg(long)]
+    json: bool,
+    /// With `--planner hybrid-astar` and one query: also print the search's pose path
+    /// (x, y, yaw in the field frame), checked pose by pose with the exact footprint.
+    #[arg(long, requires = "from")]
+    poses: bool,
+    /// Write the mission's start and samples as GeoJSON points (WGS84) to this file, and
+    /// its path as lines, one per trip, to NAME.path.geojson beside it (one geometry type a
+    /// file, as a shapefile needs); the field needs a geo-reference.
+    #[arg(long, requires = "mission")]
+    geojson: Option<PathBuf>,
+    /// Replace an existing output file (--json, --geojson, --plot); an input is never
+    /// replaced.
+    #[arg(long)]
+    force: bool,
+}
+
+/// A mission's program, one query with its pose path, or one query or a batch.
+pub fn plan(args: PlanArgs) -> Result<(), CliError> {
+    match args {
+        PlanArgs { mission: Some(mission), json, geojson, force, .. } => {
+            plan_mission(&mission, json, geojson.as_deref().map(|g| (g, force)))
+        }
+        PlanArgs { field, planner, from, to, json, poses: true, .. } => {
+            plan_poses(field.as_deref().unwrap_or_default(), planner, from.zip(to), json)
+        }
+        PlanArgs { field, planner, batch, from, to, json, .. } => {
+            plan_queries(field.as_deref().unwrap_or_default(), planner, batch, from.zip(to), json)
+        }
+    }
+}
+
+/// The file of the path layer beside `--geojson FILE`: `NAME.path.geojson`.
+fn path_layer(points: &Path) -> PathBuf {
+    let stem = points.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    points.with_file_name(format!("{stem}.path.geojson"))
+}
+
+/// A mission's program, as text or JSON, and with `--geojson` its start, samples and path.
+fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Result<(), CliError> {
+    let geojson = geojson.map(|(out, force)| (out, path_layer(out), force));
+    if let Some((out, lines, force)) = &geojson {
+        crate::files::check_output(out, &[path], *force).map_err(output_failure)?;
+        crate::files::check_output(lines, &[path], *force).map_err(output_failure)?;
+    }
+    let (checked, mission, program) = compile_file(path)?;
+    let inputs = inputs_of(path, &checked);
+    if let Some((out, lines, force)) = &geojson {
+        let layers = program::to_geojson(&program, &mission)
+            .map_err(|e| CliError::Unplanned(e.to_string()))?;
+        for (file, value) in [(*out, &layers.points), (lines.as_path(), &layers.path)] {
+            let text =
+                serde_json::to_string_pretty(value).map_err(|e| CliError::Output(e.to_string()))?;
+            crate::files::write_output(file, (text + "\n").as_bytes(), &inputs, *force)
+                .map_err(output_failure)?;
+        }
+    }
+    let extra = program_diagnostics(&program, &checked.map);
+    print_diagnostics(&checked, &extra);
+    let mut out = io::stdout().lock();
+    if json {
+        serde_json::to_writer_pretty(&mut out, &program)
+            .map_err(|e| CliError::Output(e.to_string()))?;
+        writeln!(out).map_err(output_error)?;
+    } else {
+        out.write_all(program::render_text(&program, &mission).as_bytes()).map_err(output_error)?;
+    }
+    verdict(&checked, &extra)
+}
+
+/// Whether a batch input (`-` for standard input) is a regular file, read at full speed; a
+/// pipe, FIFO or terminal is a caller that may wait for each answer.
+fn regular_file(path: &str) -> bool {
+    let metadata = if path == "-" {
+        use std::os::fd::AsFd;
+        io::stdin().as_fd().try_clone_to_owned().map(File::from).and_then(|f| f.metadata())
+    } else {
+        std::fs::metadata(path)
+    };
+    metadata.is_ok_and(|m| m.file_type().is_file())
+}
+
+/// One query (`--from`, `--to`) or a batch (`--batch`) on a field.
+fn plan_queries(
+    field: &str,
+    kind: PlannerKind,
+    batch_path: Option<String>,
+    single: Option<(Pose, Goal)>,
+    json: bool,
+) -> Result<(), CliError> {
+    let field = field::resolve(field)?;
+    let planner = kind.build(&field, &ROBOT_WITHOUT_MISSION);
+    if let Some(path) = batch_path {
+        let input = open(&path)?;
+        let stdout = io::stdout().lock();
+        let options = batch::BatchOptions { flush_each: !regular_file(&path) };
+        batch::run(planner.as_ref(), input, io::BufWriter::new(stdout), options).map_err(|e| {
+            if e.kind() == io::ErrorKind::InvalidData {
+                CliError::Input(miette::miette!("cannot read {path}: {e}"))
+            } else {
+                output_error(e)
+            }
+        })?;
+        return Ok(());
+    }
+    let Some((start, goal)) = single else {
+        return Err(CliError::Input(miette::miette!(
+            help = "for example: furrow plan --field paper-65 --from \"lane=3,y=10.5,heading=up\" --to \"row=12,y=45\"",
+            "give either --batch FILE or both --from and --to"
+        )));
+    };
+    let query = Query { start, goal };
+    let (result, plan_us) = batch::timed_plan(planner.as_ref(), &query);
+    let mut out = io::stdout().lock();
+    match result {
+        Ok(plan) if json => {
+            let answer = Answer::planned(plan, plan_us);
+            serde_json::to_writer(&mut out, &answer)
+                .map_err(|e| CliError::Output(e.to_string()))?;
+            writeln!(out).map_err(output_error)
+        }
+        Ok(plan) => {
+            let text = render_query_plan(&field, kind, &query, &plan, plan_us);
+            out.write_all(text.as_bytes()).map_err(output_error)
+        }
+        Err(e) => unplanned(e, json),
+    }
+}
+
+/// A query that could not be planned: its answer printed when `json`, and the failure.
+fn unplanned(e: PlanError, json: bool) -> Result<(), CliError> {
+    if json {
+        let mut out = io::stdout().lock();
+        serde_json::to_writer(&mut out, &Answer::failed(&e))
+            .map_err(|e| CliError::Output(e.to_string()))?;
+        writeln!(out).map_err(output_error)?;
+    }
+    Err(CliError::Unplanned(e.to_string()))
+}
+
+/// `furrow plan --poses`: one hybrid-astar query, with its pose path.
+fn plan_poses(
+    field: &str,
+    kind: PlannerKind,
+    single: Option<(Pose, Goal)>,
+    json: bool,
+) -> Result<(), CliError> {
+    use crate::planner::hybrid::{Hybrid, poses};
+    if kind != PlannerKind::HybridAstar {
+        return Err(CliError::Input(miette::miette!(
+            help = "add --planner hybrid-astar",
+            "--poses needs the hybrid-astar planner: the `{kind}` planner plans on the lane graph, which has no poses"
+        )));
+    }
+    let field = field::resolve(field)?;
+    let Some((start, goal)) = single else {
+        return Err(CliError::Input(miette::miette!("--poses needs --from and --to")));
+    };
+    let robot = ROBOT_WITHOUT_MISSION;
+    let planner = Hybrid::new(&field, &robot);
+    let query = Query { start, goal };
+    // Timed here, not with `batch::timed_plan`: that calls `Planner::plan`, which returns
+    // the plan alone, and the pose path comes only from `plan_found`.
+    let started = std::time::Instant::now();
+    let result = planner.plan_found(start, query.destination());
+    let plan_us = started.elapsed().as_secs_f64() * 1e6;
+    let (found, plan) = match result {
+        Ok(found) => found,
+        Err(e) => return unplanned(e, json),
+    };
+    // Never a path printed that the exact geometry has not passed, between its waypoints too.
+    let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());
+    poses::check(&field, &robot, &dense, 1e-6)
+        .map_err(|why| CliError::Unplanned(format!("the path fails the pose check: {why}")))?;
+    let waypoints: Vec<serde_json::Value> = found
+        .poses
+        .iter()
+        .map(|p| {
+            serde_json::json!({
+                "x_m": p.x_m, "y_m": p.y_m, "yaw_deg": p.yaw_rad.to_degrees().rem_euclid(360.0)
+            })
+        })
+        .collect();
+    let mut out = io::stdout().lock();
+    if json {
+        let mut answer = serde_json::to_value(Answer::planned(plan, plan_us))
+            .map_err(|e| CliError::Output(e.to_string()))?;
+        answer["poses"] = serde_json::Value::Array(waypoints);
+        answer["expanded"] = found.expanded.into();
+        serde_json::to_writer(&mut out, &answer).map_err(|e| CliError::Output(e.to_string()))?;
+        return writeln!(out).map_err(output_error);
+    }
+    let mut text = render_query_plan(&field, kind, &query, &plan, plan_us);
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        text,
+        "{} poses ({} nodes expanded; every pose clear by the exact footprint check), x m, y m, yaw deg:",
+        found.poses.len(),
+        found.expanded
+    );
+    for p in &found.poses {
+        let _ = writeln!(
+            text,
+            "  {:8.3} {:8.3} {:6.1}",
+            p.x_m,
+            p.y_m,
+            p.yaw_rad.to_degrees().rem_euclid(360.0)
+        );
+    }
+    out.write_all(text.as_bytes()).map_err(output_error)
+}
+
+/// One planned query as text: the query, its length and planning time, and its legs.
+fn render_query_plan(
+    field: &Field,
+    kind: PlannerKind,
+    q: &Query,
+    plan: &crate::planner::Plan,
+    plan_us: f64,
+) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{kind} on {}: lane {} at {} m facing {} -> row {} at {} m",
+        field.name(),
+        q.start.lane,
+        q.start.y,
+        q.start.heading.name(),
+        q.goal.row,
+        q.goal.y
+    );
+    let _ = writeln!(s, "length {:.2} m, planned in {plan_us:.1} us", plan.length_m);
+    let actions = plan.actions();
+    for (i, leg) in plan.legs.iter().enumerate() {
+        let action =
+            actions.as_ref().map(|a| format!("  [{}, {}]", a[i][0], a[i][1])).unwrap_or_default();
+        let _ = writeln!(s, "  {}. {leg}{action}", i + 1);
+    }
+    if plan.legs.is_empty() {
+        let _ = writeln!(s, "  already there");
+    }
+    if actions.is_none() {
+        let _ = writeln!(s, "  (no [orientation, move] encoding: the plan uses lane 0)");
+    }
+    s
+}

@@ -1,0 +1,245 @@
+//! `furrow train`: the DQN planner's network trained on the paper's environment with its
+//! curriculum, with a progress bar, a CSV log, a checkpoint per stage, the learning curves,
+//! and Ctrl-C that stops at an episode's end with everything written.
+
+use std::path::{Path, PathBuf};
+
+use super::CliError;
+use super::common::say;
+use crate::rl::Formulation;
+use crate::rl::dqn::DqnConfig;
+use crate::rl::train::Curriculum;
+
+/// The arguments of `furrow train`.
+#[derive(clap::Args, Debug)]
+pub struct TrainArgs {
+    /// The network: compact (64-64) or paper (three layers of 1,024).
+    #[arg(long, value_parser = ["compact", "paper"], default_value = "compact")]
+    net: String,
+    /// Hidden layer widths instead of --net's, e.g. 128,128.
+    #[arg(long, value_delimiter = ',')]
+    hidden: Option<Vec<usize>>,
+    /// What the network sees and does: relative (furrow's goal-relative lanes and
+    /// switches, independent of the field's size) or paper (the paper's observation and
+    /// one switch action per lane).
+    #[arg(long, value_parser = ["relative", "paper"], default_value = "relative")]
+    formulation: String,
+    /// Rows of the first stage.
+    #[arg(long, default_value_t = 5)]
+    from: u32,
+    /// Rows of the last stage.
+    #[arg(long, default_value_t = 65)]
+    to: u32,
+    /// Rows added per stage.
+    #[arg(long, default_value_t = 5)]
+    step: u32,
+    /// Environment steps per stage.
+    #[arg(long, default_value_t = 100_000)]
+    stage_steps: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Learn without the legal-action mask (the paper's formulation: illegal actions are
+    /// only penalised).
+    #[arg(long)]
+    no_mask: bool,
+    /// The checkpoint to write (safetensors, with a .json sidecar); never overwritten
+    /// unless it is the one resumed.
+    #[arg(long, default_value = "dqn.safetensors")]
+    out: PathBuf,
+    /// The per-episode CSV log (default: OUT with .csv), appended to on --resume.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Draw the learning curves to this SVG file at the end.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Replace an existing output file (--json, --geojson, --plot); an input is never
+    /// replaced.
+    #[arg(long)]
+    force: bool,
+    /// Go on from this checkpoint (its sidecar holds the run's settings) into --out.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+}
+
+/// `furrow train`: the network and curriculum of the arguments (or of the checkpoint
+/// resumed), trained.
+pub fn train(args: TrainArgs) -> Result<(), CliError> {
+    let TrainArgs {
+        net,
+        hidden,
+        formulation,
+        from,
+        to,
+        step,
+        stage_steps,
+        seed,
+        no_mask,
+        out,
+        log,
+        plot,
+        force,
+        resume,
+    } = args;
+    let base = if net == "paper" { DqnConfig::paper(to) } else { DqnConfig::compact(to) };
+    let formulation = match formulation.as_str() {
+        "paper" => Formulation::Paper,
+        _ => Formulation::Relative,
+    };
+    let hidden = hidden.unwrap_or(base.hidden.clone());
+    let config = DqnConfig { seed, mask: !no_mask, formulation, hidden, ..base };
+    let curriculum = Curriculum { from, to, step, stage_steps };
+    train_curriculum(
+        config,
+        curriculum,
+        &out,
+        log,
+        plot.as_deref().map(|p| (p, force)),
+        resume.as_deref(),
+    )
+}
+
+/// The curriculum with a progress bar, a CSV log, a checkpoint per stage.
+fn train_curriculum(
+    config: DqnConfig,
+    curriculum: Curriculum,
+    out: &Path,
+    log: Option<PathBuf>,
+    plot: Option<(&Path, bool)>,
+    resume: Option<&Path>,
+) -> Result<(), CliError> {
+    use crate::rl::curves;
+    use crate::rl::train::{Run, save};
+    // Every failure here exits 1, as `--help` says: the plot's too (not 4, as other outputs).
+    let fail = |e: &dyn std::fmt::Display| CliError::Train(e.to_string());
+    if resume != Some(out) && (out.exists() || crate::rl::train::sidecar(out).exists()) {
+        return Err(fail(&format!(
+            "{} exists; resume it with --resume {0} or choose another --out",
+            out.display()
+        )));
+    }
+    if let Some((plot, force)) = plot {
+        crate::files::check_output(plot, &[out], force).map_err(|e| fail(&e))?;
+    }
+    let mut run = match resume {
+        Some(from) => Run::resume(from).map_err(|e| fail(&e))?,
+        None => Run::new(config, curriculum).map_err(|e| fail(&e))?,
+    };
+    let log_path = log.unwrap_or_else(|| out.with_extension("csv"));
+    let mut csv = curves::CsvLog::open(&log_path)
+        .map_err(|e| fail(&format!("{}: {e}", log_path.display())))?;
+    let stages = run.checkpoint.curriculum.stages();
+    let total = (stages.len() * run.checkpoint.curriculum.stage_steps) as u64;
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, {rate}, eta {eta} | {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .with_key("rate", |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.0}/s", state.per_sec());
+        })
+        .progress_chars("=> "),
+    );
+    bar.set_position(run.trainer.steps() as u64);
+    // Ctrl-C (or SIGTERM) stops at the next episode's end, so the log is flushed and the
+    // curves drawn for what was learnt; the checkpoint is the last finished stage's.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        if let Err(e) = signal_hook::flag::register(signal, interrupted.clone()) {
+            err_line!("warning: signals cannot be caught ({e}); Ctrl-C ends training at once");
+        }
+    }
+    let started = std::time::Instant::now();
+    let mut recent = std::collections::VecDeque::new();
+    let mut episodes = Vec::new();
+    let mut write_error = None;
+    let result = run.train(
+        |e| {
+            if let Err(err) = csv.write(e) {
+                write_error.get_or_insert(err);
+            }
+            recent.push_back((e.success, e.reward));
+            if recent.len() > 100 {
+                recent.pop_front();
+            }
+            let n = recent.len() as f64;
+            let ok = recent.iter().filter(|(s, _)| *s).count() as f64 / n;
+            let reward = recent.iter().map(|(_, r)| f64::from(*r)).sum::<f64>() / n;
+            bar.set_position(e.total_steps as u64);
+            let stage = stages.iter().position(|&r| r == e.rows).map_or(0, |i| i + 1);
+            bar.set_message(format!(
+                "stage {stage}/{}: {} rows, eps {:.2}, success {:.0}%, reward {reward:.1}",
+                stages.len(),
+                e.rows,
+                e.epsilon,
+                100.0 * ok
+            ));
+            episodes.push(*e);
+            if interrupted.load(std::sync::atomic::Ordering::Relaxed) {
+                std::ops::ControlFlow::Break(())
+            } else {
+                std::ops::ControlFlow::Continue(())
+            }
+        },
+        |r| {
+            save(&r.trainer, &r.checkpoint, out)?;
+            let rows = stages[r.checkpoint.stage - 1];
+            let env = crate::rl::EnvConfig::new(rows);
+            let greedy = crate::rl::dqn::evaluate(&r.trainer.agent, env, 500, 1 << 40)?;
+            let line = format!(
+                "stage {} of {} done ({rows} rows): greedy success {:.1}% on 500 episodes; checkpoint {}",
+                r.checkpoint.stage,
+                stages.len(),
+                100.0 * greedy,
+                out.display()
+            );
+            // A hidden bar (no terminal) drops its println; logs keep the line.
+            if bar.is_hidden() {
+                err_line!("{line}");
+            } else {
+                bar.println(line);
+            }
+            Ok(())
+        },
+    );
+    bar.finish_and_clear();
+    csv.flush().map_err(|e| fail(&e))?;
+    if let Some(e) = write_error {
+        return Err(fail(&format!("{}: {e}", log_path.display())));
+    }
+    let stopped = matches!(result, Err(crate::rl::train::TrainError::Interrupted { .. }));
+    if !stopped {
+        result.map_err(|e| fail(&e))?;
+    }
+    let draw = |episodes: Vec<crate::rl::dqn::EpisodeLog>| -> Result<(), CliError> {
+        if let Some((plot, force)) = plot {
+            // The whole run's curves, earlier stages of a resumed run included.
+            let all = curves::read_csv(&log_path).unwrap_or(episodes);
+            let svg = curves::plot_svg(&all).map_err(|e| fail(&e))?;
+            let inputs = [out, log_path.as_path()];
+            crate::files::write_output(plot, svg.as_bytes(), &inputs, force)
+                .map_err(|e| fail(&e))?;
+            say(&format!("curves: {}", plot.display()));
+        }
+        Ok(())
+    };
+    if stopped {
+        say(&format!(
+            "interrupted after {} steps; log {}; the checkpoint is the last finished stage's ({}); go on with --resume {}",
+            run.trainer.steps(),
+            log_path.display(),
+            out.display(),
+            out.display()
+        ));
+        draw(episodes)?;
+        return Err(CliError::Signal(130));
+    }
+    say(&format!(
+        "trained {} steps in {:.0} s; checkpoint {}, log {}",
+        run.trainer.steps(),
+        started.elapsed().as_secs_f64(),
+        out.display(),
+        log_path.display()
+    ));
+    draw(episodes)
+}
