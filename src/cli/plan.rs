@@ -5,6 +5,8 @@ use std::fs::File;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
+use serde::Serialize;
+
 use super::CliError;
 use super::common::{
     ROBOT_WITHOUT_MISSION, compile_file, inputs_of, open, output_error, output_failure,
@@ -178,6 +180,34 @@ fn unplanned(e: PlanError, json: bool) -> Result<(), CliError> {
     Err(CliError::Unplanned(e.to_string()))
 }
 
+/// The answer of `furrow plan --poses --json`: the query's answer, its pose path and the
+/// search's size.
+#[derive(Serialize)]
+struct PosesAnswer {
+    #[serde(flatten)]
+    answer: Answer,
+    poses: Vec<Waypoint>,
+    expanded: usize,
+}
+
+/// One pose of a `--poses` path: the field frame, yaw in degrees in [0, 360).
+#[derive(Serialize)]
+struct Waypoint {
+    x_m: f64,
+    y_m: f64,
+    yaw_deg: f64,
+}
+
+impl Waypoint {
+    fn of(pose: &crate::robot::FieldPose) -> Waypoint {
+        Waypoint {
+            x_m: pose.x_m,
+            y_m: pose.y_m,
+            yaw_deg: pose.yaw_rad.to_degrees().rem_euclid(360.0),
+        }
+    }
+}
+
 /// `furrow plan --poses`: one hybrid-astar query, with its pose path.
 fn plan_poses(
     field: &str,
@@ -212,21 +242,18 @@ fn plan_poses(
     let dense = poses::densify(&found.poses, 0.02, 1f64.to_radians());
     poses::check(&field, &robot, &dense, 1e-6)
         .map_err(|why| CliError::Unplanned(format!("the path fails the pose check: {why}")))?;
-    let waypoints: Vec<serde_json::Value> = found
-        .poses
-        .iter()
-        .map(|p| {
-            serde_json::json!({
-                "x_m": p.x_m, "y_m": p.y_m, "yaw_deg": p.yaw_rad.to_degrees().rem_euclid(360.0)
-            })
-        })
-        .collect();
+    let waypoints: Vec<Waypoint> = found.poses.iter().map(Waypoint::of).collect();
     let mut out = io::stdout().lock();
     if json {
-        let mut answer = serde_json::to_value(Answer::planned(plan, plan_us))
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        answer["poses"] = serde_json::Value::Array(waypoints);
-        answer["expanded"] = found.expanded.into();
+        let answer = PosesAnswer {
+            answer: Answer::planned(plan, plan_us),
+            poses: waypoints,
+            expanded: found.expanded,
+        };
+        // Through a `Value`, whose map (serde_json without `preserve_order`) sorts the keys
+        // at every level, legs included: the order this answer has always had, unlike the
+        // single query's answer, whose keys come in `Answer`'s order.
+        let answer = serde_json::to_value(answer).map_err(|e| CliError::Output(e.to_string()))?;
         serde_json::to_writer(&mut out, &answer).map_err(|e| CliError::Output(e.to_string()))?;
         return writeln!(out).map_err(output_error);
     }
@@ -235,17 +262,11 @@ fn plan_poses(
     let _ = writeln!(
         text,
         "{} poses ({} nodes expanded; every pose clear by the exact footprint check), x m, y m, yaw deg:",
-        found.poses.len(),
+        waypoints.len(),
         found.expanded
     );
-    for p in &found.poses {
-        let _ = writeln!(
-            text,
-            "  {:8.3} {:8.3} {:6.1}",
-            p.x_m,
-            p.y_m,
-            p.yaw_rad.to_degrees().rem_euclid(360.0)
-        );
+    for p in &waypoints {
+        let _ = writeln!(text, "  {:8.3} {:8.3} {:6.1}", p.x_m, p.y_m, p.yaw_deg);
     }
     out.write_all(text.as_bytes()).map_err(output_error)
 }
