@@ -105,7 +105,8 @@ pub enum Command {
     /// Print a mission in the other syntax.
     #[command(after_help = EXIT_CODES)]
     Convert(convert::ConvertArgs),
-    /// Run every planner on the same queries and print a table like the paper's Table 1.
+    /// Run every planner on the same queries and print a table like the paper's Table 1
+    /// (for the Amiga profile a mission starts from).
     #[command(after_help = EXIT_CODES)]
     Bench(bench::BenchArgs),
 }

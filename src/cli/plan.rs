@@ -24,7 +24,8 @@ pub struct PlanArgs {
     #[arg(conflicts_with_all = ["field", "batch", "from", "to"], required_unless_present = "field")]
     mission: Option<PathBuf>,
     /// Field: a YAML file, a name in ./fields/, or a built-in field (paper-65, iowa-corn,
-    /// demo-8, yard-12).
+    /// demo-8, yard-12). Queries on a field are planned for the Amiga profile a mission
+    /// starts from (track 1.5 m, length 1.4 m, margin 0.3 m); plan a mission for another robot.
     #[arg(long)]
     field: Option<String>,
     /// Planner: heuristic, astar, dqn, dqn-paper or hybrid-astar.
