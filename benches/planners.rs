@@ -8,7 +8,7 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use furrow::bench::{random_queries, scaled_field};
 use furrow::field::Field;
-use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query, Shipped};
+use furrow::planner::{Goal, Heading, LanePose, PlannerKind, Query, Shipped};
 use furrow::rl::dqn::Agent;
 use furrow::rl::{CropRowEnv, EnvConfig};
 use furrow::robot::Robot;
@@ -22,8 +22,8 @@ fn one_query(c: &mut Criterion) {
     let field = paper_field();
     // The paper's first query: lane 32 at 78 m facing up, to row 47 at 30 m: 141.32 m.
     let query = Query {
-        start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
-        goal: Goal { row: 47, y: 30.0 },
+        start: LanePose { lane: 32, y_m: 78.0, heading: Heading::Up },
+        goal: Goal { row: 47, y_m: 30.0 },
     };
     // dqn-paper does not reach this goal (its formulation does not learn 65 rows).
     for kind in [PlannerKind::Heuristic, PlannerKind::Astar, PlannerKind::Dqn] {
@@ -50,16 +50,16 @@ fn hybrid(c: &mut Criterion) {
             "paper-65",
             paper_field(),
             Query {
-                start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
-                goal: Goal { row: 47, y: 30.0 },
+                start: LanePose { lane: 32, y_m: 78.0, heading: Heading::Up },
+                goal: Goal { row: 47, y_m: 30.0 },
             },
         ),
         (
             "yard-12-around",
             yard,
             Query {
-                start: Pose { lane: 3, y: 10.0, heading: Heading::Down },
-                goal: Goal { row: 11, y: 5.0 },
+                start: LanePose { lane: 3, y_m: 10.0, heading: Heading::Down },
+                goal: Goal { row: 11, y_m: 5.0 },
             },
         ),
     ];

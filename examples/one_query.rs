@@ -1,7 +1,7 @@
 //! Probe: one hybrid A* query on a shipped field, with its figures
 //! (`cargo run --release --example one_query -- FIELD LANE Y up|down ROW GOAL_Y`).
 use furrow::planner::hybrid::Hybrid;
-use furrow::planner::{Destination, Goal, Heading, Pose};
+use furrow::planner::{Destination, Goal, Heading, LanePose};
 
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
@@ -13,7 +13,9 @@ fn main() {
     let gy: f64 = a[5].parse().expect("goal y");
     let h = Hybrid::new(&field, &furrow::robot::Robot::AMIGA);
     let t = std::time::Instant::now();
-    match h.plan_found(Pose { lane, y, heading }, Destination::Sample(Goal { row, y: gy })) {
+    match h
+        .plan_found(LanePose { lane, y_m: y, heading }, Destination::Sample(Goal { row, y_m: gy }))
+    {
         Ok((f, p)) => {
             println!(
                 "{:?}: expanded {} driven {} plan {}",

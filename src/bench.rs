@@ -19,7 +19,7 @@ use crate::batch::timed_plan;
 use crate::field::{Field, RawAlley, RawBlock, RawField};
 use crate::planner::hybrid::Hybrid;
 use crate::planner::hybrid::search::Options as HybridOptions;
-use crate::planner::{Dqn, Goal, Heading, Model, Planner, PlannerKind, Pose, Query, validate};
+use crate::planner::{Dqn, Goal, Heading, LanePose, Model, Planner, PlannerKind, Query, validate};
 use crate::robot::Robot;
 
 pub use plot::plot_svg;
@@ -38,9 +38,9 @@ pub fn random_queries(field: &Field, count: usize, seed: u64) -> Vec<Query> {
         let y = rng.random_range(0.0..=length);
         let heading = if rng.random_bool(0.5) { Heading::Up } else { Heading::Down };
         let goal =
-            Goal { row: rng.random_range(1..=field.rows()), y: rng.random_range(0.0..=length) };
+            Goal { row: rng.random_range(1..=field.rows()), y_m: rng.random_range(0.0..=length) };
         if field.block_at(lane, y).is_none() {
-            queries.push(Query { start: Pose { lane, y, heading }, goal });
+            queries.push(Query { start: LanePose { lane, y_m: y, heading }, goal });
         }
     }
     queries

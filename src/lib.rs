@@ -13,7 +13,7 @@
 //!
 //! ```
 //! use furrow::field::{Field, builtin};
-//! use furrow::planner::{Goal, Heading, PlannerKind, Pose, Query, validate};
+//! use furrow::planner::{Goal, Heading, PlannerKind, LanePose, Query, validate};
 //! use furrow::robot::Robot;
 //!
 //! let field = Field::from_yaml_str(builtin::yaml("paper-65").unwrap(), "paper-65")?;
@@ -21,7 +21,7 @@
 //! let robot = Robot::AMIGA;
 //! let planner = PlannerKind::Astar.build(&field, &robot);
 //! let query = Query {
-//!     start: Pose { lane: 32, y: 78.0, heading: Heading::Up },
+//!     start: LanePose { lane: 32, y: 78.0, heading: Heading::Up },
 //!     goal: Goal { row: 47, y: 30.0 },
 //! };
 //! let plan = planner.plan(&query)?;

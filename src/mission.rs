@@ -21,7 +21,7 @@ use std::path::Path;
 
 use crate::field::Field;
 use crate::input::ReadError;
-use crate::planner::{PlannerKind, Pose};
+use crate::planner::{LanePose, PlannerKind};
 use crate::robot::Robot;
 
 pub use crate::suggest::did_you_mean;
@@ -39,7 +39,7 @@ pub struct Mission {
     pub field: Field,
     pub planner: PlannerKind,
     pub robot: Robot,
-    pub start: Pose,
+    pub start: LanePose,
     pub order: Order,
     pub on_unreachable: OnUnreachable,
     pub finish: Finish,
@@ -87,7 +87,7 @@ pub enum OnUnreachable {
 pub enum Finish {
     Stay,
     Start,
-    Pose(Pose),
+    Pose(LanePose),
 }
 
 /// The syntax of a mission file, from its extension: `.yaml`/`.yml` are YAML, anything else

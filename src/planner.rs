@@ -28,7 +28,7 @@ pub use dqn::{Dqn, Model, ModelError, PolicyFailure, Shipped};
 pub use heuristic::Heuristic;
 pub use plan::{Action, Corner, Leg, Plan, corners_length_m};
 pub use plan_error::PlanError;
-pub use query::{Destination, Goal, Heading, ParseQueryError, Pose, Query};
+pub use query::{Destination, Goal, Heading, LanePose, ParseQueryError, Query};
 pub use validate::{Violation, validate, validate_to};
 
 /// A path planner bound to one field.
@@ -36,7 +36,7 @@ pub trait Planner: Send + Sync {
     fn kind(&self) -> PlannerKind;
 
     /// Plans a path from `start` to `dest`. Never panics, whatever the input.
-    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError>;
+    fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError>;
 
     /// Plans a path for `query`: to a pose beside the goal plant with the arm facing it.
     fn plan(&self, query: &Query) -> Result<Plan, PlanError> {

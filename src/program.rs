@@ -21,7 +21,7 @@ pub use text::render_text;
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};
 use crate::planner::{
-    Corner, Destination, Goal, Heading, Leg, Plan, PlanError, Planner, PlannerKind, Pose,
+    Corner, Destination, Goal, Heading, LanePose, Leg, Plan, PlanError, Planner, PlannerKind,
 };
 use crate::robot::Robot;
 
@@ -68,7 +68,7 @@ pub struct Trip {
     pub plan: Plan,
     pub phases: Vec<Phase>,
     /// Where the robot stands at the end.
-    pub end: Pose,
+    pub end: LanePose,
     pub length_m: f64,
     pub duration_s: f64,
 }
@@ -97,8 +97,10 @@ pub enum Phase {
     /// Follow one lane's centreline, tracked by MPC.
     FollowLane {
         lane: u32,
-        from_y: f64,
-        to_y: f64,
+        #[serde(rename = "from_y")]
+        from_y_m: f64,
+        #[serde(rename = "to_y")]
+        to_y_m: f64,
         heading: Heading,
         direction: Direction,
         length_m: f64,
@@ -110,7 +112,8 @@ pub enum Phase {
     SwitchLane {
         at: Crossing,
         /// The y of the crossing.
-        y: f64,
+        #[serde(rename = "y")]
+        y_m: f64,
         from_lane: u32,
         to_lane: u32,
         heading: Heading,
@@ -120,7 +123,15 @@ pub enum Phase {
         duration_s: f64,
     },
     /// Stop and sample.
-    Sample { row: u32, y: f64, label: Option<String>, dwell_s: f64, length_m: f64, duration_s: f64 },
+    Sample {
+        row: u32,
+        #[serde(rename = "y")]
+        y_m: f64,
+        label: Option<String>,
+        dwell_s: f64,
+        length_m: f64,
+        duration_s: f64,
+    },
 }
 
 impl Phase {
@@ -290,16 +301,16 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
 fn plan_sample(
     planners: &Planners,
     mission: &Mission,
-    at: Pose,
+    at: LanePose,
     sample: &Sample,
 ) -> Result<Plan, PlanError> {
     let planner = planners.get(planners.kind(mission, Some(sample)));
-    planner.plan_to(at, Destination::Sample(Goal { row: sample.row, y: sample.y_m }))
+    planner.plan_to(at, Destination::Sample(Goal { row: sample.row, y_m: sample.y_m }))
 }
 
 /// The trip home (or to the finish pose). A finish the planner cannot reach is left out; the
 /// analyzer has checked the pose, so this happens only behind blocks the planner cannot pass.
-fn finish_trip(planners: &Planners, mission: &Mission, at: Pose, to: Pose) -> Option<Trip> {
+fn finish_trip(planners: &Planners, mission: &Mission, at: LanePose, to: LanePose) -> Option<Trip> {
     let plan =
         planners.get(planners.kind(mission, None)).plan_to(at, Destination::Pose(to)).ok()?;
     Some(trip(&mission.field, &mission.robot, at, plan, None))
@@ -313,7 +324,7 @@ fn finish_trip(planners: &Planners, mission: &Mission, at: Pose, to: Pose) -> Op
 fn nearest(
     planners: &Planners,
     mission: &Mission,
-    at: Pose,
+    at: LanePose,
     remaining: &[usize],
 ) -> (usize, Result<Plan, PlanError>) {
     let field = &mission.field;
@@ -352,38 +363,38 @@ fn nearest(
 }
 
 /// A lower bound on the length of any plan from `at` to `sample`.
-pub fn lower_bound(field: &Field, at: Pose, sample: &Sample) -> f64 {
-    Goal { row: sample.row, y: sample.y_m }
+pub fn lower_bound(field: &Field, at: LanePose, sample: &Sample) -> f64 {
+    Goal { row: sample.row, y_m: sample.y_m }
         .arm_lanes(field)
         .map(|(lane, _)| {
-            f64::from(lane.abs_diff(at.lane)) * field.row_spacing_m() + (at.y - sample.y_m).abs()
+            f64::from(lane.abs_diff(at.lane)) * field.row_spacing_m() + (at.y_m - sample.y_m).abs()
         })
         .fold(f64::INFINITY, f64::min)
 }
 
 /// Turns a plan into phases with lengths and estimated durations.
-fn trip(field: &Field, robot: &Robot, from: Pose, plan: Plan, sample: Option<&Sample>) -> Trip {
+fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option<&Sample>) -> Trip {
     let mut phases = Vec::with_capacity(plan.legs.len() + 1);
     let mut end = from;
     for leg in &plan.legs {
         match *leg {
-            Leg::Drive { lane, from_y, to_y, heading } => {
+            Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading } => {
                 let forward = leg.action()[1] == 0;
                 let length_m = (to_y - from_y).abs();
                 let speed = if forward { robot.speed_mps } else { robot.reverse_speed_mps };
                 let direction = if forward { Direction::Forward } else { Direction::Reverse };
                 phases.push(Phase::FollowLane {
                     lane,
-                    from_y,
-                    to_y,
+                    from_y_m: from_y,
+                    to_y_m: to_y,
                     heading,
                     direction,
                     length_m,
                     duration_s: length_m / speed,
                 });
-                end = Pose { lane, y: to_y, heading };
+                end = LanePose { lane, y_m: to_y, heading };
             }
-            Leg::Cross { y, from_lane, to_lane, heading, ref via } => {
+            Leg::Cross { y_m: y, from_lane, to_lane, heading, ref via } => {
                 let at = if y == 0.0 {
                     Crossing::Bottom
                 } else if y == field.row_length_m() {
@@ -398,7 +409,7 @@ fn trip(field: &Field, robot: &Robot, from: Pose, plan: Plan, sample: Option<&Sa
                 let duration_s = turns * robot.turn_s + length_m / robot.speed_mps;
                 phases.push(Phase::SwitchLane {
                     at,
-                    y,
+                    y_m: y,
                     from_lane,
                     to_lane,
                     heading,
@@ -406,14 +417,14 @@ fn trip(field: &Field, robot: &Robot, from: Pose, plan: Plan, sample: Option<&Sa
                     length_m,
                     duration_s,
                 });
-                end = Pose { lane: to_lane, y, heading };
+                end = LanePose { lane: to_lane, y_m: y, heading };
             }
         }
     }
     if let Some(s) = sample {
         phases.push(Phase::Sample {
             row: s.row,
-            y: s.y_m,
+            y_m: s.y_m,
             label: s.label.clone(),
             dwell_s: robot.dwell_s,
             length_m: 0.0,

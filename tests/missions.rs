@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use furrow::mission::{self, Checked, Mission, Order, Sample, Source};
-use furrow::planner::{Destination, Goal, Heading, Pose, validate_to};
+use furrow::planner::{Destination, Goal, Heading, LanePose, validate_to};
 use furrow::program::{self, Outcome, Program};
 use proptest::prelude::*;
 
@@ -32,7 +32,7 @@ fn assert_valid(mission: &Mission, program: &Program) {
     let mut at = mission.start;
     for step in &program.steps {
         if let Outcome::Planned(trip) = &step.outcome {
-            let dest = Destination::Sample(Goal { row: step.row, y: step.y_m });
+            let dest = Destination::Sample(Goal { row: step.row, y_m: step.y_m });
             let length = validate_to(&mission.field, &mission.robot, at, dest, &trip.plan)
                 .unwrap_or_else(|v| panic!("{}: sample {}: {v}", mission.name, step.sample + 1));
             assert!((length - trip.length_m).abs() < 1e-6);
@@ -151,10 +151,10 @@ fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
     let mut remaining: Vec<usize> = (0..mission.samples.len()).collect();
     let mut order = Vec::new();
     while !remaining.is_empty() {
-        let mut best: Option<(usize, f64, Pose)> = None;
+        let mut best: Option<(usize, f64, LanePose)> = None;
         for (pos, &i) in remaining.iter().enumerate() {
             let s = &mission.samples[i];
-            let planned = planner.plan_to(at, Destination::Sample(Goal { row: s.row, y: s.y_m }));
+            let planned = planner.plan_to(at, Destination::Sample(Goal { row: s.row, y_m: s.y_m }));
             if let Ok(plan) = planned
                 && best.is_none_or(|(_, l, _)| plan.length_m < l)
             {
@@ -169,11 +169,13 @@ fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
     order
 }
 
-fn plan_end(start: Pose, plan: &furrow::planner::Plan) -> Pose {
+fn plan_end(start: LanePose, plan: &furrow::planner::Plan) -> LanePose {
     plan.legs.iter().fold(start, |_, leg| match *leg {
-        furrow::planner::Leg::Drive { lane, to_y, heading, .. } => Pose { lane, y: to_y, heading },
-        furrow::planner::Leg::Cross { y, to_lane, heading, .. } => {
-            Pose { lane: to_lane, y, heading }
+        furrow::planner::Leg::Drive { lane, to_y_m: to_y, heading, .. } => {
+            LanePose { lane, y_m: to_y, heading }
+        }
+        furrow::planner::Leg::Cross { y_m: y, to_lane, heading, .. } => {
+            LanePose { lane: to_lane, y_m: y, heading }
         }
     })
 }
@@ -190,11 +192,11 @@ proptest! {
         let field = shipped("iowa-corn");
         let mut m = mission("missions/iowa-corn.yaml");
         m.order = Order::Nearest;
-        m.start = Pose { lane, y: 0.0, heading: if up { Heading::Up } else { Heading::Down } };
+        m.start = LanePose { lane, y_m: 0.0, heading: if up { Heading::Up } else { Heading::Down } };
         m.samples = samples
             .into_iter()
             .map(|(row, y)| Sample { row, y_m: f64::from(y) * 5.0, label: None, planner: None, gps: None })
-            .filter(|s| furrow::planner::Goal { row: s.row, y: s.y_m }.arm_lanes(&field).any(|(l, _)| field.block_at(l, s.y_m).is_none()))
+            .filter(|s| furrow::planner::Goal { row: s.row, y_m: s.y_m }.arm_lanes(&field).any(|(l, _)| field.block_at(l, s.y_m).is_none()))
             .collect();
         let program = program::compile(&m);
         let order: Vec<usize> = program.steps.iter().map(|s| s.sample).collect();
@@ -305,7 +307,7 @@ fn token() -> impl Strategy<Value = String> {
 fn gps_positions_snap_to_lanes_and_rows() {
     let yaml = mission("missions/iowa-corn-gps.yaml");
     assert_eq!(yaml, mission("missions/iowa-corn-gps.mission"), "both syntaxes say the same");
-    assert_eq!(yaml.start, Pose { lane: 4, y: 0.0, heading: Heading::Up });
+    assert_eq!(yaml.start, LanePose { lane: 4, y_m: 0.0, heading: Heading::Up });
     let got: Vec<(u32, f64, f64)> =
         yaml.samples.iter().map(|s| (s.row, s.y_m, s.gps.expect("a GPS sample").snap_m)).collect();
     // The survey points were placed 3 cm east of row 12, 5 cm west of row 30, on row 21.

@@ -29,12 +29,12 @@ fn the_lane_graph_switches_elsewhere_and_hybrid_astar_goes_around() {
     for kind in [PlannerKind::Heuristic, PlannerKind::Astar] {
         let p = plan(kind, &yard, &q).unwrap_or_else(|e| panic!("{kind}: {e}"));
         assert!((p.length_m - 70.32).abs() < 1e-9, "{kind}: {}", p.length_m);
-        assert!(p.legs.iter().all(|l| !matches!(l, Leg::Cross { y, .. } if *y == 0.0)));
+        assert!(p.legs.iter().all(|l| !matches!(l, Leg::Cross { y_m: y, .. } if *y == 0.0)));
     }
     // Hybrid A* goes around the trailer at the bottom: one cross with its corners, beyond
     // the trailer's far side (y -4.5) by more than half the robot's width.
     let p = plan(PlannerKind::HybridAstar, &yard, &q).expect("hybrid plans around");
-    let Some(Leg::Cross { y, from_lane: 3, to_lane: 10, via, .. }) =
+    let Some(Leg::Cross { y_m: y, from_lane: 3, to_lane: 10, via, .. }) =
         p.legs.iter().find(|l| matches!(l, Leg::Cross { .. }))
     else {
         panic!("one cross from lane 3 to lane 10: {p:?}");
@@ -79,9 +79,9 @@ fn the_validator_refuses_a_switch_through_an_obstacle() {
     let plain = Plan {
         length_m: 10.0 + 7.0 * 0.76 + 5.0,
         legs: vec![
-            Leg::Drive { lane: 3, from_y: 10.0, to_y: 0.0, heading: Down },
+            Leg::Drive { lane: 3, from_y_m: 10.0, to_y_m: 0.0, heading: Down },
             Leg::cross(0.0, 3, 10, Down),
-            Leg::Drive { lane: 10, from_y: 0.0, to_y: 5.0, heading: Down },
+            Leg::Drive { lane: 10, from_y_m: 0.0, to_y_m: 5.0, heading: Down },
         ],
     };
     let e = validate(&yard, &Robot::AMIGA, &q, &plain).expect_err("through the trailer");
@@ -92,7 +92,7 @@ fn the_validator_refuses_a_switch_through_an_obstacle() {
             Corner { x_m: x(3), y_m: -depth, yaw_deg: 0.0 },
             Corner { x_m: x(10), y_m: -depth, yaw_deg: -90.0 },
         ];
-        let cross = Leg::Cross { y: 0.0, from_lane: 3, to_lane: 10, heading: Down, via };
+        let cross = Leg::Cross { y_m: 0.0, from_lane: 3, to_lane: 10, heading: Down, via };
         let length_m = 10.0 + depth + 7.0 * 0.76 + depth + 5.0;
         Plan { length_m, legs: vec![plain.legs[0].clone(), cross, plain.legs[2].clone()] }
     };
@@ -290,9 +290,9 @@ fn regression_planner_validator_and_runner_disagreed_on_the_switch_depth() {
         let bottom = Plan {
             length_m: 20.32,
             legs: vec![
-                Leg::Drive { lane: 3, from_y: 10.0, to_y: 0.0, heading: Down },
+                Leg::Drive { lane: 3, from_y_m: 10.0, to_y_m: 0.0, heading: Down },
                 Leg::cross(0.0, 3, 10, Down),
-                Leg::Drive { lane: 10, from_y: 0.0, to_y: 5.0, heading: Down },
+                Leg::Drive { lane: 10, from_y_m: 0.0, to_y_m: 5.0, heading: Down },
             ],
         };
         let refused = validate(&m.field, &m.robot, &q, &bottom).is_err();

@@ -77,7 +77,7 @@ fn validate_replans(m: &Mission, programs: &[(Replan, Program)]) {
         let mut at = what.start;
         for step in &program.steps {
             if let Outcome::Planned(trip) = &step.outcome {
-                let goal = Destination::Sample(Goal { row: step.row, y: step.y_m });
+                let goal = Destination::Sample(Goal { row: step.row, y_m: step.y_m });
                 validate_to(&m.field, &Robot::AMIGA, at, goal, &trip.plan)
                     .unwrap_or_else(|v| panic!("replanned trip to sample {}: {v}", step.sample));
                 at = trip.end;
@@ -159,7 +159,7 @@ fn skipping_gives_up_the_sample_and_replans_the_rest_from_where_the_robot_stoppe
     assert_eq!(what.planner, None, "a skip keeps the mission's planners");
     // The robot stopped in lane 2 facing down, part way to its first sample.
     assert_eq!((what.start.lane, what.start.heading), (2, Heading::Down));
-    assert!(what.start.y > 1.0 && what.start.y < 12.0, "{:?}", what.start);
+    assert!(what.start.y_m > 1.0 && what.start.y_m < 12.0, "{:?}", what.start);
     assert_eq!(program.totals.planned, 3);
     validate_replans(&m, &script.programs);
     assert!(

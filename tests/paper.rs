@@ -51,7 +51,7 @@ fn exact_planners_match_the_papers_lengths() {
             }
             // The paper counted these starts at y = -1; furrow's data clamps them to 0.
             assert!(
-                q.start.y == 0.0 && (plan.length_m - (paper + 1.0)).abs() <= 1e-6,
+                q.start.y_m == 0.0 && (plan.length_m - (paper + 1.0)).abs() <= 1e-6,
                 "{kind}, query {}: {} m, the paper has {paper} m",
                 i + 1,
                 plan.length_m

@@ -56,7 +56,7 @@ fn start_in_the_goal_lane() {
     // Right heading: one straight drive.
     for kind in BOTH {
         let p = plan(kind, &field(PLAIN), &query(3, 20.0, Up, 3, 60.0)).unwrap();
-        assert_eq!(p.legs, vec![Leg::Drive { lane: 3, from_y: 20.0, to_y: 60.0, heading: Up }]);
+        assert_eq!(p.legs, vec![Leg::Drive { lane: 3, from_y_m: 20.0, to_y_m: 60.0, heading: Up }]);
         assert_eq!(p.actions(), Some(vec![[0, 0]]));
     }
     // Wrong heading: out by the nearer row end, turn around, back in: 20 + 60.
@@ -246,9 +246,9 @@ fn dqn_refuses_what_it_cannot_plan() {
     assert!(e.to_string().contains("outside the environment's lanes"), "{e}");
     let bad = plan(PlannerKind::Dqn, &wide, &query(99, 10.0, Up, 3, 45.0)).unwrap_err();
     assert!(matches!(bad, PlanError::NoSuchLane { .. }), "{bad}");
-    let home = furrow::planner::Pose { lane: 1, y: 0.0, heading: Down };
+    let home = furrow::planner::LanePose { lane: 1, y_m: 0.0, heading: Down };
     let dest = furrow::planner::Destination::Pose(home);
-    let start = furrow::planner::Pose { lane: 20, y: 90.0, heading: Up };
+    let start = furrow::planner::LanePose { lane: 20, y_m: 90.0, heading: Up };
     let p = PlannerKind::Dqn
         .build(&iowa, &Robot::AMIGA)
         .plan_to(start, dest)
@@ -265,7 +265,7 @@ fn regression_hybrid_turns_inside_an_alley_but_crosses_at_its_centre() {
     let yaml = "name: a\nrows: 6\nrow_spacing_m: 2.38\nrow_length_m: 40.0\nouter_lanes: false\nalleys:\n  - { y_m: 20.0, width_m: 4.0 }\n";
     let q = query(2, 20.3, Up, 5, 21.0);
     let p = plan(PlannerKind::HybridAstar, &field(yaml), &q).expect("hybrid plans");
-    assert!(p.legs.iter().all(|l| !matches!(l, Leg::Cross { y, .. } if *y != 20.0)), "{p:?}");
+    assert!(p.legs.iter().all(|l| !matches!(l, Leg::Cross { y_m: y, .. } if *y != 20.0)), "{p:?}");
     let best = plan(PlannerKind::Astar, &field(yaml), &q).expect("astar").length_m;
     assert!((p.length_m - best).abs() < 1e-6, "{} vs {best}", p.length_m);
 }

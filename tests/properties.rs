@@ -7,7 +7,7 @@ use std::collections::BinaryHeap;
 
 use furrow::field::{Field, RawAlley, RawBlock, RawField, RawObstacle};
 use furrow::planner::{
-    Destination, Goal, Heading, PlanError, PlannerKind, Pose, Query, validate_to,
+    Destination, Goal, Heading, LanePose, PlanError, PlannerKind, Query, validate_to,
 };
 use furrow::robot::Robot;
 use ordered_float::OrderedFloat;
@@ -56,12 +56,12 @@ fn oracle(field: &Field, q: &Query) -> Option<f64> {
 }
 
 /// As [`oracle`], to any destination.
-fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
+fn oracle_to(field: &Field, start: LanePose, dest: Destination) -> Option<f64> {
     let length = field.row_length_m();
     let crossings: Vec<f64> =
         [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
     let mut ys: Vec<f64> = crossings.clone();
-    ys.extend([start.y, dest.y()]);
+    ys.extend([start.y_m, dest.y()]);
     let blocks = blocks(field);
     ys.extend(blocks.iter().flat_map(|&(_, a, b)| [a, b]));
     ys.sort_by(f64::total_cmp);
@@ -115,7 +115,7 @@ fn oracle_to(field: &Field, start: Pose, dest: Destination) -> Option<f64> {
     let lane_index = |lane: u32| lanes.iter().position(|&l| l == lane);
     let y_index = |y: f64| ys.iter().position(|&v| v == y).expect("y is in the grid");
     let h_index = |h: Heading| usize::from(h == Heading::Down);
-    let start = id(lane_index(start.lane)?, y_index(start.y), h_index(start.heading));
+    let start = id(lane_index(start.lane)?, y_index(start.y_m), h_index(start.heading));
     let goal_y = y_index(dest.y());
     let mut goals = Vec::new();
     match dest {
@@ -240,17 +240,17 @@ fn cases() -> impl Strategy<Value = (Field, Query)> {
             |(field, lane, sy, up, row, gy)| {
                 let heading = if up { Heading::Up } else { Heading::Down };
                 let q = Query {
-                    start: Pose { lane, y: y_on(&field, sy), heading },
-                    goal: Goal { row, y: y_on(&field, gy) },
+                    start: LanePose { lane, y_m: y_on(&field, sy), heading },
+                    goal: Goal { row, y_m: y_on(&field, gy) },
                 };
                 // Not standing inside a block, the field's or an obstacle's.
                 let inside = |lane: u32, y: f64| {
                     blocks(&field).iter().any(|&(l, a, b)| l == lane && a < y && y < b)
                 };
-                let goal_free = Goal { row, y: q.goal.y }
+                let goal_free = Goal { row, y_m: q.goal.y_m }
                     .arm_lanes(&field)
-                    .any(|(lane, _)| !inside(lane, q.goal.y));
-                let ok = q.check(&field).is_ok() && !inside(lane, q.start.y) && goal_free;
+                    .any(|(lane, _)| !inside(lane, q.goal.y_m));
+                let ok = q.check(&field).is_ok() && !inside(lane, q.start.y_m) && goal_free;
                 ok.then_some((field, q))
             },
         )
@@ -314,9 +314,9 @@ proptest! {
         let lanes = field.lanes();
         let lane = q.goal.row.clamp(*lanes.start(), *lanes.end());
         let heading = if up { Heading::Up } else { Heading::Down };
-        let dest = Destination::Pose(Pose { lane, y: q.goal.y, heading });
+        let dest = Destination::Pose(LanePose { lane, y_m: q.goal.y_m, heading });
         prop_assume!(dest.check(&field).is_ok());
-        prop_assume!(!blocks(&field).iter().any(|&(l, a, b)| l == lane && a < q.goal.y && q.goal.y < b));
+        prop_assume!(!blocks(&field).iter().any(|&(l, a, b)| l == lane && a < q.goal.y_m && q.goal.y_m < b));
         let best = oracle_to(&field, q.start, dest);
         // Hybrid A* is tested on its own: the default robot does not fit these fields' narrow
         // spacings.
@@ -349,7 +349,7 @@ proptest! {
         let lane = lanes.start() + ((s.0 * f64::from(field.lane_count())) as u32).min(field.lane_count() - 1);
         let row = 1 + ((g.0 * f64::from(rows)) as u32).min(rows - 1);
         let heading = if s.2 { Heading::Up } else { Heading::Down };
-        let q = Query { start: Pose { lane, y: s.1 * length, heading }, goal: Goal { row, y: g.1 * length } };
+        let q = Query { start: LanePose { lane, y_m: s.1 * length, heading }, goal: Goal { row, y_m: g.1 * length } };
         let h = plan(PlannerKind::Heuristic, &field, &q).expect("heuristic plans plain fields");
         let a = plan(PlannerKind::Astar, &field, &q).expect("astar plans plain fields");
         prop_assert!((h.length_m - a.length_m).abs() < 1e-9);

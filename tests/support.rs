@@ -4,7 +4,7 @@ use std::io::Write;
 use std::process::{Command, Output, Stdio};
 
 use furrow::field::Field;
-use furrow::planner::{Goal, Heading, Plan, PlanError, PlannerKind, Pose, Query, validate};
+use furrow::planner::{Goal, Heading, LanePose, Plan, PlanError, PlannerKind, Query, validate};
 use furrow::robot::Robot;
 
 /// The repository root.
@@ -45,7 +45,7 @@ pub fn shipped(name: &str) -> Field {
 }
 
 pub fn query(lane: u32, y: f64, heading: Heading, row: u32, goal_y: f64) -> Query {
-    Query { start: Pose { lane, y, heading }, goal: Goal { row, y: goal_y } }
+    Query { start: LanePose { lane, y_m: y, heading }, goal: Goal { row, y_m: goal_y } }
 }
 
 /// Plans `q` with `kind` and, when a plan comes back, checks it with the validator and

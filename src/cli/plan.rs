@@ -14,7 +14,7 @@ use super::common::{
 };
 use crate::batch::{self, Answer};
 use crate::field::{self, Field};
-use crate::planner::{Goal, PlanError, PlannerKind, Pose, Query};
+use crate::planner::{Goal, LanePose, PlanError, PlannerKind, Query};
 use crate::program;
 
 /// The arguments of `furrow plan`.
@@ -24,8 +24,8 @@ pub struct PlanArgs {
     #[arg(conflicts_with_all = ["field", "batch", "from", "to"], required_unless_present = "field")]
     mission: Option<PathBuf>,
     /// Field: a YAML file, a name in ./fields/, or a built-in field (paper-65, iowa-corn,
-    /// demo-8, yard-12). Queries on a field are planned for the Amiga profile a mission
-    /// starts from (track 1.5 m, length 1.4 m, margin 0.3 m); plan a mission for another robot.
+    /// demo-8, yard-12); queries on it are planned for the Amiga profile a mission starts
+    /// from.
     #[arg(long)]
     field: Option<String>,
     /// Planner: heuristic, astar, dqn, dqn-paper or hybrid-astar.
@@ -36,7 +36,7 @@ pub struct PlanArgs {
     batch: Option<String>,
     /// Start pose, e.g. "lane=3,y=10.5,heading=up".
     #[arg(long, requires = "to")]
-    from: Option<Pose>,
+    from: Option<LanePose>,
     /// Sampling point, e.g. "row=12,y=45".
     #[arg(long, requires = "from")]
     to: Option<Goal>,
@@ -128,7 +128,7 @@ fn plan_queries(
     field: &str,
     kind: PlannerKind,
     batch_path: Option<String>,
-    single: Option<(Pose, Goal)>,
+    single: Option<(LanePose, Goal)>,
     json: bool,
 ) -> Result<(), CliError> {
     let field = field::resolve(field)?;
@@ -213,7 +213,7 @@ impl Waypoint {
 fn plan_poses(
     field: &str,
     kind: PlannerKind,
-    single: Option<(Pose, Goal)>,
+    single: Option<(LanePose, Goal)>,
     json: bool,
 ) -> Result<(), CliError> {
     use crate::planner::hybrid::{Hybrid, poses};
@@ -287,10 +287,10 @@ fn render_query_plan(
         "{kind} on {}: lane {} at {} m facing {} -> row {} at {} m",
         field.name(),
         q.start.lane,
-        q.start.y,
+        q.start.y_m,
         q.start.heading.name(),
         q.goal.row,
-        q.goal.y
+        q.goal.y_m
     );
     let _ = writeln!(s, "length {:.2} m, planned in {plan_us:.1} us", plan.length_m);
     let actions = plan.actions();

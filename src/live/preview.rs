@@ -4,7 +4,7 @@
 
 use super::snapshot::{lane_at, map_x, path_of, phase_left, remaining};
 use crate::mission::Mission;
-use crate::planner::{Heading, Leg, Pose};
+use crate::planner::{Heading, LanePose, Leg};
 use crate::program::{self, Outcome, Phase, Replan};
 use crate::sim::Status;
 
@@ -67,30 +67,30 @@ pub(super) fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) 
     let trip = status.trip();
     let phase = trip.zip(status.phase).and_then(|(t, n)| Some((t, n, t.phases.get(n)?)));
     let pose = status.pose;
-    let here = Pose {
+    let here = LanePose {
         lane: lane_at(field, pose.x_m),
-        y: pose.y_m.clamp(0.0, field.row_length_m()),
+        y_m: pose.y_m.clamp(0.0, field.row_length_m()),
         heading: if pose.yaw_rad.sin() >= 0.0 { Heading::Up } else { Heading::Down },
     };
     // Where the replan starts, the first step it plans again, and what is driven before it.
     let (start, first, lead_m, lead_s, mut path) = match phase {
         Some((_, _, Phase::FollowLane { lane, heading, .. })) => {
-            let start = Pose { lane: *lane, y: here.y, heading: *heading };
+            let start = LanePose { lane: *lane, y_m: here.y_m, heading: *heading };
             (start, status.next, 0.0, 0.0, vec![(map_x(*lane), pose.y_m)])
         }
-        Some((trip, n, p @ Phase::SwitchLane { to_lane, y, heading, .. })) => {
+        Some((trip, n, p @ Phase::SwitchLane { to_lane, y_m: y, heading, .. })) => {
             let left = phase_left(status, p);
             let mut path = vec![(map_x(here.lane), pose.y_m)];
             path_of(trip, n, true, field.row_spacing_m(), &mut path);
             path.truncate(path.len().min(2 + trip.plan.legs.get(n).map_or(0, via_len)));
-            let start = Pose { lane: *to_lane, y: *y, heading: *heading };
+            let start = LanePose { lane: *to_lane, y_m: *y, heading: *heading };
             (start, status.next, p.length_m() * left, p.duration_s() * left, path)
         }
         Some((trip, n, p @ Phase::Sample { .. })) if n + 1 == trip.phases.len() => {
             // The sample being taken is finished before the replan.
             c.finished += 1;
             let left = phase_left(status, p);
-            let path = vec![(map_x(trip.end.lane), trip.end.y)];
+            let path = vec![(map_x(trip.end.lane), trip.end.y_m)];
             (trip.end, status.next + 1, 0.0, p.duration_s() * left, path)
         }
         _ => (here, status.next, 0.0, 0.0, vec![(map_x(here.lane), pose.y_m)]),

@@ -62,13 +62,13 @@ pub(super) fn path_of(
     for (n, leg) in trip.plan.legs.iter().enumerate().skip(from) {
         let current = under_way && n == from;
         match leg {
-            Leg::Drive { lane, from_y, to_y, .. } => {
+            Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, .. } => {
                 if !current {
                     out.push((map_x(*lane), *from_y));
                 }
                 out.push((map_x(*lane), *to_y));
             }
-            Leg::Cross { y, from_lane, to_lane, via, .. } => {
+            Leg::Cross { y_m: y, from_lane, to_lane, via, .. } => {
                 if !current {
                     out.push((map_x(*from_lane), *y));
                 }
@@ -376,7 +376,7 @@ mod tests {
             .find_map(|(i, step)| match &step.outcome {
                 Outcome::Planned(trip) => {
                     trip.phases.iter().enumerate().find_map(|(n, p)| match p {
-                        Phase::FollowLane { lane, from_y, to_y, .. }
+                        Phase::FollowLane { lane, from_y_m: from_y, to_y_m: to_y, .. }
                             if (to_y - from_y).abs() > 5.0 =>
                         {
                             Some((i, n, *lane, *from_y, *to_y))

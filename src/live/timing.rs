@@ -5,7 +5,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use crate::field::Field;
-use crate::planner::{Destination, Plan, PlanError, Planner, PlannerKind, Pose};
+use crate::planner::{Destination, LanePose, Plan, PlanError, Planner, PlannerKind};
 use crate::robot::Robot;
 
 /// One planner's calls in a run: how many, how many planned, and their times.
@@ -78,7 +78,7 @@ impl Planner for Timed {
         self.inner.kind()
     }
 
-    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
+    fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         let started = Instant::now();
         let result = self.inner.plan_to(start, dest);
         let us = started.elapsed().as_secs_f64() * 1e6;

@@ -13,7 +13,7 @@ use super::raw::{Part, RawFinish, RawMission, RawPose, RawTarget, RobotKey, Synt
 use super::source::{Source, Span, Spanned};
 use super::{Finish, GpsPoint, Mission, OnUnreachable, Order, Sample, did_you_mean};
 use crate::field::{Field, Geo, GeoError};
-use crate::planner::{Destination, Goal, Heading, PlanError, PlannerKind, Pose};
+use crate::planner::{Destination, Goal, Heading, LanePose, PlanError, PlannerKind};
 use crate::robot::Robot;
 
 pub use resolve::resolve_field;
@@ -334,7 +334,7 @@ impl Analyzer<'_> {
         ok.then_some(y.value)
     }
 
-    fn pose(&mut self, pose: &RawPose, field: &Field, what: &'static str) -> Option<Pose> {
+    fn pose(&mut self, pose: &RawPose, field: &Field, what: &'static str) -> Option<LanePose> {
         let (pose, span) = match pose {
             RawPose::Lane { lane, y_m, heading } => {
                 let lane_no = self.lane(lane, field);
@@ -355,7 +355,7 @@ impl Analyzer<'_> {
                         None
                     }
                 };
-                (Pose { lane: lane_no?, y: y?, heading: heading? }, y_m.span)
+                (LanePose { lane: lane_no?, y_m: y?, heading: heading? }, y_m.span)
             }
             RawPose::Gps { lat, lon, heading_deg } => {
                 let (x, y) = self.field_xy(lat, lon, field)?;
@@ -384,10 +384,10 @@ impl Analyzer<'_> {
                     );
                     return None;
                 };
-                (Pose { lane: nearest, y, heading }, span)
+                (LanePose { lane: nearest, y_m: y, heading }, span)
             }
         };
-        if let Some(b) = field.block_at(pose.lane, pose.y) {
+        if let Some(b) = field.block_at(pose.lane, pose.y_m) {
             let (from_y_m, to_y_m) = (b.from_y_m, b.to_y_m);
             self.error(span, K::InBlock { what, lane: pose.lane, from_y_m, to_y_m });
             return None;
@@ -523,7 +523,7 @@ impl Analyzer<'_> {
                 }
             };
             for (row, y) in rows {
-                let dest = Destination::Sample(Goal { row, y });
+                let dest = Destination::Sample(Goal { row, y_m: y });
                 if let Some(PlanError::Unreachable { why, .. }) =
                     PlanError::unreachable_on_field(field, dest)
                 {

@@ -24,7 +24,7 @@ use pathfinding::directed::astar::astar;
 
 use super::headland::Headlands;
 use super::plan::PlanBuilder;
-use super::{Destination, Heading, Plan, PlanError, Planner, PlannerKind, Pose};
+use super::{Destination, Heading, LanePose, Plan, PlanError, Planner, PlannerKind};
 use crate::field::Field;
 use crate::robot::Robot;
 
@@ -135,7 +135,7 @@ impl Planner for Astar {
         PlannerKind::Astar
     }
 
-    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
+    fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         let f = &self.field;
         super::query::check_pose(f, start, "start")?;
         dest.check(f)?;
@@ -147,7 +147,7 @@ impl Planner for Astar {
         let goal_y = dest.y();
         let states = dest.end_states(f);
         let goal_lanes: Vec<(u32, Heading)> = states.iter().flatten().copied().collect();
-        let (start_below, start_above) = bracket(crossings, start.y);
+        let (start_below, start_above) = bracket(crossings, start.y_m);
         let (goal_below, goal_above) = bracket(crossings, goal_y);
         let lateral = |a: u32, b: u32| f64::from(a.abs_diff(b)) * s;
 
@@ -161,22 +161,22 @@ impl Planner for Astar {
                     for &(lane, heading) in &goal_lanes {
                         if lane == start.lane
                             && heading == start.heading
-                            && !f.drive_blocked(lane, start.y, goal_y)
+                            && !f.drive_blocked(lane, start.y_m, goal_y)
                         {
-                            push(Node::Goal { lane }, (start.y - goal_y).abs());
+                            push(Node::Goal { lane }, (start.y_m - goal_y).abs());
                         }
                     }
                     let levels =
                         [Some(start_below), (start_above != start_below).then_some(start_above)];
                     for level in levels.into_iter().flatten() {
                         let y = crossings[level];
-                        if !f.drive_blocked(start.lane, start.y, y) {
+                        if !f.drive_blocked(start.lane, start.y_m, y) {
                             let at = Node::At {
                                 lane: start.lane,
                                 level: level as u32,
                                 heading: start.heading,
                             };
-                            push(at, (start.y - y).abs());
+                            push(at, (start.y_m - y).abs());
                         }
                     }
                 }

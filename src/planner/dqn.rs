@@ -23,7 +23,7 @@ use crate::rl::{Action, CropRowEnv, EnvConfig, Move, Orientation};
 use crate::robot::Robot;
 
 use super::plan::{Plan, PlanBuilder};
-use super::query::{Goal, Heading, Pose, check_pose};
+use super::query::{Goal, Heading, LanePose, check_pose};
 use super::{Astar, Destination, PlanError, Planner, PlannerKind, validate_to};
 
 pub use model::{Model, ModelError, Shipped};
@@ -132,7 +132,7 @@ pub fn rollout(
     field: &Field,
     mapping: Mapping,
     policy: &impl Policy,
-    start: Pose,
+    start: LanePose,
     goal: Goal,
     max_steps: u32,
 ) -> Result<Plan, RolloutError> {
@@ -143,10 +143,10 @@ pub fn rollout(
     let mut env = CropRowEnv::new(mapping.env_config(max_steps));
     let state = State {
         lane: start.lane,
-        y: mapping.position(start.y),
+        y: mapping.position(start.y_m),
         orientation: orientation(start.heading),
     };
-    env.reset_to(state, Target { row: goal.row, y: mapping.section(goal.y) });
+    env.reset_to(state, Target { row: goal.row, y: mapping.section(goal.y_m) });
     let mut plan = PlanBuilder::new(start, field.row_spacing_m());
     let mut steps = 0;
     while !env.at_goal() {
@@ -169,14 +169,14 @@ pub fn rollout(
             plan.cross(now.lane, heading(now.orientation));
             // The drive that reaches the goal's section point goes to the goal itself,
             // so snapping never adds a step past the goal and back.
-            let to = if env.at_goal() { goal.y } else { mapping.metres(now.y) };
+            let to = if env.at_goal() { goal.y_m } else { mapping.metres(now.y) };
             plan.drive(to);
         }
     }
     // The environment stops at the goal's section point; the robot stops at the goal.
     let now = env.state();
     plan.cross(now.lane, heading(now.orientation));
-    plan.drive(goal.y);
+    plan.drive(goal.y_m);
     Ok(plan.finish())
 }
 
@@ -231,7 +231,7 @@ impl Planner for Dqn {
         self.kind
     }
 
-    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
+    fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         check_pose(&self.field, start, "start")?;
         dest.check(&self.field)?;
         let Destination::Sample(goal) = dest else {
@@ -305,8 +305,8 @@ mod tests {
             (64, 100.0, Heading::Down, 1, 100.0),
             (20, 150.0, Heading::Up, 20, 160.0),
         ] {
-            let start = Pose { lane, y, heading: h };
-            let goal = Goal { row, y: gy };
+            let start = LanePose { lane, y_m: y, heading: h };
+            let goal = Goal { row, y_m: gy };
             let plan = rollout(&field, m, &Scripted, start, goal, 100).expect("reaches");
             let dest = Destination::Sample(goal);
             let length = validate_to(&field, &Robot::AMIGA, start, dest, &plan).expect("valid");
@@ -337,8 +337,8 @@ mod tests {
         }
         let field = paper();
         let m = Mapping::of(&field, 10, 65).expect("plain");
-        let start = Pose { lane: 3, y: 50.0, heading: Heading::Up };
-        let goal = Goal { row: 30, y: 100.0 };
+        let start = LanePose { lane: 3, y_m: 50.0, heading: Heading::Up };
+        let goal = Goal { row: 30, y_m: 100.0 };
         assert_eq!(
             rollout(&field, m, &Stuck, start, goal, 40),
             Err(RolloutError::StepLimit { steps: 40 })
@@ -347,7 +347,7 @@ mod tests {
             rollout(&field, m, &Turner, start, goal, 40),
             Err(RolloutError::Illegal { step: 1, .. })
         ));
-        let outer = Pose { lane: 0, y: 50.0, heading: Heading::Up };
+        let outer = LanePose { lane: 0, y_m: 50.0, heading: Heading::Up };
         assert!(matches!(
             rollout(&field, m, &Turner, outer, goal, 40),
             Err(RolloutError::OuterLane { .. })

@@ -17,7 +17,7 @@
 
 use super::headland::Headlands;
 use super::plan::PlanBuilder;
-use super::{Destination, Plan, PlanError, Planner, PlannerKind, Pose};
+use super::{Destination, LanePose, Plan, PlanError, Planner, PlannerKind};
 use crate::field::Field;
 use crate::robot::Robot;
 
@@ -48,7 +48,7 @@ impl Heuristic {
 
     /// The shortest headland-only route that no block stops (and, with `obstacles`, whose
     /// row switch no headland obstacle obstructs), if any.
-    fn best_route(&self, start: Pose, dest: Destination, obstacles: bool) -> Option<Route> {
+    fn best_route(&self, start: LanePose, dest: Destination, obstacles: bool) -> Option<Route> {
         let f = &self.field;
         let spacing = f.row_spacing_m();
         let goal_y = dest.y();
@@ -64,14 +64,14 @@ impl Heuristic {
             // Straight there: already in a goal lane with the arm on the goal's side.
             if lane == start.lane
                 && heading == start.heading
-                && !f.drive_blocked(lane, start.y, goal_y)
+                && !f.drive_blocked(lane, start.y_m, goal_y)
             {
-                let length_m = (start.y - goal_y).abs();
+                let length_m = (start.y_m - goal_y).abs();
                 consider(Route { end_y: None, goal_lane: lane, goal_heading: heading, length_m });
             }
         }
         for end_y in [0.0, f.row_length_m()] {
-            if f.drive_blocked(start.lane, start.y, end_y) {
+            if f.drive_blocked(start.lane, start.y_m, end_y) {
                 continue;
             }
             for (lane, heading) in ends.clone() {
@@ -83,7 +83,7 @@ impl Heuristic {
                 {
                     continue;
                 }
-                let length_m = (start.y - end_y).abs()
+                let length_m = (start.y_m - end_y).abs()
                     + f64::from(start.lane.abs_diff(lane)) * spacing
                     + (end_y - goal_y).abs();
                 consider(Route {
@@ -103,7 +103,7 @@ impl Planner for Heuristic {
         PlannerKind::Heuristic
     }
 
-    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
+    fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         super::query::check_pose(&self.field, start, "start")?;
         dest.check(&self.field)?;
         let Some(route) = self.best_route(start, dest, true) else {

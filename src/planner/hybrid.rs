@@ -23,7 +23,7 @@ use crate::robot::Robot;
 
 use super::headland::Headlands;
 use super::query::check_pose;
-use super::{Astar, Destination, Plan, PlanError, Planner, PlannerKind, Pose, validate_to};
+use super::{Astar, Destination, LanePose, Plan, PlanError, Planner, PlannerKind, validate_to};
 use footprint::{Footprint, HEADING_BINS, LaneTable};
 use grid::{DEFAULT_RESOLUTION_M, Grid, GridError};
 use search::{Options, Search, SearchError};
@@ -133,7 +133,7 @@ impl Hybrid {
     /// The search's path (waypoints and figures) and the plan projected from it.
     pub fn plan_found(
         &self,
-        start: Pose,
+        start: LanePose,
         dest: Destination,
     ) -> Result<(search::Found, Plan), PlanError> {
         check_pose(&self.field, start, "start")?;
@@ -166,7 +166,7 @@ impl Planner for Hybrid {
         PlannerKind::HybridAstar
     }
 
-    fn plan_to(&self, start: Pose, dest: Destination) -> Result<Plan, PlanError> {
+    fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         self.plan_found(start, dest).map(|(_, plan)| plan)
     }
 }

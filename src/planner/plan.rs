@@ -23,7 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Heading, Pose};
+use super::{Heading, LanePose};
 
 /// One leg of a plan. JSON: `{"kind":"drive",...}` or `{"kind":"cross",...}`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,12 +31,16 @@ use super::{Heading, Pose};
 pub enum Leg {
     Drive {
         lane: u32,
-        from_y: f64,
-        to_y: f64,
+        #[serde(rename = "from_y")]
+        from_y_m: f64,
+        #[serde(rename = "to_y")]
+        to_y_m: f64,
         heading: Heading,
     },
     Cross {
-        y: f64,
+        /// The crossing's y (a row end or an alley centre); `y` in the JSON.
+        #[serde(rename = "y")]
+        y_m: f64,
         from_lane: u32,
         to_lane: u32,
         heading: Heading,
@@ -60,17 +64,17 @@ pub struct Corner {
 impl Leg {
     /// A plain cross (the lane graph's row switch).
     pub fn cross(y: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
-        Leg::Cross { y, from_lane, to_lane, heading, via: Vec::new() }
+        Leg::Cross { y_m: y, from_lane, to_lane, heading, via: Vec::new() }
     }
 
     /// Metres this leg drives on a field with rows `spacing_m` apart.
     pub fn length_m(&self, spacing_m: f64) -> f64 {
         match self {
-            Leg::Drive { from_y, to_y, .. } => (to_y - from_y).abs(),
+            Leg::Drive { from_y_m: from_y, to_y_m: to_y, .. } => (to_y - from_y).abs(),
             Leg::Cross { from_lane, to_lane, via, .. } if via.is_empty() => {
                 f64::from(from_lane.abs_diff(*to_lane)) * spacing_m
             }
-            Leg::Cross { y, from_lane, to_lane, via, .. } => {
+            Leg::Cross { y_m: y, from_lane, to_lane, via, .. } => {
                 // Lane j's centre, as `Field::lane_x_m` has it (a plan knows only the spacing).
                 let x = |lane: u32| (f64::from(lane) - 0.5) * spacing_m;
                 corners_length_m((x(*from_lane), *y), via, (x(*to_lane), *y))
@@ -115,7 +119,7 @@ impl Leg {
     /// This leg's `[orientation, move]`.
     pub fn action(&self) -> Action {
         match *self {
-            Leg::Drive { from_y, to_y, heading, .. } => {
+            Leg::Drive { from_y_m: from_y, to_y_m: to_y, heading, .. } => {
                 let forward = match heading {
                     Heading::Up => to_y >= from_y,
                     Heading::Down => to_y <= from_y,
@@ -149,10 +153,10 @@ pub(crate) struct PlanBuilder {
 }
 
 impl PlanBuilder {
-    pub(crate) fn new(start: Pose, spacing_m: f64) -> Self {
+    pub(crate) fn new(start: LanePose, spacing_m: f64) -> Self {
         PlanBuilder {
             lane: start.lane,
-            y: start.y,
+            y: start.y_m,
             heading: start.heading,
             spacing_m,
             legs: Vec::with_capacity(4),
@@ -177,7 +181,9 @@ impl PlanBuilder {
             return;
         }
         let (lane, heading, from_y) = (self.lane, self.heading, self.y);
-        if let Some(Leg::Drive { lane: l, from_y: f, to_y: t, heading: h }) = self.legs.last_mut() {
+        if let Some(Leg::Drive { lane: l, from_y_m: f, to_y_m: t, heading: h }) =
+            self.legs.last_mut()
+        {
             let same_way = (*t - *f).signum() == (to_y - from_y).signum();
             if *l == lane && *h == heading && same_way {
                 *t = to_y;
@@ -185,7 +191,7 @@ impl PlanBuilder {
                 return;
             }
         }
-        self.legs.push(Leg::Drive { lane, from_y, to_y, heading });
+        self.legs.push(Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading });
         self.y = to_y;
     }
 
@@ -199,7 +205,7 @@ impl PlanBuilder {
         if to_lane == self.lane && heading == self.heading && via.is_empty() {
             return;
         }
-        self.legs.push(Leg::Cross { y: self.y, from_lane: self.lane, to_lane, heading, via });
+        self.legs.push(Leg::Cross { y_m: self.y, from_lane: self.lane, to_lane, heading, via });
         self.lane = to_lane;
         self.heading = heading;
     }
@@ -214,7 +220,7 @@ impl std::fmt::Display for Leg {
     /// A leg in words, for `furrow plan --from/--to`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
-            Leg::Drive { lane, from_y, to_y, heading } => {
+            Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading } => {
                 let way = if self.action()[1] == 0 { "forward" } else { "reverse" };
                 write!(
                     f,
@@ -222,16 +228,18 @@ impl std::fmt::Display for Leg {
                     heading.name()
                 )
             }
-            Leg::Cross { y, from_lane, to_lane, heading, ref via } if !via.is_empty() => write!(
-                f,
-                "switch at {y} m from lane {from_lane} to lane {to_lane} around a headland obstacle ({} corners), facing {}",
-                via.len(),
-                heading.name()
-            ),
-            Leg::Cross { y, from_lane, to_lane, heading, .. } if from_lane == to_lane => {
+            Leg::Cross { y_m: y, from_lane, to_lane, heading, ref via } if !via.is_empty() => {
+                write!(
+                    f,
+                    "switch at {y} m from lane {from_lane} to lane {to_lane} around a headland obstacle ({} corners), facing {}",
+                    via.len(),
+                    heading.name()
+                )
+            }
+            Leg::Cross { y_m: y, from_lane, to_lane, heading, .. } if from_lane == to_lane => {
                 write!(f, "turn around at {y} m in lane {to_lane}, now facing {}", heading.name())
             }
-            Leg::Cross { y, from_lane, to_lane, heading, .. } => write!(
+            Leg::Cross { y_m: y, from_lane, to_lane, heading, .. } => write!(
                 f,
                 "switch at {y} m from lane {from_lane} to lane {to_lane}, facing {}",
                 heading.name()
@@ -249,9 +257,9 @@ mod tests {
         let plan = Plan {
             length_m: 0.0,
             legs: vec![
-                Leg::Drive { lane: 3, from_y: 10.5, to_y: 207.0, heading: Heading::Up },
+                Leg::Drive { lane: 3, from_y_m: 10.5, to_y_m: 207.0, heading: Heading::Up },
                 Leg::cross(207.0, 3, 11, Heading::Down),
-                Leg::Drive { lane: 11, from_y: 207.0, to_y: 45.0, heading: Heading::Down },
+                Leg::Drive { lane: 11, from_y_m: 207.0, to_y_m: 45.0, heading: Heading::Down },
             ],
         };
         assert_eq!(plan.actions(), Some(vec![[0, 0], [1, 12], [1, 0]]));
@@ -259,7 +267,7 @@ mod tests {
 
     #[test]
     fn reverse_and_lane_zero() {
-        let reverse = Leg::Drive { lane: 2, from_y: 5.0, to_y: 0.0, heading: Heading::Up };
+        let reverse = Leg::Drive { lane: 2, from_y_m: 5.0, to_y_m: 0.0, heading: Heading::Up };
         assert_eq!(reverse.action(), [0, 1]);
         let plan = Plan { length_m: 0.0, legs: vec![Leg::cross(0.0, 1, 0, Heading::Down)] };
         assert_eq!(plan.actions(), None);
@@ -267,7 +275,7 @@ mod tests {
 
     #[test]
     fn builder_merges_and_drops_empty_legs() {
-        let start = Pose { lane: 2, y: 5.0, heading: Heading::Down };
+        let start = LanePose { lane: 2, y_m: 5.0, heading: Heading::Down };
         let mut b = PlanBuilder::new(start, 2.0);
         b.drive(5.0);
         b.drive(10.0);
@@ -280,7 +288,7 @@ mod tests {
         assert_eq!(plan.length_m, 15.0 + 4.0 + 17.0);
         assert_eq!(
             plan.legs[0],
-            Leg::Drive { lane: 2, from_y: 5.0, to_y: 20.0, heading: Heading::Down }
+            Leg::Drive { lane: 2, from_y_m: 5.0, to_y_m: 20.0, heading: Heading::Down }
         );
     }
 }

@@ -38,28 +38,33 @@ impl Heading {
     }
 }
 
-/// A robot pose on the lane graph: in lane `lane`, at `y` metres, facing `heading`.
+/// A robot pose on the lane graph: in lane `lane`, `y_m` metres along it from the bottom row
+/// end, facing `heading`. (A pose in the field frame is a `robot::FieldPose`.)
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Pose {
+pub struct LanePose {
     pub lane: u32,
-    pub y: f64,
+    /// `y` in the plan contract's JSON.
+    #[serde(rename = "y")]
+    pub y_m: f64,
     pub heading: Heading,
 }
 
-/// A sampling point: the plant in row `row` at `y` metres.
+/// A sampling point: the plant in row `row`, `y_m` metres along it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Goal {
     pub row: u32,
-    pub y: f64,
+    /// `y` in the plan contract's JSON.
+    #[serde(rename = "y")]
+    pub y_m: f64,
 }
 
 /// One planning query, as one line of a batch file.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Query {
-    pub start: Pose,
+    pub start: LanePose,
     pub goal: Goal,
 }
 
@@ -67,7 +72,7 @@ pub struct Query {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Destination {
     Sample(Goal),
-    Pose(Pose),
+    Pose(LanePose),
 }
 
 impl Goal {
@@ -82,8 +87,8 @@ impl Destination {
     /// The y the plan ends at.
     pub fn y(&self) -> f64 {
         match self {
-            Destination::Sample(goal) => goal.y,
-            Destination::Pose(pose) => pose.y,
+            Destination::Sample(goal) => goal.y_m,
+            Destination::Pose(pose) => pose.y_m,
         }
     }
 
@@ -124,9 +129,9 @@ impl Destination {
 impl std::fmt::Display for Destination {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Destination::Sample(goal) => write!(f, "goal row {} at y {} m", goal.row, goal.y),
+            Destination::Sample(goal) => write!(f, "goal row {} at y {} m", goal.row, goal.y_m),
             Destination::Pose(p) => {
-                write!(f, "lane {} at y {} m facing {}", p.lane, p.y, p.heading.name())
+                write!(f, "lane {} at y {} m facing {}", p.lane, p.y_m, p.heading.name())
             }
         }
     }
@@ -134,9 +139,13 @@ impl std::fmt::Display for Destination {
 
 /// Checks that `pose` is on the field: its lane exists, its y is finite and inside `[0, L]`,
 /// and it is not inside a blocked segment. `what` names it in errors ("start", "end").
-pub(crate) fn check_pose(field: &Field, pose: Pose, what: &'static str) -> Result<(), PlanError> {
+pub(crate) fn check_pose(
+    field: &Field,
+    pose: LanePose,
+    what: &'static str,
+) -> Result<(), PlanError> {
     let length_m = field.row_length_m();
-    let Pose { lane, y, .. } = pose;
+    let LanePose { lane, y_m: y, .. } = pose;
     if !y.is_finite() {
         let what = if what == "start" { "start y" } else { "end y" };
         return Err(PlanError::NotFinite { what, value: y });
@@ -212,7 +221,7 @@ fn number<T: std::str::FromStr>(text: &str, key: &str, value: &str) -> Result<T,
     })
 }
 
-impl std::str::FromStr for Pose {
+impl std::str::FromStr for LanePose {
     type Err = ParseQueryError;
     /// Parses `lane=3,y=10.5,heading=up`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
@@ -227,7 +236,7 @@ impl std::str::FromStr for Pose {
                 });
             }
         };
-        Ok(Pose { lane: number(text, "lane", lane)?, y: number(text, "y", y)?, heading })
+        Ok(LanePose { lane: number(text, "lane", lane)?, y_m: number(text, "y", y)?, heading })
     }
 }
 
@@ -236,7 +245,7 @@ impl std::str::FromStr for Goal {
     /// Parses `row=12,y=45`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let [row, y] = pairs(text, ["row", "y"])?;
-        Ok(Goal { row: number(text, "row", row)?, y: number(text, "y", y)? })
+        Ok(Goal { row: number(text, "row", row)?, y_m: number(text, "y", y)? })
     }
 }
 
@@ -246,10 +255,10 @@ mod tests {
 
     #[test]
     fn parses_poses_and_goals() {
-        let pose: Pose = "lane=3, y=10.5,heading=up".parse().unwrap();
-        assert_eq!(pose, Pose { lane: 3, y: 10.5, heading: Heading::Up });
+        let pose: LanePose = "lane=3, y=10.5,heading=up".parse().unwrap();
+        assert_eq!(pose, LanePose { lane: 3, y_m: 10.5, heading: Heading::Up });
         let goal: Goal = "y=45,row=12".parse().unwrap();
-        assert_eq!(goal, Goal { row: 12, y: 45.0 });
+        assert_eq!(goal, Goal { row: 12, y_m: 45.0 });
         for bad in [
             "lane=3,y=1",
             "lane=3,y=1,heading=left",
@@ -258,7 +267,7 @@ mod tests {
             "lane=1,lane=2,y=1,heading=up",
             "lane 3",
         ] {
-            assert!(bad.parse::<Pose>().is_err(), "{bad}");
+            assert!(bad.parse::<LanePose>().is_err(), "{bad}");
         }
     }
 }

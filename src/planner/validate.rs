@@ -13,7 +13,7 @@
 
 use ::geo::{Area, BooleanOps, Rect};
 
-use super::{Destination, Heading, Leg, Plan, Pose, Query};
+use super::{Destination, Heading, LanePose, Leg, Plan, Query};
 use crate::field::Field;
 use crate::robot::Robot;
 
@@ -187,14 +187,14 @@ fn pose_ok(field: &Field, robot: &Robot, (x, y): (f64, f64), yaw: f64) -> Result
 pub fn validate_to(
     field: &Field,
     robot: &Robot,
-    start: Pose,
+    start: LanePose,
     dest: Destination,
     plan: &Plan,
 ) -> Result<f64, Violation> {
     let fail = |leg: Option<usize>, what: String| Err(Violation { leg, what });
     let length = field.row_length_m();
     let spacing = field.row_spacing_m();
-    let (mut lane, mut y, mut heading) = (start.lane, start.y, start.heading);
+    let (mut lane, mut y, mut heading) = (start.lane, start.y_m, start.heading);
     if !field.has_lane(lane) || !(0.0..=length).contains(&y) {
         return fail(None, format!("the start (lane {lane}, y {y}) is not on the field"));
     }
@@ -202,7 +202,7 @@ pub fn validate_to(
     for (i, leg) in plan.legs.iter().enumerate() {
         let at = Some(i);
         match *leg {
-            Leg::Drive { lane: l, from_y, to_y, heading: h } => {
+            Leg::Drive { lane: l, from_y_m: from_y, to_y_m: to_y, heading: h } => {
                 if l != lane {
                     return fail(at, format!("drives lane {l} but the robot is in lane {lane}"));
                 }
@@ -240,7 +240,7 @@ pub fn validate_to(
                 driven += (to_y - from_y).abs();
                 y = to_y;
             }
-            Leg::Cross { y: cy, from_lane, to_lane, heading: h, ref via } => {
+            Leg::Cross { y_m: cy, from_lane, to_lane, heading: h, ref via } => {
                 if from_lane != lane {
                     return fail(
                         at,
@@ -296,8 +296,8 @@ pub fn validate_to(
         }
     }
     let goal_y = match dest {
-        Destination::Sample(goal) => goal.y,
-        Destination::Pose(pose) => pose.y,
+        Destination::Sample(goal) => goal.y_m,
+        Destination::Pose(pose) => pose.y_m,
     };
     if !near(y, goal_y, EPS_M) {
         return fail(None, format!("ends at y {y}, not at the destination's y {goal_y}"));
@@ -351,11 +351,11 @@ mod tests {
     }
 
     fn query(lane: u32, y: f64, heading: Heading, row: u32, gy: f64) -> Query {
-        Query { start: Pose { lane, y, heading }, goal: Goal { row, y: gy } }
+        Query { start: LanePose { lane, y_m: y, heading }, goal: Goal { row, y_m: gy } }
     }
 
     fn drive(lane: u32, from_y: f64, to_y: f64, heading: Heading) -> Leg {
-        Leg::Drive { lane, from_y, to_y, heading }
+        Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading }
     }
 
     fn cross(y: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {

@@ -55,7 +55,7 @@ pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers,
         Ok(json!([degrees(lon), degrees(lat)]))
     };
     let start = mission.start;
-    let mut from = lonlat(field.lane_x_m(start.lane), start.y)?;
+    let mut from = lonlat(field.lane_x_m(start.lane), start.y_m)?;
     let mut lines = Vec::new();
     let trips = program.steps.iter().filter_map(|s| match &s.outcome {
         Outcome::Planned(trip) => Some((Some(s), trip)),
@@ -77,10 +77,10 @@ pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers,
     }
     let mut points = vec![json!({
         "type": "Feature",
-        "geometry": { "type": "Point", "coordinates": lonlat(field.lane_x_m(start.lane), start.y)? },
+        "geometry": { "type": "Point", "coordinates": lonlat(field.lane_x_m(start.lane), start.y_m)? },
         "properties": {
             "kind": "start", "mission": program.mission, "lane": start.lane,
-            "y_m": metres(start.y), "heading": start.heading.name(),
+            "y_m": metres(start.y_m), "heading": start.heading.name(),
             "path_length_m": metres(program.totals.length_m),
         },
     })];
@@ -120,10 +120,10 @@ fn push_trip(
 ) -> Result<(), GeoError> {
     for phase in &trip.phases {
         match phase {
-            Phase::FollowLane { lane, to_y, .. } => {
+            Phase::FollowLane { lane, to_y_m: to_y, .. } => {
                 path.push(lonlat(field.lane_x_m(*lane), *to_y)?)
             }
-            Phase::SwitchLane { to_lane, y, via, .. } => {
+            Phase::SwitchLane { to_lane, y_m: y, via, .. } => {
                 // A switch around an obstacle goes by its corners.
                 for c in via {
                     path.push(lonlat(c.x_m, c.y_m)?);

@@ -5,14 +5,14 @@
 use super::Program;
 use crate::field::Field;
 use crate::mission::Mission;
-use crate::planner::{PlannerKind, Pose};
+use crate::planner::{LanePose, PlannerKind};
 use crate::robot::Robot;
 
 /// What to compile: by default the whole mission from its start; a live run replans the
 /// samples still to do from where the robot stands, possibly with another planner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Replan {
-    pub start: Pose,
+    pub start: LanePose,
     /// Indices into [`Mission::samples`], in the mission's order.
     pub samples: Vec<usize>,
     /// Plan every sample (and the finish) with this planner instead of the mission's.

@@ -10,7 +10,7 @@ use crate::units::{duration, metres};
 /// A phase in a few words, for a status line: `follow lane 12 to 45.2 m, reverse`.
 pub fn phase_brief(phase: &Phase) -> String {
     match phase {
-        Phase::FollowLane { lane, to_y, direction, .. } => {
+        Phase::FollowLane { lane, to_y_m: to_y, direction, .. } => {
             let way = match direction {
                 Direction::Forward => "forward",
                 Direction::Reverse => "reverse",
@@ -25,7 +25,7 @@ pub fn phase_brief(phase: &Phase) -> String {
                 format!("switch {place} to lane {to_lane}")
             }
         }
-        Phase::Sample { row, y, .. } => format!("sample row {row} at {y:.1} m"),
+        Phase::Sample { row, y_m: y, .. } => format!("sample row {row} at {y:.1} m"),
     }
 }
 
@@ -55,7 +55,15 @@ fn place(at: &Crossing) -> String {
 
 fn phase_line(phase: &Phase) -> String {
     match phase {
-        Phase::FollowLane { lane, from_y, to_y, heading, direction, length_m, duration_s } => {
+        Phase::FollowLane {
+            lane,
+            from_y_m: from_y,
+            to_y_m: to_y,
+            heading,
+            direction,
+            length_m,
+            duration_s,
+        } => {
             let way = match direction {
                 Direction::Forward => "forward",
                 Direction::Reverse => "reverse",
@@ -84,7 +92,7 @@ fn phase_line(phase: &Phase) -> String {
                 duration(*duration_s)
             )
         }
-        Phase::Sample { row, y, label, dwell_s, .. } => {
+        Phase::Sample { row, y_m: y, label, dwell_s, .. } => {
             let label = label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
             format!("sample row {row} at {y} m{label}  [arm]  {}", duration(*dwell_s))
         }
@@ -119,7 +127,7 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
         }
     );
     let s = mission.start;
-    let _ = writeln!(out, "start in lane {} at {} m facing {}\n", s.lane, s.y, s.heading.name());
+    let _ = writeln!(out, "start in lane {} at {} m facing {}\n", s.lane, s.y_m, s.heading.name());
     for (n, step) in program.steps.iter().enumerate() {
         let label = step.label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
         let gps = mission
@@ -191,7 +199,7 @@ mod tests {
         // demo-8's switch from lane 5 to lane 4 in the alley, ending facing up.
         let switch = Phase::SwitchLane {
             at: Crossing::Alley(15.0),
-            y: 15.0,
+            y_m: 15.0,
             from_lane: 5,
             to_lane: 4,
             heading: crate::planner::Heading::Up,

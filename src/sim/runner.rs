@@ -19,7 +19,7 @@ pub mod protocol;
 
 use crate::control::{Command, Estimator, Limits};
 use crate::mission::{Mission, OnUnreachable};
-use crate::planner::{Heading, Pose};
+use crate::planner::{Heading, LanePose};
 use crate::program::{self, Direction, Outcome, Phase, Program, Replan, Trip};
 use crate::robot::{FieldPose, clearance};
 
@@ -163,7 +163,7 @@ struct Cursor {
     phase_driven_m: f64,
     samples: Vec<SampleReport>,
     /// Where the robot stands, as a planner pose, when at rest between trips.
-    at: Pose,
+    at: LanePose,
 }
 
 /// What the operator asked, and the operator's choices in force.
@@ -331,7 +331,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
             let started = self.vehicle.time_s();
             let mut stats = PhaseStats::default();
             let status = match phase {
-                Phase::FollowLane { lane, to_y, heading, direction, .. } => {
+                Phase::FollowLane { lane, to_y_m: to_y, heading, direction, .. } => {
                     self.follow_lane(
                         *lane,
                         *to_y,
@@ -341,7 +341,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
                     );
                     None
                 }
-                Phase::SwitchLane { at, y, from_lane, to_lane, heading, via, .. } => {
+                Phase::SwitchLane { at, y_m: y, from_lane, to_lane, heading, via, .. } => {
                     self.switch_lane(
                         *at,
                         *y,
@@ -352,7 +352,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
                     );
                     None
                 }
-                Phase::Sample { row, y, dwell_s, .. } => {
+                Phase::Sample { row, y_m: y, dwell_s, .. } => {
                     Some(self.sample(trip, *row, *y, *dwell_s))
                 }
             };
@@ -411,10 +411,10 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
                 self.s.cursor.at = match *phase {
                     Phase::FollowLane { lane, heading, .. } => {
                         let y = end.y_m.clamp(0.0, self.mission.field.row_length_m());
-                        Pose { lane, y, heading }
+                        LanePose { lane, y_m: y, heading }
                     }
-                    Phase::SwitchLane { to_lane, y, heading, .. } => {
-                        Pose { lane: to_lane, y, heading }
+                    Phase::SwitchLane { to_lane, y_m: y, heading, .. } => {
+                        LanePose { lane: to_lane, y_m: y, heading }
                     }
                     Phase::Sample { .. } => trip.end,
                 };
@@ -429,7 +429,7 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
                 let end = self.vehicle.true_pose();
                 let lane_x = self.mission.field.lane_x_m(trip.end.lane);
                 SampleStatus::Ok {
-                    y_error_m: (end.y_m - trip.end.y).abs(),
+                    y_error_m: (end.y_m - trip.end.y_m).abs(),
                     lateral_error_m: (end.x_m - lane_x).abs(),
                 }
             }

@@ -74,7 +74,7 @@ impl SimVehicle {
         let start = mission.start;
         let pose = FieldPose {
             x_m: mission.field.lane_x_m(start.lane),
-            y_m: start.y,
+            y_m: start.y_m,
             yaw_rad: crate::control::pid::facing_yaw(start.heading == crate::planner::Heading::Up),
         };
         SimVehicle::new(pose, Limits::of(&mission.robot), noise, seed)

@@ -12,9 +12,9 @@ use super::signals::{self, Watcher, detach_for};
 use super::term::{UiOptions, UiOutcome};
 use crate::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
 use crate::mission::Mission;
-use crate::units::duration;
 use crate::sim::SimConfig;
 use crate::sim::journal::Journal;
+use crate::units::duration;
 
 /// A headless run, started: [`Headless::finish`] follows it to its end.
 #[derive(Debug)]

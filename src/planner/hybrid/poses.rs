@@ -6,7 +6,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use crate::field::Field;
 use crate::planner::plan::{Corner, Plan, PlanBuilder};
-use crate::planner::{Heading, Pose};
+use crate::planner::{Heading, LanePose};
 use crate::robot::FieldPose;
 use crate::robot::Robot;
 use crate::robot::clearance;
@@ -103,7 +103,7 @@ pub fn check(
 /// such form; its cross stays plain, and the validator refuses it.)
 pub fn project(
     field: &Field,
-    start: Pose,
+    start: LanePose,
     poses: &[FieldPose],
     goal_y_m: f64,
     obstructed: impl Fn(f64, u32, u32) -> bool,

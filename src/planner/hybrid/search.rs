@@ -47,7 +47,7 @@ use super::coarse::Coarse;
 use super::footprint::{Footprint, LaneTable};
 use super::grid::Grid;
 use crate::field::Field;
-use crate::planner::{Astar, Destination, Heading, Pose};
+use crate::planner::{Astar, Destination, Heading, LanePose};
 use crate::robot::FieldPose;
 
 mod clearance;
@@ -248,10 +248,10 @@ impl<'a> Search<'a> {
 
     /// A path from `start` to `dest`: a pose with a goal's plant on the arm's side, or a
     /// given pose.
-    pub fn run(&self, start: Pose, dest: Destination) -> Result<Found, SearchError> {
+    pub fn run(&self, start: LanePose, dest: Destination) -> Result<Found, SearchError> {
         let start = FieldPose {
             x_m: self.field.lane_x_m(start.lane),
-            y_m: start.y,
+            y_m: start.y_m,
             yaw_rad: yaw_of(start.heading),
         };
         if !self.clear(start) {

@@ -19,7 +19,7 @@
 use std::f64::consts::TAU;
 
 use super::{Search, Target, yaw_of};
-use crate::planner::{Destination, Heading, Planner, Pose};
+use crate::planner::{Destination, Heading, LanePose, Planner};
 use crate::robot::FieldPose;
 
 impl<'a> Search<'a> {
@@ -97,7 +97,8 @@ impl<'a> Search<'a> {
         let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
         // From the headland, back to the nearer row end first.
         let y0 = p.y_m.clamp(0.0, length);
-        let plan = routes.plan_to(Pose { lane: self.lane_at(p.x_m), y: y0, heading }, dest).ok()?;
+        let plan =
+            routes.plan_to(LanePose { lane: self.lane_at(p.x_m), y_m: y0, heading }, dest).ok()?;
         if plan.length_m + (p.y_m - y0).abs() >= below {
             return None;
         }
@@ -111,11 +112,11 @@ impl<'a> Search<'a> {
             self.straight_clear(at, q).then_some(q)
         };
         let mut legs =
-            vec![crate::planner::Leg::Drive { lane: 0, from_y: p.y_m, to_y: y0, heading }];
+            vec![crate::planner::Leg::Drive { lane: 0, from_y_m: p.y_m, to_y_m: y0, heading }];
         legs.extend(plan.legs.iter().cloned());
         for leg in &legs {
             match *leg {
-                crate::planner::Leg::Drive { to_y, .. } => {
+                crate::planner::Leg::Drive { to_y_m: to_y, .. } => {
                     if (to_y - at.y_m).abs() > 1e-9 {
                         let q = drive(at, to_y)?;
                         metres += (to_y - at.y_m).abs();
@@ -123,7 +124,7 @@ impl<'a> Search<'a> {
                         at = q;
                     }
                 }
-                crate::planner::Leg::Cross { y, to_lane, heading, .. } => {
+                crate::planner::Leg::Cross { y_m: y, to_lane, heading, .. } => {
                     let turn_y = if y <= 0.0 {
                         -margin
                     } else if y >= length {

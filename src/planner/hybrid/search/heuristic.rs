@@ -21,7 +21,7 @@
 //! consistent, and need not be: the search reopens a state whenever it reaches it cheaper.
 
 use super::{Search, Target};
-use crate::planner::{Destination, Heading, Planner, Pose};
+use crate::planner::{Destination, Heading, LanePose, Planner};
 use crate::robot::FieldPose;
 
 impl<'a> Search<'a> {
@@ -50,7 +50,7 @@ impl<'a> Search<'a> {
         let bin = self.footprint.bin(p.yaw_rad);
         if self.among_rows(p) {
             let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
-            let pose = Pose { lane: self.lane_at(p.x_m), y: p.y_m, heading };
+            let pose = LanePose { lane: self.lane_at(p.x_m), y_m: p.y_m, heading };
             let Ok(plan) = self.astar.plan_to(pose, dest) else {
                 return straight;
             };

@@ -9,7 +9,7 @@ use crate::planner::Goal;
 use crate::robot::Robot;
 
 fn sample(row: u32, y: f64) -> Destination {
-    Destination::Sample(Goal { row, y })
+    Destination::Sample(Goal { row, y_m: y })
 }
 
 fn setup(yaml: &str, res: f64) -> (Field, Grid, Footprint) {
@@ -42,8 +42,9 @@ fn straight_along_a_lane_is_the_lane_graphs_length() {
     let astar = Astar::new(&field, &Robot::AMIGA);
     let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
     // Lane 3 facing up, goal row 3 at 20 m: drive straight up 15 m.
-    let found =
-        search.run(Pose { lane: 3, y: 5.0, heading: Heading::Up }, sample(3, 20.0)).expect("found");
+    let found = search
+        .run(LanePose { lane: 3, y_m: 5.0, heading: Heading::Up }, sample(3, 20.0))
+        .expect("found");
     assert!((found.driven_m - 15.0).abs() < 1e-9, "{}", found.driven_m);
     assert!(found.expanded < 10, "{}", found.expanded);
 }
@@ -54,8 +55,8 @@ fn a_lane_change_goes_over_the_headland_and_every_pose_is_clear() {
     let robot = Robot::AMIGA;
     let astar = Astar::new(&field, &Robot::AMIGA);
     let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
-    let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
-    let goal = Goal { row: 6, y: 6.0 };
+    let start = LanePose { lane: 2, y_m: 4.0, heading: Heading::Up };
+    let goal = Goal { row: 6, y_m: 6.0 };
     let found = search.run(start, Destination::Sample(goal)).expect("found");
     let optimum = crate::planner::PlannerKind::Astar
         .build(&field, &Robot::AMIGA)
@@ -78,8 +79,8 @@ fn the_naive_search_finds_the_same_kind_of_path_with_far_more_nodes() {
     // Lanes 2.5 m apart, so that the naive search's half-metre steps reach their centres.
     let yaml = "name: s\nrows: 4\nrow_spacing_m: 2.5\nrow_length_m: 8.0\nouter_lanes: false\nheadland_m: 4.0\n";
     let (field, grid, footprint) = setup(yaml, 0.1);
-    let start = Pose { lane: 1, y: 3.0, heading: Heading::Up };
-    let goal = Goal { row: 3, y: 4.0 };
+    let start = LanePose { lane: 1, y_m: 3.0, heading: Heading::Up };
+    let goal = Goal { row: 3, y_m: 4.0 };
     let astar = Astar::new(&field, &Robot::AMIGA);
     let guided = Search::new(&field, &grid, &footprint, &astar, Options::default());
     let naive = Options { guided: false, max_nodes: 400_000, ..Options::default() };
@@ -100,14 +101,15 @@ fn plans_on_a_small_field_are_astars_and_every_pose_passes_the_exact_check() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     for _ in 0..40 {
         let heading = if rng.random_bool(0.5) { Heading::Up } else { Heading::Down };
-        let start = Pose { lane: rng.random_range(1..=7), y: rng.random_range(0.0..30.0), heading };
-        let goal = Goal { row: rng.random_range(1..=8), y: rng.random_range(0.0..30.0) };
+        let start =
+            LanePose { lane: rng.random_range(1..=7), y_m: rng.random_range(0.0..30.0), heading };
+        let goal = Goal { row: rng.random_range(1..=8), y_m: rng.random_range(0.0..30.0) };
         let found = search.run(start, Destination::Sample(goal)).expect("found");
         let poses = super::super::poses::densify(&found.poses, 0.05, TAU / 72.0);
         super::super::poses::check(&field, &robot, &poses, 1e-6)
             .unwrap_or_else(|e| panic!("{start:?} -> {goal:?}: {e}"));
         let plan =
-            super::super::poses::project(&field, start, &found.poses, goal.y, |_, _, _| false);
+            super::super::poses::project(&field, start, &found.poses, goal.y_m, |_, _, _| false);
         let dest = Destination::Sample(goal);
         let length = crate::planner::validate_to(&field, &Robot::AMIGA, start, dest, &plan)
             .unwrap_or_else(|v| panic!("{start:?} -> {goal:?}: {v}\n{plan:?}"));
@@ -122,7 +124,7 @@ fn an_unclear_start_and_a_tiny_budget_are_errors() {
     let tiny = Options { max_nodes: 3, guided: false, ..Options::default() };
     let astar = Astar::new(&field, &Robot::AMIGA);
     let search = Search::new(&field, &grid, &footprint, &astar, tiny);
-    let start = Pose { lane: 2, y: 4.0, heading: Heading::Up };
+    let start = LanePose { lane: 2, y_m: 4.0, heading: Heading::Up };
     let goal = sample(6, 6.0);
     assert_eq!(search.run(start, goal), Err(SearchError::Budget { nodes: 3 }));
     // A goal inside a blocked stretch of both its lanes.
@@ -133,6 +135,6 @@ fn an_unclear_start_and_a_tiny_budget_are_errors() {
     let astar = Astar::new(&field, &Robot::AMIGA);
     let search = Search::new(&field, &grid, &footprint, &astar, Options::default());
     assert_eq!(search.run(start, goal), Err(SearchError::GoalNotClear));
-    let inside = Pose { lane: 5, y: 5.0, heading: Heading::Up };
+    let inside = LanePose { lane: 5, y_m: 5.0, heading: Heading::Up };
     assert_eq!(search.run(inside, goal), Err(SearchError::StartNotClear));
 }
