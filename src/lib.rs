@@ -13,7 +13,7 @@
 //!
 //! ```
 //! use furrow::field::{Field, builtin};
-//! use furrow::planner::{Goal, Heading, PlannerKind, LanePose, Query, validate};
+//! use furrow::planner::{Goal, Heading, LanePose, PlannerKind, Query, validate};
 //! use furrow::robot::Robot;
 //!
 //! let field = Field::from_yaml_str(builtin::yaml("paper-65").unwrap(), "paper-65")?;
@@ -21,8 +21,8 @@
 //! let robot = Robot::AMIGA;
 //! let planner = PlannerKind::Astar.build(&field, &robot);
 //! let query = Query {
-//!     start: LanePose { lane: 32, y: 78.0, heading: Heading::Up },
-//!     goal: Goal { row: 47, y: 30.0 },
+//!     start: LanePose { lane: 32, y_m: 78.0, heading: Heading::Up },
+//!     goal: Goal { row: 47, y_m: 30.0 },
 //! };
 //! let plan = planner.plan(&query)?;
 //! // Back out by the bottom row end, 14 lanes across, into lane 46 facing down.

@@ -7,7 +7,7 @@ use furrow::planner::hybrid::{Hybrid, poses};
 use furrow::planner::{Corner, Heading::*, Leg, Plan, PlanError, PlannerKind, validate};
 use furrow::robot::Robot;
 
-use crate::support::{field, plan, query, shipped};
+use crate::support::{Recording, field, plan, query, shipped};
 
 /// The yard with a stack of bales on the top headland as well, behind the same lanes as the
 /// trailer: no row switch of the lane graph gets past either.
@@ -217,35 +217,6 @@ proptest! {
     }
 }
 
-/// A vehicle that records the farthest it drove beyond each row end (true poses).
-struct Reach {
-    inner: furrow::sim::SimVehicle,
-    row_length_m: f64,
-    below_m: f64,
-    above_m: f64,
-}
-
-impl furrow::sim::Vehicle for Reach {
-    fn estimate(&mut self) -> furrow::robot::FieldPose {
-        self.inner.estimate()
-    }
-    fn true_pose(&self) -> furrow::robot::FieldPose {
-        self.inner.true_pose()
-    }
-    fn send(&mut self, command: furrow::control::Command) {
-        self.inner.send(command);
-    }
-    fn advance(&mut self, dt_s: f64) {
-        self.inner.advance(dt_s);
-        let y = self.inner.true_pose().y_m;
-        self.below_m = self.below_m.max(-y);
-        self.above_m = self.above_m.max(y - self.row_length_m);
-    }
-    fn time_s(&self) -> f64 {
-        self.inner.time_s()
-    }
-}
-
 /// Regression: the planners and the validator took the row switch's depth from the
 /// controllers' default margin while the runner took it from its own configuration, so a
 /// robot set to keep a larger margin was planned through switches it then drove into. Now
@@ -300,15 +271,13 @@ fn regression_planner_validator_and_runner_disagreed_on_the_switch_depth() {
         // Driven with the same depth: the robot's centre goes the margin and one turn radius
         // beyond the row end, so its turning circle reaches the depth and no farther.
         let config = SimConfig { noise: Noise::default(), seed: 1, ..SimConfig::default() };
-        let mut v = Reach {
-            inner: SimVehicle::at_start(&m, Noise::default(), 1),
-            row_length_m: m.field.row_length_m(),
-            below_m: 0.0,
-            above_m: 0.0,
-        };
+        let mut v = Recording::new(SimVehicle::at_start(&m, Noise::default(), 1));
         let report = sim::run(&m, &p, &config, &mut v, |_| {});
         assert!(report.failures.is_empty(), "{:#?}", report.failures);
-        let driven_m = v.below_m.max(v.above_m) + m.robot.turn_radius_m();
+        // The farthest the robot's centre went beyond either row end.
+        let length_m = m.field.row_length_m();
+        let beyond_m = v.poses.iter().map(|p| (-p.y_m).max(p.y_m - length_m)).fold(0.0, f64::max);
+        let driven_m = beyond_m + m.robot.turn_radius_m();
         assert!((driven_m - depth_m).abs() < 0.05, "drove {driven_m} m deep, planned {depth_m}");
     }
 }

@@ -79,15 +79,17 @@ pub fn mission(path: &str) -> furrow::mission::Mission {
     c.mission.unwrap_or_else(|| panic!("{path}: {:#?}", c.diagnostics))
 }
 
-/// A simulated robot that records every command sent to it.
+/// A simulated robot that records every command sent to it, and its true pose after each
+/// control period.
 pub struct Recording {
     pub inner: furrow::sim::SimVehicle,
     pub sent: Vec<furrow::control::Command>,
+    pub poses: Vec<furrow::robot::FieldPose>,
 }
 
 impl Recording {
     pub fn new(inner: furrow::sim::SimVehicle) -> Recording {
-        Recording { inner, sent: Vec::new() }
+        Recording { inner, sent: Vec::new(), poses: Vec::new() }
     }
 }
 
@@ -104,6 +106,7 @@ impl furrow::sim::Vehicle for Recording {
     }
     fn advance(&mut self, dt_s: f64) {
         self.inner.advance(dt_s);
+        self.poses.push(self.inner.true_pose());
     }
     fn time_s(&self) -> f64 {
         self.inner.time_s()

@@ -77,7 +77,10 @@ pub fn fmt(args: FmtArgs) -> Result<(), CliError> {
         if check_only {
             let diff = similar::TextDiff::from_lines(&source.text, &formatted);
             let name = path.display().to_string();
-            print!("{}", diff.unified_diff().header(&name, &format!("{name} (formatted)")));
+            // A closed pipe (`fmt --check | head`) loses the rest of the diff, not the process.
+            let diff =
+                diff.unified_diff().header(&name, &format!("{name} (formatted)")).to_string();
+            let _ = std::io::Write::write_all(&mut std::io::stdout(), diff.as_bytes());
             failed = true;
         } else if let Err(e) = crate::files::rewrite(&target, &formatted) {
             err_line!("error: cannot write {e}; the file is unchanged");

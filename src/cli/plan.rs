@@ -234,7 +234,8 @@ fn plan_poses(
     // the plan alone, and the pose path comes only from `plan_found`.
     let started = std::time::Instant::now();
     let result = planner.plan_found(start, query.destination());
-    let plan_us = started.elapsed().as_secs_f64() * 1e6;
+    // Whole nanoseconds, as `batch::timed_plan` gives them (`674.848`, not `674.8480000000001`).
+    let plan_us = started.elapsed().as_nanos() as f64 / 1000.0;
     let (found, plan) = match result {
         Ok(found) => found,
         Err(e) => return unplanned(e, json),
