@@ -6,7 +6,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use super::CliError;
-use super::common::{ROBOT_WITHOUT_MISSION, open, output_error, output_failure};
+use super::common::{Force, ROBOT_WITHOUT_MISSION, open, output_error, output_failure};
 use crate::batch;
 use crate::bench::{self, BenchConfig};
 use crate::field;
@@ -38,10 +38,8 @@ pub struct BenchArgs {
     /// Draw box plots of planning time and length to this SVG file.
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Replace an existing output file (--json, --geojson, --plot); an input is never
-    /// replaced.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    force: Force,
     /// Queries (the first ones) for hybrid-astar, which takes milliseconds each, and its
     /// table by resolution; 0 skips both.
     #[arg(long, default_value_t = 1_000)]
@@ -63,7 +61,7 @@ pub fn bench(args: BenchArgs) -> Result<(), CliError> {
         scale_queries,
         json,
         plot,
-        force,
+        force: Force { force },
         hybrid_queries,
         models,
     } = args;

@@ -11,6 +11,15 @@ use crate::batch::BatchFileError;
 use crate::mission::{self, Checked, Mission, MissionError, MissionErrorKind, Severity, SourceMap};
 use crate::program::{self, Outcome, Program};
 
+/// `--force`, for every command that writes an output file.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct Force {
+    /// Replace an existing output file (--json, --geojson, --plot); an input is never
+    /// replaced.
+    #[arg(long)]
+    pub force: bool,
+}
+
 /// The robot of the commands that plan without a mission (`plan --field`, `plan --batch`,
 /// `bench`): the Amiga profile a mission starts from, as their help says.
 pub(super) const ROBOT_WITHOUT_MISSION: crate::robot::Robot = crate::robot::Robot::AMIGA;

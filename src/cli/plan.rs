@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::CliError;
 use super::common::{
-    ROBOT_WITHOUT_MISSION, compile_file, inputs_of, open, output_error, output_failure,
+    Force, ROBOT_WITHOUT_MISSION, compile_file, inputs_of, open, output_error, output_failure,
     print_diagnostics, program_diagnostics, verdict,
 };
 use crate::batch::{self, Answer};
@@ -52,16 +52,14 @@ pub struct PlanArgs {
     /// file, as a shapefile needs); the field needs a geo-reference.
     #[arg(long, requires = "mission")]
     geojson: Option<PathBuf>,
-    /// Replace an existing output file (--json, --geojson, --plot); an input is never
-    /// replaced.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    force: Force,
 }
 
 /// A mission's program, one query with its pose path, or one query or a batch.
 pub fn plan(args: PlanArgs) -> Result<(), CliError> {
     match args {
-        PlanArgs { mission: Some(mission), json, geojson, force, .. } => {
+        PlanArgs { mission: Some(mission), json, geojson, force: Force { force }, .. } => {
             plan_mission(&mission, json, geojson.as_deref().map(|g| (g, force)))
         }
         PlanArgs { field, planner, from, to, json, poses: true, .. } => {

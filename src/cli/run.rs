@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use super::CliError;
 use super::common::{
-    compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
+    Force, compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
 };
 use crate::mission::Severity;
 use crate::sim::{SimConfig, journal};
@@ -28,10 +28,8 @@ pub struct SimArgs {
     /// Write the full report as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Replace an existing output file (--json, --geojson, --plot); an input is never
-    /// replaced.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    force: Force,
     /// Journal file (default: runs/NAME.journal.jsonl beside the mission, never
     /// overwriting one).
     #[arg(long, conflicts_with = "resume")]
@@ -68,15 +66,13 @@ pub struct RunArgs {
     /// Write the full report as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Replace an existing output file (--json, --geojson, --plot); an input is never
-    /// replaced.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    force: Force,
 }
 
 /// `furrow sim`: headless, as fast as possible unless `--speed` says otherwise.
 pub fn sim(args: SimArgs) -> Result<(), CliError> {
-    let SimArgs { mission, speed, seed, json, force, journal, resume } = args;
+    let SimArgs { mission, speed, seed, json, force: Force { force }, journal, resume } = args;
     let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false, force };
     run_mission(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
 }
@@ -84,7 +80,17 @@ pub fn sim(args: SimArgs) -> Result<(), CliError> {
 /// `furrow run`: the terminal UI when both stdin and stdout are a terminal (the keys come
 /// in, the screen goes out), else headless.
 pub fn run(args: RunArgs) -> Result<(), CliError> {
-    let RunArgs { mission, speed, seed, journal, resume, headless, fps, json, force } = args;
+    let RunArgs {
+        mission,
+        speed,
+        seed,
+        journal,
+        resume,
+        headless,
+        fps,
+        json,
+        force: Force { force },
+    } = args;
     let ui = !headless && io::stdout().is_terminal() && io::stdin().is_terminal();
     let how = RunHow { speed, seed, fps, ui, force };
     run_mission(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use super::CliError;
+use super::common::Force;
 use super::common::say;
 use crate::rl::Formulation;
 use crate::rl::dqn::DqnConfig;
@@ -52,10 +53,8 @@ pub struct TrainArgs {
     /// Draw the learning curves to this SVG file at the end.
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Replace an existing output file (--json, --geojson, --plot); an input is never
-    /// replaced.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    force: Force,
     /// Go on from this checkpoint (its sidecar holds the run's settings) into --out.
     #[arg(long)]
     resume: Option<PathBuf>,
@@ -77,7 +76,7 @@ pub fn train(args: TrainArgs) -> Result<(), CliError> {
         out,
         log,
         plot,
-        force,
+        force: Force { force },
         resume,
     } = args;
     let base = if net == "paper" { DqnConfig::paper(to) } else { DqnConfig::compact(to) };
