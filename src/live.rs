@@ -22,7 +22,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 use crate::mission::Mission;
-use crate::program::{self, Replan};
+use crate::program::{self, Phase, Replan};
 use crate::robot::FieldPose;
 use crate::sim::journal::Journal;
 use crate::sim::{Detach, Report, SampleStatus, SimConfig, SimVehicle, supervise};
@@ -85,12 +85,15 @@ pub struct Snapshot {
     pub lanes: u32,
     pub row_length_m: f64,
     pub heading_up: bool,
-    /// The phase being executed: what, its controller, its target, the paper's action.
-    pub phase: Option<String>,
-    pub controller: Option<&'static str>,
-    pub target: Option<String>,
+    /// The phase being executed, and whether the robot already faces the way it ends (a row
+    /// switch that ends facing the other way is, once in its lane, a turn-around there).
+    pub phase: Option<Phase>,
+    pub facing_phase_end: bool,
+    /// What the robot is driving to, and the paper's action of the leg being driven.
+    pub target: Option<Target>,
     pub action: Option<[u32; 2]>,
-    pub next_phases: Vec<String>,
+    /// The next phases (at most three), across trips.
+    pub next_phases: Vec<Phase>,
     /// Finished samples, apart: sampled, skipped, failed; of the mission's.
     pub samples_ok: usize,
     pub samples_skipped: usize,
@@ -128,6 +131,15 @@ impl Snapshot {
     pub fn current_plans(&self) -> Option<&PlanTally> {
         self.plans.iter().find(|t| t.planner == self.planner)
     }
+}
+
+/// What the robot is driving to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// The mission's sample `index` (1-based).
+    Sample { index: usize, row: u32, y_m: f64, label: Option<String> },
+    /// The finish, after the last sample.
+    Finish,
 }
 
 /// What a live run tells its watcher.

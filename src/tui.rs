@@ -19,6 +19,6 @@ mod text;
 pub mod view;
 
 pub use app::{
-    Action, App, FieldMap, Mark, Overlay, RunCommand, RunState, Snapshot, UiEvent, Update, View,
-    action_for,
+    Action, App, FieldMap, Mark, Overlay, RunCommand, RunState, Snapshot, Target, UiEvent, Update,
+    View, action_for,
 };

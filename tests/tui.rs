@@ -2,14 +2,29 @@
 
 use crossterm::event::{KeyCode, KeyEvent};
 use furrow::live::{Finished, Mark, PlanTally};
-use furrow::program;
+use furrow::planner::Heading;
+use furrow::program::{self, Crossing, Direction, Phase};
 use furrow::robot::FieldPose;
 use furrow::sim::{self, SimConfig};
-use furrow::tui::{App, Snapshot, UiEvent, Update};
+use furrow::tui::{App, Snapshot, Target, UiEvent, Update};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 
 use crate::support::mission;
+
+/// Following lane `lane` up from `from_y_m` to `to_y_m`, forward at 1 m/s.
+fn follow(lane: u32, from_y_m: f64, to_y_m: f64) -> Phase {
+    let length_m = to_y_m - from_y_m;
+    Phase::FollowLane {
+        lane,
+        from_y_m,
+        to_y_m,
+        heading: Heading::Up,
+        direction: Direction::Forward,
+        length_m,
+        duration_s: length_m,
+    }
+}
 
 /// The UI of the iowa-corn mission on its way to its third sample: the first sampled, the
 /// second skipped (the robot was in lane 13 below it), the rest replanned from there.
@@ -30,14 +45,30 @@ fn app() -> App {
         lanes: 48,
         row_length_m: 180.0,
         heading_up: true,
-        phase: Some("follow lane 13 to 60.0 m, forward".into()),
-        controller: Some("MPC"),
-        target: Some("sample 3: row 30 at 120.0 m".into()),
+        phase: Some(follow(13, 45.0, 60.0)),
+        facing_phase_end: true,
+        target: Some(Target::Sample { index: 3, row: 30, y_m: 120.0, label: None }),
         action: Some([0, 0]),
         next_phases: vec![
-            "switch in the alley at 60 m to lane 30".into(),
-            "follow lane 30 to 120.0 m, forward".into(),
-            "sample row 30 at 120.0 m".into(),
+            Phase::SwitchLane {
+                at: Crossing::Alley(60.0),
+                y_m: 60.0,
+                from_lane: 13,
+                to_lane: 30,
+                heading: Heading::Up,
+                via: Vec::new(),
+                length_m: 12.92,
+                duration_s: 21.0,
+            },
+            follow(30, 60.0, 120.0),
+            Phase::Sample {
+                row: 30,
+                y_m: 120.0,
+                label: None,
+                dwell_s: 30.0,
+                length_m: 0.0,
+                duration_s: 30.0,
+            },
         ],
         samples_ok: 1,
         samples_skipped: 1,

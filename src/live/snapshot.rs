@@ -4,12 +4,11 @@
 use std::f64::consts::FRAC_PI_2;
 
 use super::timing::PlanStats;
-use super::{Mark, Snapshot};
+use super::{Mark, Snapshot, Target};
 use crate::control::wrap;
 use crate::field::Field;
 use crate::mission::Mission;
 use crate::planner::{Heading, Leg};
-use crate::program::text::{self, phase_brief};
 use crate::program::{Outcome, Phase, Trip};
 use crate::robot::FieldPose;
 use crate::sim::Status;
@@ -167,14 +166,13 @@ pub(super) fn snapshot(
     let phase_at = status.phase.unwrap_or(0);
     let current: Option<&Phase> = trip.and_then(|t| t.phases.get(phase_at));
     let (remaining_m, remaining_s) = remaining(status);
-    let mut next_phases: Vec<String> = trip
-        .map(|t| t.phases.iter().skip(phase_at + 1).map(phase_brief).collect())
-        .unwrap_or_default();
+    let mut next_phases: Vec<Phase> =
+        trip.map(|t| t.phases.iter().skip(phase_at + 1).cloned().collect()).unwrap_or_default();
     for t in later_trips(status) {
         if next_phases.len() >= 3 {
             break;
         }
-        next_phases.extend(t.phases.iter().map(phase_brief));
+        next_phases.extend(t.phases.iter().cloned());
     }
     next_phases.truncate(3);
     let mut path = vec![(map_x(lane_at(field, pose.x_m)), pose.y_m)];
@@ -205,11 +203,13 @@ pub(super) fn snapshot(
         *mark = Mark::Current;
     }
     let target = match step {
-        Some(s) => {
-            let label = s.label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
-            Some(format!("sample {}: row {} at {:.1} m{label}", s.sample + 1, s.row, s.y_m))
-        }
-        None if status.on_finish => Some("the finish".to_string()),
+        Some(s) => Some(Target::Sample {
+            index: s.sample + 1,
+            row: s.row,
+            y_m: s.y_m,
+            label: s.label.clone(),
+        }),
+        None if status.on_finish => Some(Target::Finish),
         None => None,
     };
     let lane = lane_at(field, pose.x_m);
@@ -224,8 +224,8 @@ pub(super) fn snapshot(
         lanes: *field.lanes().end(),
         row_length_m: field.row_length_m(),
         heading_up: pose.yaw_rad.sin() >= 0.0,
-        phase: current.map(|p| phase_in(p, lane, pose)),
-        controller: current.map(Phase::controller),
+        phase: current.cloned(),
+        facing_phase_end: current.is_none_or(|p| facing_end(p, pose)),
         target,
         action: trip.zip(status.phase).and_then(|(t, n)| t.plan.legs.get(n)).map(Leg::action),
         next_phases,
@@ -248,17 +248,16 @@ pub(super) fn snapshot(
     }
 }
 
-/// The phase being driven, as the robot at `pose` in `lane` drives it (see
-/// [`text::phase_now`]): facing means within 10 degrees of the way the phase ends.
-fn phase_in(phase: &Phase, lane: u32, pose: FieldPose) -> String {
-    let facing = match phase {
+/// Whether the robot at `pose` already faces the way `phase` ends (within 10 degrees); only
+/// a row switch can end facing the other way (the UI words it with `program::text::phase_now`).
+fn facing_end(phase: &Phase, pose: FieldPose) -> bool {
+    match phase {
         Phase::SwitchLane { heading, .. } => {
             let yaw = if *heading == Heading::Up { FRAC_PI_2 } else { -FRAC_PI_2 };
             wrap(pose.yaw_rad - yaw).abs() < 10f64.to_radians()
         }
         _ => true,
-    };
-    text::phase_now(phase, lane, facing)
+    }
 }
 
 #[cfg(test)]
@@ -323,7 +322,8 @@ mod tests {
                 &PlanStats::default(),
                 &Seen::default(),
             );
-            s.phase.expect("a phase")
+            // As the UI words it.
+            crate::program::text::phase_now(&s.phase.expect("a phase"), s.lane, s.facing_phase_end)
         };
         // Leaving lane 5, facing across: a switch; in lane 4, still turning: a turn-around;
         // facing up in lane 4: the switch's end.

@@ -6,7 +6,7 @@ pub use super::field_map::FieldMap;
 pub use super::keys::{Action, KEYS, action_for, key_name};
 pub use super::text::{clock, signed_change};
 use super::text::{signed, signed_percent};
-pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Update};
+pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Target, Update};
 use crate::mission::Mission;
 use crate::sim::{Detach, Report, render_recap};
 use crate::units::{duration, metres};
@@ -296,7 +296,6 @@ impl App {
         self.snapshot.cross_track_m = None;
         self.snapshot.cross_track_max_m = self.snapshot.cross_track_max_m.max(t.max_cross_track_m);
         self.snapshot.phase = None;
-        self.snapshot.controller = None;
         self.snapshot.action = None;
         self.snapshot.next_phases.clear();
         self.snapshot.path.clear();

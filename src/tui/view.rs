@@ -11,6 +11,8 @@ use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget, Wrap};
 use super::app::{
     App, Candidate, KEYS, Overlay, REPLAN_LONGER_LIMIT, ReplanStep, clock, signed_change,
 };
+use super::text::target_words;
+use crate::program::text::{phase_brief, phase_now};
 use crate::units::metres;
 
 /// The map's symbols (also in the help overlay).
@@ -188,10 +190,12 @@ impl App {
 
     fn current_action(&self, width: usize, wide: bool) -> Vec<Line<'_>> {
         let s = &self.snapshot;
-        let mut first = match (&s.phase, s.controller) {
-            (Some(phase), Some(controller)) => format!("{phase} [{controller}]"),
-            (Some(phase), None) => phase.clone(),
-            _ => "no phase running".to_string(),
+        let mut first = match &s.phase {
+            Some(phase) => {
+                let words = phase_now(phase, s.lane, s.facing_phase_end);
+                format!("{words} [{}]", phase.controller())
+            }
+            None => "no phase running".to_string(),
         };
         let action = s.action.map(|[o, m]| format!("action [{o}, {m}]"));
         // Narrow, the paper's action shares the phase's line when it fits (the lines after
@@ -206,13 +210,13 @@ impl App {
         }
         let mut lines = vec![Line::raw(first)];
         if let Some(target) = &s.target {
-            lines.push(Line::raw(format!("target {target}")));
+            lines.push(Line::raw(format!("target {}", target_words(target))));
         }
         if let Some(action) = own_line {
             lines.push(Line::raw(action));
         }
         for next in s.next_phases.iter().take(3) {
-            lines.push(Line::raw(format!("then {next}")));
+            lines.push(Line::raw(format!("then {}", phase_brief(next))));
         }
         lines
     }
