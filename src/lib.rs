@@ -32,6 +32,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod amiga;
 pub mod batch;
 pub mod bench;
 pub mod cli;

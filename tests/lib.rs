@@ -1,5 +1,6 @@
 //! furrow's one integration-test binary: one module per feature.
 
+mod amiga;
 mod architecture;
 mod batch;
 mod cli;

@@ -1,0 +1,314 @@
+//! A fake Amiga on loopback for tests: one EventService serving the canbus service's `/twist`
+//! requests and the filter service's `/state` stream, with a [`SimVehicle`] driven by the
+//! newest twist in wall-clock time behind it. Like the robot it imitates, it stops when
+//! commands stop arriving (after [`FakeOptions::command_timeout`]), and it can delay its
+//! answers, fail its filter (not converged, large uncertainty) or go away and come back.
+
+use std::net::SocketAddr;
+use std::pin::Pin;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use prost::Message;
+use tokio::sync::{broadcast, oneshot};
+use tokio_stream::wrappers::{BroadcastStream, TcpListenerStream};
+use tokio_stream::{Stream, StreamExt};
+use tonic::{Request, Response, Status};
+
+use super::proto::amiga::{FilterState, Twist2d};
+use super::proto::core::event_service_server::{EventService, EventServiceServer};
+use super::proto::core::{
+    Event, Isometry3F64, ListUrisReply, ListUrisRequest, Pose, QuaternionF64, RequestReplyReply,
+    RequestReplyRequest, Rotation3F64, SubscribeReply, SubscribeRequest, Vec3F64, VecXf64,
+};
+use super::uri::{self, FILTER_STATE, TWIST};
+use crate::control::Command;
+use crate::robot::FieldPose;
+use crate::sim::{SimVehicle, Vehicle};
+
+/// How the fake behaves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FakeOptions {
+    /// The simulation's step and the state stream's period.
+    pub period: Duration,
+    /// A twist older than this is no command: the robot stops.
+    pub command_timeout: Duration,
+    /// Added before every answer to a twist.
+    pub latency: Duration,
+}
+
+impl Default for FakeOptions {
+    fn default() -> Self {
+        FakeOptions {
+            period: Duration::from_millis(20),
+            command_timeout: Duration::from_millis(500),
+            latency: Duration::ZERO,
+        }
+    }
+}
+
+/// What the filter reports, set by a test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterHealth {
+    pub converged: bool,
+    /// Standard deviation of the position, in x and y.
+    pub sigma_m: f64,
+}
+
+impl Default for FilterHealth {
+    fn default() -> Self {
+        FilterHealth { converged: true, sigma_m: 0.02 }
+    }
+}
+
+#[derive(Debug)]
+struct Robot {
+    vehicle: SimVehicle,
+    twist: Twist2d,
+    twist_at: Option<Instant>,
+    twists: u64,
+    health: FilterHealth,
+}
+
+/// A running fake Amiga.
+#[derive(Debug)]
+pub struct FakeAmiga {
+    runtime: Option<tokio::runtime::Runtime>,
+    addr: SocketAddr,
+    robot: Arc<Mutex<Robot>>,
+    options: FakeOptions,
+    shutdown: Option<oneshot::Sender<()>>,
+}
+
+impl FakeAmiga {
+    /// Starts a fake with `vehicle` behind it on `addr` (`127.0.0.1:0` for any free port).
+    pub fn start(
+        addr: SocketAddr,
+        vehicle: SimVehicle,
+        options: FakeOptions,
+    ) -> std::io::Result<FakeAmiga> {
+        let robot = Robot {
+            vehicle,
+            twist: Twist2d::default(),
+            twist_at: None,
+            twists: 0,
+            health: FilterHealth::default(),
+        };
+        let mut fake = FakeAmiga {
+            runtime: None,
+            addr,
+            robot: Arc::new(Mutex::new(robot)),
+            options,
+            shutdown: None,
+        };
+        fake.serve()?;
+        Ok(fake)
+    }
+
+    /// Where it listens: both services on one address.
+    pub fn endpoint(&self) -> String {
+        format!("http://{}", self.addr)
+    }
+
+    /// The robot's true pose now.
+    pub fn true_pose(&self) -> Option<FieldPose> {
+        self.robot.lock().ok().map(|r| r.vehicle.true_pose())
+    }
+
+    /// The newest twist it took, and how many it took.
+    pub fn last_twist(&self) -> Option<(Twist2d, u64)> {
+        self.robot.lock().ok().map(|r| (r.twist, r.twists))
+    }
+
+    /// What the filter reports from now on.
+    pub fn set_health(&self, health: FilterHealth) {
+        if let Ok(mut r) = self.robot.lock() {
+            r.health = health;
+        }
+    }
+
+    /// Goes away (the robot stops, as without commands) until [`FakeAmiga::restart`].
+    pub fn kill(&mut self) {
+        if let Some(stop) = self.shutdown.take() {
+            let _ = stop.send(());
+        }
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_timeout(Duration::from_millis(200));
+        }
+        if let Ok(mut r) = self.robot.lock() {
+            r.twist = Twist2d::default();
+            r.twist_at = None;
+        }
+    }
+
+    /// Comes back on the same address.
+    pub fn restart(&mut self) -> std::io::Result<()> {
+        self.kill();
+        self.serve()
+    }
+
+    fn serve(&mut self) -> std::io::Result<()> {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .thread_name("furrow-fake-amiga")
+            .enable_all()
+            .build()?;
+        let listener = runtime.block_on(tokio::net::TcpListener::bind(self.addr))?;
+        self.addr = listener.local_addr()?;
+        let (states, _) = broadcast::channel(64);
+        let service =
+            Service { robot: self.robot.clone(), states: states.clone(), options: self.options };
+        let (stop, stopped) = oneshot::channel::<()>();
+        runtime.spawn(async move {
+            let _ = tonic::transport::Server::builder()
+                .add_service(EventServiceServer::new(service))
+                .serve_with_incoming_shutdown(TcpListenerStream::new(listener), async {
+                    let _ = stopped.await;
+                })
+                .await;
+        });
+        let (robot, options) = (self.robot.clone(), self.options);
+        runtime.spawn(async move { simulate(robot, states, options).await });
+        self.runtime = Some(runtime);
+        self.shutdown = Some(stop);
+        Ok(())
+    }
+}
+
+impl Drop for FakeAmiga {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// Steps the robot every period with the newest twist (none, once it is too old) and
+/// publishes the filter's state.
+async fn simulate(
+    robot: Arc<Mutex<Robot>>,
+    states: broadcast::Sender<SubscribeReply>,
+    options: FakeOptions,
+) {
+    let mut tick = tokio::time::interval(options.period);
+    let mut sequence = 0;
+    loop {
+        tick.tick().await;
+        let reply = {
+            let Ok(mut r) = robot.lock() else { return };
+            let fresh = r.twist_at.is_some_and(|at| at.elapsed() <= options.command_timeout);
+            let command = if fresh {
+                Command {
+                    speed_mps: f64::from(r.twist.linear_velocity_x),
+                    yaw_rate_rps: f64::from(r.twist.angular_velocity),
+                }
+            } else {
+                Command::default()
+            };
+            r.vehicle.send(command);
+            r.vehicle.advance(options.period.as_secs_f64());
+            let pose = r.vehicle.estimate();
+            state_reply(pose, r.health, sequence)
+        };
+        sequence += 1;
+        // Nobody subscribed is no error.
+        let _ = states.send(reply);
+    }
+}
+
+/// The filter's state for `pose` (the field frame as the filter's world frame).
+fn state_reply(pose: FieldPose, health: FilterHealth, sequence: i64) -> SubscribeReply {
+    let half = pose.yaw_rad / 2.0;
+    let a_from_b = Isometry3F64 {
+        rotation: Some(Rotation3F64 {
+            unit_quaternion: Some(QuaternionF64 {
+                imag: Some(Vec3F64 { x: 0.0, y: 0.0, z: half.sin() }),
+                real: half.cos(),
+            }),
+        }),
+        translation: Some(Vec3F64 { x: pose.x_m, y: pose.y_m, z: 0.0 }),
+    };
+    let state = FilterState {
+        pose: Some(Pose {
+            a_from_b: Some(a_from_b),
+            frame_a: "world".to_string(),
+            frame_b: "robot".to_string(),
+            tangent_of_b_in_a: None,
+        }),
+        has_converged: health.converged,
+        is_calibrated: true,
+        uncertainty_diagonal: Some(VecXf64 { data: vec![health.sigma_m, health.sigma_m, 0.01] }),
+        innovation: None,
+        heading: pose.yaw_rad,
+        divergence_criteria: Vec::new(),
+    };
+    let payload = state.encode_to_vec();
+    let event = Event {
+        uri: Some(uri::uri("/state", FILTER_STATE, "filter")),
+        timestamps: vec![uri::stamp("service/send")],
+        payload_length: payload.len() as i64,
+        sequence,
+    };
+    SubscribeReply { event: Some(event), payload }
+}
+
+struct Service {
+    robot: Arc<Mutex<Robot>>,
+    states: broadcast::Sender<SubscribeReply>,
+    options: FakeOptions,
+}
+
+type States = Pin<Box<dyn Stream<Item = Result<SubscribeReply, Status>> + Send>>;
+
+#[tonic::async_trait]
+impl EventService for Service {
+    async fn list_uris(
+        &self,
+        _: Request<ListUrisRequest>,
+    ) -> Result<Response<ListUrisReply>, Status> {
+        let uris = vec![uri::uri("/state", FILTER_STATE, "filter")];
+        Ok(Response::new(ListUrisReply { uris }))
+    }
+
+    type subscribeStream = States;
+
+    async fn subscribe(
+        &self,
+        request: Request<SubscribeRequest>,
+    ) -> Result<Response<States>, Status> {
+        let path = request.into_inner().uri.map(|u| u.path).unwrap_or_default();
+        if path != "/state" {
+            return Err(Status::not_found(format!("no topic {path}; this fake has /state")));
+        }
+        // A subscriber too slow for the stream misses states, as on the robot.
+        let stream = BroadcastStream::new(self.states.subscribe()).filter_map(|r| r.ok().map(Ok));
+        Ok(Response::new(Box::pin(stream)))
+    }
+
+    async fn request_reply(
+        &self,
+        request: Request<RequestReplyRequest>,
+    ) -> Result<Response<RequestReplyReply>, Status> {
+        let request = request.into_inner();
+        let Some(event) = request.event else {
+            return Err(Status::invalid_argument("a request without its event"));
+        };
+        let uri = event.uri.clone().unwrap_or_default();
+        if uri.path != "/twist" || uri::payload_name(&uri) != Some(TWIST.name) {
+            return Err(Status::not_found(format!("no request {} of {}", uri.path, uri.query)));
+        }
+        let twist = Twist2d::decode(request.payload.as_slice())
+            .map_err(|e| Status::invalid_argument(format!("not a Twist2d: {e}")))?;
+        if !self.options.latency.is_zero() {
+            tokio::time::sleep(self.options.latency).await;
+        }
+        if let Ok(mut r) = self.robot.lock() {
+            r.twist = twist;
+            r.twist_at = Some(Instant::now());
+            r.twists += 1;
+        }
+        // The canbus service answers with an empty message (`google.protobuf.Empty`, no
+        // bytes) on `/reply/request/twist`.
+        let reply_uri = super::proto::core::Uri { path: "/reply/request/twist".to_string(), ..uri };
+        let event = Event { uri: Some(reply_uri), payload_length: 0, ..event };
+        Ok(Response::new(RequestReplyReply { event: Some(event), payload: Vec::new() }))
+    }
+}

@@ -1,0 +1,314 @@
+//! The link to an Amiga: velocity commands out to the canbus service, the filter's state
+//! estimates in, each over its own EventService connection, both reconnecting with backoff.
+//!
+//! The runner is synchronous and steps at the control rate; the link runs its gRPC calls on
+//! a small tokio runtime of its own. [`Link::command`] never blocks: it replaces the command
+//! to send, and the sender task sends the newest one (a slow link drops stale commands rather
+//! than queueing them). [`Link::estimate`] is the newest state with the instant it arrived,
+//! so the caller judges its age. [`Link::stop`] (and dropping the link) sends a zero twist
+//! and waits for it, bounded, before the connections close: the last command furrow sends
+//! is always a stop.
+
+use std::sync::atomic::{AtomicI64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use prost::Message;
+use tokio::sync::watch;
+use tonic::transport::{Channel, Endpoint};
+
+use super::proto::amiga::{FilterState, Twist2d};
+use super::proto::core::SubscribeRequest;
+use super::proto::core::event_service_client::EventServiceClient;
+use super::uri::{self, FILTER_STATE, TWIST};
+
+/// Where the Amiga's services listen: `http://HOST:PORT` each.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Endpoints {
+    pub canbus: String,
+    pub filter: String,
+}
+
+/// A velocity command: forward speed (negative: reverse) and yaw rate, counter-clockwise.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Twist {
+    pub speed_mps: f64,
+    pub yaw_rate_rps: f64,
+}
+
+impl Twist {
+    pub const ZERO: Twist = Twist { speed_mps: 0.0, yaw_rate_rps: 0.0 };
+
+    fn message(self) -> Twist2d {
+        // The wire carries f32: 0.1 mm/s and 0.006 deg/s resolution are far finer than the
+        // drive's.
+        Twist2d {
+            linear_velocity_x: self.speed_mps as f32,
+            linear_velocity_y: 0.0,
+            angular_velocity: self.yaw_rate_rps as f32,
+        }
+    }
+}
+
+/// The newest state estimate and when it arrived.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    pub state: FilterState,
+    pub received: Instant,
+}
+
+/// What the link has seen, for the operator and the journal.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LinkStats {
+    /// Whether the last call on each connection succeeded.
+    pub canbus_up: bool,
+    pub filter_up: bool,
+    pub twists_sent: u64,
+    pub twists_failed: u64,
+    /// The round trip of the last command that was answered.
+    pub last_latency_ms: Option<f64>,
+    pub states_received: u64,
+    /// Connections made after the first, on either service.
+    pub reconnects: u64,
+    pub last_error: Option<String>,
+}
+
+/// Why a command did not reach the robot.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinkError {
+    #[error("cannot connect to {endpoint}: {message}")]
+    Connect { endpoint: String, message: String },
+    #[error("the canbus service refused the command: {0}")]
+    Refused(String),
+    #[error("no answer from the canbus service within {ms} ms")]
+    Timeout { ms: u64 },
+    #[error("the link is not running: {0}")]
+    Runtime(String),
+}
+
+/// How long one command may take before it counts as lost.
+const COMMAND_TIMEOUT: Duration = Duration::from_millis(200);
+/// Backoff between connection attempts: from the first to the last, doubling.
+const BACKOFF: (Duration, Duration) = (Duration::from_millis(50), Duration::from_secs(2));
+/// This client's name in the URIs it sends.
+const CLIENT: &str = "furrow";
+
+#[derive(Debug, Default)]
+struct Shared {
+    estimate: Option<Estimate>,
+    stats: LinkStats,
+}
+
+type Client = EventServiceClient<Channel>;
+
+/// A running link to one Amiga.
+#[derive(Debug)]
+pub struct Link {
+    runtime: Option<tokio::runtime::Runtime>,
+    commands: watch::Sender<Twist>,
+    shared: Arc<Mutex<Shared>>,
+    canbus: Arc<tokio::sync::Mutex<Option<Client>>>,
+    endpoints: Endpoints,
+    sequence: Arc<AtomicI64>,
+}
+
+impl Link {
+    /// Starts the link: connects (and keeps reconnecting) to both services in the
+    /// background. Fails only if its runtime cannot start.
+    pub fn start(endpoints: Endpoints) -> Result<Link, LinkError> {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .thread_name("furrow-amiga-link")
+            .enable_all()
+            .build()
+            .map_err(|e| LinkError::Runtime(e.to_string()))?;
+        let (commands, mut pending) = watch::channel(Twist::ZERO);
+        let shared = Arc::new(Mutex::new(Shared::default()));
+        let canbus = Arc::new(tokio::sync::Mutex::new(None));
+        let sequence = Arc::new(AtomicI64::new(0));
+        // The sender: the newest command, as soon as the last one is answered.
+        let sender = (shared.clone(), canbus.clone(), endpoints.canbus.clone(), sequence.clone());
+        runtime.spawn(async move {
+            let (shared, canbus, endpoint, sequence) = sender;
+            while pending.changed().await.is_ok() {
+                let twist = *pending.borrow_and_update();
+                let sent = send(&canbus, &endpoint, &sequence, twist, COMMAND_TIMEOUT).await;
+                record(&shared, sent);
+            }
+        });
+        // The filter's state stream, resubscribed whenever it ends.
+        let follower = (shared.clone(), endpoints.filter.clone());
+        runtime.spawn(async move { follow_state(follower.1, follower.0).await });
+        Ok(Link { runtime: Some(runtime), commands, shared, canbus, endpoints, sequence })
+    }
+
+    /// Replaces the command to send; never blocks.
+    pub fn command(&self, twist: Twist) {
+        self.commands.send_replace(twist);
+    }
+
+    /// Sends `twist` now and waits for its answer, at most `timeout`.
+    pub fn command_now(&self, twist: Twist, timeout: Duration) -> Result<Duration, LinkError> {
+        let Some(runtime) = &self.runtime else {
+            return Err(LinkError::Runtime("stopped".to_string()));
+        };
+        let (canbus, endpoint) = (&self.canbus, &self.endpoints.canbus);
+        let sent = runtime.block_on(send(canbus, endpoint, &self.sequence, twist, timeout));
+        record(&self.shared, sent.clone());
+        sent
+    }
+
+    /// The newest state estimate, if one has arrived.
+    pub fn estimate(&self) -> Option<Estimate> {
+        self.shared.lock().ok().and_then(|s| s.estimate.clone())
+    }
+
+    pub fn stats(&self) -> LinkStats {
+        self.shared.lock().map(|s| s.stats.clone()).unwrap_or_default()
+    }
+
+    /// Stops the robot and the link: a zero twist, sent and answered (or given up on after
+    /// `COMMAND_TIMEOUT`, when the robot's own stop on missing commands has to act), then the
+    /// connections close. Stopping twice is stopping once.
+    pub fn stop(&mut self) -> Result<(), LinkError> {
+        self.commands.send_replace(Twist::ZERO);
+        let stopped = self.command_now(Twist::ZERO, COMMAND_TIMEOUT).map(|_| ());
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_timeout(Duration::from_millis(100));
+        }
+        stopped
+    }
+}
+
+impl Drop for Link {
+    fn drop(&mut self) {
+        if self.runtime.is_some() {
+            let _ = self.stop();
+        }
+    }
+}
+
+/// Connects to `endpoint`, failing after the given time.
+async fn connect(endpoint: &str, within: Duration) -> Result<Client, LinkError> {
+    let failed = |message: String| LinkError::Connect { endpoint: endpoint.to_string(), message };
+    let channel = Endpoint::from_shared(endpoint.to_string())
+        .map_err(|e| failed(e.to_string()))?
+        .connect_timeout(within)
+        .tcp_nodelay(true);
+    let channel = channel.connect().await.map_err(|e| failed(e.to_string()))?;
+    Ok(EventServiceClient::new(channel))
+}
+
+/// One command to the canbus service, connecting first if need be.
+async fn send(
+    canbus: &tokio::sync::Mutex<Option<Client>>,
+    endpoint: &str,
+    sequence: &AtomicI64,
+    twist: Twist,
+    timeout: Duration,
+) -> Result<Duration, LinkError> {
+    let started = Instant::now();
+    let mut guard = canbus.lock().await;
+    if guard.is_none() {
+        *guard = Some(connect(endpoint, timeout).await?);
+    }
+    let Some(client) = guard.as_mut() else {
+        return Err(LinkError::Runtime("no client".to_string()));
+    };
+    let n = sequence.fetch_add(1, Ordering::Relaxed);
+    let request = uri::request("/twist", TWIST, CLIENT, twist.message().encode_to_vec(), n);
+    let left = timeout.saturating_sub(started.elapsed());
+    match tokio::time::timeout(left, client.request_reply(request)).await {
+        Ok(Ok(_)) => Ok(started.elapsed()),
+        Ok(Err(status)) => {
+            // A dead connection is made afresh next time.
+            *guard = None;
+            Err(LinkError::Refused(status.message().to_string()))
+        }
+        Err(_) => {
+            *guard = None;
+            Err(LinkError::Timeout { ms: timeout.as_millis() as u64 })
+        }
+    }
+}
+
+fn record(shared: &Mutex<Shared>, sent: Result<Duration, LinkError>) {
+    let Ok(mut s) = shared.lock() else { return };
+    let was_up = s.stats.canbus_up;
+    match sent {
+        Ok(latency) => {
+            if !was_up && s.stats.twists_sent + s.stats.twists_failed > 0 {
+                s.stats.reconnects += 1;
+            }
+            s.stats.canbus_up = true;
+            s.stats.twists_sent += 1;
+            s.stats.last_latency_ms = Some(latency.as_secs_f64() * 1e3);
+        }
+        Err(e) => {
+            s.stats.canbus_up = false;
+            s.stats.twists_failed += 1;
+            s.stats.last_error = Some(e.to_string());
+        }
+    }
+}
+
+/// Subscribes to the filter's `/state` and keeps the newest estimate, resubscribing with
+/// backoff whenever the stream or the connection ends.
+async fn follow_state(endpoint: String, shared: Arc<Mutex<Shared>>) {
+    let mut backoff = BACKOFF.0;
+    let mut connected_before = false;
+    loop {
+        let stream = match connect(&endpoint, BACKOFF.1).await {
+            Ok(mut client) => {
+                let request = SubscribeRequest {
+                    uri: Some(uri::uri("/state", FILTER_STATE, CLIENT)),
+                    every_n: 1,
+                };
+                client.subscribe(request).await.map(|r| r.into_inner())
+            }
+            Err(e) => Err(tonic::Status::unavailable(e.to_string())),
+        };
+        match stream {
+            Ok(mut stream) => {
+                if let Ok(mut s) = shared.lock() {
+                    if connected_before {
+                        s.stats.reconnects += 1;
+                    }
+                    s.stats.filter_up = true;
+                }
+                connected_before = true;
+                backoff = BACKOFF.0;
+                loop {
+                    match stream.message().await {
+                        Ok(Some(reply)) => {
+                            let Ok(state) = FilterState::decode(reply.payload.as_slice()) else {
+                                continue;
+                            };
+                            if let Ok(mut s) = shared.lock() {
+                                s.estimate = Some(Estimate { state, received: Instant::now() });
+                                s.stats.states_received += 1;
+                            }
+                        }
+                        Ok(None) => break,
+                        Err(status) => {
+                            if let Ok(mut s) = shared.lock() {
+                                s.stats.last_error = Some(status.message().to_string());
+                            }
+                            break;
+                        }
+                    }
+                }
+            }
+            Err(status) => {
+                if let Ok(mut s) = shared.lock() {
+                    s.stats.last_error = Some(status.message().to_string());
+                }
+            }
+        }
+        if let Ok(mut s) = shared.lock() {
+            s.stats.filter_up = false;
+        }
+        tokio::time::sleep(backoff).await;
+        backoff = (backoff * 2).min(BACKOFF.1);
+    }
+}

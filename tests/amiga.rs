@@ -1,0 +1,145 @@
+//! The Amiga link against an in-process fake Amiga on 127.0.0.1: commands reach the robot,
+//! estimates come back, the last command is a stop, the robot stops without commands, a
+//! restarted robot is found again, and a slow one is measured. Every wait is bounded.
+
+use std::net::SocketAddr;
+use std::time::{Duration, Instant};
+
+use furrow::amiga::fake::{FakeAmiga, FakeOptions, FilterHealth};
+use furrow::amiga::link::{Endpoints, Link, Twist};
+use furrow::control::Limits;
+use furrow::robot::{FieldPose, Robot};
+use furrow::sim::{Noise, SimVehicle};
+
+const ANY_PORT: &str = "127.0.0.1:0";
+
+fn fake(options: FakeOptions) -> FakeAmiga {
+    let start = FieldPose { x_m: 2.0, y_m: 5.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
+    let vehicle = SimVehicle::new(start, Limits::of(&Robot::AMIGA), Noise::default(), 1);
+    let addr: SocketAddr = ANY_PORT.parse().expect("an address");
+    FakeAmiga::start(addr, vehicle, options).expect("the fake starts on loopback")
+}
+
+fn link_to(fake: &FakeAmiga) -> Link {
+    let endpoint = fake.endpoint();
+    Link::start(Endpoints { canbus: endpoint.clone(), filter: endpoint }).expect("link starts")
+}
+
+/// Waits until `ready` holds, at most `seconds`.
+fn wait_until(seconds: f64, mut ready: impl FnMut() -> bool) -> bool {
+    let started = Instant::now();
+    while started.elapsed().as_secs_f64() < seconds {
+        if ready() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    ready()
+}
+
+/// Streams `twist` at 20 Hz for `seconds`.
+fn drive(link: &Link, twist: Twist, seconds: f64) {
+    let started = Instant::now();
+    while started.elapsed().as_secs_f64() < seconds {
+        link.command(twist);
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn commands_reach_the_robot_and_estimates_come_back() {
+    let fake = fake(FakeOptions::default());
+    let mut link = link_to(&fake);
+    assert!(wait_until(5.0, || link.estimate().is_some()), "no estimate: {:?}", link.stats());
+    let estimate = link.estimate().expect("an estimate");
+    let pose = estimate.state.pose.and_then(|p| p.a_from_b).and_then(|i| i.translation);
+    let pose = pose.expect("a position");
+    assert!((pose.x - 2.0).abs() < 0.1 && (pose.y - 5.0).abs() < 0.1, "{pose:?}");
+    assert!(estimate.state.has_converged);
+    assert!(estimate.received.elapsed() < Duration::from_millis(500));
+    // Forward at 0.5 m/s, facing up: the robot moves up the rows.
+    drive(&link, Twist { speed_mps: 0.5, yaw_rate_rps: 0.0 }, 1.5);
+    let moved = fake.true_pose().expect("a pose").y_m - 5.0;
+    assert!(moved > 0.2, "moved {moved} m");
+    let stats = link.stats();
+    assert!(stats.canbus_up && stats.filter_up && stats.twists_sent > 10, "{stats:?}");
+    assert!(stats.last_latency_ms.is_some_and(|ms| ms < 100.0), "{stats:?}");
+    // Stopping sends a zero twist, which the robot took last.
+    link.stop().expect("the stop is answered");
+    let (last, _) = fake.last_twist().expect("a twist");
+    assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
+}
+
+#[test]
+fn dropping_the_link_stops_the_robot() {
+    let fake = fake(FakeOptions::default());
+    let link = link_to(&fake);
+    drive(&link, Twist { speed_mps: 0.4, yaw_rate_rps: 0.1 }, 0.5);
+    let (moving, _) = fake.last_twist().expect("a twist");
+    assert!(moving.linear_velocity_x > 0.3, "{moving:?}");
+    drop(link);
+    let (last, _) = fake.last_twist().expect("a twist");
+    assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
+}
+
+#[test]
+fn without_commands_the_robot_stops_by_itself() {
+    let fake =
+        fake(FakeOptions { command_timeout: Duration::from_millis(300), ..FakeOptions::default() });
+    let link = link_to(&fake);
+    drive(&link, Twist { speed_mps: 0.5, yaw_rate_rps: 0.0 }, 1.0);
+    // No more commands (furrow stalled, say): after the timeout and the braking (0.5 m/s at
+    // 0.5 m/s2) the robot stands.
+    std::thread::sleep(Duration::from_millis(1800));
+    let a = fake.true_pose().expect("a pose");
+    std::thread::sleep(Duration::from_millis(300));
+    let b = fake.true_pose().expect("a pose");
+    assert!((b.y_m - a.y_m).abs() < 0.02, "still moving: {a:?} -> {b:?}");
+    drop(link);
+}
+
+#[test]
+fn a_restarted_robot_is_found_again() {
+    let mut fake = fake(FakeOptions::default());
+    let link = link_to(&fake);
+    assert!(wait_until(5.0, || link.stats().filter_up && link.estimate().is_some()));
+    fake.kill();
+    // The link notices: commands fail, the estimate ages.
+    assert!(link.command_now(Twist::ZERO, Duration::from_millis(200)).is_err());
+    assert!(wait_until(3.0, || !link.stats().filter_up), "{:?}", link.stats());
+    let before = link.stats().states_received;
+    fake.restart().expect("the fake comes back on its port");
+    assert!(
+        wait_until(8.0, || link.stats().states_received > before + 5),
+        "no estimates after the restart: {:?}",
+        link.stats()
+    );
+    assert!(
+        link.command_now(Twist::ZERO, Duration::from_millis(500)).is_ok(),
+        "{:?}",
+        link.stats()
+    );
+    let stats = link.stats();
+    assert!(stats.reconnects >= 1 && stats.canbus_up && stats.filter_up, "{stats:?}");
+}
+
+#[test]
+fn a_slow_robot_is_measured_and_a_lost_command_is_an_error() {
+    let fake = fake(FakeOptions { latency: Duration::from_millis(100), ..FakeOptions::default() });
+    let link = link_to(&fake);
+    let latency = link.command_now(Twist::ZERO, Duration::from_secs(2)).expect("answered");
+    assert!(latency >= Duration::from_millis(100), "{latency:?}");
+    assert!(link.stats().last_latency_ms.is_some_and(|ms| ms >= 100.0));
+    // Within less than its latency, the command is lost.
+    let lost = link.command_now(Twist::ZERO, Duration::from_millis(50));
+    assert!(lost.is_err(), "{lost:?}");
+}
+
+#[test]
+fn the_filter_says_when_it_has_not_converged() {
+    let fake = fake(FakeOptions::default());
+    let link = link_to(&fake);
+    fake.set_health(FilterHealth { converged: false, sigma_m: 0.8 });
+    assert!(wait_until(5.0, || link.estimate().is_some_and(|e| !e.state.has_converged
+        && e.state.uncertainty_diagonal.as_ref().is_some_and(|u| u.data[0] > 0.5))));
+}
