@@ -143,3 +143,69 @@ fn the_filter_says_when_it_has_not_converged() {
     assert!(wait_until(5.0, || link.estimate().is_some_and(|e| !e.state.has_converged
         && e.state.uncertainty_diagonal.as_ref().is_some_and(|u| u.data[0] > 0.5))));
 }
+
+/// The Python the peer tests run: FURROW_PEERS_PYTHON, or the virtual environment `.ci/run`
+/// makes in target/peers.
+fn peers_python() -> std::path::PathBuf {
+    std::env::var_os("FURROW_PEERS_PYTHON").map(Into::into).unwrap_or_else(|| {
+        std::path::Path::new(crate::support::ROOT).join("target/peers/bin/python")
+    })
+}
+
+/// A free port on loopback (bound and let go; the fake binds it a moment later).
+fn free_port() -> u16 {
+    let listener = std::net::TcpListener::bind(ANY_PORT).expect("a free port");
+    listener.local_addr().expect("its address").port()
+}
+
+/// Against farm-ng's own SDK: a fake Amiga on farm-ng-core's EventServiceGrpc with the
+/// farm-ng-amiga messages decodes furrow's twists (by the type the URI names) and streams
+/// FilterStates furrow decodes; the last twist it takes from furrow is a stop.
+#[test]
+#[ignore = "needs farm-ng's Python SDK (tests/peers/requirements.txt): .ci/run installs it into target/peers; then cargo test --test integration peers -- --ignored"]
+fn peers_the_vendor_sdk_takes_our_twists_and_we_read_its_state() {
+    use std::io::BufRead;
+    let python = peers_python();
+    assert!(python.exists(), "no {} (see the #[ignore] reason)", python.display());
+    let (canbus, filter) = (free_port(), free_port());
+    let script = std::path::Path::new(crate::support::ROOT).join("tests/peers/fake_amiga.py");
+    let mut child = std::process::Command::new(&python)
+        .arg(&script)
+        .args(["--canbus-port", &canbus.to_string(), "--filter-port", &filter.to_string()])
+        .args(["--x", "2.0", "--y", "5.0", "--yaw", "1.5707963", "--lifetime", "40"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("the fake Amiga starts");
+    let stdout = child.stdout.take().expect("its stdout");
+    let (lines_tx, lines) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
+            if lines_tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let ready = lines.recv_timeout(Duration::from_secs(30));
+    assert_eq!(ready.as_deref(), Ok("ready"), "the fake did not come up");
+    let mut link = Link::start(Endpoints {
+        canbus: format!("http://127.0.0.1:{canbus}"),
+        filter: format!("http://127.0.0.1:{filter}"),
+    })
+    .expect("link starts");
+    assert!(wait_until(10.0, || link.estimate().is_some()), "no state: {:?}", link.stats());
+    let y = |link: &Link| {
+        let e = link.estimate().expect("an estimate");
+        e.state.pose.and_then(|p| p.a_from_b).and_then(|i| i.translation).map(|t| t.y)
+    };
+    let y0 = y(&link).expect("a position");
+    assert!((y0 - 5.0).abs() < 1e-6, "y {y0}");
+    drive(&link, Twist { speed_mps: 0.5, yaw_rate_rps: 0.0 }, 1.5);
+    let moved = y(&link).expect("a position") - y0;
+    assert!(moved > 0.3, "moved {moved} m: {:?}", link.stats());
+    link.stop().expect("the stop is answered");
+    let _ = child.kill();
+    let _ = child.wait();
+    let twists: Vec<String> = lines.try_iter().filter(|l| l.starts_with("twist ")).collect();
+    assert!(twists.iter().any(|t| t == "twist 0.500 0.000"), "{twists:?}");
+    assert_eq!(twists.last().map(String::as_str), Some("twist 0.000 0.000"));
+}

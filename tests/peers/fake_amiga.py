@@ -1,0 +1,108 @@
+"""A fake farm-ng Amiga on the vendor's own SDK, for furrow's peer tests.
+
+Two EventServices as on the robot's brain, built with farm-ng-core's EventServiceGrpc and
+farm-ng-amiga's messages: `canbus` takes Twist2d requests on /twist (decoded by the SDK from
+the request's URI, as the robot's canbus service decodes them) and `filter` publishes
+FilterState on /state at 20 Hz. Behind them a unicycle with the Amiga's speed limits, which
+stops when twists stop arriving (after --command-timeout). Listens on 127.0.0.1 only,
+prints `ready` once serving and `twist SPEED YAW_RATE` for every command it takes, and exits
+by itself after --lifetime seconds.
+"""
+
+import argparse
+import asyncio
+import math
+import time
+
+import grpc
+from farm_ng.canbus.canbus_pb2 import Twist2d
+from farm_ng.core.event_service import EventServiceGrpc
+from farm_ng.core.event_service_pb2 import EventServiceConfig
+from farm_ng.core.lie_pb2 import Isometry3F64, QuaternionF64, Rotation3F64
+from farm_ng.core.linalg_pb2 import Vec3F64, VecXF64
+from farm_ng.core.pose_pb2 import Pose
+from farm_ng.filter.filter_pb2 import FilterState
+from google.protobuf.empty_pb2 import Empty
+
+
+class Robot:
+    def __init__(self, x, y, yaw):
+        self.x, self.y, self.yaw = x, y, yaw
+        self.twist = (0.0, 0.0)
+        self.twist_at = None
+
+    def step(self, dt, command_timeout):
+        fresh = self.twist_at is not None and time.monotonic() - self.twist_at <= command_timeout
+        v, w = self.twist if fresh else (0.0, 0.0)
+        v = max(-0.5, min(1.0, v))
+        w = max(-math.radians(30), min(math.radians(30), w))
+        mid = self.yaw + 0.5 * w * dt
+        self.x += v * math.cos(mid) * dt
+        self.y += v * math.sin(mid) * dt
+        self.yaw += w * dt
+
+    def state(self):
+        half = self.yaw / 2.0
+        pose = Pose(
+            a_from_b=Isometry3F64(
+                rotation=Rotation3F64(
+                    unit_quaternion=QuaternionF64(imag=Vec3F64(z=math.sin(half)), real=math.cos(half))
+                ),
+                translation=Vec3F64(x=self.x, y=self.y),
+            ),
+            frame_a="world",
+            frame_b="robot",
+        )
+        return FilterState(
+            pose=pose,
+            has_converged=True,
+            is_calibrated=True,
+            uncertainty_diagonal=VecXF64(data=[0.02, 0.02, 0.01]),
+            heading=self.yaw,
+        )
+
+
+async def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--canbus-port", type=int, required=True)
+    parser.add_argument("--filter-port", type=int, required=True)
+    parser.add_argument("--x", type=float, default=0.0)
+    parser.add_argument("--y", type=float, default=0.0)
+    parser.add_argument("--yaw", type=float, default=0.0)
+    parser.add_argument("--command-timeout", type=float, default=0.5)
+    parser.add_argument("--lifetime", type=float, default=30.0)
+    args = parser.parse_args()
+
+    robot = Robot(args.x, args.y, args.yaw)
+    canbus = EventServiceGrpc(grpc.aio.server(), EventServiceConfig(name="canbus", port=args.canbus_port))
+    filt = EventServiceGrpc(grpc.aio.server(), EventServiceConfig(name="filter", port=args.filter_port))
+
+    async def on_request(event, message):
+        if event.uri.path == "/twist" and isinstance(message, Twist2d):
+            robot.twist = (message.linear_velocity_x, message.angular_velocity)
+            robot.twist_at = time.monotonic()
+            print(f"twist {message.linear_velocity_x:.3f} {message.angular_velocity:.3f}", flush=True)
+        return Empty()
+
+    canbus.add_request_reply_handler(on_request)
+    # Loopback only (EventServiceGrpc.serve would listen on every interface).
+    for service, port in ((canbus, args.canbus_port), (filt, args.filter_port)):
+        service.server.add_insecure_port(f"127.0.0.1:{port}")
+        await service.server.start()
+    print("ready", flush=True)
+
+    started = time.monotonic()
+    period = 0.02
+    tick = 0
+    while time.monotonic() - started < args.lifetime:
+        robot.step(period, args.command_timeout)
+        if tick % 2 == 0:
+            await filt.publish("/state", robot.state())
+        tick += 1
+        await asyncio.sleep(period)
+    for service in (canbus, filt):
+        await service.server.stop(grace=0.2)
+
+
+if __name__ == "__main__":
+    asyncio.run(main())
