@@ -1,5 +1,6 @@
-//! The farm-ng Amiga over its gRPC services (work in progress, not yet a `Vehicle`: see
-//! issue 15; nothing drives a robot through it yet).
+//! The farm-ng Amiga over its gRPC services (work in progress, issue 15: no command drives a
+//! robot through it yet, and the runner does not yet act on the link's or the filter's
+//! health).
 //!
 //! What the robot's side looks like (read from the farm-ng-core and farm-ng-amiga SDKs on
 //! PyPI, 2.3.x): every service on the Amiga's brain (canbus, filter, gps, ...) speaks one
@@ -13,12 +14,14 @@
 //!
 //! One file a job: [`proto`] (the messages and stubs generated from `proto/` by build.rs),
 //! `uri` (the URIs and event envelopes), [`link`] (the client: commands out, estimates in,
-//! reconnecting), [`fake`] (an in-process fake Amiga on loopback, a `SimVehicle` behind an
-//! EventService, for tests).
+//! reconnecting), [`vehicle`] (the Amiga as a `Vehicle`: twists out, the filter's estimate
+//! carried into the field frame by a start-pose calibration, wall-clock time), [`fake`] (an
+//! in-process fake Amiga on loopback, a `SimVehicle` behind an EventService, for tests).
 
 pub mod fake;
 pub mod link;
 mod uri;
+pub mod vehicle;
 
 /// The generated messages and EventService stubs, one module per protobuf package.
 #[allow(clippy::all, clippy::pedantic, missing_docs, non_camel_case_types)]

@@ -209,3 +209,43 @@ fn peers_the_vendor_sdk_takes_our_twists_and_we_read_its_state() {
     assert!(twists.iter().any(|t| t == "twist 0.500 0.000"), "{twists:?}");
     assert_eq!(twists.last().map(String::as_str), Some("twist 0.000 0.000"));
 }
+
+/// The runner drives a short mission through the Amiga vehicle over gRPC on loopback, in
+/// real time, with the fake's filter world frame offset and turned from the field's (the
+/// start calibration ties them): the sample is reached within 5 cm and the robot is at rest.
+#[test]
+fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
+    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, world_pose};
+    use furrow::sim::{self, SampleStatus, SimConfig};
+
+    let text = "mission \"short\" on field \"demo-8\"\nrobot dwell 0.2 s\nstart at lane 3, 10 m, heading up\nsample row 3 at 12.5 m\n";
+    let path = std::path::Path::new(crate::support::ROOT).join("missions/short.mission");
+    let checked = furrow::mission::check(furrow::mission::Source::new(&path, text));
+    let m = checked.mission.unwrap_or_else(|| panic!("{:#?}", checked.diagnostics));
+    let start_in_field =
+        FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
+    // The filter's world: the robot at (512.3, -88.1) facing 0.4 rad.
+    let start_in_world = FieldPose { x_m: 512.3, y_m: -88.1, yaw_rad: 0.4 };
+    let noise = Noise::default();
+    let behind = SimVehicle::new(start_in_world, Limits::of(&m.robot), noise, 3);
+    let addr: SocketAddr = ANY_PORT.parse().expect("an address");
+    let fake = FakeAmiga::start(addr, behind, FakeOptions::default()).expect("fake");
+    let link = link_to(&fake);
+    assert!(wait_until(5.0, || link.estimate().is_some()));
+    let seen = link.estimate().as_ref().and_then(world_pose).expect("a world pose");
+    let calibration = Calibration::at_start(seen, start_in_field);
+    let mut vehicle = AmigaVehicle::new(link, calibration, start_in_field);
+    let program = furrow::program::compile(&m);
+    let report = sim::run(&m, &program, &SimConfig::default(), &mut vehicle, |_| {});
+    assert!(report.failures.is_empty(), "{:#?}", report.failures);
+    let Some(SampleStatus::Ok { y_error_m, lateral_error_m }) =
+        report.samples.first().map(|s| s.status.clone())
+    else {
+        panic!("{:#?}", report.samples);
+    };
+    assert!(y_error_m < 0.05 && lateral_error_m < 0.05, "{y_error_m} {lateral_error_m}");
+    // At rest: the last command the robot took is a stop.
+    drop(vehicle);
+    let (last, _) = fake.last_twist().expect("twists");
+    assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
+}

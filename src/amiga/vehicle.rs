@@ -1,0 +1,144 @@
+//! The Amiga as a [`Vehicle`]: the runner's commands go out as twists, its pose is the
+//! filter's estimate carried into the field frame, and its time is the wall clock (a real
+//! robot does not wait for the program), stepped at the control rate.
+//!
+//! The field frame is tied to the filter's world frame by a calibration: for a plain field,
+//! the operator places the robot at the mission's start pose and furrow takes the transform
+//! from where the filter says the robot is then ([`Calibration::at_start`]).
+
+use std::time::{Duration, Instant};
+
+use nalgebra::{Isometry2, Vector2};
+
+use super::link::{Estimate, Link, LinkStats, Twist};
+use crate::control::Command;
+use crate::robot::FieldPose;
+use crate::sim::Vehicle;
+
+/// The field frame from the filter's world frame: `pose_in_field = field_from_world *
+/// pose_in_world`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    pub field_from_world: Isometry2<f64>,
+}
+
+impl Calibration {
+    /// The calibration that puts the robot, which the filter sees at `in_world`, at the
+    /// mission's start `in_field`.
+    pub fn at_start(in_world: FieldPose, in_field: FieldPose) -> Calibration {
+        let field_from_robot = isometry(in_field);
+        let world_from_robot = isometry(in_world);
+        Calibration { field_from_world: field_from_robot * world_from_robot.inverse() }
+    }
+
+    /// A pose in the filter's world frame, in the field frame.
+    pub fn to_field(&self, in_world: FieldPose) -> FieldPose {
+        let field = self.field_from_world * isometry(in_world);
+        FieldPose {
+            x_m: field.translation.x,
+            y_m: field.translation.y,
+            yaw_rad: field.rotation.angle(),
+        }
+    }
+}
+
+fn isometry(p: FieldPose) -> Isometry2<f64> {
+    Isometry2::new(Vector2::new(p.x_m, p.y_m), p.yaw_rad)
+}
+
+/// The robot's pose in the filter's world frame from its state: the pose's translation and
+/// its rotation about z (the filter's `heading`).
+pub fn world_pose(estimate: &Estimate) -> Option<FieldPose> {
+    let t = estimate.state.pose.as_ref()?.a_from_b.as_ref()?.translation.as_ref()?;
+    Some(FieldPose { x_m: t.x, y_m: t.y, yaw_rad: estimate.state.heading })
+}
+
+/// An Amiga driven through a [`Link`].
+#[derive(Debug)]
+pub struct AmigaVehicle {
+    link: Link,
+    calibration: Calibration,
+    started: Instant,
+    /// The wall-clock instant the next control period ends.
+    next_tick: Instant,
+    /// The last pose known, for when no newer estimate has come.
+    last: FieldPose,
+}
+
+impl AmigaVehicle {
+    /// The robot behind `link`, its poses carried into the field by `calibration`, standing
+    /// (as far as is known before its first estimate) at `start`.
+    pub fn new(link: Link, calibration: Calibration, start: FieldPose) -> AmigaVehicle {
+        let now = Instant::now();
+        AmigaVehicle { link, calibration, started: now, next_tick: now, last: start }
+    }
+
+    /// The link's statistics (connections, commands, latency).
+    pub fn link_stats(&self) -> LinkStats {
+        self.link.stats()
+    }
+
+    /// How old the newest estimate is, if one has come.
+    pub fn estimate_age(&self) -> Option<Duration> {
+        self.link.estimate().map(|e| e.received.elapsed())
+    }
+
+    fn pose_now(&mut self) -> FieldPose {
+        if let Some(world) = self.link.estimate().as_ref().and_then(world_pose) {
+            self.last = self.calibration.to_field(world);
+        }
+        self.last
+    }
+}
+
+impl Vehicle for AmigaVehicle {
+    fn estimate(&mut self) -> FieldPose {
+        self.pose_now()
+    }
+
+    /// A real robot knows no truth: the checks read the same estimate.
+    fn true_pose(&self) -> FieldPose {
+        self.link
+            .estimate()
+            .as_ref()
+            .and_then(world_pose)
+            .map_or(self.last, |w| self.calibration.to_field(w))
+    }
+
+    fn send(&mut self, command: Command) {
+        self.link
+            .command(Twist { speed_mps: command.speed_mps, yaw_rate_rps: command.yaw_rate_rps });
+    }
+
+    /// Waits for the end of the control period (or of a dwell) on the wall clock; a period
+    /// that ran over is not made up for by a shorter next one.
+    fn advance(&mut self, dt_s: f64) {
+        let dt = Duration::from_secs_f64(dt_s.max(0.0));
+        self.next_tick = (self.next_tick + dt).max(Instant::now());
+        std::thread::sleep(self.next_tick.saturating_duration_since(Instant::now()));
+    }
+
+    fn time_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_start_calibration_puts_the_robot_at_the_start_and_keeps_its_motion_rigid() {
+        let in_world = FieldPose { x_m: 512.3, y_m: -88.1, yaw_rad: 0.4 };
+        let in_field = FieldPose { x_m: 2.28, y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
+        let c = Calibration::at_start(in_world, in_field);
+        let at = c.to_field(in_world);
+        assert!((at.x_m - 2.28).abs() < 1e-9 && (at.y_m - 10.0).abs() < 1e-9);
+        assert!((at.yaw_rad - in_field.yaw_rad).abs() < 1e-9);
+        // One metre ahead in the world (along its heading 0.4) is one metre up the lane.
+        let ahead =
+            FieldPose { x_m: 512.3 + 0.4f64.cos(), y_m: -88.1 + 0.4f64.sin(), yaw_rad: 0.4 };
+        let up = c.to_field(ahead);
+        assert!((up.x_m - 2.28).abs() < 1e-9 && (up.y_m - 11.0).abs() < 1e-9, "{up:?}");
+    }
+}
