@@ -215,7 +215,7 @@ fn peers_the_vendor_sdk_takes_our_twists_and_we_read_its_state() {
 /// start calibration ties them): the sample is reached within 5 cm and the robot is at rest.
 #[test]
 fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
-    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, world_pose};
+    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate, world_pose};
     use furrow::sim::{self, SampleStatus, SimConfig};
 
     let text = "mission \"short\" on field \"demo-8\"\nrobot dwell 0.2 s\nstart at lane 3, 10 m, heading up\nsample row 3 at 12.5 m\n";
@@ -234,7 +234,7 @@ fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
     assert!(wait_until(5.0, || link.estimate().is_some()));
     let seen = link.estimate().as_ref().and_then(world_pose).expect("a world pose");
     let calibration = Calibration::at_start(seen, start_in_field);
-    let mut vehicle = AmigaVehicle::new(link, calibration, start_in_field);
+    let mut vehicle = AmigaVehicle::new(link, Gate::FIELD, calibration, start_in_field);
     let program = furrow::program::compile(&m);
     let report = sim::run(&m, &program, &SimConfig::default(), &mut vehicle, |_| {});
     assert!(report.failures.is_empty(), "{:#?}", report.failures);
@@ -248,4 +248,118 @@ fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
     drop(vehicle);
     let (last, _) = fake.last_twist().expect("twists");
     assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
+}
+
+/// A short mission on demo-8 and a fake Amiga to run it on, its world frame the field's.
+fn short_mission_on_a_fake() -> (furrow::mission::Mission, FakeAmiga, FieldPose) {
+    let text = "mission \"short\" on field \"demo-8\"\nrobot dwell 0.2 s\nstart at lane 3, 10 m, heading up\nsample row 3 at 12.5 m\n";
+    let path = std::path::Path::new(crate::support::ROOT).join("missions/short.mission");
+    let checked = furrow::mission::check(furrow::mission::Source::new(&path, text));
+    let m = checked.mission.unwrap_or_else(|| panic!("{:#?}", checked.diagnostics));
+    let start =
+        FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
+    let behind = SimVehicle::new(start, Limits::of(&m.robot), Noise::default(), 5);
+    let addr: SocketAddr = ANY_PORT.parse().expect("an address");
+    let fake = FakeAmiga::start(addr, behind, FakeOptions::default()).expect("fake");
+    (m, fake, start)
+}
+
+/// A supervisor that records faults and, at each pause, hands the fake to `on_pause`, then
+/// resumes (the operator, once the cause is gone).
+struct Operator<'f, F> {
+    fake: &'f FakeAmiga,
+    faults: Vec<String>,
+    on_pause: F,
+}
+
+impl<F: FnMut(&FakeAmiga)> furrow::sim::Supervisor for Operator<'_, F> {
+    fn event(&mut self, event: &furrow::sim::Event, _: &furrow::sim::Status<'_>) {
+        if let furrow::sim::Event::Fault { why, .. } = event {
+            self.faults.push(why.clone());
+        }
+    }
+    fn poll(&mut self, _: &furrow::sim::Status<'_>) -> Option<furrow::sim::Directive> {
+        None
+    }
+    fn wait(&mut self, _: &furrow::sim::Status<'_>) -> furrow::sim::Directive {
+        (self.on_pause)(self.fake);
+        // A good estimate comes within a few of the filter's periods.
+        std::thread::sleep(Duration::from_millis(300));
+        furrow::sim::Directive::Resume
+    }
+}
+
+/// The localisation gate: with the filter not converged the robot does not move; the run
+/// pauses with the fault said, and goes on once the filter is good and the operator resumes.
+#[test]
+fn no_motion_until_the_filter_has_converged() {
+    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate};
+    use furrow::sim::{self, SampleStatus, SimConfig};
+    let (m, fake, start) = short_mission_on_a_fake();
+    fake.set_health(FilterHealth { converged: false, sigma_m: 0.3 });
+    let link = link_to(&fake);
+    assert!(wait_until(5.0, || link.estimate().is_some()));
+    let mut vehicle =
+        AmigaVehicle::new(link, Gate::FIELD, Calibration::at_start(start, start), start);
+    let program = furrow::program::compile(&m);
+    let mut moved_m = Vec::new();
+    let mut operator = Operator {
+        fake: &fake,
+        faults: Vec::new(),
+        on_pause: |fake: &FakeAmiga| {
+            let p = fake.true_pose().expect("a pose");
+            moved_m.push((p.x_m - start.x_m).hypot(p.y_m - start.y_m));
+            fake.set_health(FilterHealth::default());
+        },
+    };
+    let report = sim::supervise(&m, &program, &SimConfig::default(), &mut vehicle, &mut operator);
+    let faults = operator.faults.clone();
+    assert_eq!(
+        faults.first().map(String::as_str),
+        Some("the filter has not converged"),
+        "{faults:?}"
+    );
+    assert!(
+        moved_m.first().is_some_and(|d| *d < 0.01),
+        "moved before the gate opened: {moved_m:?}"
+    );
+    assert!(matches!(report.samples[0].status, SampleStatus::Ok { .. }), "{:#?}", report.samples);
+}
+
+/// Estimates stop coming mid-run (the filter's stream is gone): once the estimate is over
+/// 0.3 s old the run pauses with its age said and the robot commanded to rest; the stream
+/// back and the run resumed, it ends at its sample.
+#[test]
+fn a_stale_estimate_stops_the_robot_and_pauses_the_run() {
+    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate};
+    use furrow::sim::{self, SampleStatus, SimConfig};
+    let (m, fake, start) = short_mission_on_a_fake();
+    let link = link_to(&fake);
+    assert!(wait_until(5.0, || link.estimate().is_some()));
+    let mut vehicle =
+        AmigaVehicle::new(link, Gate::FIELD, Calibration::at_start(start, start), start);
+    let program = furrow::program::compile(&m);
+    let mut at_pause = Vec::new();
+    let (report, faults) = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            std::thread::sleep(Duration::from_millis(1500));
+            fake.set_streaming(false);
+        });
+        let mut operator = Operator {
+            fake: &fake,
+            faults: Vec::new(),
+            on_pause: |fake: &FakeAmiga| {
+                at_pause.push(fake.last_twist().expect("twists").0);
+                fake.set_streaming(true);
+            },
+        };
+        let report =
+            sim::supervise(&m, &program, &SimConfig::default(), &mut vehicle, &mut operator);
+        (report, operator.faults)
+    });
+    let first = faults.first().expect("a fault");
+    assert!(first.starts_with("the filter's estimate is") && first.contains("s old"), "{faults:?}");
+    let stopped = at_pause.first().expect("paused");
+    assert_eq!((stopped.linear_velocity_x, stopped.angular_velocity), (0.0, 0.0));
+    assert!(matches!(report.samples[0].status, SampleStatus::Ok { .. }), "{:#?}", report.samples);
 }

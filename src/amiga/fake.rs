@@ -68,6 +68,8 @@ struct Robot {
     twist_at: Option<Instant>,
     twists: u64,
     health: FilterHealth,
+    /// Whether the filter publishes its state.
+    streaming: bool,
 }
 
 /// A running fake Amiga.
@@ -93,6 +95,7 @@ impl FakeAmiga {
             twist_at: None,
             twists: 0,
             health: FilterHealth::default(),
+            streaming: true,
         };
         let mut fake = FakeAmiga {
             runtime: None,
@@ -124,6 +127,13 @@ impl FakeAmiga {
     pub fn set_health(&self, health: FilterHealth) {
         if let Ok(mut r) = self.robot.lock() {
             r.health = health;
+        }
+    }
+
+    /// Whether the filter publishes its state from now on (off: every estimate goes stale).
+    pub fn set_streaming(&self, on: bool) {
+        if let Ok(mut r) = self.robot.lock() {
+            r.streaming = on;
         }
     }
 
@@ -206,11 +216,13 @@ async fn simulate(
             r.vehicle.send(command);
             r.vehicle.advance(options.period.as_secs_f64());
             let pose = r.vehicle.estimate();
-            state_reply(pose, r.health, sequence)
+            r.streaming.then(|| state_reply(pose, r.health, sequence))
         };
         sequence += 1;
         // Nobody subscribed is no error.
-        let _ = states.send(reply);
+        if let Some(reply) = reply {
+            let _ = states.send(reply);
+        }
     }
 }
 

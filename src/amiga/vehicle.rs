@@ -53,10 +53,55 @@ pub fn world_pose(estimate: &Estimate) -> Option<FieldPose> {
     Some(FieldPose { x_m: t.x, y_m: t.y, yaw_rad: estimate.state.heading })
 }
 
+/// When the robot's pose is good enough to move on: the localisation gate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gate {
+    /// An estimate older than this is stale (the filter streams at 20 Hz or more).
+    pub max_estimate_age: Duration,
+    /// The largest standard deviation of the position, in x or y.
+    pub max_sigma_m: f64,
+}
+
+impl Gate {
+    /// 0.3 s and 5 cm: a stale estimate is three control periods old; 5 cm is the sample
+    /// tolerance, and RTK gives 2 cm.
+    pub const FIELD: Gate =
+        Gate { max_estimate_age: Duration::from_millis(300), max_sigma_m: 0.05 };
+
+    /// Why `estimate` (received as it says) is not good enough to move on, if it is not.
+    pub fn refuses(&self, estimate: Option<&Estimate>) -> Option<String> {
+        let Some(e) = estimate else {
+            return Some("no estimate from the filter yet".to_string());
+        };
+        let age = e.received.elapsed();
+        if age > self.max_estimate_age {
+            return Some(format!(
+                "the filter's estimate is {:.2} s old (more than {:.2} s)",
+                age.as_secs_f64(),
+                self.max_estimate_age.as_secs_f64()
+            ));
+        }
+        if !e.state.has_converged {
+            return Some("the filter has not converged".to_string());
+        }
+        let sigma = e.state.uncertainty_diagonal.as_ref().map(|u| &u.data);
+        let sigma_m = sigma.map_or(f64::INFINITY, |d| d.iter().take(2).fold(0.0, |m, s| s.max(m)));
+        // A missing or NaN uncertainty is no certainty.
+        if sigma_m.is_nan() || sigma_m > self.max_sigma_m {
+            return Some(format!(
+                "the position uncertainty is {sigma_m:.3} m (more than {} m)",
+                self.max_sigma_m
+            ));
+        }
+        None
+    }
+}
+
 /// An Amiga driven through a [`Link`].
 #[derive(Debug)]
 pub struct AmigaVehicle {
     link: Link,
+    gate: Gate,
     calibration: Calibration,
     started: Instant,
     /// The wall-clock instant the next control period ends.
@@ -67,10 +112,11 @@ pub struct AmigaVehicle {
 
 impl AmigaVehicle {
     /// The robot behind `link`, its poses carried into the field by `calibration`, standing
-    /// (as far as is known before its first estimate) at `start`.
-    pub fn new(link: Link, calibration: Calibration, start: FieldPose) -> AmigaVehicle {
+    /// (as far as is known before its first estimate) at `start`, moving only while `gate`
+    /// passes its estimate.
+    pub fn new(link: Link, gate: Gate, calibration: Calibration, start: FieldPose) -> AmigaVehicle {
         let now = Instant::now();
-        AmigaVehicle { link, calibration, started: now, next_tick: now, last: start }
+        AmigaVehicle { link, gate, calibration, started: now, next_tick: now, last: start }
     }
 
     /// The link's statistics (connections, commands, latency).
@@ -120,6 +166,11 @@ impl Vehicle for AmigaVehicle {
 
     fn time_s(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
+    }
+
+    /// The localisation gate on the newest estimate.
+    fn fault(&mut self) -> Option<String> {
+        self.gate.refuses(self.link.estimate().as_ref())
     }
 }
 

@@ -91,6 +91,12 @@ enum Line<'a> {
         #[serde(flatten)]
         replan: &'a ReplanReport,
     },
+    /// A vehicle fault (a real robot's): the robot was stopped and the run paused.
+    Fault {
+        tick: u64,
+        time_s: f64,
+        why: &'a str,
+    },
 }
 
 /// An operator's directive as the journal holds it: the tick it was taken at, so a replay
@@ -118,6 +124,7 @@ pub fn line(event: &Event) -> String {
             directive: *directive,
         }),
         Event::Replanned { time_s, replan } => Line::Replan { time_s: *time_s, replan },
+        Event::Fault { tick, time_s, why } => Line::Fault { tick: *tick, time_s: *time_s, why },
     };
     serde_json::to_string(&line).unwrap_or_default()
 }
@@ -333,7 +340,11 @@ impl Journal {
             self.next_line += 1;
             return Ok(false);
         }
-        self.write(&text, matches!(event, Event::SampleDone { .. } | Event::Operator { .. }))?;
+        let flush = matches!(
+            event,
+            Event::SampleDone { .. } | Event::Operator { .. } | Event::Fault { .. }
+        );
+        self.write(&text, flush)?;
         self.next_line += 1;
         Ok(true)
     }

@@ -147,6 +147,9 @@ pub fn event_line(event: &Event, total: usize) -> (f64, String) {
                 None => (*time_s, what),
             }
         }
+        Event::Fault { time_s, why, .. } => {
+            (*time_s, format!("fault: {why}; the robot is stopped and the run paused"))
+        }
     }
 }
 

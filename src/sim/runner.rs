@@ -173,6 +173,8 @@ struct Operator {
     paused: bool,
     /// The planner an operator chose, replacing the mission's.
     planner: Option<crate::planner::PlannerKind>,
+    /// A vehicle fault was reported and the operator has not resumed since.
+    faulted: bool,
 }
 
 impl State {
@@ -252,6 +254,8 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         }
         self.s.op.paused = false;
         self.s.op.pending.pause = false;
+        // A fault still there after the resume is reported again.
+        self.s.op.faulted = false;
     }
 
     fn finish_sample(&mut self, step: &program::Step, status: SampleStatus) {
@@ -443,9 +447,28 @@ impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
         self.s.drive.estimator.update(measured, self.s.drive.previous, self.config.control.dt_s)
     }
 
-    /// One control period: send, advance, measure and check; then a tick.
+    /// A vehicle fault, if there is one now: reported once (until the operator resumes) and
+    /// turned into a pause.
+    fn faulted(&mut self) -> bool {
+        let Some(why) = self.vehicle.fault() else { return false };
+        if !self.s.op.faulted {
+            self.s.op.faulted = true;
+            let (tick, time_s) = (self.s.cursor.tick, self.vehicle.time_s());
+            self.emit(Event::Fault { tick, time_s, why });
+        }
+        self.s.op.pending.pause = true;
+        true
+    }
+
+    /// One control period: send, advance, measure and check; then a tick. While the vehicle
+    /// reports a fault, the command is only ever a braking one.
     fn step(&mut self, command: Command, stats: &mut PhaseStats, on_switch: bool) {
         let dt = self.config.control.dt_s;
+        let command = if self.faulted() {
+            self.s.drive.limits.clamp(self.s.drive.previous, Command::default(), dt)
+        } else {
+            command
+        };
         let before = self.vehicle.true_pose();
         self.vehicle.send(command);
         self.vehicle.advance(dt);

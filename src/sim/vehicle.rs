@@ -22,6 +22,12 @@ pub trait Vehicle {
     /// Lets `dt_s` seconds pass.
     fn advance(&mut self, dt_s: f64);
     fn time_s(&self) -> f64;
+    /// Why the robot must not move on now, if it must not: a real robot's estimate is stale,
+    /// its filter has not converged or is too uncertain, its link is down. The runner checks
+    /// it before every command, brakes to rest and pauses the run. The simulator has none.
+    fn fault(&mut self) -> Option<String> {
+        None
+    }
 }
 
 /// Noise of the simulated robot.

@@ -35,6 +35,13 @@ pub enum Event {
         time_s: f64,
         replan: ReplanReport,
     },
+    /// The vehicle reported a fault (see [`crate::sim::Vehicle::fault`]) at this tick: the
+    /// robot brakes to rest and the run pauses until the operator resumes it.
+    Fault {
+        tick: u64,
+        time_s: f64,
+        why: String,
+    },
 }
 
 /// What a supervisor may ask of the run.
