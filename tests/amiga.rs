@@ -88,8 +88,9 @@ fn without_commands_the_robot_stops_by_itself() {
         fake(FakeOptions { command_timeout: Duration::from_millis(300), ..FakeOptions::default() });
     let link = link_to(&fake);
     drive(&link, Twist { speed_mps: 0.5, yaw_rate_rps: 0.0 }, 1.0);
-    // No more commands (furrow stalled, say): after the timeout and the braking (0.5 m/s at
-    // 0.5 m/s2) the robot stands.
+    // No more commands (furrow's control loop stalled, say): the link's watchdog sends a stop
+    // and the robot's own timeout would act too; after the braking (0.5 m/s at 0.5 m/s2) the
+    // robot stands.
     std::thread::sleep(Duration::from_millis(1800));
     let a = fake.true_pose().expect("a pose");
     std::thread::sleep(Duration::from_millis(300));
@@ -362,4 +363,24 @@ fn a_stale_estimate_stops_the_robot_and_pauses_the_run() {
     let stopped = at_pause.first().expect("paused");
     assert_eq!((stopped.linear_velocity_x, stopped.angular_velocity), (0.0, 0.0));
     assert!(matches!(report.samples[0].status, SampleStatus::Ok { .. }), "{:#?}", report.samples);
+}
+
+/// The link's watchdog: a caller that stalls (one command, then nothing) has the robot
+/// stopped by the link within its watchdog, long before the robot's own timeout; meanwhile
+/// the fresh command is repeated at 20 Hz.
+#[test]
+fn a_stalled_caller_has_the_robot_stopped_by_the_link() {
+    use furrow::amiga::link::WATCHDOG;
+    let fake =
+        fake(FakeOptions { command_timeout: Duration::from_secs(30), ..FakeOptions::default() });
+    let link = link_to(&fake);
+    link.command(Twist { speed_mps: 0.4, yaw_rate_rps: 0.0 });
+    assert!(wait_until(2.0, || fake.last_twist().is_some_and(|(t, _)| t.linear_velocity_x > 0.3)));
+    let (_, taken) = fake.last_twist().expect("twists");
+    std::thread::sleep(WATCHDOG + Duration::from_millis(300));
+    let (last, total) = fake.last_twist().expect("twists");
+    assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
+    // Repeated while fresh: at 20 Hz, several in the watchdog's 300 ms.
+    assert!(total >= taken + 3, "{taken} then {total}");
+    assert_eq!(link.stats().watchdog_stops, 1, "{:?}", link.stats());
 }

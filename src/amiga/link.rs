@@ -4,7 +4,9 @@
 //! The runner is synchronous and steps at the control rate; the link runs its gRPC calls on
 //! a small tokio runtime of its own. [`Link::command`] never blocks: it replaces the command
 //! to send, and the sender task sends the newest one (a slow link drops stale commands rather
-//! than queueing them). [`Link::estimate`] is the newest state with the instant it arrived,
+//! than queueing them), and repeats it every 50 ms while it is fresh; a caller that sends
+//! nothing for [`WATCHDOG`] (a stalled control loop) gets a zero twist sent for it.
+//! [`Link::estimate`] is the newest state with the instant it arrived,
 //! so the caller judges its age. [`Link::stop`] (and dropping the link) sends a zero twist
 //! and waits for it, bounded, before the connections close: the last command furrow sends
 //! is always a stop.
@@ -70,6 +72,8 @@ pub struct LinkStats {
     pub states_received: u64,
     /// Connections made after the first, on either service.
     pub reconnects: u64,
+    /// Stops the link sent because the caller had sent no command for [`WATCHDOG`].
+    pub watchdog_stops: u64,
     pub last_error: Option<String>,
 }
 
@@ -86,6 +90,12 @@ pub enum LinkError {
     Runtime(String),
 }
 
+/// How often the newest command is sent again while it is fresh: farm-ng streams twists at
+/// 20 to 50 Hz, faster than the runner's 10 Hz control rate.
+const REPEAT: Duration = Duration::from_millis(50);
+/// A command older than this is not repeated: a stop goes out instead, so a stalled control
+/// loop stops the robot (three control periods).
+pub const WATCHDOG: Duration = Duration::from_millis(300);
 /// How long one command may take before it counts as lost.
 const COMMAND_TIMEOUT: Duration = Duration::from_millis(200);
 /// Backoff between connection attempts: from the first to the last, doubling.
@@ -130,8 +140,27 @@ impl Link {
         let sender = (shared.clone(), canbus.clone(), endpoints.canbus.clone(), sequence.clone());
         runtime.spawn(async move {
             let (shared, canbus, endpoint, sequence) = sender;
-            while pending.changed().await.is_ok() {
-                let twist = *pending.borrow_and_update();
+            let mut last = (Twist::ZERO, Instant::now());
+            loop {
+                // A new command, or the period's end: the newest command again while fresh,
+                // a stop once the caller has sent none for WATCHDOG (it stalled).
+                let changed = tokio::time::timeout(REPEAT, pending.changed()).await;
+                let twist = match changed {
+                    Ok(Err(_)) => break,
+                    Ok(Ok(())) => {
+                        last = (*pending.borrow_and_update(), Instant::now());
+                        last.0
+                    }
+                    Err(_) if last.0 == Twist::ZERO => continue,
+                    Err(_) if last.1.elapsed() < WATCHDOG => last.0,
+                    Err(_) => {
+                        if let Ok(mut s) = shared.lock() {
+                            s.stats.watchdog_stops += 1;
+                        }
+                        last.0 = Twist::ZERO;
+                        Twist::ZERO
+                    }
+                };
                 let sent = send(&canbus, &endpoint, &sequence, twist, COMMAND_TIMEOUT).await;
                 record(&shared, sent);
             }
