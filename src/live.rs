@@ -25,7 +25,7 @@ use crate::mission::Mission;
 use crate::program::{self, Phase, Replan};
 use crate::robot::FieldPose;
 use crate::sim::journal::Journal;
-use crate::sim::{Detach, Report, SampleStatus, SimConfig, SimVehicle, supervise};
+use crate::sim::{Detach, Report, SampleStatus, SimConfig, SimVehicle, Vehicle, supervise};
 use crate::units::{duration, metres};
 
 pub use preview::Candidate;
@@ -210,11 +210,26 @@ impl LiveRun {
     /// [`LiveRun::start`] on a given command channel, so a watcher can hold a sender too
     /// (and answer an update with a command the run takes at its very next tick).
     pub fn start_on(
+        channel: (Sender<RunCommand>, Receiver<RunCommand>),
+        mission: Mission,
+        config: SimConfig,
+        journal: Journal,
+        options: LiveOptions,
+        watch: impl FnMut(Update) + Send + 'static,
+    ) -> LiveRun {
+        let vehicle = Box::new(SimVehicle::at_start(&mission, config.noise, config.seed));
+        LiveRun::start_driving(channel, mission, config, journal, options, vehicle, watch)
+    }
+
+    /// [`LiveRun::start_on`] driving `vehicle` (a real robot's, or any other) instead of the
+    /// simulated robot.
+    pub fn start_driving(
         (commands, inbox): (Sender<RunCommand>, Receiver<RunCommand>),
         mission: Mission,
         config: SimConfig,
         journal: Journal,
         options: LiveOptions,
+        mut vehicle: Box<dyn Vehicle + Send>,
         watch: impl FnMut(Update) + Send + 'static,
     ) -> LiveRun {
         let thread = std::thread::spawn(move || {
@@ -235,8 +250,7 @@ impl LiveRun {
                 ),
             ));
             let mut live = Live::new(&mission, journal, options, inbox, watch, stats);
-            let mut vehicle = SimVehicle::at_start(&mission, config.noise, config.seed);
-            let report = supervise(&mission, &program, &config, &mut vehicle, &mut live);
+            let report = supervise(&mission, &program, &config, vehicle.as_mut(), &mut live);
             live.finish(&report);
             report
         });

@@ -384,3 +384,45 @@ fn a_stalled_caller_has_the_robot_stopped_by_the_link() {
     assert!(total >= taken + 3, "{taken} then {total}");
     assert_eq!(link.stats().watchdog_stops, 1, "{:?}", link.stats());
 }
+
+/// A live run (the UI's and `furrow run --headless`'s) driving the Amiga vehicle instead of
+/// the simulated robot: it runs to the end, journaled, and reports the sample reached.
+#[test]
+fn a_live_run_drives_the_amiga_vehicle() {
+    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate};
+    use furrow::live::{AfterReplay, LiveOptions, LiveRun, Update};
+    use furrow::sim::SampleStatus;
+    use furrow::sim::journal::{Header, Journal};
+    let (m, fake, start) = short_mission_on_a_fake();
+    let link = link_to(&fake);
+    assert!(wait_until(5.0, || link.estimate().is_some()));
+    let vehicle = AmigaVehicle::new(link, Gate::FIELD, Calibration::at_start(start, start), start);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("short.mission");
+    let header = Header::new(&m.name, &path, "short", 1);
+    let journal = Journal::create(&dir.path().join("j.jsonl"), &header).expect("journal");
+    let options = LiveOptions { speed: 1.0, fps: 10.0, after_replay: AfterReplay::Go };
+    let (tx, rx) = std::sync::mpsc::channel();
+    let run = LiveRun::start_driving(
+        std::sync::mpsc::channel(),
+        m,
+        furrow::sim::SimConfig::default(),
+        journal,
+        options,
+        Box::new(vehicle),
+        move |update| {
+            if let Update::Finished(f) = update {
+                let _ = tx.send(f);
+            }
+        },
+    );
+    let finished = rx.recv_timeout(Duration::from_secs(60)).expect("the run ends");
+    let report = run.join().expect("a report");
+    assert_eq!(finished.journal_error, None);
+    assert!(matches!(report.samples[0].status, SampleStatus::Ok { .. }), "{:#?}", report.samples);
+    let journal = std::fs::read_to_string(dir.path().join("j.jsonl")).expect("journal");
+    assert!(journal.contains("\"kind\":\"sample\""), "{journal}");
+    // The vehicle went with the run's thread: its link sent the last stop.
+    let (last, _) = fake.last_twist().expect("twists");
+    assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
+}

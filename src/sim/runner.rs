@@ -32,7 +32,7 @@ use protocol::{Listener, Pending};
 pub use protocol::{Detach, Directive, Event, ReplanReport, Status, Supervisor};
 
 /// Runs `program` on `vehicle` and reports what happened.
-pub fn run<V: Vehicle>(
+pub fn run<V: Vehicle + ?Sized>(
     mission: &Mission,
     program: &Program,
     config: &SimConfig,
@@ -43,7 +43,7 @@ pub fn run<V: Vehicle>(
 }
 
 /// Runs `program` on `vehicle` under `supervisor` and reports what happened.
-pub fn supervise<V: Vehicle, S: Supervisor>(
+pub fn supervise<V: Vehicle + ?Sized, S: Supervisor>(
     mission: &Mission,
     program: &Program,
     config: &SimConfig,
@@ -178,7 +178,7 @@ struct Operator {
 }
 
 impl State {
-    fn status<'s>(&'s self, vehicle: &impl Vehicle) -> Status<'s> {
+    fn status<'s>(&'s self, vehicle: &(impl Vehicle + ?Sized)) -> Status<'s> {
         let (c, m) = (&self.cursor, &self.measure);
         Status {
             tick: c.tick,
@@ -200,7 +200,7 @@ impl State {
     }
 }
 
-struct Runner<'a, V, S> {
+struct Runner<'a, V: ?Sized, S> {
     mission: &'a Mission,
     config: &'a SimConfig,
     vehicle: &'a mut V,
@@ -208,7 +208,7 @@ struct Runner<'a, V, S> {
     s: State,
 }
 
-impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
+impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     fn emit(&mut self, event: Event) {
         let status = self.s.status(&*self.vehicle);
         self.sup.event(&event, &status);

@@ -12,7 +12,7 @@ use crate::robot::FieldPose;
 use super::measure::{PhaseStats, Problem};
 use super::{Runner, Supervisor, Vehicle};
 
-impl<V: Vehicle, S: Supervisor> Runner<'_, V, S> {
+impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// Lateral distance from the lane a phase ends in.
     pub(super) fn lateral_error(&self, phase: &Phase, end: FieldPose) -> f64 {
         let lane = match phase {
