@@ -219,10 +219,7 @@ fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
     use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate, world_pose};
     use furrow::sim::{self, SampleStatus, SimConfig};
 
-    let text = "mission \"short\" on field \"demo-8\"\nrobot dwell 0.2 s\nstart at lane 3, 10 m, heading up\nsample row 3 at 12.5 m\n";
-    let path = std::path::Path::new(crate::support::ROOT).join("missions/short.mission");
-    let checked = furrow::mission::check(furrow::mission::Source::new(&path, text));
-    let m = checked.mission.unwrap_or_else(|| panic!("{:#?}", checked.diagnostics));
+    let m = short_mission();
     let start_in_field =
         FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
     // The filter's world: the robot at (512.3, -88.1) facing 0.4 rad.
@@ -251,12 +248,17 @@ fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
     assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
 }
 
-/// A short mission on demo-8 and a fake Amiga to run it on, its world frame the field's.
-fn short_mission_on_a_fake() -> (furrow::mission::Mission, FakeAmiga, FieldPose) {
+/// A short mission on demo-8: 2.5 m up lane 3 to one sample, a 0.2 s dwell.
+fn short_mission() -> furrow::mission::Mission {
     let text = "mission \"short\" on field \"demo-8\"\nrobot dwell 0.2 s\nstart at lane 3, 10 m, heading up\nsample row 3 at 12.5 m\n";
     let path = std::path::Path::new(crate::support::ROOT).join("missions/short.mission");
     let checked = furrow::mission::check(furrow::mission::Source::new(&path, text));
-    let m = checked.mission.unwrap_or_else(|| panic!("{:#?}", checked.diagnostics));
+    checked.mission.unwrap_or_else(|| panic!("{:#?}", checked.diagnostics))
+}
+
+/// A short mission on demo-8 and a fake Amiga to run it on, its world frame the field's.
+fn short_mission_on_a_fake() -> (furrow::mission::Mission, FakeAmiga, FieldPose) {
+    let m = short_mission();
     let start =
         FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
     let behind = SimVehicle::new(start, Limits::of(&m.robot), Noise::default(), 5);

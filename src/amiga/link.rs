@@ -238,11 +238,9 @@ async fn send(
 ) -> Result<Duration, LinkError> {
     let started = Instant::now();
     let mut guard = canbus.lock().await;
-    if guard.is_none() {
-        *guard = Some(connect(endpoint, timeout).await?);
-    }
-    let Some(client) = guard.as_mut() else {
-        return Err(LinkError::Runtime("no client".to_string()));
+    let client = match guard.as_mut() {
+        Some(client) => client,
+        None => guard.insert(connect(endpoint, timeout).await?),
     };
     let n = sequence.fetch_add(1, Ordering::Relaxed);
     let request = uri::request("/twist", TWIST, CLIENT, twist.message().encode_to_vec(), n);

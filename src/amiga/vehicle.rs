@@ -129,26 +129,23 @@ impl AmigaVehicle {
         self.link.estimate().map(|e| e.received.elapsed())
     }
 
-    fn pose_now(&mut self) -> FieldPose {
-        if let Some(world) = self.link.estimate().as_ref().and_then(world_pose) {
-            self.last = self.calibration.to_field(world);
-        }
-        self.last
+    /// The newest estimate in the field frame, if one has come.
+    fn field_pose(&self) -> Option<FieldPose> {
+        self.link.estimate().as_ref().and_then(world_pose).map(|w| self.calibration.to_field(w))
     }
 }
 
 impl Vehicle for AmigaVehicle {
     fn estimate(&mut self) -> FieldPose {
-        self.pose_now()
+        if let Some(pose) = self.field_pose() {
+            self.last = pose;
+        }
+        self.last
     }
 
     /// A real robot knows no truth: the checks read the same estimate.
     fn true_pose(&self) -> FieldPose {
-        self.link
-            .estimate()
-            .as_ref()
-            .and_then(world_pose)
-            .map_or(self.last, |w| self.calibration.to_field(w))
+        self.field_pose().unwrap_or(self.last)
     }
 
     fn send(&mut self, command: Command) {
