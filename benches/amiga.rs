@@ -48,8 +48,14 @@ fn cpu_s() -> Option<f64> {
 
 fn control_period(c: &mut Criterion) {
     let (_fake, link, start) = fake_and_link();
-    let mut vehicle =
-        AmigaVehicle::new(link, Gate::FIELD, Calibration::at_start(start, start), start);
+    let mut vehicle = AmigaVehicle::new(
+        "fake",
+        link,
+        Gate::FIELD,
+        Calibration::at_start(start, start),
+        start,
+        None,
+    );
     let command = Command { speed_mps: 0.3, yaw_rate_rps: 0.0 };
     let mut periods = Vec::new();
     let (cpu0, wall0) = (cpu_s(), Instant::now());

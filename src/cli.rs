@@ -29,6 +29,7 @@ mod common;
 pub mod convert;
 pub mod fmt;
 pub mod plan;
+mod robot;
 pub mod run;
 pub mod train;
 
@@ -52,6 +53,11 @@ field, arrows or hjkl pan, z/Z zoom, e full-height log, PgUp/PgDn log, ? help, q
 Quitting, SIGHUP (a dropped SSH connection) and SIGTERM stop the robot and keep the journal;
 `furrow run MISSION --resume JOURNAL` goes on from there. To keep a mission running across
 disconnects, start it inside tmux (`tmux new -s field`, reattach with `tmux attach -t field`).
+
+A real robot: `furrow run MISSION --vehicle robots/NAME.yaml` (the UI asks before the first
+motion: g drives, q quits; headless needs --go). Headless, the lines pause, resume, skip,
+replan and quit on standard input command the run; a fault (link, localisation, geofence)
+stops the robot and pauses the run until the operator resumes.
 
 Exit codes:
   0  every sample was reached and sampled, or the operator quit (resume it from the journal)
@@ -84,8 +90,9 @@ pub enum Command {
         after_help = "Exit codes:\n  0  every sample was reached and sampled\n  1  an error before or while running (mission errors, an abort)\n  2  the mission ran, but samples failed or were skipped\n  64 bad command line"
     )]
     Sim(run::SimArgs),
-    /// Run a mission live in the terminal UI (on the simulated robot, at real time), or
-    /// headless with progress lines when there is no terminal.
+    /// Run a mission live in the terminal UI (on the simulated robot, at real time, or on a
+    /// real robot with --vehicle), or headless with progress lines when there is no
+    /// terminal.
     #[command(after_help = RUN_HELP)]
     Run(run::RunArgs),
     /// Train the DQN planner's network on the paper's environment with its curriculum (5

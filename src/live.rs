@@ -25,7 +25,9 @@ use crate::mission::Mission;
 use crate::program::{self, Phase, Replan};
 use crate::robot::FieldPose;
 use crate::sim::journal::Journal;
-use crate::sim::{Detach, Report, SampleStatus, SimConfig, SimVehicle, Vehicle, supervise};
+use crate::sim::{
+    Detach, LinkState, Report, SampleStatus, SimConfig, SimVehicle, Vehicle, supervise,
+};
 use crate::units::{duration, metres};
 
 pub use preview::Candidate;
@@ -119,6 +121,10 @@ pub struct Snapshot {
     pub trail: Vec<(f64, f64)>,
     /// The answer to a [`RunCommand::PreviewReplan`], in the one snapshot sent after it.
     pub candidate: Option<Box<Candidate>>,
+    /// The vehicle fault the run is paused for, until the operator resumes.
+    pub fault: Option<String>,
+    /// A real robot's link and localisation (`None`: the simulated robot).
+    pub link: Option<LinkState>,
 }
 
 impl Snapshot {
@@ -186,12 +192,17 @@ impl Default for LiveOptions {
     }
 }
 
-/// A run on its own thread.
+/// A run on its own thread. Dropped before it was joined (its owner panicked, say), it
+/// brakes the robot to rest and leaves the run, waiting a few seconds for that: the
+/// vehicle, dropped with the run, sends its last command (a real robot's is a stop).
 #[derive(Debug)]
 pub struct LiveRun {
     commands: Sender<RunCommand>,
-    thread: JoinHandle<Report>,
+    thread: Option<JoinHandle<Report>>,
 }
+
+/// How long a dropped run is given to brake and leave.
+const DROP_WAIT: std::time::Duration = std::time::Duration::from_secs(5);
 
 impl LiveRun {
     /// Compiles `mission` (with timed planners) and runs it on a [`SimVehicle`], recording
@@ -254,7 +265,7 @@ impl LiveRun {
             live.finish(&report);
             report
         });
-        LiveRun { commands, thread }
+        LiveRun { commands, thread: Some(thread) }
     }
 
     /// A sender of commands to the run (cloneable, for signal handlers).
@@ -267,9 +278,32 @@ impl LiveRun {
         let _ = self.commands.send(command);
     }
 
+    /// Whether the run's thread has ended (its report is ready, or it panicked).
+    pub fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(JoinHandle::is_finished)
+    }
+
     /// Waits for the run's end.
-    pub fn join(self) -> Option<Report> {
-        drop(self.commands);
-        self.thread.join().ok()
+    pub fn join(mut self) -> Option<Report> {
+        // This sender gone, a run paused with no other sender left (no UI, no input) leaves
+        // at its pause rather than wait for ever.
+        let (unused, _) = std::sync::mpsc::channel();
+        drop(std::mem::replace(&mut self.commands, unused));
+        self.thread.take()?.join().ok()
+    }
+}
+
+impl Drop for LiveRun {
+    fn drop(&mut self) {
+        let Some(thread) = self.thread.take() else { return };
+        let _ = self.commands.send(RunCommand::Pause);
+        let _ = self.commands.send(RunCommand::Detach(Detach::Quit));
+        let started = std::time::Instant::now();
+        while !thread.is_finished() && started.elapsed() < DROP_WAIT {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        if thread.is_finished() {
+            let _ = thread.join();
+        }
     }
 }

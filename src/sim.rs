@@ -21,7 +21,7 @@ pub use report::{
     Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, event_line, render_recap,
 };
 pub use runner::{Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise};
-pub use vehicle::{Noise, SimVehicle, Vehicle};
+pub use vehicle::{LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose};
 
 /// How to simulate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -147,14 +147,14 @@ fn the_filter_says_when_it_has_not_converged() {
 
 /// The Python the peer tests run: FURROW_PEERS_PYTHON, or the virtual environment `.ci/run`
 /// makes in target/peers.
-fn peers_python() -> std::path::PathBuf {
+pub(crate) fn peers_python() -> std::path::PathBuf {
     std::env::var_os("FURROW_PEERS_PYTHON").map(Into::into).unwrap_or_else(|| {
         std::path::Path::new(crate::support::ROOT).join("target/peers/bin/python")
     })
 }
 
 /// A free port on loopback (bound and let go; the fake binds it a moment later).
-fn free_port() -> u16 {
+pub(crate) fn free_port() -> u16 {
     let listener = std::net::TcpListener::bind(ANY_PORT).expect("a free port");
     listener.local_addr().expect("its address").port()
 }
@@ -232,7 +232,8 @@ fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
     assert!(wait_until(5.0, || link.estimate().is_some()));
     let seen = link.estimate().as_ref().and_then(world_pose).expect("a world pose");
     let calibration = Calibration::at_start(seen, start_in_field);
-    let mut vehicle = AmigaVehicle::new(link, Gate::FIELD, calibration, start_in_field);
+    let mut vehicle =
+        AmigaVehicle::new("fake", link, Gate::FIELD, calibration, start_in_field, None);
     let program = furrow::program::compile(&m);
     let report = sim::run(&m, &program, &SimConfig::default(), &mut vehicle, |_| {});
     assert!(report.failures.is_empty(), "{:#?}", report.failures);
@@ -302,8 +303,14 @@ fn no_motion_until_the_filter_has_converged() {
     fake.set_health(FilterHealth { converged: false, sigma_m: 0.3 });
     let link = link_to(&fake);
     assert!(wait_until(5.0, || link.estimate().is_some()));
-    let mut vehicle =
-        AmigaVehicle::new(link, Gate::FIELD, Calibration::at_start(start, start), start);
+    let mut vehicle = AmigaVehicle::new(
+        "fake",
+        link,
+        Gate::FIELD,
+        Calibration::at_start(start, start),
+        start,
+        None,
+    );
     let program = furrow::program::compile(&m);
     let mut moved_m = Vec::new();
     let mut operator = Operator {
@@ -339,8 +346,14 @@ fn a_stale_estimate_stops_the_robot_and_pauses_the_run() {
     let (m, fake, start) = short_mission_on_a_fake();
     let link = link_to(&fake);
     assert!(wait_until(5.0, || link.estimate().is_some()));
-    let mut vehicle =
-        AmigaVehicle::new(link, Gate::FIELD, Calibration::at_start(start, start), start);
+    let mut vehicle = AmigaVehicle::new(
+        "fake",
+        link,
+        Gate::FIELD,
+        Calibration::at_start(start, start),
+        start,
+        None,
+    );
     let program = furrow::program::compile(&m);
     let mut at_pause = Vec::new();
     let (report, faults) = std::thread::scope(|scope| {
@@ -398,7 +411,14 @@ fn a_live_run_drives_the_amiga_vehicle() {
     let (m, fake, start) = short_mission_on_a_fake();
     let link = link_to(&fake);
     assert!(wait_until(5.0, || link.estimate().is_some()));
-    let vehicle = AmigaVehicle::new(link, Gate::FIELD, Calibration::at_start(start, start), start);
+    let vehicle = AmigaVehicle::new(
+        "fake",
+        link,
+        Gate::FIELD,
+        Calibration::at_start(start, start),
+        start,
+        None,
+    );
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("short.mission");
     let header = Header::new(&m.name, &path, "short", 1);
@@ -427,4 +447,161 @@ fn a_live_run_drives_the_amiga_vehicle() {
     // The vehicle went with the run's thread: its link sent the last stop.
     let (last, _) = fake.last_twist().expect("twists");
     assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
+}
+
+/// A robot whose reported pose jumps half a metre sideways (it slid, or its GPS jumped)
+/// onto the plants: on a real robot (a vehicle with a link) that is a geofence fault, the
+/// robot brakes to rest and the run pauses; the simulator only records the failure.
+struct Slid {
+    inner: SimVehicle,
+    real: bool,
+    last_sent: furrow::control::Command,
+}
+
+impl Slid {
+    fn offset(&self, mut pose: FieldPose) -> FieldPose {
+        use furrow::sim::Vehicle;
+        if self.inner.time_s() > 1.0 {
+            pose.x_m += 0.5;
+        }
+        pose
+    }
+}
+
+impl furrow::sim::Vehicle for Slid {
+    fn estimate(&mut self) -> FieldPose {
+        let pose = self.inner.true_pose();
+        self.offset(pose)
+    }
+    fn true_pose(&self) -> FieldPose {
+        self.offset(self.inner.true_pose())
+    }
+    fn send(&mut self, command: furrow::control::Command) {
+        self.last_sent = command;
+        self.inner.send(command);
+    }
+    fn advance(&mut self, dt_s: f64) {
+        self.inner.advance(dt_s);
+    }
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+    fn link(&self) -> Option<furrow::sim::LinkState> {
+        self.real.then(furrow::sim::LinkState::default)
+    }
+}
+
+#[test]
+fn the_geofence_stops_a_real_robot_on_the_plants() {
+    use furrow::sim::{Detach, Directive, Event, SimConfig, Status, Supervisor};
+    struct Watch {
+        faults: Vec<String>,
+        fault_shown_at_the_pause: Option<bool>,
+    }
+    impl Supervisor for Watch {
+        fn event(&mut self, event: &Event, _: &Status<'_>) {
+            if let Event::Fault { why, .. } = event {
+                self.faults.push(why.clone());
+            }
+        }
+        fn poll(&mut self, _: &Status<'_>) -> Option<Directive> {
+            None
+        }
+        fn wait(&mut self, status: &Status<'_>) -> Directive {
+            self.fault_shown_at_the_pause.get_or_insert(status.fault.is_some());
+            Directive::Detach { why: Detach::Quit }
+        }
+    }
+    let m = short_mission();
+    let start =
+        FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
+    for real in [true, false] {
+        let inner = SimVehicle::new(start, Limits::of(&m.robot), Noise::NONE, 1);
+        let mut slid = Slid { inner, real, last_sent: Default::default() };
+        let mut watch = Watch { faults: Vec::new(), fault_shown_at_the_pause: None };
+        let program = furrow::program::compile(&m);
+        let report =
+            furrow::sim::supervise(&m, &program, &SimConfig::default(), &mut slid, &mut watch);
+        if real {
+            let fault = watch.faults.first().expect("a geofence fault");
+            assert!(fault.starts_with("geofence: a wheel runs over the plants of row"), "{fault}");
+            assert_eq!(watch.fault_shown_at_the_pause, Some(true));
+            assert_eq!(slid.last_sent, furrow::control::Command::default());
+            assert_eq!(slid.inner.applied(), furrow::control::Command::default());
+            assert!(report.detached.is_some());
+        } else {
+            assert!(watch.faults.is_empty(), "{:?}", watch.faults);
+            assert!(report.failures.iter().any(|f| f.why.contains("plants")), "{report:#?}");
+        }
+    }
+}
+
+/// A slow robot: at 100 ms of latency per command the mission still ends at its sample
+/// within 5 cm; past the link's 200 ms command timeout every command is lost, which is a
+/// fault: the run pauses with the link said down and the robot's last command is a stop.
+#[test]
+fn latency_is_driven_through_and_a_lost_link_is_a_fault() {
+    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate};
+    use furrow::sim::{self, SampleStatus, SimConfig};
+    for latency_ms in [100, 250] {
+        let m = short_mission();
+        let start =
+            FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
+        let behind = SimVehicle::new(start, Limits::of(&m.robot), Noise::default(), 5);
+        let addr: SocketAddr = ANY_PORT.parse().expect("an address");
+        let options =
+            FakeOptions { latency: Duration::from_millis(latency_ms), ..FakeOptions::default() };
+        let fake = FakeAmiga::start(addr, behind, options).expect("fake");
+        let link = link_to(&fake);
+        assert!(wait_until(5.0, || link.estimate().is_some()));
+        let calibration = Calibration::at_start(start, start);
+        let mut vehicle = AmigaVehicle::new("slow", link, Gate::FIELD, calibration, start, None);
+        let program = furrow::program::compile(&m);
+        let mut at_pause = Vec::new();
+        let mut operator = Operator {
+            fake: &fake,
+            faults: Vec::new(),
+            on_pause: |fake: &FakeAmiga| {
+                std::thread::sleep(Duration::from_millis(600));
+                at_pause.push(fake.last_twist().expect("twists").0);
+            },
+        };
+        let config = SimConfig::default();
+        let report = if latency_ms < 200 {
+            sim::supervise(&m, &program, &config, &mut vehicle, &mut operator)
+        } else {
+            // One pause is enough: quit at it.
+            struct Quit<'o, O>(&'o mut O);
+            impl<O: furrow::sim::Supervisor> furrow::sim::Supervisor for Quit<'_, O> {
+                fn event(&mut self, e: &furrow::sim::Event, s: &furrow::sim::Status<'_>) {
+                    self.0.event(e, s);
+                }
+                fn poll(&mut self, s: &furrow::sim::Status<'_>) -> Option<furrow::sim::Directive> {
+                    self.0.poll(s)
+                }
+                fn wait(&mut self, s: &furrow::sim::Status<'_>) -> furrow::sim::Directive {
+                    self.0.wait(s);
+                    furrow::sim::Directive::Detach { why: furrow::sim::Detach::Quit }
+                }
+            }
+            sim::supervise(&m, &program, &config, &mut vehicle, &mut Quit(&mut operator))
+        };
+        let faults = operator.faults.clone();
+        if latency_ms < 200 {
+            assert!(faults.is_empty(), "{faults:?}");
+            let Some(SampleStatus::Ok { y_error_m, lateral_error_m }) =
+                report.samples.first().map(|s| s.status.clone())
+            else {
+                panic!("{:#?}", report.samples);
+            };
+            assert!(y_error_m < 0.05 && lateral_error_m < 0.05, "{y_error_m} {lateral_error_m}");
+            let latency = vehicle.link_stats().last_latency_ms.expect("measured");
+            assert!(latency >= 100.0, "{latency}");
+        } else {
+            let first = faults.first().expect("a fault");
+            assert!(first.starts_with("the link to the canbus service is down"), "{faults:?}");
+            let stopped = at_pause.first().expect("paused");
+            assert_eq!((stopped.linear_velocity_x, stopped.angular_velocity), (0.0, 0.0));
+        }
+    }
 }

@@ -103,6 +103,8 @@ fn app() -> App {
         path: vec![(13.0, 45.0), (13.0, 60.0), (30.0, 60.0), (30.0, 120.0)],
         trail: vec![(4.0, 0.0), (12.0, 0.0), (12.0, 45.2), (12.0, 0.0), (13.0, 0.0), (13.0, 45.0)],
         candidate: None,
+        fault: None,
+        link: None,
     }))));
     for (t, line) in [
         (0.0, "planned 9 of 9 samples with astar: 669 m, est. 25 min 10 s"),
@@ -141,6 +143,57 @@ fn frames_at_80x24_and_120x40() {
         press(&mut app, KeyCode::Esc);
         press(&mut app, KeyCode::Char('f'));
         insta::assert_snapshot!(format!("whole_field_{w}x{h}"), frame(&app, w, h));
+    }
+}
+
+/// A real robot: marked in the header at every width, asked about before its first motion
+/// (only `g` starts it), its link and localisation in a panel, a fault in the header and
+/// the panel; speed keys do nothing.
+#[test]
+fn a_real_robot_is_marked_asked_about_and_its_link_shown() {
+    use furrow::sim::LinkState;
+    for (w, h) in [(80, 24), (120, 40)] {
+        let mut ready =
+            App::for_mission(&mission("missions/iowa-corn.mission")).on_robot("amiga-north");
+        insta::assert_snapshot!(format!("robot_ready_{w}x{h}"), frame(&ready, w, h));
+        for key in [' ', 'n', '+'] {
+            press(&mut ready, KeyCode::Char(key));
+        }
+        assert!(!ready.go && ready.state == furrow::tui::RunState::Ready, "{:?}", ready.state);
+        press(&mut ready, KeyCode::Char('g'));
+        assert!(ready.go && ready.state == furrow::tui::RunState::Running);
+        let mut app = app().on_robot("amiga-north");
+        app.state = furrow::tui::RunState::Running;
+        app.overlay = furrow::tui::Overlay::None;
+        let link = LinkState {
+            robot: "amiga-north".into(),
+            connected: true,
+            command_rate_hz: 20.0,
+            latency_ms: Some(1.4),
+            estimate_age_s: Some(0.04),
+            converged: true,
+            sigma_m: Some(0.021),
+            reconnects: 1,
+        };
+        let mut snapshot = app.snapshot.clone();
+        snapshot.link = Some(link.clone());
+        app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot.clone()))));
+        insta::assert_snapshot!(format!("robot_running_{w}x{h}"), frame(&app, w, h));
+        press(&mut app, KeyCode::Char('+'));
+        assert_eq!(app.speed, 1.0);
+        snapshot.paused = true;
+        snapshot.fault = Some("the filter's estimate is 0.42 s old (more than 0.30 s)".into());
+        snapshot.link = Some(LinkState { connected: false, estimate_age_s: Some(0.42), ..link });
+        app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
+        let text = frame(&app, w, h);
+        insta::assert_snapshot!(format!("robot_fault_{w}x{h}"), text);
+        assert!(
+            text.contains("REAL ROBOT") && text.contains("[FAULT]") && text.contains("LINK DOWN")
+        );
+    }
+    for w in 60..=130 {
+        let app = app().on_robot("amiga-north");
+        assert!(frame(&app, w, 24).lines().next().is_some_and(|l| l.contains("REAL ROBOT")));
     }
 }
 

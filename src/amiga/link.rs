@@ -141,6 +141,10 @@ impl Link {
         runtime.spawn(async move {
             let (shared, canbus, endpoint, sequence) = sender;
             let mut last = (Twist::ZERO, Instant::now());
+            // While the last send failed: when to try again (a stop, once the command has
+            // gone stale), backing off; so the first command a restored link carries is a
+            // stop, unless the caller has sent a newer one.
+            let (mut down, mut backoff) = (None::<Instant>, BACKOFF.0);
             loop {
                 // A new command, or the period's end: the newest command again while fresh,
                 // a stop once the caller has sent none for WATCHDOG (it stalled).
@@ -151,7 +155,9 @@ impl Link {
                         last = (*pending.borrow_and_update(), Instant::now());
                         last.0
                     }
-                    Err(_) if last.0 == Twist::ZERO => continue,
+                    Err(_) if down.is_some_and(|retry| Instant::now() < retry) => continue,
+                    Err(_) if last.0 == Twist::ZERO && down.is_none() => continue,
+                    Err(_) if last.0 == Twist::ZERO => Twist::ZERO,
                     Err(_) if last.1.elapsed() < WATCHDOG => last.0,
                     Err(_) => {
                         if let Ok(mut s) = shared.lock() {
@@ -162,6 +168,12 @@ impl Link {
                     }
                 };
                 let sent = send(&canbus, &endpoint, &sequence, twist, COMMAND_TIMEOUT).await;
+                if sent.is_ok() {
+                    (down, backoff) = (None, BACKOFF.0);
+                } else {
+                    down = Some(Instant::now() + backoff);
+                    backoff = (backoff * 2).min(BACKOFF.1);
+                }
                 record(&shared, sent);
             }
         });

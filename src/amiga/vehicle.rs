@@ -11,9 +11,10 @@ use std::time::{Duration, Instant};
 use nalgebra::{Isometry2, Vector2};
 
 use super::link::{Estimate, Link, LinkStats, Twist};
+use super::sampler::Sampler;
 use crate::control::Command;
 use crate::robot::FieldPose;
-use crate::sim::Vehicle;
+use crate::sim::{LinkState, SampleSite, Vehicle};
 
 /// The field frame from the filter's world frame: `pose_in_field = field_from_world *
 /// pose_in_world`.
@@ -84,8 +85,7 @@ impl Gate {
         if !e.state.has_converged {
             return Some("the filter has not converged".to_string());
         }
-        let sigma = e.state.uncertainty_diagonal.as_ref().map(|u| &u.data);
-        let sigma_m = sigma.map_or(f64::INFINITY, |d| d.iter().take(2).fold(0.0, |m, s| s.max(m)));
+        let sigma_m = sigma_m(e);
         // A missing or NaN uncertainty is no certainty.
         if sigma_m.is_nan() || sigma_m > self.max_sigma_m {
             return Some(format!(
@@ -97,26 +97,85 @@ impl Gate {
     }
 }
 
+/// The larger standard deviation of the position (x or y) in a state; infinite without one.
+fn sigma_m(e: &Estimate) -> f64 {
+    let sigma = e.state.uncertainty_diagonal.as_ref().map(|u| &u.data);
+    sigma.map_or(f64::INFINITY, |d| d.iter().take(2).fold(0.0, |m, s| s.max(m)))
+}
+
+/// Waits, at most `within`, until the robot behind `link` answers a stop and its filter's
+/// estimate passes `gate`: the check before a run. The estimate it waited for, or what was
+/// still missing when the time was up.
+pub fn ready(link: &Link, gate: &Gate, within: Duration) -> Result<Estimate, String> {
+    let started = Instant::now();
+    let mut stopped = Err("no answer yet".to_string());
+    loop {
+        if stopped.is_err() {
+            stopped = link
+                .command_now(Twist::ZERO, Duration::from_millis(300))
+                .map_err(|e| e.to_string());
+        }
+        let refused = gate.refuses(link.estimate().as_ref());
+        match (&stopped, refused) {
+            (Ok(_), None) => {
+                if let Some(estimate) = link.estimate() {
+                    return Ok(estimate);
+                }
+            }
+            (Err(e), _) if started.elapsed() >= within => {
+                return Err(format!("the canbus service does not answer: {e}"));
+            }
+            (_, Some(why)) if started.elapsed() >= within => return Err(why),
+            _ => {}
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 /// An Amiga driven through a [`Link`].
 #[derive(Debug)]
 pub struct AmigaVehicle {
     link: Link,
     gate: Gate,
     calibration: Calibration,
+    /// The robot's name, for the operator.
+    name: String,
+    sampler: Option<Sampler>,
     started: Instant,
     /// The wall-clock instant the next control period ends.
     next_tick: Instant,
     /// The last pose known, for when no newer estimate has come.
     last: FieldPose,
+    /// The command rate: since when, how many twists had been sent then, and the last rate.
+    rate: (Instant, u64, f64),
 }
 
 impl AmigaVehicle {
-    /// The robot behind `link`, its poses carried into the field by `calibration`, standing
-    /// (as far as is known before its first estimate) at `start`, moving only while `gate`
-    /// passes its estimate.
-    pub fn new(link: Link, gate: Gate, calibration: Calibration, start: FieldPose) -> AmigaVehicle {
+    /// The robot `name` behind `link`, its poses carried into the field by `calibration`,
+    /// standing (as far as is known before its first estimate) at `start`, moving only while
+    /// `gate` passes its estimate; `sampler` takes its samples (`None`: it stands for the
+    /// dwell).
+    pub fn new(
+        name: &str,
+        link: Link,
+        gate: Gate,
+        calibration: Calibration,
+        start: FieldPose,
+        sampler: Option<Sampler>,
+    ) -> AmigaVehicle {
         let now = Instant::now();
-        AmigaVehicle { link, gate, calibration, started: now, next_tick: now, last: start }
+        let sent = link.stats().twists_sent;
+        AmigaVehicle {
+            link,
+            gate,
+            calibration,
+            name: name.to_string(),
+            sampler,
+            started: now,
+            next_tick: now,
+            last: start,
+            rate: (now, sent, 0.0),
+        }
     }
 
     /// The link's statistics (connections, commands, latency).
@@ -159,15 +218,60 @@ impl Vehicle for AmigaVehicle {
         let dt = Duration::from_secs_f64(dt_s.max(0.0));
         self.next_tick = (self.next_tick + dt).max(Instant::now());
         std::thread::sleep(self.next_tick.saturating_duration_since(Instant::now()));
+        let (since, sent, _) = self.rate;
+        let window = since.elapsed().as_secs_f64();
+        if window >= 1.0 {
+            let now_sent = self.link.stats().twists_sent;
+            self.rate = (Instant::now(), now_sent, now_sent.saturating_sub(sent) as f64 / window);
+        }
     }
 
     fn time_s(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
     }
 
-    /// The localisation gate on the newest estimate.
+    /// The command link, then the localisation gate on the newest estimate.
     fn fault(&mut self) -> Option<String> {
+        let stats = self.link.stats();
+        // Down once a command has been tried: before the first, nothing has been lost.
+        if !stats.canbus_up && stats.twists_sent + stats.twists_failed > 0 {
+            let why = stats.last_error.as_deref().unwrap_or("no answer");
+            return Some(format!("the link to the canbus service is down ({why})"));
+        }
         self.gate.refuses(self.link.estimate().as_ref())
+    }
+
+    fn link(&self) -> Option<LinkState> {
+        let stats = self.link.stats();
+        let estimate = self.link.estimate();
+        Some(LinkState {
+            robot: self.name.clone(),
+            connected: stats.canbus_up && stats.filter_up,
+            command_rate_hz: self.rate.2,
+            latency_ms: stats.last_latency_ms,
+            estimate_age_s: estimate.as_ref().map(|e| e.received.elapsed().as_secs_f64()),
+            converged: estimate.as_ref().is_some_and(|e| e.state.has_converged),
+            sigma_m: estimate.as_ref().map(sigma_m).filter(|s| s.is_finite()),
+            reconnects: stats.reconnects,
+        })
+    }
+
+    /// The robot file's sample program, with the robot held at rest (the link repeats the
+    /// zero twist); without one, the dwell.
+    fn sample(&mut self, site: &SampleSite<'_>, dwell_s: f64) -> Result<(), String> {
+        self.send(Command::default());
+        match &self.sampler {
+            Some(sampler) => {
+                let taken = sampler.take(site);
+                // The control periods restart from now: the sample took what it took.
+                self.next_tick = Instant::now();
+                taken
+            }
+            None => {
+                self.advance(dwell_s);
+                Ok(())
+            }
+        }
     }
 }
 

@@ -12,7 +12,7 @@ use super::common::{
 use crate::mission::Severity;
 use crate::sim::{SimConfig, journal};
 use crate::tui::headless;
-use crate::tui::term::{UiOptions, UiOutcome};
+use crate::tui::term::{Drive, UiOptions, UiOutcome};
 
 /// The arguments of `furrow sim`.
 #[derive(clap::Args, Debug)]
@@ -68,13 +68,20 @@ pub struct RunArgs {
     json: Option<PathBuf>,
     #[command(flatten)]
     force: Force,
+    /// Drive the real robot this robot file names (robots/NAME.yaml) instead of the
+    /// simulated one; the UI asks before the first motion.
+    #[arg(long, value_name = "ROBOT_FILE")]
+    vehicle: Option<PathBuf>,
+    /// With --vehicle and --headless: start moving without asking (there is no UI to ask).
+    #[arg(long, requires = "vehicle")]
+    go: bool,
 }
 
 /// `furrow sim`: headless, as fast as possible unless `--speed` says otherwise.
 pub fn sim(args: SimArgs) -> Result<(), CliError> {
     let SimArgs { mission, speed, seed, json, force: Force { force }, journal, resume } = args;
     let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false, force };
-    run_mission(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
+    run_mission(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref(), None)
 }
 
 /// `furrow run`: the terminal UI when both stdin and stdout are a terminal (the keys come
@@ -90,10 +97,34 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         fps,
         json,
         force: Force { force },
+        vehicle,
+        go,
     } = args;
     let ui = !headless && io::stdout().is_terminal() && io::stdin().is_terminal();
+    if vehicle.is_some() {
+        if speed != 1.0 {
+            return Err(CliError::Usage(
+                "a real robot runs in real time: leave out --speed".into(),
+            ));
+        }
+        if !ui && !go {
+            return Err(CliError::Usage(
+                "a headless run on a real robot starts only with --go (there is no UI to ask \
+                 before the first motion)"
+                    .into(),
+            ));
+        }
+        if resume.is_some() {
+            return Err(CliError::Usage(
+                "resuming a run on a real robot is not built yet: start the remaining samples \
+                 as a new mission"
+                    .into(),
+            ));
+        }
+    }
     let how = RunHow { speed, seed, fps, ui, force };
-    run_mission(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref())
+    let (journal, resume) = (journal.as_deref(), resume.as_deref());
+    run_mission(&mission, how, json.as_deref(), journal, resume, vehicle.as_deref())
 }
 
 /// How `furrow sim` and `furrow run` run a mission.
@@ -116,6 +147,7 @@ fn run_mission(
     json: Option<&Path>,
     journal_path: Option<&Path>,
     resume: Option<&Path>,
+    vehicle: Option<&Path>,
 ) -> Result<(), CliError> {
     let valid = how.speed >= 0.0 && how.speed.is_finite() && how.fps > 0.0 && how.fps.is_finite();
     if !valid {
@@ -137,6 +169,12 @@ fn run_mission(
         return Err(CliError::MissionErrors);
     }
     let config = SimConfig { seed: how.seed, ..SimConfig::default() };
+    // The robot, connected and localised, before the journal is made: a robot that is not
+    // ready leaves nothing behind.
+    let drive = match vehicle {
+        Some(file) => super::robot::connect(file, &mission)?,
+        None => Drive::Simulator,
+    };
     let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
     let journal_error = |e: journal::JournalError| CliError::Journal(e.to_string());
     let journal = match resume {
@@ -163,16 +201,21 @@ fn run_mission(
     let started = std::time::Instant::now();
     let options = UiOptions { speed: how.speed, fps: how.fps };
     let outcome = if how.ui {
-        crate::tui::term::run(mission.clone(), config, journal, options)
+        crate::tui::term::run(mission.clone(), config, journal, options, drive)
             .map_err(|e| CliError::Output(format!("the terminal: {e}")))?
     } else {
-        let (run, watching) = headless::start(mission.clone(), config, journal, options);
+        let (run, watching) = headless::start(mission.clone(), config, journal, options, drive);
         if let Err(e) = watching {
             err_line!("warning: signals cannot be caught ({e}); SIGTERM ends furrow at once");
         }
         run.finish(say)
     };
-    let UiOutcome { report, journal_error: journal_problem, signal } = outcome;
+    let UiOutcome { report, started: run_started, journal_error: journal_problem, signal } =
+        outcome;
+    if !run_started {
+        say("the operator did not start the robot; it did not move");
+        return Ok(());
+    }
     let Some(report) = report else {
         return Err(CliError::Run(
             "the run ended without a report (it panicked); the journal keeps what it did".into(),

@@ -245,6 +245,8 @@ pub(super) fn snapshot(
         path,
         trail,
         candidate: None,
+        fault: status.fault.map(str::to_string),
+        link: status.link.cloned(),
     }
 }
 
@@ -290,6 +292,8 @@ mod tests {
             cross_track_m: 0.0,
             max_cross_track_m: 0.0,
             min_clearance_m: None,
+            fault: None,
+            link: None,
         }
     }
 

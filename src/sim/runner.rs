@@ -25,8 +25,9 @@ use crate::robot::{FieldPose, clearance};
 
 use super::SimConfig;
 use super::report::{Failure, Report, SampleReport, SampleStatus};
-use super::vehicle::Vehicle;
+use super::vehicle::{LinkState, Vehicle};
 use measure::{Measure, PhaseHead, PhaseStats, Problem};
+use phases::SampleAt;
 use protocol::{Listener, Pending};
 
 pub use protocol::{Detach, Directive, Event, ReplanReport, Status, Supervisor};
@@ -50,6 +51,7 @@ pub fn supervise<V: Vehicle + ?Sized, S: Supervisor>(
     vehicle: &mut V,
     supervisor: &mut S,
 ) -> Report {
+    let link = vehicle.link();
     let mut r = Runner {
         mission,
         config,
@@ -74,6 +76,7 @@ pub fn supervise<V: Vehicle + ?Sized, S: Supervisor>(
                 at: mission.start,
             },
             op: Operator::default(),
+            link,
         },
     };
     let mut aborted = false;
@@ -140,6 +143,8 @@ struct State {
     measure: Measure,
     cursor: Cursor,
     op: Operator,
+    /// The vehicle's link state, as of the last tick.
+    link: Option<LinkState>,
 }
 
 /// The controllers' side: the limits, the last command, the pose filter, the way the robot
@@ -173,8 +178,8 @@ struct Operator {
     paused: bool,
     /// The planner an operator chose, replacing the mission's.
     planner: Option<crate::planner::PlannerKind>,
-    /// A vehicle fault was reported and the operator has not resumed since.
-    faulted: bool,
+    /// The vehicle fault reported, until the operator resumes.
+    fault: Option<String>,
 }
 
 impl State {
@@ -196,6 +201,8 @@ impl State {
             cross_track_m: m.xte_now_m,
             max_cross_track_m: m.max_xte_m(),
             min_clearance_m: m.min_clearance_m,
+            fault: self.op.fault.as_deref(),
+            link: self.link.as_ref(),
         }
     }
 }
@@ -217,6 +224,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// One tick: takes the supervisor's directives.
     fn poll(&mut self) {
         self.s.cursor.tick += 1;
+        self.s.link = self.vehicle.link();
         loop {
             let status = self.s.status(&*self.vehicle);
             let Some(directive) = self.sup.poll(&status) else { break };
@@ -245,6 +253,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     fn hold(&mut self) {
         self.s.op.paused = true;
         loop {
+            self.s.link = self.vehicle.link();
             let status = self.s.status(&*self.vehicle);
             let directive = self.sup.wait(&status);
             self.take(directive);
@@ -255,7 +264,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         self.s.op.paused = false;
         self.s.op.pending.pause = false;
         // A fault still there after the resume is reported again.
-        self.s.op.faulted = false;
+        self.s.op.fault = None;
     }
 
     fn finish_sample(&mut self, step: &program::Step, status: SampleStatus) {
@@ -356,8 +365,10 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                     );
                     None
                 }
-                Phase::Sample { row, y_m: y, dwell_s, .. } => {
-                    Some(self.sample(trip, *row, *y, *dwell_s))
+                Phase::Sample { row, y_m, dwell_s, label, .. } => {
+                    let index = sample.unwrap_or(0);
+                    let (row, y_m, dwell_s, label) = (*row, *y_m, *dwell_s, label.as_deref());
+                    Some(self.sample(trip, SampleAt { index, label, row, y_m, dwell_s }))
                 }
             };
             let name = format!("phase {} ({})", n + 1, phase_name(phase));
@@ -448,11 +459,24 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     }
 
     /// A vehicle fault, if there is one now: reported once (until the operator resumes) and
-    /// turned into a pause.
-    fn faulted(&mut self) -> bool {
-        let Some(why) = self.vehicle.fault() else { return false };
-        if !self.s.op.faulted {
-            self.s.op.faulted = true;
+    /// turned into a pause. On a real robot (a vehicle with a link) the geofence is a fault
+    /// too: a wheel on the plants, or out of the headland in a row switch.
+    fn faulted(&mut self, on_switch: bool) -> bool {
+        let geofence = |vehicle: &V| {
+            let pose = vehicle.true_pose();
+            let (field, robot) = (&self.mission.field, &self.mission.robot);
+            let row = clearance::check(field, robot, pose).violated_row;
+            let breach = breach(field, robot, pose, row, on_switch)?;
+            Some(format!("geofence: {}", breach.1))
+        };
+        let fault = match self.vehicle.fault() {
+            Some(why) => Some(why),
+            None if self.s.link.is_some() => geofence(self.vehicle),
+            None => None,
+        };
+        let Some(why) = fault else { return false };
+        if self.s.op.fault.is_none() {
+            self.s.op.fault = Some(why.clone());
             let (tick, time_s) = (self.s.cursor.tick, self.vehicle.time_s());
             self.emit(Event::Fault { tick, time_s, why });
         }
@@ -464,7 +488,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// reports a fault, the command is only ever a braking one.
     fn step(&mut self, command: Command, stats: &mut PhaseStats, on_switch: bool) {
         let dt = self.config.control.dt_s;
-        let command = if self.faulted() {
+        let command = if self.faulted(on_switch) {
             self.s.drive.limits.clamp(self.s.drive.previous, Command::default(), dt)
         } else {
             command
@@ -483,19 +507,10 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         stats.clearance(check.clearance_m);
         self.s.measure.step(moved, check.clearance_m);
         // The geometry is checked until the phase's first problem: later ones follow from it.
-        if !stats.has_problem() {
-            let why = if let Some(row) = check.violated_row {
-                Some((Some(row), format!("a wheel runs over the plants of row {row}")))
-            } else if on_switch && !clearance::inside_headland(field, robot, pose) {
-                Some((None, "the robot leaves the headland".to_string()))
-            } else {
-                clearance::obstacle_hit(field, robot, pose).map(|o| {
-                    (None, format!("the robot runs into the headland obstacle `{}`", o.name))
-                })
-            };
-            if let Some((row, why)) = why {
-                stats.flag(Problem { row, why, time_s: self.vehicle.time_s(), pose });
-            }
+        if !stats.has_problem()
+            && let Some((row, why)) = breach(field, robot, pose, check.violated_row, on_switch)
+        {
+            stats.flag(Problem { row, why, time_s: self.vehicle.time_s(), pose });
         }
         self.poll();
     }
@@ -510,6 +525,26 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             );
             self.step(command, stats, on_switch);
         }
+    }
+}
+
+/// Whether the robot at `pose` breaks the field's geometry: a wheel on a row's plants (the
+/// row `clearance::check` found violated), the robot out of the headland in a row switch, or
+/// into a headland obstacle; the row, and why.
+fn breach(
+    field: &crate::field::Field,
+    robot: &crate::robot::Robot,
+    pose: FieldPose,
+    violated_row: Option<u32>,
+    on_switch: bool,
+) -> Option<(Option<u32>, String)> {
+    if let Some(row) = violated_row {
+        Some((Some(row), format!("a wheel runs over the plants of row {row}")))
+    } else if on_switch && !clearance::inside_headland(field, robot, pose) {
+        Some((None, "the robot leaves the headland".to_string()))
+    } else {
+        clearance::obstacle_hit(field, robot, pose)
+            .map(|o| (None, format!("the robot runs into the headland obstacle `{}`", o.name)))
     }
 }
 

@@ -1,6 +1,8 @@
 //! The vehicle: what the runner drives. [`SimVehicle`] is a skid-steer (unicycle) model with
-//! actuator limits, wheel slip and a noisy pose estimate, all seeded; a bridge to the real
-//! robot would implement [`Vehicle`] too, and the runner would not change.
+//! actuator limits, wheel slip and a noisy pose estimate, all seeded; a bridge to a real
+//! robot (`crate::amiga::AmigaVehicle`) implements [`Vehicle`] too, and the runner does not
+//! know which it drives: a real robot differs only in what the trait's provided methods say
+//! ([`Vehicle::fault`], [`Vehicle::link`], [`Vehicle::sample`]).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -27,6 +29,61 @@ pub trait Vehicle {
     /// it before every command, brakes to rest and pauses the run. The simulator has none.
     fn fault(&mut self) -> Option<String> {
         None
+    }
+    /// The state of a real robot's link and localisation, for the operator; `None` for the
+    /// simulator. A vehicle that has a link is a real robot: a breach of the rows or the
+    /// headland (which the simulator only records) stops it, as a fault.
+    fn link(&self) -> Option<LinkState> {
+        None
+    }
+    /// Takes the sample at `site`, the robot at rest there: the simulator stands still for
+    /// the dwell; a real robot runs its arm's action and waits for its result. `Err` says
+    /// why the sample failed (the mission's `on_unreachable` policy then applies).
+    fn sample(&mut self, site: &SampleSite<'_>, dwell_s: f64) -> Result<(), String> {
+        let _ = site;
+        self.send(Command::default());
+        self.advance(dwell_s);
+        Ok(())
+    }
+}
+
+/// Where a sample is taken: the mission's sample and the robot's pose there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleSite<'a> {
+    /// The mission's sample number (1-based).
+    pub index: usize,
+    pub label: Option<&'a str>,
+    pub row: u32,
+    pub y_m: f64,
+    pub pose_in_field: FieldPose,
+}
+
+/// What the operator sees of a real robot's link and localisation.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct LinkState {
+    /// The robot, as its configuration names it (`amiga at 10.95.76.1`).
+    pub robot: String,
+    /// Both the command and the estimate connections are up.
+    pub connected: bool,
+    /// Commands sent per second, over the last second or so.
+    pub command_rate_hz: f64,
+    /// The last command's round trip.
+    pub latency_ms: Option<f64>,
+    /// How old the newest estimate is.
+    pub estimate_age_s: Option<f64>,
+    pub converged: bool,
+    /// The larger standard deviation of the position estimate (x or y).
+    pub sigma_m: Option<f64>,
+    pub reconnects: u64,
+}
+
+/// The mission's start in the field frame: its lane's centre line, its y, facing its way.
+pub fn start_pose(mission: &crate::mission::Mission) -> FieldPose {
+    let start = mission.start;
+    FieldPose {
+        x_m: mission.field.lane_x_m(start.lane),
+        y_m: start.y_m,
+        yaw_rad: crate::control::pid::facing_yaw(start.heading == crate::planner::Heading::Up),
     }
 }
 
@@ -77,13 +134,7 @@ impl SimVehicle {
 
     /// The robot standing at the mission's start pose, at rest, at time 0.
     pub fn at_start(mission: &crate::mission::Mission, noise: Noise, seed: u64) -> SimVehicle {
-        let start = mission.start;
-        let pose = FieldPose {
-            x_m: mission.field.lane_x_m(start.lane),
-            y_m: start.y_m,
-            yaw_rad: crate::control::pid::facing_yaw(start.heading == crate::planner::Heading::Up),
-        };
-        SimVehicle::new(pose, Limits::of(&mission.robot), noise, seed)
+        SimVehicle::new(start_pose(mission), Limits::of(&mission.robot), noise, seed)
     }
 
     fn gauss(&mut self, sigma: f64) -> f64 {

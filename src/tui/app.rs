@@ -22,6 +22,8 @@ pub const REPLAN_SLACK_M: f64 = 10.0;
 /// Where the run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RunState {
+    /// A real robot, not yet started: the operator confirms the first motion.
+    Ready,
     Running,
     Paused,
     Done,
@@ -32,6 +34,7 @@ pub enum RunState {
 impl RunState {
     pub fn name(self) -> &'static str {
         match self {
+            RunState::Ready => "READY",
             RunState::Running => "RUNNING",
             RunState::Paused => "PAUSED",
             RunState::Done => "DONE",
@@ -51,6 +54,8 @@ pub enum Overlay {
     Replan,
     /// The run's recap, once it has ended.
     Recap,
+    /// A real robot: drive it? (before the first motion)
+    ConfirmDrive,
 }
 
 /// Where a replan asked for with `p` is. The first `p` asks the run for a candidate (which
@@ -127,6 +132,10 @@ pub struct App {
     /// The recap, once the run has ended.
     pub recap: Option<String>,
     pub quit: bool,
+    /// The real robot this run drives (its name), `None` on the simulator.
+    pub real_robot: Option<String>,
+    /// The operator confirmed the first motion of a real robot: start the run.
+    pub go: bool,
 }
 
 impl App {
@@ -149,7 +158,18 @@ impl App {
             view_noted: false,
             recap: None,
             quit: false,
+            real_robot: None,
+            go: false,
         }
+    }
+
+    /// The app for a run on the real robot `robot`: ready, asking before the first motion.
+    pub fn on_robot(mut self, robot: &str) -> App {
+        self.real_robot = Some(robot.to_string());
+        self.state = RunState::Ready;
+        self.overlay = Overlay::ConfirmDrive;
+        self.speed = 1.0;
+        self
     }
 
     /// The app for `mission`, with its field's map.
@@ -250,6 +270,9 @@ impl App {
                         let why = match self.overlay {
                             Overlay::ConfirmQuit => {
                                 "the quit question is open (y quits, n goes on)"
+                            }
+                            Overlay::ConfirmDrive => {
+                                "the robot has not started (g drives it, q quits)"
                             }
                             _ => "no such key (? lists them)",
                         };
@@ -447,6 +470,10 @@ impl App {
 
     fn act_on(&mut self, action: Action, key: &str) -> Vec<RunCommand> {
         let mut commands = Vec::new();
+        if self.state == RunState::Ready {
+            self.before_start(action, key);
+            return commands;
+        }
         match action {
             Action::TogglePause if self.running() => {
                 let (state, command) = match self.state {
@@ -456,6 +483,9 @@ impl App {
                 self.pause_sent = Some(state == RunState::Paused);
                 self.state = state;
                 commands.push(command);
+            }
+            Action::Faster | Action::Slower if self.real_robot.is_some() => {
+                self.ignored(key, "a real robot runs in real time");
             }
             Action::Faster | Action::Slower if self.running() => {
                 let factor = if action == Action::Faster { 2.0 } else { 0.5 };
@@ -537,6 +567,7 @@ impl App {
                 self.overlay = Overlay::None;
             }
             Action::Cancel => self.overlay = Overlay::None,
+            Action::Go => self.ignored(key, "the run has started"),
             Action::TogglePause
             | Action::Faster
             | Action::Slower
@@ -547,6 +578,26 @@ impl App {
             }
         }
         commands
+    }
+
+    /// A real robot not yet started: only `g` starts it (the terminal loop then starts the
+    /// run), `q` leaves without a motion; the help can be read meanwhile.
+    fn before_start(&mut self, action: Action, key: &str) {
+        match action {
+            Action::Go => {
+                let robot = self.real_robot.clone().unwrap_or_default();
+                self.note_key(key, format!("the operator starts the real robot {robot}"));
+                self.state = RunState::Running;
+                self.overlay = Overlay::None;
+                self.go = true;
+            }
+            Action::Quit | Action::Cancel if self.overlay == Overlay::ConfirmDrive => {
+                self.quit = true;
+            }
+            Action::Help => self.overlay = Overlay::Help,
+            Action::Cancel | Action::Quit => self.overlay = Overlay::ConfirmDrive,
+            _ => self.ignored(key, "the robot has not started (g drives it, q quits)"),
+        }
     }
 }
 

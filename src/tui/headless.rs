@@ -2,16 +2,21 @@
 //! its log as progress lines, and the same [`UiOutcome`] as [`super::term::run`]. SIGHUP,
 //! SIGTERM and SIGINT (Ctrl-C) pause the robot and leave the run, as in the UI, through the
 //! one watcher of [`super::signals`]. It prints nothing itself: the caller gets each line.
+//!
+//! The operator's commands come as lines on standard input: `pause`, `resume`, `skip`,
+//! `replan` and `quit` (a script, or a person over SSH, answers a fault's pause this way);
+//! an input that ends (none, `/dev/null`) leaves the run to go on by itself.
 
 use std::io;
-use std::sync::mpsc::Receiver;
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::signals::{self, Watcher, detach_for};
-use super::term::{UiOptions, UiOutcome};
+use super::term::{Drive, UiOptions, UiOutcome};
 use crate::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
 use crate::mission::Mission;
+use crate::sim::Detach;
 use crate::sim::SimConfig;
 use crate::sim::journal::Journal;
 use crate::units::duration;
@@ -35,14 +40,46 @@ pub fn start(
     config: SimConfig,
     journal: Journal,
     options: UiOptions,
+    drive: Drive,
 ) -> (Headless, io::Result<()>) {
     let (tx, updates) = std::sync::mpsc::channel();
     let options =
         LiveOptions { speed: options.speed, fps: options.fps, after_replay: AfterReplay::Go };
-    let run = LiveRun::start(mission, config, journal, options, move |update| {
+    let to_log = tx.clone();
+    let run = drive.start(mission, config, journal, options, move |update| {
         // Snapshots are for the UI.
         if !matches!(update, Update::Snapshot(_)) {
             let _ = tx.send(update);
+        }
+    });
+    let from_stdin = run.commands();
+    std::thread::spawn(move || {
+        for line in io::stdin().lines() {
+            let Ok(line) = line else { break };
+            let command = match line.trim() {
+                "" => continue,
+                "pause" => RunCommand::Pause,
+                "resume" => RunCommand::Resume,
+                "skip" => RunCommand::SkipSample,
+                "replan" => RunCommand::ReplanNextPlanner,
+                "quit" => RunCommand::Detach(Detach::Quit),
+                other => {
+                    let shown: String = other.chars().take(40).collect();
+                    let text = format!(
+                        "input `{}` is no command (pause, resume, skip, replan, quit)",
+                        shown.escape_debug()
+                    );
+                    let _ = to_log.send(Update::Log(0.0, text));
+                    continue;
+                }
+            };
+            // A quit brakes first, as in the UI, so the journal holds where the robot stopped.
+            if command == RunCommand::Detach(Detach::Quit) {
+                let _ = from_stdin.send(RunCommand::Pause);
+            }
+            if from_stdin.send(command).is_err() {
+                break;
+            }
         }
     });
     let caught = Arc::new(Mutex::new(None));
@@ -71,13 +108,22 @@ impl Headless {
         let Headless { run, updates, watcher, caught } = self;
         let mut last_line = Instant::now();
         let mut journal_error = None;
-        for update in updates {
+        // Until the run's end: its last update, or its thread's end (a panic) once nothing
+        // more is queued; the input's reader holds a sender, so the channel stays open.
+        loop {
+            let update = match updates.recv_timeout(std::time::Duration::from_millis(200)) {
+                Ok(update) => update,
+                Err(RecvTimeoutError::Timeout) if run.is_finished() => break,
+                Err(RecvTimeoutError::Timeout) => continue,
+                Err(RecvTimeoutError::Disconnected) => break,
+            };
             let line = match update {
                 Update::Progress(..) if last_line.elapsed().as_secs_f64() < 1.0 => None,
                 Update::Log(t, text) | Update::Progress(t, text) => Some((t, text)),
                 Update::Finished(finished) => {
                     journal_error = finished.journal_error;
-                    None
+                    // The last update (the input's reader may hold the channel open).
+                    break;
                 }
                 Update::Snapshot(_) => None,
             };
@@ -91,6 +137,6 @@ impl Headless {
         }
         let report = run.join();
         let signal = caught.lock().ok().and_then(|c| *c);
-        UiOutcome { report, journal_error, signal }
+        UiOutcome { report, started: true, journal_error, signal }
     }
 }

@@ -30,12 +30,22 @@ pub enum Action {
     Quit,
     Confirm,
     Cancel,
+    /// Start a real robot (its first motion).
+    Go,
 }
 
 /// The key map: every key the help overlay lists.
 pub fn action_for(key: KeyEvent, overlay: Overlay) -> Option<Action> {
     if key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c') {
         return Some(Action::Quit);
+    }
+    if overlay == Overlay::ConfirmDrive {
+        return match key.code {
+            KeyCode::Char('g') => Some(Action::Go),
+            KeyCode::Char('q') | KeyCode::Esc => Some(Action::Quit),
+            KeyCode::Char('?') => Some(Action::Help),
+            _ => None,
+        };
     }
     if overlay == Overlay::ConfirmQuit {
         return match key.code {
@@ -78,8 +88,9 @@ pub fn action_for(key: KeyEvent, overlay: Overlay) -> Option<Action> {
 
 /// The keys, for the help overlay.
 pub const KEYS: &[(&str, &str)] = &[
+    ("g", "a real robot: start it (asked once, before its first motion)"),
     ("space", "pause / resume (the robot stops safely first)"),
-    ("+ / -", "simulation speed up / down"),
+    ("+ / -", "simulation speed up / down (a real robot runs in real time)"),
     ("n", "skip the current sample"),
     ("p", "replan with the next planner: shows it; p or Enter applies it"),
     ("y", "apply a shown replan that is much longer"),
@@ -117,6 +128,7 @@ impl Action {
     /// key press).
     pub(super) fn key(self) -> &'static str {
         match self {
+            Action::Go => "g",
             Action::TogglePause => "space",
             Action::Faster => "+",
             Action::Slower => "-",

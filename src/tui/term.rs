@@ -21,7 +21,47 @@ use super::signals::{self, detach_for};
 use crate::live::{AfterReplay, LiveOptions, LiveRun};
 use crate::mission::Mission;
 use crate::sim::journal::Journal;
-use crate::sim::{Detach, Report, SimConfig};
+use crate::sim::{Detach, Report, SimConfig, Vehicle};
+
+/// What a run drives.
+pub enum Drive {
+    /// The simulated robot, at the mission's start.
+    Simulator,
+    /// A real robot (named for the operator): the UI asks before its first motion, and a
+    /// headless run needs the caller's explicit go.
+    Robot { name: String, vehicle: Box<dyn Vehicle + Send> },
+}
+
+impl std::fmt::Debug for Drive {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Drive::Simulator => write!(f, "Simulator"),
+            Drive::Robot { name, .. } => write!(f, "Robot({name})"),
+        }
+    }
+}
+
+impl Drive {
+    /// Starts `mission` live on what this drives.
+    pub(super) fn start(
+        self,
+        mission: Mission,
+        config: SimConfig,
+        journal: Journal,
+        options: LiveOptions,
+        watch: impl FnMut(crate::live::Update) + Send + 'static,
+    ) -> LiveRun {
+        let channel = mpsc::channel();
+        match self {
+            Drive::Simulator => {
+                LiveRun::start_on(channel, mission, config, journal, options, watch)
+            }
+            Drive::Robot { vehicle, .. } => {
+                LiveRun::start_driving(channel, mission, config, journal, options, vehicle, watch)
+            }
+        }
+    }
+}
 
 /// How to run the UI.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,7 +75,10 @@ pub struct UiOptions {
 /// How the UI (or a headless run) ended.
 #[derive(Debug)]
 pub struct UiOutcome {
+    /// `None`: the run panicked, or a real robot's run was never started (`started`).
     pub report: Option<Report>,
+    /// The run was started (a real robot's only once the operator said go).
+    pub started: bool,
     pub journal_error: Option<String>,
     /// The number of the signal that ended it, if one did.
     pub signal: Option<i32>,
@@ -72,12 +115,15 @@ fn enter() -> io::Result<(Guard, Terminal<CrosstermBackend<Stdout>>)> {
     Ok((guard, terminal))
 }
 
-/// Runs `mission` live under the terminal UI until the operator quits (or a signal comes).
+/// Runs `mission` live on `drive` under the terminal UI until the operator quits (or a
+/// signal comes). A real robot's run starts only when the operator answers the question
+/// before its first motion; until then nothing is sent to it but the link's stops.
 pub fn run(
     mission: Mission,
     config: SimConfig,
     journal: Journal,
     options: UiOptions,
+    drive: Drive,
 ) -> io::Result<UiOutcome> {
     let (tx, rx) = mpsc::channel::<UiEvent>();
     // In raw mode Ctrl-C is a key, but SIGINT and SIGQUIT can still come from `kill` or a
@@ -107,12 +153,15 @@ pub fn run(
     });
     let mut app = App::for_mission(&mission);
     app.speed = options.speed;
+    if let Drive::Robot { name, .. } = &drive {
+        app = app.on_robot(name);
+    }
     let live_options =
         LiveOptions { speed: options.speed, fps: options.fps, after_replay: AfterReplay::Pause };
     let to_ui = tx;
-    let run = LiveRun::start(mission, config, journal, live_options, move |update| {
-        let _ = to_ui.send(UiEvent::Run(update));
-    });
+    // Started at once on the simulator; on a real robot when the operator says go.
+    let mut waiting = Some((drive, mission, config, journal));
+    let mut run: Option<LiveRun> = None;
     let frame = Duration::from_secs_f64(1.0 / options.fps.clamp(0.5, 120.0));
     let mut dirty = true;
     let mut drawn: Option<Instant> = None;
@@ -127,7 +176,17 @@ pub fn run(
             drawn = Some(Instant::now());
             dirty = false;
         }
-        if app.quit && finished.is_some() {
+        if run.is_none()
+            && (app.go || app.real_robot.is_none())
+            && let Some((drive, mission, config, journal)) = waiting.take()
+        {
+            let to_ui = to_ui.clone();
+            run = Some(drive.start(mission, config, journal, live_options, move |update| {
+                let _ = to_ui.send(UiEvent::Run(update));
+            }));
+        }
+        // Finished, or never started.
+        if app.quit && (finished.is_some() || run.is_none()) {
             break;
         }
         // Nothing to draw: block until something happens (a paused UI uses no processor).
@@ -154,12 +213,15 @@ pub fn run(
             _ => {}
         }
         for command in app.update(event) {
-            run.send(command);
+            if let Some(run) = &run {
+                run.send(command);
+            }
         }
         dirty = true;
     }
     drop(guard);
     watcher.close();
-    let report = run.join();
-    Ok(UiOutcome { report, journal_error: finished.flatten(), signal })
+    let started = run.is_some();
+    let report = run.and_then(LiveRun::join);
+    Ok(UiOutcome { report, started, journal_error: finished.flatten(), signal })
 }

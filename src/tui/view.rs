@@ -9,7 +9,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget, Wrap};
 
 use super::app::{
-    App, Candidate, KEYS, Overlay, REPLAN_LONGER_LIMIT, ReplanStep, clock, signed_change,
+    App, Candidate, KEYS, Overlay, REPLAN_LONGER_LIMIT, ReplanStep, RunState, clock, signed_change,
 };
 use super::text::target_words;
 use crate::program::text::{phase_brief, phase_now};
@@ -98,11 +98,20 @@ impl App {
         let s = &self.snapshot;
         let eta = s.eta_s.map_or("-".to_string(), clock);
         let speed = if self.speed > 0.0 { format!("{}x", self.speed) } else { "max".into() };
-        let state = format!("[{}]", self.state.name());
+        let state = match (&s.fault, self.state) {
+            (Some(_), RunState::Paused) => "[FAULT]".to_string(),
+            _ => format!("[{}]", self.state.name()),
+        };
         let tail = format!(" {} ETA {eta} {speed}  ? help", clock(s.time_s));
         let width = usize::from(width);
+        // A real robot's marking is never left out, whatever the width.
+        let real = self.real_robot.is_some();
+        let marking = if real { " REAL ROBOT " } else { " furrow " };
         let fixed = |brand: bool, names: &str| {
-            (if brand { 8 } else { 0 }) + names.chars().count() + state.len() + tail.len()
+            (if brand || real { marking.len() } else { 0 })
+                + names.chars().count()
+                + state.len()
+                + tail.len()
         };
         let full = format!(" {} | {} | {} ", self.mission, self.field, s.planner);
         let no_field = format!(" {} | {} ", self.mission, s.planner);
@@ -126,8 +135,11 @@ impl App {
             }
         };
         let mut spans = Vec::new();
-        if brand {
-            spans.push(Span::styled(" furrow ", Style::default().add_modifier(Modifier::REVERSED)));
+        if real {
+            let style = Style::default().add_modifier(Modifier::REVERSED | Modifier::BOLD);
+            spans.push(Span::styled(marking, style));
+        } else if brand {
+            spans.push(Span::styled(marking, Style::default().add_modifier(Modifier::REVERSED)));
         }
         spans.push(Span::raw(names));
         spans.push(Span::styled(state, Style::default().add_modifier(Modifier::BOLD)));
@@ -411,15 +423,31 @@ impl Widget for &App {
                 })
                 .areas(body);
             self.map(left, buf);
-            let [position, action, stats] = Layout::default()
+            // A real robot's link panel (two lines; three when the screen is tall and the
+            // run is paused for a fault) between the action and the statistics.
+            let link_rows: u16 = match (&self.real_robot, &self.snapshot.fault) {
+                (None, _) => 0,
+                (Some(_), Some(_)) if area.height >= 30 => 6,
+                (Some(_), Some(_)) => 5,
+                (Some(_), None) => 4,
+            };
+            let [position, action, link, stats] = Layout::default()
                 .direction(Direction::Vertical)
                 .constraints([
                     Constraint::Length(if wide { 5 } else { 4 }),
                     Constraint::Length(if wide { 8 } else { 7 }),
-                    Constraint::Min(4),
+                    Constraint::Length(link_rows),
+                    Constraint::Min(3),
                 ])
                 .areas(right);
             let width = usize::from(right.width.saturating_sub(2));
+            if link_rows > 0 {
+                let rows = usize::from(link_rows - 2);
+                Paragraph::new(super::robot_panel::link_lines(&self.snapshot, rows))
+                    .block(panel(&super::robot_panel::link_title(&self.snapshot)))
+                    .wrap(Wrap { trim: true })
+                    .render(link, buf);
+            }
             Paragraph::new(self.row_position(width, wide))
                 .block(panel("row position"))
                 .render(position, buf);
@@ -463,6 +491,7 @@ impl Widget for &App {
                     .wrap(Wrap { trim: false })
                     .render(box_area, buf);
             }
+            Overlay::ConfirmDrive => self.confirm_drive_box(area, buf),
             Overlay::ConfirmQuit => {
                 let box_area = centered(area, 50.min(area.width), 6);
                 Clear.render(box_area, buf);

@@ -6,12 +6,17 @@ the request's URI, as the robot's canbus service decodes them) and `filter` publ
 FilterState on /state at 20 Hz. Behind them a unicycle with the Amiga's speed limits, which
 stops when twists stop arriving (after --command-timeout). Listens on 127.0.0.1 only,
 prints `ready` once serving and `twist SPEED YAW_RATE` for every command it takes, and exits
-by itself after --lifetime seconds.
+by itself after --lifetime seconds. The filter's position carries seeded noise (--noise, a
+standard deviation in metres). With --state FILE the robot's pose is kept in FILE (written
+at every step, read at the start), so a fake killed and started again stands where the
+robot stood: the robot outlives its services.
 """
 
 import argparse
 import asyncio
 import math
+import os
+import random
 import time
 
 import grpc
@@ -26,10 +31,18 @@ from google.protobuf.empty_pb2 import Empty
 
 
 class Robot:
-    def __init__(self, x, y, yaw):
+    def __init__(self, x, y, yaw, noise):
         self.x, self.y, self.yaw = x, y, yaw
         self.twist = (0.0, 0.0)
         self.twist_at = None
+        self.noise = noise
+        self.rng = random.Random(1)
+
+    def save(self, path):
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(f"{self.x!r} {self.y!r} {self.yaw!r}\n")
+        os.replace(tmp, path)
 
     def step(self, dt, command_timeout):
         fresh = self.twist_at is not None and time.monotonic() - self.twist_at <= command_timeout
@@ -48,7 +61,9 @@ class Robot:
                 rotation=Rotation3F64(
                     unit_quaternion=QuaternionF64(imag=Vec3F64(z=math.sin(half)), real=math.cos(half))
                 ),
-                translation=Vec3F64(x=self.x, y=self.y),
+                translation=Vec3F64(
+                    x=self.x + self.rng.gauss(0.0, self.noise), y=self.y + self.rng.gauss(0.0, self.noise)
+                ),
             ),
             frame_a="world",
             frame_b="robot",
@@ -57,7 +72,7 @@ class Robot:
             pose=pose,
             has_converged=True,
             is_calibrated=True,
-            uncertainty_diagonal=VecXF64(data=[0.02, 0.02, 0.01]),
+            uncertainty_diagonal=VecXF64(data=[max(self.noise, 0.01), max(self.noise, 0.01), 0.01]),
             heading=self.yaw,
         )
 
@@ -71,9 +86,15 @@ async def main():
     parser.add_argument("--yaw", type=float, default=0.0)
     parser.add_argument("--command-timeout", type=float, default=0.5)
     parser.add_argument("--lifetime", type=float, default=30.0)
+    parser.add_argument("--noise", type=float, default=0.0)
+    parser.add_argument("--state", default=None)
     args = parser.parse_args()
 
-    robot = Robot(args.x, args.y, args.yaw)
+    x, y, yaw = args.x, args.y, args.yaw
+    if args.state and os.path.exists(args.state):
+        with open(args.state) as f:
+            x, y, yaw = (float(v) for v in f.read().split())
+    robot = Robot(x, y, yaw, args.noise)
     canbus = EventServiceGrpc(grpc.aio.server(), EventServiceConfig(name="canbus", port=args.canbus_port))
     filt = EventServiceGrpc(grpc.aio.server(), EventServiceConfig(name="filter", port=args.filter_port))
 
@@ -96,6 +117,8 @@ async def main():
     tick = 0
     while time.monotonic() - started < args.lifetime:
         robot.step(period, args.command_timeout)
+        if args.state:
+            robot.save(args.state)
         if tick % 2 == 0:
             await filt.publish("/state", robot.state())
         tick += 1

@@ -11,6 +11,7 @@ use crate::robot::FieldPose;
 
 use super::measure::{PhaseStats, Problem};
 use super::{Runner, Supervisor, Vehicle};
+use crate::sim::SampleSite;
 
 impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// Lateral distance from the lane a phase ends in.
@@ -154,14 +155,11 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         self.s.drive.facing_up = up;
     }
 
-    /// Checks that the robot stands at the sample with the row on the arm side, then dwells.
-    pub(super) fn sample(
-        &mut self,
-        trip: &Trip,
-        row: u32,
-        y: f64,
-        dwell_s: f64,
-    ) -> Result<(), String> {
+    /// Checks that the robot stands at the sample with the row on the arm side, then takes
+    /// the sample (the vehicle's [`Vehicle::sample`]: the simulator's dwell, a real robot's
+    /// arm); a robot that does not stand right dwells without sampling.
+    pub(super) fn sample(&mut self, trip: &Trip, site: SampleAt<'_>) -> Result<(), String> {
+        let SampleAt { index, label, row, y_m: y, dwell_s } = site;
         let pose = self.vehicle.true_pose();
         let field = &self.mission.field;
         let lane_x = field.lane_x_m(trip.end.lane);
@@ -192,8 +190,26 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         };
         // A tick at the dwell, so a supervisor sees (and paces) the sampling.
         self.poll();
-        self.vehicle.send(Command::default());
-        self.vehicle.advance(dwell_s);
-        result
+        match result {
+            Ok(()) => {
+                let pose_in_field = self.vehicle.true_pose();
+                let site = SampleSite { index, label, row, y_m: y, pose_in_field };
+                self.vehicle.sample(&site, dwell_s)
+            }
+            Err(why) => {
+                self.vehicle.send(Command::default());
+                self.vehicle.advance(dwell_s);
+                Err(why)
+            }
+        }
     }
+}
+
+/// A sample phase's sample: the mission's number (1-based; 0 for none), label, row and y.
+pub(super) struct SampleAt<'a> {
+    pub index: usize,
+    pub label: Option<&'a str>,
+    pub row: u32,
+    pub y_m: f64,
+    pub dwell_s: f64,
 }

@@ -10,6 +10,7 @@ use crate::program::{self, Outcome, Program, Replan, Trip};
 use crate::robot::FieldPose;
 
 use super::super::report::{PhaseReport, SampleReport};
+use super::super::vehicle::LinkState;
 
 /// What the runner reports as it goes (for progress lines, the journal and the UI).
 #[derive(Debug, Clone, PartialEq)]
@@ -127,6 +128,10 @@ pub struct Status<'a> {
     pub cross_track_m: f64,
     pub max_cross_track_m: f64,
     pub min_clearance_m: Option<f64>,
+    /// The vehicle fault the run is paused for, until the operator resumes.
+    pub fault: Option<&'a str>,
+    /// A real robot's link and localisation, as of this tick (`None`: the simulator).
+    pub link: Option<&'a LinkState>,
 }
 
 impl Status<'_> {
@@ -254,6 +259,8 @@ mod tests {
             cross_track_m: 0.0,
             max_cross_track_m: 0.0,
             min_clearance_m: None,
+            fault: None,
+            link: None,
         };
         let event =
             Event::Operator { tick: 1, time_s: 0.1, held: false, directive: Directive::Pause };

@@ -1,0 +1,21 @@
+# The robot file of a farm-ng Amiga, for `furrow run MISSION --vehicle robots/amiga.yaml`.
+# It names the machine, not the mission: the same mission runs on the simulator (no
+# --vehicle) and on this robot. Copy it per robot (robots/amiga-north.yaml, ...).
+name: amiga
+amiga:
+  # furrow runs on the Amiga's brain (over SSH): its services listen on the brain itself.
+  host: localhost
+  canbus_port: 6001    # the canbus service: velocity commands (/twist)
+  filter_port: 20001   # the filter service: the pose estimate (/state)
+# No motion unless the filter has converged, its position sigma is at most max_sigma_m and
+# its estimate is at most max_estimate_age_s old (these are the defaults).
+localisation:
+  max_sigma_m: 0.05
+  max_estimate_age_s: 0.3
+# The arm: a program run at each sample with the robot at rest, given the sample as
+# arguments ({index} {label} {row} {y_m} {x_m} {yaw_deg}) and as FURROW_SAMPLE_* variables;
+# exit status 0 is sampled. A relative path is taken from this file's directory. Without a
+# `sample` section the robot stands for the mission's dwell.
+# sample:
+#   command: [arm/sample-stalk, --row, "{row}", --y, "{y_m}", --label, "{label}"]
+#   timeout_s: 60

@@ -1,0 +1,232 @@
+//! A robot file (`robots/NAME.yaml`): where an Amiga's services listen, how good its
+//! localisation must be to move, and what takes a sample. It names the machine, not the
+//! mission: the same mission file runs on the simulator (no robot file) and on any robot.
+//!
+//! ```yaml
+//! name: amiga-north
+//! amiga:
+//!   host: localhost        # furrow runs on the brain: its services are local
+//!   canbus_port: 6001
+//!   filter_port: 20001
+//! localisation:            # optional: these are the defaults
+//!   max_sigma_m: 0.05
+//!   max_estimate_age_s: 0.3
+//! sample:                  # optional: without it the robot stands for the dwell
+//!   command: [arm/sample, --row, "{row}", --y, "{y_m}"]
+//!   timeout_s: 60
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use serde::Deserialize;
+
+use super::link::Endpoints;
+use super::sampler::Sampler;
+use super::vehicle::Gate;
+
+/// A robot file, read and checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotFile {
+    /// The robot's name, shown in the UI and journaled.
+    pub name: String,
+    /// The brain's address, as written (`localhost`, `10.95.76.1`).
+    pub host: String,
+    pub endpoints: Endpoints,
+    pub gate: Gate,
+    /// The arm's action; `None`: the robot stands for the mission's dwell.
+    pub sampler: Option<Sampler>,
+}
+
+/// Why a robot file cannot be used: the file, the place, and what to write instead.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RobotFileError {
+    #[error("cannot read the robot file {path}: {message}")]
+    Read { path: String, message: String },
+    #[error("{path}: {message}")]
+    Invalid { path: String, message: String },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    name: String,
+    amiga: RawAmiga,
+    #[serde(default)]
+    localisation: Option<RawLocalisation>,
+    #[serde(default)]
+    sample: Option<RawSample>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAmiga {
+    host: String,
+    canbus_port: u16,
+    filter_port: u16,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLocalisation {
+    max_sigma_m: Option<f64>,
+    max_estimate_age_s: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSample {
+    command: Vec<String>,
+    timeout_s: f64,
+}
+
+/// The largest robot file read: a robot file is a dozen lines.
+const MAX_BYTES: u64 = 64 * 1024;
+
+impl RobotFile {
+    /// Reads and checks the robot file at `path`. A relative command (with a `/`, like
+    /// `arm/sample`) is taken from the robot file's directory.
+    pub fn load(path: &Path) -> Result<RobotFile, RobotFileError> {
+        let shown = path.display().to_string();
+        let read = |message: String| RobotFileError::Read { path: shown.clone(), message };
+        let size = std::fs::metadata(path).map_err(|e| read(e.to_string()))?.len();
+        if size > MAX_BYTES {
+            return Err(read(format!("it is {size} bytes; a robot file is at most {MAX_BYTES}")));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        RobotFile::parse(&text, &base)
+            .map_err(|message| RobotFileError::Invalid { path: shown.clone(), message })
+    }
+
+    /// A robot file's text; `base` is the directory relative commands are taken from.
+    pub fn parse(text: &str, base: &Path) -> Result<RobotFile, String> {
+        let raw: Raw = serde_yaml::from_str(text).map_err(|e| e.to_string())?;
+        let name = raw.name.trim().to_string();
+        if name.is_empty() || name.chars().any(char::is_control) || name.len() > 100 {
+            return Err("`name` must be 1 to 100 printable characters".into());
+        }
+        let host = raw.amiga.host.trim().to_string();
+        let host_ok = !host.is_empty()
+            && host.len() <= 253
+            && host.chars().all(|c| c.is_ascii_alphanumeric() || ".-:".contains(c));
+        if !host_ok {
+            return Err(format!(
+                "amiga.host `{}` is not a host name or address (write `localhost` when furrow \
+                 runs on the brain)",
+                host.escape_debug()
+            ));
+        }
+        for (port, what) in
+            [(raw.amiga.canbus_port, "canbus_port"), (raw.amiga.filter_port, "filter_port")]
+        {
+            if port == 0 {
+                return Err(format!(
+                    "amiga.{what} must be 1 to 65535 (the Amiga's canbus service is on 6001, its filter on 20001)"
+                ));
+            }
+        }
+        // An IPv6 address goes in brackets in a URL.
+        let at = if host.contains(':') { format!("[{host}]") } else { host.clone() };
+        let endpoints = Endpoints {
+            canbus: format!("http://{at}:{}", raw.amiga.canbus_port),
+            filter: format!("http://{at}:{}", raw.amiga.filter_port),
+        };
+        let mut gate = Gate::FIELD;
+        if let Some(l) = raw.localisation {
+            if let Some(sigma) = l.max_sigma_m {
+                if !(sigma > 0.0 && sigma <= 1.0) {
+                    return Err(format!(
+                        "localisation.max_sigma_m is {sigma}; it must be more than 0 and at most 1 m (5 cm is the sample tolerance)"
+                    ));
+                }
+                gate.max_sigma_m = sigma;
+            }
+            if let Some(age) = l.max_estimate_age_s {
+                if !(0.05..=2.0).contains(&age) {
+                    return Err(format!(
+                        "localisation.max_estimate_age_s is {age}; it must be 0.05 to 2 s (the filter streams at 20 Hz or more)"
+                    ));
+                }
+                gate.max_estimate_age = Duration::from_secs_f64(age);
+            }
+        }
+        let sampler = match raw.sample {
+            None => None,
+            Some(s) => {
+                if !(s.timeout_s >= 0.1 && s.timeout_s <= 3600.0) {
+                    return Err(format!(
+                        "sample.timeout_s is {}; it must be 0.1 to 3600 s",
+                        s.timeout_s
+                    ));
+                }
+                let Some(program) = s.command.first() else {
+                    return Err("sample.command is empty; write the program and its arguments, like [arm/sample, \"{row}\", \"{y_m}\"]".into());
+                };
+                let program = if program.contains('/') && Path::new(program).is_relative() {
+                    base.join(program)
+                } else {
+                    PathBuf::from(program)
+                };
+                let args = s.command[1..].to_vec();
+                Some(Sampler::new(program, args, Duration::from_secs_f64(s.timeout_s))?)
+            }
+        };
+        Ok(RobotFile { name, host, endpoints, gate, sampler })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str =
+        "name: north\namiga:\n  host: localhost\n  canbus_port: 6001\n  filter_port: 20001\n";
+
+    #[test]
+    fn a_robot_file_gives_the_endpoints_and_the_default_gate() {
+        let file = RobotFile::parse(GOOD, Path::new("robots")).expect("valid");
+        assert_eq!(file.endpoints.canbus, "http://localhost:6001");
+        assert_eq!(file.endpoints.filter, "http://localhost:20001");
+        assert_eq!(file.gate, Gate::FIELD);
+        assert!(file.sampler.is_none());
+    }
+
+    #[test]
+    fn the_shipped_robot_file_reads() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/amiga.yaml");
+        let file = RobotFile::load(&path).expect("robots/amiga.yaml is valid");
+        assert_eq!((file.name.as_str(), file.host.as_str()), ("amiga", "localhost"));
+        assert_eq!(file.endpoints.filter, "http://localhost:20001");
+    }
+
+    #[test]
+    fn a_relative_command_is_taken_from_the_robot_files_directory() {
+        let text = format!("{GOOD}sample:\n  command: [arm/sample, \"{{row}}\"]\n  timeout_s: 5\n");
+        let file = RobotFile::parse(&text, Path::new("robots")).expect("valid");
+        let sampler = file.sampler.expect("a sampler");
+        assert_eq!(sampler.program(), Path::new("robots/arm/sample"));
+    }
+
+    #[test]
+    fn bad_robot_files_are_refused_with_the_place_and_the_fix() {
+        let cases = [
+            (GOOD.replace("host", "hots"), "unknown field `hots`"),
+            (GOOD.replace("6001", "0"), "canbus_port must be 1 to 65535"),
+            (GOOD.replace("6001", "70000"), "canbus_port"),
+            (GOOD.replace("localhost", "a b"), "is not a host name"),
+            (format!("{GOOD}localisation:\n  max_sigma_m: -1\n"), "max_sigma_m is -1"),
+            (
+                format!("{GOOD}localisation:\n  max_estimate_age_s: .nan\n"),
+                "max_estimate_age_s is NaN",
+            ),
+            (format!("{GOOD}sample:\n  command: []\n  timeout_s: 5\n"), "sample.command is empty"),
+            (format!("{GOOD}sample:\n  command: [x]\n  timeout_s: 0\n"), "timeout_s is 0"),
+            ("name: \"\"\namiga: {host: a, canbus_port: 1, filter_port: 2}\n".into(), "`name`"),
+        ];
+        for (text, expected) in cases {
+            let e = RobotFile::parse(&text, Path::new(".")).expect_err(&text);
+            assert!(e.contains(expected), "{text:?}: {e}");
+        }
+    }
+}

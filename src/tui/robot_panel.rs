@@ -1,0 +1,80 @@
+//! What the UI shows of a real robot: its link and localisation panel, and the question
+//! asked before its first motion. The simulator has neither.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Modifier, Style};
+use ratatui::text::Line;
+use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
+
+use super::app::{App, Snapshot};
+use super::view::panel;
+
+/// The link panel's title: the robot's name.
+pub(super) fn link_title(s: &Snapshot) -> String {
+    s.link.as_ref().map_or("robot link".to_string(), |l| format!("robot link: {}", l.robot))
+}
+
+/// The link panel's lines for `rows` rows: the link, the localisation, and the fault the
+/// run is paused for (which takes the localisation's place when fewer than four fit).
+pub(super) fn link_lines(s: &Snapshot, rows: usize) -> Vec<Line<'static>> {
+    let Some(link) = &s.link else {
+        return vec![Line::raw("waiting for the robot's link")];
+    };
+    let latency = link.latency_ms.map_or("-".to_string(), |ms| format!("{ms:.1} ms"));
+    let first = if link.connected {
+        format!(
+            "link up: {:.0} cmd/s, {latency} round trip, {} reconnects",
+            link.command_rate_hz, link.reconnects
+        )
+    } else {
+        format!("LINK DOWN: reconnecting ({} reconnects so far)", link.reconnects)
+    };
+    let age = link.estimate_age_s.map_or("none".to_string(), |a| format!("{a:.2} s old"));
+    let sigma = link.sigma_m.map_or("-".to_string(), |m| format!("{:.1} cm", m * 100.0));
+    let filter = if link.converged { "converged" } else { "NOT CONVERGED" };
+    let second = format!("filter {filter}, sigma {sigma}, estimate {age}");
+    let bold = Style::default().add_modifier(Modifier::BOLD);
+    let mut lines = vec![Line::raw(first)];
+    match &s.fault {
+        Some(fault) => {
+            if rows >= 4 {
+                lines.push(Line::raw(second));
+            }
+            let text = format!("FAULT: {fault}; space resumes once it is cleared");
+            lines.push(Line::styled(text, bold));
+        }
+        None => lines.push(Line::raw(second)),
+    }
+    lines
+}
+
+impl App {
+    /// The question before a real robot's first motion.
+    pub(super) fn confirm_drive_box(&self, area: Rect, buf: &mut Buffer) {
+        let robot = self.real_robot.as_deref().unwrap_or("the robot");
+        let bold = Style::default().add_modifier(Modifier::BOLD);
+        let lines = vec![
+            Line::styled(format!("REAL ROBOT: {robot}"), bold),
+            Line::raw(format!("drives mission {} now.", self.mission)),
+            Line::raw("It must stand at the mission's start: the field"),
+            Line::raw("frame is taken from where it stands."),
+            Line::raw("Stand clear; keep the robot's e-stop at hand."),
+            Line::raw(""),
+            Line::styled("g: start driving   q: quit, nothing moves", bold),
+        ];
+        let width = 56.min(area.width);
+        let height = (lines.len() as u16 + 2).min(area.height);
+        let box_area = Rect {
+            x: area.x + area.width.saturating_sub(width) / 2,
+            y: area.y + area.height.saturating_sub(height) / 2,
+            width,
+            height,
+        };
+        Clear.render(box_area, buf);
+        Paragraph::new(lines)
+            .block(panel("drive the real robot?"))
+            .wrap(Wrap { trim: false })
+            .render(box_area, buf);
+    }
+}
