@@ -26,7 +26,8 @@ use crate::program::{self, Phase, Replan};
 use crate::robot::FieldPose;
 use crate::sim::journal::Journal;
 use crate::sim::{
-    Detach, LinkState, Report, SampleStatus, SimConfig, SimVehicle, Vehicle, supervise,
+    Detach, LinkState, Report, SampleReport, SampleStatus, SimConfig, SimVehicle, Vehicle,
+    supervise_after,
 };
 use crate::units::{duration, metres};
 
@@ -192,6 +193,28 @@ impl Default for LiveOptions {
     }
 }
 
+/// Where a live run begins.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Begin {
+    /// At the mission's start, every sample to do.
+    Start,
+    /// After the samples `done` (a real robot's run continued from its journal): `plan`'s
+    /// samples from `plan.start`, which is the mission's start given to the run.
+    After { plan: Replan, done: Vec<SampleReport> },
+}
+
+/// What a live run drives, and where it begins.
+pub struct Driving {
+    pub vehicle: Box<dyn Vehicle + Send>,
+    pub begin: Begin,
+}
+
+impl std::fmt::Debug for Driving {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Driving").field("begin", &self.begin).finish_non_exhaustive()
+    }
+}
+
 /// A run on its own thread. Dropped before it was joined (its owner panicked, say), it
 /// brakes the robot to rest and leaves the run, waiting a few seconds for that: the
 /// vehicle, dropped with the run, sends its last command (a real robot's is a stop).
@@ -229,24 +252,29 @@ impl LiveRun {
         watch: impl FnMut(Update) + Send + 'static,
     ) -> LiveRun {
         let vehicle = Box::new(SimVehicle::at_start(&mission, config.noise, config.seed));
-        LiveRun::start_driving(channel, mission, config, journal, options, vehicle, watch)
+        let driving = Driving { vehicle, begin: Begin::Start };
+        LiveRun::start_driving(channel, mission, config, journal, options, driving, watch)
     }
 
-    /// [`LiveRun::start_on`] driving `vehicle` (a real robot's, or any other) instead of the
-    /// simulated robot.
+    /// [`LiveRun::start_on`] driving `driving`'s vehicle (a real robot's, or any other)
+    /// instead of the simulated robot, from where `driving` begins.
     pub fn start_driving(
         (commands, inbox): (Sender<RunCommand>, Receiver<RunCommand>),
         mission: Mission,
         config: SimConfig,
         journal: Journal,
         options: LiveOptions,
-        mut vehicle: Box<dyn Vehicle + Send>,
+        driving: Driving,
         watch: impl FnMut(Update) + Send + 'static,
     ) -> LiveRun {
+        let Driving { mut vehicle, begin } = driving;
         let thread = std::thread::spawn(move || {
             let stats = Arc::new(Mutex::new(PlanStats::default()));
-            let program =
-                program::compile_with(&mission, &Replan::all(&mission), &timed(stats.clone()));
+            let (plan, done) = match begin {
+                Begin::Start => (Replan::all(&mission), Vec::new()),
+                Begin::After { plan, done } => (plan, done),
+            };
+            let program = program::compile_with(&mission, &plan, &timed(stats.clone()));
             let mut watch = watch;
             let t = &program.totals;
             watch(Update::Log(
@@ -261,7 +289,8 @@ impl LiveRun {
                 ),
             ));
             let mut live = Live::new(&mission, journal, options, inbox, watch, stats);
-            let report = supervise(&mission, &program, &config, vehicle.as_mut(), &mut live);
+            let report =
+                supervise_after(&mission, &program, &config, vehicle.as_mut(), &mut live, done);
             live.finish(&report);
             report
         });

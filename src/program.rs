@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use crate::field::Field;
 pub use geojson::{GeoJsonError, to_geojson};
-pub use replan::{FewerSamples, Replan, fewer_samples, next_planner};
+pub use replan::{FewerSamples, Replan, fewer_samples, lane_pose_at, next_planner};
 pub use text::render_text;
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};

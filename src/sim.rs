@@ -20,7 +20,9 @@ use crate::program::Program;
 pub use report::{
     Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, event_line, render_recap,
 };
-pub use runner::{Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise};
+pub use runner::{
+    Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise, supervise_after,
+};
 pub use vehicle::{LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose};
 
 /// How to simulate.

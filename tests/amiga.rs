@@ -431,7 +431,7 @@ fn a_live_run_drives_the_amiga_vehicle() {
         furrow::sim::SimConfig::default(),
         journal,
         options,
-        Box::new(vehicle),
+        furrow::live::Driving { vehicle: Box::new(vehicle), begin: furrow::live::Begin::Start },
         move |update| {
             if let Update::Finished(f) = update {
                 let _ = tx.send(f);

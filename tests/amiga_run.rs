@@ -23,7 +23,9 @@ const MISSION: &str = "mission \"two\" on field \"demo-8\"\nrobot dwell 0.2 s\ns
 fn fake_at_start() -> (FakeAmiga, FieldPose) {
     let start_in_world = FieldPose { x_m: -41.0, y_m: 7.5, yaw_rad: 2.0 };
     let limits = Limits::of(&furrow::robot::Robot::AMIGA);
-    let behind = SimVehicle::new(start_in_world, limits, Noise::default(), 9);
+    // The filter's output, not raw GPS: a centimetre of noise (RTK, filtered).
+    let noise = Noise { position_m: 0.01, ..Noise::default() };
+    let behind = SimVehicle::new(start_in_world, limits, noise, 9);
     let addr: SocketAddr = "127.0.0.1:0".parse().expect("an address");
     let fake = FakeAmiga::start(addr, behind, FakeOptions::default()).expect("the fake starts");
     (fake, start_in_world)
@@ -165,7 +167,7 @@ fn furrow_run_drives_the_robot_of_a_robot_file_to_every_sample() {
 #[test]
 fn a_killed_robot_pauses_the_run_until_the_operator_resumes_it() {
     let (mut fake, _) = fake_at_start();
-    let (_dir, mission, robot) = setup(&fake);
+    let (dir, mission, robot) = setup(&fake);
     let args = ["run", path(&mission), "--vehicle", path(&robot), "--headless", "--go"];
     let (mut child, lines) = start(&args);
     let mut seen = Vec::new();
@@ -188,6 +190,67 @@ fn a_killed_robot_pauses_the_run_until_the_operator_resumes_it() {
     let fault = seen.iter().find(|l| l.contains("fault: ")).expect("a fault line");
     assert!(fault.contains("the robot is stopped and the run paused"), "{fault}");
     assert!(seen.iter().any(|l| l.contains("sample 2/2 row 3 at 16 m: ok")), "{seen:#?}");
+    // The journal has the fault with its time and the link's state then.
+    let journal =
+        std::fs::read_to_string(dir.path().join("runs/two.journal.jsonl")).expect("journal");
+    let fault =
+        journal.lines().find(|l| l.starts_with("{\"kind\":\"fault\"")).expect("a fault line");
+    for key in ["\"time_s\"", "\"link\":{", "\"estimate_age_s\"", "\"latency_ms\""] {
+        assert!(fault.contains(key), "{fault}");
+    }
+}
+
+/// A run on the robot left after its first sample (the operator quit) is continued from
+/// its journal where the robot stands: nothing of the past is driven again, the second
+/// sample is planned from there and taken, and the report holds both.
+#[test]
+fn a_stopped_run_on_the_robot_continues_from_where_the_robot_stands() {
+    let (fake, _) = fake_at_start();
+    let (dir, mission, robot) = setup(&fake);
+    let journal = dir.path().join("run.jsonl");
+    let args = ["run", path(&mission), "--vehicle", path(&robot), "--headless", "--go"];
+    let first: Vec<&str> = args.iter().copied().chain(["--journal", path(&journal)]).collect();
+    let (mut child, lines) = start(&first);
+    let mut seen = Vec::new();
+    assert!(wait_for(&lines, "sample 1/2", 60.0, &mut seen), "{seen:#?}");
+    let stdin = child.stdin.as_mut().expect("stdin");
+    stdin.write_all(b"quit\n").expect("quit sent");
+    stdin.flush().expect("flushed");
+    let status = finish(child, 30.0).expect("the run leaves");
+    seen.extend(lines.try_iter());
+    assert!(status.success(), "{status:?}\n{}", seen.join("\n"));
+    let hint = seen.iter().find(|l| l.starts_with("resume with:")).expect("a resume hint");
+    assert!(hint.contains("--vehicle") && hint.contains("--resume"), "{hint}");
+    let json = dir.path().join("report.json");
+    let resumed: Vec<&str> =
+        args.iter().copied().chain(["--resume", path(&journal), "--json", path(&json)]).collect();
+    let (child, lines) = start(&resumed);
+    let status = finish(child, 90.0).expect("the continued run ends by itself");
+    let out: Vec<String> = lines.try_iter().collect();
+    assert!(status.success(), "{status:?}\n{}", out.join("\n"));
+    let said = out.iter().find(|l| l.starts_with("continuing on fake-amiga")).expect("says so");
+    assert!(said.contains("1 of 2 samples were finished, the other 1 are planned"), "{said}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("JSON");
+    let statuses: Vec<&str> = report["samples"]
+        .as_array()
+        .expect("samples")
+        .iter()
+        .map(|s| s["status"].as_str().unwrap_or("?"))
+        .collect();
+    assert_eq!(statuses, ["ok", "ok"], "{report}");
+    // Each sample was taken once; the journal holds both runs' robot lines.
+    let taken = std::fs::read_to_string(dir.path().join("samples.txt")).expect("samples taken");
+    assert_eq!(taken, "3 12.000 s-1\n3 16.000 s-2\n");
+    let text = std::fs::read_to_string(&journal).expect("journal");
+    assert_eq!(text.lines().filter(|l| l.starts_with("{\"kind\":\"vehicle\"")).count(), 2);
+    // Replaying it on the simulator is refused.
+    let sim = crate::support::furrow(
+        &["run", path(&mission), "--headless", "--resume", path(&journal)],
+        "",
+    );
+    assert_eq!(sim.status.code(), Some(1));
+    assert!(crate::support::stderr(&sim).contains("cannot be replayed"));
 }
 
 #[test]

@@ -1,18 +1,24 @@
 //! `furrow run --vehicle robots/NAME.yaml`: the real robot a run drives. Reads the robot
 //! file, connects to the robot, waits for it to answer a stop and for its filter to pass
 //! the localisation gate, ties the field frame to the filter's world frame where the robot
-//! stands (the start-pose calibration), and hands the run an [`AmigaVehicle`].
+//! stands (the start-pose calibration; a continued run keeps its journal's), and hands the
+//! run an [`AmigaVehicle`].
 
 use std::path::Path;
 use std::time::Duration;
+
+use nalgebra::{Isometry2, Vector2};
 
 use super::CliError;
 use super::common::say;
 use crate::amiga::config::RobotFile;
 use crate::amiga::link::Link;
 use crate::amiga::vehicle::{AmigaVehicle, Calibration, ready, world_pose};
+use crate::live::Begin;
 use crate::mission::Mission;
 use crate::planner::Heading;
+use crate::program::{Replan, lane_pose_at};
+use crate::sim::journal::{Continued, VehicleLine};
 use crate::sim::start_pose;
 use crate::tui::term::Drive;
 
@@ -20,9 +26,24 @@ use crate::tui::term::Drive;
 /// of its periods, a link that is coming up a few backoffs.
 const READY_WITHIN: Duration = Duration::from_secs(10);
 
-/// The robot of `robot_file`, connected and localised, for `mission`; the operator places
-/// it at the mission's start before running.
-pub fn connect(robot_file: &Path, mission: &Mission) -> Result<Drive, CliError> {
+/// The robot of `robot_file`, connected and localised, for `mission`; with the run's
+/// mission (the same, or for a continued run starting where the robot stands), and the
+/// journal's line for it.
+pub struct Connected {
+    pub drive: Drive,
+    pub mission: Mission,
+    pub vehicle_line: VehicleLine,
+}
+
+/// Connects to the robot of `robot_file` for `mission`. A new run takes the field frame from
+/// where the robot stands (the operator placed it at the mission's start); a run `continued`
+/// from its journal keeps the journal's calibration and plans the samples not yet done from
+/// where the robot stands now, which must be in a lane.
+pub fn connect(
+    robot_file: &Path,
+    mission: &Mission,
+    continued: Option<&Continued>,
+) -> Result<Connected, CliError> {
     let file = RobotFile::load(robot_file).map_err(|e| CliError::Input(miette::miette!("{e}")))?;
     let RobotFile { name, host, endpoints, gate, sampler } = file;
     say(&format!(
@@ -41,25 +62,72 @@ pub fn connect(robot_file: &Path, mission: &Mission) -> Result<Drive, CliError> 
     let Some(in_world) = world_pose(&estimate) else {
         return Err(CliError::Run(format!("{name}'s filter sends no pose")));
     };
-    let in_field = start_pose(mission);
     if mission.field.geo().is_some() {
         say("note: the field is geo-referenced, but the field frame is taken from the start \
-             pose (GPS alignment is not built yet): place the robot at the mission's start");
+             pose (GPS alignment is not built yet)");
     }
-    let calibration = Calibration::at_start(in_world, in_field);
-    say(&format!(
-        "{name} is ready: the field frame is tied to where it stands (lane {}, {} m, heading \
-         {}); the robot must stand at the mission's start",
-        mission.start.lane,
-        mission.start.y_m,
-        if mission.start.heading == Heading::Up { "up" } else { "down" }
-    ));
+    let (calibration, mission, begin, before) = match continued {
+        None => {
+            let calibration = Calibration::at_start(in_world, start_pose(mission));
+            say(&format!(
+                "{name} is ready: the field frame is tied to where it stands, which must be the \
+                 mission's start (lane {}, {} m, heading {})",
+                mission.start.lane,
+                mission.start.y_m,
+                heading(mission.start.heading)
+            ));
+            (calibration, mission.clone(), Begin::Start, 0)
+        }
+        Some(c) => {
+            let v = &c.vehicle;
+            let field_from_world = Isometry2::new(Vector2::new(v.x_m, v.y_m), v.yaw_rad);
+            let calibration = Calibration { field_from_world };
+            let here = calibration.to_field(in_world);
+            let start = lane_pose_at(&mission.field, here).map_err(|why| {
+                CliError::Run(format!(
+                    "{name} cannot continue the run from where it stands: {why}; drive it into a \
+                     lane (with the pendant), facing along it, and continue again"
+                ))
+            })?;
+            let finished: Vec<usize> = c.done.iter().map(|s| s.index - 1).collect();
+            let samples: Vec<usize> =
+                (0..mission.samples.len()).filter(|i| !finished.contains(i)).collect();
+            say(&format!(
+                "continuing on {name} from where it stands (lane {}, {:.2} m, heading {}): {} of \
+                 {} samples were finished, the other {} are planned from here (the past is not \
+                 driven again)",
+                start.lane,
+                start.y_m,
+                heading(start.heading),
+                c.done.len(),
+                mission.samples.len(),
+                samples.len()
+            ));
+            let plan = Replan { start, samples, planner: None };
+            let mission = Mission { start, ..mission.clone() };
+            (calibration, mission, Begin::After { plan, done: c.done.clone() }, c.done.len())
+        }
+    };
     if sampler.is_none() {
         say(&format!(
             "{} has no sample action: the robot stands for each sample's dwell",
             robot_file.display()
         ));
     }
-    let vehicle = AmigaVehicle::new(&name, link, gate, calibration, in_field, sampler);
-    Ok(Drive::Robot { name, vehicle: Box::new(vehicle) })
+    let t = calibration.field_from_world;
+    let vehicle_line = VehicleLine {
+        robot: name.clone(),
+        x_m: t.translation.x,
+        y_m: t.translation.y,
+        yaw_rad: t.rotation.angle(),
+        samples_before: before,
+    };
+    let here = calibration.to_field(in_world);
+    let vehicle = AmigaVehicle::new(&name, link, gate, calibration, here, sampler);
+    let drive = Drive::Robot { name, vehicle: Box::new(vehicle), begin };
+    Ok(Connected { drive, mission, vehicle_line })
+}
+
+fn heading(h: Heading) -> &'static str {
+    if h == Heading::Up { "up" } else { "down" }
 }

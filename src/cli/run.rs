@@ -114,13 +114,6 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
                     .into(),
             ));
         }
-        if resume.is_some() {
-            return Err(CliError::Usage(
-                "resuming a run on a real robot is not built yet: start the remaining samples \
-                 as a new mission"
-                    .into(),
-            ));
-        }
     }
     let how = RunHow { speed, seed, fps, ui, force };
     let (journal, resume) = (journal.as_deref(), resume.as_deref());
@@ -169,16 +162,33 @@ fn run_mission(
         return Err(CliError::MissionErrors);
     }
     let config = SimConfig { seed: how.seed, ..SimConfig::default() };
-    // The robot, connected and localised, before the journal is made: a robot that is not
-    // ready leaves nothing behind.
-    let drive = match vehicle {
-        Some(file) => super::robot::connect(file, &mission)?,
-        None => Drive::Simulator,
-    };
     let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
     let journal_error = |e: journal::JournalError| CliError::Journal(e.to_string());
-    let journal = match resume {
-        Some(resume) => {
+    // A real robot's run is continued, never replayed: its journal read first, for the
+    // samples done and the calibration.
+    let continued = match (vehicle, resume) {
+        (Some(_), Some(resume)) => {
+            Some(journal::Journal::continue_on_robot(resume, &header).map_err(journal_error)?)
+        }
+        _ => None,
+    };
+    // The robot, connected and localised, before a journal is made: a robot that is not
+    // ready leaves nothing behind.
+    let connected = match vehicle {
+        Some(file) => {
+            Some(super::robot::connect(file, &mission, continued.as_ref().map(|c| &c.1))?)
+        }
+        None => None,
+    };
+    let mut journal = match (continued, resume) {
+        (Some((journal, continued)), Some(resume)) => {
+            say(&format!("continuing {}", resume.display()));
+            if let Some(note) = continued.note {
+                say(&format!("recovered: {note}"));
+            }
+            journal
+        }
+        (_, Some(resume)) => {
             let (journal, note) =
                 journal::Journal::resume(resume, &header).map_err(journal_error)?;
             say(&format!("resuming {}", resume.display()));
@@ -187,7 +197,7 @@ fn run_mission(
             }
             journal
         }
-        None => {
+        (_, None) => {
             let file = match journal_path {
                 Some(file) => file.to_path_buf(),
                 None => journal::default_path(path).map_err(journal_error)?,
@@ -196,6 +206,13 @@ fn run_mission(
             say(&format!("journal: {}", file.display()));
             journal
         }
+    };
+    let (drive, mission) = match connected {
+        Some(c) => {
+            journal.record_vehicle(&c.vehicle_line).map_err(journal_error)?;
+            (c.drive, c.mission)
+        }
+        None => (Drive::Simulator, mission),
     };
     let journal_file = journal.path().to_path_buf();
     let started = std::time::Instant::now();
@@ -231,8 +248,10 @@ fn run_mission(
     );
     say(&format!("journal: {}", journal_file.display()));
     if report.detached.is_some() {
+        let on_robot =
+            vehicle.map_or(String::new(), |file| format!(" --vehicle {}", file.display()));
         say(&format!(
-            "resume with: furrow run {} --resume {}",
+            "resume with: furrow run {}{on_robot} --resume {}",
             path.display(),
             journal_file.display()
         ));

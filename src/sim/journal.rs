@@ -15,8 +15,11 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::{Directive, Event, PhaseReport, ReplanReport, SampleReport};
+use super::{Directive, Event, LinkState, PhaseReport, ReplanReport, SampleReport};
 use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
+
+mod robot;
+pub use robot::{Continued, VehicleLine};
 
 /// The first line of a journal: what run it belongs to.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,6 +99,9 @@ enum Line<'a> {
         tick: u64,
         time_s: f64,
         why: &'a str,
+        /// The link and localisation at the fault: rate, round trip, the estimate's age.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        link: Option<&'a LinkState>,
     },
 }
 
@@ -124,7 +130,9 @@ pub fn line(event: &Event) -> String {
             directive: *directive,
         }),
         Event::Replanned { time_s, replan } => Line::Replan { time_s: *time_s, replan },
-        Event::Fault { tick, time_s, why } => Line::Fault { tick: *tick, time_s: *time_s, why },
+        Event::Fault { tick, time_s, why, link } => {
+            Line::Fault { tick: *tick, time_s: *time_s, why, link: link.as_ref() }
+        }
     };
     serde_json::to_string(&line).unwrap_or_default()
 }
@@ -138,6 +146,60 @@ fn operator(line: &str) -> Option<OperatorLine> {
 /// so a replay (which goes on past it) does not reproduce it.
 fn is_detach(line: &str) -> bool {
     operator(line).is_some_and(|o| matches!(o.directive, Directive::Detach { .. }))
+}
+
+/// A journal's complete lines (each with its offset) once its header is checked against
+/// `header`, where they end, and whether a torn last line was left out.
+struct Read {
+    lines: Vec<(u64, String)>,
+    offset: u64,
+    torn: bool,
+}
+
+/// Reads the journal at `path` for `header`'s run; changes nothing.
+fn read(path: &Path, header: &Header) -> Result<Read, JournalError> {
+    let file = File::open(path).map_err(io(path))?;
+    let name = || path.display().to_string();
+    let mut lines: Vec<(u64, String)> = Vec::new();
+    let mut offset = 0u64;
+    let mut torn = false;
+    for entry in BoundedLines::new(BufReader::new(file), MAX_LINE_BYTES) {
+        let (line_no, raw) = entry.map_err(io(path))?;
+        let corrupt =
+            |why: &str| JournalError::Corrupt { path: name(), line: line_no, why: why.into() };
+        let (bytes, terminated) = match raw {
+            RawLine::Line { bytes, terminated } => (bytes, terminated),
+            RawLine::TooLong => return Err(corrupt("it is longer than 1 MiB")),
+        };
+        if !terminated {
+            // Cut off mid-write (even if what was written happens to parse): never
+            // synced, so never promised; the replay writes it again.
+            torn = true;
+            break;
+        }
+        let text = String::from_utf8(bytes).map_err(|_| corrupt("it is not UTF-8 text"))?;
+        if serde_json::from_str::<serde_json::Value>(&text).is_err() {
+            return Err(corrupt("it is not a JSON line"));
+        }
+        offset += text.len() as u64 + 1;
+        lines.push((offset - text.len() as u64 - 1, text));
+    }
+    let not_a_journal = |why: &str| JournalError::NotAJournal { path: name(), why: why.into() };
+    let why = if torn { "its first line is not a journal header" } else { "it is empty" };
+    let (_, first) = lines.first().ok_or_else(|| not_a_journal(why))?;
+    let found: Header = serde_json::from_str(first)
+        .map_err(|_| not_a_journal("its first line is not a journal header"))?;
+    if found.kind != "header" || found.version != 1 {
+        return Err(not_a_journal("its header is of another version"));
+    }
+    if !found.same_run(header) {
+        return Err(JournalError::OtherRun {
+            path: name(),
+            what: found.summary(),
+            expected: header.summary(),
+        });
+    }
+    Ok(Read { lines, offset, torn })
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -158,6 +220,14 @@ pub enum JournalError {
         "{path}: line {line} differs from the replayed run, so the journal does not belong to this mission and seed; start a new journal"
     )]
     Diverged { path: String, line: usize },
+    #[error(
+        "{path} records a run on the real robot {robot}, which cannot be replayed; continue it on the robot with --vehicle ROBOT_FILE"
+    )]
+    OnRobot { path: String, robot: String },
+    #[error(
+        "{path} records a run on the simulator; resume it without --vehicle (a real robot continues only its own runs)"
+    )]
+    NotOnRobot { path: String },
 }
 
 /// An open journal, appending.
@@ -236,46 +306,13 @@ impl Journal {
     /// every line with a newline, so a line without one was cut off mid-write); any other line
     /// that is not a journal line is refused, naming it, never silently dropped with all after it.
     pub fn resume(path: &Path, header: &Header) -> Result<(Journal, Option<String>), JournalError> {
-        let file = File::open(path).map_err(io(path))?;
-        let name = || path.display().to_string();
-        let mut lines: Vec<(u64, String)> = Vec::new();
-        let mut offset = 0u64;
-        let mut torn = false;
-        for entry in BoundedLines::new(BufReader::new(file), MAX_LINE_BYTES) {
-            let (line_no, raw) = entry.map_err(io(path))?;
-            let corrupt =
-                |why: &str| JournalError::Corrupt { path: name(), line: line_no, why: why.into() };
-            let (bytes, terminated) = match raw {
-                RawLine::Line { bytes, terminated } => (bytes, terminated),
-                RawLine::TooLong => return Err(corrupt("it is longer than 1 MiB")),
-            };
-            if !terminated {
-                // Cut off mid-write (even if what was written happens to parse): never
-                // synced, so never promised; the replay writes it again.
-                torn = true;
-                break;
-            }
-            let text = String::from_utf8(bytes).map_err(|_| corrupt("it is not UTF-8 text"))?;
-            if serde_json::from_str::<serde_json::Value>(&text).is_err() {
-                return Err(corrupt("it is not a JSON line"));
-            }
-            offset += text.len() as u64 + 1;
-            lines.push((offset - text.len() as u64 - 1, text));
-        }
-        let not_a_journal = |why: &str| JournalError::NotAJournal { path: name(), why: why.into() };
-        let why = if torn { "its first line is not a journal header" } else { "it is empty" };
-        let (_, first) = lines.first().ok_or_else(|| not_a_journal(why))?;
-        let found: Header = serde_json::from_str(first)
-            .map_err(|_| not_a_journal("its first line is not a journal header"))?;
-        if found.kind != "header" || found.version != 1 {
-            return Err(not_a_journal("its header is of another version"));
-        }
-        if !found.same_run(header) {
-            return Err(JournalError::OtherRun {
-                path: name(),
-                what: found.summary(),
-                expected: header.summary(),
-            });
+        let Read { lines, offset, torn } = read(path, header)?;
+        if let Some((_, line)) = lines.iter().find(|(_, l)| robot::is_vehicle(l)) {
+            let robot = serde_json::from_str::<serde_json::Value>(line)
+                .ok()
+                .and_then(|v| v["robot"].as_str().map(|r| r.escape_debug().to_string()))
+                .unwrap_or_default();
+            return Err(JournalError::OnRobot { path: path.display().to_string(), robot });
         }
         // Keep everything up to the last completed sample or operator line (both synced);
         // the rest is replayed.

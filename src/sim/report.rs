@@ -3,7 +3,7 @@
 
 use std::fmt::Write;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{Directive, Event};
 use crate::units::{duration, metres};
@@ -26,7 +26,7 @@ pub struct Report {
 }
 
 /// One sample's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SampleReport {
     /// 1-based, as in the mission.
     pub index: usize,
@@ -37,7 +37,7 @@ pub struct SampleReport {
     pub status: SampleStatus,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "lowercase")]
 pub enum SampleStatus {
     /// Reached and sampled; how far from the sample's y and the lane's centre the robot

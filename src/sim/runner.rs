@@ -51,6 +51,20 @@ pub fn supervise<V: Vehicle + ?Sized, S: Supervisor>(
     vehicle: &mut V,
     supervisor: &mut S,
 ) -> Report {
+    supervise_after(mission, program, config, vehicle, supervisor, Vec::new())
+}
+
+/// [`supervise`] for a run that continues one that finished the samples `done` (a real
+/// robot's, continued from its journal): `program` plans the others, from the mission's
+/// start (where the robot stands now), and the report holds all of them.
+pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
+    mission: &Mission,
+    program: &Program,
+    config: &SimConfig,
+    vehicle: &mut V,
+    supervisor: &mut S,
+    done: Vec<SampleReport>,
+) -> Report {
     let link = vehicle.link();
     let mut r = Runner {
         mission,
@@ -72,7 +86,7 @@ pub fn supervise<V: Vehicle + ?Sized, S: Supervisor>(
                 on_finish: false,
                 phase: None,
                 phase_driven_m: 0.0,
-                samples: Vec::new(),
+                samples: done,
                 at: mission.start,
             },
             op: Operator::default(),
@@ -478,7 +492,8 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         if self.s.op.fault.is_none() {
             self.s.op.fault = Some(why.clone());
             let (tick, time_s) = (self.s.cursor.tick, self.vehicle.time_s());
-            self.emit(Event::Fault { tick, time_s, why });
+            let link = self.s.link.clone();
+            self.emit(Event::Fault { tick, time_s, why, link });
         }
         self.s.op.pending.pause = true;
         true

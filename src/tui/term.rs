@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicI32, Ordering};
 
 use super::app::{App, UiEvent, Update};
 use super::signals::{self, detach_for};
-use crate::live::{AfterReplay, LiveOptions, LiveRun};
+use crate::live::{AfterReplay, Begin, Driving, LiveOptions, LiveRun};
 use crate::mission::Mission;
 use crate::sim::journal::Journal;
 use crate::sim::{Detach, Report, SimConfig, Vehicle};
@@ -27,9 +27,9 @@ use crate::sim::{Detach, Report, SimConfig, Vehicle};
 pub enum Drive {
     /// The simulated robot, at the mission's start.
     Simulator,
-    /// A real robot (named for the operator): the UI asks before its first motion, and a
-    /// headless run needs the caller's explicit go.
-    Robot { name: String, vehicle: Box<dyn Vehicle + Send> },
+    /// A real robot (named for the operator), from where `begin` says: the UI asks before
+    /// its first motion, and a headless run needs the caller's explicit go.
+    Robot { name: String, vehicle: Box<dyn Vehicle + Send>, begin: Begin },
 }
 
 impl std::fmt::Debug for Drive {
@@ -56,8 +56,9 @@ impl Drive {
             Drive::Simulator => {
                 LiveRun::start_on(channel, mission, config, journal, options, watch)
             }
-            Drive::Robot { vehicle, .. } => {
-                LiveRun::start_driving(channel, mission, config, journal, options, vehicle, watch)
+            Drive::Robot { vehicle, begin, .. } => {
+                let driving = Driving { vehicle, begin };
+                LiveRun::start_driving(channel, mission, config, journal, options, driving, watch)
             }
         }
     }

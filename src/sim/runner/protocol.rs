@@ -42,6 +42,8 @@ pub enum Event {
         tick: u64,
         time_s: f64,
         why: String,
+        /// The robot's link and localisation then (a real robot's).
+        link: Option<LinkState>,
     },
 }
 
