@@ -63,7 +63,8 @@ fn setup_ports(canbus: u16, filter: u16) -> (tempfile::TempDir, PathBuf, PathBuf
     (dir, mission, robot)
 }
 
-/// `furrow run` with `args`, its stdout read line by line.
+/// `furrow run` with `args`, its stdout read line by line (its stderr drained, so a full
+/// pipe never blocks it).
 fn start(args: &[&str]) -> (Child, Receiver<String>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_furrow"))
         .args(args)
@@ -73,16 +74,20 @@ fn start(args: &[&str]) -> (Child, Receiver<String>) {
         .stderr(Stdio::piped())
         .spawn()
         .expect("furrow runs");
-    let stdout = child.stdout.take().expect("stdout");
+    let lines = lines_of(child.stdout.take().expect("stdout"));
+    let _ = lines_of(child.stderr.take().expect("stderr"));
+    (child, lines)
+}
+
+/// The lines `from` gives, read to its end on a thread of their own.
+fn lines_of(from: impl std::io::Read + Send + 'static) -> Receiver<String> {
     let (tx, lines) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            if tx.send(line).is_err() {
-                break;
-            }
+        for line in BufReader::new(from).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
         }
     });
-    (child, lines)
+    lines
 }
 
 /// Waits for a line containing `text`, at most `seconds`; every line seen goes to `seen`.
@@ -311,13 +316,7 @@ fn peers_furrow_run_drives_the_vendor_sdk_robot_through_a_restart() {
             .spawn()
             .expect("the fake Amiga starts");
         // Its lines read to the end (a closed pipe would fail its prints), the first awaited.
-        let stdout = child.stdout.take().expect("its stdout");
-        let (tx, first) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-                let _ = tx.send(line);
-            }
-        });
+        let first = lines_of(child.stdout.take().expect("its stdout"));
         let ready = first.recv_timeout(Duration::from_secs(30));
         assert_eq!(ready.as_deref(), Ok("ready"), "the fake did not come up");
         child
