@@ -152,9 +152,20 @@ fn frames_at_80x24_and_120x40() {
 #[test]
 fn a_real_robot_is_marked_asked_about_and_its_link_shown() {
     use furrow::sim::LinkState;
+    let link = LinkState {
+        robot: "amiga-north".into(),
+        connected: true,
+        command_rate_hz: 20.0,
+        latency_ms: Some(1.4),
+        estimate_age_s: Some(0.04),
+        converged: true,
+        sigma_m: Some(0.021),
+        reconnects: 1,
+    };
     for (w, h) in [(80, 24), (120, 40)] {
         let mut ready =
             App::for_mission(&mission("missions/iowa-corn.mission")).on_robot("amiga-north");
+        ready.snapshot.link = Some(link.clone());
         insta::assert_snapshot!(format!("robot_ready_{w}x{h}"), frame(&ready, w, h));
         for key in [' ', 'n', '+'] {
             press(&mut ready, KeyCode::Char(key));
@@ -165,16 +176,6 @@ fn a_real_robot_is_marked_asked_about_and_its_link_shown() {
         let mut app = app().on_robot("amiga-north");
         app.state = furrow::tui::RunState::Running;
         app.overlay = furrow::tui::Overlay::None;
-        let link = LinkState {
-            robot: "amiga-north".into(),
-            connected: true,
-            command_rate_hz: 20.0,
-            latency_ms: Some(1.4),
-            estimate_age_s: Some(0.04),
-            converged: true,
-            sigma_m: Some(0.021),
-            reconnects: 1,
-        };
         let mut snapshot = app.snapshot.clone();
         snapshot.link = Some(link.clone());
         app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot.clone()))));
@@ -183,7 +184,8 @@ fn a_real_robot_is_marked_asked_about_and_its_link_shown() {
         assert_eq!(app.speed, 1.0);
         snapshot.paused = true;
         snapshot.fault = Some("the filter's estimate is 0.42 s old (more than 0.30 s)".into());
-        snapshot.link = Some(LinkState { connected: false, estimate_age_s: Some(0.42), ..link });
+        snapshot.link =
+            Some(LinkState { connected: false, estimate_age_s: Some(0.42), ..link.clone() });
         app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
         let text = frame(&app, w, h);
         insta::assert_snapshot!(format!("robot_fault_{w}x{h}"), text);

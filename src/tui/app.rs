@@ -136,6 +136,8 @@ pub struct App {
     pub real_robot: Option<String>,
     /// The operator confirmed the first motion of a real robot: start the run.
     pub go: bool,
+    /// The real robot continues a run from where it stands (not from the mission's start).
+    pub continuing: bool,
 }
 
 impl App {
@@ -160,6 +162,7 @@ impl App {
             quit: false,
             real_robot: None,
             go: false,
+            continuing: false,
         }
     }
 

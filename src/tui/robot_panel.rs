@@ -49,17 +49,42 @@ pub(super) fn link_lines(s: &Snapshot, rows: usize) -> Vec<Line<'static>> {
     lines
 }
 
+/// The robot's link and localisation in one line, for the question before the first motion.
+fn link_now(s: &Snapshot) -> String {
+    match &s.link {
+        None => "connecting...".to_string(),
+        Some(l) => {
+            let sigma = l.sigma_m.map_or("-".to_string(), |m| format!("{:.1} cm", m * 100.0));
+            let link = if l.connected { "link up" } else { "LINK DOWN" };
+            let filter = if l.converged { "converged" } else { "NOT CONVERGED" };
+            format!("{link}; filter {filter}, sigma {sigma}")
+        }
+    }
+}
+
 impl App {
     /// The question before a real robot's first motion.
     pub(super) fn confirm_drive_box(&self, area: Rect, buf: &mut Buffer) {
         let robot = self.real_robot.as_deref().unwrap_or("the robot");
         let bold = Style::default().add_modifier(Modifier::BOLD);
+        let placement = if self.continuing {
+            [
+                "It continues the run from where it stands, with",
+                "the field frame of the run's start.",
+            ]
+        } else {
+            [
+                "It must stand at the mission's start, facing straight",
+                "along the lane: the field is taken from how it stands.",
+            ]
+        };
         let lines = vec![
             Line::styled(format!("REAL ROBOT: {robot}"), bold),
             Line::raw(format!("drives mission {} now.", self.mission)),
-            Line::raw("It must stand at the mission's start: the field"),
-            Line::raw("frame is taken from where it stands."),
+            Line::raw(placement[0]),
+            Line::raw(placement[1]),
             Line::raw("Stand clear; keep the robot's e-stop at hand."),
+            Line::raw(link_now(&self.snapshot)),
             Line::raw(""),
             Line::styled("g: start driving   q: quit, nothing moves", bold),
         ];

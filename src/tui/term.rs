@@ -154,8 +154,9 @@ pub fn run(
     });
     let mut app = App::for_mission(&mission);
     app.speed = options.speed;
-    if let Drive::Robot { name, .. } = &drive {
+    if let Drive::Robot { name, begin, .. } = &drive {
         app = app.on_robot(name);
+        app.continuing = matches!(begin, Begin::After { .. });
     }
     let live_options =
         LiveOptions { speed: options.speed, fps: options.fps, after_replay: AfterReplay::Pause };
@@ -190,8 +191,21 @@ pub fn run(
         if app.quit && (finished.is_some() || run.is_none()) {
             break;
         }
+        // A real robot not yet started: its link and localisation as they are now, for the
+        // operator deciding whether to start it (refreshed twice a second).
+        if let Some((Drive::Robot { vehicle, .. }, ..)) = &waiting {
+            let link = vehicle.link();
+            dirty |= link != app.snapshot.link;
+            app.snapshot.link = link;
+        }
         // Nothing to draw: block until something happens (a paused UI uses no processor).
-        let event = if dirty && screen {
+        let event = if waiting.is_some() && app.real_robot.is_some() {
+            match rx.recv_timeout(Duration::from_millis(500)) {
+                Ok(event) => event,
+                Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        } else if dirty && screen {
             match rx.recv_timeout(due.max(Duration::from_millis(1))) {
                 Ok(event) => event,
                 Err(mpsc::RecvTimeoutError::Timeout) => continue,
