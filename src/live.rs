@@ -26,7 +26,7 @@ use crate::program::{self, Phase, Replan};
 use crate::robot::FieldPose;
 use crate::sim::journal::Journal;
 use crate::sim::{
-    Detach, LinkState, Report, SampleReport, SampleStatus, SimConfig, SimVehicle, Vehicle,
+    After, Detach, LinkState, Report, SampleReport, SampleStatus, SimConfig, SimVehicle, Vehicle,
     supervise_after,
 };
 use crate::units::{duration, metres};
@@ -199,7 +199,8 @@ pub enum Begin {
     /// At the mission's start, every sample to do.
     Start,
     /// After the samples `done` (a real robot's run continued from its journal): `plan`'s
-    /// samples from `plan.start`, which is the mission's start given to the run.
+    /// samples from `plan.start`, where the robot stands (the mission's start stays its
+    /// finish).
     After { plan: Replan, done: Vec<SampleReport> },
 }
 
@@ -270,9 +271,12 @@ impl LiveRun {
         let Driving { mut vehicle, begin } = driving;
         let thread = std::thread::spawn(move || {
             let stats = Arc::new(Mutex::new(PlanStats::default()));
-            let (plan, done) = match begin {
-                Begin::Start => (Replan::all(&mission), Vec::new()),
-                Begin::After { plan, done } => (plan, done),
+            let (plan, after) = match begin {
+                Begin::Start => (Replan::all(&mission), After::nothing(&mission)),
+                Begin::After { plan, done } => {
+                    let start = plan.start;
+                    (plan, After { done, start })
+                }
             };
             let program = program::compile_with(&mission, &plan, &timed(stats.clone()));
             let mut watch = watch;
@@ -290,7 +294,7 @@ impl LiveRun {
             ));
             let mut live = Live::new(&mission, journal, options, inbox, watch, stats);
             let report =
-                supervise_after(&mission, &program, &config, vehicle.as_mut(), &mut live, done);
+                supervise_after(&mission, &program, &config, vehicle.as_mut(), &mut live, after);
             live.finish(&report);
             report
         });

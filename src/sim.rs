@@ -21,7 +21,8 @@ pub use report::{
     Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, event_line, render_recap,
 };
 pub use runner::{
-    Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise, supervise_after,
+    After, Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise,
+    supervise_after,
 };
 pub use vehicle::{LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose};
 

@@ -456,6 +456,8 @@ struct Slid {
     inner: SimVehicle,
     real: bool,
     last_sent: furrow::control::Command,
+    /// Every command sent, with the time it was sent at.
+    sent: Vec<(f64, furrow::control::Command)>,
 }
 
 impl Slid {
@@ -478,6 +480,7 @@ impl furrow::sim::Vehicle for Slid {
     }
     fn send(&mut self, command: furrow::control::Command) {
         self.last_sent = command;
+        self.sent.push((self.inner.time_s(), command));
         self.inner.send(command);
     }
     fn advance(&mut self, dt_s: f64) {
@@ -496,12 +499,14 @@ fn the_geofence_stops_a_real_robot_on_the_plants() {
     use furrow::sim::{Detach, Directive, Event, SimConfig, Status, Supervisor};
     struct Watch {
         faults: Vec<String>,
+        fault_at: Option<f64>,
         fault_shown_at_the_pause: Option<bool>,
     }
     impl Supervisor for Watch {
         fn event(&mut self, event: &Event, _: &Status<'_>) {
-            if let Event::Fault { why, .. } = event {
+            if let Event::Fault { why, time_s, .. } = event {
                 self.faults.push(why.clone());
+                self.fault_at.get_or_insert(*time_s);
             }
         }
         fn poll(&mut self, _: &Status<'_>) -> Option<Directive> {
@@ -517,8 +522,9 @@ fn the_geofence_stops_a_real_robot_on_the_plants() {
         FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
     for real in [true, false] {
         let inner = SimVehicle::new(start, Limits::of(&m.robot), Noise::NONE, 1);
-        let mut slid = Slid { inner, real, last_sent: Default::default() };
-        let mut watch = Watch { faults: Vec::new(), fault_shown_at_the_pause: None };
+        let mut slid = Slid { inner, real, last_sent: Default::default(), sent: Vec::new() };
+        let mut watch =
+            Watch { faults: Vec::new(), fault_at: None, fault_shown_at_the_pause: None };
         let program = furrow::program::compile(&m);
         let report =
             furrow::sim::supervise(&m, &program, &SimConfig::default(), &mut slid, &mut watch);
@@ -527,7 +533,10 @@ fn the_geofence_stops_a_real_robot_on_the_plants() {
             assert!(fault.starts_with("geofence: a wheel runs over the plants of row"), "{fault}");
             assert_eq!(watch.fault_shown_at_the_pause, Some(true));
             assert_eq!(slid.last_sent, furrow::control::Command::default());
-            assert_eq!(slid.inner.applied(), furrow::control::Command::default());
+            // Commanded to rest at once, not braked by a ramp of commands over the plants.
+            let at = watch.fault_at.expect("the fault's time");
+            let first = slid.sent.iter().find(|(t, _)| *t >= at).map(|(_, c)| *c);
+            assert_eq!(first, Some(furrow::control::Command::default()), "fault at {at} s");
             assert!(report.detached.is_some());
         } else {
             assert!(watch.faults.is_empty(), "{:?}", watch.faults);

@@ -248,8 +248,10 @@ async fn send(
     twist: Twist,
     timeout: Duration,
 ) -> Result<Duration, LinkError> {
-    let started = Instant::now();
+    // The time starts once the connection is ours: a stop waiting behind a command in flight
+    // still gets its whole budget.
     let mut guard = canbus.lock().await;
+    let started = Instant::now();
     let client = match guard.as_mut() {
         Some(client) => client,
         None => guard.insert(connect(endpoint, timeout).await?),

@@ -85,8 +85,14 @@ impl Gate {
         if !e.state.has_converged {
             return Some("the filter has not converged".to_string());
         }
+        // A state without a usable pose would leave the robot driven on an old one.
+        let pose_ok = world_pose(e)
+            .is_some_and(|p| p.x_m.is_finite() && p.y_m.is_finite() && p.yaw_rad.is_finite());
+        if !pose_ok {
+            return Some("the filter's state has no usable pose".to_string());
+        }
         let sigma_m = sigma_m(e);
-        // A missing or NaN uncertainty is no certainty.
+        // A missing, short or NaN uncertainty is no certainty.
         if sigma_m.is_nan() || sigma_m > self.max_sigma_m {
             return Some(format!(
                 "the position uncertainty is {sigma_m:.3} m (more than {} m)",
@@ -97,10 +103,15 @@ impl Gate {
     }
 }
 
-/// The larger standard deviation of the position (x or y) in a state; infinite without one.
+/// The larger standard deviation of the position (x or y) in a state; infinite without both,
+/// NaN if either is not a number (`f64::max` would pass over a NaN).
 fn sigma_m(e: &Estimate) -> f64 {
     let sigma = e.state.uncertainty_diagonal.as_ref().map(|u| &u.data);
-    sigma.map_or(f64::INFINITY, |d| d.iter().take(2).fold(0.0, |m, s| s.max(m)))
+    match sigma.and_then(|d| d.get(0..2)) {
+        Some(&[x, y]) if x.is_nan() || y.is_nan() => f64::NAN,
+        Some(&[x, y]) => x.abs().max(y.abs()),
+        _ => f64::INFINITY,
+    }
 }
 
 /// Waits, at most `within`, until the robot behind `link` answers a stop and its filter's
@@ -278,6 +289,35 @@ impl Vehicle for AmigaVehicle {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::amiga::proto::amiga::FilterState;
+    use crate::amiga::proto::core::{Isometry3F64, Pose, Vec3F64, VecXf64};
+
+    fn estimate(sigma: Vec<f64>, x_m: f64) -> Estimate {
+        let translation = Some(Vec3F64 { x: x_m, y: 2.0, z: 0.0 });
+        let a_from_b = Some(Isometry3F64 { translation, ..Default::default() });
+        let state = FilterState {
+            pose: Some(Pose { a_from_b, ..Default::default() }),
+            has_converged: true,
+            uncertainty_diagonal: Some(VecXf64 { data: sigma }),
+            ..Default::default()
+        };
+        Estimate { state, received: Instant::now() }
+    }
+
+    #[test]
+    fn the_gate_refuses_a_nan_short_or_missing_uncertainty_and_a_pose_that_is_not_one() {
+        let gate = Gate::FIELD;
+        assert_eq!(gate.refuses(Some(&estimate(vec![0.02, 0.03, 0.01], 1.0))), None);
+        for sigma in [vec![f64::NAN, 0.01, 0.0], vec![0.01, f64::NAN], vec![0.01], vec![]] {
+            let why = gate.refuses(Some(&estimate(sigma.clone(), 1.0)));
+            assert!(why.is_some_and(|w| w.contains("uncertainty")), "{sigma:?}");
+        }
+        let why = gate.refuses(Some(&estimate(vec![0.01, 0.01], f64::NAN)));
+        assert!(why.is_some_and(|w| w.contains("no usable pose")));
+        let mut no_pose = estimate(vec![0.01, 0.01], 1.0);
+        no_pose.state.pose = None;
+        assert!(gate.refuses(Some(&no_pose)).is_some_and(|w| w.contains("no usable pose")));
+    }
 
     #[test]
     fn the_start_calibration_puts_the_robot_at_the_start_and_keeps_its_motion_rigid() {

@@ -19,7 +19,7 @@ use crate::mission::Mission;
 use crate::planner::Heading;
 use crate::program::{Replan, lane_pose_at};
 use crate::sim::journal::{Continued, VehicleLine};
-use crate::sim::start_pose;
+use crate::sim::{SampleReport, SampleStatus, start_pose};
 use crate::tui::term::Drive;
 
 /// How long the robot has to answer and localise before a run: the filter needs a few
@@ -89,23 +89,31 @@ pub fn connect(
                      lane (with the pendant), facing along it, and continue again"
                 ))
             })?;
-            let finished: Vec<usize> = c.done.iter().map(|s| s.index - 1).collect();
+            // Sampled or skipped samples are done; a failed one is tried again.
+            let done: Vec<SampleReport> = c
+                .done
+                .iter()
+                .filter(|s| !matches!(s.status, SampleStatus::Failed { .. }))
+                .filter(|s| (1..=mission.samples.len()).contains(&s.index))
+                .cloned()
+                .collect();
+            let finished: Vec<usize> = done.iter().map(|s| s.index - 1).collect();
             let samples: Vec<usize> =
                 (0..mission.samples.len()).filter(|i| !finished.contains(i)).collect();
             say(&format!(
                 "continuing on {name} from where it stands (lane {}, {:.2} m, heading {}): {} of \
-                 {} samples were finished, the other {} are planned from here (the past is not \
-                 driven again)",
+                 {} samples were finished, the other {} are planned from here (failed ones are \
+                 tried again; the past is not driven again)",
                 start.lane,
                 start.y_m,
                 heading(start.heading),
-                c.done.len(),
+                done.len(),
                 mission.samples.len(),
                 samples.len()
             ));
+            let before = done.len();
             let plan = Replan { start, samples, planner: None };
-            let mission = Mission { start, ..mission.clone() };
-            (calibration, mission, Begin::After { plan, done: c.done.clone() }, c.done.len())
+            (calibration, mission.clone(), Begin::After { plan, done }, before)
         }
     };
     if sampler.is_none() {

@@ -51,20 +51,37 @@ pub fn supervise<V: Vehicle + ?Sized, S: Supervisor>(
     vehicle: &mut V,
     supervisor: &mut S,
 ) -> Report {
-    supervise_after(mission, program, config, vehicle, supervisor, Vec::new())
+    supervise_after(mission, program, config, vehicle, supervisor, After::nothing(mission))
 }
 
-/// [`supervise`] for a run that continues one that finished the samples `done` (a real
-/// robot's, continued from its journal): `program` plans the others, from the mission's
-/// start (where the robot stands now), and the report holds all of them.
+/// Where a run that continues another begins: the samples already `done`, and the pose the
+/// robot stands at (`program` plans the others from there).
+#[derive(Debug, Clone, PartialEq)]
+pub struct After {
+    pub done: Vec<SampleReport>,
+    pub start: LanePose,
+}
+
+impl After {
+    /// A run from the mission's start, nothing done.
+    pub fn nothing(mission: &Mission) -> After {
+        After { done: Vec::new(), start: mission.start }
+    }
+}
+
+/// [`supervise`] for a run that continues one that finished the samples `after.done` (a real
+/// robot's, continued from its journal): `program` plans the others from `after.start`
+/// (where the robot stands now; the mission's own start stays its finish), and the report
+/// holds all of them.
 pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
     mission: &Mission,
     program: &Program,
     config: &SimConfig,
     vehicle: &mut V,
     supervisor: &mut S,
-    done: Vec<SampleReport>,
+    after: After,
 ) -> Report {
+    let After { done, start } = after;
     let link = vehicle.link();
     let mut r = Runner {
         mission,
@@ -76,7 +93,7 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
                 limits: Limits::of(&mission.robot),
                 previous: Command::default(),
                 estimator: Estimator::new(config.control.estimator_gain),
-                facing_up: mission.start.heading == Heading::Up,
+                facing_up: start.heading == Heading::Up,
             },
             measure: Measure::default(),
             cursor: Cursor {
@@ -87,7 +104,7 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
                 phase: None,
                 phase_driven_m: 0.0,
                 samples: done,
-                at: mission.start,
+                at: start,
             },
             op: Operator::default(),
             link,
@@ -503,10 +520,13 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// reports a fault, the command is only ever a braking one.
     fn step(&mut self, command: Command, stats: &mut PhaseStats, on_switch: bool) {
         let dt = self.config.control.dt_s;
-        let command = if self.faulted(on_switch) {
-            self.s.drive.limits.clamp(self.s.drive.previous, Command::default(), dt)
-        } else {
-            command
+        // A real robot (a vehicle with a link) is commanded to rest at once: its own drive
+        // brakes, and a ramp of commands would carry it on over the plants or past a lost
+        // link. The simulator has no faults.
+        let command = match self.faulted(on_switch) {
+            true if self.s.link.is_some() => Command::default(),
+            true => self.s.drive.limits.clamp(self.s.drive.previous, Command::default(), dt),
+            false => command,
         };
         let before = self.vehicle.true_pose();
         self.vehicle.send(command);

@@ -4,8 +4,9 @@
 //! one watcher of [`super::signals`]. It prints nothing itself: the caller gets each line.
 //!
 //! The operator's commands come as lines on standard input: `pause`, `resume`, `skip`,
-//! `replan` and `quit` (a script, or a person over SSH, answers a fault's pause this way);
-//! an input that ends (none, `/dev/null`) leaves the run to go on by itself.
+//! `replan` and `quit` (a script, or a person over SSH, answers a fault's pause this way).
+//! An input that ends (none, `/dev/null`) sends nothing more: a run paused for a fault then
+//! waits, the robot at rest, until a signal leaves it.
 
 use std::io;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};

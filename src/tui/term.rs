@@ -187,8 +187,10 @@ pub fn run(
                 let _ = to_ui.send(UiEvent::Run(update));
             }));
         }
-        // Finished, or never started.
-        if app.quit && (finished.is_some() || run.is_none()) {
+        // Finished, never started, or its thread gone (a panic: its vehicle was dropped, so a
+        // real robot's last command was a stop).
+        let over = finished.is_some() || run.as_ref().is_none_or(LiveRun::is_finished);
+        if app.quit && over {
             break;
         }
         // A real robot not yet started: its link and localisation as they are now, for the

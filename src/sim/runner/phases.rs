@@ -190,6 +190,14 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         };
         // A tick at the dwell, so a supervisor sees (and paces) the sampling.
         self.poll();
+        // A real robot's arm waits out a fault (a stale or uncertain estimate, a lost link):
+        // the run holds until the operator resumes. The simulator has none.
+        while self.s.op.pending.detach.is_none() && self.faulted(false) {
+            self.hold();
+        }
+        if result.is_ok() && self.s.op.pending.detach.is_some() {
+            return Err("not taken: the run was left at the sample".to_string());
+        }
         match result {
             Ok(()) => {
                 let pose_in_field = self.vehicle.true_pose();
