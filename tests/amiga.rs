@@ -13,6 +13,11 @@ use furrow::sim::{Noise, SimVehicle};
 
 const ANY_PORT: &str = "127.0.0.1:0";
 
+/// The noise of a filter's output (RTK, filtered): a centimetre. The simulator's default
+/// (2 cm, raw) on every estimate would fail a 5 cm check now and then, by chance alone.
+const FILTERED: Noise =
+    Noise { position_m: 0.01, yaw_rad: 0.5_f64 * std::f64::consts::PI / 180.0, slip: 0.02 };
+
 fn fake(options: FakeOptions) -> FakeAmiga {
     let start = FieldPose { x_m: 2.0, y_m: 5.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
     let vehicle = SimVehicle::new(start, Limits::of(&Robot::AMIGA), Noise::default(), 1);
@@ -224,7 +229,7 @@ fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
         FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
     // The filter's world: the robot at (512.3, -88.1) facing 0.4 rad.
     let start_in_world = FieldPose { x_m: 512.3, y_m: -88.1, yaw_rad: 0.4 };
-    let noise = Noise::default();
+    let noise = FILTERED;
     let behind = SimVehicle::new(start_in_world, Limits::of(&m.robot), noise, 3);
     let addr: SocketAddr = ANY_PORT.parse().expect("an address");
     let fake = FakeAmiga::start(addr, behind, FakeOptions::default()).expect("fake");
@@ -262,7 +267,7 @@ fn short_mission_on_a_fake() -> (furrow::mission::Mission, FakeAmiga, FieldPose)
     let m = short_mission();
     let start =
         FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
-    let behind = SimVehicle::new(start, Limits::of(&m.robot), Noise::default(), 5);
+    let behind = SimVehicle::new(start, Limits::of(&m.robot), FILTERED, 5);
     let addr: SocketAddr = ANY_PORT.parse().expect("an address");
     let fake = FakeAmiga::start(addr, behind, FakeOptions::default()).expect("fake");
     (m, fake, start)
@@ -556,7 +561,7 @@ fn latency_is_driven_through_and_a_lost_link_is_a_fault() {
         let m = short_mission();
         let start =
             FieldPose { x_m: m.field.lane_x_m(3), y_m: 10.0, yaw_rad: std::f64::consts::FRAC_PI_2 };
-        let behind = SimVehicle::new(start, Limits::of(&m.robot), Noise::default(), 5);
+        let behind = SimVehicle::new(start, Limits::of(&m.robot), FILTERED, 5);
         let addr: SocketAddr = ANY_PORT.parse().expect("an address");
         let options =
             FakeOptions { latency: Duration::from_millis(latency_ms), ..FakeOptions::default() };

@@ -186,9 +186,11 @@ fn a_killed_robot_pauses_the_run_until_the_operator_resumes_it() {
     std::thread::sleep(Duration::from_millis(1500));
     assert!(moved(&fake, at) < 0.01, "moved before the resume");
     let stdin = child.stdin.as_mut().expect("stdin");
-    stdin.write_all(b"resume\n").expect("resume sent");
+    // A line that is not text is answered, and the next one still taken.
+    stdin.write_all(b"\xff\xfe\nresume\n").expect("resume sent");
     stdin.flush().expect("flushed");
     assert!(wait_for(&lines, "sample 2/2", 60.0, &mut seen), "{seen:#?}");
+    assert!(seen.iter().any(|l| l.contains("is no command")), "{seen:#?}");
     let status = finish(child, 30.0).expect("the run ends by itself");
     seen.extend(lines.try_iter());
     assert!(status.success(), "{status:?}\n{}", seen.join("\n"));

@@ -21,6 +21,10 @@ pub trait Vehicle {
     fn true_pose(&self) -> FieldPose;
     /// Sends a speed and yaw-rate command, held until the next one.
     fn send(&mut self, command: Command);
+    /// Commands the robot to rest (zero speed and yaw rate).
+    fn rest(&mut self) {
+        self.send(Command::default());
+    }
     /// Lets `dt_s` seconds pass.
     fn advance(&mut self, dt_s: f64);
     fn time_s(&self) -> f64;

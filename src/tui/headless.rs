@@ -55,8 +55,10 @@ pub fn start(
     });
     let from_stdin = run.commands();
     std::thread::spawn(move || {
-        for line in io::stdin().lines() {
-            let Ok(line) = line else { break };
+        // Bytes, not text: a line that is not UTF-8 is answered, never the reader's end.
+        for line in io::BufRead::split(io::stdin().lock(), b'\n') {
+            let Ok(bytes) = line else { break };
+            let line = String::from_utf8_lossy(&bytes);
             let command = match line.trim() {
                 "" => continue,
                 "pause" => RunCommand::Pause,

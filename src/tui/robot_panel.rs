@@ -41,7 +41,12 @@ pub(super) fn link_lines(s: &Snapshot, rows: usize) -> Vec<Line<'static>> {
             if rows >= 4 {
                 lines.push(Line::raw(second));
             }
-            let text = format!("FAULT: {fault}; space resumes once it is cleared");
+            let clear = if fault.starts_with("geofence") {
+                "drive the robot back into its lane with the pendant, then space resumes"
+            } else {
+                "space resumes once it is cleared"
+            };
+            let text = format!("FAULT: {fault}; {clear}");
             lines.push(Line::styled(text, bold));
         }
         None => lines.push(Line::raw(second)),

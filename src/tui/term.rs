@@ -164,6 +164,7 @@ pub fn run(
     // Started at once on the simulator; on a real robot when the operator says go.
     let mut waiting = Some((drive, mission, config, journal));
     let mut run: Option<LiveRun> = None;
+    let mut rested: Option<Instant> = None;
     let frame = Duration::from_secs_f64(1.0 / options.fps.clamp(0.5, 120.0));
     let mut dirty = true;
     let mut drawn: Option<Instant> = None;
@@ -194,8 +195,14 @@ pub fn run(
             break;
         }
         // A real robot not yet started: its link and localisation as they are now, for the
-        // operator deciding whether to start it (refreshed twice a second).
-        if let Some((Drive::Robot { vehicle, .. }, ..)) = &waiting {
+        // operator deciding whether to start it (refreshed twice a second, or on each key).
+        if let Some((Drive::Robot { vehicle, .. }, ..)) = &mut waiting {
+            // A stop now and then (never faster than 5 a second, whatever the keys) keeps the
+            // command link's state honest, and the robot at rest.
+            if rested.is_none_or(|at: Instant| at.elapsed() >= Duration::from_millis(200)) {
+                vehicle.rest();
+                rested = Some(Instant::now());
+            }
             let link = vehicle.link();
             dirty |= link != app.snapshot.link;
             app.snapshot.link = link;
