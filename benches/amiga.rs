@@ -2,6 +2,8 @@
 //! the robot's answer), and the 10 Hz control period as the runner steps it (send, then wait
 //! for the period's end). The period group also prints its jitter (mean and p99 of
 //! |period - 100 ms|) and furrow's processor use while driving, from /proc/self/stat.
+//! `amiga/align-one-fix` is what a GPS fix costs the control thread on a geo-referenced
+//! field: pairing it with the filter's estimates, PROJ's conversion and the refit.
 
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
@@ -20,7 +22,8 @@ fn fake_and_link() -> (FakeAmiga, Link, FieldPose) {
     let addr: SocketAddr = "127.0.0.1:0".parse().expect("an address");
     let fake = FakeAmiga::start(addr, vehicle, FakeOptions::default()).expect("fake");
     let endpoint = fake.endpoint();
-    let link = Link::start(Endpoints { canbus: endpoint.clone(), filter: endpoint }).expect("link");
+    let link = Link::start(Endpoints { canbus: endpoint.clone(), filter: endpoint, gps: None })
+        .expect("link");
     let started = Instant::now();
     while link.estimate().is_none() && started.elapsed() < Duration::from_secs(5) {
         std::thread::sleep(Duration::from_millis(10));
@@ -54,6 +57,7 @@ fn control_period(c: &mut Criterion) {
         Gate::FIELD,
         Calibration::at_start(start, start),
         start,
+        None,
         None,
     );
     let command = Command { speed_mps: 0.3, yaw_rate_rps: 0.0 };
@@ -89,5 +93,47 @@ fn control_period(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, round_trip, control_period);
+fn align_one_fix(c: &mut Criterion) {
+    use furrow::amiga::align::{Aligner, GpsSetup, PLACEMENT_SIGMA_RAD};
+    use furrow::amiga::link::{Estimate, Fix};
+    use furrow::amiga::proto::amiga::{FilterState, GpsFrame, GpsFrameStatus};
+    use furrow::amiga::proto::core::{Isometry3F64, Pose, Vec3F64};
+    use nalgebra::{Isometry2, Vector2};
+    let reference = furrow::field::GeoReference {
+        crs: "EPSG:32615".into(),
+        origin_easting_m: 435_919.332,
+        origin_northing_m: 4_652_319.856,
+        row_azimuth_deg: 1.5,
+    };
+    let (lat, lon) = reference.geo().expect("PROJ").wgs84_from_field(2.0, 5.0).expect("converts");
+    let now = Instant::now();
+    // The last 32 estimates, 50 ms apart, the robot standing at (2, 5).
+    let estimates: Vec<Estimate> = (0..32)
+        .map(|i| {
+            let translation = Some(Vec3F64 { x: 2.0, y: 5.0, z: 0.0 });
+            let a_from_b = Some(Isometry3F64 { translation, ..Default::default() });
+            let state = FilterState {
+                pose: Some(Pose { a_from_b, ..Default::default() }),
+                has_converged: true,
+                ..Default::default()
+            };
+            Estimate { state, received: now - Duration::from_millis(50 * (32 - i)) }
+        })
+        .collect();
+    let frame = GpsFrame {
+        latitude: lat,
+        longitude: lon,
+        horizontal_accuracy: 0.012,
+        status: Some(GpsFrameStatus { gnss_fix_ok: true, ..Default::default() }),
+        ..Default::default()
+    };
+    let fix = Fix { frame, received: now - Duration::from_millis(75) };
+    let setup = GpsSetup { antenna_in_robot: Vector2::new(-0.4, 0.2), max_sigma_m: 0.03 };
+    let mut aligner = Aligner::new(reference, setup, Isometry2::identity(), PLACEMENT_SIGMA_RAD);
+    c.bench_function("amiga/align-one-fix", |b| {
+        b.iter(|| aligner.ingest(&estimates, vec![fix.clone()]).expect("near the field"))
+    });
+}
+
+criterion_group!(benches, round_trip, control_period, align_one_fix);
 criterion_main!(benches);

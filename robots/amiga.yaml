@@ -19,3 +19,13 @@ localisation:
 # sample:
 #   command: [arm/sample-stalk, --row, "{row}", --y, "{y_m}", --label, "{label}"]
 #   timeout_s: 60
+# The GPS, for a geo-referenced field (crs, origin, row_azimuth_deg in the field file): its
+# fixes put the robot in the field (it must stand within max_start_offset_m of the mission's
+# start) and correct the heading the placement gave as it drives. Measure the antenna's
+# place on the robot (forward and left of its centre, as for farm-ng's Filter app). Without
+# a `gps` section every field is tied to the robot where it stands (the start pose).
+# gps:
+#   port: 50010
+#   antenna: { forward_m: 0.0, left_m: 0.0 }
+#   max_sigma_m: 0.03
+#   max_start_offset_m: 0.3

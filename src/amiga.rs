@@ -22,9 +22,12 @@
 //! reconnecting, a stop on every way out), [`vehicle`] (the Amiga as a `Vehicle`: twists
 //! out, the filter's estimate carried into the field frame by a start-pose calibration,
 //! wall-clock time, the localisation gate and the link as faults), [`config`] (the robot
-//! file), [`sampler`] (the arm's program at each sample), [`fake`] (an in-process fake Amiga
-//! on loopback, a `SimVehicle` behind an EventService, for tests).
+//! file), [`sampler`] (the arm's program at each sample), [`align`] (a geo-referenced field's
+//! alignment from the GPS service's `/pvt` fixes, port 50010 in farm-ng's examples),
+//! [`fake`] (an in-process fake Amiga on loopback, a `SimVehicle` behind an EventService,
+//! for tests).
 
+pub mod align;
 pub mod config;
 pub mod fake;
 pub mod link;

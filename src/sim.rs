@@ -24,7 +24,7 @@ pub use runner::{
     After, Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise,
     supervise_after,
 };
-pub use vehicle::{LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose};
+pub use vehicle::{GpsState, LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose};
 
 /// How to simulate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -27,7 +27,8 @@ fn fake(options: FakeOptions) -> FakeAmiga {
 
 fn link_to(fake: &FakeAmiga) -> Link {
     let endpoint = fake.endpoint();
-    Link::start(Endpoints { canbus: endpoint.clone(), filter: endpoint }).expect("link starts")
+    Link::start(Endpoints { canbus: endpoint.clone(), filter: endpoint, gps: None })
+        .expect("link starts")
 }
 
 /// Waits until `ready` holds, at most `seconds`.
@@ -196,6 +197,7 @@ fn peers_the_vendor_sdk_takes_our_twists_and_we_read_its_state() {
     let mut link = Link::start(Endpoints {
         canbus: format!("http://127.0.0.1:{canbus}"),
         filter: format!("http://127.0.0.1:{filter}"),
+        gps: None,
     })
     .expect("link starts");
     assert!(wait_until(10.0, || link.estimate().is_some()), "no state: {:?}", link.stats());
@@ -238,7 +240,7 @@ fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
     let seen = link.estimate().as_ref().and_then(world_pose).expect("a world pose");
     let calibration = Calibration::at_start(seen, start_in_field);
     let mut vehicle =
-        AmigaVehicle::new("fake", link, Gate::FIELD, calibration, start_in_field, None);
+        AmigaVehicle::new("fake", link, Gate::FIELD, calibration, start_in_field, None, None);
     let program = furrow::program::compile(&m);
     let report = sim::run(&m, &program, &SimConfig::default(), &mut vehicle, |_| {});
     assert!(report.failures.is_empty(), "{:#?}", report.failures);
@@ -315,6 +317,7 @@ fn no_motion_until_the_filter_has_converged() {
         Calibration::at_start(start, start),
         start,
         None,
+        None,
     );
     let program = furrow::program::compile(&m);
     let mut moved_m = Vec::new();
@@ -357,6 +360,7 @@ fn a_stale_estimate_stops_the_robot_and_pauses_the_run() {
         Gate::FIELD,
         Calibration::at_start(start, start),
         start,
+        None,
         None,
     );
     let program = furrow::program::compile(&m);
@@ -422,6 +426,7 @@ fn a_live_run_drives_the_amiga_vehicle() {
         Gate::FIELD,
         Calibration::at_start(start, start),
         start,
+        None,
         None,
     );
     let dir = tempfile::tempdir().expect("tempdir");
@@ -569,7 +574,8 @@ fn latency_is_driven_through_and_a_lost_link_is_a_fault() {
         let link = link_to(&fake);
         assert!(wait_until(5.0, || link.estimate().is_some()));
         let calibration = Calibration::at_start(start, start);
-        let mut vehicle = AmigaVehicle::new("slow", link, Gate::FIELD, calibration, start, None);
+        let mut vehicle =
+            AmigaVehicle::new("slow", link, Gate::FIELD, calibration, start, None, None);
         let program = furrow::program::compile(&m);
         let mut at_pause = Vec::new();
         let mut operator = Operator {

@@ -65,7 +65,7 @@ fn setup_ports(canbus: u16, filter: u16) -> (tempfile::TempDir, PathBuf, PathBuf
 
 /// `furrow run` with `args`, its stdout read line by line (its stderr drained, so a full
 /// pipe never blocks it).
-fn start(args: &[&str]) -> (Child, Receiver<String>) {
+pub(crate) fn start(args: &[&str]) -> (Child, Receiver<String>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_furrow"))
         .args(args)
         .env("NO_COLOR", "1")
@@ -80,7 +80,7 @@ fn start(args: &[&str]) -> (Child, Receiver<String>) {
 }
 
 /// The lines `from` gives, read to its end on a thread of their own.
-fn lines_of(from: impl std::io::Read + Send + 'static) -> Receiver<String> {
+pub(crate) fn lines_of(from: impl std::io::Read + Send + 'static) -> Receiver<String> {
     let (tx, lines) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         for line in BufReader::new(from).lines().map_while(Result::ok) {
@@ -91,7 +91,12 @@ fn lines_of(from: impl std::io::Read + Send + 'static) -> Receiver<String> {
 }
 
 /// Waits for a line containing `text`, at most `seconds`; every line seen goes to `seen`.
-fn wait_for(lines: &Receiver<String>, text: &str, seconds: f64, seen: &mut Vec<String>) -> bool {
+pub(crate) fn wait_for(
+    lines: &Receiver<String>,
+    text: &str,
+    seconds: f64,
+    seen: &mut Vec<String>,
+) -> bool {
     let started = Instant::now();
     while started.elapsed().as_secs_f64() < seconds {
         if let Ok(line) = lines.recv_timeout(Duration::from_millis(100)) {
@@ -106,7 +111,7 @@ fn wait_for(lines: &Receiver<String>, text: &str, seconds: f64, seen: &mut Vec<S
 }
 
 /// Waits for the process's end, at most `seconds` (killed after that).
-fn finish(mut child: Child, seconds: f64) -> Option<std::process::ExitStatus> {
+pub(crate) fn finish(mut child: Child, seconds: f64) -> Option<std::process::ExitStatus> {
     let started = Instant::now();
     while started.elapsed().as_secs_f64() < seconds {
         if let Ok(Some(status)) = child.try_wait() {
@@ -119,7 +124,7 @@ fn finish(mut child: Child, seconds: f64) -> Option<std::process::ExitStatus> {
     None
 }
 
-fn path(p: &Path) -> &str {
+pub(crate) fn path(p: &Path) -> &str {
     p.to_str().expect("a UTF-8 path")
 }
 

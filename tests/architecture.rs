@@ -30,7 +30,7 @@ const MAY_IMPORT: &[(&str, &[&str])] = &[
     ("mission", &["field", "robot", "planner", "input", "snippet", "suggest"]),
     ("program", &["field", "robot", "planner", "mission", "units"]),
     ("sim", &["field", "robot", "control", "planner", "mission", "program", "lines", "units"]),
-    ("amiga", &["robot", "control", "sim"]),
+    ("amiga", &["field", "robot", "control", "sim"]),
     ("live", &["field", "robot", "control", "planner", "mission", "program", "sim", "units"]),
     ("tui", &["field", "robot", "planner", "mission", "program", "sim", "live", "units"]),
 ];

@@ -1,6 +1,7 @@
 //! furrow's one integration-test binary: one module per feature.
 
 mod amiga;
+mod amiga_gps;
 mod amiga_run;
 mod architecture;
 mod batch;

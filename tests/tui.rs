@@ -151,7 +151,7 @@ fn frames_at_80x24_and_120x40() {
 /// the panel; speed keys do nothing.
 #[test]
 fn a_real_robot_is_marked_asked_about_and_its_link_shown() {
-    use furrow::sim::LinkState;
+    use furrow::sim::{GpsState, LinkState};
     let link = LinkState {
         robot: "amiga-north".into(),
         connected: true,
@@ -161,6 +161,12 @@ fn a_real_robot_is_marked_asked_about_and_its_link_shown() {
         converged: true,
         sigma_m: Some(0.021),
         reconnects: 1,
+        gps: Some(GpsState {
+            fixes: 412,
+            baseline_m: 38.2,
+            residual_m: Some(0.011),
+            turned_deg: -1.42,
+        }),
     };
     for (w, h) in [(80, 24), (120, 40)] {
         let mut ready =

@@ -14,6 +14,11 @@
 //! sample:                  # optional: without it the robot stands for the dwell
 //!   command: [arm/sample, --row, "{row}", --y, "{y_m}"]
 //!   timeout_s: 60
+//! gps:                     # optional: aligns a geo-referenced field from GPS fixes
+//!   port: 50010
+//!   antenna: { forward_m: 0.0, left_m: 0.0 }   # the antenna on the robot, as measured
+//!   max_sigma_m: 0.03        # optional: these are the defaults
+//!   max_start_offset_m: 0.3
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -21,6 +26,7 @@ use std::time::Duration;
 
 use serde::Deserialize;
 
+use super::align::GpsSetup;
 use super::link::Endpoints;
 use super::sampler::Sampler;
 use super::vehicle::Gate;
@@ -36,6 +42,16 @@ pub struct RobotFile {
     pub gate: Gate,
     /// The arm's action; `None`: the robot stands for the mission's dwell.
     pub sampler: Option<Sampler>,
+    /// The GPS, for a geo-referenced field's alignment; `None`: the start-pose calibration.
+    pub gps: Option<GpsConfig>,
+}
+
+/// The robot file's `gps` section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpsConfig {
+    pub setup: GpsSetup,
+    /// How far from the mission's start the GPS may find the robot before a new run.
+    pub max_start_offset_m: f64,
 }
 
 /// Why a robot file cannot be used: the file, the place, and what to write instead.
@@ -56,6 +72,24 @@ struct Raw {
     localisation: Option<RawLocalisation>,
     #[serde(default)]
     sample: Option<RawSample>,
+    #[serde(default)]
+    gps: Option<RawGps>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGps {
+    port: u16,
+    antenna: RawAntenna,
+    max_sigma_m: Option<f64>,
+    max_start_offset_m: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAntenna {
+    forward_m: f64,
+    left_m: f64,
 }
 
 #[derive(Deserialize)]
@@ -128,9 +162,11 @@ impl RobotFile {
         }
         // An IPv6 address goes in brackets in a URL.
         let at = if host.contains(':') { format!("[{host}]") } else { host.clone() };
+        let gps = raw.gps.as_ref().map(gps_config).transpose()?;
         let endpoints = Endpoints {
             canbus: format!("http://{at}:{}", raw.amiga.canbus_port),
             filter: format!("http://{at}:{}", raw.amiga.filter_port),
+            gps: raw.gps.as_ref().map(|g| format!("http://{at}:{}", g.port)),
         };
         let mut gate = Gate::FIELD;
         if let Some(l) = raw.localisation {
@@ -172,8 +208,38 @@ impl RobotFile {
                 Some(Sampler::new(program, args, Duration::from_secs_f64(s.timeout_s))?)
             }
         };
-        Ok(RobotFile { name, host, endpoints, gate, sampler })
+        Ok(RobotFile { name, host, endpoints, gate, sampler, gps })
     }
+}
+
+/// The `gps` section, checked.
+fn gps_config(raw: &RawGps) -> Result<GpsConfig, String> {
+    if raw.port == 0 {
+        return Err("gps.port must be 1 to 65535 (the Amiga's gps service is on 50010)".into());
+    }
+    let RawAntenna { forward_m, left_m } = raw.antenna;
+    if !(forward_m.abs() <= 5.0 && left_m.abs() <= 5.0) {
+        return Err(format!(
+            "gps.antenna is ({forward_m}, {left_m}) m from the robot's centre; each must be at \
+             most 5 m (measure it as for the Filter app: forward and left of the centre)"
+        ));
+    }
+    let max_sigma_m = raw.max_sigma_m.unwrap_or(0.03);
+    if !(max_sigma_m > 0.0 && max_sigma_m <= 0.5) {
+        return Err(format!(
+            "gps.max_sigma_m is {max_sigma_m}; it must be more than 0 and at most 0.5 m (RTK \
+             gives 0.01 to 0.02)"
+        ));
+    }
+    let max_start_offset_m = raw.max_start_offset_m.unwrap_or(0.3);
+    if !(max_start_offset_m > 0.0 && max_start_offset_m <= 5.0) {
+        return Err(format!(
+            "gps.max_start_offset_m is {max_start_offset_m}; it must be more than 0 and at \
+             most 5 m"
+        ));
+    }
+    let antenna_in_robot = nalgebra::Vector2::new(forward_m, left_m);
+    Ok(GpsConfig { setup: GpsSetup { antenna_in_robot, max_sigma_m }, max_start_offset_m })
 }
 
 #[cfg(test)]
@@ -189,7 +255,18 @@ mod tests {
         assert_eq!(file.endpoints.canbus, "http://localhost:6001");
         assert_eq!(file.endpoints.filter, "http://localhost:20001");
         assert_eq!(file.gate, Gate::FIELD);
-        assert!(file.sampler.is_none());
+        assert!(file.sampler.is_none() && file.gps.is_none() && file.endpoints.gps.is_none());
+    }
+
+    #[test]
+    fn a_gps_section_names_the_service_and_the_antenna() {
+        let text =
+            format!("{GOOD}gps:\n  port: 50010\n  antenna: {{forward_m: -0.4, left_m: 0.25}}\n");
+        let file = RobotFile::parse(&text, Path::new("robots")).expect("valid");
+        assert_eq!(file.endpoints.gps.as_deref(), Some("http://localhost:50010"));
+        let gps = file.gps.expect("a gps section");
+        assert_eq!(gps.setup.antenna_in_robot, nalgebra::Vector2::new(-0.4, 0.25));
+        assert_eq!((gps.setup.max_sigma_m, gps.max_start_offset_m), (0.03, 0.3));
     }
 
     #[test]
@@ -223,6 +300,18 @@ mod tests {
             (format!("{GOOD}sample:\n  command: []\n  timeout_s: 5\n"), "sample.command is empty"),
             (format!("{GOOD}sample:\n  command: [x]\n  timeout_s: 0\n"), "timeout_s is 0"),
             ("name: \"\"\namiga: {host: a, canbus_port: 1, filter_port: 2}\n".into(), "`name`"),
+            (format!("{GOOD}gps:\n  port: 50010\n"), "missing field `antenna`"),
+            (format!("{GOOD}gps: {{port: 0, antenna: {{forward_m: 0, left_m: 0}}}}\n"), "gps.port"),
+            (
+                format!("{GOOD}gps: {{port: 1, antenna: {{forward_m: .nan, left_m: 0}}}}\n"),
+                "gps.antenna is (NaN, 0)",
+            ),
+            (
+                format!(
+                    "{GOOD}gps: {{port: 1, antenna: {{forward_m: 0, left_m: 0}}, max_sigma_m: 2}}\n"
+                ),
+                "gps.max_sigma_m is 2",
+            ),
         ];
         for (text, expected) in cases {
             let e = RobotFile::parse(&text, Path::new(".")).expect_err(&text);

@@ -3,9 +3,12 @@
 //! newest twist in wall-clock time behind it. Like the robot it imitates, it stops when
 //! commands stop arriving (after [`FakeOptions::command_timeout`]), and it can delay its
 //! answers, fail its filter (not converged, large uncertainty) or go away and come back.
+//! With a [`FakeGps`] it also serves the GPS service's `/pvt`: fixes of its antenna on a
+//! geo-referenced field whose frame is not the filter's world frame.
 
 use std::net::SocketAddr;
 use std::pin::Pin;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -15,14 +18,19 @@ use tokio_stream::wrappers::{BroadcastStream, TcpListenerStream};
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status};
 
-use super::proto::amiga::{FilterState, Twist2d};
+use nalgebra::{Isometry2, Rotation2, Vector2};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+use super::proto::amiga::{FilterState, GpsFrame, GpsFrameStatus, Twist2d};
 use super::proto::core::event_service_server::{EventService, EventServiceServer};
 use super::proto::core::{
     Event, Isometry3F64, ListUrisReply, ListUrisRequest, Pose, QuaternionF64, RequestReplyReply,
     RequestReplyRequest, Rotation3F64, SubscribeReply, SubscribeRequest, Vec3F64, VecXf64,
 };
-use super::uri::{self, FILTER_STATE, TWIST};
+use super::uri::{self, FILTER_STATE, GPS_FRAME, TWIST};
 use crate::control::Command;
+use crate::field::GeoReference;
 use crate::robot::FieldPose;
 use crate::sim::{SimVehicle, Vehicle};
 
@@ -45,6 +53,20 @@ impl Default for FakeOptions {
             latency: Duration::ZERO,
         }
     }
+}
+
+/// The fake's GPS: `field_from_world` ties the filter's world frame to the field of
+/// `reference`; a fix of the antenna (`antenna_in_robot`, x forward, y left) comes every
+/// `period` with `sigma_m` of noise, reported as its accuracy; `offset_m` is added to every
+/// fix's field position from now on (a GPS that jumped).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FakeGps {
+    pub reference: GeoReference,
+    pub field_from_world: Isometry2<f64>,
+    pub antenna_in_robot: Vector2<f64>,
+    pub period: Duration,
+    pub sigma_m: f64,
+    pub offset_m: Vector2<f64>,
 }
 
 /// What the filter reports, set by a test.
@@ -70,6 +92,7 @@ struct Robot {
     health: FilterHealth,
     /// Whether the filter publishes its state.
     streaming: bool,
+    gps: Option<FakeGps>,
 }
 
 /// A running fake Amiga.
@@ -80,6 +103,8 @@ pub struct FakeAmiga {
     robot: Arc<Mutex<Robot>>,
     options: FakeOptions,
     shutdown: Option<oneshot::Sender<()>>,
+    /// Set to stop the GPS's thread.
+    gps_stop: Arc<AtomicBool>,
 }
 
 impl FakeAmiga {
@@ -89,6 +114,16 @@ impl FakeAmiga {
         vehicle: SimVehicle,
         options: FakeOptions,
     ) -> std::io::Result<FakeAmiga> {
+        FakeAmiga::start_with(addr, vehicle, options, None)
+    }
+
+    /// [`FakeAmiga::start`] with a GPS (`None`: without).
+    pub fn start_with(
+        addr: SocketAddr,
+        vehicle: SimVehicle,
+        options: FakeOptions,
+        gps: Option<FakeGps>,
+    ) -> std::io::Result<FakeAmiga> {
         let robot = Robot {
             vehicle,
             twist: Twist2d::default(),
@@ -96,6 +131,7 @@ impl FakeAmiga {
             twists: 0,
             health: FilterHealth::default(),
             streaming: true,
+            gps,
         };
         let mut fake = FakeAmiga {
             runtime: None,
@@ -103,6 +139,7 @@ impl FakeAmiga {
             robot: Arc::new(Mutex::new(robot)),
             options,
             shutdown: None,
+            gps_stop: Arc::new(AtomicBool::new(false)),
         };
         fake.serve()?;
         Ok(fake)
@@ -130,6 +167,15 @@ impl FakeAmiga {
         }
     }
 
+    /// Adds `offset_m` to every GPS fix's field position from now on.
+    pub fn set_gps_offset(&self, offset_m: Vector2<f64>) {
+        if let Ok(mut r) = self.robot.lock()
+            && let Some(gps) = &mut r.gps
+        {
+            gps.offset_m = offset_m;
+        }
+    }
+
     /// Whether the filter publishes its state from now on (off: every estimate goes stale).
     pub fn set_streaming(&self, on: bool) {
         if let Ok(mut r) = self.robot.lock() {
@@ -142,6 +188,7 @@ impl FakeAmiga {
         if let Some(stop) = self.shutdown.take() {
             let _ = stop.send(());
         }
+        self.gps_stop.store(true, Ordering::Relaxed);
         if let Some(runtime) = self.runtime.take() {
             runtime.shutdown_timeout(Duration::from_millis(200));
         }
@@ -166,8 +213,20 @@ impl FakeAmiga {
         let listener = runtime.block_on(tokio::net::TcpListener::bind(self.addr))?;
         self.addr = listener.local_addr()?;
         let (states, _) = broadcast::channel(64);
-        let service =
-            Service { robot: self.robot.clone(), states: states.clone(), options: self.options };
+        let (fixes, _) = broadcast::channel(64);
+        let service = Service {
+            robot: self.robot.clone(),
+            states: states.clone(),
+            fixes: fixes.clone(),
+            options: self.options,
+        };
+        if self.robot.lock().is_ok_and(|r| r.gps.is_some()) {
+            self.gps_stop = Arc::new(AtomicBool::new(false));
+            let (robot, stop) = (self.robot.clone(), self.gps_stop.clone());
+            std::thread::Builder::new()
+                .name("furrow-fake-gps".into())
+                .spawn(move || publish_fixes(&robot, &fixes, &stop))?;
+        }
         let (stop, stopped) = oneshot::channel::<()>();
         runtime.spawn(async move {
             let _ = tonic::transport::Server::builder()
@@ -226,6 +285,57 @@ async fn simulate(
     }
 }
 
+/// The GPS's thread (PROJ's objects stay on one thread): a fix of the antenna every period
+/// until `stop`.
+fn publish_fixes(
+    robot: &Mutex<Robot>,
+    fixes: &broadcast::Sender<SubscribeReply>,
+    stop: &AtomicBool,
+) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut sequence = 0;
+    while !stop.load(Ordering::Relaxed) {
+        let Some((gps, in_world)) =
+            robot.lock().ok().and_then(|r| r.gps.clone().map(|g| (g, r.vehicle.true_pose())))
+        else {
+            return;
+        };
+        let robot_in_field = gps.field_from_world
+            * Isometry2::new(Vector2::new(in_world.x_m, in_world.y_m), in_world.yaw_rad);
+        let normal = Normal::new(0.0, gps.sigma_m.max(1e-9)).expect("a finite sigma");
+        let noise = Vector2::new(normal.sample(&mut rng), normal.sample(&mut rng));
+        let antenna = robot_in_field.translation.vector
+            + Rotation2::new(robot_in_field.rotation.angle()) * gps.antenna_in_robot
+            + noise
+            + gps.offset_m;
+        let fix = gps.reference.with_geo(|g| g.wgs84_from_field(antenna.x, antenna.y));
+        if let Ok(Ok((latitude, longitude))) = fix {
+            let frame = GpsFrame {
+                latitude,
+                longitude,
+                horizontal_accuracy: gps.sigma_m as f32,
+                position_mode: 3,
+                status: Some(GpsFrameStatus {
+                    gnss_fix_ok: true,
+                    diff_soln: true,
+                    ..Default::default()
+                }),
+                ..Default::default()
+            };
+            let payload = frame.encode_to_vec();
+            let event = Event {
+                uri: Some(uri::uri("/pvt", GPS_FRAME, "gps")),
+                timestamps: vec![uri::stamp("service/send")],
+                payload_length: payload.len() as i64,
+                sequence,
+            };
+            let _ = fixes.send(SubscribeReply { event: Some(event), payload });
+            sequence += 1;
+        }
+        std::thread::sleep(gps.period);
+    }
+}
+
 /// The filter's state for `pose` (the field frame as the filter's world frame).
 fn state_reply(pose: FieldPose, health: FilterHealth, sequence: i64) -> SubscribeReply {
     let half = pose.yaw_rad / 2.0;
@@ -265,6 +375,7 @@ fn state_reply(pose: FieldPose, health: FilterHealth, sequence: i64) -> Subscrib
 struct Service {
     robot: Arc<Mutex<Robot>>,
     states: broadcast::Sender<SubscribeReply>,
+    fixes: broadcast::Sender<SubscribeReply>,
     options: FakeOptions,
 }
 
@@ -287,11 +398,14 @@ impl EventService for Service {
         request: Request<SubscribeRequest>,
     ) -> Result<Response<States>, Status> {
         let path = request.into_inner().uri.map(|u| u.path).unwrap_or_default();
-        if path != "/state" {
-            return Err(Status::not_found(format!("no topic {path}; this fake has /state")));
-        }
+        let gps = self.robot.lock().is_ok_and(|r| r.gps.is_some());
+        let topic = match path.as_str() {
+            "/state" => &self.states,
+            "/pvt" if gps => &self.fixes,
+            _ => return Err(Status::not_found(format!("no topic {path}; this fake has /state"))),
+        };
         // A subscriber too slow for the stream misses states, as on the robot.
-        let stream = BroadcastStream::new(self.states.subscribe()).filter_map(|r| r.ok().map(Ok));
+        let stream = BroadcastStream::new(topic.subscribe()).filter_map(|r| r.ok().map(Ok));
         Ok(Response::new(Box::pin(stream)))
     }
 

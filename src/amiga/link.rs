@@ -7,10 +7,13 @@
 //! than queueing them), and repeats it every 50 ms while it is fresh; a caller that sends
 //! nothing for [`WATCHDOG`] (a stalled control loop) gets a zero twist sent for it.
 //! [`Link::estimate`] is the newest state with the instant it arrived,
-//! so the caller judges its age. [`Link::stop`] (and dropping the link) sends a zero twist
+//! so the caller judges its age; [`Link::estimates`] the last few, and with a GPS service
+//! named, [`Link::take_fixes`] the GPS fixes that came since the last call (for the field's
+//! alignment, [`super::align`]). [`Link::stop`] (and dropping the link) sends a zero twist
 //! and waits for it, bounded, before the connections close: the last command furrow sends
 //! is always a stop.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicI64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -19,16 +22,18 @@ use prost::Message;
 use tokio::sync::watch;
 use tonic::transport::{Channel, Endpoint};
 
-use super::proto::amiga::{FilterState, Twist2d};
+use super::proto::amiga::{FilterState, GpsFrame, Twist2d};
 use super::proto::core::SubscribeRequest;
 use super::proto::core::event_service_client::EventServiceClient;
-use super::uri::{self, FILTER_STATE, TWIST};
+use super::uri::{self, FILTER_STATE, GPS_FRAME, TWIST};
 
 /// Where the Amiga's services listen: `http://HOST:PORT` each.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Endpoints {
     pub canbus: String,
     pub filter: String,
+    /// The GPS service, for a geo-referenced field's alignment; `None`: not subscribed.
+    pub gps: Option<String>,
 }
 
 /// A velocity command: forward speed (negative: reverse) and yaw rate, counter-clockwise.
@@ -59,6 +64,13 @@ pub struct Estimate {
     pub received: Instant,
 }
 
+/// A GPS fix and when it arrived.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fix {
+    pub frame: GpsFrame,
+    pub received: Instant,
+}
+
 /// What the link has seen, for the operator and the journal.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LinkStats {
@@ -70,6 +82,10 @@ pub struct LinkStats {
     /// The round trip of the last command that was answered.
     pub last_latency_ms: Option<f64>,
     pub states_received: u64,
+    /// Whether the GPS stream is up (false without a GPS service named) and how many fixes
+    /// came over it.
+    pub gps_up: bool,
+    pub fixes_received: u64,
     /// Connections made after the first, on either service.
     pub reconnects: u64,
     /// Stops the link sent because the caller had sent no command for [`WATCHDOG`].
@@ -103,9 +119,17 @@ const BACKOFF: (Duration, Duration) = (Duration::from_millis(50), Duration::from
 /// This client's name in the URIs it sends.
 const CLIENT: &str = "furrow";
 
+/// How many of the newest estimates the link keeps (at the filter's 20 Hz or more, the last
+/// second or so: enough to find the two around a GPS fix).
+const RECENT_ESTIMATES: usize = 32;
+/// How many fixes wait for [`Link::take_fixes`] at most (the oldest go first).
+const PENDING_FIXES: usize = 64;
+
 #[derive(Debug, Default)]
 struct Shared {
-    estimate: Option<Estimate>,
+    /// The newest estimates, oldest first.
+    estimates: VecDeque<Estimate>,
+    fixes: VecDeque<Fix>,
     stats: LinkStats,
 }
 
@@ -177,9 +201,13 @@ impl Link {
                 record(&shared, sent);
             }
         });
-        // The filter's state stream, resubscribed whenever it ends.
+        // The filter's state stream (and the GPS's), resubscribed whenever it ends.
         let follower = (shared.clone(), endpoints.filter.clone());
-        runtime.spawn(async move { follow_state(follower.1, follower.0).await });
+        runtime.spawn(async move { follow(follower.1, Topic::State, follower.0).await });
+        if let Some(gps) = endpoints.gps.clone() {
+            let follower = shared.clone();
+            runtime.spawn(async move { follow(gps, Topic::Pvt, follower).await });
+        }
         Ok(Link { runtime: Some(runtime), commands, shared, canbus, endpoints, sequence })
     }
 
@@ -201,7 +229,17 @@ impl Link {
 
     /// The newest state estimate, if one has arrived.
     pub fn estimate(&self) -> Option<Estimate> {
-        self.shared.lock().ok().and_then(|s| s.estimate.clone())
+        self.shared.lock().ok().and_then(|s| s.estimates.back().cloned())
+    }
+
+    /// The newest estimates, oldest first (the last second or so).
+    pub fn estimates(&self) -> Vec<Estimate> {
+        self.shared.lock().map(|s| s.estimates.iter().cloned().collect()).unwrap_or_default()
+    }
+
+    /// The GPS fixes that came since the last call, oldest first.
+    pub fn take_fixes(&self) -> Vec<Fix> {
+        self.shared.lock().map(|mut s| s.fixes.drain(..).collect()).unwrap_or_default()
     }
 
     pub fn stats(&self) -> LinkStats {
@@ -293,18 +331,63 @@ fn record(shared: &Mutex<Shared>, sent: Result<Duration, LinkError>) {
     }
 }
 
-/// Subscribes to the filter's `/state` and keeps the newest estimate, resubscribing with
-/// backoff whenever the stream or the connection ends.
-async fn follow_state(endpoint: String, shared: Arc<Mutex<Shared>>) {
+/// A stream the link follows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Topic {
+    /// The filter's `/state`.
+    State,
+    /// The GPS service's `/pvt`.
+    Pvt,
+}
+
+impl Topic {
+    fn uri(self) -> super::proto::core::Uri {
+        match self {
+            Topic::State => uri::uri("/state", FILTER_STATE, CLIENT),
+            Topic::Pvt => uri::uri("/pvt", GPS_FRAME, CLIENT),
+        }
+    }
+
+    /// Keeps one message of this topic; one that does not decode is skipped.
+    fn keep(self, s: &mut Shared, payload: &[u8]) {
+        let received = Instant::now();
+        match self {
+            Topic::State => {
+                let Ok(state) = FilterState::decode(payload) else { return };
+                if s.estimates.len() == RECENT_ESTIMATES {
+                    s.estimates.pop_front();
+                }
+                s.estimates.push_back(Estimate { state, received });
+                s.stats.states_received += 1;
+            }
+            Topic::Pvt => {
+                let Ok(frame) = GpsFrame::decode(payload) else { return };
+                if s.fixes.len() == PENDING_FIXES {
+                    s.fixes.pop_front();
+                }
+                s.fixes.push_back(Fix { frame, received });
+                s.stats.fixes_received += 1;
+            }
+        }
+    }
+
+    fn set_up(self, s: &mut Shared, up: bool) {
+        match self {
+            Topic::State => s.stats.filter_up = up,
+            Topic::Pvt => s.stats.gps_up = up,
+        }
+    }
+}
+
+/// Subscribes to `topic` and keeps what comes, resubscribing with backoff whenever the
+/// stream or the connection ends.
+async fn follow(endpoint: String, topic: Topic, shared: Arc<Mutex<Shared>>) {
     let mut backoff = BACKOFF.0;
     let mut connected_before = false;
     loop {
         let stream = match connect(&endpoint, BACKOFF.1).await {
             Ok(mut client) => {
-                let request = SubscribeRequest {
-                    uri: Some(uri::uri("/state", FILTER_STATE, CLIENT)),
-                    every_n: 1,
-                };
+                let request = SubscribeRequest { uri: Some(topic.uri()), every_n: 1 };
                 client.subscribe(request).await.map(|r| r.into_inner())
             }
             Err(e) => Err(tonic::Status::unavailable(e.to_string())),
@@ -315,19 +398,15 @@ async fn follow_state(endpoint: String, shared: Arc<Mutex<Shared>>) {
                     if connected_before {
                         s.stats.reconnects += 1;
                     }
-                    s.stats.filter_up = true;
+                    topic.set_up(&mut s, true);
                 }
                 connected_before = true;
                 backoff = BACKOFF.0;
                 loop {
                     match stream.message().await {
                         Ok(Some(reply)) => {
-                            let Ok(state) = FilterState::decode(reply.payload.as_slice()) else {
-                                continue;
-                            };
                             if let Ok(mut s) = shared.lock() {
-                                s.estimate = Some(Estimate { state, received: Instant::now() });
-                                s.stats.states_received += 1;
+                                topic.keep(&mut s, &reply.payload);
                             }
                         }
                         Ok(None) => break,
@@ -347,7 +426,7 @@ async fn follow_state(endpoint: String, shared: Arc<Mutex<Shared>>) {
             }
         }
         if let Ok(mut s) = shared.lock() {
-            s.stats.filter_up = false;
+            topic.set_up(&mut s, false);
         }
         tokio::time::sleep(backoff).await;
         backoff = (backoff * 2).min(BACKOFF.1);

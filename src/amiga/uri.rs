@@ -24,6 +24,10 @@ pub const TWIST: PayloadType =
 pub const FILTER_STATE: PayloadType =
     PayloadType { name: "farm_ng.filter.proto.FilterState", file: "farm_ng/filter/filter.proto" };
 
+/// The GPS service's position fix (`/pvt`).
+pub const GPS_FRAME: PayloadType =
+    PayloadType { name: "farm_ng.gps.proto.GpsFrame", file: "farm_ng/gps/gps.proto" };
+
 /// The URI of `path` (`/twist`) carrying `payload`, sent by the client named `client`.
 pub fn uri(path: &str, payload: PayloadType, client: &str) -> Uri {
     Uri {

@@ -4,17 +4,20 @@
 //!
 //! The field frame is tied to the filter's world frame by a calibration: for a plain field,
 //! the operator places the robot at the mission's start pose and furrow takes the transform
-//! from where the filter says the robot is then ([`Calibration::at_start`]).
+//! from where the filter says the robot is then ([`Calibration::at_start`]); for a
+//! geo-referenced field with a GPS, an [`Aligner`] refines that from every fix as the robot
+//! drives (a fix that disagrees with the filter for a second is a fault).
 
 use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry2, Vector2};
 
+use super::align::{AlignError, Aligner};
 use super::link::{Estimate, Link, LinkStats, Twist};
 use super::sampler::Sampler;
 use crate::control::Command;
 use crate::robot::FieldPose;
-use crate::sim::{LinkState, SampleSite, Vehicle};
+use crate::sim::{GpsState, LinkState, SampleSite, Vehicle};
 
 /// The field frame from the filter's world frame: `pose_in_field = field_from_world *
 /// pose_in_world`.
@@ -149,6 +152,9 @@ pub struct AmigaVehicle {
     link: Link,
     gate: Gate,
     calibration: Calibration,
+    /// The GPS alignment that refines `calibration`, and why it stopped, if it did.
+    aligner: Option<Aligner>,
+    align_error: Option<AlignError>,
     /// The robot's name, for the operator.
     name: String,
     sampler: Option<Sampler>,
@@ -165,7 +171,7 @@ impl AmigaVehicle {
     /// The robot `name` behind `link`, its poses carried into the field by `calibration`,
     /// standing (as far as is known before its first estimate) at `start`, moving only while
     /// `gate` passes its estimate; `sampler` takes its samples (`None`: it stands for the
-    /// dwell).
+    /// dwell); `aligner`, for a geo-referenced field with a GPS, refines the calibration.
     pub fn new(
         name: &str,
         link: Link,
@@ -173,6 +179,7 @@ impl AmigaVehicle {
         calibration: Calibration,
         start: FieldPose,
         sampler: Option<Sampler>,
+        aligner: Option<Aligner>,
     ) -> AmigaVehicle {
         let now = Instant::now();
         let sent = link.stats().twists_sent;
@@ -180,6 +187,8 @@ impl AmigaVehicle {
             link,
             gate,
             calibration,
+            aligner,
+            align_error: None,
             name: name.to_string(),
             sampler,
             started: now,
@@ -199,6 +208,23 @@ impl AmigaVehicle {
         self.link.estimate().map(|e| e.received.elapsed())
     }
 
+    /// The calibration as it stands (refined by GPS, with one).
+    pub fn calibration(&self) -> Calibration {
+        self.calibration
+    }
+
+    /// Takes the GPS fixes that came, refining the calibration.
+    fn align(&mut self) {
+        let Some(aligner) = &mut self.aligner else { return };
+        if self.align_error.is_some() {
+            return;
+        }
+        match aligner.ingest(&self.link.estimates(), self.link.take_fixes()) {
+            Ok(()) => self.calibration.field_from_world = aligner.fit(),
+            Err(e) => self.align_error = Some(e),
+        }
+    }
+
     /// The newest estimate in the field frame, if one has come.
     fn field_pose(&self) -> Option<FieldPose> {
         self.link.estimate().as_ref().and_then(world_pose).map(|w| self.calibration.to_field(w))
@@ -207,6 +233,7 @@ impl AmigaVehicle {
 
 impl Vehicle for AmigaVehicle {
     fn estimate(&mut self) -> FieldPose {
+        self.align();
         if let Some(pose) = self.field_pose() {
             self.last = pose;
         }
@@ -249,6 +276,15 @@ impl Vehicle for AmigaVehicle {
             let why = stats.last_error.as_deref().unwrap_or("no answer");
             return Some(format!("the link to the canbus service is down ({why})"));
         }
+        if let Some(e) = &self.align_error {
+            return Some(format!("the GPS alignment stopped: {e}"));
+        }
+        if let Some(off_m) = self.aligner.as_ref().and_then(Aligner::disagreement_m) {
+            return Some(format!(
+                "the GPS and the filter disagree by {off_m:.2} m (a second of fixes in a row): \
+                 check the GPS's RTK fix and the filter"
+            ));
+        }
         self.gate.refuses(self.link.estimate().as_ref())
     }
 
@@ -264,6 +300,15 @@ impl Vehicle for AmigaVehicle {
             converged: estimate.as_ref().is_some_and(|e| e.state.has_converged),
             sigma_m: estimate.as_ref().map(sigma_m).filter(|s| s.is_finite()),
             reconnects: stats.reconnects,
+            gps: self.aligner.as_ref().map(|a| {
+                let s = a.state();
+                GpsState {
+                    fixes: s.fixes,
+                    baseline_m: s.baseline_m,
+                    residual_m: s.residual_m,
+                    turned_deg: s.turned_deg,
+                }
+            }),
         })
     }
 

@@ -1,8 +1,9 @@
 //! `furrow run --vehicle robots/NAME.yaml`: the real robot a run drives. Reads the robot
 //! file, connects to the robot, waits for it to answer a stop and for its filter to pass
 //! the localisation gate, ties the field frame to the filter's world frame where the robot
-//! stands (the start-pose calibration; a continued run keeps its journal's), and hands the
-//! run an [`AmigaVehicle`].
+//! stands (the start-pose calibration; a continued run keeps its journal's), for a
+//! geo-referenced field with a GPS puts the robot where the GPS has it (and checks that is
+//! the mission's start), and hands the run an [`AmigaVehicle`].
 
 use std::path::Path;
 use std::time::Duration;
@@ -11,20 +12,24 @@ use nalgebra::{Isometry2, Vector2};
 
 use super::CliError;
 use super::common::say;
-use crate::amiga::config::RobotFile;
+use crate::amiga::align::{Aligner, PLACEMENT_SIGMA_RAD};
+use crate::amiga::config::{GpsConfig, RobotFile};
 use crate::amiga::link::Link;
 use crate::amiga::vehicle::{AmigaVehicle, Calibration, ready, world_pose};
 use crate::live::Begin;
 use crate::mission::Mission;
 use crate::planner::Heading;
 use crate::program::{Replan, lane_pose_at};
-use crate::sim::journal::{Continued, VehicleLine};
+use crate::robot::FieldPose;
+use crate::sim::journal::{Alignment, Continued, VehicleLine};
 use crate::sim::{SampleReport, SampleStatus, start_pose};
 use crate::tui::term::Drive;
 
 /// How long the robot has to answer and localise before a run: the filter needs a few
 /// of its periods, a link that is coming up a few backoffs.
 const READY_WITHIN: Duration = Duration::from_secs(10);
+/// How many GPS fixes put the robot in the field before a run (a second or so of them).
+const FIXES_BEFORE: u64 = 5;
 
 /// The robot of `robot_file`, connected and localised, for `mission`; with the run's
 /// mission (the same, or for a continued run starting where the robot stands), and the
@@ -38,16 +43,19 @@ pub struct Connected {
 /// Connects to the robot of `robot_file` for `mission`. A new run takes the field frame from
 /// where the robot stands (the operator placed it at the mission's start); a run `continued`
 /// from its journal keeps the journal's calibration and plans the samples not yet done from
-/// where the robot stands now, which must be in a lane.
+/// where the robot stands now, which must be in a lane. With a GPS on a geo-referenced field,
+/// the GPS's fixes then put the robot in the field (a new run's must be at the start) and the
+/// vehicle refines the heading from them as it drives.
 pub fn connect(
     robot_file: &Path,
     mission: &Mission,
     continued: Option<&Continued>,
 ) -> Result<Connected, CliError> {
     let file = RobotFile::load(robot_file).map_err(|e| CliError::Input(miette::miette!("{e}")))?;
-    let RobotFile { name, host, endpoints, gate, sampler } = file;
+    let RobotFile { name, host, endpoints, gate, sampler, gps } = file;
+    let gps_line = endpoints.gps.as_ref().map(|g| format!(" and {g} (GPS)")).unwrap_or_default();
     say(&format!(
-        "REAL ROBOT {name}: connecting to {} (commands) and {} (pose)",
+        "REAL ROBOT {name}: connecting to {} (commands), {} (pose){gps_line}",
         endpoints.canbus, endpoints.filter
     ));
     let link = Link::start(endpoints)
@@ -62,58 +70,68 @@ pub fn connect(
     let Some(in_world) = world_pose(&estimate) else {
         return Err(CliError::Run(format!("{name}'s filter sends no pose")));
     };
-    if mission.field.geo().is_some() {
-        say("note: the field is geo-referenced, but the field frame is taken from the start \
-             pose (GPS alignment is not built yet)");
-    }
-    let (calibration, mission, begin, before) = match continued {
-        None => {
-            let calibration = Calibration::at_start(in_world, start_pose(mission));
+    let gps = match (mission.field.geo(), gps) {
+        (Some(reference), Some(config)) => Some((reference.clone(), config)),
+        (Some(_), None) => {
             say(&format!(
-                "{name} is ready: the field frame is tied to where it stands, which must be the \
-                 mission's start (lane {}, {} m, heading {})",
-                mission.start.lane,
-                mission.start.y_m,
-                heading(mission.start.heading)
+                "note: the field is geo-referenced, but {} has no `gps` section: the field frame \
+                 is taken from the start pose",
+                robot_file.display()
             ));
-            (calibration, mission.clone(), Begin::Start, 0)
+            None
         }
+        (None, Some(_)) => {
+            say("note: the field has no geo-reference (crs, origin, row_azimuth_deg): the GPS is \
+                 not used, the field frame is taken from the start pose");
+            None
+        }
+        (None, None) => None,
+    };
+    // The placement's calibration, and with a GPS the alignment that starts from it.
+    let placed = match continued {
+        None => Calibration::at_start(in_world, start_pose(mission)),
         Some(c) => {
             let v = &c.vehicle;
-            let field_from_world = Isometry2::new(Vector2::new(v.x_m, v.y_m), v.yaw_rad);
-            let calibration = Calibration { field_from_world };
-            let here = calibration.to_field(in_world);
-            let start = lane_pose_at(&mission.field, here).map_err(|why| {
-                CliError::Run(format!(
-                    "{name} cannot continue the run from where it stands: {why}; drive it into a \
-                     lane (with the pendant), facing along it, and continue again"
-                ))
-            })?;
-            // Sampled or skipped samples are done; a failed one is tried again.
-            let done: Vec<SampleReport> = c
-                .done
-                .iter()
-                .filter(|s| !matches!(s.status, SampleStatus::Failed { .. }))
-                .filter(|s| (1..=mission.samples.len()).contains(&s.index))
-                .cloned()
-                .collect();
-            let finished: Vec<usize> = done.iter().map(|s| s.index - 1).collect();
-            let samples: Vec<usize> =
-                (0..mission.samples.len()).filter(|i| !finished.contains(i)).collect();
-            say(&format!(
-                "continuing on {name} from where it stands (lane {}, {:.2} m, heading {}): {} of \
-                 {} samples were finished, the other {} are planned from here (failed ones are \
-                 tried again; the past is not driven again)",
-                start.lane,
-                start.y_m,
-                heading(start.heading),
-                done.len(),
-                mission.samples.len(),
-                samples.len()
-            ));
-            let before = done.len();
-            let plan = Replan { start, samples, planner: None };
-            (calibration, mission.clone(), Begin::After { plan, done }, before)
+            Calibration { field_from_world: Isometry2::new(Vector2::new(v.x_m, v.y_m), v.yaw_rad) }
+        }
+    };
+    let mut start_limit_m = f64::INFINITY;
+    let (calibration, aligner, in_world) = match gps {
+        None => (placed, None, in_world),
+        Some((reference, config)) => {
+            start_limit_m = config.max_start_offset_m;
+            let aligner = Aligner::new(
+                reference,
+                config.setup.clone(),
+                placed.field_from_world,
+                PLACEMENT_SIGMA_RAD,
+            );
+            let (aligner, in_world) = locate(&link, aligner, &config, &name)?;
+            (Calibration { field_from_world: aligner.fit() }, Some(aligner), in_world)
+        }
+    };
+    let alignment = if aligner.is_some() { Alignment::Gps } else { Alignment::Start };
+    let (mission, begin, before) = match continued {
+        None => {
+            let start = start_pose(mission);
+            match &aligner {
+                None => say(&format!(
+                    "{name} is ready: the field frame is tied to where it stands, which must be \
+                     the mission's start (lane {}, {} m, heading {})",
+                    mission.start.lane,
+                    mission.start.y_m,
+                    heading(mission.start.heading)
+                )),
+                Some(_) => {
+                    let here = calibration.to_field(in_world);
+                    placed_at_start(mission, here, start, start_limit_m, &name)?;
+                }
+            }
+            (mission.clone(), Begin::Start, 0)
+        }
+        Some(c) => {
+            let (begin, before) = continue_here(mission, c, calibration.to_field(in_world), &name)?;
+            (mission.clone(), begin, before)
         }
     };
     if sampler.is_none() {
@@ -129,11 +147,130 @@ pub fn connect(
         y_m: t.translation.y,
         yaw_rad: t.rotation.angle(),
         samples_before: before,
+        alignment,
     };
     let here = calibration.to_field(in_world);
-    let vehicle = AmigaVehicle::new(&name, link, gate, calibration, here, sampler);
+    let vehicle = AmigaVehicle::new(&name, link, gate, calibration, here, sampler, aligner);
     let drive = Drive::Robot { name, vehicle: Box::new(vehicle), begin };
     Ok(Connected { drive, mission, vehicle_line })
+}
+
+/// A continued run's beginning: the samples not yet done (a failed one is tried again),
+/// planned from `here`, which must be in a lane; and how many were done before.
+fn continue_here(
+    mission: &Mission,
+    c: &Continued,
+    here: FieldPose,
+    name: &str,
+) -> Result<(Begin, usize), CliError> {
+    let start = lane_pose_at(&mission.field, here).map_err(|why| {
+        CliError::Run(format!(
+            "{name} cannot continue the run from where it stands: {why}; drive it into a lane \
+             (with the pendant), facing along it, and continue again"
+        ))
+    })?;
+    // Sampled or skipped samples are done; a failed one is tried again.
+    let done: Vec<SampleReport> = c
+        .done
+        .iter()
+        .filter(|s| !matches!(s.status, SampleStatus::Failed { .. }))
+        .filter(|s| (1..=mission.samples.len()).contains(&s.index))
+        .cloned()
+        .collect();
+    let finished: Vec<usize> = done.iter().map(|s| s.index - 1).collect();
+    let samples: Vec<usize> =
+        (0..mission.samples.len()).filter(|i| !finished.contains(i)).collect();
+    say(&format!(
+        "continuing on {name} from where it stands (lane {}, {:.2} m, heading {}): {} of {} \
+         samples were finished, the other {} are planned from here (failed ones are tried \
+         again; the past is not driven again)",
+        start.lane,
+        start.y_m,
+        heading(start.heading),
+        done.len(),
+        mission.samples.len(),
+        samples.len()
+    ));
+    let before = done.len();
+    let plan = Replan { start, samples, planner: None };
+    Ok((Begin::After { plan, done }, before))
+}
+
+/// Waits, at most [`READY_WITHIN`], for [`FIXES_BEFORE`] GPS fixes good enough to put the
+/// robot in the field; the alignment with them, and the robot's newest pose in the world.
+fn locate(
+    link: &Link,
+    mut aligner: Aligner,
+    config: &GpsConfig,
+    name: &str,
+) -> Result<(Aligner, FieldPose), CliError> {
+    let started = std::time::Instant::now();
+    while aligner.state().fixes < FIXES_BEFORE {
+        aligner.ingest(&link.estimates(), link.take_fixes()).map_err(|e| {
+            CliError::Run(format!("{name} cannot be put in the field by its GPS: {e}"))
+        })?;
+        if started.elapsed() >= READY_WITHIN {
+            let stats = link.stats();
+            let why = if !stats.gps_up {
+                "its GPS service does not answer".to_string()
+            } else if stats.fixes_received == 0 {
+                "its GPS service sends no fixes".to_string()
+            } else {
+                format!(
+                    "{} of its {} fixes were good enough (valid, at most {} m of error): wait for \
+                     an RTK fix",
+                    aligner.state().fixes,
+                    stats.fixes_received,
+                    config.setup.max_sigma_m
+                )
+            };
+            return Err(CliError::Run(format!(
+                "{name} has no GPS position after {} s: {why}; nothing was sent to it but stops",
+                READY_WITHIN.as_secs()
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let in_world = link.estimate().as_ref().and_then(world_pose);
+    let in_world =
+        in_world.ok_or_else(|| CliError::Run(format!("{name}'s filter sends no pose")))?;
+    Ok((aligner, in_world))
+}
+
+/// A new run's check on a GPS-aligned robot: that it stands at the mission's `start`
+/// (within `limit_m`), as the placement the heading comes from says.
+fn placed_at_start(
+    mission: &Mission,
+    here: FieldPose,
+    start: FieldPose,
+    limit_m: f64,
+    name: &str,
+) -> Result<(), CliError> {
+    let off_m = (here.x_m - start.x_m).hypot(here.y_m - start.y_m);
+    let wanted = format!(
+        "lane {}, {} m, heading {}",
+        mission.start.lane,
+        mission.start.y_m,
+        heading(mission.start.heading)
+    );
+    if off_m > limit_m {
+        let at = match lane_pose_at(&mission.field, here) {
+            Ok(p) => format!("in lane {} at {:.2} m", p.lane, p.y_m),
+            Err(_) => {
+                format!("at x {:.2} m, y {:.2} m of the field, not in a lane", here.x_m, here.y_m)
+            }
+        };
+        return Err(CliError::Run(format!(
+            "the GPS puts {name} {at}, {off_m:.2} m from the mission's start ({wanted}; at most \
+             {limit_m} m, the robot file's gps.max_start_offset_m): drive it to the start, \
+             facing along the lane, and run again; nothing was sent to it but stops"
+        )));
+    }
+    say(&format!(
+        "{name} is ready: the GPS puts it {off_m:.2} m from the mission's start ({wanted}); its \
+         heading is taken from the placement and refined from the GPS as it drives"
+    ));
+    Ok(())
 }
 
 fn heading(h: Heading) -> &'static str {

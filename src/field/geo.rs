@@ -6,6 +6,9 @@
 //! isometry): the origin is row 1's bottom end, +y runs along the rows at `row_azimuth_deg`
 //! clockwise from grid north, and +x is 90 degrees clockwise from +y (towards higher rows).
 
+use std::cell::RefCell;
+use std::rc::Rc;
+
 use nalgebra::{Isometry2, Point2, Vector2};
 use proj::Proj;
 
@@ -92,6 +95,33 @@ impl GeoReference {
         let zone = (((lon + 180.0) / 6.0).floor() as u32 + 1).min(60);
         let (base, hemisphere) = if lat >= 0.0 { (32600, 'N') } else { (32700, 'S') };
         Some(format!("EPSG:{} (UTM zone {zone}{hemisphere})", base + zone))
+    }
+
+    /// `f` with this reference's transforms, set up once per thread and kept: a PROJ object
+    /// cannot move between threads, and setting one up reads PROJ's database (milliseconds),
+    /// too slow for every GPS fix.
+    pub fn with_geo<R>(&self, f: impl FnOnce(&Geo) -> R) -> Result<R, GeoError> {
+        thread_local! {
+            static KEPT: RefCell<Vec<(GeoReference, Rc<Geo>)>> = const { RefCell::new(Vec::new()) };
+        }
+        let found = KEPT
+            .with(|kept| kept.borrow().iter().find(|(r, _)| r == self).map(|(_, geo)| geo.clone()));
+        let geo = match found {
+            Some(geo) => geo,
+            None => {
+                let geo = Rc::new(self.geo()?);
+                KEPT.with(|kept| {
+                    let mut kept = kept.borrow_mut();
+                    // A run uses one field; a few kept are plenty.
+                    if kept.len() == 4 {
+                        kept.remove(0);
+                    }
+                    kept.push((self.clone(), geo.clone()));
+                });
+                geo
+            }
+        };
+        Ok(f(&geo))
     }
 
     /// Sets up the PROJ transforms between WGS84 and this field's CRS.

@@ -19,7 +19,7 @@ use super::{Directive, Event, LinkState, PhaseReport, ReplanReport, SampleReport
 use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
 
 mod robot;
-pub use robot::{Continued, VehicleLine};
+pub use robot::{Alignment, Continued, VehicleLine};
 
 /// The first line of a journal: what run it belongs to.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

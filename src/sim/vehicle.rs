@@ -79,6 +79,22 @@ pub struct LinkState {
     /// The larger standard deviation of the position estimate (x or y).
     pub sigma_m: Option<f64>,
     pub reconnects: u64,
+    /// The field's alignment from GPS; `None`: the start-pose calibration.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gps: Option<GpsState>,
+}
+
+/// What the operator sees of a geo-referenced field's alignment from GPS.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct GpsState {
+    /// GPS fixes in the alignment so far.
+    pub fixes: u64,
+    /// How far apart they lie: the baseline the field's rotation rests on.
+    pub baseline_m: f64,
+    /// The last fix's distance from the alignment.
+    pub residual_m: Option<f64>,
+    /// How far the alignment has turned from the placement, degrees.
+    pub turned_deg: f64,
 }
 
 /// The mission's start in the field frame: its lane's centre line, its y, facing its way.

@@ -51,6 +51,15 @@ pub(super) fn link_lines(s: &Snapshot, rows: usize) -> Vec<Line<'static>> {
         }
         None => lines.push(Line::raw(second)),
     }
+    if let Some(gps) = link.gps.filter(|_| rows > lines.len()) {
+        // The turn is the correction of the placement's heading; the last fix's distance
+        // from the alignment, how well GPS and filter agree.
+        let last = gps.residual_m.map_or(String::new(), |m| format!(", {:.1} cm off", m * 100.0));
+        lines.push(Line::raw(format!(
+            "gps: {} fixes over {:.1} m, turned {:+.2} deg{last}",
+            gps.fixes, gps.baseline_m, gps.turned_deg
+        )));
+    }
     lines
 }
 

@@ -423,12 +423,16 @@ impl Widget for &App {
                 })
                 .areas(body);
             self.map(left, buf);
-            // A real robot's link panel (two lines; three when the screen is tall and the
-            // run is paused for a fault) between the action and the statistics.
+            // A real robot's link panel (two lines; one more when the screen is tall, for
+            // the fault the run is paused for or the GPS alignment) between the action and
+            // the statistics.
+            let gps = self.snapshot.link.as_ref().is_some_and(|l| l.gps.is_some());
+            let tall = area.height >= 30;
             let link_rows: u16 = match (&self.real_robot, &self.snapshot.fault) {
                 (None, _) => 0,
-                (Some(_), Some(_)) if area.height >= 30 => 6,
+                (Some(_), Some(_)) if tall => 6,
                 (Some(_), Some(_)) => 5,
+                (Some(_), None) if tall && gps => 5,
                 (Some(_), None) => 4,
             };
             let [position, action, link, stats] = Layout::default()

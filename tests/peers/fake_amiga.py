@@ -10,6 +10,12 @@ by itself after --lifetime seconds. The filter's position carries seeded noise (
 standard deviation in metres). With --state FILE the robot's pose is kept in FILE (written
 at every step, read at the start), so a fake killed and started again stands where the
 robot stood: the robot outlives its services.
+
+With --gps-port, a third service, `gps`, publishes farm-ng-amiga's GpsFrame on /pvt at
+10 Hz: the antenna (--antenna FORWARD LEFT, metres from the robot's centre) on a
+geo-referenced field (--crs, --origin EASTING NORTHING, --azimuth DEGREES, as a furrow field
+file has them) whose frame is not the filter's world frame (--field-from-world X Y YAW_RAD),
+carried to latitude and longitude in degrees by pyproj, with --gps-noise metres of noise.
 """
 
 import argparse
@@ -27,6 +33,7 @@ from farm_ng.core.lie_pb2 import Isometry3F64, QuaternionF64, Rotation3F64
 from farm_ng.core.linalg_pb2 import Vec3F64, VecXF64
 from farm_ng.core.pose_pb2 import Pose
 from farm_ng.filter.filter_pb2 import FilterState
+from farm_ng.gps.gps_pb2 import GpsFrame, GpsFrameStatus
 from google.protobuf.empty_pb2 import Empty
 
 
@@ -77,6 +84,43 @@ class Robot:
         )
 
 
+class Gps:
+    """The antenna's fixes on a geo-referenced field, from the robot's pose in the world."""
+
+    def __init__(self, args):
+        import pyproj
+
+        self.to_wgs84 = pyproj.Transformer.from_crs(args.crs, "EPSG:4326", always_xy=True)
+        self.origin = args.origin
+        self.azimuth = math.radians(args.azimuth)
+        self.field_from_world = args.field_from_world
+        self.antenna = args.antenna
+        self.noise = args.gps_noise
+        self.rng = random.Random(2)
+
+    def fix(self, robot):
+        fx, fy, fyaw = self.field_from_world
+        c, s = math.cos(fyaw), math.sin(fyaw)
+        x = fx + c * robot.x - s * robot.y
+        y = fy + s * robot.x + c * robot.y
+        yaw = fyaw + robot.yaw
+        forward, left = self.antenna
+        x += math.cos(yaw) * forward - math.sin(yaw) * left + self.rng.gauss(0.0, self.noise)
+        y += math.sin(yaw) * forward + math.cos(yaw) * left + self.rng.gauss(0.0, self.noise)
+        # The field's +y runs at the azimuth, clockwise from grid north; +x 90 degrees on.
+        a = self.azimuth
+        easting = self.origin[0] + x * math.cos(a) + y * math.sin(a)
+        northing = self.origin[1] - x * math.sin(a) + y * math.cos(a)
+        lon, lat = self.to_wgs84.transform(easting, northing)
+        return GpsFrame(
+            latitude=lat,
+            longitude=lon,
+            horizontal_accuracy=max(self.noise, 0.005),
+            position_mode=3,
+            status=GpsFrameStatus(gnss_fix_ok=True, diff_soln=True),
+        )
+
+
 async def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--canbus-port", type=int, required=True)
@@ -88,6 +132,13 @@ async def main():
     parser.add_argument("--lifetime", type=float, default=30.0)
     parser.add_argument("--noise", type=float, default=0.0)
     parser.add_argument("--state", default=None)
+    parser.add_argument("--gps-port", type=int, default=None)
+    parser.add_argument("--crs", default=None)
+    parser.add_argument("--origin", type=float, nargs=2, default=None)
+    parser.add_argument("--azimuth", type=float, default=0.0)
+    parser.add_argument("--field-from-world", type=float, nargs=3, default=(0.0, 0.0, 0.0))
+    parser.add_argument("--antenna", type=float, nargs=2, default=(0.0, 0.0))
+    parser.add_argument("--gps-noise", type=float, default=0.01)
     args = parser.parse_args()
 
     x, y, yaw = args.x, args.y, args.yaw
@@ -106,8 +157,14 @@ async def main():
         return Empty()
 
     canbus.add_request_reply_handler(on_request)
+    services = [(canbus, args.canbus_port), (filt, args.filter_port)]
+    gps = None
+    if args.gps_port is not None:
+        gps = Gps(args)
+        gps_service = EventServiceGrpc(grpc.aio.server(), EventServiceConfig(name="gps", port=args.gps_port))
+        services.append((gps_service, args.gps_port))
     # Loopback only (EventServiceGrpc.serve would listen on every interface).
-    for service, port in ((canbus, args.canbus_port), (filt, args.filter_port)):
+    for service, port in services:
         service.server.add_insecure_port(f"127.0.0.1:{port}")
         await service.server.start()
     print("ready", flush=True)
@@ -121,9 +178,11 @@ async def main():
             robot.save(args.state)
         if tick % 2 == 0:
             await filt.publish("/state", robot.state())
+        if gps is not None and tick % 5 == 0:
+            await gps_service.publish("/pvt", gps.fix(robot))
         tick += 1
         await asyncio.sleep(period)
-    for service in (canbus, filt):
+    for service, _ in services:
         await service.server.stop(grace=0.2)
 
 

@@ -10,7 +10,8 @@ use super::Header;
 use super::{Journal, JournalError, OpenOptions, Path, Read, SampleReport, io, read};
 
 /// The real robot a run drove and its calibration, `field_from_world` (x and y in metres, the
-/// rotation in radians); `samples_before`: finished before this run began (0 at the start).
+/// rotation in radians), as it stood before the first motion; `samples_before`: finished
+/// before this run began (0 at the start); `alignment`: how the calibration was made.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VehicleLine {
     pub robot: String,
@@ -18,6 +19,21 @@ pub struct VehicleLine {
     pub y_m: f64,
     pub yaw_rad: f64,
     pub samples_before: usize,
+    /// Journals from before furrow aligned by GPS have none: the start pose.
+    #[serde(default)]
+    pub alignment: Alignment,
+}
+
+/// How a run's field frame was tied to the robot's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Alignment {
+    /// The start-pose calibration: the robot was placed at the mission's start.
+    #[default]
+    Start,
+    /// The GPS put the robot in the field; its heading came from the placement and was
+    /// refined from the fixes as it drove.
+    Gps,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -104,6 +120,16 @@ mod tests {
     }
 
     #[test]
+    fn a_vehicle_line_from_before_gps_alignment_reads_as_the_start_pose() {
+        let old = r#"{"robot":"amiga","x_m":1.0,"y_m":2.0,"yaw_rad":0.1,"samples_before":0}"#;
+        let line: VehicleLine = serde_json::from_str(old).expect("an old line reads");
+        assert_eq!(line.alignment, Alignment::Start);
+        let new = serde_json::to_string(&VehicleLine { alignment: Alignment::Gps, ..line })
+            .expect("serialises");
+        assert!(new.contains(r#""alignment":"gps""#), "{new}");
+    }
+
+    #[test]
     fn a_robots_journal_is_continued_with_its_samples_and_calibration_and_refused_as_a_replay() {
         let dir = tempfile::tempdir().expect("tempdir");
         let path = dir.path().join("j.jsonl");
@@ -114,6 +140,7 @@ mod tests {
             y_m: -2.0,
             yaw_rad: 0.3,
             samples_before: 0,
+            alignment: Alignment::Gps,
         };
         let mut journal = Journal::create(&path, &header).expect("created");
         journal.record_vehicle(&vehicle).expect("vehicle line");
