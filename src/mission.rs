@@ -21,7 +21,7 @@ use std::path::Path;
 
 use crate::field::Field;
 use crate::input::ReadError;
-use crate::planner::{LanePose, PlannerKind};
+use crate::planner::{Cost, LanePose, PlannerKind};
 use crate::robot::Robot;
 
 pub use crate::suggest::did_you_mean;
@@ -41,6 +41,8 @@ pub struct Mission {
     pub robot: Robot,
     pub start: LanePose,
     pub order: Order,
+    /// What the planners' plans are best in: time unless the mission says `cost length`.
+    pub cost: Cost,
     pub on_unreachable: OnUnreachable,
     pub finish: Finish,
     pub samples: Vec<Sample>,

@@ -15,6 +15,7 @@ pub mod hybrid;
 mod plan;
 mod plan_error;
 mod query;
+mod time_graph;
 mod validate;
 
 use std::fmt;
@@ -41,6 +42,56 @@ pub trait Planner: Send + Sync {
     /// Plans a path for `query`: to a pose beside the goal plant with the arm facing it.
     fn plan(&self, query: &Query) -> Result<Plan, PlanError> {
         self.plan_to(query.start, query.destination())
+    }
+
+    /// What this planner's plans are best in: only `astar` built for [`Cost::Time`] plans
+    /// for time; every other planner (and `astar` by default) for length.
+    fn cost(&self) -> Cost {
+        Cost::Length
+    }
+}
+
+/// What a plan is best in: the metres driven (the paper's measure, and `furrow plan`'s
+/// default) or the seconds the robot takes (a mission's default): forward and reverse
+/// speeds, and `turn_s` for every row switch or turn-around.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Cost {
+    #[default]
+    Length,
+    Time,
+}
+
+impl Cost {
+    pub const NAMES: [&'static str; 2] = ["length", "time"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Cost::Length => "length",
+            Cost::Time => "time",
+        }
+    }
+}
+
+impl fmt::Display for Cost {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl serde::Serialize for Cost {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl FromStr for Cost {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "length" => Ok(Cost::Length),
+            "time" => Ok(Cost::Time),
+            _ => Err(format!("unknown cost `{s}`; a plan is best in length or time")),
+        }
     }
 }
 
@@ -79,8 +130,15 @@ impl PlannerKind {
     /// switches headland obstacles obstruct; `hybrid-astar` plans with its footprint). Any
     /// per-field precomputation happens here.
     pub fn build(self, field: &Field, robot: &Robot) -> Box<dyn Planner> {
+        self.build_for(field, robot, Cost::Length)
+    }
+
+    /// [`PlannerKind::build`], best in `cost` where the planner can be (`astar`; the others
+    /// plan as they do, for length, and say so by [`Planner::cost`]).
+    pub fn build_for(self, field: &Field, robot: &Robot, cost: Cost) -> Box<dyn Planner> {
         match self {
             PlannerKind::Heuristic => Box::new(Heuristic::new(field, robot)),
+            PlannerKind::Astar if cost == Cost::Time => Box::new(Astar::fastest(field, robot)),
             PlannerKind::Astar => Box::new(Astar::new(field, robot)),
             PlannerKind::Dqn => Box::new(Dqn::new(self, field, robot, Shipped::Relative.model())),
             PlannerKind::DqnPaper => Box::new(Dqn::new(self, field, robot, Shipped::Paper.model())),

@@ -21,7 +21,7 @@ pub use text::render_text;
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};
 use crate::planner::{
-    Corner, Destination, Goal, Heading, LanePose, Leg, Plan, PlanError, Planner, PlannerKind,
+    Corner, Cost, Destination, Goal, Heading, LanePose, Leg, Plan, PlanError, Planner, PlannerKind,
 };
 use crate::robot::Robot;
 
@@ -31,6 +31,8 @@ pub struct Program {
     pub mission: String,
     pub field: String,
     pub planner: PlannerKind,
+    /// What the plans are best in (the mission's cost; only `astar` plans for time).
+    pub cost: Cost,
     pub steps: Vec<Step>,
     /// The trip after the last sample, when the mission's finish asks for one.
     pub finish: Option<Trip>,
@@ -172,10 +174,10 @@ pub struct Totals {
     pub duration_s: f64,
 }
 
-/// Builds a planner of a kind for a field and the mission's robot: [`PlannerKind::build`],
-/// or a wrapper of it (the live run wraps planners to time them; this module reads no clock
-/// itself).
-pub type BuildPlanner<'b> = &'b dyn Fn(PlannerKind, &Field, &Robot) -> Box<dyn Planner>;
+/// Builds a planner of a kind for a field, the mission's robot and its cost:
+/// [`PlannerKind::build_for`], or a wrapper of it (the live run wraps planners to time them;
+/// this module reads no clock itself).
+pub type BuildPlanner<'b> = &'b dyn Fn(PlannerKind, &Field, &Robot, Cost) -> Box<dyn Planner>;
 
 /// The planners a compilation uses, built once for its field.
 struct Planners {
@@ -194,7 +196,8 @@ impl Planners {
         };
         kinds.sort();
         kinds.dedup();
-        let built = kinds.into_iter().map(|k| (k, build(k, &mission.field, &mission.robot)));
+        let built =
+            kinds.into_iter().map(|k| (k, build(k, &mission.field, &mission.robot, mission.cost)));
         Planners { built: built.collect(), only }
     }
 
@@ -220,7 +223,7 @@ pub fn compile(mission: &Mission) -> Program {
 
 /// Compiles what `what` names of a mission (a replan), with the planners as they are built.
 pub fn compile_part(mission: &Mission, what: &Replan) -> Program {
-    compile_with(mission, what, &|kind, field, robot| kind.build(field, robot))
+    compile_with(mission, what, &|kind, field, robot, cost| kind.build_for(field, robot, cost))
 }
 
 /// Compiles what `what` names of a mission, with planners from `build`.
@@ -291,6 +294,7 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
         mission: mission.name.clone(),
         field: mission.field.name().to_string(),
         planner: what.planner.unwrap_or(mission.planner),
+        cost: mission.cost,
         steps,
         finish,
         aborted_at,
@@ -316,11 +320,11 @@ fn finish_trip(planners: &Planners, mission: &Mission, at: LanePose, to: LanePos
     Some(trip(&mission.field, &mission.robot, at, plan, None))
 }
 
-/// Greedy nearest-next: of the remaining samples, the one with the shortest plan from `at`.
-/// Samples are tried in order of a lower bound on their length (lateral plus vertical
-/// distance to the nearer goal lane), and the search stops once the bound exceeds the best
-/// plan found, so most steps plan only a few samples. Ties in length go to the sample listed
-/// first. Returns the position in `remaining`.
+/// Greedy nearest-next: of the remaining samples, the one with the cheapest plan from `at`
+/// in the mission's cost. Samples are tried in order of a lower bound on their cost (lateral
+/// plus vertical distance to the nearer goal lane; over the forward speed, in time), and the
+/// search stops once the bound exceeds the best plan found, so most steps plan only a few
+/// samples. Ties go to the sample listed first. Returns the position in `remaining`.
 fn nearest(
     planners: &Planners,
     mission: &Mission,
@@ -328,37 +332,51 @@ fn nearest(
     remaining: &[usize],
 ) -> (usize, Result<Plan, PlanError>) {
     let field = &mission.field;
+    let per_metre = match mission.cost {
+        Cost::Length => 1.0,
+        Cost::Time => 1.0 / mission.robot.speed_mps,
+    };
     let mut order: Vec<(f64, usize)> = remaining
         .iter()
         .enumerate()
-        .map(|(pos, &i)| (lower_bound(field, at, &mission.samples[i]), pos))
+        .map(|(pos, &i)| (lower_bound(field, at, &mission.samples[i]) * per_metre, pos))
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut best: Option<(usize, Plan)> = None;
+    let mut best: Option<(usize, f64, Plan)> = None;
     let mut first_error = None;
     for (bound, pos) in order {
-        // Equal bounds go on: a tie in length goes to the sample listed first.
-        if best.as_ref().is_some_and(|(_, p)| bound > p.length_m) {
+        // Equal bounds go on: a tie goes to the sample listed first.
+        if best.as_ref().is_some_and(|(_, cost, _)| bound > *cost) {
             break;
         }
         match plan_sample(planners, mission, at, &mission.samples[remaining[pos]]) {
-            Ok(plan)
-                if best.as_ref().is_none_or(|(best_pos, b)| {
-                    plan.length_m < b.length_m || (plan.length_m == b.length_m && pos < *best_pos)
-                }) =>
-            {
-                best = Some((pos, plan))
+            Ok(plan) => {
+                let cost = plan_cost(mission, &plan);
+                if best
+                    .as_ref()
+                    .is_none_or(|(best_pos, b, _)| cost < *b || (cost == *b && pos < *best_pos))
+                {
+                    best = Some((pos, cost, plan));
+                }
             }
-            Ok(_) => {}
             Err(e) => {
                 first_error.get_or_insert((pos, e));
             }
         }
     }
     match (best, first_error) {
-        (Some((pos, plan)), _) => (pos, Ok(plan)),
+        (Some((pos, _, plan)), _) => (pos, Ok(plan)),
         (None, Some((pos, e))) => (pos, Err(e)),
         (None, None) => unreachable!("nearest() is called with at least one remaining sample"),
+    }
+}
+
+/// A plan's cost in the mission's terms: its metres, or the seconds the program estimates
+/// for it (the sample's dwell aside).
+pub fn plan_cost(mission: &Mission, plan: &Plan) -> f64 {
+    match mission.cost {
+        Cost::Length => plan.length_m,
+        Cost::Time => plan.time_s(&mission.robot, mission.field.row_spacing_m()),
     }
 }
 
@@ -381,7 +399,6 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
             Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading } => {
                 let forward = leg.action()[1] == 0;
                 let length_m = (to_y - from_y).abs();
-                let speed = if forward { robot.speed_mps } else { robot.reverse_speed_mps };
                 let direction = if forward { Direction::Forward } else { Direction::Reverse };
                 phases.push(Phase::FollowLane {
                     lane,
@@ -390,7 +407,7 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
                     heading,
                     direction,
                     length_m,
-                    duration_s: length_m / speed,
+                    duration_s: leg.time_s(robot, field.row_spacing_m()),
                 });
                 end = LanePose { lane, y_m: to_y, heading };
             }
@@ -403,10 +420,7 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
                     Crossing::Alley(y)
                 };
                 let length_m = leg.length_m(field.row_spacing_m());
-                // `turn_s` is the two turns of a plain switch; a switch by corners turns at
-                // each.
-                let turns = (via.len() as f64 / 2.0).max(1.0);
-                let duration_s = turns * robot.turn_s + length_m / robot.speed_mps;
+                let duration_s = leg.time_s(robot, field.row_spacing_m());
                 phases.push(Phase::SwitchLane {
                     at,
                     y_m: y,

@@ -82,6 +82,13 @@ fn true_in_field(fake: &FakeAmiga) -> FieldPose {
 /// The mission and a robot file with a `gps` section for `fake`, in a fresh directory.
 fn setup(fake: &FakeAmiga) -> (tempfile::TempDir, PathBuf, PathBuf) {
     let port = fake.endpoint().rsplit(':').next().map(str::to_string).expect("a port");
+    setup_ports("fake-amiga", [&port, &port, &port])
+}
+
+/// The mission and a robot file named `name` whose canbus, filter and gps services listen on
+/// `ports` of 127.0.0.1, in a fresh directory.
+fn setup_ports(name: &str, ports: [&str; 3]) -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let [canbus, filter, gps] = ports;
     let dir = tempfile::tempdir().expect("a temporary directory");
     let mission = dir.path().join("gps.mission");
     std::fs::write(&mission, MISSION).expect("mission written");
@@ -90,7 +97,7 @@ fn setup(fake: &FakeAmiga) -> (tempfile::TempDir, PathBuf, PathBuf) {
     std::fs::write(
         &robot,
         format!(
-            "name: fake-amiga\namiga:\n  host: 127.0.0.1\n  canbus_port: {port}\n  filter_port: {port}\ngps:\n  port: {port}\n  antenna: {{ forward_m: {forward}, left_m: {left} }}\n"
+            "name: {name}\namiga:\n  host: 127.0.0.1\n  canbus_port: {canbus}\n  filter_port: {filter}\ngps:\n  port: {gps}\n  antenna: {{ forward_m: {forward}, left_m: {left} }}\n"
         ),
     )
     .expect("robot file written");
@@ -198,18 +205,8 @@ fn peers_furrow_run_aligns_a_geo_referenced_field_by_the_vendor_sdk_gps() {
     assert!(python.exists(), "no {} (see the #[ignore] reason)", python.display());
     let ports = [crate::amiga::free_port(), crate::amiga::free_port(), crate::amiga::free_port()];
     let [canbus, filter, gps] = ports.map(|p| p.to_string());
-    let dir = tempfile::tempdir().expect("a temporary directory");
-    let mission = dir.path().join("gps.mission");
-    std::fs::write(&mission, MISSION).expect("mission written");
-    let robot = dir.path().join("fake.yaml");
+    let (dir, mission, robot) = setup_ports("sdk-amiga", [&canbus, &filter, &gps]);
     let (forward, left) = ANTENNA;
-    std::fs::write(
-        &robot,
-        format!(
-            "name: sdk-amiga\namiga:\n  host: 127.0.0.1\n  canbus_port: {canbus}\n  filter_port: {filter}\ngps:\n  port: {gps}\n  antenna: {{ forward_m: {forward}, left_m: {left} }}\n"
-        ),
-    )
-    .expect("robot file written");
     let field = iowa();
     let reference = field.geo().expect("geo-referenced");
     let truth = field_from_world();

@@ -6,6 +6,7 @@ mod amiga_run;
 mod architecture;
 mod batch;
 mod cli;
+mod fastest;
 mod fields;
 mod files;
 mod format;

@@ -10,7 +10,6 @@ use furrow::program::{self, Outcome, Program};
 use proptest::prelude::*;
 
 use crate::support::{ROOT, furrow, shipped, stderr};
-use furrow::robot::Robot;
 
 /// A mission file's path relative to the repository root (the tests' working directory),
 /// so that diagnostics and snapshots name it the same way on every machine.
@@ -144,9 +143,9 @@ fn plan_prints_the_program() {
 }
 
 /// The greedy order by brute force: at every step plan every remaining sample and take the
-/// shortest, ties to the one listed first.
+/// cheapest in the mission's cost, ties to the one listed first.
 fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
-    let planner = mission.planner.build(&mission.field, &Robot::AMIGA);
+    let planner = mission.planner.build_for(&mission.field, &mission.robot, mission.cost);
     let mut at = mission.start;
     let mut remaining: Vec<usize> = (0..mission.samples.len()).collect();
     let mut order = Vec::new();
@@ -155,11 +154,11 @@ fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
         for (pos, &i) in remaining.iter().enumerate() {
             let s = &mission.samples[i];
             let planned = planner.plan_to(at, Destination::Sample(Goal { row: s.row, y_m: s.y_m }));
-            if let Ok(plan) = planned
-                && best.is_none_or(|(_, l, _)| plan.length_m < l)
-            {
-                let end = plan_end(at, &plan);
-                best = Some((pos, plan.length_m, end));
+            if let Ok(plan) = planned {
+                let cost = furrow::program::plan_cost(mission, &plan);
+                if best.is_none_or(|(_, c, _)| cost < c) {
+                    best = Some((pos, cost, plan_end(at, &plan)));
+                }
             }
         }
         let Some((pos, _, end)) = best else { break };

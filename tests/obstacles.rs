@@ -204,6 +204,17 @@ proptest! {
         let heading = if s.2 { Up } else { Down };
         let q = query(lane, s.1 * f.row_length_m(), heading, row, g.1 * f.row_length_m());
         prop_assume!(q.check(&f).is_ok());
+        // Hybrid A* sees obstacles on its 5 cm grid: a start or goal within a cell of where
+        // the lane graph ends a lane (the obstacle's reach) is the grid's call, not the lane
+        // graph's (a start 4 mm past the reach was a case).
+        let cell = furrow::planner::hybrid::grid::DEFAULT_RESOLUTION_M;
+        let at_reach = |lane: u32, y: f64| {
+            crate::properties::blocks(&f).iter().any(|&(l, a, b)| {
+                l == lane && ((y - a).abs() < cell || (y - b).abs() < cell)
+            })
+        };
+        prop_assume!(!at_reach(q.start.lane, q.start.y_m));
+        prop_assume!(!q.goal.arm_lanes(&f).any(|(lane, _)| at_reach(lane, q.goal.y_m)));
         let astar = plan(PlannerKind::Astar, &f, &q);
         let robot = Robot::AMIGA;
         match Hybrid::new(&f, &robot).plan_found(q.start, q.destination()) {
@@ -238,7 +249,7 @@ fn regression_planner_validator_and_runner_disagreed_on_the_switch_depth() {
     std::fs::write(dir.path().join("pallet.yaml"), field_yaml).expect("field written");
     let mission = |robot: &str| {
         let text = format!(
-            "mission \"deep\" on field \"pallet.yaml\"\n{robot}start at lane 3, 10 m, heading down\nsample row 11 at 5 m\n"
+            "mission \"deep\" on field \"pallet.yaml\"\ncost length\n{robot}start at lane 3, 10 m, heading down\nsample row 11 at 5 m\n"
         );
         let path = dir.path().join("deep.mission");
         let c = furrow::mission::check(furrow::mission::Source::new(&path, text));

@@ -56,8 +56,9 @@ impl Supervisor for Script {
         self.held.pop_front().unwrap_or(Directive::Resume)
     }
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
-        let program =
-            program::compile_with(mission, what, &|kind, field, robot| kind.build(field, robot));
+        let program = program::compile_with(mission, what, &|kind, field, robot, cost| {
+            kind.build_for(field, robot, cost)
+        });
         self.programs.push((what.clone(), program.clone()));
         program
     }
@@ -157,8 +158,9 @@ fn skipping_gives_up_the_sample_and_replans_the_rest_from_where_the_robot_stoppe
     let (what, program) = &script.programs[0];
     assert_eq!(what.samples, vec![1, 2, 3]);
     assert_eq!(what.planner, None, "a skip keeps the mission's planners");
-    // The robot stopped in lane 2 facing down, part way to its first sample.
-    assert_eq!((what.start.lane, what.start.heading), (2, Heading::Down));
+    // The robot stopped in lane 3 facing up (the fastest way to the first sample switches at
+    // the row end straight into it), part way there.
+    assert_eq!((what.start.lane, what.start.heading), (3, Heading::Up));
     assert!(what.start.y_m > 1.0 && what.start.y_m < 12.0, "{:?}", what.start);
     assert_eq!(program.totals.planned, 3);
     validate_replans(&m, &script.programs);

@@ -19,7 +19,7 @@ use crate::support::plan;
 /// where the default robot standing at a row end (reaching half its length beyond its centre,
 /// and its width to either side) would overlap an obstacle, the end of that lane as far as the
 /// overlap goes. The obstacles here are rectangles, so their bounds are their shapes.
-fn blocks(field: &Field) -> Vec<(u32, f64, f64)> {
+pub(crate) fn blocks(field: &Field) -> Vec<(u32, f64, f64)> {
     let robot = Robot::AMIGA;
     let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
     let length = field.row_length_m();
@@ -131,10 +131,16 @@ fn oracle_to(field: &Field, start: LanePose, dest: Destination) -> Option<f64> {
             goals.extend(lane_index(pose.lane).map(|li| id(li, goal_y, h_index(pose.heading))));
         }
     }
+    shortest(&edges, start, &goals)
+}
+
+/// Dijkstra over `edges` (node to `(next, cost)`): the least cost from `from` to any of
+/// `goals`, or `None` when none can be reached.
+pub(crate) fn shortest(edges: &[Vec<(usize, f64)>], from: usize, goals: &[usize]) -> Option<f64> {
     let mut dist = vec![f64::INFINITY; edges.len()];
     let mut heap = BinaryHeap::new();
-    dist[start] = 0.0;
-    heap.push(Reverse((OrderedFloat(0.0), start)));
+    dist[from] = 0.0;
+    heap.push(Reverse((OrderedFloat(0.0), from)));
     while let Some(Reverse((OrderedFloat(d), node))) = heap.pop() {
         if d > dist[node] {
             continue;
@@ -154,7 +160,7 @@ fn oracle_to(field: &Field, start: LanePose, dest: Destination) -> Option<f64> {
 
 /// A random field: 2-12 rows, up to 3 alleys, up to 6 blocks, up to 2 rectangular headland
 /// obstacles; lengths on a 1 m grid so that ties between routes (the hard cases) are common.
-fn fields() -> impl Strategy<Value = Field> {
+pub(crate) fn fields() -> impl Strategy<Value = Field> {
     (
         2u32..12,
         1u32..4,
@@ -230,7 +236,7 @@ fn y_on(field: &Field, pick: (u8, f64)) -> f64 {
     }
 }
 
-fn cases() -> impl Strategy<Value = (Field, Query)> {
+pub(crate) fn cases() -> impl Strategy<Value = (Field, Query)> {
     fields().prop_flat_map(|field| {
         let lanes = field.lanes();
         let rows = field.rows();

@@ -317,8 +317,9 @@ fn a_tampered_journal_stops_the_resumed_run_with_the_line_that_differs() {
     let first = crate::support::furrow(&["sim", "missions/demo.mission", "--journal", arg], "");
     assert_eq!(first.status.code(), Some(0));
     let text = std::fs::read_to_string(&path).expect("journal");
-    let tampered = text.replacen("\"planned_m\":0.76", "\"planned_m\":0.77", 1);
-    assert_ne!(tampered, text, "the journal has the first switch's line");
+    // The first phase's planned metres, 9 prepended (0.76 reads 90.76).
+    let at = text.find("\"planned_m\":").expect("the journal has a phase line") + 12;
+    let tampered = format!("{}9{}", &text[..at], &text[at..]);
     std::fs::write(&path, &tampered).expect("written");
     let resumed = crate::support::furrow(
         &["run", "missions/demo.mission", "--headless", "--speed", "0", "--resume", arg],

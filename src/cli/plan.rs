@@ -14,7 +14,7 @@ use super::common::{
 };
 use crate::batch::{self, Answer};
 use crate::field::{self, Field};
-use crate::planner::{Goal, LanePose, PlanError, PlannerKind, Query};
+use crate::planner::{Cost, Goal, LanePose, PlanError, PlannerKind, Query};
 use crate::program;
 
 /// The arguments of `furrow plan`.
@@ -31,6 +31,10 @@ pub struct PlanArgs {
     /// Planner: heuristic, astar, dqn, dqn-paper or hybrid-astar.
     #[arg(long, default_value = "astar")]
     planner: PlannerKind,
+    /// What a query's plan is best in: length (the paper's measure) or time (the Amiga's
+    /// speeds and turn time; only astar plans for time). A mission says its own cost.
+    #[arg(long, default_value = "length", conflicts_with = "mission")]
+    cost: Cost,
     /// JSON-lines query file, or - for standard input; writes one JSON answer per line.
     #[arg(long, conflicts_with_all = ["from", "to"], required_unless_present_any = ["mission", "from"])]
     batch: Option<String>,
@@ -65,8 +69,9 @@ pub fn plan(args: PlanArgs) -> Result<(), CliError> {
         PlanArgs { field, planner, from, to, json, poses: true, .. } => {
             plan_poses(field.as_deref().unwrap_or_default(), planner, from.zip(to), json)
         }
-        PlanArgs { field, planner, batch, from, to, json, .. } => {
-            plan_queries(field.as_deref().unwrap_or_default(), planner, batch, from.zip(to), json)
+        PlanArgs { field, planner, cost, batch, from, to, json, .. } => {
+            let kinds = (planner, cost);
+            plan_queries(field.as_deref().unwrap_or_default(), kinds, batch, from.zip(to), json)
         }
     }
 }
@@ -124,13 +129,13 @@ fn regular_file(path: &str) -> bool {
 /// One query (`--from`, `--to`) or a batch (`--batch`) on a field.
 fn plan_queries(
     field: &str,
-    kind: PlannerKind,
+    (kind, cost): (PlannerKind, Cost),
     batch_path: Option<String>,
     single: Option<(LanePose, Goal)>,
     json: bool,
 ) -> Result<(), CliError> {
     let field = field::resolve(field)?;
-    let planner = kind.build(&field, &ROBOT_WITHOUT_MISSION);
+    let planner = kind.build_for(&field, &ROBOT_WITHOUT_MISSION, cost);
     if let Some(path) = batch_path {
         let input = open(&path)?;
         let stdout = io::stdout().lock();
@@ -161,7 +166,7 @@ fn plan_queries(
             writeln!(out).map_err(output_error)
         }
         Ok(plan) => {
-            let text = render_query_plan(&field, kind, &query, &plan, plan_us);
+            let text = render_query_plan(&field, (kind, planner.cost()), &query, &plan, plan_us);
             out.write_all(text.as_bytes()).map_err(output_error)
         }
         Err(e) => unplanned(e, json),
@@ -257,7 +262,7 @@ fn plan_poses(
         serde_json::to_writer(&mut out, &answer).map_err(|e| CliError::Output(e.to_string()))?;
         return writeln!(out).map_err(output_error);
     }
-    let mut text = render_query_plan(&field, kind, &query, &plan, plan_us);
+    let mut text = render_query_plan(&field, (kind, Cost::Length), &query, &plan, plan_us);
     use std::fmt::Write as _;
     let _ = writeln!(
         text,
@@ -274,7 +279,7 @@ fn plan_poses(
 /// One planned query as text: the query, its length and planning time, and its legs.
 fn render_query_plan(
     field: &Field,
-    kind: PlannerKind,
+    (kind, cost): (PlannerKind, Cost),
     q: &Query,
     plan: &crate::planner::Plan,
     plan_us: f64,
@@ -291,7 +296,13 @@ fn render_query_plan(
         q.goal.row,
         q.goal.y_m
     );
-    let _ = writeln!(s, "length {:.2} m, planned in {plan_us:.1} us", plan.length_m);
+    let time_s = plan.time_s(&ROBOT_WITHOUT_MISSION, field.row_spacing_m());
+    let _ = writeln!(
+        s,
+        "length {:.2} m, time {time_s:.1} s (the Amiga's speeds and turn time), planned for {} in \
+         {plan_us:.1} us",
+        plan.length_m, cost
+    );
     let actions = plan.actions();
     for (i, leg) in plan.legs.iter().enumerate() {
         let action =

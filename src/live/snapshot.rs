@@ -270,6 +270,8 @@ mod tests {
     fn demo() -> (Mission, Program) {
         let checked = crate::mission::check_file(std::path::Path::new("missions/demo.mission"));
         let mission = checked.mission.expect("the demo mission checks");
+        // Planned for length: the switch below is the shortest plan's.
+        let mission = Mission { cost: crate::planner::Cost::Length, ..mission };
         let program = program::compile(&mission);
         (mission, program)
     }

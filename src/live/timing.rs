@@ -5,7 +5,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use crate::field::Field;
-use crate::planner::{Destination, LanePose, Plan, PlanError, Planner, PlannerKind};
+use crate::planner::{Cost, Destination, LanePose, Plan, PlanError, Planner, PlannerKind};
 use crate::robot::Robot;
 
 /// One planner's calls in a run: how many, how many planned, and their times.
@@ -78,6 +78,10 @@ impl Planner for Timed {
         self.inner.kind()
     }
 
+    fn cost(&self) -> Cost {
+        self.inner.cost()
+    }
+
     fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         let started = Instant::now();
         let result = self.inner.plan_to(start, dest);
@@ -91,8 +95,8 @@ impl Planner for Timed {
 
 pub(super) fn timed(
     stats: Arc<Mutex<PlanStats>>,
-) -> impl Fn(PlannerKind, &Field, &Robot) -> Box<dyn Planner> {
-    move |kind, field, robot| {
-        Box::new(Timed { inner: kind.build(field, robot), stats: stats.clone() })
+) -> impl Fn(PlannerKind, &Field, &Robot, Cost) -> Box<dyn Planner> {
+    move |kind, field, robot, cost| {
+        Box::new(Timed { inner: kind.build_for(field, robot, cost), stats: stats.clone() })
     }
 }

@@ -13,7 +13,7 @@ use super::raw::{Part, RawFinish, RawMission, RawPose, RawTarget, RobotKey, Synt
 use super::source::{Source, Span, Spanned};
 use super::{Finish, GpsPoint, Mission, OnUnreachable, Order, Sample, did_you_mean};
 use crate::field::{Field, Geo, GeoError};
-use crate::planner::{Destination, Goal, Heading, LanePose, PlanError, PlannerKind};
+use crate::planner::{Cost, Destination, Goal, Heading, LanePose, PlanError, PlannerKind};
 use crate::robot::Robot;
 
 pub use resolve::resolve_field;
@@ -33,6 +33,7 @@ const PLANNERS: &[&str] = &PlannerKind::NAMES;
 const HEADINGS: &[&str] = &["up", "down"];
 const ORDERS: &[&str] = &["as-listed", "nearest"];
 const ON_UNREACHABLE: &[&str] = &["skip", "abort"];
+const COSTS: &[&str] = &Cost::NAMES;
 
 struct Analyzer<'a> {
     source: &'a Source,
@@ -116,6 +117,11 @@ impl Analyzer<'_> {
             Some("nearest") => Order::Nearest,
             _ => Order::AsListed,
         });
+        // A mission is planned for time unless it asks for length.
+        let cost = self.choice(raw.cost.as_ref(), "cost", COSTS).map(|c| match c {
+            Some("length") => Cost::Length,
+            _ => Cost::Time,
+        });
         let what = match self.syntax {
             Syntax::Yaml => "`on_unreachable` value",
             Syntax::Dsl => "`on unreachable` choice",
@@ -166,6 +172,7 @@ impl Analyzer<'_> {
             robot: robot?,
             start: start?,
             order: order?,
+            cost: cost?,
             on_unreachable: on_unreachable?,
             finish: finish?,
             samples,

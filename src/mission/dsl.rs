@@ -52,6 +52,7 @@ pub enum Statement {
     Robot(Vec<(RobotKey, Spanned<f64>)>),
     Start(RawPose),
     Order(Spanned<String>),
+    Cost(Spanned<String>),
     OnUnreachable(Spanned<String>),
     Finish(RawFinish),
     Sample(RawSample),
@@ -153,13 +154,14 @@ fn syntax_error(e: &pest::error::Error<Rule>, text: &str, offset: usize) -> Miss
 fn words(rule: Rule) -> &'static str {
     match rule {
         Rule::statement | Rule::line => {
-            "a statement (mission, planner, robot, start, order, on unreachable, finish or sample)"
+            "a statement (mission, planner, robot, start, order, cost, on unreachable, finish or sample)"
         }
         Rule::mission_stmt | Rule::kw_mission => "`mission`",
         Rule::planner_stmt | Rule::kw_planner => "`planner`",
         Rule::robot_stmt | Rule::kw_robot => "`robot`",
         Rule::start_stmt | Rule::kw_start => "`start`",
         Rule::order_stmt | Rule::kw_order => "`order`",
+        Rule::cost_stmt | Rule::kw_cost => "`cost`",
         Rule::unreachable_stmt | Rule::kw_unreachable => "`unreachable`",
         Rule::finish_stmt | Rule::kw_finish => "`finish`",
         Rule::sample_stmt | Rule::kw_sample => "`sample`",
@@ -276,6 +278,7 @@ fn lower_statement(
             let words: Vec<&str> = choice.as_str().split_whitespace().collect();
             Statement::Order(Spanned::new(words.join(" "), span(choice, offset)))
         }
+        Rule::cost_stmt => Statement::Cost(text(vals.next()?, offset)),
         Rule::unreachable_stmt => Statement::OnUnreachable(text(vals.next()?, offset)),
         Rule::finish_stmt => Statement::Finish(match find(Rule::lane_pose) {
             Some(p) => RawFinish::Pose(pose(p, offset)?),
@@ -334,6 +337,7 @@ fn is_keyword(rule: Rule) -> bool {
             | Rule::kw_lane
             | Rule::kw_heading
             | Rule::kw_order
+            | Rule::kw_cost
             | Rule::kw_unreachable
             | Rule::kw_finish
             | Rule::kw_stay
@@ -439,6 +443,10 @@ pub fn lower(file: &DslFile) -> (RawMission, Vec<MissionError>) {
             Statement::Order(o) => {
                 once(&mut errors, raw.order.is_some(), at, "the order");
                 raw.order = Some(o.clone());
+            }
+            Statement::Cost(c) => {
+                once(&mut errors, raw.cost.is_some(), at, "the cost");
+                raw.cost = Some(c.clone());
             }
             Statement::OnUnreachable(u) => {
                 once(&mut errors, raw.on_unreachable.is_some(), at, "`on unreachable`");

@@ -21,6 +21,8 @@ pub struct RawMission {
     pub robot: Vec<(RobotKey, Spanned<f64>)>,
     pub start: Option<Spanned<RawPose>>,
     pub order: Option<Spanned<String>>,
+    /// `time` or `length`.
+    pub cost: Option<Spanned<String>>,
     pub on_unreachable: Option<Spanned<String>>,
     pub finish: Option<Spanned<RawFinish>>,
     pub samples: Vec<Spanned<RawSample>>,
@@ -47,6 +49,7 @@ impl RawMission {
             robot: Vec::new(),
             start: None,
             order: None,
+            cost: None,
             on_unreachable: None,
             finish: None,
             samples: Vec::new(),

@@ -22,6 +22,7 @@ const TOP_KEYS: &[&str] = &[
     "robot",
     "start",
     "order",
+    "cost",
     "on_unreachable",
     "finish",
     "samples",
@@ -111,6 +112,7 @@ impl Reader<'_> {
                 "field" => raw.field = self.string(value, "field"),
                 "planner" => raw.planner = self.string(value, "planner"),
                 "order" => raw.order = self.string(value, "order"),
+                "cost" => raw.cost = self.string(value, "cost"),
                 "on_unreachable" => raw.on_unreachable = self.string(value, "on_unreachable"),
                 "robot" => raw.robot = self.robot(value),
                 "start" => {

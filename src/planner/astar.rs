@@ -18,17 +18,21 @@
 //! The heuristic, `|lane - g|·s + |y - goal y|` to the nearer goal lane `g`, is the exact
 //! remaining cost when no block is in the way, and it is consistent, so A* returns optimal
 //! plans and on most queries expands only the nodes of one optimal path.
+//!
+//! Built by [`Astar::fastest`], the planner minimises time instead, over the lane graph in
+//! time ([`super::time_graph`]).
 
 use ordered_float::OrderedFloat;
 use pathfinding::directed::astar::astar;
 
 use super::headland::Headlands;
 use super::plan::PlanBuilder;
-use super::{Destination, Heading, LanePose, Plan, PlanError, Planner, PlannerKind};
+use super::time_graph::TimeGraph;
+use super::{Cost, Destination, Heading, LanePose, Plan, PlanError, Planner, PlannerKind};
 use crate::field::Field;
 use crate::robot::Robot;
 
-type Cost = OrderedFloat<f64>;
+type Metres = OrderedFloat<f64>;
 
 /// No open lane on that side.
 const NONE: u32 = u32::MAX;
@@ -60,6 +64,8 @@ pub struct Astar {
     closed_runs: Vec<Vec<(u32, u32)>>,
     /// Which row switches the headland obstacles leave possible.
     headlands: Headlands,
+    /// The lane graph in time, when this planner minimises time.
+    time: Option<TimeGraph>,
 }
 
 impl Astar {
@@ -90,7 +96,45 @@ impl Astar {
                 runs
             })
             .collect();
-        Astar { field: field.clone(), closed_runs, headlands }
+        Astar { field: field.clone(), closed_runs, headlands, time: None }
+    }
+
+    /// The planner for `field` and `robot` that minimises time: forward and reverse at the
+    /// robot's speeds, `turn_s` for every row switch and turn-around.
+    pub fn fastest(field: &Field, robot: &Robot) -> Self {
+        let mut astar = Astar::new(field, robot);
+        astar.time = Some(TimeGraph::new(&astar.field, astar.headlands.clone(), robot));
+        astar
+    }
+
+    /// The fastest plan from `start` to `dest` and its seconds, over the time graph; the
+    /// checks are [`Planner::plan_to`]'s.
+    fn plan_fastest(&self, graph: &TimeGraph, start: LanePose, dest: Destination) -> Option<Plan> {
+        let reach = graph.reach(start);
+        let y_m = dest.y();
+        dest.end_states(&self.field)
+            .into_iter()
+            .flatten()
+            .filter_map(|(lane, heading)| reach.plan(LanePose { lane, y_m, heading }))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(plan, _)| plan)
+    }
+
+    /// The error for a destination no route reaches.
+    fn unreachable(&self, dest: Destination) -> PlanError {
+        let f = &self.field;
+        let obstacles = [0.0, f.row_length_m()].map(|y| self.headlands.names_at(f, y));
+        let obstacles: Vec<&str> =
+            obstacles.iter().map(String::as_str).filter(|n| !n.is_empty()).collect();
+        let why = if obstacles.is_empty() {
+            "blocked segments cut every route to it".to_string()
+        } else {
+            format!(
+                "blocked segments and the headland obstacles ({}) cut every route of the lane graph's row switches; `hybrid-astar` can plan around the obstacles",
+                obstacles.join(", ")
+            )
+        };
+        PlanError::Unreachable { target: dest.to_string(), why }
     }
 
     /// The nearest lanes on either side of `lane` (inclusive) through which segment `k` is
@@ -125,7 +169,7 @@ impl Astar {
 }
 
 /// Index of the last crossing `<= y` and of the first crossing `>= y`.
-fn bracket(crossings: &[f64], y: f64) -> (usize, usize) {
+pub(super) fn bracket(crossings: &[f64], y: f64) -> (usize, usize) {
     let above = crossings.partition_point(|&c| c < y);
     if crossings.get(above) == Some(&y) { (above, above) } else { (above - 1, above) }
 }
@@ -135,12 +179,19 @@ impl Planner for Astar {
         PlannerKind::Astar
     }
 
+    fn cost(&self) -> Cost {
+        if self.time.is_some() { Cost::Time } else { Cost::Length }
+    }
+
     fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         let f = &self.field;
         super::query::check_pose(f, start, "start")?;
         dest.check(f)?;
         if let Some(e) = PlanError::unreachable_on_field(f, dest) {
             return Err(e);
+        }
+        if let Some(graph) = &self.time {
+            return self.plan_fastest(graph, start, dest).ok_or_else(|| self.unreachable(dest));
         }
         let s = f.row_spacing_m();
         let crossings = f.crossings_y_m();
@@ -154,7 +205,7 @@ impl Planner for Astar {
         let headlands = &self.headlands;
         let open = headlands.is_open();
         let successors = |node: &Node| {
-            let mut out: Vec<(Node, Cost)> = Vec::with_capacity(6);
+            let mut out: Vec<(Node, Metres)> = Vec::with_capacity(6);
             let mut push = |node: Node, cost: f64| out.push((node, OrderedFloat(cost)));
             match *node {
                 Node::Start => {
@@ -270,18 +321,7 @@ impl Planner for Astar {
         let Some((path, _cost)) =
             astar(&Node::Start, successors, heuristic, |n| matches!(n, Node::Goal { .. }))
         else {
-            let obstacles = [0.0, f.row_length_m()].map(|y| headlands.names_at(f, y));
-            let obstacles: Vec<&str> =
-                obstacles.iter().map(String::as_str).filter(|n| !n.is_empty()).collect();
-            let why = if obstacles.is_empty() {
-                "blocked segments cut every route to it".to_string()
-            } else {
-                format!(
-                    "blocked segments and the headland obstacles ({}) cut every route of the lane graph's row switches; `hybrid-astar` can plan around the obstacles",
-                    obstacles.join(", ")
-                )
-            };
-            return Err(PlanError::Unreachable { target: dest.to_string(), why });
+            return Err(self.unreachable(dest));
         };
 
         let mut plan = PlanBuilder::new(start, s);

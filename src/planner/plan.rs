@@ -24,6 +24,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Heading, LanePose};
+use crate::robot::Robot;
 
 /// One leg of a plan. JSON: `{"kind":"drive",...}` or `{"kind":"cross",...}`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,6 +84,26 @@ impl Leg {
     }
 }
 
+impl Leg {
+    /// Seconds `robot` takes on this leg: a drive at its forward or reverse speed, as heading
+    /// and direction have it; a row switch `turn_s` (a switch by corners, `turn_s` for every
+    /// two corners) plus its metres at forward speed. The one definition of a plan's time:
+    /// the time graph's costs and the program's estimates are this.
+    pub fn time_s(&self, robot: &Robot, spacing_m: f64) -> f64 {
+        let metres = self.length_m(spacing_m);
+        match self {
+            Leg::Drive { from_y_m, to_y_m, heading, .. } => {
+                let forward = (to_y_m > from_y_m) == (*heading == Heading::Up);
+                metres / if forward { robot.speed_mps } else { robot.reverse_speed_mps }
+            }
+            Leg::Cross { via, .. } => {
+                let turns = (via.len() as f64 / 2.0).max(1.0);
+                turns * robot.turn_s + metres / robot.speed_mps
+            }
+        }
+    }
+}
+
 /// Metres a row switch by corners drives: from `from` straight out to the first corner,
 /// corner to corner, and from the last straight in to `to`.
 pub fn corners_length_m(from: (f64, f64), via: &[Corner], to: (f64, f64)) -> f64 {
@@ -105,6 +126,13 @@ pub struct Plan {
     /// over crosses.
     pub length_m: f64,
     pub legs: Vec<Leg>,
+}
+
+impl Plan {
+    /// Seconds `robot` takes on the whole plan ([`Leg::time_s`]).
+    pub fn time_s(&self, robot: &Robot, spacing_m: f64) -> f64 {
+        self.legs.iter().map(|leg| leg.time_s(robot, spacing_m)).sum()
+    }
 }
 
 impl Leg {

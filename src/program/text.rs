@@ -107,13 +107,24 @@ fn trip_block(out: &mut String, head: &str, trip: &Trip) {
     }
 }
 
+/// What the program's plans are best in, in words: `astar` plans for the mission's cost,
+/// every other planner for length.
+fn cost_words(program: &Program) -> String {
+    use crate::planner::{Cost, PlannerKind};
+    match (program.cost, program.planner) {
+        (Cost::Time, PlannerKind::Astar) => "cost time (the fastest plans)".to_string(),
+        (Cost::Time, other) => format!("cost time ({other} plans for length; astar for time)"),
+        (Cost::Length, _) => "cost length (the shortest plans)".to_string(),
+    }
+}
+
 /// Renders a compiled program for a person.
 pub fn render_text(program: &Program, mission: &Mission) -> String {
     let mut out = String::new();
     let f = &mission.field;
     let _ = writeln!(
         out,
-        "mission {} on field {} ({} rows, {} m apart, {} m long), planner {}, {} samples, order {}",
+        "mission {} on field {} ({} rows, {} m apart, {} m long), planner {}, {} samples, order {}, {}",
         program.mission,
         program.field,
         f.rows(),
@@ -124,7 +135,8 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
         match mission.order {
             crate::mission::Order::AsListed => "as listed",
             crate::mission::Order::Nearest => "nearest",
-        }
+        },
+        cost_words(program)
     );
     let s = mission.start;
     let _ = writeln!(out, "start in lane {} at {} m facing {}\n", s.lane, s.y_m, s.heading.name());

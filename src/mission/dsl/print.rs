@@ -51,6 +51,7 @@ pub fn statement_text(stmt: &Statement) -> String {
         }
         Statement::Start(pose) => format!("start at {}", pose_text(pose)),
         Statement::Order(o) => format!("order {}", o.value.replace('-', " ")),
+        Statement::Cost(c) => format!("cost {}", c.value),
         Statement::OnUnreachable(u) => format!("on unreachable {}", u.value),
         Statement::Finish(RawFinish::Stay) => "finish stay".to_string(),
         Statement::Finish(RawFinish::Start) => "finish at start".to_string(),
@@ -130,6 +131,9 @@ pub fn write(raw: &RawMission) -> String {
     }
     if let Some(o) = &raw.order {
         stmts.push(Statement::Order(o.clone()));
+    }
+    if let Some(c) = &raw.cost {
+        stmts.push(Statement::Cost(c.clone()));
     }
     if let Some(u) = &raw.on_unreachable {
         stmts.push(Statement::OnUnreachable(u.clone()));

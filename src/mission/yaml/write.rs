@@ -20,6 +20,8 @@ struct YamlMission<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     order: Option<&'a str>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    cost: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     on_unreachable: Option<&'a str>,
     #[serde(skip_serializing_if = "Option::is_none")]
     finish: Option<serde_yaml::Value>,
@@ -91,6 +93,7 @@ pub fn write(raw: &RawMission) -> Result<String, serde_yaml::Error> {
             .order
             .as_ref()
             .map(|o| if o.value == "as listed" { "as-listed" } else { o.value.as_str() }),
+        cost: name(&raw.cost),
         on_unreachable: name(&raw.on_unreachable),
         finish: raw.finish.as_ref().map(|f| match &f.value {
             RawFinish::Stay => "stay".into(),

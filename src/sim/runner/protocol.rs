@@ -240,6 +240,7 @@ mod tests {
             mission: "m".into(),
             field: "f".into(),
             planner: PlannerKind::Astar,
+            cost: crate::planner::Cost::Time,
             steps: Vec::new(),
             finish: None,
             aborted_at: None,

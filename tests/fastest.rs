@@ -1,0 +1,204 @@
+//! `astar` built for time, on random fields with alleys, blocks and headland obstacles and
+//! random robot speeds: every plan valid, and as fast as an oracle's. The oracle is Dijkstra
+//! over an explicit graph of every (lane, y, heading) with a dense edge for every row switch
+//! (`turn_s` plus the lateral metres at forward speed), written here and sharing nothing
+//! with the planner's layered graph.
+
+use furrow::field::Field;
+use furrow::planner::{Cost, Destination, Heading, LanePose, Leg, Plan, PlannerKind, validate_to};
+use furrow::robot::Robot;
+use proptest::prelude::*;
+
+use crate::properties::{blocks, cases, shortest};
+
+/// Seconds a plan takes as the robot drives it: forward or reverse at the robot's speeds,
+/// `turn_s` and the lateral metres at forward speed for every row switch or turn-around.
+pub(crate) fn plan_time_s(plan: &Plan, robot: &Robot, spacing_m: f64) -> f64 {
+    plan.legs
+        .iter()
+        .map(|leg| match *leg {
+            Leg::Drive { from_y_m, to_y_m, heading, .. } => {
+                let forward = (to_y_m > from_y_m) == (heading == Heading::Up);
+                let speed = if forward { robot.speed_mps } else { robot.reverse_speed_mps };
+                (to_y_m - from_y_m).abs() / speed
+            }
+            Leg::Cross { from_lane, to_lane, .. } => {
+                robot.turn_s + f64::from(from_lane.abs_diff(to_lane)) * spacing_m / robot.speed_mps
+            }
+        })
+        .sum()
+}
+
+/// The fastest time by brute force, or `None` when `dest` cannot be reached.
+fn oracle(field: &Field, robot: &Robot, start: LanePose, dest: Destination) -> Option<f64> {
+    let length = field.row_length_m();
+    let crossings: Vec<f64> =
+        [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
+    let blocks = blocks(field);
+    let mut ys: Vec<f64> = crossings.clone();
+    ys.extend([start.y_m, dest.y()]);
+    ys.extend(blocks.iter().flat_map(|&(_, a, b)| [a, b]));
+    ys.sort_by(f64::total_cmp);
+    ys.dedup();
+    let lanes: Vec<u32> = field.lanes().collect();
+    let (nl, ny) = (lanes.len(), ys.len());
+    // A row-end switch's sweep, as in the length oracle: from the row end to twice the turn
+    // radius plus the margin beyond it, over the lanes it joins widened by the radius.
+    let r = Robot::AMIGA.turn_radius_m();
+    let depth = 2.0 * r + 0.3;
+    let clear = |y: f64, a: u32, b: u32| {
+        if y != 0.0 && y != length {
+            return true;
+        }
+        let (band_lo, band_hi) = if y == 0.0 { (-depth, 0.0) } else { (length, length + depth) };
+        let (x_lo, x_hi) = (field.lane_x_m(a.min(b)) - r, field.lane_x_m(a.max(b)) + r);
+        !field.obstacles().iter().any(|o| {
+            let ((ox0, oy0), (ox1, oy1)) = o.bounds();
+            ox0 < x_hi && ox1 > x_lo && oy0 < band_hi && oy1 > band_lo
+        })
+    };
+    let id = |li: usize, yi: usize, h: usize| (li * ny + yi) * 2 + h;
+    let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nl * ny * 2];
+    for (li, &lane) in lanes.iter().enumerate() {
+        for yi in 0..ny {
+            if yi + 1 < ny {
+                let (a, b) = (ys[yi], ys[yi + 1]);
+                let open = !blocks.iter().any(|&(l, from, to)| l == lane && a < to && b > from);
+                if open {
+                    // h = 0 faces up: driving up is forward, down is reverse.
+                    let (fwd, rev) = ((b - a) / robot.speed_mps, (b - a) / robot.reverse_speed_mps);
+                    edges[id(li, yi, 0)].push((id(li, yi + 1, 0), fwd));
+                    edges[id(li, yi + 1, 0)].push((id(li, yi, 0), rev));
+                    edges[id(li, yi, 1)].push((id(li, yi + 1, 1), rev));
+                    edges[id(li, yi + 1, 1)].push((id(li, yi, 1), fwd));
+                }
+            }
+            let y = ys[yi];
+            if !crossings.contains(&y) {
+                continue;
+            }
+            for (lj, &other) in lanes.iter().enumerate() {
+                if !clear(y, lane, other) {
+                    continue;
+                }
+                let lateral = f64::from(lane.abs_diff(other)) * field.row_spacing_m();
+                let cost = robot.turn_s + lateral / robot.speed_mps;
+                for h in 0..2 {
+                    for h2 in 0..2 {
+                        if li != lj || h != h2 {
+                            edges[id(li, yi, h)].push((id(lj, yi, h2), cost));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let lane_index = |lane: u32| lanes.iter().position(|&l| l == lane);
+    let y_index = |y: f64| ys.iter().position(|&v| v == y).expect("y is in the grid");
+    let h_index = |h: Heading| usize::from(h == Heading::Down);
+    let from = id(lane_index(start.lane)?, y_index(start.y_m), h_index(start.heading));
+    let goal_y = y_index(dest.y());
+    let goals: Vec<usize> = dest
+        .end_states(field)
+        .into_iter()
+        .flatten()
+        .filter_map(|(lane, h)| lane_index(lane).map(|li| id(li, goal_y, h_index(h))))
+        .collect();
+    shortest(&edges, from, &goals)
+}
+
+/// A robot with the Amiga's size (the oracle's sweep) and random speeds and turn time.
+fn robots() -> impl Strategy<Value = Robot> {
+    (0.3f64..1.5, 0.1f64..1.0, 0.0f64..20.0).prop_map(|(speed, reverse, turn_s)| Robot {
+        speed_mps: speed,
+        reverse_speed_mps: (reverse * speed).max(0.05),
+        turn_s,
+        ..Robot::AMIGA
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn fastest_astar_is_valid_and_as_fast_as_the_oracle(
+        (field, q) in cases(), robot in robots(), to_pose in any::<bool>(), up in any::<bool>(),
+    ) {
+        let dest = if to_pose {
+            let lanes = field.lanes();
+            let lane = q.goal.row.clamp(*lanes.start(), *lanes.end());
+            let heading = if up { Heading::Up } else { Heading::Down };
+            Destination::Pose(LanePose { lane, y_m: q.goal.y_m, heading })
+        } else {
+            q.destination()
+        };
+        prop_assume!(dest.check(&field).is_ok());
+        let inside = |lane: u32, y: f64| blocks(&field).iter().any(|&(l, a, b)| l == lane && a < y && y < b);
+        prop_assume!(!matches!(dest, Destination::Pose(p) if inside(p.lane, p.y_m)));
+        let planner = PlannerKind::Astar.build_for(&field, &robot, Cost::Time);
+        prop_assert_eq!(planner.cost(), Cost::Time);
+        let best = oracle(&field, &robot, q.start, dest);
+        match planner.plan_to(q.start, dest) {
+            Ok(p) => {
+                validate_to(&field, &robot, q.start, dest, &p).map_err(|v| TestCaseError::fail(format!("{v}\n{p:#?}")))?;
+                let best = best.expect("astar found a plan, so the oracle must");
+                let t = plan_time_s(&p, &robot, field.row_spacing_m());
+                prop_assert!((t - best).abs() < 1e-6, "astar {t} s vs oracle {best} s\n{p:#?}");
+                // Never longer in time than the shortest plan, which is a plan too.
+                let shortest = PlannerKind::Astar.build(&field, &robot).plan_to(q.start, dest).expect("reachable");
+                prop_assert!(t <= plan_time_s(&shortest, &robot, field.row_spacing_m()) + 1e-6);
+            }
+            Err(e) => {
+                prop_assert!(matches!(e, furrow::planner::PlanError::Unreachable { .. }), "{e}");
+                prop_assert_eq!(best, None);
+            }
+        }
+    }
+}
+
+/// The program's estimate of a mission planned for time is the planner's time exactly: every
+/// planned step's duration is its plan's seconds plus the dwell, on every bundled mission;
+/// and `cost length` keeps the shortest plans.
+#[test]
+fn a_missions_estimate_is_its_plans_time_and_cost_length_keeps_the_shortest() {
+    use furrow::mission::Mission;
+    use furrow::program::{Outcome, compile};
+    for path in crate::support::example_missions() {
+        let checked = furrow::mission::check_file(&path);
+        let Some(mission) = checked.mission else { continue };
+        // A mission that does not say `cost length` (paper-65's does) plans for time.
+        let says_length = checked.source.text.contains("cost length");
+        let default = if says_length { Cost::Length } else { Cost::Time };
+        assert_eq!(mission.cost, default, "{}", path.display());
+        let mission = Mission { cost: Cost::Time, ..mission };
+        let program = compile(&mission);
+        let spacing = mission.field.row_spacing_m();
+        for step in &program.steps {
+            if let Outcome::Planned(trip) = &step.outcome {
+                if step.planner != PlannerKind::Astar {
+                    continue;
+                }
+                let plan_s = plan_time_s(&trip.plan, &mission.robot, spacing);
+                let expected = plan_s + mission.robot.dwell_s;
+                assert!(
+                    (trip.duration_s - expected).abs() < 1e-6,
+                    "{} sample {}: estimate {} s, plan {plan_s} s + dwell",
+                    path.display(),
+                    step.sample + 1,
+                    trip.duration_s
+                );
+            }
+        }
+        let shortest = Mission { cost: Cost::Length, ..mission.clone() };
+        let by_length = compile(&shortest);
+        for (a, b) in by_length.steps.iter().zip(&program.steps) {
+            if let (Outcome::Planned(l), Outcome::Planned(t)) = (&a.outcome, &b.outcome) {
+                // The same start, the first step: length's plan is no longer than time's.
+                if a.sample == b.sample && a.sample == program.steps[0].sample {
+                    assert!(l.length_m <= t.length_m + 1e-9, "{}", path.display());
+                    assert!(t.duration_s <= l.duration_s + 1e-9, "{}", path.display());
+                }
+            }
+        }
+    }
+}
