@@ -73,8 +73,11 @@ pub struct GpsPoint {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Order {
     AsListed,
-    /// Greedy: always the sample with the shortest plan from where the robot is.
+    /// Greedy: always the sample with the cheapest plan from where the robot is.
     Nearest,
+    /// The tour: the order and the sides that make the whole mission cheapest in its cost
+    /// (exact up to 12 samples, a deterministic local search above).
+    Fastest,
 }
 
 /// What happens to a sample the planner cannot reach.

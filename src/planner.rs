@@ -16,6 +16,7 @@ mod plan;
 mod plan_error;
 mod query;
 mod time_graph;
+pub mod tour;
 mod validate;
 
 use std::fmt;

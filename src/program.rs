@@ -11,6 +11,7 @@
 mod geojson;
 mod replan;
 pub mod text;
+mod tour;
 
 use serde::Serialize;
 
@@ -18,6 +19,7 @@ use crate::field::Field;
 pub use geojson::{GeoJsonError, to_geojson};
 pub use replan::{FewerSamples, Replan, fewer_samples, lane_pose_at, next_planner};
 pub use text::render_text;
+pub use tour::TourReport;
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};
 use crate::planner::{
@@ -36,6 +38,9 @@ pub struct Program {
     pub steps: Vec<Step>,
     /// The trip after the last sample, when the mission's finish asks for one.
     pub finish: Option<Trip>,
+    /// With `order fastest`: the tour the steps follow.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tour: Option<TourReport>,
     /// Set when a sample could not be planned and the mission says `abort`: the index (into
     /// [`Mission::samples`]) of that sample. The program holds the steps before it.
     pub aborted_at: Option<usize>,
@@ -232,13 +237,33 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
     let mut at = what.start;
     let mut steps = Vec::with_capacity(what.samples.len());
     let mut aborted_at = None;
+    // `order fastest`: the tour's order, and the state each sample is taken from.
+    let (toured, tour) = match mission.order {
+        Order::Fastest => {
+            let (order, report) = tour::fastest(mission, what);
+            (Some(order), Some(report))
+        }
+        Order::AsListed | Order::Nearest => (None, None),
+    };
+    let mut states: Vec<Option<LanePose>> = vec![None; mission.samples.len()];
     // A deque: taking the first sample is O(1), so a listed mission compiles in linear time
     // (a Vec's remove(0) made 100,000 samples take a second of memmove).
-    let mut remaining: std::collections::VecDeque<usize> = what.samples.iter().copied().collect();
+    let mut remaining: std::collections::VecDeque<usize> = match &toured {
+        Some(order) => order
+            .iter()
+            .map(|&(i, state)| {
+                states[i] = state;
+                i
+            })
+            .collect(),
+        None => what.samples.iter().copied().collect(),
+    };
     while let Some(&first) = remaining.front() {
+        let sample = &mission.samples[first];
         let (pick, result) = match mission.order {
-            Order::AsListed => (0, plan_sample(&planners, mission, at, &mission.samples[first])),
+            Order::AsListed => (0, plan_sample(&planners, mission, at, sample)),
             Order::Nearest => nearest(&planners, mission, at, remaining.make_contiguous()),
+            Order::Fastest => (0, plan_state(&planners, mission, at, sample, states[first])),
         };
         let Some(index) = remaining.remove(pick) else { break };
         let sample = &mission.samples[index];
@@ -297,6 +322,7 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
         cost: mission.cost,
         steps,
         finish,
+        tour,
         aborted_at,
         totals,
     }
@@ -310,6 +336,24 @@ fn plan_sample(
 ) -> Result<Plan, PlanError> {
     let planner = planners.get(planners.kind(mission, Some(sample)));
     planner.plan_to(at, Destination::Sample(Goal { row: sample.row, y_m: sample.y_m }))
+}
+
+/// A plan to `sample` from the arm state the tour chose for it (the sample's own way when
+/// its planner cannot plan to that state, or the tour left it out).
+fn plan_state(
+    planners: &Planners,
+    mission: &Mission,
+    at: LanePose,
+    sample: &Sample,
+    state: Option<LanePose>,
+) -> Result<Plan, PlanError> {
+    if let Some(state) = state {
+        let planner = planners.get(planners.kind(mission, Some(sample)));
+        if let Ok(plan) = planner.plan_to(at, Destination::Pose(state)) {
+            return Ok(plan);
+        }
+    }
+    plan_sample(planners, mission, at, sample)
 }
 
 /// The trip home (or to the finish pose). A finish the planner cannot reach is left out; the

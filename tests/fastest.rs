@@ -202,3 +202,48 @@ fn a_missions_estimate_is_its_plans_time_and_cost_length_keeps_the_shortest() {
         }
     }
 }
+
+/// `order fastest` on random missions of the paper's field and iowa-corn: never slower than
+/// the same mission as listed or nearest-next, every sample once, the same tour every time;
+/// exact (proven optimal) up to 12 samples.
+#[test]
+fn the_fastest_order_beats_as_listed_and_nearest_and_is_the_same_every_time() {
+    use furrow::mission::{Mission, Order, Source, check};
+    use furrow::program::{Outcome, compile};
+    use rand::{Rng, SeedableRng};
+    for (n, field) in [(6, "paper-65"), (12, "iowa-corn"), (40, "paper-65"), (60, "iowa-corn")] {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(n as u64);
+        let f = furrow::field::resolve(field).expect("shipped");
+        let mut text = format!(
+            "mission \"tour\" on field \"{field}\"\norder fastest\nstart at lane 2, 0 m, heading up\n"
+        );
+        for _ in 0..n {
+            let row = rng.random_range(1..=f.rows());
+            let y = (rng.random_range(0.0..f.row_length_m()) * 10.0).round() / 10.0;
+            text.push_str(&format!("sample row {row} at {y} m\n"));
+        }
+        let checked = check(Source::new("tour.mission", text));
+        let mission = checked.mission.unwrap_or_else(|| panic!("{:#?}", checked.diagnostics));
+        assert_eq!(mission.order, Order::Fastest);
+        let fastest = compile(&mission);
+        let tour = fastest.tour.expect("a tour report");
+        assert_eq!(tour.proven_optimal, n <= 12, "{n} samples");
+        assert_eq!(compile(&mission), fastest, "the same mission, the same tour");
+        let mut visited: Vec<usize> = fastest.steps.iter().map(|s| s.sample).collect();
+        visited.sort_unstable();
+        assert_eq!(visited, (0..n).collect::<Vec<_>>());
+        assert!(fastest.steps.iter().all(|s| matches!(s.outcome, Outcome::Planned(_))));
+        for order in [Order::AsListed, Order::Nearest] {
+            let other = compile(&Mission { order, ..mission.clone() });
+            assert!(
+                fastest.totals.duration_s <= other.totals.duration_s + 1e-6,
+                "{n} on {field}: fastest {} s, {order:?} {} s",
+                fastest.totals.duration_s,
+                other.totals.duration_s
+            );
+        }
+        // The tour's cost is the program's travel time: its estimate less the dwells.
+        let travel = fastest.totals.duration_s - n as f64 * mission.robot.dwell_s;
+        assert!((tour.cost - travel).abs() < 1e-6, "tour {} vs program {travel}", tour.cost);
+    }
+}

@@ -38,6 +38,7 @@ fn line() -> impl Strategy<Value = String> {
         (pad(), n(), y()).prop_map(|(p, l, y)| format!("start{p}at lane {l},{p}{y} m, heading up")),
         pad().prop_map(|p| format!("planner{p}astar")),
         pad().prop_map(|p| format!("order{p}as{p}listed")),
+        pad().prop_map(|p| format!("order{p}fastest")),
         pad().prop_map(|p| format!("cost{p}length")),
         Just("on unreachable abort".to_string()),
         Just("finish at start".to_string()),

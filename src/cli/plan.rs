@@ -14,6 +14,7 @@ use super::common::{
 };
 use crate::batch::{self, Answer};
 use crate::field::{self, Field};
+use crate::mission::{Mission, Order};
 use crate::planner::{Cost, Goal, LanePose, PlanError, PlannerKind, Query};
 use crate::program;
 
@@ -110,8 +111,34 @@ fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Resu
         writeln!(out).map_err(output_error)?;
     } else {
         out.write_all(program::render_text(&program, &mission).as_bytes()).map_err(output_error)?;
+        if let Some(line) = against_other_orders(&mission, &program) {
+            writeln!(out, "{line}").map_err(output_error)?;
+        }
     }
     verdict(&checked, &extra)
+}
+
+/// With `order fastest`: the tour against the same mission as listed and nearest-next, in
+/// the mission's cost (`fastest order: 3 min 55 s, proven optimal; as listed 4 min 13 s;
+/// nearest 4 min 38 s`).
+fn against_other_orders(mission: &Mission, program: &program::Program) -> Option<String> {
+    let tour = program.tour?;
+    let total = |p: &program::Program| match mission.cost {
+        Cost::Time => crate::units::duration(p.totals.duration_s),
+        Cost::Length => crate::units::metres(p.totals.length_m),
+    };
+    let other = |order| program::compile(&Mission { order, ..mission.clone() });
+    let how = if tour.proven_optimal {
+        "proven optimal".to_string()
+    } else {
+        format!("the best of {} rounds of local search", tour.rounds)
+    };
+    Some(format!(
+        "fastest order: {}, {how}; as listed {}; nearest {}",
+        total(program),
+        total(&other(Order::AsListed)),
+        total(&other(Order::Nearest))
+    ))
 }
 
 /// Whether a batch input (`-` for standard input) is a regular file, read at full speed; a

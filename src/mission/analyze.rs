@@ -31,7 +31,7 @@ pub struct SourceMap {
 
 const PLANNERS: &[&str] = &PlannerKind::NAMES;
 const HEADINGS: &[&str] = &["up", "down"];
-const ORDERS: &[&str] = &["as-listed", "nearest"];
+const ORDERS: &[&str] = &["as-listed", "nearest", "fastest"];
 const ON_UNREACHABLE: &[&str] = &["skip", "abort"];
 const COSTS: &[&str] = &Cost::NAMES;
 
@@ -112,9 +112,10 @@ impl Analyzer<'_> {
             None => Some(PlannerKind::Astar),
         };
         // The DSL writes `order as listed` where YAML writes `order: as-listed`.
-        let orders = self.example_list(ORDERS, &["as listed", "nearest"]);
+        let orders = self.example_list(ORDERS, &["as listed", "nearest", "fastest"]);
         let order = self.choice(raw.order.as_ref(), "order", orders).map(|o| match o {
             Some("nearest") => Order::Nearest,
+            Some("fastest") => Order::Fastest,
             _ => Order::AsListed,
         });
         // A mission is planned for time unless it asks for length.

@@ -175,7 +175,7 @@ fn words(rule: Rule) -> &'static str {
         Rule::longitude => "a longitude like `93.7740 W`",
         Rule::north_south => "`N` or `S` (or a signed latitude like `-33.86`)",
         Rule::east_west => "`E` or `W` (or a signed longitude like `-93.77`)",
-        Rule::order_choice => "`as listed` or `nearest`",
+        Rule::order_choice => "`as listed`, `nearest` or `fastest`",
         Rule::row_target | Rule::kw_row => "`row`",
         Rule::rows_target | Rule::kw_rows => "`rows`",
         Rule::gps_target => "`at` and a GPS point",

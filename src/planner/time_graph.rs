@@ -225,6 +225,11 @@ impl Reach<'_> {
         best
     }
 
+    /// The fastest time to `to`, if it can be reached.
+    pub(crate) fn time_s(&self, to: LanePose) -> Option<f64> {
+        self.best(to).map(|(t, _)| t)
+    }
+
     /// The fastest plan to `to`, if it can be reached, and its time.
     pub(crate) fn plan(&self, to: LanePose) -> Option<(Plan, f64)> {
         let (time_s, last) = self.best(to)?;

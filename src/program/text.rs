@@ -135,6 +135,7 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
         match mission.order {
             crate::mission::Order::AsListed => "as listed",
             crate::mission::Order::Nearest => "nearest",
+            crate::mission::Order::Fastest => "fastest",
         },
         cost_words(program)
     );

@@ -243,6 +243,7 @@ mod tests {
             cost: crate::planner::Cost::Time,
             steps: Vec::new(),
             finish: None,
+            tour: None,
             aborted_at: None,
             totals: program::Totals::default(),
         };

@@ -1,0 +1,188 @@
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::*;
+use crate::field::Field;
+use crate::planner::{Destination, Heading, PlannerKind};
+
+/// A matrix of random costs: `sizes[g]` states in group g, with a finish or not.
+fn random(sizes: &[usize], finish: bool, seed: u64) -> Matrix {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let pose = LanePose { lane: 1, y_m: 0.0, heading: Heading::Up };
+    let mut states = vec![pose];
+    let mut group_of = vec![usize::MAX];
+    let mut nodes_of = Vec::new();
+    for (g, &k) in sizes.iter().enumerate() {
+        nodes_of.push((states.len()..states.len() + k).collect());
+        for _ in 0..k {
+            states.push(pose);
+            group_of.push(g);
+        }
+    }
+    let n = states.len();
+    let cost = (0..n * n).map(|_| rng.random_range(1.0..100.0)).collect();
+    let to_finish =
+        (0..n).map(|_| if finish { rng.random_range(1.0..100.0) } else { 0.0 }).collect();
+    Matrix { states, group_of, nodes_of, cost, to_finish }
+}
+
+/// Every order of the groups and every choice of states.
+fn brute_force(m: &Matrix) -> f64 {
+    fn go(m: &Matrix, left: &mut Vec<usize>, tour: &mut Vec<usize>, best: &mut f64) {
+        if left.is_empty() {
+            *best = best.min(m.tour_cost(tour));
+            return;
+        }
+        for i in 0..left.len() {
+            let g = left.remove(i);
+            for &node in &m.nodes_of[g].clone() {
+                tour.push(node);
+                go(m, left, tour, best);
+                tour.pop();
+            }
+            left.insert(i, g);
+        }
+    }
+    let mut left: Vec<usize> = (0..m.groups()).filter(|&g| !m.nodes_of[g].is_empty()).collect();
+    let mut best = f64::INFINITY;
+    go(m, &mut left, &mut Vec::new(), &mut best);
+    best
+}
+
+fn never() -> bool {
+    false
+}
+
+#[test]
+fn the_exact_tour_is_the_brute_force_optimum() {
+    for seed in 0..40 {
+        let sizes: Vec<usize> =
+            (0..1 + seed as usize % 6).map(|g| 1 + (g + seed as usize) % 2).collect();
+        let m = random(&sizes, seed % 2 == 0, seed);
+        let tour = solve(&m, &TourOptions::default(), &never);
+        assert!(tour.proven_optimal);
+        let best = brute_force(&m);
+        assert!((tour.cost - best).abs() < 1e-9, "seed {seed}: {} vs {best}", tour.cost);
+        let mut groups: Vec<usize> = tour.visits.iter().map(|v| v.group).collect();
+        groups.sort_unstable();
+        assert_eq!(groups, (0..sizes.len()).collect::<Vec<_>>(), "every sample once");
+    }
+}
+
+#[test]
+fn the_local_search_is_deterministic_visits_every_sample_once_and_beats_greedy() {
+    for seed in 0..6 {
+        let sizes = vec![2; 40];
+        let m = random(&sizes, true, 100 + seed);
+        let options = TourOptions { seed: 7, rounds: 50 };
+        let a = solve(&m, &options, &never);
+        let b = solve(&m, &options, &never);
+        assert_eq!(a, b, "the same problem and seed, the same tour");
+        assert!(!a.proven_optimal && !a.stopped && a.rounds == 50);
+        let mut groups: Vec<usize> = a.visits.iter().map(|v| v.group).collect();
+        groups.sort_unstable();
+        assert_eq!(groups, (0..40).collect::<Vec<_>>());
+        let greedy = m.tour_cost(&search::greedy(&m));
+        assert!(a.cost < greedy, "{} vs greedy {greedy}", a.cost);
+    }
+}
+
+/// A field's matrix for `n` samples at random (seeded) on `field`, from lane 1's bottom, home
+/// again at the end.
+fn on_field(field: &Field, n: usize, seed: u64) -> Matrix {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let groups: Vec<Vec<LanePose>> = (0..n)
+        .map(|_| {
+            let row = rng.random_range(1..=field.rows());
+            let y_m = (rng.random_range(0.0..field.row_length_m()) * 10.0).round() / 10.0;
+            crate::planner::Goal { row, y_m }
+                .arm_lanes(field)
+                .map(|(lane, heading)| LanePose { lane, y_m, heading })
+                .collect()
+        })
+        .collect();
+    let start = LanePose { lane: *field.lanes().start(), y_m: 0.0, heading: Heading::Up };
+    let problem = TourProblem { start, groups, finish: Some(start) };
+    Matrix::build(field, &Robot::AMIGA, Cost::Time, &problem)
+}
+
+#[test]
+fn the_local_search_finds_the_optimum_of_small_tours_on_fields() {
+    // Ten samples on the paper's field and on iowa-corn: the search alone (not the exact
+    // solver) against the exact optimum.
+    let mut found = 0;
+    for (seed, name) in (0..20).zip(["paper-65", "iowa-corn"].into_iter().cycle()) {
+        let field = crate::field::resolve(name).expect("shipped");
+        let m = on_field(&field, 10, 300 + seed);
+        let exact = m.tour_cost(&exact(&m));
+        let searched = search::search(&m, &TourOptions { seed: 1, rounds: 100 }, &never);
+        let cost = m.tour_cost(&searched.nodes);
+        assert!(cost >= exact - 1e-9);
+        // Within 2 % always, and exact most times.
+        assert!(cost <= exact * 1.02, "seed {seed} on {name}: {cost} vs {exact}");
+        if cost <= exact + 1e-9 {
+            found += 1;
+        }
+    }
+    assert!(found >= 16, "the search found the optimum of {found} of 20");
+}
+
+#[test]
+fn a_stop_ends_the_search_and_the_tour_says_so() {
+    let m = random(&[2; 30], false, 5);
+    let tour = solve(&m, &TourOptions { seed: 1, rounds: 1000 }, &|| true);
+    assert!(tour.stopped && tour.rounds == 0 && tour.visits.len() == 30);
+}
+
+#[test]
+fn a_group_without_states_is_left_out() {
+    let m = random(&[2, 0, 1], true, 9);
+    let tour = solve(&m, &TourOptions::default(), &never);
+    let groups: Vec<usize> = tour.visits.iter().map(|v| v.group).collect();
+    assert_eq!(groups.len(), 2);
+    assert!(!groups.contains(&1));
+}
+
+#[test]
+fn the_matrix_is_the_fastest_planners_time_between_states() {
+    let field = crate::field::resolve("demo-8").expect("shipped");
+    let robot = Robot::AMIGA;
+    let start = LanePose { lane: 1, y_m: 0.0, heading: Heading::Up };
+    let goals = [(3, 12.0), (6, 27.5), (4, 5.0), (5, 5.0), (2, 22.0)];
+    let groups: Vec<Vec<LanePose>> = goals
+        .iter()
+        .map(|&(row, y_m)| {
+            crate::planner::Goal { row, y_m }
+                .arm_lanes(&field)
+                .map(|(lane, heading)| LanePose { lane, y_m, heading })
+                .collect()
+        })
+        .collect();
+    let problem = TourProblem { start, groups, finish: Some(start) };
+    let m = Matrix::build(&field, &robot, Cost::Time, &problem);
+    let planner = PlannerKind::Astar.build_for(&field, &robot, Cost::Time);
+    let spacing = field.row_spacing_m();
+    for a in 0..m.nodes() {
+        for b in 1..m.nodes() {
+            if a == b {
+                continue;
+            }
+            let plan = planner.plan_to(m.states[a], Destination::Pose(m.states[b]));
+            match plan {
+                Ok(p) => assert!((p.time_s(&robot, spacing) - m.c(a, b)).abs() < 1e-9),
+                Err(_) => assert_eq!(m.c(a, b), NO_WAY),
+            }
+        }
+        let home = planner.plan_to(m.states[a], Destination::Pose(start)).expect("home");
+        assert!((home.time_s(&robot, spacing) - m.to_finish[a]).abs() < 1e-9);
+    }
+    // In length, the metres of the shortest plans.
+    let m = Matrix::build(&field, &robot, Cost::Length, &problem);
+    let shortest = PlannerKind::Astar.build(&field, &robot);
+    for b in 1..m.nodes() {
+        let p = shortest.plan_to(start, Destination::Pose(m.states[b])).expect("reachable");
+        assert!((p.length_m - m.c(0, b)).abs() < 1e-9, "{} vs {}", p.length_m, m.c(0, b));
+    }
+    let tour = solve(&m, &TourOptions::default(), &never);
+    assert!(tour.proven_optimal && tour.feasible() && tour.visits.len() == 5);
+}
