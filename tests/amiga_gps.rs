@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use nalgebra::{Isometry2, Vector2};
 
-use crate::amiga_run::{finish, path, start, wait_for};
+use crate::amiga_run::{finish, path, run_on_robot, start, wait_for};
 use furrow::amiga::fake::{FakeAmiga, FakeGps, FakeOptions};
 use furrow::control::Limits;
 use furrow::field::{Field, builtin};
@@ -108,25 +108,9 @@ fn setup_ports(name: &str, ports: [&str; 3]) -> (tempfile::TempDir, PathBuf, Pat
 fn the_gps_puts_the_robot_in_the_field_and_corrects_a_placement_turned_from_its_lane() {
     let fake = fake_at(placed(1.5, 0.0));
     let (dir, mission, robot) = setup(&fake);
-    let json = dir.path().join("report.json");
-    let args = [
-        "run",
-        path(&mission),
-        "--vehicle",
-        path(&robot),
-        "--headless",
-        "--go",
-        "--json",
-        path(&json),
-    ];
-    let (child, lines) = start(&args);
-    let status = finish(child, 120.0).expect("the run ends by itself");
-    let out: Vec<String> = lines.try_iter().collect();
-    assert!(status.success(), "{status:?}\n{}", out.join("\n"));
+    let (out, report) = run_on_robot(dir.path(), &mission, &robot, 120.0);
     let ready = out.iter().find(|l| l.contains("is ready")).expect("a ready line");
     assert!(ready.contains("the GPS puts it 0.0") && ready.contains("refined"), "{ready}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("JSON");
     let samples = report["samples"].as_array().expect("samples");
     assert!(samples.iter().all(|s| s["status"] == "ok"), "{report}");
     // The truth, which furrow never saw: the robot ends at the second sample, in its lane.
@@ -232,25 +216,9 @@ fn peers_furrow_run_aligns_a_geo_referenced_field_by_the_vendor_sdk_gps() {
     let fake_lines = crate::amiga_run::lines_of(fake.stdout.take().expect("its stdout"));
     let ready = fake_lines.recv_timeout(Duration::from_secs(30));
     assert_eq!(ready.as_deref(), Ok("ready"), "the fake did not come up");
-    let json = dir.path().join("report.json");
-    let args = [
-        "run",
-        path(&mission),
-        "--vehicle",
-        path(&robot),
-        "--headless",
-        "--go",
-        "--json",
-        path(&json),
-    ];
-    let (child, lines) = start(&args);
-    let status = finish(child, 120.0);
+    let (_, report) = run_on_robot(dir.path(), &mission, &robot, 120.0);
     let _ = fake.kill();
     let _ = fake.wait();
-    let out: Vec<String> = lines.try_iter().collect();
-    assert!(status.is_some_and(|s| s.success()), "{status:?}\n{}", out.join("\n"));
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("JSON");
     let samples = report["samples"].as_array().expect("samples");
     assert!(samples.len() == 2 && samples.iter().all(|s| s["status"] == "ok"), "{report}");
     let text = std::fs::read_to_string(&state).expect("the fake's pose");

@@ -134,28 +134,39 @@ fn moved(fake: &FakeAmiga, to: FieldPose) -> f64 {
     (p.x_m - to.x_m).hypot(p.y_m - to.y_m)
 }
 
-#[test]
-fn furrow_run_drives_the_robot_of_a_robot_file_to_every_sample() {
-    let (fake, start_in_world) = fake_at_start();
-    let (dir, mission, robot) = setup(&fake);
-    let json = dir.path().join("report.json");
+/// `furrow run MISSION --vehicle ROBOT --headless --go --json DIR/report.json`, waited for
+/// at most `seconds` (it must end by itself, successfully): its lines and its report.
+pub(crate) fn run_on_robot(
+    dir: &Path,
+    mission: &Path,
+    robot: &Path,
+    seconds: f64,
+) -> (Vec<String>, serde_json::Value) {
+    let json = dir.join("report.json");
     let args = [
         "run",
-        path(&mission),
+        path(mission),
         "--vehicle",
-        path(&robot),
+        path(robot),
         "--headless",
         "--go",
         "--json",
         path(&json),
     ];
     let (child, lines) = start(&args);
-    let status = finish(child, 90.0).expect("the run ends by itself");
+    let status = finish(child, seconds);
     let out: Vec<String> = lines.try_iter().collect();
-    assert!(status.success(), "{status:?}\n{}", out.join("\n"));
+    assert!(status.is_some_and(|s| s.success()), "{status:?}\n{}", out.join("\n"));
+    let text = std::fs::read_to_string(&json).expect("the report");
+    (out, serde_json::from_str(&text).expect("the report is JSON"))
+}
+
+#[test]
+fn furrow_run_drives_the_robot_of_a_robot_file_to_every_sample() {
+    let (fake, start_in_world) = fake_at_start();
+    let (dir, mission, robot) = setup(&fake);
+    let (out, report) = run_on_robot(dir.path(), &mission, &robot, 90.0);
     assert!(out.iter().any(|l| l.starts_with("REAL ROBOT fake-amiga")), "{out:#?}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("JSON");
     let samples = report["samples"].as_array().expect("samples");
     assert_eq!(samples.len(), 2, "{report}");
     for sample in samples {
