@@ -21,6 +21,7 @@ use std::path::Path;
 
 use crate::field::Field;
 use crate::input::ReadError;
+use crate::planner::tour::TourOptions;
 use crate::planner::{Cost, LanePose, PlannerKind};
 use crate::robot::Robot;
 
@@ -46,6 +47,27 @@ pub struct Mission {
     pub on_unreachable: OnUnreachable,
     pub finish: Finish,
     pub samples: Vec<Sample>,
+    /// Samples taken in a given order (a bag order); each sample is in one at most.
+    pub sequences: Vec<Sequence>,
+    /// The most time or distance the mission may take.
+    pub budget: Option<Budget>,
+    /// How `order fastest` searches above 12 samples (seed and rounds).
+    pub tour: TourOptions,
+}
+
+/// Samples (indices into [`Mission::samples`]) taken in this order, others maybe between;
+/// `first`: before every sample of no `first` sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sequence {
+    pub samples: Vec<usize>,
+    pub first: bool,
+}
+
+/// A mission's budget: its estimated duration (travel and dwell) or its length at most.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Budget {
+    DurationS(f64),
+    LengthM(f64),
 }
 
 /// One sampling point, after ranges are expanded.
@@ -161,7 +183,11 @@ pub fn check(source: Source) -> Checked {
         }
         None => (None, SourceMap::default()),
     };
-    diagnostics.sort_by_key(|d| d.span.offset);
     let mission = mission.filter(|_| diagnostics.iter().all(|d| d.severity() == Severity::Warning));
+    // A mission that is otherwise sound but samples nothing only drives to its finish.
+    if mission.as_ref().is_some_and(|m| m.samples.is_empty()) {
+        diagnostics.push(MissionError::new(map.mission, MissionErrorKind::NoSamples));
+    }
+    diagnostics.sort_by_key(|d| d.span.offset);
     Checked { source, mission, map, diagnostics }
 }

@@ -8,18 +8,21 @@
 //! Architecture invariant: this is the only module that sees both missions and planners. It
 //! does no I/O and reads no clock, so a program is a pure function of its mission.
 
+mod budget;
 mod geojson;
 mod replan;
+mod sequence;
 pub mod text;
 mod tour;
 
 use serde::Serialize;
 
 use crate::field::Field;
+pub use budget::{OverBudget, over_budget};
 pub use geojson::{GeoJsonError, to_geojson};
 pub use replan::{FewerSamples, Replan, fewer_samples, lane_pose_at, next_planner};
 pub use text::render_text;
-pub use tour::TourReport;
+pub use tour::{TourReport, problem as tour_problem};
 
 use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};
 use crate::planner::{
@@ -258,14 +261,19 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
             .collect(),
         None => what.samples.iter().copied().collect(),
     };
+    let mut waiting = sequence::Waiting::new(mission, &what.samples);
     while let Some(&first) = remaining.front() {
         let sample = &mission.samples[first];
         let (pick, result) = match mission.order {
             Order::AsListed => (0, plan_sample(&planners, mission, at, sample)),
-            Order::Nearest => nearest(&planners, mission, at, remaining.make_contiguous()),
+            Order::Nearest => {
+                let ready = |i: usize| waiting.ready(i);
+                nearest(&planners, mission, at, remaining.make_contiguous(), &ready)
+            }
             Order::Fastest => (0, plan_state(&planners, mission, at, sample, states[first])),
         };
         let Some(index) = remaining.remove(pick) else { break };
+        waiting.done(index);
         let sample = &mission.samples[index];
         let planner = planners.kind(mission, Some(sample));
         let outcome = match result {
@@ -368,12 +376,14 @@ fn finish_trip(planners: &Planners, mission: &Mission, at: LanePose, to: LanePos
 /// in the mission's cost. Samples are tried in order of a lower bound on their cost (lateral
 /// plus vertical distance to the nearer goal lane; over the forward speed, in time), and the
 /// search stops once the bound exceeds the best plan found, so most steps plan only a few
-/// samples. Ties go to the sample listed first. Returns the position in `remaining`.
+/// samples. Ties go to the sample listed first. Only samples `ready` says may come next are
+/// taken (the mission's sequences). Returns the position in `remaining`.
 fn nearest(
     planners: &Planners,
     mission: &Mission,
     at: LanePose,
     remaining: &[usize],
+    ready: &dyn Fn(usize) -> bool,
 ) -> (usize, Result<Plan, PlanError>) {
     let field = &mission.field;
     let per_metre = match mission.cost {
@@ -383,6 +393,7 @@ fn nearest(
     let mut order: Vec<(f64, usize)> = remaining
         .iter()
         .enumerate()
+        .filter(|&(_, &i)| ready(i))
         .map(|(pos, &i)| (lower_bound(field, at, &mission.samples[i]) * per_metre, pos))
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -411,7 +422,8 @@ fn nearest(
     match (best, first_error) {
         (Some((pos, _, plan)), _) => (pos, Ok(plan)),
         (None, Some((pos, e))) => (pos, Err(e)),
-        (None, None) => unreachable!("nearest() is called with at least one remaining sample"),
+        // No sample is ready (the analyzer's sequences leave one always): the first listed.
+        (None, None) => (0, plan_sample(planners, mission, at, &mission.samples[remaining[0]])),
     }
 }
 

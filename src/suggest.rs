@@ -2,7 +2,7 @@
 
 /// The closest of `options` to `word`, if it is close enough to be a typo (Jaro-Winkler
 /// similarity of at least 0.8).
-pub fn did_you_mean(word: &str, options: &[&'static str]) -> Option<&'static str> {
+pub fn did_you_mean<'a>(word: &str, options: &[&'a str]) -> Option<&'a str> {
     options
         .iter()
         .map(|o| (strsim::jaro_winkler(word, o), *o))

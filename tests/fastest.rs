@@ -247,3 +247,26 @@ fn the_fastest_order_beats_as_listed_and_nearest_and_is_the_same_every_time() {
         assert!((tour.cost - travel).abs() < 1e-6, "tour {} vs program {travel}", tour.cost);
     }
 }
+
+/// Against PyVRP on the same cost matrix (benches/tour_peer.py): furrow's tour of 20 and 60
+/// random samples on paper-65 within 1 % of the best PyVRP finds in 3 s.
+#[test]
+#[ignore = "needs PyVRP (tests/peers/requirements.txt): .ci/run installs it into target/peers; then cargo test --test integration peers -- --ignored"]
+fn peers_the_tour_is_within_a_percent_of_pyvrp() {
+    let python = crate::amiga::peers_python();
+    assert!(python.exists(), "no {} (see the #[ignore] reason)", python.display());
+    let script = std::path::Path::new(crate::support::ROOT).join("benches/tour_peer.py");
+    let out = std::process::Command::new(&python)
+        .arg(&script)
+        .args(["--furrow", env!("CARGO_BIN_EXE_furrow"), "--samples", "20", "60"])
+        .args(["--seconds", "3", "--max-gap", "1.0"])
+        .output()
+        .expect("the peer script runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        text.lines().filter(|l| l.trim_start().starts_with(char::is_numeric)).count(),
+        2,
+        "{text}"
+    );
+}

@@ -15,6 +15,7 @@ mod learning;
 mod missions;
 mod obstacles;
 mod operate;
+mod order;
 mod paper;
 mod planners;
 mod properties;

@@ -489,3 +489,28 @@ fn a_previewed_replan_is_applied_by_the_second_press_as_one_replan() {
         format!("hybrid-astar plans {} of {} samples", candidate.planned, candidate.samples);
     assert!(replanned.contains(&planned), "{replanned} / {candidate:?}");
 }
+
+#[test]
+fn replanning_an_order_fastest_mission_tours_the_samples_left_keeping_its_sequences() {
+    let text = std::fs::read_to_string(format!("{}/missions/demo.mission", crate::support::ROOT))
+        .expect("demo")
+        .replace("planner astar", "planner astar\norder fastest")
+        + "sequence \"plot-2\", \"plot-1\"\n";
+    let c = mission::check(mission::Source::new(Path::new("missions/demo.mission"), text));
+    let m = c.mission.unwrap_or_else(|| panic!("{:#?}", c.diagnostics));
+    let mut script = Script::new(&[(mid_lane(&m), Directive::Replan)], &[]);
+    let (report, _) = operated(&m, &mut script);
+    assert_eq!(ok(&report), 4, "{report:#?}");
+    let (what, program) = &script.programs[0];
+    let tour = program.tour.expect("the replan is a tour of the samples left");
+    assert!(tour.proven_optimal && tour.samples == what.samples.len());
+    let order: Vec<usize> = program.steps.iter().map(|s| s.sample).collect();
+    let at = |i: usize| order.iter().position(|&s| s == i);
+    if let (Some(two), Some(one)) = (at(1), at(0)) {
+        assert!(two < one, "plot-2 before plot-1: {order:?}");
+    }
+    let visited: Vec<usize> = report.samples.iter().map(|s| s.index - 1).collect();
+    let pos = |i: usize| visited.iter().position(|&s| s == i).expect("visited");
+    assert!(pos(1) < pos(0), "the run kept the sequence: {visited:?}");
+    validate_replans(&m, &script.programs);
+}

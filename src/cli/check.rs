@@ -17,8 +17,8 @@ pub struct CheckArgs {
 pub fn check(args: CheckArgs) -> Result<(), CliError> {
     let mut worst = Ok(());
     for path in &args.missions {
-        let result = compile_file(path).and_then(|(checked, _, program)| {
-            let extra = program_diagnostics(&program, &checked.map);
+        let result = compile_file(path).and_then(|(checked, mission, program)| {
+            let extra = program_diagnostics(&mission, &program, &checked.map);
             print_diagnostics(&checked, &extra);
             verdict(&checked, &extra)
         });

@@ -59,9 +59,14 @@ fn terminal_width() -> Option<usize> {
     std::env::var("COLUMNS").ok()?.parse().ok()
 }
 
-/// The diagnostics a compiled program adds: skipped samples (warnings) and an abort (error).
-pub(super) fn program_diagnostics(program: &Program, map: &SourceMap) -> Vec<MissionError> {
-    program
+/// The diagnostics a compiled program adds: skipped samples (warnings), an abort, a mission
+/// none of whose samples can be reached, and a budget it does not keep (errors).
+pub(super) fn program_diagnostics(
+    mission: &Mission,
+    program: &Program,
+    map: &SourceMap,
+) -> Vec<MissionError> {
+    let mut out: Vec<MissionError> = program
         .steps
         .iter()
         .filter_map(|step| {
@@ -78,7 +83,55 @@ pub(super) fn program_diagnostics(program: &Program, map: &SourceMap) -> Vec<Mis
             };
             Some(MissionError::new(span, kind))
         })
-        .collect()
+        .collect();
+    let samples = mission.samples.len();
+    if samples > 0 && program.totals.planned == 0 && program.aborted_at.is_none() {
+        let kind = MissionErrorKind::NothingReachable { samples };
+        out.push(MissionError::new(map.mission, kind));
+    }
+    if let Some(over) = program::over_budget(mission, program) {
+        let span = map.budget.unwrap_or_default();
+        out.push(MissionError::new(span, over_budget_kind(mission, &over)));
+    }
+    out
+}
+
+/// An [`program::OverBudget`] in words: what the program takes, the budget, and the first
+/// few samples to leave out.
+fn over_budget_kind(mission: &Mission, over: &program::OverBudget) -> MissionErrorKind {
+    use crate::mission::Budget;
+    let (needed, budget) = match over.budget {
+        Budget::DurationS(s) => (crate::units::duration(over.needed), crate::units::duration(s)),
+        Budget::LengthM(m) => (crate::units::metres(over.needed), crate::units::metres(m)),
+    };
+    const NAMED: usize = 5;
+    let mut names: Vec<String> = over
+        .left_out
+        .iter()
+        .take(NAMED)
+        .map(|&i| {
+            let s = &mission.samples[i];
+            let at = format!("row {} at {} m", s.row, s.y_m);
+            match &s.label {
+                Some(label) => format!("\"{label}\" ({at})"),
+                None => at,
+            }
+        })
+        .collect();
+    if over.left_out.len() > NAMED {
+        names.push(format!("{} more", over.left_out.len() - NAMED));
+    }
+    let mut leave_out = names.join(", ");
+    if mission.order != crate::mission::Order::Fastest {
+        leave_out.push_str("; or try `order fastest`");
+    }
+    MissionErrorKind::OverBudget {
+        needed,
+        budget,
+        fit: over.fit.len(),
+        samples: over.fit.len() + over.left_out.len(),
+        leave_out,
+    }
 }
 
 /// Checks and compiles one mission file; prints its diagnostics. `Err` carries the exit.

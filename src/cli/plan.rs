@@ -57,6 +57,11 @@ pub struct PlanArgs {
     /// file, as a shapefile needs); the field needs a geo-reference.
     #[arg(long, requires = "mission")]
     geojson: Option<PathBuf>,
+    /// Write the mission's tour problem to this file as JSON: every sample's arm states, the
+    /// costs between them in the mission's cost, and furrow's tour with its solve time (for
+    /// benches/tour_peer.py, which gives the same matrix to PyVRP).
+    #[arg(long, requires = "mission")]
+    matrix: Option<PathBuf>,
     #[command(flatten)]
     force: Force,
 }
@@ -64,7 +69,12 @@ pub struct PlanArgs {
 /// A mission's program, one query with its pose path, or one query or a batch.
 pub fn plan(args: PlanArgs) -> Result<(), CliError> {
     match args {
-        PlanArgs { mission: Some(mission), json, geojson, force: Force { force }, .. } => {
+        PlanArgs {
+            mission: Some(mission), json, geojson, matrix, force: Force { force }, ..
+        } => {
+            if let Some(out) = matrix {
+                write_matrix(&mission, &out, force)?;
+            }
             plan_mission(&mission, json, geojson.as_deref().map(|g| (g, force)))
         }
         PlanArgs { field, planner, from, to, json, poses: true, .. } => {
@@ -102,7 +112,7 @@ fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Resu
                 .map_err(output_failure)?;
         }
     }
-    let extra = program_diagnostics(&program, &checked.map);
+    let extra = program_diagnostics(&mission, &program, &checked.map);
     print_diagnostics(&checked, &extra);
     let mut out = io::stdout().lock();
     if json {
@@ -116,6 +126,38 @@ fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Resu
         }
     }
     verdict(&checked, &extra)
+}
+
+/// The tour problem of the mission at `path` and furrow's tour of it, timed, as JSON to `out`.
+fn write_matrix(path: &Path, out: &Path, force: bool) -> Result<(), CliError> {
+    use crate::planner::tour::{self, Matrix};
+    crate::files::check_output(out, &[path], force).map_err(output_failure)?;
+    let (checked, mission, _) = compile_file(path)?;
+    let problem = program::tour_problem(&mission, &program::Replan::all(&mission));
+    let started = std::time::Instant::now();
+    let matrix = Matrix::build(&mission.field, &mission.robot, mission.cost, &problem);
+    let matrix_s = started.elapsed().as_secs_f64();
+    let started = std::time::Instant::now();
+    let found = tour::solve(&matrix, &mission.tour, &|| false);
+    let solve_s = started.elapsed().as_secs_f64();
+    let json = serde_json::json!({
+        "mission": mission.name,
+        "cost": mission.cost,
+        "unit": if mission.cost == Cost::Time { "s" } else { "m" },
+        "matrix": matrix.export(),
+        "furrow": {
+            "nodes": found.nodes,
+            "cost": found.cost,
+            "proven_optimal": found.proven_optimal,
+            "rounds": found.rounds,
+            "matrix_s": matrix_s,
+            "solve_s": solve_s,
+        },
+    });
+    let text = serde_json::to_string(&json).map_err(|e| CliError::Output(e.to_string()))?;
+    let inputs = inputs_of(path, &checked);
+    crate::files::write_output(out, (text + "\n").as_bytes(), &inputs, force)
+        .map_err(output_failure)
 }
 
 /// With `order fastest`: the tour against the same mission as listed and nearest-next, in
@@ -133,8 +175,13 @@ fn against_other_orders(mission: &Mission, program: &program::Program) -> Option
     } else {
         format!("the best of {} rounds of local search", tour.rounds)
     };
+    let keeping = match mission.sequences.len() {
+        0 => String::new(),
+        1 => " (keeping its sequence; so does nearest)".to_string(),
+        n => format!(" (keeping its {n} sequences; so does nearest)"),
+    };
     Some(format!(
-        "fastest order: {}, {how}; as listed {}; nearest {}",
+        "fastest order: {}, {how}{keeping}; as listed {}; nearest {}",
         total(program),
         total(&other(Order::AsListed)),
         total(&other(Order::Nearest))

@@ -155,7 +155,7 @@ fn run_mission(
     if let Some(out) = json {
         crate::files::check_output(out, &inputs, how.force).map_err(output_failure)?;
     }
-    let extra = program_diagnostics(&program, &checked.map);
+    let extra = program_diagnostics(&mission, &program, &checked.map);
     // Printed before the UI takes the screen, so they are there again when it gives it back.
     print_diagnostics(&checked, &extra);
     if extra.iter().any(|d| d.severity() == Severity::Error) {

@@ -3,6 +3,7 @@
 //! Every check runs even after an earlier one failed, as long as it has what it needs, so
 //! one run reports every independent problem of a file.
 
+mod order;
 mod resolve;
 
 use std::collections::HashMap;
@@ -27,6 +28,10 @@ pub struct SourceMap {
     /// The field file the mission was checked against (none for a shipped field): an input
     /// that no output may replace.
     pub field_file: Option<PathBuf>,
+    /// The budget's statement or key, if the mission has one.
+    pub budget: Option<Span>,
+    /// The mission's name, for what is said of the whole mission.
+    pub mission: Span,
 }
 
 const PLANNERS: &[&str] = &PlannerKind::NAMES;
@@ -165,6 +170,19 @@ impl Analyzer<'_> {
                 (Vec::new(), SourceMap::default())
             }
         };
+        let sequences = match &field {
+            Some(_) => self.sequences(raw, &samples, order),
+            None => Vec::new(),
+        };
+        let budget = self.budget(&raw.budget);
+        let tour = self.tour(raw, order);
+        let most = crate::planner::tour::MOST_SAMPLES;
+        if let (Some(Order::Fastest), Some(o)) = (order, &raw.order)
+            && samples.len() > most
+        {
+            self.error(o.span, K::TourTooLarge { samples: samples.len(), most });
+        }
+        let named = raw.name.as_ref().map_or(top, |n| n.span);
         let mission = Mission {
             name: name?,
             field_name: raw.field.as_ref()?.value.clone(),
@@ -177,8 +195,12 @@ impl Analyzer<'_> {
             on_unreachable: on_unreachable?,
             finish: finish?,
             samples,
+            sequences,
+            budget: budget?,
+            tour: tour?,
         };
-        let map = SourceMap { field_file: self.field_file.clone(), ..map };
+        let budget = raw.budget.as_ref().map(|b| b.span);
+        let map = SourceMap { field_file: self.field_file.clone(), budget, mission: named, ..map };
         Some((mission, map))
     }
 

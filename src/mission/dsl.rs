@@ -7,7 +7,10 @@ use pest::error::{ErrorVariant, InputLocation};
 use pest::iterators::Pair;
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
-use super::raw::{Part, RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
+use super::raw::{
+    BudgetUnit, Part, RawBudget, RawFinish, RawMission, RawPose, RawSample, RawSequence, RawTarget,
+    RobotKey, Syntax, TourKey,
+};
 use super::source::{Source, Span, Spanned};
 
 mod print;
@@ -56,6 +59,9 @@ pub enum Statement {
     OnUnreachable(Spanned<String>),
     Finish(RawFinish),
     Sample(RawSample),
+    Sequence(RawSequence),
+    Budget(RawBudget),
+    Tour(Vec<(TourKey, Spanned<i64>)>),
 }
 
 /// Parses every line of `source`. A line that does not parse is reported and skipped, so one
@@ -154,7 +160,7 @@ fn syntax_error(e: &pest::error::Error<Rule>, text: &str, offset: usize) -> Miss
 fn words(rule: Rule) -> &'static str {
     match rule {
         Rule::statement | Rule::line => {
-            "a statement (mission, planner, robot, start, order, cost, on unreachable, finish or sample)"
+            "a statement (mission, planner, robot, start, order, cost, on unreachable, finish, sample, sequence, budget or tour)"
         }
         Rule::mission_stmt | Rule::kw_mission => "`mission`",
         Rule::planner_stmt | Rule::kw_planner => "`planner`",
@@ -165,6 +171,14 @@ fn words(rule: Rule) -> &'static str {
         Rule::unreachable_stmt | Rule::kw_unreachable => "`unreachable`",
         Rule::finish_stmt | Rule::kw_finish => "`finish`",
         Rule::sample_stmt | Rule::kw_sample => "`sample`",
+        Rule::sequence_stmt | Rule::kw_sequence => "`sequence`",
+        Rule::kw_first => "`first`",
+        Rule::budget_stmt | Rule::kw_budget => "`budget`",
+        Rule::tour_stmt | Rule::kw_tour => "`tour`",
+        Rule::tour_setting | Rule::tour_word => "a tour setting (seed or rounds)",
+        Rule::budget_amount | Rule::budget_unit => {
+            "a time like `45 min` (h, min or s) or a distance like `1500 m`"
+        }
         Rule::comment => "a comment",
         Rule::robot_setting | Rule::robot_word => {
             "a robot setting (speed, reverse, turn, dwell, track, wheel, clearance, length, reach, accel, yaw-rate or margin)"
@@ -320,6 +334,29 @@ fn lower_statement(
             }
             Statement::Sample(sample)
         }
+        Rule::sequence_stmt => Statement::Sequence(RawSequence {
+            first: has(Rule::kw_first),
+            labels: vals.map(|v| string(v, offset)).collect(),
+        }),
+        Rule::budget_stmt => {
+            let amount = vals.next()?;
+            let unit = match amount.clone().into_inner().nth(1)?.as_str() {
+                "h" => BudgetUnit::Hours,
+                "min" => BudgetUnit::Minutes,
+                "s" => BudgetUnit::Seconds,
+                _ => BudgetUnit::Metres,
+            };
+            Statement::Budget(RawBudget { amount: number(amount, offset), unit })
+        }
+        Rule::tour_stmt => Statement::Tour(
+            vals.filter_map(|setting| {
+                let mut inner = setting.clone().into_inner();
+                let (word, value) = (inner.next()?, inner.next()?);
+                let key = TourKey::ALL.into_iter().find(|k| k.word() == word.as_str())?;
+                Some((key, integer(&value, offset)))
+            })
+            .collect(),
+        ),
         _ => return None,
     })
 }
@@ -346,6 +383,10 @@ fn is_keyword(rule: Rule) -> bool {
             | Rule::kw_rows
             | Rule::kw_as
             | Rule::kw_using
+            | Rule::kw_sequence
+            | Rule::kw_first
+            | Rule::kw_budget
+            | Rule::kw_tour
     )
 }
 
@@ -461,6 +502,23 @@ pub fn lower(file: &DslFile) -> (RawMission, Vec<MissionError>) {
                     unprintable(&mut errors, "the label", label);
                 }
                 raw.samples.push(Spanned::new(s.clone(), at));
+            }
+            Statement::Sequence(q) => {
+                for label in &q.labels {
+                    unprintable(&mut errors, "the label", label);
+                }
+                raw.sequences.push(Spanned::new(q.clone(), at));
+            }
+            Statement::Budget(b) => {
+                once(&mut errors, raw.budget.is_some(), at, "the budget");
+                raw.budget = Some(Spanned::new(b.clone(), at));
+            }
+            Statement::Tour(settings) => {
+                for (key, value) in settings {
+                    let again = raw.tour.iter().any(|(k, _)| k == key);
+                    once(&mut errors, again, value.span, "a tour setting");
+                    raw.tour.push((*key, value.clone()));
+                }
             }
         }
     }

@@ -121,6 +121,30 @@ pub enum MissionErrorKind {
     /// The mission aborts at this sample (`on_unreachable: abort`).
     #[error("the mission aborts at sample {index} (row {row} at {y} m): {why}")]
     Aborts { index: usize, row: u32, y: f64, why: String },
+    #[error("no sample is labelled \"{label}\"")]
+    UnknownLabel { label: String, suggestion: Option<String> },
+    #[error("{count} samples are labelled \"{label}\"; a sequence names one sample")]
+    AmbiguousLabel { label: String, count: usize },
+    #[error("the sample \"{label}\" is already in the sequence on line {first_line}")]
+    SequencedTwice { label: String, first_line: usize },
+    #[error("`order as listed` takes \"{earlier}\" before \"{label}\", against this sequence")]
+    AgainstListing { label: String, earlier: String },
+    #[error("`order fastest` orders at most {most} samples, and the mission has {samples}")]
+    TourTooLarge { samples: usize, most: usize },
+    #[error("{what} is {value}; {limit}")]
+    Limit { what: &'static str, value: String, limit: &'static str, help: &'static str },
+    /// A warning: the tour's settings without a tour.
+    #[error("the tour settings have no effect: the order is not `fastest`")]
+    TourUnused,
+    /// A warning: nothing to sample.
+    #[error("the mission has no samples")]
+    NoSamples,
+    #[error("none of the {samples} samples can be reached")]
+    NothingReachable { samples: usize },
+    #[error(
+        "the mission takes {needed}, over its budget of {budget}: {fit} of {samples} samples fit"
+    )]
+    OverBudget { needed: String, budget: String, fit: usize, samples: usize, leave_out: String },
 }
 
 /// What a wrong value was: `not \`six\``, or that nothing was given (`samples: null`).
@@ -145,7 +169,13 @@ fn outside(outside_m: &f64) -> String {
 
 impl MissionErrorKind {
     pub fn is_warning(&self) -> bool {
-        matches!(self, MissionErrorKind::Skipped { .. } | MissionErrorKind::GpsSnapped { .. })
+        matches!(
+            self,
+            MissionErrorKind::Skipped { .. }
+                | MissionErrorKind::GpsSnapped { .. }
+                | MissionErrorKind::NoSamples
+                | MissionErrorKind::TourUnused
+        )
     }
 
     /// The text under the underline.
@@ -177,6 +207,15 @@ impl MissionErrorKind {
             K::HeadingAcross { .. } => "this heading",
             K::DuplicateSample { .. } => "sampled again",
             K::EmptyRange { .. } => "empty range",
+            K::UnknownLabel { .. } | K::AmbiguousLabel { .. } | K::SequencedTwice { .. } => {
+                "this label"
+            }
+            K::AgainstListing { .. } => "this sequence",
+            K::TourTooLarge { .. } => "this order",
+            K::TourUnused => "these settings",
+            K::Limit { .. } => "this value",
+            K::NoSamples | K::NothingReachable { .. } => "this mission",
+            K::OverBudget { .. } => "this budget",
             K::Io { .. } | K::TooLarge { .. } => "",
         }
     }
@@ -240,6 +279,31 @@ impl MissionErrorKind {
             }
             K::Skipped { .. } | K::Aborts { .. } => {
                 "`astar` plans around blocks and through alleys: `using astar` on this sample".to_string()
+            }
+            K::UnknownLabel { suggestion: Some(s), .. } => {
+                format!("did you mean \"{s}\"? a sequence names samples by their labels (`as \"plot-101\"`)")
+            }
+            K::UnknownLabel { .. } => {
+                "a sequence names samples by their labels: give the sample one (`as \"plot-101\"`)".to_string()
+            }
+            K::AmbiguousLabel { .. } => {
+                "give each sample its own label (a `rows` range gives its label to every row)".to_string()
+            }
+            K::SequencedTwice { .. } => "name each sample in one sequence at most".to_string(),
+            K::AgainstListing { .. } => {
+                "list the samples in the sequence's order, or let furrow order them: `order fastest`".to_string()
+            }
+            K::TourTooLarge { .. } => {
+                "split the mission into missions of fewer samples, or use `order nearest`".to_string()
+            }
+            K::Limit { help, .. } => help.to_string(),
+            K::TourUnused => "add `order fastest`, or remove the tour settings".to_string(),
+            K::NoSamples => "add samples: `sample row 12 at 45.2 m`".to_string(),
+            K::NothingReachable { .. } => {
+                "check the samples against the field's blocks and obstacles (`furrow plan` says why for each)".to_string()
+            }
+            K::OverBudget { leave_out, .. } => {
+                format!("raise the budget, or leave out {leave_out}")
             }
             _ => return None,
         })

@@ -26,6 +26,12 @@ pub struct RawMission {
     pub on_unreachable: Option<Spanned<String>>,
     pub finish: Option<Spanned<RawFinish>>,
     pub samples: Vec<Spanned<RawSample>>,
+    /// Samples to take in a given order, by their labels.
+    pub sequences: Vec<Spanned<RawSequence>>,
+    /// The most time or distance the mission may take.
+    pub budget: Option<Spanned<RawBudget>>,
+    /// `tour seed 7, rounds 500`: the settings as written.
+    pub tour: Vec<(TourKey, Spanned<i64>)>,
     /// Parts that were written but could not be read (already reported): the analyzer does
     /// not call them missing.
     pub unreadable: Vec<Part>,
@@ -53,6 +59,9 @@ impl RawMission {
             on_unreachable: None,
             finish: None,
             samples: Vec::new(),
+            sequences: Vec::new(),
+            budget: None,
+            tour: Vec::new(),
             unreadable: Vec::new(),
         }
     }
@@ -191,4 +200,68 @@ pub enum RawTarget {
         lat: Spanned<f64>,
         lon: Spanned<f64>,
     },
+}
+
+/// `sequence [first] "a", "b"`: the samples labelled so, taken in this order; with `first`,
+/// before every other sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawSequence {
+    pub first: bool,
+    pub labels: Vec<Spanned<String>>,
+}
+
+/// `budget 45 min`: an amount and the unit it was written in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawBudget {
+    pub amount: Spanned<f64>,
+    pub unit: BudgetUnit,
+}
+
+/// The units a budget is written in: time, or metres for a distance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BudgetUnit {
+    Hours,
+    Minutes,
+    Seconds,
+    Metres,
+}
+
+impl BudgetUnit {
+    /// The mission language's word for it.
+    pub fn word(self) -> &'static str {
+        match self {
+            BudgetUnit::Hours => "h",
+            BudgetUnit::Minutes => "min",
+            BudgetUnit::Seconds => "s",
+            BudgetUnit::Metres => "m",
+        }
+    }
+
+    /// Seconds (or metres) in one of it.
+    pub fn scale(self) -> f64 {
+        match self {
+            BudgetUnit::Hours => 3600.0,
+            BudgetUnit::Minutes => 60.0,
+            BudgetUnit::Seconds | BudgetUnit::Metres => 1.0,
+        }
+    }
+}
+
+/// A setting of the tour's search (`order fastest` above 12 samples).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TourKey {
+    Seed,
+    Rounds,
+}
+
+impl TourKey {
+    pub const ALL: [TourKey; 2] = [TourKey::Seed, TourKey::Rounds];
+
+    /// The word in both syntaxes: `seed`, `rounds`.
+    pub fn word(self) -> &'static str {
+        match self {
+            TourKey::Seed => "seed",
+            TourKey::Rounds => "rounds",
+        }
+    }
 }

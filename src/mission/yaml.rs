@@ -12,7 +12,10 @@ use marked_yaml::{LoaderOptions, Marker, Node};
 pub use write::write;
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
-use super::raw::{Part, RawFinish, RawMission, RawPose, RawSample, RawTarget, RobotKey, Syntax};
+use super::raw::{
+    BudgetUnit, Part, RawBudget, RawFinish, RawMission, RawPose, RawSample, RawSequence, RawTarget,
+    RobotKey, Syntax, TourKey,
+};
 use super::source::{Source, Span, Spanned};
 
 const TOP_KEYS: &[&str] = &[
@@ -26,7 +29,12 @@ const TOP_KEYS: &[&str] = &[
     "on_unreachable",
     "finish",
     "samples",
+    "sequences",
+    "max_duration_s",
+    "max_length_m",
+    "tour",
 ];
+const TOUR_KEYS: &[&str] = &["seed", "rounds"];
 const ROBOT_KEYS: &[&str] = &[
     "speed_mps",
     "reverse_speed_mps",
@@ -129,6 +137,28 @@ impl Reader<'_> {
                     }
                 }
                 "samples" => raw.samples = self.samples(value),
+                "sequences" => raw.sequences = self.sequences(value),
+                "tour" => {
+                    for (key, value) in self.entries(value, "`tour`", TOUR_KEYS).unwrap_or_default()
+                    {
+                        let k = TourKey::ALL.into_iter().find(|k| k.word() == key.value);
+                        if let (Some(k), Some(v)) = (k, self.integer(value, key.value)) {
+                            raw.tour.push((k, v));
+                        }
+                    }
+                }
+                "max_duration_s" | "max_length_m" => {
+                    let unit = match key.value {
+                        "max_duration_s" => BudgetUnit::Seconds,
+                        _ => BudgetUnit::Metres,
+                    };
+                    if raw.budget.is_some() {
+                        self.error(key.span, K::Repeated { what: "the budget" });
+                    } else if let Some(amount) = self.number(value, key.value) {
+                        let span = key.span.to(amount.span);
+                        raw.budget = Some(Spanned::new(RawBudget { amount, unit }, span));
+                    }
+                }
                 _ => unreachable!("entries() keeps only allowed keys"),
             }
         }
@@ -369,6 +399,38 @@ impl Reader<'_> {
         list.iter()
             .filter_map(|item| self.sample(item).map(|s| Spanned::new(s, self.span(item))))
             .collect()
+    }
+
+    /// `sequences: [[a, b], { first: [c, d] }]`: each a list of labels, or `first:` and one.
+    fn sequences(&mut self, node: &Node) -> Vec<Spanned<RawSequence>> {
+        let expected = "a list of sequences, each a list of labels or `first: [labels]`";
+        let Some(list) = node.as_sequence() else {
+            let found = node_kind(node);
+            self.error(self.span(node), K::WrongType { key: "sequences".into(), expected, found });
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for item in list.iter() {
+            let (first, labels_node) = match item.as_mapping() {
+                Some(_) => {
+                    let entries = self.entries(item, "a sequence", &["first"]).unwrap_or_default();
+                    match entries.first() {
+                        Some((_, labels)) => (true, *labels),
+                        None => continue,
+                    }
+                }
+                None => (false, item),
+            };
+            let Some(labels) = labels_node.as_sequence() else {
+                let found = node_kind(labels_node);
+                let key = "a sequence".to_string();
+                self.error(self.span(labels_node), K::WrongType { key, expected, found });
+                continue;
+            };
+            let labels = labels.iter().filter_map(|l| self.string(l, "label")).collect();
+            out.push(Spanned::new(RawSequence { first, labels }, self.span(item)));
+        }
+        out
     }
 
     fn sample(&mut self, node: &Node) -> Option<RawSample> {

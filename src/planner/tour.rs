@@ -16,7 +16,10 @@
 //! Planners read no clock: a caller that wants a time limit passes `stop`, which the search
 //! asks between rounds (and the tour says it was stopped).
 
+mod precedence;
 mod search;
+
+use precedence::Precedence;
 
 use super::headland::{Headlands, lane_graph_field};
 use super::time_graph::TimeGraph;
@@ -27,17 +30,30 @@ use crate::robot::Robot;
 /// Solved exactly (and proven optimal) up to this many samples.
 pub const EXACT_UP_TO: usize = 12;
 
+/// The most samples a tour takes: its matrix holds (2N + 1)^2 costs, 128 MB at 2,000.
+pub const MOST_SAMPLES: usize = 2_000;
+
 /// A cost that stands for "no way there": large and finite, so that sums stay numbers.
 const NO_WAY: f64 = 1e12;
 
 /// What to order: from `start`, one of each group's states (a sample's arm states), then
-/// to `finish`, if there is one. A group without states, or none the start can reach, is
-/// left out of the tour.
+/// to `finish`, if there is one, keeping `sequences`. A group without states, or none the
+/// start can reach, is left out of the tour.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TourProblem {
     pub start: LanePose,
     pub groups: Vec<Vec<LanePose>>,
     pub finish: Option<LanePose>,
+    pub sequences: Vec<TourSequence>,
+}
+
+/// Groups the tour visits in this order (others may come between); with `first`, before
+/// every group of no `first` sequence. A group is in one sequence: named again, it is taken
+/// where it was named first.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TourSequence {
+    pub groups: Vec<usize>,
+    pub first: bool,
 }
 
 /// The costs between the start, every state and the finish.
@@ -52,6 +68,8 @@ pub struct Matrix {
     cost: Vec<f64>,
     /// From each node to the finish (0 without one).
     to_finish: Vec<f64>,
+    /// The order the tour keeps.
+    order: Precedence,
 }
 
 impl Matrix {
@@ -96,7 +114,26 @@ impl Matrix {
                 nodes.clear();
             }
         }
-        Matrix { states, group_of, nodes_of, cost: matrix, to_finish }
+        let visited = |g: usize| !nodes_of[g].is_empty();
+        let order = Precedence::new(nodes_of.len(), &problem.sequences, &visited);
+        Matrix { states, group_of, nodes_of, cost: matrix, to_finish, order }
+    }
+
+    /// The matrix as data, for a peer solver: `null` for no way.
+    pub fn export(&self) -> MatrixExport {
+        let n = self.nodes();
+        let way = |c: f64| (c < NO_WAY).then_some(c);
+        MatrixExport {
+            nodes: self.states.clone(),
+            groups: self.nodes_of.clone(),
+            costs: (0..n).map(|a| (0..n).map(|b| way(self.c(a, b))).collect()).collect(),
+            to_finish: self.to_finish.iter().map(|&c| way(c)).collect(),
+            sequences: self
+                .order
+                .chains()
+                .map(|(groups, first)| ExportSequence { groups: groups.to_vec(), first })
+                .collect(),
+        }
     }
 
     /// How many samples (groups) the tour visits.
@@ -125,6 +162,26 @@ impl Matrix {
     }
 }
 
+/// A matrix as data (`furrow plan --matrix`): node 0 is the start, the others the samples'
+/// states; `groups[g]` the nodes of sample g (empty: left out); `costs[a][b]` from node a to
+/// node b, `to_finish[a]` from a to the finish (0 without one); `None` where no way goes.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MatrixExport {
+    pub nodes: Vec<LanePose>,
+    pub groups: Vec<Vec<usize>>,
+    pub costs: Vec<Vec<Option<f64>>>,
+    pub to_finish: Vec<Option<f64>>,
+    /// The order the tour keeps: each sequence over the groups it visits.
+    pub sequences: Vec<ExportSequence>,
+}
+
+/// A [`TourSequence`] as data.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ExportSequence {
+    pub groups: Vec<usize>,
+    pub first: bool,
+}
+
 /// One visit of a tour: the group (sample) and the state it is taken from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Visit {
@@ -136,6 +193,8 @@ pub struct Visit {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tour {
     pub visits: Vec<Visit>,
+    /// The visits as the matrix's nodes ([`MatrixExport::nodes`]).
+    pub nodes: Vec<usize>,
     /// Its cost, in the matrix's terms (seconds or metres), the finish included; at least
     /// [`NO_WAY`] when some leg has no way.
     pub cost: f64,
@@ -183,7 +242,7 @@ pub fn solve(matrix: &Matrix, options: &TourOptions, stop: &dyn Fn() -> bool) ->
         .iter()
         .map(|&n| Visit { group: matrix.group_of[n], state: matrix.states[n] })
         .collect();
-    Tour { visits, cost, proven_optimal, stopped, rounds }
+    Tour { visits, nodes, cost, proven_optimal, stopped, rounds }
 }
 
 /// The optimal tour by dynamic programming over the subsets of groups: `best[mask][node]` is
@@ -201,11 +260,20 @@ fn exact(m: &Matrix) -> Vec<usize> {
         .enumerate()
         .filter(|(_, nodes)| !nodes.is_empty())
         .fold(0usize, |mask, (g, _)| mask | (1 << g));
+    // Which group may come after the groups of `mask`: the order's constraints.
+    let first_mask =
+        (0..m.groups()).filter(|&g| m.order.is_first(g)).fold(0usize, |k, g| k | (1 << g));
+    let ready = |g: usize, mask: usize| {
+        let firsts_done = (mask & first_mask).count_ones() as usize;
+        m.order.ready(g, &|p| mask & (1 << p) != 0, firsts_done)
+    };
     let mut best = vec![f64::INFINITY; (full + 1) * n];
     let mut from = vec![0usize; (full + 1) * n];
     for node in 1..n {
-        let mask = 1 << m.group_of[node];
-        best[mask * n + node] = m.c(0, node);
+        if ready(m.group_of[node], 0) {
+            let mask = 1 << m.group_of[node];
+            best[mask * n + node] = m.c(0, node);
+        }
     }
     for mask in 1..=full {
         for node in 1..n {
@@ -214,7 +282,7 @@ fn exact(m: &Matrix) -> Vec<usize> {
                 continue;
             }
             for (g, nodes) in m.nodes_of.iter().enumerate() {
-                if mask & (1 << g) != 0 {
+                if mask & (1 << g) != 0 || !ready(g, mask) {
                     continue;
                 }
                 let next_mask = mask | (1 << g);
@@ -248,6 +316,32 @@ fn exact(m: &Matrix) -> Vec<usize> {
     }
     nodes.reverse();
     nodes
+}
+
+/// What fits a budget: of the groups' first states visited in the groups' order, the visit
+/// whose leaving out saves the most (ties to the earlier) is left out, again and again,
+/// until the cost, plus `per_visit` for each visit, is within `budget`. Returns the groups
+/// kept, in order (O(N^2): for matrices of at most [`MOST_SAMPLES`] groups).
+pub fn fit(matrix: &Matrix, budget: f64, per_visit: f64) -> Vec<usize> {
+    let mut tour: Vec<usize> = matrix.nodes_of.iter().filter_map(|n| n.first().copied()).collect();
+    let total = |tour: &[usize]| matrix.tour_cost(tour) + per_visit * tour.len() as f64;
+    while !tour.is_empty() && total(&tour) > budget {
+        let saving = |i: usize| {
+            let (p, n) = (if i == 0 { 0 } else { tour[i - 1] }, tour[i]);
+            let leg = |a: usize, b: Option<&usize>| match b {
+                Some(&b) => matrix.c(a, b),
+                None => matrix.to_finish[a],
+            };
+            leg(p, Some(&n)) + leg(n, tour.get(i + 1)) - leg(p, tour.get(i + 1)) + per_visit
+        };
+        let Some(worst) =
+            (0..tour.len()).max_by(|&a, &b| saving(a).total_cmp(&saving(b)).then(b.cmp(&a)))
+        else {
+            break;
+        };
+        tour.remove(worst);
+    }
+    tour.iter().map(|&n| matrix.group_of[n]).collect()
 }
 
 #[cfg(test)]

@@ -23,14 +23,41 @@ fn random(sizes: &[usize], finish: bool, seed: u64) -> Matrix {
     let cost = (0..n * n).map(|_| rng.random_range(1.0..100.0)).collect();
     let to_finish =
         (0..n).map(|_| if finish { rng.random_range(1.0..100.0) } else { 0.0 }).collect();
-    Matrix { states, group_of, nodes_of, cost, to_finish }
+    Matrix { states, group_of, nodes_of, cost, to_finish, order: Precedence::default() }
 }
 
-/// Every order of the groups and every choice of states.
+/// `m` keeping `sequences`.
+fn keeping(mut m: Matrix, sequences: &[TourSequence]) -> Matrix {
+    let visited = |g: usize| !m.nodes_of[g].is_empty();
+    m.order = Precedence::new(m.groups(), sequences, &visited);
+    m
+}
+
+/// Random sequences over `groups` groups: up to three, one of them maybe first, each group
+/// in one at most.
+fn random_sequences(groups: usize, seed: u64) -> Vec<TourSequence> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut free: Vec<usize> = (0..groups).collect();
+    let mut sequences = Vec::new();
+    for s in 0..rng.random_range(1..=3) {
+        let len = rng.random_range(1..=free.len().clamp(1, 4));
+        let mut groups = Vec::new();
+        for _ in 0..len.min(free.len()) {
+            groups.push(free.remove(rng.random_range(0..free.len())));
+        }
+        sequences.push(TourSequence { groups, first: s == 0 && rng.random_bool(0.5) });
+    }
+    sequences
+}
+
+/// Every order of the groups that keeps the order's constraints and every choice of states.
 fn brute_force(m: &Matrix) -> f64 {
     fn go(m: &Matrix, left: &mut Vec<usize>, tour: &mut Vec<usize>, best: &mut f64) {
         if left.is_empty() {
-            *best = best.min(m.tour_cost(tour));
+            let groups: Vec<usize> = tour.iter().map(|&n| m.group_of[n]).collect();
+            if m.order.kept_by(&groups) {
+                *best = best.min(m.tour_cost(tour));
+            }
             return;
         }
         for i in 0..left.len() {
@@ -102,7 +129,7 @@ fn on_field(field: &Field, n: usize, seed: u64) -> Matrix {
         })
         .collect();
     let start = LanePose { lane: *field.lanes().start(), y_m: 0.0, heading: Heading::Up };
-    let problem = TourProblem { start, groups, finish: Some(start) };
+    let problem = TourProblem { start, groups, finish: Some(start), sequences: Vec::new() };
     Matrix::build(field, &Robot::AMIGA, Cost::Time, &problem)
 }
 
@@ -158,7 +185,7 @@ fn the_matrix_is_the_fastest_planners_time_between_states() {
                 .collect()
         })
         .collect();
-    let problem = TourProblem { start, groups, finish: Some(start) };
+    let problem = TourProblem { start, groups, finish: Some(start), sequences: Vec::new() };
     let m = Matrix::build(&field, &robot, Cost::Time, &problem);
     let planner = PlannerKind::Astar.build_for(&field, &robot, Cost::Time);
     let spacing = field.row_spacing_m();
@@ -185,4 +212,57 @@ fn the_matrix_is_the_fastest_planners_time_between_states() {
     }
     let tour = solve(&m, &TourOptions::default(), &never);
     assert!(tour.proven_optimal && tour.feasible() && tour.visits.len() == 5);
+}
+
+/// The groups of a tour, in its order.
+fn groups_of(m: &Matrix, tour: &Tour) -> Vec<usize> {
+    tour.nodes.iter().map(|&n| m.group_of[n]).collect()
+}
+
+#[test]
+fn the_exact_tour_keeping_sequences_is_the_brute_force_optimum() {
+    for seed in 0..40 {
+        let sizes: Vec<usize> =
+            (0..2 + seed as usize % 6).map(|g| 1 + (g + seed as usize) % 2).collect();
+        let sequences = random_sequences(sizes.len(), seed);
+        let m = keeping(random(&sizes, seed % 2 == 0, 50 + seed), &sequences);
+        let tour = solve(&m, &TourOptions::default(), &never);
+        assert!(tour.proven_optimal);
+        assert!(m.order.kept_by(&groups_of(&m, &tour)), "seed {seed}: {:?}", tour.nodes);
+        let best = brute_force(&m);
+        assert!((tour.cost - best).abs() < 1e-9, "seed {seed}: {} vs {best}", tour.cost);
+    }
+}
+
+#[test]
+fn the_local_search_keeps_sequences_and_the_first_samples() {
+    for seed in 0..8 {
+        let m = random(&[2; 40], true, 200 + seed);
+        let mut sequences = random_sequences(40, seed);
+        // A long sequence too, through the whole field.
+        let long: Vec<usize> =
+            (0..40).filter(|g| !sequences.iter().any(|s| s.groups.contains(g))).take(12).collect();
+        sequences.push(TourSequence { groups: long, first: false });
+        let m = keeping(m, &sequences);
+        let tour = solve(&m, &TourOptions { seed: 1, rounds: 40 }, &never);
+        let groups = groups_of(&m, &tour);
+        assert!(m.order.kept_by(&groups), "seed {seed}: {groups:?} against {sequences:?}");
+        assert_eq!(groups.len(), 40);
+        let greedy = search::greedy(&m);
+        let greedy_groups: Vec<usize> = greedy.iter().map(|&n| m.group_of[n]).collect();
+        assert!(m.order.kept_by(&greedy_groups));
+        assert!(tour.cost <= m.tour_cost(&greedy) + 1e-9);
+    }
+}
+
+#[test]
+fn a_sequence_over_a_left_out_group_keeps_the_others_in_order() {
+    // Group 1 has no states: the sequence 2, 1, 0 still puts 2 before 0.
+    let m = keeping(
+        random(&[2, 0, 1, 2], true, 4),
+        &[TourSequence { groups: vec![2, 1, 0], first: true }],
+    );
+    let tour = solve(&m, &TourOptions::default(), &never);
+    let groups = groups_of(&m, &tour);
+    assert_eq!(&groups[..2], &[2, 0], "{groups:?}");
 }

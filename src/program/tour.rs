@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::Replan;
 use crate::mission::{Finish, Mission};
-use crate::planner::tour::{self, Matrix, TourOptions, TourProblem};
+use crate::planner::tour::{self, Matrix, TourProblem, TourSequence};
 use crate::planner::{Goal, LanePose};
 
 /// What the program says of its tour.
@@ -29,26 +29,9 @@ pub(super) fn fastest(
     mission: &Mission,
     what: &Replan,
 ) -> (Vec<(usize, Option<LanePose>)>, TourReport) {
-    let field = &mission.field;
-    let groups: Vec<Vec<LanePose>> = what
-        .samples
-        .iter()
-        .map(|&i| {
-            let s = &mission.samples[i];
-            Goal { row: s.row, y_m: s.y_m }
-                .arm_lanes(field)
-                .map(|(lane, heading)| LanePose { lane, y_m: s.y_m, heading })
-                .collect()
-        })
-        .collect();
-    let finish = match mission.finish {
-        Finish::Stay => None,
-        Finish::Start => Some(mission.start),
-        Finish::Pose(pose) => Some(pose),
-    };
-    let problem = TourProblem { start: what.start, groups, finish };
-    let matrix = Matrix::build(field, &mission.robot, mission.cost, &problem);
-    let found = tour::solve(&matrix, &TourOptions::default(), &|| false);
+    let matrix =
+        Matrix::build(&mission.field, &mission.robot, mission.cost, &problem(mission, what));
+    let found = tour::solve(&matrix, &mission.tour, &|| false);
     let mut order: Vec<(usize, Option<LanePose>)> =
         found.visits.iter().map(|v| (what.samples[v.group], Some(v.state))).collect();
     let report = TourReport {
@@ -61,4 +44,40 @@ pub(super) fn fastest(
     let toured: Vec<usize> = order.iter().map(|(i, _)| *i).collect();
     order.extend(what.samples.iter().filter(|i| !toured.contains(i)).map(|&i| (i, None)));
     (order, report)
+}
+
+/// `what`'s samples as a tour problem: from its start, each sample's arm states (group g is
+/// `what.samples[g]`), to the mission's finish, keeping the mission's sequences over them
+/// (a replan's samples done are out of them).
+pub fn problem(mission: &Mission, what: &Replan) -> TourProblem {
+    let groups: Vec<Vec<LanePose>> = what
+        .samples
+        .iter()
+        .map(|&i| {
+            let s = &mission.samples[i];
+            Goal { row: s.row, y_m: s.y_m }
+                .arm_lanes(&mission.field)
+                .map(|(lane, heading)| LanePose { lane, y_m: s.y_m, heading })
+                .collect()
+        })
+        .collect();
+    let finish = match mission.finish {
+        Finish::Stay => None,
+        Finish::Start => Some(mission.start),
+        Finish::Pose(pose) => Some(pose),
+    };
+    let mut group_of = vec![None; mission.samples.len()];
+    for (g, &i) in what.samples.iter().enumerate() {
+        group_of[i] = Some(g);
+    }
+    let sequences = mission
+        .sequences
+        .iter()
+        .map(|q| TourSequence {
+            groups: q.samples.iter().filter_map(|&i| group_of[i]).collect(),
+            first: q.first,
+        })
+        .filter(|q| !q.groups.is_empty())
+        .collect();
+    TourProblem { start: what.start, groups, finish, sequences }
 }

@@ -76,6 +76,17 @@ pub fn statement_text(stmt: &Statement) -> String {
             }
             out
         }
+        Statement::Sequence(q) => {
+            let labels: Vec<String> = q.labels.iter().map(|l| quoted(&l.value)).collect();
+            let first = if q.first { "first " } else { "" };
+            format!("sequence {first}{}", labels.join(", "))
+        }
+        Statement::Budget(b) => format!("budget {} {}", num(b.amount.value), b.unit.word()),
+        Statement::Tour(settings) => {
+            let parts: Vec<String> =
+                settings.iter().map(|(k, v)| format!("{} {}", k.word(), v.value)).collect();
+            format!("tour {}", parts.join(", "))
+        }
     }
 }
 
@@ -141,10 +152,22 @@ pub fn write(raw: &RawMission) -> String {
     if let Some(f) = &raw.finish {
         stmts.push(Statement::Finish(f.value.clone()));
     }
+    if let Some(b) = &raw.budget {
+        stmts.push(Statement::Budget(b.value.clone()));
+    }
+    if !raw.tour.is_empty() {
+        stmts.push(Statement::Tour(raw.tour.clone()));
+    }
     let mut out: Vec<String> = stmts.iter().map(statement_text).collect();
     if !raw.samples.is_empty() {
         out.push(String::new());
         out.extend(raw.samples.iter().map(|s| statement_text(&Statement::Sample(s.value.clone()))));
+    }
+    if !raw.sequences.is_empty() {
+        out.push(String::new());
+        out.extend(
+            raw.sequences.iter().map(|q| statement_text(&Statement::Sequence(q.value.clone()))),
+        );
     }
     let mut text = out.join("\n");
     text.push('\n');

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::super::raw::{RawFinish, RawMission, RawPose, RawTarget};
+use super::super::raw::{BudgetUnit, RawFinish, RawMission, RawPose, RawTarget};
 use super::super::source::Spanned;
 
 /// A mission in the YAML schema, for writing with serde_yaml.
@@ -25,7 +25,15 @@ struct YamlMission<'a> {
     on_unreachable: Option<&'a str>,
     #[serde(skip_serializing_if = "Option::is_none")]
     finish: Option<serde_yaml::Value>,
+    #[serde(skip_serializing_if = "serde_yaml::Mapping::is_empty")]
+    tour: serde_yaml::Mapping,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_duration_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_length_m: Option<f64>,
     samples: Vec<serde_yaml::Mapping>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    sequences: Vec<serde_yaml::Value>,
 }
 
 fn pose_value(pose: &RawPose) -> serde_yaml::Value {
@@ -82,6 +90,29 @@ pub fn write(raw: &RawMission) -> Result<String, serde_yaml::Error> {
             m
         })
         .collect();
+    let sequences = raw
+        .sequences
+        .iter()
+        .map(|q| {
+            let labels: Vec<serde_yaml::Value> =
+                q.value.labels.iter().map(|l| l.value.clone().into()).collect();
+            let labels = serde_yaml::Value::Sequence(labels);
+            if q.value.first {
+                let mut m = serde_yaml::Mapping::new();
+                m.insert("first".into(), labels);
+                serde_yaml::Value::Mapping(m)
+            } else {
+                labels
+            }
+        })
+        .collect();
+    // YAML gives a budget in seconds or metres.
+    let budget =
+        raw.budget.as_ref().map(|b| (b.value.unit, b.value.amount.value * b.value.unit.scale()));
+    let mut tour = serde_yaml::Mapping::new();
+    for (key, value) in &raw.tour {
+        tour.insert(key.word().into(), value.value.into());
+    }
     let mission = YamlMission {
         mission: name(&raw.name).unwrap_or_default(),
         field: name(&raw.field).unwrap_or_default(),
@@ -100,7 +131,11 @@ pub fn write(raw: &RawMission) -> Result<String, serde_yaml::Error> {
             RawFinish::Start => "start".into(),
             RawFinish::Pose(p) => pose_value(p),
         }),
+        tour,
+        max_duration_s: budget.filter(|(u, _)| *u != BudgetUnit::Metres).map(|(_, v)| v),
+        max_length_m: budget.filter(|(u, _)| *u == BudgetUnit::Metres).map(|(_, v)| v),
         samples,
+        sequences,
     };
     serde_yaml::to_string(&mission)
 }

@@ -3,7 +3,8 @@
 //! reversals, and side flips, each evaluated in O(1) from the matrix and prefix sums; then
 //! the sides set optimally for the order by a layered shortest path), then rounds of a
 //! double-bridge perturbation and local search again, keeping the best. Every choice is a
-//! deterministic function of the matrix and the seed.
+//! deterministic function of the matrix and the seed. Every move keeps the order's
+//! constraints ([`super::precedence`]); a perturbation is repaired into them.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -43,6 +44,7 @@ pub(super) fn search(m: &Matrix, options: &TourOptions, stop: &dyn Fn() -> bool)
         } else {
             shuffle_stretch(m, &mut candidate, &mut rng);
         }
+        m.order.repair(&mut candidate, &|n| m.group_of[n]);
         local_search(m, &mut candidate);
         let cost = m.tour_cost(&candidate);
         if cost <= current_cost + EPS {
@@ -76,13 +78,17 @@ pub(super) fn greedy(m: &Matrix) -> Vec<usize> {
     let mut visited = vec![false; m.groups()];
     let wanted = m.nodes_of.iter().filter(|n| !n.is_empty()).count();
     let mut tour = Vec::with_capacity(wanted);
-    let mut at = 0;
+    let (mut at, mut firsts_done) = (0, 0);
     while tour.len() < wanted {
         let next = (1..m.nodes())
-            .filter(|&n| !visited[m.group_of[n]])
+            .filter(|&n| {
+                let g = m.group_of[n];
+                !visited[g] && m.order.ready(g, &|p| visited[p], firsts_done)
+            })
             .min_by(|&a, &b| m.c(at, a).total_cmp(&m.c(at, b)).then(a.cmp(&b)));
         let Some(next) = next else { break };
         visited[m.group_of[next]] = true;
+        firsts_done += usize::from(m.order.is_first(m.group_of[next]));
         tour.push(next);
         at = next;
     }
@@ -106,9 +112,12 @@ fn local_search(m: &Matrix, tour: &mut Vec<usize>) {
 /// change its side as it moves.
 fn or_opt(m: &Matrix, tour: &mut Vec<usize>) -> bool {
     let mut gained = false;
+    let groups = |tour: &[usize]| m.order.positions(tour.iter().map(|&n| m.group_of[n]));
+    let mut pos = groups(tour);
     for k in 1..=3 {
         let mut i = 0;
         while i + k <= tour.len() {
+            let run: Vec<usize> = tour[i..i + k].iter().map(|&n| m.group_of[n]).collect();
             let (first, last) = (tour[i], tour[i + k - 1]);
             let (p, q) = (before(tour, i), after(tour, i + k - 1));
             let removed = e(m, p, first) + e(m, last, q) - e(m, p, q);
@@ -120,6 +129,9 @@ fn or_opt(m: &Matrix, tour: &mut Vec<usize>) -> bool {
             for j in 0..=rest.len() {
                 let x = if j == 0 { 0 } else { rest[j - 1] };
                 let y = rest.get(j).copied().unwrap_or(END);
+                if !m.order.can_move(&run, &pos, i, j) {
+                    continue;
+                }
                 for &side in sides {
                     let end = if k == 1 { side } else { last };
                     let added = e(m, x, side) + e(m, end, y) - e(m, x, y);
@@ -134,6 +146,7 @@ fn or_opt(m: &Matrix, tour: &mut Vec<usize>) -> bool {
                 let mut moved = rest;
                 moved.splice(j..j, segment);
                 *tour = moved;
+                pos = groups(tour);
                 gained = true;
             }
             i += 1;
@@ -147,6 +160,7 @@ fn or_opt(m: &Matrix, tour: &mut Vec<usize>) -> bool {
 fn two_opt(m: &Matrix, tour: &mut [usize]) -> bool {
     let mut gained = false;
     let n = tour.len();
+    let mut pos = m.order.positions(tour.iter().map(|&t| m.group_of[t]));
     let mut i = 0;
     while i + 1 < n {
         // forward[k]: the edges t0 -> t1 ... t(k-1) -> tk; backward[k] the same, reversed.
@@ -158,6 +172,10 @@ fn two_opt(m: &Matrix, tour: &mut [usize]) -> bool {
         }
         let mut best: Option<(usize, f64)> = None;
         for j in i + 1..n {
+            // A reversal that breaks the order breaks it for every longer one too.
+            if !m.order.can_extend_reversal(m.group_of[tour[i]], m.group_of[tour[j]], &pos, i) {
+                break;
+            }
             let (p, q) = (before(tour, i), after(tour, j));
             let old = e(m, p, tour[i]) + (forward[j] - forward[i]) + e(m, tour[j], q);
             let new = e(m, p, tour[j]) + (backward[j] - backward[i]) + e(m, tour[i], q);
@@ -168,6 +186,7 @@ fn two_opt(m: &Matrix, tour: &mut [usize]) -> bool {
         }
         if let Some((j, _)) = best {
             tour[i..=j].reverse();
+            pos = m.order.positions(tour.iter().map(|&t| m.group_of[t]));
             gained = true;
         }
         i += 1;
