@@ -17,13 +17,15 @@ fn mission(field: &str, n: usize) -> Mission {
     let mut text = format!(
         "mission \"tour\" on field \"{field}\"\norder fastest\nstart at lane 1, 0 m, heading up\nfinish at start\n"
     );
-    while text.lines().filter(|l| l.starts_with("sample")).count() < n {
+    // Each sample once (a sample twice is an error), none in a stretch blocked on both
+    // sides (no sample to order).
+    let mut seen = std::collections::HashSet::new();
+    while seen.len() < n {
         let row = rng.random_range(1..=f.rows());
         let y = (rng.random_range(0.0..f.row_length_m()) * 10.0).round() / 10.0;
-        // A sample in a blocked stretch on both sides is no sample to order.
         let lanes = [row, row - 1];
         let blocked = lanes.iter().all(|&l| !f.has_lane(l) || f.drive_blocked(l, y, y));
-        if !blocked {
+        if !blocked && seen.insert((row, (y * 10.0) as i64)) {
             text.push_str(&format!("sample row {row} at {y} m\n"));
         }
     }

@@ -29,12 +29,18 @@ FIELDS = {"paper-65": (65, 207.0), "iowa-corn": (48, 180.0), "demo-8": (8, 30.0)
 NO_WAY = 10**12
 
 
-def mission(field, n, seed):
+def mission(field, n, seed, rounds):
     rows, length = FIELDS[field]
     rng = random.Random(seed)
     lines = [f'mission "tour-{n}" on field "{field}"', "order fastest", "start at lane 1, 0 m, heading up", "finish at start", ""]
-    for _ in range(n):
-        lines.append(f"sample row {rng.randint(1, rows)} at {round(rng.uniform(0, length), 1)} m")
+    if rounds is not None:
+        lines.append(f"tour rounds {rounds}")
+    seen = set()  # a sample twice is an error
+    while len(seen) < n:
+        sample = (rng.randint(1, rows), round(rng.uniform(0, length), 1))
+        if sample not in seen:
+            seen.add(sample)
+            lines.append(f"sample row {sample[0]} at {sample[1]} m")
     return "\n".join(lines) + "\n"
 
 
@@ -78,6 +84,7 @@ def main():
     parser.add_argument("--samples", type=int, nargs="+", default=[20, 50, 100, 200])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--rounds", type=int, default=None, help="furrow's rounds of local search (the mission's `tour rounds`; default 3000)")
     parser.add_argument("--max-gap", type=float, default=None, help="exit 1 when furrow's tour is this many percent above PyVRP's")
     args = parser.parse_args()
     worst = float("-inf")
@@ -87,7 +94,7 @@ def main():
         for n in args.samples:
             path = os.path.join(tmp, f"tour-{n}.mission")
             with open(path, "w") as f:
-                f.write(mission(args.field, n, args.seed + n))
+                f.write(mission(args.field, n, args.seed + n, args.rounds))
             out = os.path.join(tmp, f"tour-{n}.json")
             subprocess.run([args.furrow, "plan", path, "--matrix", out], check=True, stdout=subprocess.DEVNULL)
             with open(out) as f:

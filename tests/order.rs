@@ -209,7 +209,7 @@ fn the_tour_settings_choose_the_search_and_the_same_settings_the_same_tour() {
         "mission \"t\" on field \"paper-65\"\norder fastest\nstart at lane 2, 0 m, heading up\n";
     let body = samples("paper-65", 40, 5);
     let default = mission(&format!("{head}{body}"));
-    assert_eq!(default.tour, furrow::planner::tour::TourOptions { seed: 1, rounds: 200 });
+    assert_eq!(default.tour, furrow::planner::tour::TourOptions { seed: 1, rounds: 3000 });
     let set = mission(&format!("{head}tour seed 9, rounds 20\n{body}"));
     assert_eq!(set.tour, furrow::planner::tour::TourOptions { seed: 9, rounds: 20 });
     let tour = compile(&set).tour.expect("tour");

@@ -16,7 +16,7 @@
 //! pairs come (O(1) a fix, nothing stored), and written here because nalgebra has no
 //! Umeyama fit and the prior is not in any crate's.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use nalgebra::{Isometry2, Point2, Rotation2, Vector2};
 
@@ -32,8 +32,10 @@ pub const PLACEMENT_SIGMA_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 const GATE_M: f64 = 0.3;
 /// How many fixes in a row outside [`GATE_M`] make the GPS and the filter disagree.
 const DISAGREE_AFTER: u32 = 10;
-/// A fix with no estimate after it for this long is dropped (the filter stalled).
-const PAIR_WITHIN: Duration = Duration::from_millis(500);
+/// Fixes waiting for an estimate after them are kept up to this many, the oldest dropped
+/// first (the filter stalled): 5 s of a 10 Hz receiver. A count, not the clock, so a busy
+/// machine never drops a fix the next estimate would pair.
+const PENDING_MOST: usize = 50;
 /// The GPS's accuracy is never taken as better than this (a receiver's hAcc of 1 mm is not).
 const SIGMA_FLOOR_M: f64 = 0.005;
 /// A fix whose position, read in degrees or in radians, is further than this from the
@@ -170,14 +172,12 @@ impl Aligner {
         for fix in pending {
             match antenna_in_world(estimates, fix.received, self.setup.antenna_in_robot) {
                 Some(in_world) => self.take(&fix, in_world)?,
-                None if newest.is_some_and(|n| n <= fix.received)
-                    && fix.received.elapsed() < PAIR_WITHIN =>
-                {
-                    self.pending.push(fix);
-                }
+                None if newest.is_some_and(|n| n <= fix.received) => self.pending.push(fix),
                 None => {}
             }
         }
+        let over = self.pending.len().saturating_sub(PENDING_MOST);
+        self.pending.drain(..over);
         Ok(())
     }
 

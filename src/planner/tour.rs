@@ -8,14 +8,16 @@
 //!   ([`super::time_graph`]; length is the same graph with unit speeds and no turn time);
 //! - [`solve`]: exact by dynamic programming over sample subsets up to [`EXACT_UP_TO`]
 //!   samples (proven optimal), above that a deterministic iterated local search
-//!   (`search.rs`): Or-opt, 2-opt and side flips, each evaluated in O(1), the sides then set
-//!   optimally for the order by a layered shortest path, and double-bridge perturbations
+//!   (`search.rs`, `moves.rs`): Or-opt, 2-opt and side flips, each evaluated in O(1) and
+//!   tried only next to a sample's nearest samples and where the tour changed, the sides then
+//!   set optimally for the order by a layered shortest path, and double-bridge perturbations
 //!   from a seeded generator, bounded by a count of rounds, so the same problem and seed give
 //!   the same tour on any machine.
 //!
 //! Planners read no clock: a caller that wants a time limit passes `stop`, which the search
 //! asks between rounds (and the tour says it was stopped).
 
+mod moves;
 mod precedence;
 mod search;
 
@@ -224,7 +226,7 @@ pub struct TourOptions {
 
 impl Default for TourOptions {
     fn default() -> Self {
-        TourOptions { seed: 1, rounds: 200 }
+        TourOptions { seed: 1, rounds: 3000 }
     }
 }
 

@@ -154,7 +154,7 @@ impl Analyzer<'_> {
                 }
             };
             if !(0..=most).contains(&value.value) {
-                let help = "200 rounds (the default) find tours within a percent of the best known";
+                let help = "3000 rounds (the default) find tours within a percent of PyVRP's best in a minute";
                 let (span, value) = (value.span, value.value.to_string());
                 self.error(span, K::Limit { what, value, limit, help });
                 ok = false;

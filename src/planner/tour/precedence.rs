@@ -93,17 +93,6 @@ impl Precedence {
         self.pred(g).is_none_or(done) && (self.is_first(g) || firsts_done == self.firsts)
     }
 
-    /// Each group's position in `tour` (of groups; `usize::MAX` where it is not visited).
-    pub(super) fn positions(&self, groups: impl Iterator<Item = usize>) -> Vec<usize> {
-        let mut pos = vec![usize::MAX; self.pred.len()];
-        for (i, g) in groups.enumerate() {
-            if let Some(slot) = pos.get_mut(g) {
-                *slot = i;
-            }
-        }
-        pos
-    }
-
     /// Whether moving the run of groups `run` (at positions `i..i + run.len()` of a tour that
     /// keeps the order, with positions `pos`) into the gap before position `j` of the tour
     /// without it keeps the order.
@@ -125,22 +114,26 @@ impl Precedence {
         })
     }
 
-    /// Whether reversing positions `i..=j` of a tour that keeps the order (positions `pos`)
-    /// keeps it, given that `i..j` can be reversed: `g` (at `j`) must not have to come after
-    /// another group of the run, and the run must not mix first groups (`g_i`'s kind, at `i`)
-    /// with others.
-    pub(super) fn can_extend_reversal(
+    /// Whether reversing positions `i..=j` of `tour` (whose groups `group_of` gives, at
+    /// positions `pos`), which keeps the order, keeps it: no group of the run may have to
+    /// come after another of it, and the run must not mix first groups with others. O(j - i):
+    /// asked only of a reversal that gains.
+    pub(super) fn can_reverse(
         &self,
-        g_i: usize,
-        g: usize,
+        tour: &[usize],
         pos: &[usize],
         i: usize,
+        j: usize,
+        group_of: &dyn Fn(usize) -> usize,
     ) -> bool {
         if self.is_empty() {
             return true;
         }
-        let after_one_inside = self.pred[g].is_some_and(|p| pos[p] >= i && pos[p] < pos[g]);
-        !after_one_inside && self.first[g] == self.first[g_i]
+        let first = self.first[group_of(tour[i])];
+        tour[i + 1..=j].iter().all(|&n| {
+            let g = group_of(n);
+            self.first[g] == first && self.pred[g].is_none_or(|p| pos[p] < i)
+        })
     }
 
     /// Puts a tour (of `nodes`, whose groups `group_of` gives) back in order: the first
@@ -179,7 +172,10 @@ impl Precedence {
         if self.is_empty() {
             return true;
         }
-        let pos = self.positions(groups.iter().copied());
+        let mut pos = vec![usize::MAX; self.pred.len()];
+        for (i, &g) in groups.iter().enumerate() {
+            pos[g] = i;
+        }
         let others_from = groups.iter().position(|&g| !self.first[g]).unwrap_or(groups.len());
         groups[others_from..].iter().all(|&g| !self.first[g])
             && groups

@@ -9,12 +9,12 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{Matrix, TourOptions};
+use super::{Matrix, TourOptions, moves};
 
 /// A move must gain more than this to count (float noise is no gain).
-const EPS: f64 = 1e-9;
+pub(super) const EPS: f64 = 1e-9;
 /// The node after the last: the finish.
-const END: usize = usize::MAX;
+pub(super) const END: usize = usize::MAX;
 
 pub(super) struct Found {
     pub nodes: Vec<usize>,
@@ -24,8 +24,10 @@ pub(super) struct Found {
 
 /// The search: greedy, local search, then perturbation rounds.
 pub(super) fn search(m: &Matrix, options: &TourOptions, stop: &dyn Fn() -> bool) -> Found {
+    let near = moves::near_groups(m);
     let mut best = greedy(m);
-    local_search(m, &mut best);
+    let mut active = vec![true; m.groups()];
+    local_search(m, &near, &mut best, &mut active);
     let mut best_cost = m.tour_cost(&best);
     // The search walks from `current`, which may be as good as the best but other (a
     // plateau); the best is kept apart.
@@ -45,7 +47,8 @@ pub(super) fn search(m: &Matrix, options: &TourOptions, stop: &dyn Fn() -> bool)
             shuffle_stretch(m, &mut candidate, &mut rng);
         }
         m.order.repair(&mut candidate, &|n| m.group_of[n]);
-        local_search(m, &mut candidate);
+        wake_changed(m, &current, &candidate, &mut active);
+        local_search(m, &near, &mut candidate, &mut active);
         let cost = m.tour_cost(&candidate);
         if cost <= current_cost + EPS {
             (current, current_cost) = (candidate, cost);
@@ -58,17 +61,17 @@ pub(super) fn search(m: &Matrix, options: &TourOptions, stop: &dyn Fn() -> bool)
 }
 
 /// The cost from `a` to `b`, where `b` may be [`END`] (the finish).
-fn e(m: &Matrix, a: usize, b: usize) -> f64 {
+pub(super) fn e(m: &Matrix, a: usize, b: usize) -> f64 {
     if b == END { m.to_finish[a] } else { m.c(a, b) }
 }
 
 /// The node before position `i` (the start before the first).
-fn before(tour: &[usize], i: usize) -> usize {
+pub(super) fn before(tour: &[usize], i: usize) -> usize {
     if i == 0 { 0 } else { tour[i - 1] }
 }
 
 /// The node after position `i` ([`END`] after the last).
-fn after(tour: &[usize], i: usize) -> usize {
+pub(super) fn after(tour: &[usize], i: usize) -> usize {
     tour.get(i + 1).copied().unwrap_or(END)
 }
 
@@ -95,107 +98,44 @@ pub(super) fn greedy(m: &Matrix) -> Vec<usize> {
     tour
 }
 
-/// Moves until none gains.
-fn local_search(m: &Matrix, tour: &mut Vec<usize>) {
+/// Moves until none gains, starting from the `active` groups (see [`moves::or_opt`]).
+fn local_search(m: &Matrix, near: &[Vec<usize>], tour: &mut Vec<usize>, active: &mut [bool]) {
     loop {
-        let mut gained = or_opt(m, tour);
-        gained |= two_opt(m, tour);
-        gained |= flip_sides(m, tour);
-        gained |= set_sides(m, tour);
+        let mut gained = moves::or_opt(m, near, tour, active);
+        gained |= moves::two_opt(m, near, tour, active);
+        gained |= flip_sides(m, tour, active);
+        gained |= set_sides(m, tour, active);
         if !gained {
             return;
         }
     }
 }
 
-/// Or-opt: a run of one to three visits moved elsewhere, its order kept; a single visit may
-/// change its side as it moves.
-fn or_opt(m: &Matrix, tour: &mut Vec<usize>) -> bool {
-    let mut gained = false;
-    let groups = |tour: &[usize]| m.order.positions(tour.iter().map(|&n| m.group_of[n]));
-    let mut pos = groups(tour);
-    for k in 1..=3 {
-        let mut i = 0;
-        while i + k <= tour.len() {
-            let run: Vec<usize> = tour[i..i + k].iter().map(|&n| m.group_of[n]).collect();
-            let (first, last) = (tour[i], tour[i + k - 1]);
-            let (p, q) = (before(tour, i), after(tour, i + k - 1));
-            let removed = e(m, p, first) + e(m, last, q) - e(m, p, q);
-            let rest: Vec<usize> = tour[..i].iter().chain(&tour[i + k..]).copied().collect();
-            let sides: &[usize] =
-                if k == 1 { &m.nodes_of[m.group_of[first]] } else { std::slice::from_ref(&first) };
-            // The gap before position j of `rest` (after its last for j = rest.len()).
-            let mut best: Option<(usize, usize, f64)> = None;
-            for j in 0..=rest.len() {
-                let x = if j == 0 { 0 } else { rest[j - 1] };
-                let y = rest.get(j).copied().unwrap_or(END);
-                if !m.order.can_move(&run, &pos, i, j) {
-                    continue;
-                }
-                for &side in sides {
-                    let end = if k == 1 { side } else { last };
-                    let added = e(m, x, side) + e(m, end, y) - e(m, x, y);
-                    if added < removed - EPS && best.is_none_or(|(_, _, b)| added < b) {
-                        best = Some((j, side, added));
-                    }
+/// Wakes the groups of `candidate` whose way in or out is not one of `current`'s: where a
+/// perturbation changed the tour.
+fn wake_changed(m: &Matrix, current: &[usize], candidate: &[usize], active: &mut [bool]) {
+    let mut next_of = vec![usize::MAX; m.nodes()];
+    let mut at = 0;
+    for &n in current {
+        next_of[at] = n;
+        at = n;
+    }
+    next_of[at] = END;
+    let mut at = 0;
+    for &n in candidate.iter().chain(std::iter::once(&END)) {
+        if next_of[at] != n {
+            for node in [at, n] {
+                if node != 0 && node != END {
+                    active[m.group_of[node]] = true;
                 }
             }
-            if let Some((j, side, _)) = best {
-                let mut segment: Vec<usize> = tour[i..i + k].to_vec();
-                segment[0] = if k == 1 { side } else { segment[0] };
-                let mut moved = rest;
-                moved.splice(j..j, segment);
-                *tour = moved;
-                pos = groups(tour);
-                gained = true;
-            }
-            i += 1;
         }
+        at = n;
     }
-    gained
-}
-
-/// 2-opt: a run of visits reversed, priced in O(1) by prefix sums of the tour's edges each
-/// way.
-fn two_opt(m: &Matrix, tour: &mut [usize]) -> bool {
-    let mut gained = false;
-    let n = tour.len();
-    let mut pos = m.order.positions(tour.iter().map(|&t| m.group_of[t]));
-    let mut i = 0;
-    while i + 1 < n {
-        // forward[k]: the edges t0 -> t1 ... t(k-1) -> tk; backward[k] the same, reversed.
-        let mut forward = vec![0.0; n];
-        let mut backward = vec![0.0; n];
-        for k in 1..n {
-            forward[k] = forward[k - 1] + m.c(tour[k - 1], tour[k]);
-            backward[k] = backward[k - 1] + m.c(tour[k], tour[k - 1]);
-        }
-        let mut best: Option<(usize, f64)> = None;
-        for j in i + 1..n {
-            // A reversal that breaks the order breaks it for every longer one too.
-            if !m.order.can_extend_reversal(m.group_of[tour[i]], m.group_of[tour[j]], &pos, i) {
-                break;
-            }
-            let (p, q) = (before(tour, i), after(tour, j));
-            let old = e(m, p, tour[i]) + (forward[j] - forward[i]) + e(m, tour[j], q);
-            let new = e(m, p, tour[j]) + (backward[j] - backward[i]) + e(m, tour[i], q);
-            let gain = old - new;
-            if gain > EPS && best.is_none_or(|(_, g)| gain > g) {
-                best = Some((j, gain));
-            }
-        }
-        if let Some((j, _)) = best {
-            tour[i..=j].reverse();
-            pos = m.order.positions(tour.iter().map(|&t| m.group_of[t]));
-            gained = true;
-        }
-        i += 1;
-    }
-    gained
 }
 
 /// Each visit from its group's other state, where that gains.
-fn flip_sides(m: &Matrix, tour: &mut [usize]) -> bool {
+fn flip_sides(m: &Matrix, tour: &mut [usize], active: &mut [bool]) -> bool {
     let mut gained = false;
     for i in 0..tour.len() {
         let (p, q) = (before(tour, i), after(tour, i));
@@ -203,6 +143,7 @@ fn flip_sides(m: &Matrix, tour: &mut [usize]) -> bool {
         for &other in &m.nodes_of[m.group_of[tour[i]]] {
             if other != tour[i] && e(m, p, other) + e(m, other, q) < now - EPS {
                 tour[i] = other;
+                moves::wake(m, tour, active, i.saturating_sub(1), i + 1);
                 gained = true;
                 break;
             }
@@ -213,7 +154,7 @@ fn flip_sides(m: &Matrix, tour: &mut [usize]) -> bool {
 
 /// The best sides for the order: a shortest path through one layer per visit (its group's
 /// states).
-fn set_sides(m: &Matrix, tour: &mut [usize]) -> bool {
+fn set_sides(m: &Matrix, tour: &mut [usize], active: &mut [bool]) -> bool {
     if tour.is_empty() {
         return false;
     }
@@ -253,6 +194,9 @@ fn set_sides(m: &Matrix, tour: &mut [usize]) -> bool {
     }
     let better = m.tour_cost(&sides) < m.tour_cost(tour) - EPS;
     if better {
+        for i in (0..tour.len()).filter(|&i| sides[i] != tour[i]) {
+            moves::wake(m, &sides, active, i.saturating_sub(1), i + 1);
+        }
         tour.copy_from_slice(&sides);
     }
     better
