@@ -9,7 +9,7 @@ use furrow::planner::{Cost, Destination, Heading, LanePose, Leg, Plan, PlannerKi
 use furrow::robot::Robot;
 use proptest::prelude::*;
 
-use crate::properties::{blocks, cases, shortest};
+use crate::properties::{Grid, blocks, cases, grid, shortest, switch_clear};
 
 /// Seconds a plan takes as the robot drives it: forward or reverse at the robot's speeds,
 /// `turn_s` and the lateral metres at forward speed for every row switch or turn-around.
@@ -31,32 +31,9 @@ pub(crate) fn plan_time_s(plan: &Plan, robot: &Robot, spacing_m: f64) -> f64 {
 
 /// The fastest time by brute force, or `None` when `dest` cannot be reached.
 fn oracle(field: &Field, robot: &Robot, start: LanePose, dest: Destination) -> Option<f64> {
-    let length = field.row_length_m();
-    let crossings: Vec<f64> =
-        [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
-    let blocks = blocks(field);
-    let mut ys: Vec<f64> = crossings.clone();
-    ys.extend([start.y_m, dest.y()]);
-    ys.extend(blocks.iter().flat_map(|&(_, a, b)| [a, b]));
-    ys.sort_by(f64::total_cmp);
-    ys.dedup();
-    let lanes: Vec<u32> = field.lanes().collect();
+    let Grid { crossings, ys, lanes, blocks } = grid(field, start.y_m, dest.y());
     let (nl, ny) = (lanes.len(), ys.len());
-    // A row-end switch's sweep, as in the length oracle: from the row end to twice the turn
-    // radius plus the margin beyond it, over the lanes it joins widened by the radius.
-    let r = Robot::AMIGA.turn_radius_m();
-    let depth = 2.0 * r + 0.3;
-    let clear = |y: f64, a: u32, b: u32| {
-        if y != 0.0 && y != length {
-            return true;
-        }
-        let (band_lo, band_hi) = if y == 0.0 { (-depth, 0.0) } else { (length, length + depth) };
-        let (x_lo, x_hi) = (field.lane_x_m(a.min(b)) - r, field.lane_x_m(a.max(b)) + r);
-        !field.obstacles().iter().any(|o| {
-            let ((ox0, oy0), (ox1, oy1)) = o.bounds();
-            ox0 < x_hi && ox1 > x_lo && oy0 < band_hi && oy1 > band_lo
-        })
-    };
+    let clear = |y: f64, a: u32, b: u32| switch_clear(field, y, a, b);
     let id = |li: usize, yi: usize, h: usize| (li * ny + yi) * 2 + h;
     let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nl * ny * 2];
     for (li, &lane) in lanes.iter().enumerate() {

@@ -50,6 +50,50 @@ pub(crate) fn blocks(field: &Field) -> Vec<(u32, f64, f64)> {
     out
 }
 
+/// What both brute-force oracles stand on (length here, time in tests/fastest.rs): the
+/// crossings (row ends and alleys), every y a plan may stop, cross or meet a block at, the
+/// lanes and the blocks.
+pub(crate) struct Grid {
+    pub crossings: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub lanes: Vec<u32>,
+    pub blocks: Vec<(u32, f64, f64)>,
+}
+
+/// The oracles' grid of `field` for a plan from `start_y_m` to `dest_y_m`.
+pub(crate) fn grid(field: &Field, start_y_m: f64, dest_y_m: f64) -> Grid {
+    let length = field.row_length_m();
+    let crossings: Vec<f64> =
+        [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
+    let mut ys: Vec<f64> = crossings.clone();
+    ys.extend([start_y_m, dest_y_m]);
+    let blocks = blocks(field);
+    ys.extend(blocks.iter().flat_map(|&(_, a, b)| [a, b]));
+    ys.sort_by(f64::total_cmp);
+    ys.dedup();
+    Grid { crossings, ys, lanes: field.lanes().collect(), blocks }
+}
+
+/// Whether a row switch at `y` between lanes `a` and `b` is clear of the headland obstacles.
+/// The lane-graph row switch at a row end sweeps from the row end to twice the turn radius
+/// plus the 0.3 m headland margin beyond it, over the lanes it joins widened by the turn
+/// radius; the obstacles here are rectangles, so their bounds are their shapes. Switching
+/// lane by lane sweeps the same union as one switch. An alley's switch is always clear.
+pub(crate) fn switch_clear(field: &Field, y: f64, a: u32, b: u32) -> bool {
+    let length = field.row_length_m();
+    if y != 0.0 && y != length {
+        return true;
+    }
+    let r = Robot::AMIGA.turn_radius_m();
+    let depth = 2.0 * r + 0.3;
+    let (band_lo, band_hi) = if y == 0.0 { (-depth, 0.0) } else { (length, length + depth) };
+    let (x_lo, x_hi) = (field.lane_x_m(a.min(b)) - r, field.lane_x_m(a.max(b)) + r);
+    !field.obstacles().iter().any(|o| {
+        let ((ox0, oy0), (ox1, oy1)) = o.bounds();
+        ox0 < x_hi && ox1 > x_lo && oy0 < band_hi && oy1 > band_lo
+    })
+}
+
 /// The shortest plan length by brute force, or `None` when the goal cannot be reached.
 fn oracle(field: &Field, q: &Query) -> Option<f64> {
     oracle_to(field, q.start, Destination::Sample(q.goal))
@@ -58,30 +102,9 @@ fn oracle(field: &Field, q: &Query) -> Option<f64> {
 /// As [`oracle`], to any destination.
 fn oracle_to(field: &Field, start: LanePose, dest: Destination) -> Option<f64> {
     let length = field.row_length_m();
-    let crossings: Vec<f64> =
-        [0.0, length].into_iter().chain(field.alleys().iter().map(|a| a.y_m)).collect();
-    let mut ys: Vec<f64> = crossings.clone();
-    ys.extend([start.y_m, dest.y()]);
-    let blocks = blocks(field);
-    ys.extend(blocks.iter().flat_map(|&(_, a, b)| [a, b]));
-    ys.sort_by(f64::total_cmp);
-    ys.dedup();
-    let lanes: Vec<u32> = field.lanes().collect();
+    let Grid { crossings, ys, lanes, blocks } = grid(field, start.y_m, dest.y());
     let (nl, ny) = (lanes.len(), ys.len());
-    // The lane-graph row switch at a row end sweeps from the row end to twice the turn radius
-    // plus the 0.3 m headland margin beyond it, over the lanes it joins widened by the turn
-    // radius; the obstacles here are rectangles, so their bounds are their shapes. Switching
-    // lane by lane sweeps the same union as one switch.
-    let r = Robot::AMIGA.turn_radius_m();
-    let depth = 2.0 * r + 0.3;
-    let clear = |y: f64, a: u32, b: u32| {
-        let (band_lo, band_hi) = if y == 0.0 { (-depth, 0.0) } else { (length, length + depth) };
-        let (x_lo, x_hi) = (field.lane_x_m(a.min(b)) - r, field.lane_x_m(a.max(b)) + r);
-        !field.obstacles().iter().any(|o| {
-            let ((ox0, oy0), (ox1, oy1)) = o.bounds();
-            ox0 < x_hi && ox1 > x_lo && oy0 < band_hi && oy1 > band_lo
-        })
-    };
+    let clear = |y: f64, a: u32, b: u32| switch_clear(field, y, a, b);
     let row_end = |y: f64| y == 0.0 || y == length;
     let id = |li: usize, yi: usize, h: usize| (li * ny + yi) * 2 + h;
     let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nl * ny * 2];
