@@ -7,8 +7,9 @@
 //! problem is a [`MissionError`]: a span plus a kind; all independent problems of a file are
 //! reported in one run.
 //!
-//! Architecture invariant: `mission` knows planners only by name ([`PlannerKind`]) and the
-//! field only through [`Field`]; it never plans.
+//! Architecture invariant: `mission` knows planners only by name ([`PlannerKind`]) and by
+//! the tour's settings and size limit ([`TourOptions`], `tour::MOST_SAMPLES`), and the field
+//! only through [`Field`]; it never plans.
 
 mod analyze;
 pub mod dsl;
