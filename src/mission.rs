@@ -56,6 +56,17 @@ pub struct Mission {
     pub tour: TourOptions,
 }
 
+impl Mission {
+    /// Where the robot ends the mission, if it goes anywhere after the last sample.
+    pub fn finish_pose(&self) -> Option<LanePose> {
+        match self.finish {
+            Finish::Stay => None,
+            Finish::Start => Some(self.start),
+            Finish::Pose(pose) => Some(pose),
+        }
+    }
+}
+
 /// Samples (indices into [`Mission::samples`]) taken in this order, others maybe between;
 /// `first`: before every sample of no `first` sequence.
 #[derive(Debug, Clone, PartialEq)]

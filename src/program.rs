@@ -24,7 +24,7 @@ pub use replan::{FewerSamples, Replan, fewer_samples, lane_pose_at, next_planner
 pub use text::render_text;
 pub use tour::{TourReport, problem as tour_problem};
 
-use crate::mission::{Finish, Mission, OnUnreachable, Order, Sample};
+use crate::mission::{Mission, OnUnreachable, Order, Sample};
 use crate::planner::{
     Corner, Cost, Destination, Goal, Heading, LanePose, Leg, Plan, PlanError, Planner, PlannerKind,
 };
@@ -302,10 +302,9 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
             break;
         }
     }
-    let finish = match (aborted_at, mission.finish) {
-        (Some(_), _) | (None, Finish::Stay) => None,
-        (None, Finish::Start) => finish_trip(&planners, mission, at, mission.start),
-        (None, Finish::Pose(pose)) => finish_trip(&planners, mission, at, pose),
+    let finish = match aborted_at {
+        Some(_) => None,
+        None => mission.finish_pose().and_then(|to| finish_trip(&planners, mission, at, to)),
     };
     let mut totals = Totals { samples: what.samples.len(), ..Totals::default() };
     for step in &steps {

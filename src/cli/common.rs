@@ -134,13 +134,21 @@ fn over_budget_kind(mission: &Mission, over: &program::OverBudget) -> MissionErr
     }
 }
 
-/// Checks and compiles one mission file; prints its diagnostics. `Err` carries the exit.
-pub(super) fn compile_file(path: &Path) -> Result<(Checked, Mission, Program), CliError> {
+/// Checks one mission file; prints its diagnostics when it has errors. `Err` carries the
+/// exit.
+pub(super) fn check_file(path: &Path) -> Result<(Checked, Mission), CliError> {
     let checked = mission::check_file(path);
     let Some(m) = checked.mission.clone() else {
         print_diagnostics(&checked, &[]);
         return Err(CliError::MissionErrors);
     };
+    Ok((checked, m))
+}
+
+/// Checks and compiles one mission file; prints its diagnostics when it has errors. `Err`
+/// carries the exit.
+pub(super) fn compile_file(path: &Path) -> Result<(Checked, Mission, Program), CliError> {
+    let (checked, m) = check_file(path)?;
     let program = program::compile(&m);
     Ok((checked, m, program))
 }

@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use super::CliError;
 use super::common::{
-    Force, ROBOT_WITHOUT_MISSION, compile_file, inputs_of, open, output_error, output_failure,
-    print_diagnostics, program_diagnostics, verdict,
+    Force, ROBOT_WITHOUT_MISSION, check_file, compile_file, inputs_of, open, output_error,
+    output_failure, print_diagnostics, program_diagnostics, verdict,
 };
 use crate::batch::{self, Answer};
 use crate::field::{self, Field};
@@ -132,7 +132,8 @@ fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Resu
 fn write_matrix(path: &Path, out: &Path, force: bool) -> Result<(), CliError> {
     use crate::planner::tour::{self, Matrix};
     crate::files::check_output(out, &[path], force).map_err(output_failure)?;
-    let (checked, mission, _) = compile_file(path)?;
+    // Only checked: the tour is solved once, here, where it is timed.
+    let (checked, mission) = check_file(path)?;
     let problem = program::tour_problem(&mission, &program::Replan::all(&mission));
     let started = std::time::Instant::now();
     let matrix = Matrix::build(&mission.field, &mission.robot, mission.cost, &problem);

@@ -21,7 +21,7 @@ mod moves;
 mod precedence;
 mod search;
 
-use precedence::Precedence;
+pub use precedence::Precedence;
 
 use super::headland::{Headlands, lane_graph_field};
 use super::time_graph::TimeGraph;

@@ -2,7 +2,7 @@
 //! not, which samples fit (in the program's order, each from the side it is planned from).
 
 use super::{Outcome, Program};
-use crate::mission::{Budget, Finish, Mission};
+use crate::mission::{Budget, Mission};
 use crate::planner::Cost;
 use crate::planner::tour::{self, Matrix, TourProblem};
 
@@ -38,11 +38,6 @@ pub fn over_budget(mission: &Mission, program: &Program) -> Option<OverBudget> {
             _ => None,
         })
         .collect();
-    let finish = match mission.finish {
-        Finish::Stay => None,
-        Finish::Start => Some(mission.start),
-        Finish::Pose(pose) => Some(pose),
-    };
     if planned.len() > tour::MOST_SAMPLES {
         // Too many for a matrix: the longest first stretch of the program that fits.
         let mut so_far = 0.0;
@@ -65,7 +60,7 @@ pub fn over_budget(mission: &Mission, program: &Program) -> Option<OverBudget> {
     let problem = TourProblem {
         start: mission.start,
         groups: planned.iter().map(|&(_, end)| vec![end]).collect(),
-        finish,
+        finish: mission.finish_pose(),
         sequences: Vec::new(),
     };
     let matrix = Matrix::build(&mission.field, &mission.robot, cost, &problem);

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::Replan;
-use crate::mission::{Finish, Mission};
+use crate::mission::Mission;
 use crate::planner::tour::{self, Matrix, TourProblem, TourSequence};
 use crate::planner::{Goal, LanePose};
 
@@ -61,11 +61,6 @@ pub fn problem(mission: &Mission, what: &Replan) -> TourProblem {
                 .collect()
         })
         .collect();
-    let finish = match mission.finish {
-        Finish::Stay => None,
-        Finish::Start => Some(mission.start),
-        Finish::Pose(pose) => Some(pose),
-    };
     let mut group_of = vec![None; mission.samples.len()];
     for (g, &i) in what.samples.iter().enumerate() {
         group_of[i] = Some(g);
@@ -79,5 +74,5 @@ pub fn problem(mission: &Mission, what: &Replan) -> TourProblem {
         })
         .filter(|q| !q.groups.is_empty())
         .collect();
-    TourProblem { start: what.start, groups, finish, sequences }
+    TourProblem { start: what.start, groups, finish: mission.finish_pose(), sequences }
 }

@@ -9,7 +9,7 @@ use super::TourSequence;
 /// The constraints over the groups the tour visits (a group left out is passed over: its
 /// sequence's next group comes after the one before it).
 #[derive(Debug, Clone, Default, PartialEq)]
-pub(super) struct Precedence {
+pub struct Precedence {
     /// The group that must come before each group, and the one that must come after.
     pred: Vec<Option<usize>>,
     succ: Vec<Option<usize>>,
@@ -26,7 +26,7 @@ pub(super) struct Precedence {
 impl Precedence {
     /// The constraints of `sequences` over `groups` groups, of which `visited` are toured. A
     /// group named a second time (in any sequence) is taken where it was named first.
-    pub(super) fn new(
+    pub fn new(
         groups: usize,
         sequences: &[TourSequence],
         visited: &dyn Fn(usize) -> bool,
@@ -78,7 +78,7 @@ impl Precedence {
         self.chains.iter().map(|c| (c.as_slice(), self.first[c[0]]))
     }
 
-    pub(super) fn is_first(&self, g: usize) -> bool {
+    pub fn is_first(&self, g: usize) -> bool {
         self.first.get(g).copied().unwrap_or(false)
     }
 
@@ -89,7 +89,7 @@ impl Precedence {
 
     /// Whether `g` may come next after the groups `done` says are visited, `firsts_done` of
     /// them first.
-    pub(super) fn ready(&self, g: usize, done: &dyn Fn(usize) -> bool, firsts_done: usize) -> bool {
+    pub fn ready(&self, g: usize, done: &dyn Fn(usize) -> bool, firsts_done: usize) -> bool {
         self.pred(g).is_none_or(done) && (self.is_first(g) || firsts_done == self.firsts)
     }
 
