@@ -27,6 +27,7 @@ pub mod bench;
 pub mod check;
 mod common;
 pub mod convert;
+pub mod field;
 pub mod fmt;
 pub mod plan;
 mod robot;
@@ -109,6 +110,12 @@ pub enum Command {
         after_help = "Exit codes:\n  0  every file is canonical (or was rewritten)\n  1  --check found a file to reformat, or a file has syntax errors (it is left untouched)\n  64 bad command line"
     )]
     Fmt(fmt::FmtArgs),
+    /// Make a field file from GIS data (GeoJSON, Shapefile, KML), or show a field and
+    /// write it as GeoJSON for QGIS.
+    #[command(
+        after_help = "Exit codes:\n  0  done\n  3  bad input: a GIS file furrow cannot read, or data it will not fit (curved or unevenly spaced rows, ...), with the place and the fix\n  4  the output could not be written (it exists: --force replaces it)\n  64 bad command line"
+    )]
+    Field(field::FieldArgs),
     /// Print a mission in the other syntax.
     #[command(after_help = EXIT_CODES)]
     Convert(convert::ConvertArgs),

@@ -255,21 +255,66 @@ impl Field {
                     errors.push(K::BadCrs { crs: crs.clone() });
                     ok = false;
                 }
-                for (key, value, limit) in [
-                    ("origin.easting_m", origin.easting_m, &limits::CRS_COORDINATE_M),
-                    ("origin.northing_m", origin.northing_m, &limits::CRS_COORDINATE_M),
-                    ("row_azimuth_deg", azimuth, &limits::ROW_AZIMUTH_DEG),
-                ] {
-                    ok &= range(&mut errors, key, value, limit);
+                ok &= range(&mut errors, "row_azimuth_deg", azimuth, &limits::ROW_AZIMUTH_DEG);
+                let given = match (origin.easting_m, origin.northing_m, origin.lat, origin.lon) {
+                    (Some(e), Some(n), None, None) => Some((e, n, false)),
+                    (None, None, Some(lat), Some(lon)) => Some((lat, lon, true)),
+                    (Some(_), _, Some(_), _)
+                    | (Some(_), _, _, Some(_))
+                    | (_, Some(_), Some(_), _)
+                    | (_, Some(_), _, Some(_)) => {
+                        errors.push(K::BadOrigin {
+                            why: "mixes easting/northing with lat/lon: give one pair",
+                        });
+                        None
+                    }
+                    _ => {
+                        errors.push(K::BadOrigin {
+                            why: "needs easting_m and northing_m, or lat and lon",
+                        });
+                        None
+                    }
+                };
+                let keys = match given {
+                    Some((_, _, true)) => [
+                        ("origin.lat", &limits::LATITUDE_DEG),
+                        ("origin.lon", &limits::LONGITUDE_DEG),
+                    ],
+                    _ => [
+                        ("origin.easting_m", &limits::CRS_COORDINATE_M),
+                        ("origin.northing_m", &limits::CRS_COORDINATE_M),
+                    ],
+                };
+                if let Some((a, b, _)) = given {
+                    ok &= range(&mut errors, keys[0].0, a, keys[0].1);
+                    ok &= range(&mut errors, keys[1].0, b, keys[1].1);
                 }
-                let reference = GeoReference {
+                let mut reference = GeoReference {
                     crs,
-                    origin_easting_m: origin.easting_m,
-                    origin_northing_m: origin.northing_m,
+                    // Degrees as (lon, lat) until converted: a geographic CRS's error names the
+                    // UTM zone of that place.
+                    origin_easting_m: given.map_or(0.0, |g| if g.2 { g.1 } else { g.0 }),
+                    origin_northing_m: given.map_or(0.0, |g| if g.2 { g.0 } else { g.1 }),
                     row_azimuth_deg: azimuth,
                 };
-                if ok && let Err(kind) = reference.check_projected() {
-                    errors.push(kind);
+                if ok && given.is_some() {
+                    match reference.check_projected() {
+                        Err(kind) => errors.push(kind),
+                        Ok(()) => {
+                            if let Some((lat, lon, true)) = given {
+                                match geo::crs_from_wgs84(&reference.crs, lat, lon) {
+                                    Ok((e, n)) => {
+                                        (reference.origin_easting_m, reference.origin_northing_m) =
+                                            (e, n);
+                                    }
+                                    Err(e) => errors.push(K::UnknownCrs {
+                                        crs: reference.crs.clone(),
+                                        message: e.message,
+                                    }),
+                                }
+                            }
+                        }
+                    }
                 }
                 Some(reference)
             }
@@ -313,6 +358,11 @@ impl Field {
             geo,
             obstacles,
         })
+    }
+
+    /// What in this field looks like a value in the wrong unit (warnings, not errors).
+    pub fn unit_warnings(&self) -> Vec<String> {
+        limits::unit_warnings(self.row_spacing_m, self.row_length_m)
     }
 
     /// The headland obstacles, as the file lists them.

@@ -76,12 +76,22 @@ pub fn write_output(
         let mut file = std::fs::OpenOptions::new().write(true).open(path).map_err(io_error)?;
         return file.write_all(bytes).map_err(io_error);
     }
-    replace(path, bytes, None).map_err(io_error)
+    // Without --force the rename refuses a file that appeared since the check above.
+    replace(path, bytes, None, !force).map_err(|e| match e.kind() {
+        io::ErrorKind::AlreadyExists => OutputError::Exists { path: path.display().to_string() },
+        _ => io_error(e),
+    })
 }
 
 /// Writes `bytes` to a temporary file in `path`'s folder and renames it over `path`.
-/// `keep` is the metadata of the file replaced, whose mode and owner the new one takes.
-fn replace(path: &Path, bytes: &[u8], keep: Option<&std::fs::Metadata>) -> io::Result<()> {
+/// `keep` is the metadata of the file replaced, whose mode and owner the new one takes;
+/// `no_clobber` refuses to replace a file at all.
+fn replace(
+    path: &Path,
+    bytes: &[u8],
+    keep: Option<&std::fs::Metadata>,
+    no_clobber: bool,
+) -> io::Result<()> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
     tmp.write_all(bytes)?;
@@ -94,7 +104,11 @@ fn replace(path: &Path, bytes: &[u8], keep: Option<&std::fs::Metadata>) -> io::R
             std::os::unix::fs::chown(tmp.path(), Some(m.uid()), Some(m.gid()))?;
         }
     }
-    tmp.persist(path).map_err(|e| e.error)?;
+    if no_clobber {
+        tmp.persist_noclobber(path).map_err(|e| e.error)?;
+    } else {
+        tmp.persist(path).map_err(|e| e.error)?;
+    }
     Ok(())
 }
 
@@ -123,7 +137,7 @@ pub fn rewritable(path: &Path) -> Result<PathBuf, RewriteError> {
 pub fn rewrite(target: &Path, text: &str) -> Result<(), RewriteError> {
     let io_error = |source| RewriteError::Io { path: target.display().to_string(), source };
     let m = std::fs::metadata(target).map_err(io_error)?;
-    replace(target, text.as_bytes(), Some(&m)).map_err(io_error)
+    replace(target, text.as_bytes(), Some(&m), false).map_err(io_error)
 }
 
 #[cfg(test)]

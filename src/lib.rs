@@ -4,7 +4,7 @@
 //! [`field`] (rows, lanes, alleys, blocks) and [`robot`] (the profile, its footprint, how
 //! deep a row switch reaches) -> [`planner`] (the planners, the plan contract
 //! and its validator) -> [`batch`] (the plan-query JSON lines contract) -> [`bench`] (the
-//! paper's Table 1 and beyond); [`mission`] (what operators write) -> [`program`] (planner
+//! paper's Table 1 and beyond); [`gis`] (fields from GIS files, and back as GeoJSON); [`mission`] (what operators write) -> [`program`] (planner
 //! calls and controller phases) -> [`sim`] (the runner, on a simulated robot) -> [`live`] (a
 //! run on its own thread, paced, commanded, journaled) -> [`tui`] (the terminal UI). [`cli`]
 //! is the `furrow` command's edge, the one module that prints.
@@ -39,6 +39,7 @@ pub mod cli;
 pub mod control;
 pub mod field;
 pub mod files;
+pub mod gis;
 pub mod input;
 pub mod lines;
 pub mod live;

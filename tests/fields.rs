@@ -146,6 +146,34 @@ fn regression_geographic_crs_is_refused_with_the_utm_zone() {
 }
 
 #[test]
+fn an_origin_in_degrees_is_converted_through_the_crs() {
+    let iowa = crate::support::shipped("iowa-corn");
+    let expected = iowa.geo().expect("geo-referenced");
+    let yaml = std::fs::read_to_string(
+        std::path::Path::new(crate::support::ROOT).join("fields/iowa-corn.yaml"),
+    )
+    .expect("shipped field");
+    let degrees = yaml.replace(
+        "origin: { easting_m: 435919.332, northing_m: 4652319.856 }",
+        "origin: { lat: 42.0203, lon: -93.7740 }",
+    );
+    assert_ne!(degrees, yaml);
+    let field = Field::from_yaml_str(&degrees, "degrees.yaml").expect("valid");
+    let geo = field.geo().expect("geo-referenced");
+    assert!((geo.origin_easting_m - expected.origin_easting_m).abs() <= 1e-3, "{geo:?}");
+    assert!((geo.origin_northing_m - expected.origin_northing_m).abs() <= 1e-3, "{geo:?}");
+    for (origin, what) in [
+        ("{ lat: 42.0203, easting_m: 435919.3 }", "mixes easting/northing with lat/lon"),
+        ("{ lat: 42.0203 }", "needs easting_m and northing_m, or lat and lon"),
+        ("{ lat: 142.0, lon: -93.774 }", "`origin.lat` is 142"),
+    ] {
+        let text =
+            diagnostic(&format!("{HEAD}crs: EPSG:32615\norigin: {origin}\nrow_azimuth_deg: 0.0\n"));
+        assert!(text.contains(what), "{origin}: {text}");
+    }
+}
+
+#[test]
 fn regression_every_field_error_is_reported() {
     let text = diagnostic(
         "name: bad\nrows: 3\nrow_spacng_m: 1\nrow_length_m: 10\nwidht: 2\nalleys: [{ y: 5, width_m: 1 }]\n",

@@ -10,6 +10,7 @@ mod fastest;
 mod fields;
 mod files;
 mod format;
+mod gis;
 mod hostile_input;
 mod learning;
 mod missions;

@@ -52,9 +52,11 @@ pub struct PlanArgs {
     /// (x, y, yaw in the field frame), checked pose by pose with the exact footprint.
     #[arg(long, requires = "from")]
     poses: bool,
-    /// Write the mission's start and samples as GeoJSON points (WGS84) to this file, and
-    /// its path as lines, one per trip, to NAME.path.geojson beside it (one geometry type a
-    /// file, as a shapefile needs); the field needs a geo-reference.
+    /// Write the mission's start and samples as GeoJSON points (WGS84) to this file, its
+    /// path as lines, one per trip, to NAME.path.geojson beside it, and the field's lines
+    /// (rows, lanes, blocks) and areas (boundary, headlands, alleys, obstacles) to
+    /// NAME.field.geojson and NAME.areas.geojson (one geometry type a file, as a shapefile
+    /// needs); the field needs a geo-reference.
     #[arg(long, requires = "mission")]
     geojson: Option<PathBuf>,
     /// Write the mission's tour problem to this file as JSON: every sample's arm states, the
@@ -87,25 +89,33 @@ pub fn plan(args: PlanArgs) -> Result<(), CliError> {
     }
 }
 
-/// The file of the path layer beside `--geojson FILE`: `NAME.path.geojson`.
-fn path_layer(points: &Path) -> PathBuf {
+/// The files of the layers beside `--geojson FILE`: `NAME.path.geojson`,
+/// `NAME.field.geojson` and `NAME.areas.geojson`.
+fn layer_files(points: &Path) -> [PathBuf; 3] {
     let stem = points.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    points.with_file_name(format!("{stem}.path.geojson"))
+    ["path", "field", "areas"].map(|layer| points.with_file_name(format!("{stem}.{layer}.geojson")))
 }
 
 /// A mission's program, as text or JSON, and with `--geojson` its start, samples and path.
 fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Result<(), CliError> {
-    let geojson = geojson.map(|(out, force)| (out, path_layer(out), force));
-    if let Some((out, lines, force)) = &geojson {
-        crate::files::check_output(out, &[path], *force).map_err(output_failure)?;
-        crate::files::check_output(lines, &[path], *force).map_err(output_failure)?;
+    let geojson = geojson.map(|(out, force)| (out, layer_files(out), force));
+    if let Some((out, layers, force)) = &geojson {
+        for file in std::iter::once(*out).chain(layers.iter().map(PathBuf::as_path)) {
+            crate::files::check_output(file, &[path], *force).map_err(output_failure)?;
+        }
     }
     let (checked, mission, program) = compile_file(path)?;
     let inputs = inputs_of(path, &checked);
-    if let Some((out, lines, force)) = &geojson {
-        let layers = program::to_geojson(&program, &mission)
-            .map_err(|e| CliError::Unplanned(e.to_string()))?;
-        for (file, value) in [(*out, &layers.points), (lines.as_path(), &layers.path)] {
+    if let Some((out, [lines, field_lines, areas], force)) = &geojson {
+        let unplanned = |e: &dyn std::fmt::Display| CliError::Unplanned(e.to_string());
+        let layers = program::to_geojson(&program, &mission).map_err(|e| unplanned(&e))?;
+        let field = crate::gis::field_layers(&mission.field).map_err(|e| unplanned(&e))?;
+        for (file, value) in [
+            (*out, &layers.points),
+            (lines.as_path(), &layers.path),
+            (field_lines.as_path(), &field.lines),
+            (areas.as_path(), &field.areas),
+        ] {
             let text =
                 serde_json::to_string_pretty(value).map_err(|e| CliError::Output(e.to_string()))?;
             crate::files::write_output(file, (text + "\n").as_bytes(), &inputs, *force)

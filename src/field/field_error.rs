@@ -66,6 +66,8 @@ pub enum FieldErrorKind {
     NotFinite { key: &'static str, value: f64 },
     #[error("a geo-reference needs crs, origin and row_azimuth_deg together; missing: {missing}")]
     PartialGeo { missing: String },
+    #[error("`origin` {why}")]
+    BadOrigin { why: &'static str },
     #[error(
         "`row_width_m` is {row_width_m}; the plant band must be narrower than the row spacing {row_spacing_m}"
     )]
@@ -142,6 +144,7 @@ impl FieldErrorKind {
             K::RowTooWide { .. } => ("row_width_m", None, None),
             K::NotFinite { key, .. } => (key.split('.').next().unwrap_or(key), None, None),
             K::PartialGeo { .. } => ("name", None, None),
+            K::BadOrigin { .. } => ("origin", None, None),
             K::ObstacleShape { index, .. }
             | K::ObstacleEmpty { index, .. }
             | K::ObstacleNotFinite { index, .. }
@@ -176,7 +179,8 @@ impl FieldErrorKind {
         })
     }
 
-    fn help(&self) -> Option<String> {
+    /// The help line for this error, if there is one.
+    pub fn help(&self) -> Option<String> {
         use FieldErrorKind as K;
         Some(match self {
             K::NotFound { .. } => {
@@ -191,6 +195,9 @@ impl FieldErrorKind {
             K::BadCrs { .. } => "for example `crs: EPSG:32615` (UTM zone 15N)".into(),
             K::PartialGeo { .. } => {
                 "for example: crs: EPSG:32615, origin: { easting_m: 435919.3, northing_m: 4652319.9 }, row_azimuth_deg: 0.0".into()
+            }
+            K::BadOrigin { .. } => {
+                "give `origin: { easting_m: 435919.3, northing_m: 4652319.9 }` in the CRS's metres, or `origin: { lat: 42.0203, lon: -93.774 }` in WGS84 degrees".into()
             }
             K::AlleyOutside { .. } => {
                 "an alley is a gap through the rows: its whole width must lie between the row ends".into()

@@ -136,6 +136,14 @@ impl GeoReference {
     }
 }
 
+/// WGS84 latitude/longitude to `crs`'s easting/northing, for an origin a field file gives
+/// in degrees.
+pub fn crs_from_wgs84(crs: &str, lat_deg: f64, lon_deg: f64) -> Result<(f64, f64), GeoError> {
+    let err = |message: String| GeoError { crs: crs.to_string(), message };
+    let to_crs = Proj::new_known_crs("EPSG:4326", crs, None).map_err(|e| err(e.to_string()))?;
+    to_crs.convert((lon_deg, lat_deg)).map_err(|e| err(e.to_string()))
+}
+
 impl Geo {
     /// WGS84 latitude/longitude (degrees) to the CRS's easting/northing (metres).
     pub fn crs_from_wgs84(&self, lat_deg: f64, lon_deg: f64) -> Result<(f64, f64), GeoError> {

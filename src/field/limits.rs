@@ -46,6 +46,8 @@ pub const CRS_COORDINATE_M: Limit = Limit::new(
     40_000_000.0,
     "a projected CRS's coordinates lie within 40,000 km of its origin",
 );
+pub const LATITUDE_DEG: Limit = Limit::new(-90.0, 90.0, "a latitude is -90 to 90 degrees");
+pub const LONGITUDE_DEG: Limit = Limit::new(-180.0, 180.0, "a longitude is -180 to 180 degrees");
 pub const ROW_AZIMUTH_DEG: Limit = Limit::new(
     -360.0,
     360.0,
@@ -57,6 +59,36 @@ pub const OBSTACLE_M: Limit = Limit::new(
     2_000_000.0,
     "an obstacle's corners are metres in the field frame, within 2,000 km of row 1's bottom end",
 );
+
+/// Spacing outside this is allowed but looks like the wrong unit (feet, centimetres).
+pub const LIKELY_ROW_SPACING_M: RangeInclusive<f64> = 0.15..=3.0;
+/// Rows longer than this are allowed but look like the wrong unit.
+pub const LIKELY_ROW_LENGTH_M: f64 = 2_000.0;
+
+/// Values a field may have that look like the wrong unit: spacing over 3 m or under
+/// 0.15 m, rows over 2 km. Warnings, not errors: an orchard or a vegetable bed may be so.
+pub fn unit_warnings(row_spacing_m: f64, row_length_m: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    if !LIKELY_ROW_SPACING_M.contains(&row_spacing_m) {
+        let guess = if row_spacing_m > 3.0 {
+            "given in feet, inches or centimetres? 30-inch rows are 0.762 m"
+        } else {
+            "given in another unit? 30-inch rows are 0.762 m"
+        };
+        out.push(format!(
+            "row_spacing_m is {row_spacing_m} m, outside the usual {}..{} m of row crops: {guess}",
+            LIKELY_ROW_SPACING_M.start(),
+            LIKELY_ROW_SPACING_M.end()
+        ));
+    }
+    if row_length_m > LIKELY_ROW_LENGTH_M {
+        out.push(format!(
+            "row_length_m is {row_length_m} m: rows over {} km are rare; given in feet or centimetres?",
+            LIKELY_ROW_LENGTH_M / 1000.0
+        ));
+    }
+    out
+}
 
 /// The first character of `text` that must not be printed to a terminal or written into a
 /// mission file: a control character (newline, escape, bell, ...) or a bidirectional
@@ -108,5 +140,13 @@ mod tests {
         assert_eq!(unprintable("x\u{202e}y"), Some('\u{202e}'));
         assert_eq!(code_point('\u{7}'), "U+0007");
         assert!(!ROW_SPACING_M.admits(f64::NAN) && !ROW_SPACING_M.admits(1e308));
+    }
+
+    #[test]
+    fn values_in_the_wrong_unit_are_warned_about() {
+        assert!(unit_warnings(0.76, 180.0).is_empty());
+        assert!(unit_warnings(30.0, 180.0)[0].contains("row_spacing_m is 30 m"));
+        assert_eq!(unit_warnings(0.12, 180.0).len(), 1);
+        assert!(unit_warnings(0.76, 5_000.0)[0].contains("row_length_m is 5000 m"));
     }
 }

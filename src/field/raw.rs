@@ -54,11 +54,19 @@ pub struct RawObstacle {
     pub polygon: Option<Vec<[f64; 2]>>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+/// Row 1's bottom end: `easting_m` and `northing_m` in the field's CRS, or `lat` and `lon`
+/// in WGS84 degrees (converted through the CRS).
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawOrigin {
-    pub easting_m: f64,
-    pub northing_m: f64,
+    #[serde(default)]
+    pub easting_m: Option<f64>,
+    #[serde(default)]
+    pub northing_m: Option<f64>,
+    #[serde(default)]
+    pub lat: Option<f64>,
+    #[serde(default)]
+    pub lon: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -98,7 +106,7 @@ impl RawField {
 }
 
 /// The keys of a field file's origin.
-pub(crate) const ORIGIN_KEYS: &[&str] = &["easting_m", "northing_m"];
+pub(crate) const ORIGIN_KEYS: &[&str] = &["easting_m", "northing_m", "lat", "lon"];
 
 /// Every unknown and missing key of a field file's mapping, found before serde reads it
 /// (serde stops at the first, and words it as a list of every key).

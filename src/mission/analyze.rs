@@ -208,6 +208,10 @@ impl Analyzer<'_> {
         match resolve_field(&name.value, self.source.dir()) {
             Ok((field, file)) => {
                 self.field_file = file;
+                for message in field.unit_warnings() {
+                    let kind = K::FieldUnits { field: field.name().to_string(), message };
+                    self.error(name.span, kind);
+                }
                 Some(field)
             }
             Err(kinds) => {

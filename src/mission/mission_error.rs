@@ -88,6 +88,9 @@ pub enum MissionErrorKind {
     FieldNotFound { name: String, searched: Vec<String>, suggestion: Option<&'static str> },
     #[error("the field file {path} is broken{}: {message}", .line.map(|l| format!(" at line {l}")).unwrap_or_default())]
     FieldInvalid { path: String, line: Option<usize>, message: String, help: Option<String> },
+    /// A warning: a field value that looks like the wrong unit.
+    #[error("field {field}: {message}")]
+    FieldUnits { field: String, message: String },
     #[error("lane {lane} does not exist in field {field}")]
     NoSuchLane { lane: i64, field: String, first: u32, last: u32 },
     #[error("row {row} does not exist in field {field}")]
@@ -175,6 +178,7 @@ impl MissionErrorKind {
                 | MissionErrorKind::GpsSnapped { .. }
                 | MissionErrorKind::NoSamples
                 | MissionErrorKind::TourUnused
+                | MissionErrorKind::FieldUnits { .. }
         )
     }
 
@@ -195,9 +199,10 @@ impl MissionErrorKind {
             K::SampleTwoWays { .. } => "this sample",
             K::UnknownChoice { .. } => "not known",
             K::PlannerUnfit { .. } => "this planner",
-            K::FieldNotFound { .. } | K::FieldInvalid { .. } | K::NoGeoReference { .. } => {
-                "this field"
-            }
+            K::FieldNotFound { .. }
+            | K::FieldInvalid { .. }
+            | K::FieldUnits { .. }
+            | K::NoGeoReference { .. } => "this field",
             K::NoSuchLane { .. } => "no such lane",
             K::NoSuchRow { .. } => "no such row",
             K::OutsideRows { .. } => "outside the rows",
@@ -254,6 +259,9 @@ impl MissionErrorKind {
             }
             K::FieldNotFound { searched, .. } => format!("looked for {}", searched.join(", ")),
             K::FieldInvalid { help, .. } => return help.clone(),
+            K::FieldUnits { .. } => {
+                "field files are in metres (`_m`); if the value is right (an orchard, a bed), the warning can stay".to_string()
+            }
             K::NoSuchLane { first, last, .. } => {
                 format!("its lanes are {first}..={last}; lane j runs between rows j and j+1")
             }

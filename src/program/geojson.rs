@@ -1,27 +1,22 @@
 //! A program as GeoJSON in WGS84, for QGIS and GDAL: two FeatureCollections, each of one
 //! geometry type so that either converts to a shapefile as it is (`ogr2ogr -f "ESRI
 //! Shapefile"` takes one geometry type per layer): the start and the samples as Points, and
-//! the planned path as LineStrings, one per trip. Coordinates are rounded to 1e-9 degrees
+//! the planned path as LineStrings, one per trip, its row switches out on the headland where
+//! the robot turns (`Robot::switch_exit_m`, as the runner drives them); the field's own
+//! layers are `gis::field_layers`. Coordinates are rounded to 1e-9 degrees
 //! (0.1 mm) and metres to the millimetre, so no float noise (`673.5600000000001`) reaches a
 //! GIS table. Written with serde_json: the `geojson` crate would add geo-types for nothing
 //! more.
 
 use serde_json::{Value, json};
 
-use super::{Outcome, Phase, Program, Trip};
+use super::{Crossing, Outcome, Phase, Program, Trip};
 use crate::field::GeoError;
+use crate::gis::export::{FieldGeo, metres};
 use crate::mission::Mission;
 
-/// Why a program cannot be exported.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum GeoJsonError {
-    #[error(
-        "field {field} has no geo-reference (crs, origin, row_azimuth_deg), so the path has no place on the earth"
-    )]
-    NoGeoReference { field: String },
-    #[error(transparent)]
-    Geo(#[from] GeoError),
-}
+/// Why a program cannot be exported: the field is not geo-referenced, or PROJ failed.
+pub use crate::gis::ExportError as GeoJsonError;
 
 /// The two layers of a program.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,27 +28,11 @@ pub struct GeoJsonLayers {
     pub path: Value,
 }
 
-/// A coordinate in degrees, to 1e-9 (0.1 mm).
-fn degrees(x: f64) -> f64 {
-    (x * 1e9).round() / 1e9
-}
-
-/// A distance in metres, to the millimetre.
-fn metres(x: f64) -> f64 {
-    (x * 1e3).round() / 1e3
-}
-
 /// The path and samples of `program` as GeoJSON layers.
 pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers, GeoJsonError> {
     let field = &mission.field;
-    let reference = field
-        .geo()
-        .ok_or_else(|| GeoJsonError::NoGeoReference { field: field.name().to_string() })?;
-    let geo = reference.geo()?;
-    let lonlat = |x: f64, y: f64| -> Result<Value, GeoError> {
-        let (lat, lon) = geo.wgs84_from_field(x, y)?;
-        Ok(json!([degrees(lon), degrees(lat)]))
-    };
+    let geo = FieldGeo::of(field)?;
+    let lonlat = |x: f64, y: f64| geo.lonlat(x, y);
     let start = mission.start;
     let mut from = lonlat(field.lane_x_m(start.lane), start.y_m)?;
     let mut lines = Vec::new();
@@ -63,7 +42,7 @@ pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers,
     });
     for (step, trip) in trips.chain(program.finish.as_ref().map(|t| (None, t))) {
         let mut path = vec![from.clone()];
-        push_trip(&mut path, trip, lonlat, field)?;
+        push_trip(&mut path, trip, lonlat, mission)?;
         from = path.last().cloned().unwrap_or(from);
         lines.push(json!({
             "type": "Feature",
@@ -111,19 +90,33 @@ pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers,
     })
 }
 
-/// Appends the corners of a trip: the end of every lane drive and every lane switch.
+/// Appends the corners of a trip: the end of every lane drive, and every row switch by
+/// where the robot turns: out on the headland (or in the alley), across, and back in.
 fn push_trip(
     path: &mut Vec<Value>,
     trip: &Trip,
     lonlat: impl Fn(f64, f64) -> Result<Value, GeoError>,
-    field: &crate::field::Field,
+    mission: &Mission,
 ) -> Result<(), GeoError> {
+    let field = &mission.field;
+    let clear = mission.robot.switch_exit_m();
     for phase in &trip.phases {
         match phase {
             Phase::FollowLane { lane, to_y_m: to_y, .. } => {
                 path.push(lonlat(field.lane_x_m(*lane), *to_y)?)
             }
-            Phase::SwitchLane { to_lane, y_m: y, via, .. } => {
+            Phase::SwitchLane { at, from_lane, to_lane, y_m: y, via, .. } => {
+                if via.is_empty() {
+                    let turn_y = match at {
+                        Crossing::Bottom => -clear,
+                        Crossing::Top => field.row_length_m() + clear,
+                        Crossing::Alley(alley_y) => *alley_y,
+                    };
+                    if turn_y != *y {
+                        path.push(lonlat(field.lane_x_m(*from_lane), turn_y)?);
+                        path.push(lonlat(field.lane_x_m(*to_lane), turn_y)?);
+                    }
+                }
                 // A switch around an obstacle goes by its corners.
                 for c in via {
                     path.push(lonlat(c.x_m, c.y_m)?);

@@ -1,0 +1,363 @@
+//! The import: layers read from GIS files -> a checked field and its report.
+//!
+//! Every feature's kind is read (an attribute or its layer's name, else its geometry), the
+//! coordinates are checked against their CRS and projected into the field's CRS (PROJ), the
+//! rows are fitted (`fit.rs`), the polygons placed in the fitted field frame (`areas.rs`),
+//! and the result is checked as any field file is (`Field::check`).
+
+use super::areas;
+use super::crs::{self, Source};
+use super::fit::{self, Fit, FitError, Piece, Tolerances};
+use super::import_error::ImportError;
+use super::layers::{Coords, Feature, Kind, Layer, Place, Projected, Shape, round};
+use crate::field::{Field, RawBlock, RawField, RawOrigin};
+
+/// What the command line may set.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Options {
+    /// The field's name (else the boundary's `field` attribute, else the first file's name).
+    pub name: Option<String>,
+    pub tolerances: Tolerances,
+}
+
+/// A field made from GIS data, and what was found on the way.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    /// The field as a field file states it (values rounded as the file writes them).
+    pub raw: RawField,
+    pub field: Field,
+    /// What was found, a line each, for the person and the file's comments.
+    pub report: Vec<String>,
+    /// What the person should look at: rows off the common extent, gaps that are not
+    /// alleys, things ignored.
+    pub warnings: Vec<String>,
+}
+
+/// Makes a field of `layers`, one per file.
+pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportError> {
+    let files = layers.iter().map(|l| l.file.as_str()).collect::<Vec<_>>().join(", ");
+    let features: Vec<&Feature> = layers.iter().flat_map(|l| &l.features).collect();
+    if features.is_empty() {
+        return Err(ImportError::NoFeatures { files });
+    }
+    for feature in &features {
+        match feature.shape {
+            Shape::Points(_) => return Err(ImportError::Points { place: feature.place.clone() }),
+            Shape::Empty => {
+                return Err(ImportError::Feature {
+                    place: feature.place.clone(),
+                    message: "the feature has no geometry".into(),
+                    help: "delete it, or digitise what it is".into(),
+                });
+            }
+            _ => {}
+        }
+        if feature.vertices().any(|p| !(p[0].is_finite() && p[1].is_finite())) {
+            return Err(ImportError::Feature {
+                place: feature.place.clone(),
+                message: "a coordinate is not a finite number".into(),
+                help: "fix the feature's coordinates".into(),
+            });
+        }
+    }
+    let mut report = Vec::new();
+    let mut warnings = Vec::new();
+    let sources = layers.iter().map(crs::source).collect::<Result<Vec<Source>, _>>()?;
+    for (layer, source) in layers.iter().zip(&sources) {
+        crs::check_coordinates(layer, source)?;
+        let what = if source.geographic { "longitude/latitude" } else { "projected" };
+        report.push(format!(
+            "read {}: {} features, {what} in {}",
+            layer.file,
+            layer.features.len(),
+            source.label
+        ));
+    }
+    let boundary = features.iter().find(|f| f.kind() == Some(Kind::Boundary)).copied();
+    let (target, why) = target_crs(layers, &sources, boundary)?;
+    report.push(format!("the field's CRS: {target} ({why})"));
+
+    // Every feature in the target CRS, shifted by the first vertex.
+    let mut projected = Vec::with_capacity(features.len());
+    let mut reference = None;
+    for (layer, source) in layers.iter().zip(&sources) {
+        let proj = crs::transform(&source.definition, &target).map_err(|message| {
+            ImportError::UnknownCrs { file: layer.file.clone(), crs: source.label.clone(), message }
+        })?;
+        for feature in &layer.features {
+            let mut convert = |points: &Coords| -> Result<Coords, ImportError> {
+                points
+                    .iter()
+                    .map(|p| {
+                        let (x, y) =
+                            proj.convert((p[0], p[1])).map_err(|e| ImportError::Feature {
+                                place: feature.place.clone(),
+                                message: format!(
+                                    "PROJ cannot put ({}, {}) in {target}: {e}",
+                                    p[0], p[1]
+                                ),
+                                help: "check the feature's coordinates and the file's CRS".into(),
+                            })?;
+                        let r = *reference.get_or_insert([x, y]);
+                        Ok([x - r[0], y - r[1]])
+                    })
+                    .collect()
+            };
+            let shape = match &feature.shape {
+                Shape::Lines(lines) => {
+                    Shape::Lines(lines.iter().map(&mut convert).collect::<Result<_, _>>()?)
+                }
+                Shape::Polygons(polygons) => Shape::Polygons(
+                    polygons
+                        .iter()
+                        .map(|rings| rings.iter().map(&mut convert).collect::<Result<Vec<_>, _>>())
+                        .collect::<Result<_, _>>()?,
+                ),
+                other => other.clone(),
+            };
+            projected.push(Projected { feature, shape });
+        }
+    }
+    let reference = reference.unwrap_or([0.0, 0.0]);
+
+    // Rows: lines that say they are, or say nothing.
+    let mut pieces = Vec::new();
+    let mut piece_places = Vec::new();
+    let mut ignored: std::collections::BTreeMap<&'static str, usize> = Default::default();
+    let mut blocked_lines = Vec::new();
+    let mut polygons = Vec::new();
+    for p in &projected {
+        let kind = p.feature.kind();
+        match (&p.shape, kind) {
+            (Shape::Lines(lines), None | Some(Kind::Row)) => {
+                for line in lines {
+                    pieces.push(Piece { number: p.feature.row_number(), points: line.clone() });
+                    piece_places.push(p.feature.place.clone());
+                }
+            }
+            (Shape::Lines(_), Some(Kind::Blocked)) => blocked_lines.push(p),
+            (Shape::Lines(_), Some(kind @ (Kind::Lane | Kind::Path))) => {
+                *ignored.entry(kind.name()).or_default() += 1
+            }
+            (Shape::Polygons(_), Some(kind @ Kind::Headland)) => {
+                *ignored.entry(kind.name()).or_default() += 1
+            }
+            (Shape::Polygons(_), Some(Kind::Row | Kind::Lane | Kind::Blocked | Kind::Path))
+            | (Shape::Lines(_), Some(_)) => {
+                let kind = kind.map(Kind::name).unwrap_or_default();
+                let (is, should) = if matches!(p.shape, Shape::Lines(_)) {
+                    ("a line", "polygon")
+                } else {
+                    ("a polygon", "line")
+                };
+                return Err(ImportError::Feature {
+                    place: p.feature.place.clone(),
+                    message: format!("it says it is a {kind}, but it is {is}"),
+                    help: format!("a {kind} is a {should}: fix its geometry or its `kind`"),
+                });
+            }
+            (Shape::Polygons(_), _) => polygons.push(p),
+            _ => {}
+        }
+    }
+    if pieces.is_empty() {
+        return Err(ImportError::NoRows { files });
+    }
+    let tol = options.tolerances;
+    let fit = fit::fit(&pieces, &tol).map_err(|e| fit_error(e, &piece_places, &tol))?;
+    if fit.rows.len() < 2 {
+        return Err(ImportError::OneRow { files });
+    }
+    let areas = areas::place(&fit, &polygons, boundary)?;
+
+    let mut raw =
+        RawField::plain("", fit.rows.len() as i64, round(fit.spacing_m, 4), round(fit.length_m, 3));
+    raw.name = options
+        .name
+        .clone()
+        .or_else(|| boundary.and_then(|b| b.text("field")))
+        .unwrap_or_else(|| file_stem(&layers[0].file));
+    raw.outer_lanes = areas.outer_lanes;
+    raw.row_width_m = areas.row_width_m;
+    raw.headland_m = areas.headland_m;
+    raw.alleys = areas.alleys.clone();
+    raw.obstacles = areas.obstacles.clone();
+    raw.blocked = blocks(&fit, &blocked_lines, &raw)?;
+    let origin = [fit.frame.origin[0] + reference[0], fit.frame.origin[1] + reference[1]];
+    raw.crs = Some(target.clone());
+    raw.origin = Some(RawOrigin {
+        easting_m: Some(round(origin[0], 4)),
+        northing_m: Some(round(origin[1], 4)),
+        ..RawOrigin::default()
+    });
+    raw.row_azimuth_deg = Some(round(fit.frame.azimuth_deg(), 6));
+
+    let origin_deg = crs::transform(&target, "EPSG:4326")
+        .ok()
+        .and_then(|t| t.convert((origin[0], origin[1])).ok());
+    super::report::describe(&fit, &areas, &raw, origin_deg, &tol, &mut report, &mut warnings);
+    for (kind, count) in ignored {
+        warnings
+            .push(format!("ignored {count} {kind} feature(s): furrow derives them from the rows"));
+    }
+    let field = Field::check(raw.clone()).map_err(|kinds| {
+        let message = kinds.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ");
+        let help = kinds.first().and_then(|k| k.help()).unwrap_or_default();
+        ImportError::Field { message, help }
+    })?;
+    Ok(Imported { raw, field, report, warnings })
+}
+
+/// The field's CRS and why: a boundary's `crs` attribute (as `field show` writes it), the
+/// data's own projected CRS, or the UTM zone of the data's centre.
+fn target_crs(
+    layers: &[Layer],
+    sources: &[Source],
+    boundary: Option<&Feature>,
+) -> Result<(String, String), ImportError> {
+    if let Some(code) = boundary.and_then(|b| b.text("crs")) {
+        if crs::is_projected(&code) {
+            return Ok((code, "the boundary's `crs` attribute".into()));
+        }
+        return Err(ImportError::Feature {
+            place: boundary.map(|b| b.place.clone()).unwrap_or_else(|| Place { file: String::new(), index: 0, name: None }),
+            message: format!("its `crs` attribute {code} is not a projected CRS PROJ knows"),
+            help: "a field's CRS is projected (metres), e.g. EPSG:32616; remove the attribute to use the UTM zone of the field".into(),
+        });
+    }
+    // The data's centre, in longitude/latitude.
+    let (layer, source) = layers
+        .iter()
+        .zip(sources)
+        .find(|(l, _)| l.features.iter().any(|f| f.vertices().next().is_some()))
+        .unwrap_or((&layers[0], &sources[0]));
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0f64);
+    for p in layer.features.iter().flat_map(|f| f.vertices()) {
+        (sx, sy, n) = (sx + p[0], sy + p[1], n + 1.0);
+    }
+    let centre = [sx / n.max(1.0), sy / n.max(1.0)];
+    let (lon, lat) = if source.geographic {
+        (centre[0], centre[1])
+    } else {
+        crs::transform(&source.definition, "EPSG:4326")
+            .and_then(|t| t.convert((centre[0], centre[1])).map_err(|e| e.to_string()))
+            .map_err(|message| ImportError::UnknownCrs {
+                file: layer.file.clone(),
+                crs: source.label.clone(),
+                message,
+            })?
+    };
+    let (utm, zone) = crs::utm_zone(lon, lat);
+    let projected: Vec<&Source> = sources.iter().filter(|s| !s.geographic).collect();
+    if projected.len() == sources.len() {
+        let first = projected[0];
+        if let Some(code) = &first.code
+            && projected.iter().all(|s| s.code.as_ref() == Some(code))
+        {
+            return Ok((code.clone(), "the data's CRS".into()));
+        }
+        if projected.iter().all(|s| crs::same_as(s, &utm, centre)) {
+            return Ok((utm, format!("the data's CRS, {zone}")));
+        }
+    }
+    let hemisphere = if lat >= 0.0 { "N" } else { "S" };
+    let side = if lon >= 0.0 { "E" } else { "W" };
+    let why = if projected.is_empty() {
+        format!(
+            "{zone}, the zone of the field's centre, {:.5} {hemisphere}, {:.5} {side}",
+            lat.abs(),
+            lon.abs()
+        )
+    } else {
+        format!(
+            "{zone}, the zone of the field's centre: the data's CRS has no code furrow can name"
+        )
+    };
+    Ok((utm, why))
+}
+
+fn file_stem(file: &str) -> String {
+    let stem = std::path::Path::new(file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = stem.trim_end_matches(".areas").to_string();
+    if stem.is_empty() { "field".into() } else { stem }
+}
+
+/// Blocked stretches: lines along a lane's centre.
+fn blocks(fit: &Fit, lines: &[&Projected], raw: &RawField) -> Result<Vec<RawBlock>, ImportError> {
+    let mut out = Vec::new();
+    let s = fit.spacing_m;
+    for p in lines {
+        let Shape::Lines(lines) = &p.shape else { continue };
+        for line in lines {
+            let field: Vec<(f64, f64)> = line.iter().map(|q| fit.frame.to_field(*q)).collect();
+            let x = field.iter().map(|q| q.0).sum::<f64>() / field.len().max(1) as f64;
+            let lane = (x / s + 0.5).round();
+            if (x - (lane - 0.5) * s).abs() > s / 4.0 {
+                return Err(ImportError::Feature {
+                    place: p.feature.place.clone(),
+                    message: format!(
+                        "a blocked line {x:.2} m across the field is not on a lane's centre"
+                    ),
+                    help:
+                        "draw a blocked stretch on the centre line of its lane (between two rows)"
+                            .into(),
+                });
+            }
+            let from = field.iter().map(|q| q.1).fold(f64::MAX, f64::min);
+            let to = field.iter().map(|q| q.1).fold(f64::MIN, f64::max);
+            let clamp = |y: f64| round(y.clamp(0.0, raw.row_length_m), 3);
+            out.push(RawBlock { lane: lane as i64, from_y_m: clamp(from), to_y_m: clamp(to) });
+        }
+    }
+    Ok(out)
+}
+
+/// A fit's refusal with the places of the lines it names.
+fn fit_error(e: FitError, places: &[Place], tol: &Tolerances) -> ImportError {
+    let place = |i: usize| {
+        places.get(i).cloned().unwrap_or_else(|| Place {
+            file: String::new(),
+            index: i,
+            name: None,
+        })
+    };
+    match e {
+        FitError::NoRows => ImportError::NoRows { files: String::new() },
+        FitError::Degenerate { piece } => ImportError::Degenerate { place: place(piece) },
+        FitError::Crossing { first, second } => {
+            ImportError::Crossing { first: place(first), second: place(second) }
+        }
+        FitError::Overlap { row, first, second } => {
+            ImportError::Overlap { row, first: place(first), second: place(second) }
+        }
+        FitError::Curved { row, piece, deviation_m } => ImportError::Curved {
+            row,
+            place: place(piece),
+            deviation_m,
+            tolerance_m: tol.max_deviation_m,
+        },
+        FitError::NotParallel { row, piece, angle_deg, off_m } => ImportError::NotParallel {
+            row,
+            place: place(piece),
+            angle_deg,
+            off_m,
+            tolerance_deg: tol.max_angle_deg,
+            tolerance_m: tol.max_deviation_m,
+        },
+        FitError::Uneven { row, next, piece, gap_m, median_m } => ImportError::Uneven {
+            row,
+            next,
+            place: place(piece),
+            gap_m,
+            median_m,
+            percent: 100.0 * (gap_m - median_m).abs() / median_m,
+            tolerance_percent: 100.0 * tol.max_spacing_spread,
+        },
+        FitError::Numbering { row, piece, number } => {
+            ImportError::Numbering { row, place: place(piece), number }
+        }
+    }
+}
