@@ -573,3 +573,60 @@ mod round_trip {
         }
     }
 }
+
+#[test]
+fn hostile_gis_files_get_an_error_never_a_crash() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let rotated = std::fs::read(Path::new(ROOT).join(fixture("rotated.shp"))).expect("fixture");
+    let dbf = std::fs::read(Path::new(ROOT).join(fixture("rotated.dbf"))).expect("fixture");
+    // Bytes that are no file of their kind; a shapefile cut in half; and one whose first
+    // record claims a billion parts (offset 144) or points (148) it does not hold.
+    let noise: Vec<u8> =
+        (0..3000u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    let mut cases: Vec<(&str, Vec<u8>)> = vec![
+        ("noise.geojson", noise.clone()),
+        ("noise.kml", noise.clone()),
+        ("noise.kmz", noise.clone()),
+        ("noise.shp", noise.clone()),
+        ("half.shp", rotated[..rotated.len() / 2].to_vec()),
+        ("deep.geojson", format!("{}{}", "[".repeat(100_000), "]".repeat(100_000)).into_bytes()),
+        ("nan.geojson", br#"{"type":"LineString","coordinates":[[1e999,2],[3,4]]}"#.to_vec()),
+    ];
+    for (name, offset) in [("parts.shp", 144), ("points.shp", 148)] {
+        let mut bytes = rotated.clone();
+        bytes[offset..offset + 4].copy_from_slice(&0x3fff_ffffi32.to_le_bytes());
+        cases.push((name, bytes));
+    }
+    for (name, bytes) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).expect("written");
+        std::fs::write(path.with_extension("dbf"), &dbf).expect("written");
+        let out = furrow(
+            &[
+                "field",
+                "import",
+                path.to_str().expect("utf-8"),
+                "--crs",
+                "EPSG:32616",
+                "-o",
+                dir.path().join("x.yaml").to_str().expect("utf-8"),
+            ],
+            "",
+        );
+        assert_eq!(out.status.code(), Some(3), "{name}: {}", stderr(&out));
+        assert!(!stderr(&out).contains("panicked"), "{name}: {}", stderr(&out));
+    }
+}
+
+#[test]
+fn regression_new_outputs_were_readable_by_their_owner_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (out, _) = import(dir.path(), &[&fixture("rotated.geojson")], &[]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    // A new file gets what any new file gets here (0666 less the umask), not 0600.
+    let reference = dir.path().join("reference");
+    std::fs::write(&reference, "").expect("written");
+    let mode = |p: &Path| std::fs::metadata(p).expect("exists").permissions().mode() & 0o777;
+    assert_eq!(mode(&dir.path().join("out.yaml")), mode(&reference));
+}
