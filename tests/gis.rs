@@ -397,6 +397,14 @@ fn field_show_describes_the_field() {
     ] {
         assert!(text.contains(part), "{part}: {text}");
     }
+    let out = furrow(&["field", "show", "tests/bad_missions/fields/feet.yaml"], "");
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("warning: row_spacing_m is 12 m, outside the usual"),
+        "{}",
+        stdout(&out)
+    );
+    assert!(stdout(&out).contains("geo       none"), "{}", stdout(&out));
 }
 
 #[test]

@@ -24,6 +24,8 @@ pub struct Areas {
     /// The boundary's `outer_lanes` and `row_width_m` attributes, as `field show` writes them.
     pub outer_lanes: Option<bool>,
     pub row_width_m: Option<f64>,
+    /// What was read and not used, for the report.
+    pub dropped: Vec<String>,
 }
 
 /// Places the polygons and reads the boundary's attributes.
@@ -130,6 +132,13 @@ pub fn place(
                         .name
                         .clone()
                         .unwrap_or_else(|| format!("keep-out {}", areas.obstacles.len() + 1));
+                    if rings.len() > 1 {
+                        areas.dropped.push(format!(
+                            "keep-out {name:?} ({}): its {} hole(s) dropped: the robot keeps out of all of it",
+                            p.feature.place,
+                            rings.len() - 1
+                        ));
+                    }
                     areas.obstacles.push(RawObstacle {
                         name: Some(name),
                         x_m: None,

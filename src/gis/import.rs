@@ -77,48 +77,7 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
     let (target, why) = target_crs(layers, &sources, boundary)?;
     report.push(format!("the field's CRS: {target} ({why})"));
 
-    // Every feature in the target CRS, shifted by the first vertex.
-    let mut projected = Vec::with_capacity(features.len());
-    let mut reference = None;
-    for (layer, source) in layers.iter().zip(&sources) {
-        let proj = crs::transform(&source.definition, &target).map_err(|message| {
-            ImportError::UnknownCrs { file: layer.file.clone(), crs: source.label.clone(), message }
-        })?;
-        for feature in &layer.features {
-            let mut convert = |points: &Coords| -> Result<Coords, ImportError> {
-                points
-                    .iter()
-                    .map(|p| {
-                        let (x, y) =
-                            proj.convert((p[0], p[1])).map_err(|e| ImportError::Feature {
-                                place: feature.place.clone(),
-                                message: format!(
-                                    "PROJ cannot put ({}, {}) in {target}: {e}",
-                                    p[0], p[1]
-                                ),
-                                help: "check the feature's coordinates and the file's CRS".into(),
-                            })?;
-                        let r = *reference.get_or_insert([x, y]);
-                        Ok([x - r[0], y - r[1]])
-                    })
-                    .collect()
-            };
-            let shape = match &feature.shape {
-                Shape::Lines(lines) => {
-                    Shape::Lines(lines.iter().map(&mut convert).collect::<Result<_, _>>()?)
-                }
-                Shape::Polygons(polygons) => Shape::Polygons(
-                    polygons
-                        .iter()
-                        .map(|rings| rings.iter().map(&mut convert).collect::<Result<Vec<_>, _>>())
-                        .collect::<Result<_, _>>()?,
-                ),
-                other => other.clone(),
-            };
-            projected.push(Projected { feature, shape });
-        }
-    }
-    let reference = reference.unwrap_or([0.0, 0.0]);
+    let (projected, reference) = project(layers, &sources, &target)?;
 
     // Rows: lines that say they are, or say nothing.
     let mut pieces = Vec::new();
@@ -206,6 +165,56 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
         ImportError::Field { message, help }
     })?;
     Ok(Imported { raw, field, report, warnings })
+}
+
+/// Every feature in the `target` CRS, shifted by the first vertex (returned): sums of
+/// squares far from a false origin lose their precision.
+fn project<'a>(
+    layers: &'a [Layer],
+    sources: &[Source],
+    target: &str,
+) -> Result<(Vec<Projected<'a>>, [f64; 2]), ImportError> {
+    let mut projected = Vec::new();
+    let mut reference = None;
+    for (layer, source) in layers.iter().zip(sources) {
+        let proj = crs::transform(&source.definition, target).map_err(|message| {
+            ImportError::UnknownCrs { file: layer.file.clone(), crs: source.label.clone(), message }
+        })?;
+        for feature in &layer.features {
+            let mut convert = |points: &Coords| -> Result<Coords, ImportError> {
+                points
+                    .iter()
+                    .map(|p| {
+                        let (x, y) =
+                            proj.convert((p[0], p[1])).map_err(|e| ImportError::Feature {
+                                place: feature.place.clone(),
+                                message: format!(
+                                    "PROJ cannot put ({}, {}) in {target}: {e}",
+                                    p[0], p[1]
+                                ),
+                                help: "check the feature's coordinates and the file's CRS".into(),
+                            })?;
+                        let r = *reference.get_or_insert([x, y]);
+                        Ok([x - r[0], y - r[1]])
+                    })
+                    .collect()
+            };
+            let shape = match &feature.shape {
+                Shape::Lines(lines) => {
+                    Shape::Lines(lines.iter().map(&mut convert).collect::<Result<_, _>>()?)
+                }
+                Shape::Polygons(polygons) => Shape::Polygons(
+                    polygons
+                        .iter()
+                        .map(|rings| rings.iter().map(&mut convert).collect::<Result<Vec<_>, _>>())
+                        .collect::<Result<_, _>>()?,
+                ),
+                other => other.clone(),
+            };
+            projected.push(Projected { feature, shape });
+        }
+    }
+    Ok((projected, reference.unwrap_or([0.0, 0.0])))
 }
 
 /// The field's CRS and why: a boundary's `crs` attribute (as `field show` writes it), the

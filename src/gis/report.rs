@@ -93,6 +93,7 @@ pub(super) fn describe(
             ));
         }
     }
+    warnings.extend(areas.dropped.iter().cloned());
     if areas.alleys.is_empty() {
         report.push("no alleys".into());
     }
