@@ -174,7 +174,7 @@ fn a_gps_that_jumps_away_from_the_filter_pauses_the_run_until_it_agrees_again() 
     let status = finish(child, 30.0).expect("the run ends by itself");
     seen.extend(lines.try_iter());
     assert!(status.success(), "{status:?}\n{}", seen.join("\n"));
-    assert!(seen.iter().any(|l| l.contains("sample 2/2 row 3 at 34 m: ok")), "{seen:#?}");
+    assert!(seen.iter().any(|l| l.contains("sample 2/2 (g-2) row 3 at 34 m: ok")), "{seen:#?}");
 }
 
 /// Against the vendor's SDK and an independent PROJ (pyproj): the Python fake Amiga with its

@@ -212,7 +212,7 @@ fn a_killed_robot_pauses_the_run_until_the_operator_resumes_it() {
     assert!(status.success(), "{status:?}\n{}", seen.join("\n"));
     let fault = seen.iter().find(|l| l.contains("fault: ")).expect("a fault line");
     assert!(fault.contains("the robot is stopped and the run paused"), "{fault}");
-    assert!(seen.iter().any(|l| l.contains("sample 2/2 row 3 at 16 m: ok")), "{seen:#?}");
+    assert!(seen.iter().any(|l| l.contains("sample 2/2 (s-2) row 3 at 16 m: ok")), "{seen:#?}");
     // The journal has the fault with its time and the link's state then.
     let journal =
         std::fs::read_to_string(dir.path().join("runs/two.journal.jsonl")).expect("journal");

@@ -332,3 +332,32 @@ fn a_tampered_journal_stops_the_resumed_run_with_the_line_that_differs() {
     let now = std::fs::read_to_string(&path).expect("journal");
     assert!(tampered.starts_with(&now) && now.ends_with("}\n"), "nothing appended: {now}");
 }
+
+#[test]
+fn progress_lines_and_the_recap_number_samples_as_taken_with_their_labels() {
+    // Listed far, near, middle: the tour takes them near, middle, far.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("order.mission");
+    std::fs::write(
+        &path,
+        "mission \"order\" on field \"demo-8\"\nstart at lane 1, 0 m, heading up\norder fastest\n\
+         sample row 7 at 25 m as \"far\"\nsample row 2 at 3 m as \"near\"\nsample row 4 at 10 m\n",
+    )
+    .expect("written");
+    let out = crate::support::furrow(
+        &[
+            "sim",
+            path.to_str().expect("utf-8"),
+            "--journal",
+            dir.path().join("j.jsonl").to_str().expect("utf-8"),
+        ],
+        "",
+    );
+    let text = crate::support::stdout(&out);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", crate::support::stderr(&out));
+    let first = text.find("sample 1/3 (mission #2, near) row 2 at 3 m: ok");
+    let second = text.find("sample 2/3 (mission #3) row 4 at 10 m: ok");
+    let third = text.find("sample 3/3 (mission #1, far) row 7 at 25 m: ok");
+    assert!(first.is_some() && second.is_some() && third.is_some(), "{text}");
+    assert!(first < second && second < third, "{text}");
+}

@@ -103,11 +103,25 @@ pub struct Totals {
     pub min_clearance_m: Option<f64>,
 }
 
+/// A sample as a person reads about it: `sample 3` numbered in the order taken, with the
+/// mission's index where it differs and the label: `sample 3 (mission #5, plot-101)`.
+/// `of` is the count it is out of (`3/9`), where one is wanted.
+pub fn sample_name(visit: usize, sample: &SampleReport, of: Option<usize>) -> String {
+    let of = of.map(|n| format!("/{n}")).unwrap_or_default();
+    let tag = match (&sample.label, visit == sample.index) {
+        (None, true) => String::new(),
+        (None, false) => format!(" (mission #{})", sample.index),
+        (Some(label), true) => format!(" ({label})"),
+        (Some(label), false) => format!(" (mission #{}, {label})", sample.index),
+    };
+    format!("sample {visit}{of}{tag}")
+}
+
 /// One line about an event, for progress output and the UI's log; `total` is the mission's
 /// sample count. Returns the event's time and the text.
 pub fn event_line(event: &Event, total: usize) -> (f64, String) {
     match event {
-        Event::SampleDone { time_s, sample } => {
+        Event::SampleDone { time_s, visit, sample } => {
             let what = match &sample.status {
                 SampleStatus::Ok { y_error_m, .. } => {
                     format!("ok, stopped {y_error_m:.3} m from it")
@@ -116,7 +130,7 @@ pub fn event_line(event: &Event, total: usize) -> (f64, String) {
                 SampleStatus::Failed { why } => format!("FAILED: {why}"),
             };
             let at = format!("row {} at {} m", sample.row, sample.y_m);
-            (*time_s, format!("sample {}/{total} {at}: {what}", sample.index))
+            (*time_s, format!("{} {at}: {what}", sample_name(*visit, sample, Some(total))))
         }
         Event::PhaseDone { time_s, phase } => {
             (*time_s, format!("{} done ({})", phase.phase, phase.controller))
@@ -191,14 +205,19 @@ pub fn render_recap(report: &Report, wall_s: Option<f64>) -> String {
             report.samples.len()
         );
     }
-    for s in &report.samples {
+    // The samples are in the order taken: a sample's place there is its visit number.
+    for (k, s) in report.samples.iter().enumerate() {
         if let SampleStatus::Skipped { why } = &s.status {
-            let _ =
-                writeln!(out, "skipped   sample {} (row {} at {} m): {why}", s.index, s.row, s.y_m);
+            let name = sample_name(k + 1, s, None);
+            let _ = writeln!(out, "skipped   {name}: row {} at {} m: {why}", s.row, s.y_m);
         }
     }
     for f in &report.failures {
-        let what = f.sample.map_or("the finish".to_string(), |i| format!("sample {i}"));
+        let taken = |i: usize| report.samples.iter().position(|s| s.index == i);
+        let what = f.sample.map_or("the finish".to_string(), |i| match taken(i) {
+            Some(k) => sample_name(k + 1, &report.samples[k], None),
+            None => format!("sample (mission #{i})"),
+        });
         let _ = writeln!(
             out,
             "FAILED    {what}: at {}, {}, x {:.2} m, y {:.2} m: {}",
@@ -210,4 +229,61 @@ pub fn render_recap(report: &Report, wall_s: Option<f64>) -> String {
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(index: usize, label: Option<&str>, status: SampleStatus) -> SampleReport {
+        SampleReport { index, row: 4, y_m: 30.0, label: label.map(str::to_string), status }
+    }
+
+    #[test]
+    fn samples_are_named_as_taken_with_the_missions_index_and_label() {
+        let ok = SampleStatus::Ok { y_error_m: 0.0, lateral_error_m: 0.0 };
+        assert_eq!(sample_name(2, &sample(2, None, ok.clone()), Some(9)), "sample 2/9");
+        assert_eq!(
+            sample_name(2, &sample(2, Some("plot-101"), ok.clone()), None),
+            "sample 2 (plot-101)"
+        );
+        assert_eq!(sample_name(12, &sample(5, None, ok.clone()), None), "sample 12 (mission #5)");
+        assert_eq!(
+            sample_name(12, &sample(5, Some("plot-101"), ok), Some(15)),
+            "sample 12/15 (mission #5, plot-101)"
+        );
+    }
+
+    #[test]
+    fn the_recap_names_skipped_samples_as_taken() {
+        let skipped = SampleStatus::Skipped { why: "unreachable".into() };
+        let totals = Totals {
+            ok: 0,
+            skipped: 1,
+            failed: 0,
+            planned_m: 0.0,
+            driven_m: 0.0,
+            sim_time_s: 0.0,
+            max_cross_track_m: 0.0,
+            rms_cross_track_m: 0.0,
+            max_heading_error_deg: 0.0,
+            min_clearance_m: None,
+        };
+        let report = Report {
+            mission: "m".into(),
+            field: "f".into(),
+            seed: 1,
+            samples: vec![sample(3, Some("plot-101"), skipped)],
+            phases: Vec::new(),
+            failures: Vec::new(),
+            totals,
+            aborted: false,
+            detached: None,
+        };
+        let recap = render_recap(&report, None);
+        assert!(
+            recap.contains("skipped   sample 1 (mission #3, plot-101): row 4 at 30 m: unreachable"),
+            "{recap}"
+        );
+    }
 }

@@ -309,7 +309,8 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         self.s.cursor.samples.push(sample.clone());
         self.s.cursor.next += 1;
         let time_s = self.vehicle.time_s();
-        self.emit(Event::SampleDone { time_s, sample });
+        let visit = self.s.cursor.samples.len();
+        self.emit(Event::SampleDone { time_s, visit, sample });
     }
 
     /// Carries out a pending skip or replan: the robot is at rest at `State::at`.

@@ -116,7 +116,7 @@ mod tests {
     fn sample(index: usize) -> Event {
         let status = SampleStatus::Ok { y_error_m: 0.01, lateral_error_m: 0.02 };
         let sample = SampleReport { index, row: 3, y_m: 12.0, label: Some("s".into()), status };
-        Event::SampleDone { time_s: 1.0, sample }
+        Event::SampleDone { time_s: 1.0, visit: 1, sample }
     }
 
     #[test]

@@ -21,6 +21,9 @@ pub enum Event {
     },
     SampleDone {
         time_s: f64,
+        /// The order it was taken in, from 1: the bag's number (the mission's index is in
+        /// `sample`).
+        visit: usize,
         sample: SampleReport,
     },
     /// A directive the runner took, at the tick it took it; `held`: while paused (from
