@@ -108,7 +108,7 @@ fn a_boundary_and_a_keep_out_are_recognised_by_their_geometry() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let field = field.expect("written");
     assert_eq!(field.rows(), 12);
-    // No `row` numbers: the azimuth is taken in 0..180, so 300 becomes 120 and the rows
+    // No `row` numbers: the azimuth is taken in -45..135, so 300 becomes 120 and the rows
     // are numbered from the other edge; the bottom headland is the data's top one.
     let geo = field.geo().expect("geo");
     assert!(near(geo.row_azimuth_deg, 120.0, 0.01), "{}", geo.row_azimuth_deg);
@@ -223,6 +223,24 @@ fn crossing_lines_points_empty_and_unknown_files_are_refused() {
     assert!(
         text.contains("p.geojson, feature 5 (\"s1\"): points are not part of a field"),
         "{text}"
+    );
+    let mut doubled = rows.clone();
+    doubled.push(line(&format!("[{},{}]", p(2.0, 10.0), p(2.0, 40.0))));
+    let file = geojson_file(dir.path(), "d.geojson", &doubled.join(","));
+    let text = refused(&[file.to_str().expect("utf-8")], &[]);
+    assert!(text.contains("lie on the same stretch of row 3"), "{text}");
+    assert!(text.contains("digitised twice"), "{text}");
+    // A row 3 m short is named in the report, not refused.
+    let mut short = rows.clone();
+    short[1] = line(&format!("[{},{}]", p(1.0, 0.0), p(1.0, 47.0)));
+    let file = geojson_file(dir.path(), "s.geojson", &short.join(","));
+    let (out, field) = import(dir.path(), &[file.to_str().expect("utf-8")], &["--force"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_eq!(field.expect("written").rows(), 4);
+    assert!(
+        stdout(&out).contains("warning: row 2 ends early (short): at y 46.9"),
+        "{}",
+        stdout(&out)
     );
     let file = geojson_file(dir.path(), "e.geojson", "");
     assert!(refused(&[file.to_str().expect("utf-8")], &[]).contains("no features in"));

@@ -111,7 +111,7 @@ pub struct Fit {
     /// Gaps not every row shares: not alleys, reported.
     pub other_gaps: Vec<Gap>,
     /// Whether the rows' order came from their `row` numbers (else from the azimuth, chosen
-    /// in `[0, 180)`).
+    /// in `[-45, 135)`).
     pub numbered: bool,
 }
 
@@ -217,8 +217,12 @@ pub fn fit(pieces: &[Piece], tol: &Tolerances) -> Result<Fit, FitError> {
             along = [-along[0], -along[1]];
         }
     } else {
-        let azimuth = along[0].atan2(along[1]).to_degrees().rem_euclid(360.0);
-        if azimuth >= 180.0 - 1e-9 {
+        // Rows run one way or the other; without numbers, the way whose azimuth is in
+        // [-45, 135): rows running north-south point north (row 1 the westmost), east-west
+        // east (row 1 the northmost). The cut lies on the diagonals, away from the usual
+        // directions, where a hair of noise would otherwise turn the numbering round.
+        let azimuth = along[0].atan2(along[1]).to_degrees();
+        if !(-45.0..135.0).contains(&azimuth) {
             along = [-along[0], -along[1]];
         }
     }
@@ -237,7 +241,7 @@ pub fn fit(pieces: &[Piece], tol: &Tolerances) -> Result<Fit, FitError> {
             Extent { u, v, v_mean: sum / piece.points.len() as f64 }
         })
         .collect();
-    check_crossings(pieces, &extents)?;
+    check_crossings(pieces, &extents, tol)?;
 
     let mut rows = group(pieces, &extents, numbered, tol);
     rows.sort_by(|a, b| mean_v(a, &extents).total_cmp(&mean_v(b, &extents)));
@@ -375,8 +379,9 @@ fn mean_v(row: &[usize], extents: &[Extent]) -> f64 {
     row.iter().map(|&i| extents[i].v_mean).sum::<f64>() / row.len() as f64
 }
 
-/// Two pieces whose extents overlap both along and across the rows, and whose lines meet.
-fn check_crossings(pieces: &[Piece], extents: &[Extent]) -> Result<(), FitError> {
+/// Two pieces whose extents overlap both along and across the rows, and whose lines meet;
+/// two on one line (a row digitised twice) are left to the row check, which says so.
+fn check_crossings(pieces: &[Piece], extents: &[Extent], tol: &Tolerances) -> Result<(), FitError> {
     use geo::Intersects;
     let mut order: Vec<usize> = (0..pieces.len()).collect();
     order.sort_by(|a, b| extents[*a].v.0.total_cmp(&extents[*b].v.0));
@@ -389,7 +394,8 @@ fn check_crossings(pieces: &[Piece], extents: &[Extent]) -> Result<(), FitError>
         for &a in &active {
             let (ea, ei) = (extents[a], extents[i]);
             let overlap_u = ea.u.1.min(ei.u.1) - ea.u.0.max(ei.u.0);
-            if overlap_u > 1e-3 && line(a).intersects(&line(i)) {
+            let same_line = (ea.v_mean - ei.v_mean).abs() <= tol.max_deviation_m;
+            if overlap_u > 1e-3 && !same_line && line(a).intersects(&line(i)) {
                 let (first, second) = (a.min(i), a.max(i));
                 return Err(FitError::Crossing { first, second });
             }
@@ -517,7 +523,7 @@ mod tests {
     }
 
     #[test]
-    fn without_numbers_the_azimuth_is_below_180_and_numbers_turn_it() {
+    fn without_numbers_the_azimuth_is_in_minus_45_to_135_and_numbers_turn_it() {
         let pieces = field(4, 1.0, 50.0, 213.0);
         let fit1 = fit(&pieces, &Tolerances::default()).expect("fits");
         assert!((fit1.frame.azimuth_deg() - 33.0).abs() < 1e-9);
@@ -558,6 +564,12 @@ mod tests {
         let mut crossing = field(4, 1.0, 50.0, 0.0);
         crossing[1].points = vec![[1.0, 0.0], [2.5, 50.0]];
         assert!(matches!(fit(&crossing, &Tolerances::default()), Err(FitError::Crossing { .. })));
+        let mut doubled = field(4, 1.0, 50.0, 0.0);
+        doubled.push(Piece { number: None, points: vec![[2.0, 10.0], [2.0, 40.0]] });
+        assert!(matches!(
+            fit(&doubled, &Tolerances::default()),
+            Err(FitError::Overlap { row: 3, .. })
+        ));
         let mut uneven = field(5, 1.0, 50.0, 0.0);
         for p in &mut uneven[4].points {
             p[0] += 0.3;
