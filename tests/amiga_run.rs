@@ -359,9 +359,10 @@ fn peers_furrow_run_drives_the_vendor_sdk_robot_through_a_restart() {
     seen.extend(lines.try_iter());
     assert!(done, "{seen:#?}");
     assert!(status.is_some_and(|s| s.success()), "{status:?}\n{}", seen.join("\n"));
-    for n in ["1/2", "2/2"] {
+    for (n, label) in [("1/2", "s-1"), ("2/2", "s-2")] {
         assert!(
-            seen.iter().any(|l| l.contains(&format!("sample {n} row 3")) && l.contains(": ok")),
+            seen.iter()
+                .any(|l| l.contains(&format!("sample {n} ({label}) row 3")) && l.contains(": ok")),
             "{seen:#?}"
         );
     }

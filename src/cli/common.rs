@@ -32,6 +32,21 @@ pub(super) fn output_failure(e: crate::files::OutputError) -> CliError {
     CliError::Output(e.to_string())
 }
 
+/// Writes each JSON value (GeoJSON layers) to its file, pretty, by the outputs' rule.
+pub(super) fn write_json_files(
+    files: &[(&Path, &serde_json::Value)],
+    inputs: &[&Path],
+    force: bool,
+) -> Result<(), CliError> {
+    for (file, value) in files {
+        let text =
+            serde_json::to_string_pretty(value).map_err(|e| CliError::Output(e.to_string()))?;
+        crate::files::write_output(file, (text + "\n").as_bytes(), inputs, force)
+            .map_err(output_failure)?;
+    }
+    Ok(())
+}
+
 /// Prints a file's diagnostics to stderr: coloured and wrapped on a terminal (unless
 /// NO_COLOR is set), plain and unwrapped into pipes.
 pub(super) fn print_diagnostics(checked: &Checked, extra: &[MissionError]) {

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 
 use super::CliError;
-use super::common::{Force, output_error, output_failure};
+use super::common::{Force, output_error, output_failure, write_json_files};
 use crate::field::Field;
 use crate::gis::{self, Tolerances};
 
@@ -182,12 +182,8 @@ fn show(args: ShowArgs) -> Result<(), CliError> {
             crate::files::check_output(file, &inputs, args.force.force).map_err(output_failure)?;
         }
         let layers = gis::field_layers(&field).map_err(|e| CliError::Unplanned(e.to_string()))?;
-        for (file, value) in [(lines.as_path(), &layers.lines), (areas.as_path(), &layers.areas)] {
-            let text =
-                serde_json::to_string_pretty(value).map_err(|e| CliError::Output(e.to_string()))?;
-            crate::files::write_output(file, (text + "\n").as_bytes(), &inputs, args.force.force)
-                .map_err(output_failure)?;
-        }
+        let files = [(lines.as_path(), &layers.lines), (areas.as_path(), &layers.areas)];
+        write_json_files(&files, &inputs, args.force.force)?;
     }
     let mut stdout = std::io::stdout().lock();
     stdout.write_all(gis::describe(&field).as_bytes()).map_err(output_error)?;

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::CliError;
 use super::common::{
     Force, ROBOT_WITHOUT_MISSION, check_file, compile_file, inputs_of, open, output_error,
-    output_failure, print_diagnostics, program_diagnostics, verdict,
+    output_failure, print_diagnostics, program_diagnostics, verdict, write_json_files,
 };
 use crate::batch::{self, Answer};
 use crate::field::{self, Field};
@@ -110,17 +110,13 @@ fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Resu
         let unplanned = |e: &dyn std::fmt::Display| CliError::Unplanned(e.to_string());
         let layers = program::to_geojson(&program, &mission).map_err(|e| unplanned(&e))?;
         let field = crate::gis::field_layers(&mission.field).map_err(|e| unplanned(&e))?;
-        for (file, value) in [
+        let files = [
             (*out, &layers.points),
             (lines.as_path(), &layers.path),
             (field_lines.as_path(), &field.lines),
             (areas.as_path(), &field.areas),
-        ] {
-            let text =
-                serde_json::to_string_pretty(value).map_err(|e| CliError::Output(e.to_string()))?;
-            crate::files::write_output(file, (text + "\n").as_bytes(), &inputs, *force)
-                .map_err(output_failure)?;
-        }
+        ];
+        write_json_files(&files, &inputs, *force)?;
     }
     let extra = program_diagnostics(&mission, &program, &checked.map);
     print_diagnostics(&checked, &extra);
