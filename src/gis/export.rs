@@ -170,6 +170,11 @@ pub fn field_layers(field: &Field) -> Result<FieldLayers, ExportError> {
     Ok(FieldLayers { lines: collection("field", lines), areas: collection("areas", areas) })
 }
 
+/// Items joined by commas, or `none`.
+fn listed(items: &[String]) -> String {
+    if items.is_empty() { "none".to_string() } else { items.join(", ") }
+}
+
 /// The field for a person: its rows, lanes, alleys, blocks, obstacles, geo-reference and
 /// area.
 pub fn describe(field: &Field) -> String {
@@ -199,21 +204,13 @@ pub fn describe(field: &Field) -> String {
     );
     let alleys: Vec<String> =
         field.alleys().iter().map(|a| format!("y {} m ({} m wide)", a.y_m, a.width_m)).collect();
-    let _ = writeln!(
-        out,
-        "alleys    {}",
-        if alleys.is_empty() { "none".to_string() } else { alleys.join(", ") }
-    );
+    let _ = writeln!(out, "alleys    {}", listed(&alleys));
     let blocks: Vec<String> = field
         .blocked()
         .iter()
         .map(|b| format!("lane {} y {}..{} m", b.lane, b.from_y_m, b.to_y_m))
         .collect();
-    let _ = writeln!(
-        out,
-        "blocked   {}",
-        if blocks.is_empty() { "none".to_string() } else { blocks.join(", ") }
-    );
+    let _ = writeln!(out, "blocked   {}", listed(&blocks));
     let obstacles: Vec<String> = field
         .obstacles()
         .iter()
@@ -222,11 +219,7 @@ pub fn describe(field: &Field) -> String {
             format!("{} (x {x0}..{x1} m, y {y0}..{y1} m)", o.name)
         })
         .collect();
-    let _ = writeln!(
-        out,
-        "obstacles {}",
-        if obstacles.is_empty() { "none".to_string() } else { obstacles.join(", ") }
-    );
+    let _ = writeln!(out, "obstacles {}", listed(&obstacles));
     let width = field.lane_x_m(*lanes.end()) - field.lane_x_m(*lanes.start()) + s;
     let h = field.headland_m();
     let _ = writeln!(

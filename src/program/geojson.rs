@@ -5,8 +5,7 @@
 //! the robot turns (`Robot::switch_exit_m`, as the runner drives them); the field's own
 //! layers are `gis::field_layers`. Coordinates are rounded to 1e-9 degrees
 //! (0.1 mm) and metres to the millimetre, so no float noise (`673.5600000000001`) reaches a
-//! GIS table. Written with serde_json: the `geojson` crate would add geo-types for nothing
-//! more.
+//! GIS table. Written as serde_json values, as `gis::export` writes the field's layers.
 
 use serde_json::{Value, json};
 
