@@ -6,6 +6,7 @@ robot: { speed_mps: 1.0, reverse_speed_mps: 0.5, turn_s: 8.0, dwell_s: 30.0 }
 start: { lane: 4, y_m: 0.0, heading: up }
 order: as-listed
 on_unreachable: skip
+on_sample_failure: { retry: 1, then: skip }   # the default: one retry, then the next sample
 finish: start
 samples:
   - { row: 12, y_m: 45.2, label: plot-101 }

@@ -46,6 +46,8 @@ pub struct Mission {
     /// What the planners' plans are best in: time unless the mission says `cost length`.
     pub cost: Cost,
     pub on_unreachable: OnUnreachable,
+    /// What a sample that fails (a stop out of tolerance, an arm command that fails) gets.
+    pub on_sample_failure: OnSampleFailure,
     pub finish: Finish,
     pub samples: Vec<Sample>,
     /// Samples taken in a given order (a bag order); each sample is in one at most.
@@ -118,6 +120,30 @@ pub enum Order {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OnUnreachable {
     Skip,
+    Abort,
+}
+
+/// A sample that fails at its stop (the robot stands out of tolerance, or the arm command
+/// fails or times out) is tried `retries` more times, then `then` follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OnSampleFailure {
+    pub retries: u8,
+    pub then: AfterRetries,
+}
+
+impl OnSampleFailure {
+    /// What a mission that says nothing gets: one retry, then the next sample.
+    pub const DEFAULT: OnSampleFailure = OnSampleFailure { retries: 1, then: AfterRetries::Skip };
+    /// The most retries a mission may ask for: each may cost an arm cycle and a re-approach.
+    pub const MOST_RETRIES: u8 = 10;
+}
+
+/// What follows a sample's last failed attempt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AfterRetries {
+    /// The sample is recorded as failed and the robot goes on to the next.
+    Skip,
+    /// The sample is recorded as failed and the mission ends there.
     Abort,
 }
 

@@ -6,8 +6,10 @@
 //! [`Vehicle`]; nothing here parses, plans or prints.
 
 pub mod journal;
+mod recorder;
 mod report;
 mod runner;
+pub mod sample_log;
 
 pub mod vehicle;
 
@@ -17,11 +19,12 @@ use crate::control::ControlConfig;
 use crate::mission::Mission;
 use crate::program::Program;
 
+pub use recorder::Recorder;
 pub use report::{
     Failure, PhaseReport, Report, SampleReport, SampleStatus, Totals, event_line, render_recap,
 };
 pub use runner::{
-    After, Detach, Directive, Event, ReplanReport, Status, Supervisor, run, supervise,
+    After, Detach, Directive, Event, ReplanReport, Status, Supervisor, Taking, run, supervise,
     supervise_after,
 };
 pub use vehicle::{GpsState, LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose};

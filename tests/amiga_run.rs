@@ -267,6 +267,13 @@ fn a_stopped_run_on_the_robot_continues_from_where_the_robot_stands() {
     assert_eq!(taken, "3 12.000 s-1\n3 16.000 s-2\n");
     let text = std::fs::read_to_string(&journal).expect("journal");
     assert_eq!(text.lines().filter(|l| l.starts_with("{\"kind\":\"vehicle\"")).count(), 2);
+    // Its sample log goes on where the first run's ended, in the computer's UTC.
+    let log = sample_log(&dir.path().join("run.samples.csv"));
+    let rows: Vec<(&str, &str, &str, &str)> = log
+        .iter()
+        .map(|r| (r[0].as_str(), r[1].as_str(), r[19].as_str(), r[21].as_str()))
+        .collect();
+    assert_eq!(rows, [("1", "s-1", "utc", "ok"), ("2", "s-2", "utc", "ok")]);
     // Replaying it on the simulator is refused.
     let sim = crate::support::furrow(
         &["run", path(&mission), "--headless", "--resume", path(&journal)],
@@ -274,6 +281,65 @@ fn a_stopped_run_on_the_robot_continues_from_where_the_robot_stands() {
     );
     assert_eq!(sim.status.code(), Some(1));
     assert!(crate::support::stderr(&sim).contains("cannot be replayed"));
+}
+
+/// A sample log's rows, each its fields, checked to have the log's columns.
+fn sample_log(path: &Path) -> Vec<Vec<String>> {
+    let mut reader = csv::Reader::from_path(path).expect("a sample log");
+    let header: Vec<&str> = reader.headers().expect("a header").iter().collect();
+    assert_eq!(header, furrow::sim::sample_log::COLUMNS);
+    assert_eq!(
+        (header[19], header[21], header[22], header[23]),
+        ("clock", "status", "why", "attempts")
+    );
+    reader.records().map(|r| r.expect("a row").iter().map(str::to_string).collect()).collect()
+}
+
+/// The arm's program fails: the first sample once (taken at the retry), the second every
+/// time (failed after its two attempts, the run going on); each attempt runs the program
+/// and the sample log counts them, with the program's own words for why.
+#[test]
+fn a_failing_arm_is_retried_and_its_attempts_logged() {
+    let (fake, _) = fake_at_start();
+    let (dir, mission, robot) = setup(&fake);
+    let (once, log) = (dir.path().join("s1.once"), dir.path().join("samples.txt"));
+    let script = format!(
+        "#!/bin/sh\necho \"$1 $2 $FURROW_SAMPLE_LABEL\" >> '{}'\ncase \"$FURROW_SAMPLE_LABEL\" in\n  s-1) [ -f '{once}' ] && exit 0; touch '{once}'; echo 'gripper jammed' >&2; exit 1;;\n  s-2) echo 'no stalk found' >&2; exit 3;;\nesac\n",
+        log.display(),
+        once = once.display()
+    );
+    std::fs::write(dir.path().join("sample.sh"), script).expect("script written");
+    let journal = dir.path().join("run.jsonl");
+    let args = ["run", path(&mission), "--vehicle", path(&robot), "--headless", "--go"];
+    let args: Vec<&str> = args.iter().copied().chain(["--journal", path(&journal)]).collect();
+    let (child, lines) = start(&args);
+    let status = finish(child, 90.0).expect("the run ends by itself");
+    let out: Vec<String> = lines.try_iter().collect();
+    assert_eq!(status.code(), Some(2), "a sample failed\n{}", out.join("\n"));
+    let taken = std::fs::read_to_string(&log).expect("samples taken");
+    assert_eq!(taken, "3 12.000 s-1\n3 12.000 s-1\n3 16.000 s-2\n3 16.000 s-2\n");
+    assert!(
+        out.iter().any(|l| l.contains("sample 1/2 (s-1): attempt 1 of 2 failed")
+            && l.contains("gripper jammed")),
+        "{out:#?}"
+    );
+    let text = std::fs::read_to_string(&journal).expect("journal");
+    assert_eq!(text.matches("{\"kind\":\"attempt\"").count(), 2, "{text}");
+    let rows = sample_log(&dir.path().join("run.samples.csv"));
+    assert_eq!(rows.len(), 2);
+    let (first, second) = (&rows[0], &rows[1]);
+    assert_eq!((first[1].as_str(), first[21].as_str(), first[23].as_str()), ("s-1", "ok", "2"));
+    assert_eq!(
+        (second[1].as_str(), second[21].as_str(), second[23].as_str()),
+        ("s-2", "failed", "2")
+    );
+    assert!(second[22].contains("no stalk found"), "{second:?}");
+    // Taken now, by the computer's clock.
+    let at =
+        time::OffsetDateTime::parse(&second[18], &time::format_description::well_known::Rfc3339)
+            .expect("an RFC 3339 time");
+    let age = (time::OffsetDateTime::now_utc() - at).as_seconds_f64();
+    assert!((0.0..120.0).contains(&age), "{at}");
 }
 
 #[test]

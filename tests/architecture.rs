@@ -30,7 +30,10 @@ const MAY_IMPORT: &[(&str, &[&str])] = &[
     ("bench", &["batch", "field", "planner", "robot"]),
     ("mission", &["field", "robot", "planner", "input", "snippet", "suggest"]),
     ("program", &["field", "robot", "planner", "mission", "gis", "units"]),
-    ("sim", &["field", "robot", "control", "planner", "mission", "program", "lines", "units"]),
+    (
+        "sim",
+        &["field", "robot", "control", "planner", "mission", "program", "lines", "units", "files"],
+    ),
     ("amiga", &["field", "robot", "control", "sim"]),
     ("live", &["field", "robot", "control", "planner", "mission", "program", "sim", "units"]),
     ("tui", &["field", "robot", "planner", "mission", "program", "sim", "live", "units"]),

@@ -41,6 +41,7 @@ fn line() -> impl Strategy<Value = String> {
         pad().prop_map(|p| format!("order{p}fastest")),
         pad().prop_map(|p| format!("cost{p}length")),
         Just("on unreachable abort".to_string()),
+        (pad(), 0u32..11).prop_map(|(p, n)| format!("on sample failure{p}retry {n}{p}then abort")),
         Just("finish at start".to_string()),
         (y(),).prop_map(|(y,)| format!("robot speed {y} m/s,turn 8 s")),
         (y(), y()).prop_map(|(a, b)| format!("sample at {a} N, {b} W using heuristic")),

@@ -21,6 +21,7 @@ mod paper;
 mod planners;
 mod properties;
 mod readme;
+mod records;
 mod sim;
 mod support;
 mod terminal;

@@ -296,7 +296,9 @@ fn operator(leave: bool) -> impl FnMut(&Update) -> Vec<RunCommand> + Send + 'sta
 fn header() -> Header {
     let path = Path::new("missions/demo.mission");
     let text = std::fs::read_to_string(path).expect("mission text");
-    Header::new("demo", path, &text, 1)
+    // One start for every journal made here: their lines are compared.
+    let started_utc = Some("2026-06-01T12:00:00Z".to_string());
+    Header { started_utc, ..Header::new("demo", path, &text, 1) }
 }
 
 fn lines(path: &Path) -> Vec<String> {

@@ -1,7 +1,8 @@
 //! The sample action on a real robot: the arm is not part of the Amiga's API, so a robot
 //! file names a program that takes a sample. furrow runs it with the robot at rest at the
 //! sample, waits for it at most its timeout, and takes exit status 0 as sampled; anything
-//! else fails the sample (and the mission's `on_unreachable` policy applies).
+//! else fails the sample (and the mission's `on_sample_failure` policy applies: a retry, then
+//! skip or abort).
 //!
 //! The program learns the sample from its arguments, where `{index}`, `{label}`, `{row}`,
 //! `{y_m}`, `{x_m}` and `{yaw_deg}` are replaced, and from its environment

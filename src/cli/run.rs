@@ -10,6 +10,7 @@ use super::common::{
     Force, compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
 };
 use crate::mission::Severity;
+use crate::sim::sample_log::{Clock, LogPaths, SampleLog, SampleLogError};
 use crate::sim::{SimConfig, journal};
 use crate::tui::headless;
 use crate::tui::term::{Drive, UiOptions, UiOutcome};
@@ -37,6 +38,10 @@ pub struct SimArgs {
     /// Continue the run this journal recorded, from its last completed sample.
     #[arg(long)]
     resume: Option<PathBuf>,
+    /// The sample log, a CSV (default: beside the journal, runs/NAME.samples.csv); for a
+    /// geo-referenced field its GeoJSON points go beside it (.geojson).
+    #[arg(long, value_name = "FILE")]
+    samples: Option<PathBuf>,
 }
 
 /// The arguments of `furrow run`.
@@ -57,6 +62,10 @@ pub struct RunArgs {
     /// Continue the run this journal recorded, from where it was left (paused, in the UI).
     #[arg(long)]
     resume: Option<PathBuf>,
+    /// The sample log, a CSV (default: beside the journal, runs/NAME.samples.csv); for a
+    /// geo-referenced field its GeoJSON points go beside it (.geojson).
+    #[arg(long, value_name = "FILE")]
+    samples: Option<PathBuf>,
     /// No terminal UI: print progress lines and the recap (also without a terminal).
     #[arg(long)]
     headless: bool,
@@ -79,9 +88,11 @@ pub struct RunArgs {
 
 /// `furrow sim`: headless, as fast as possible unless `--speed` says otherwise.
 pub fn sim(args: SimArgs) -> Result<(), CliError> {
-    let SimArgs { mission, speed, seed, json, force: Force { force }, journal, resume } = args;
+    let SimArgs { mission, speed, seed, json, force: Force { force }, journal, resume, samples } =
+        args;
     let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false, force };
-    run_mission(&mission, how, json.as_deref(), journal.as_deref(), resume.as_deref(), None)
+    let records = Records { json, journal, resume, samples };
+    run_mission(&mission, how, &records, None)
 }
 
 /// `furrow run`: the terminal UI when both stdin and stdout are a terminal (the keys come
@@ -93,6 +104,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         seed,
         journal,
         resume,
+        samples,
         headless,
         fps,
         json,
@@ -116,8 +128,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
     }
     let how = RunHow { speed, seed, fps, ui, force };
-    let (journal, resume) = (journal.as_deref(), resume.as_deref());
-    run_mission(&mission, how, json.as_deref(), journal, resume, vehicle.as_deref())
+    let records = Records { json, journal, resume, samples };
+    run_mission(&mission, how, &records, vehicle.as_deref())
 }
 
 /// How `furrow sim` and `furrow run` run a mission.
@@ -133,15 +145,52 @@ struct RunHow {
     force: bool,
 }
 
+/// The records a run leaves, as asked: the `--json` report, the journal (new or resumed)
+/// and the sample log.
+#[derive(Debug)]
+struct Records {
+    json: Option<PathBuf>,
+    journal: Option<PathBuf>,
+    resume: Option<PathBuf>,
+    samples: Option<PathBuf>,
+}
+
+/// The run's sample log: a new one, or for a resumed run the one it wrote, kept to the
+/// samples its journal finished. A real robot's times are UTC; a simulated run's count the
+/// simulated time from the run's start.
+fn sample_log(
+    journal: &journal::Journal,
+    mission: &crate::mission::Mission,
+    records: &Records,
+    force: bool,
+    on_robot: bool,
+) -> Result<SampleLog, CliError> {
+    let paths = match &records.samples {
+        Some(file) => LogPaths::at(file),
+        None => LogPaths::beside(journal.path()),
+    };
+    let clock = if on_robot { Clock::Utc } else { Clock::simulated(journal.started_utc()) };
+    let failed = |e: SampleLogError| CliError::Journal(e.to_string());
+    if records.resume.is_none() {
+        return SampleLog::create(paths, mission, clock, force).map_err(failed);
+    }
+    let finished = journal.samples_finished();
+    let (log, note) = SampleLog::resume(paths, mission, clock, finished).map_err(failed)?;
+    if let Some(note) = note {
+        say(&format!("recovered: {note}"));
+    }
+    Ok(log)
+}
+
 /// `furrow sim` and `furrow run`: the mission live on the simulated robot, journaled.
 fn run_mission(
     path: &Path,
     how: RunHow,
-    json: Option<&Path>,
-    journal_path: Option<&Path>,
-    resume: Option<&Path>,
+    records: &Records,
     vehicle: Option<&Path>,
 ) -> Result<(), CliError> {
+    let json = records.json.as_deref();
+    let (journal_path, resume) = (records.journal.as_deref(), records.resume.as_deref());
     let valid = how.speed >= 0.0 && how.speed.is_finite() && how.fps > 0.0 && how.fps.is_finite();
     if !valid {
         return Err(CliError::Usage("--speed must be 0 or more and --fps more than 0".into()));
@@ -152,8 +201,9 @@ fn run_mission(
     let (checked, mission, program) = compile_file(path)?;
     // The field file is an input too; known once the mission is checked, before the run.
     let inputs = inputs_of(path, &checked);
-    if let Some(out) = json {
-        crate::files::check_output(out, &inputs, how.force).map_err(output_failure)?;
+    for out in json.iter().chain(records.samples.as_deref().iter()) {
+        crate::files::check_output(out, &inputs, how.force || resume.is_some())
+            .map_err(output_failure)?;
     }
     let extra = program_diagnostics(&mission, &program, &checked.map);
     // Printed before the UI takes the screen, so they are there again when it gives it back.
@@ -202,11 +252,23 @@ fn run_mission(
                 Some(file) => file.to_path_buf(),
                 None => journal::default_path(path).map_err(journal_error)?,
             };
+            // Before the journal is made, so a refused log leaves nothing behind (a journal
+            // that exists is refused first, with how to resume it).
+            let log =
+                records.samples.as_deref().map_or_else(|| LogPaths::beside(&file), LogPaths::at);
+            if !file.exists() {
+                SampleLog::check_free(&log, &mission.field, how.force)
+                    .map_err(|e| CliError::Journal(e.to_string()))?;
+            }
             let journal = journal::Journal::create(&file, &header).map_err(journal_error)?;
             say(&format!("journal: {}", file.display()));
             journal
         }
     };
+    let sample_log = sample_log(&journal, &mission, records, how.force, vehicle.is_some())?;
+    say(&format!("sample log: {}", sample_log.paths().csv.display()));
+    let log_file = sample_log.paths().csv.clone();
+    journal.keep_samples(sample_log);
     let (drive, mission) = match connected {
         Some(c) => {
             journal.record_vehicle(&c.vehicle_line).map_err(journal_error)?;
@@ -247,6 +309,7 @@ fn run_mission(
         crate::sim::render_recap(&report, Some(started.elapsed().as_secs_f64()))
     );
     say(&format!("journal: {}", journal_file.display()));
+    say(&format!("sample log: {}", log_file.display()));
     if report.detached.is_some() {
         let on_robot =
             vehicle.map_or(String::new(), |file| format!(" --vehicle {}", file.display()));

@@ -292,6 +292,8 @@ mod tests {
             planned_m: 0.0,
             driven_m: 0.0,
             cross_track_m: 0.0,
+            heading_error_rad: 0.0,
+            command: Default::default(),
             max_cross_track_m: 0.0,
             min_clearance_m: None,
             fault: None,

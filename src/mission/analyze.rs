@@ -4,6 +4,7 @@
 //! one run reports every independent problem of a file.
 
 mod order;
+mod policy;
 mod resolve;
 
 use std::collections::HashMap;
@@ -137,6 +138,7 @@ impl Analyzer<'_> {
                 Some("abort") => OnUnreachable::Abort,
                 _ => OnUnreachable::Skip,
             });
+        let on_sample_failure = self.on_sample_failure(raw.on_sample_failure.as_ref());
         let start = match &raw.start {
             Some(start) => field.as_ref().and_then(|f| self.pose(&start.value, f, "start")),
             None if raw.unreadable.contains(&Part::Start) => None,
@@ -193,6 +195,7 @@ impl Analyzer<'_> {
             order: order?,
             cost: cost?,
             on_unreachable: on_unreachable?,
+            on_sample_failure: on_sample_failure?,
             finish: finish?,
             samples,
             sequences,

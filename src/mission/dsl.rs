@@ -8,8 +8,8 @@ use pest::iterators::Pair;
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
 use super::raw::{
-    BudgetUnit, Part, RawBudget, RawFinish, RawMission, RawPose, RawSample, RawSequence, RawTarget,
-    RobotKey, Syntax, TourKey,
+    BudgetUnit, Part, RawBudget, RawFinish, RawMission, RawPose, RawSample, RawSampleFailure,
+    RawSequence, RawTarget, RobotKey, Syntax, TourKey,
 };
 use super::source::{Source, Span, Spanned};
 
@@ -57,6 +57,7 @@ pub enum Statement {
     Order(Spanned<String>),
     Cost(Spanned<String>),
     OnUnreachable(Spanned<String>),
+    OnSampleFailure(RawSampleFailure),
     Finish(RawFinish),
     Sample(RawSample),
     Sequence(RawSequence),
@@ -160,7 +161,7 @@ fn syntax_error(e: &pest::error::Error<Rule>, text: &str, offset: usize) -> Miss
 fn words(rule: Rule) -> &'static str {
     match rule {
         Rule::statement | Rule::line => {
-            "a statement (mission, planner, robot, start, order, cost, on unreachable, finish, sample, sequence, budget or tour)"
+            "a statement (mission, planner, robot, start, order, cost, on unreachable, on sample failure, finish, sample, sequence, budget or tour)"
         }
         Rule::mission_stmt | Rule::kw_mission => "`mission`",
         Rule::planner_stmt | Rule::kw_planner => "`planner`",
@@ -169,6 +170,9 @@ fn words(rule: Rule) -> &'static str {
         Rule::order_stmt | Rule::kw_order => "`order`",
         Rule::cost_stmt | Rule::kw_cost => "`cost`",
         Rule::unreachable_stmt | Rule::kw_unreachable => "`unreachable`",
+        Rule::sample_failure_stmt | Rule::kw_failure => "`failure`",
+        Rule::kw_retry => "`retry` and a count, as in `retry 1 then skip`",
+        Rule::kw_then => "`then skip` or `then abort`",
         Rule::finish_stmt | Rule::kw_finish => "`finish`",
         Rule::sample_stmt | Rule::kw_sample => "`sample`",
         Rule::sequence_stmt | Rule::kw_sequence => "`sequence`",
@@ -294,6 +298,10 @@ fn lower_statement(
         }
         Rule::cost_stmt => Statement::Cost(text(vals.next()?, offset)),
         Rule::unreachable_stmt => Statement::OnUnreachable(text(vals.next()?, offset)),
+        Rule::sample_failure_stmt => Statement::OnSampleFailure(RawSampleFailure {
+            retry: Some(integer(vals.next()?, offset)),
+            then: vals.next().map(|then| text(then, offset)),
+        }),
         Rule::finish_stmt => Statement::Finish(match find(Rule::lane_pose) {
             Some(p) => RawFinish::Pose(pose(p, offset)?),
             None if has(Rule::kw_stay) => RawFinish::Stay,
@@ -376,6 +384,9 @@ fn is_keyword(rule: Rule) -> bool {
             | Rule::kw_order
             | Rule::kw_cost
             | Rule::kw_unreachable
+            | Rule::kw_failure
+            | Rule::kw_retry
+            | Rule::kw_then
             | Rule::kw_finish
             | Rule::kw_stay
             | Rule::kw_sample
@@ -492,6 +503,10 @@ pub fn lower(file: &DslFile) -> (RawMission, Vec<MissionError>) {
             Statement::OnUnreachable(u) => {
                 once(&mut errors, raw.on_unreachable.is_some(), at, "`on unreachable`");
                 raw.on_unreachable = Some(u.clone());
+            }
+            Statement::OnSampleFailure(f) => {
+                once(&mut errors, raw.on_sample_failure.is_some(), at, "`on sample failure`");
+                raw.on_sample_failure = Some(Spanned::new(f.clone(), at));
             }
             Statement::Finish(f) => {
                 once(&mut errors, raw.finish.is_some(), at, "the finish");

@@ -24,6 +24,9 @@ pub struct RawMission {
     /// `time` or `length`.
     pub cost: Option<Spanned<String>>,
     pub on_unreachable: Option<Spanned<String>>,
+    /// `on sample failure retry 2 then abort`: how often a failed sample is tried again, and
+    /// what follows the last failure.
+    pub on_sample_failure: Option<Spanned<RawSampleFailure>>,
     pub finish: Option<Spanned<RawFinish>>,
     pub samples: Vec<Spanned<RawSample>>,
     /// Samples to take in a given order, by their labels.
@@ -57,6 +60,7 @@ impl RawMission {
             order: None,
             cost: None,
             on_unreachable: None,
+            on_sample_failure: None,
             finish: None,
             samples: Vec::new(),
             sequences: Vec::new(),
@@ -65,6 +69,14 @@ impl RawMission {
             unreadable: Vec::new(),
         }
     }
+}
+
+/// A sample-failure policy as written; a part left out takes the default (YAML only: the
+/// mission language always says how often to retry).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawSampleFailure {
+    pub retry: Option<Spanned<i64>>,
+    pub then: Option<Spanned<String>>,
 }
 
 /// A robot-profile setting.

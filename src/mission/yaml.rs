@@ -13,8 +13,8 @@ pub use write::write;
 
 use super::mission_error::{MissionError, MissionErrorKind as K};
 use super::raw::{
-    BudgetUnit, Part, RawBudget, RawFinish, RawMission, RawPose, RawSample, RawSequence, RawTarget,
-    RobotKey, Syntax, TourKey,
+    BudgetUnit, Part, RawBudget, RawFinish, RawMission, RawPose, RawSample, RawSampleFailure,
+    RawSequence, RawTarget, RobotKey, Syntax, TourKey,
 };
 use super::source::{Source, Span, Spanned};
 
@@ -27,6 +27,7 @@ const TOP_KEYS: &[&str] = &[
     "order",
     "cost",
     "on_unreachable",
+    "on_sample_failure",
     "finish",
     "samples",
     "sequences",
@@ -35,6 +36,7 @@ const TOP_KEYS: &[&str] = &[
     "tour",
 ];
 const TOUR_KEYS: &[&str] = &["seed", "rounds"];
+const SAMPLE_FAILURE_KEYS: &[&str] = &["retry", "then"];
 const ROBOT_KEYS: &[&str] = &[
     "speed_mps",
     "reverse_speed_mps",
@@ -122,6 +124,17 @@ impl Reader<'_> {
                 "order" => raw.order = self.string(value, "order"),
                 "cost" => raw.cost = self.string(value, "cost"),
                 "on_unreachable" => raw.on_unreachable = self.string(value, "on_unreachable"),
+                "on_sample_failure" => {
+                    let entries = self.entries(value, "`on_sample_failure`", SAMPLE_FAILURE_KEYS);
+                    let mut policy = RawSampleFailure { retry: None, then: None };
+                    for (key, value) in entries.unwrap_or_default() {
+                        match key.value {
+                            "retry" => policy.retry = self.integer(value, "retry"),
+                            _ => policy.then = self.string(value, "then"),
+                        }
+                    }
+                    raw.on_sample_failure = Some(Spanned::new(policy, self.span(value)));
+                }
                 "robot" => raw.robot = self.robot(value),
                 "start" => {
                     raw.start =

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use super::sample_log::{SampleLog, SampleLogError};
 use super::{Directive, Event, LinkState, PhaseReport, ReplanReport, SampleReport};
 use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
 
@@ -31,6 +32,10 @@ pub struct Header {
     /// SHA-256 of the mission file's text.
     pub mission_sha256: String,
     pub seed: u64,
+    /// When the run began (RFC 3339, UTC): a simulated run's sample log counts its clock from
+    /// here. Not part of what makes a run the same (journals from before have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub started_utc: Option<String>,
 }
 
 impl Header {
@@ -44,6 +49,7 @@ impl Header {
             mission_file: canonical(mission_file),
             mission_sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
             seed,
+            started_utc: Some(super::sample_log::now_utc()),
         }
     }
 
@@ -89,6 +95,15 @@ enum Line<'a> {
     Phase(&'a PhaseReport),
     Sample(&'a SampleReport),
     Operator(OperatorLine),
+    /// A failed attempt at a sample, tried again (the mission's `on_sample_failure`).
+    Attempt {
+        time_s: f64,
+        visit: usize,
+        sample: usize,
+        attempt: u32,
+        of: u32,
+        why: &'a str,
+    },
     Replan {
         time_s: f64,
         #[serde(flatten)]
@@ -129,6 +144,14 @@ pub fn line(event: &Event) -> String {
             held: *held,
             directive: *directive,
         }),
+        Event::SampleAttempt { time_s, visit, sample, attempt, of, why, .. } => Line::Attempt {
+            time_s: *time_s,
+            visit: *visit,
+            sample: *sample,
+            attempt: *attempt,
+            of: *of,
+            why,
+        },
         Event::Replanned { time_s, replan } => Line::Replan { time_s: *time_s, replan },
         Event::Fault { tick, time_s, why, link } => {
             Line::Fault { tick: *tick, time_s: *time_s, why, link: link.as_ref() }
@@ -228,6 +251,8 @@ pub enum JournalError {
         "{path} records a run on the simulator; resume it without --vehicle (a real robot continues only its own runs)"
     )]
     NotOnRobot { path: String },
+    #[error(transparent)]
+    Samples(#[from] SampleLogError),
 }
 
 /// An open journal, appending.
@@ -242,6 +267,12 @@ pub struct Journal {
     diverged: Option<usize>,
     /// Where a resumed journal is cut back to before its first new line.
     truncate_at: Option<u64>,
+    /// The header, as the journal holds it.
+    header: Header,
+    /// The run's sample log, written after each sample's journal line.
+    samples: Option<SampleLog>,
+    /// Samples finished by the runs a real robot's journal continues (not replayed).
+    continued_samples: usize,
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> JournalError + '_ {
@@ -254,7 +285,7 @@ pub const RUNS_DIR: &str = "runs";
 
 /// A free journal path in `runs/` beside the mission (the folder made if missing):
 /// `runs/NAME.journal.jsonl`, or `runs/NAME.journal.2.jsonl` and so on, so an earlier run's
-/// journal is never overwritten.
+/// journal (or sample log) is never overwritten.
 pub fn default_path(mission_file: &Path) -> Result<PathBuf, JournalError> {
     let stem = mission_file.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
     let dir = mission_file.parent().unwrap_or(Path::new("")).join(RUNS_DIR);
@@ -267,7 +298,9 @@ pub fn default_path(mission_file: &Path) -> Result<PathBuf, JournalError> {
             format!("{stem}.journal.{n}.jsonl")
         };
         let path = dir.join(name);
-        if !path.exists() {
+        // Free for its sample log too, which goes beside it.
+        let log = super::sample_log::LogPaths::beside(&path);
+        if !path.exists() && !log.csv.exists() && !log.geojson.exists() {
             return Ok(path);
         }
         n += 1;
@@ -291,6 +324,9 @@ impl Journal {
             next_line: 2,
             diverged: None,
             truncate_at: None,
+            header: header.clone(),
+            samples: None,
+            continued_samples: 0,
         };
         let text = serde_json::to_string(header).unwrap_or_default();
         journal.write(&text, true)?;
@@ -340,6 +376,9 @@ impl Journal {
             next_line: 2,
             diverged: None,
             truncate_at: Some(end),
+            header: serde_json::from_str(&lines[0].1).unwrap_or_else(|_| header.clone()),
+            samples: None,
+            continued_samples: 0,
         };
         Ok((journal, note))
     }
@@ -373,6 +412,8 @@ impl Journal {
         if let Some(expected) = self.expected.pop_front() {
             if expected != text {
                 self.diverged = Some(self.next_line);
+            } else {
+                self.log_sample(event)?;
             }
             self.next_line += 1;
             return Ok(false);
@@ -383,7 +424,40 @@ impl Journal {
         );
         self.write(&text, flush)?;
         self.next_line += 1;
+        self.log_sample(event)?;
         Ok(true)
+    }
+
+    /// The sample log's row of a finished sample, after its journal line: new, or one a
+    /// replay finds missing (the log holds each visit once).
+    fn log_sample(&mut self, event: &Event) -> Result<(), JournalError> {
+        if let (Some(log), Event::SampleDone { time_s, visit, sample, taking }) =
+            (&mut self.samples, event)
+        {
+            log.record(*visit, sample, taking, *time_s)?;
+        }
+        Ok(())
+    }
+
+    /// Keeps `log` as this run's sample log from here on.
+    pub fn keep_samples(&mut self, log: SampleLog) {
+        self.samples = Some(log);
+    }
+
+    pub fn sample_log(&self) -> Option<&SampleLog> {
+        self.samples.as_ref()
+    }
+
+    /// The samples the journal holds as finished (for a resumed run, those the replay will
+    /// match): its sample log keeps as many rows.
+    pub fn samples_finished(&self) -> usize {
+        let kept = self.expected.iter().filter(|l| l.starts_with("{\"kind\":\"sample\"")).count();
+        kept + self.continued_samples
+    }
+
+    /// When the run began, as the journal's header says.
+    pub fn started_utc(&self) -> Option<&str> {
+        self.header.started_utc.as_deref()
     }
 
     /// The divergence found while replaying, if any.

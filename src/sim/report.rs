@@ -18,8 +18,11 @@ pub struct Report {
     pub phases: Vec<PhaseReport>,
     pub failures: Vec<Failure>,
     pub totals: Totals,
-    /// The mission stopped early (`on_unreachable: abort`).
+    /// The mission stopped early (`on_unreachable: abort`, or `on_sample_failure` ending in
+    /// `then abort`); why, in `abort_why`.
     pub aborted: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub abort_why: Option<&'static str>,
     /// The run was left before its end (the operator quit, a hangup): its journal resumes it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub detached: Option<super::Detach>,
@@ -107,12 +110,17 @@ pub struct Totals {
 /// mission's index where it differs and the label: `sample 3 (mission #5, plot-101)`.
 /// `of` is the count it is out of (`3/9`), where one is wanted.
 pub fn sample_name(visit: usize, sample: &SampleReport, of: Option<usize>) -> String {
+    named(visit, sample.index, sample.label.as_deref(), of)
+}
+
+/// [`sample_name`] of the sample the mission numbers `index`, labelled `label`.
+fn named(visit: usize, index: usize, label: Option<&str>, of: Option<usize>) -> String {
     let of = of.map(|n| format!("/{n}")).unwrap_or_default();
-    let tag = match (&sample.label, visit == sample.index) {
+    let tag = match (label, visit == index) {
         (None, true) => String::new(),
-        (None, false) => format!(" (mission #{})", sample.index),
+        (None, false) => format!(" (mission #{index})"),
         (Some(label), true) => format!(" ({label})"),
-        (Some(label), false) => format!(" (mission #{}, {label})", sample.index),
+        (Some(label), false) => format!(" (mission #{index}, {label})"),
     };
     format!("sample {visit}{of}{tag}")
 }
@@ -121,16 +129,24 @@ pub fn sample_name(visit: usize, sample: &SampleReport, of: Option<usize>) -> St
 /// sample count. Returns the event's time and the text.
 pub fn event_line(event: &Event, total: usize) -> (f64, String) {
     match event {
-        Event::SampleDone { time_s, visit, sample } => {
+        Event::SampleDone { time_s, visit, sample, taking } => {
+            let after = match taking.attempts {
+                0 | 1 => String::new(),
+                n => format!(" after {n} attempts"),
+            };
             let what = match &sample.status {
                 SampleStatus::Ok { y_error_m, .. } => {
-                    format!("ok, stopped {y_error_m:.3} m from it")
+                    format!("ok{after}, stopped {y_error_m:.3} m from it")
                 }
                 SampleStatus::Skipped { why } => format!("skipped: {why}"),
-                SampleStatus::Failed { why } => format!("FAILED: {why}"),
+                SampleStatus::Failed { why } => format!("FAILED{after}: {why}"),
             };
             let at = format!("row {} at {} m", sample.row, sample.y_m);
             (*time_s, format!("{} {at}: {what}", sample_name(*visit, sample, Some(total))))
+        }
+        Event::SampleAttempt { time_s, visit, sample, label, attempt, of, why } => {
+            let name = named(*visit, *sample, label.as_deref(), Some(total));
+            (*time_s, format!("{name}: attempt {attempt} of {of} failed: {why}; trying again"))
         }
         Event::PhaseDone { time_s, phase } => {
             (*time_s, format!("{} done ({})", phase.phase, phase.controller))
@@ -195,7 +211,8 @@ pub fn render_recap(report: &Report, wall_s: Option<f64>) -> String {
     let clearance = t.min_clearance_m.map_or("-".to_string(), |c| format!("{c:.3} m"));
     let _ = writeln!(out, "crops     min clearance {clearance}");
     if report.aborted {
-        let _ = writeln!(out, "the mission aborted (on_unreachable: abort)");
+        let why = report.abort_why.unwrap_or("a sample failed");
+        let _ = writeln!(out, "the mission aborted: {why}");
     }
     if let Some(why) = report.detached {
         let _ = writeln!(
@@ -278,6 +295,7 @@ mod tests {
             failures: Vec::new(),
             totals,
             aborted: false,
+            abort_why: None,
             detached: None,
         };
         let recap = render_recap(&report, None);

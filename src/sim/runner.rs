@@ -8,19 +8,22 @@
 //! directive is reported back as an [`Event::Operator`] with its tick, so a journal can replay
 //! an operated run exactly. A run without a supervisor ([`run`]) takes no directives.
 //!
-//! One file a job: [`protocol`] (events, directives, the supervisor), `phases` (driving
-//! each kind of phase), `measure` (what is measured, and the reports made of it); this file
+//! One file a job: [`protocol`] (events, directives, the supervisor), `directives`
+//! (taking them, holding, skipping and replanning), `phases` (driving each kind of phase),
+//! `measure` (what is measured, and the reports made of it); this file
 //! is the loop over the program's steps and the control period every phase goes through.
 //! The replan policy is the program's (`program::next_planner`, `program::fewer_samples`).
 
+mod directives;
 mod measure;
 mod phases;
 pub mod protocol;
 
-use crate::control::{Command, Estimator, Limits};
-use crate::mission::{Mission, OnUnreachable};
+use crate::control::pid::facing_yaw;
+use crate::control::{Command, Estimator, Limits, wrap};
+use crate::mission::{AfterRetries, Mission, OnUnreachable};
 use crate::planner::{Heading, LanePose};
-use crate::program::{self, Direction, Outcome, Phase, Program, Replan, Trip};
+use crate::program::{self, Direction, Outcome, Phase, Program, Trip};
 use crate::robot::{FieldPose, clearance};
 
 use super::SimConfig;
@@ -30,7 +33,7 @@ use measure::{Measure, PhaseHead, PhaseStats, Problem};
 use phases::SampleAt;
 use protocol::{Listener, Pending};
 
-pub use protocol::{Detach, Directive, Event, ReplanReport, Status, Supervisor};
+pub use protocol::{Detach, Directive, Event, ReplanReport, Status, Supervisor, Taking};
 
 /// Runs `program` on `vehicle` and reports what happened.
 pub fn run<V: Vehicle + ?Sized>(
@@ -110,7 +113,7 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
             link,
         },
     };
-    let mut aborted = false;
+    let mut abort = None;
     loop {
         if r.s.op.pending.detach.is_some() {
             break;
@@ -121,25 +124,35 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
         }
         let Some(step) = r.s.cursor.program.steps.get(r.s.cursor.next).cloned() else { break };
         let index = step.sample + 1;
-        let status = match &step.outcome {
+        let (status, taking, gave_up) = match &step.outcome {
             Outcome::Planned(trip) => match r.trip(Some(index), trip) {
-                TripEnd::Done(status) => status,
+                TripEnd::Done(done) => (done.status, done.taking, done.gave_up),
                 TripEnd::Interrupted => continue,
             },
-            Outcome::Skipped { why } => SampleStatus::Skipped { why: why.clone() },
-            Outcome::Failed { why } => SampleStatus::Failed { why: why.clone() },
+            Outcome::Skipped { why } => {
+                (SampleStatus::Skipped { why: why.clone() }, Taking::default(), false)
+            }
+            Outcome::Failed { why } => {
+                (SampleStatus::Failed { why: why.clone() }, Taking::default(), false)
+            }
         };
         let failed = matches!(status, SampleStatus::Failed { .. });
-        r.finish_sample(&step, status);
-        if failed
+        r.finish_sample(&step, status, taking);
+        abort = if gave_up && mission.on_sample_failure.then == AfterRetries::Abort {
+            Some("a sample failed at its last attempt (on_sample_failure: then abort)")
+        } else if failed
             && (mission.on_unreachable == OnUnreachable::Abort
                 || r.s.cursor.program.aborted_at.is_some())
         {
-            aborted = true;
+            Some("a sample failed (on_unreachable: abort)")
+        } else {
+            None
+        };
+        if abort.is_some() {
             break;
         }
     }
-    if !aborted
+    if abort.is_none()
         && r.s.op.pending.detach.is_none()
         && let Some(trip) = r.s.cursor.program.finish.clone()
     {
@@ -156,15 +169,24 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
         phases: s.measure.phases,
         failures: s.measure.failures,
         totals,
-        aborted,
+        aborted: abort.is_some(),
+        abort_why: abort,
         detached: s.op.pending.detach,
     }
 }
 
 enum TripEnd {
-    Done(SampleStatus),
+    Done(Done),
     /// Left for a pending skip, replan or detach; the robot is at rest at `Cursor::at`.
     Interrupted,
+}
+
+/// A trip driven to its end: the sample's status, how it was taken, and whether its
+/// attempts at the stop were all used up (the mission's `on_sample_failure` follows).
+struct Done {
+    status: SampleStatus,
+    taking: Taking,
+    gave_up: bool,
 }
 
 /// The runner's state: the drive's, what is measured, where in the program the run is, and
@@ -230,6 +252,9 @@ impl State {
             planned_m: m.planned_m,
             driven_m: m.driven_m,
             cross_track_m: m.xte_now_m,
+            heading_error_rad: wrap(vehicle.true_pose().yaw_rad - facing_yaw(self.drive.facing_up))
+                .abs(),
+            command: self.drive.previous,
             max_cross_track_m: m.max_xte_m(),
             min_clearance_m: m.min_clearance_m,
             fault: self.op.fault.as_deref(),
@@ -263,42 +288,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         }
     }
 
-    /// Records a directive; the phases carry it out at their next safe point.
-    fn take(&mut self, directive: Directive) {
-        let time_s = self.vehicle.time_s();
-        let held = self.s.op.paused;
-        self.emit(Event::Operator { tick: self.s.cursor.tick, time_s, held, directive });
-        let pending = &mut self.s.op.pending;
-        match directive {
-            Directive::Pause => pending.pause = true,
-            Directive::Resume | Directive::Speed { .. } => {}
-            // On the way to the finish there is no sample left to skip or replan.
-            Directive::Skip | Directive::Replan if self.s.cursor.on_finish => {}
-            Directive::Skip => pending.skip = true,
-            Directive::Replan => pending.replan = true,
-            Directive::Detach { why } => pending.detach = Some(why),
-        }
-    }
-
-    /// Waits, at rest, for the supervisor to resume (or skip, replan, detach).
-    fn hold(&mut self) {
-        self.s.op.paused = true;
-        loop {
-            self.s.link = self.vehicle.link();
-            let status = self.s.status(&*self.vehicle);
-            let directive = self.sup.wait(&status);
-            self.take(directive);
-            if !matches!(directive, Directive::Pause | Directive::Speed { .. }) {
-                break;
-            }
-        }
-        self.s.op.paused = false;
-        self.s.op.pending.pause = false;
-        // A fault still there after the resume is reported again.
-        self.s.op.fault = None;
-    }
-
-    fn finish_sample(&mut self, step: &program::Step, status: SampleStatus) {
+    fn finish_sample(&mut self, step: &program::Step, status: SampleStatus, taking: Taking) {
         let sample = SampleReport {
             index: step.sample + 1,
             row: step.row,
@@ -310,59 +300,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         self.s.cursor.next += 1;
         let time_s = self.vehicle.time_s();
         let visit = self.s.cursor.samples.len();
-        self.emit(Event::SampleDone { time_s, visit, sample });
-    }
-
-    /// Carries out a pending skip or replan: the robot is at rest at `State::at`.
-    fn redirect(&mut self) {
-        let (skip, replan) = (self.s.op.pending.skip, self.s.op.pending.replan);
-        self.s.op.pending.skip = false;
-        self.s.op.pending.replan = false;
-        if skip && let Some(step) = self.s.cursor.program.steps.get(self.s.cursor.next).cloned() {
-            self.finish_sample(
-                &step,
-                SampleStatus::Skipped { why: "skipped by the operator".into() },
-            );
-        }
-        let rest = &self.s.cursor.program.steps
-            [self.s.cursor.next.min(self.s.cursor.program.steps.len())..];
-        let mut samples: Vec<usize> = rest.iter().map(|s| s.sample).collect();
-        samples.sort_unstable();
-        let before = rest.iter().filter(|s| matches!(s.outcome, Outcome::Planned(_))).count();
-        let current = self.s.op.planner.unwrap_or(self.s.cursor.program.planner);
-        let (reason, asked) = if replan {
-            (
-                "the operator asked for the next planner",
-                Some(program::next_planner(current, &self.mission.field, &self.mission.robot)),
-            )
-        } else {
-            ("the operator skipped a sample", self.s.op.planner)
-        };
-        let what = Replan { start: self.s.cursor.at, samples, planner: asked };
-        let mut program = self.sup.replan(self.mission, &what);
-        let mut refused = None;
-        // The replan policy (`program::fewer_samples`): never a plan of fewer samples.
-        if replan
-            && let Some(fewer) = program::fewer_samples(&program, program.planner, current, before)
-        {
-            refused = Some(format!("{fewer}; keeping {current}"));
-            program = self.sup.replan(self.mission, &Replan { planner: self.s.op.planner, ..what });
-        } else if replan {
-            self.s.op.planner = asked;
-        }
-        let replan = ReplanReport {
-            reason,
-            asked: asked.unwrap_or(current),
-            planner: self.s.op.planner.unwrap_or(program.planner),
-            samples: program.totals.samples,
-            planned: program.totals.planned,
-            length_m: program.totals.length_m,
-            refused,
-        };
-        self.s.cursor.program = program;
-        self.s.cursor.next = 0;
-        let time_s = self.vehicle.time_s();
-        self.emit(Event::Replanned { time_s, replan });
+        self.emit(Event::SampleDone { time_s, visit, sample, taking });
     }
 
     /// Drives one trip; returns the sample's status (for the finish trip, the status is
@@ -370,6 +308,8 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     fn trip(&mut self, sample: Option<usize>, trip: &Trip) -> TripEnd {
         self.s.measure.planned_m += trip.length_m;
         let mut first_problem: Option<String> = None;
+        let mut taking = Taking { planned: Some(trip.end), ..Taking::default() };
+        let mut gave_up = false;
         for (n, phase) in trip.phases.iter().enumerate() {
             self.s.cursor.phase = Some(n);
             self.s.cursor.phase_driven_m = 0.0;
@@ -400,7 +340,13 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 Phase::Sample { row, y_m, dwell_s, label, .. } => {
                     let index = sample.unwrap_or(0);
                     let (row, y_m, dwell_s, label) = (*row, *y_m, *dwell_s, label.as_deref());
-                    Some(self.sample(trip, SampleAt { index, label, row, y_m, dwell_s }))
+                    let at = SampleAt { index, label, row, y_m, dwell_s };
+                    let (result, attempts) = self.sample(trip, at, &mut stats);
+                    taking.attempts = attempts;
+                    taking.stop_in_field = Some(self.vehicle.true_pose());
+                    // A detach at the sample is no failure of the sample's.
+                    gave_up = result.is_err() && self.s.op.pending.detach.is_none();
+                    Some(result)
                 }
             };
             let name = format!("phase {} ({})", n + 1, phase_name(phase));
@@ -471,7 +417,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         }
         self.s.cursor.phase = None;
         self.s.cursor.at = trip.end;
-        TripEnd::Done(match first_problem {
+        let status = match first_problem {
             None => {
                 let end = self.vehicle.true_pose();
                 let lane_x = self.mission.field.lane_x_m(trip.end.lane);
@@ -481,7 +427,8 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 }
             }
             Some(why) => SampleStatus::Failed { why },
-        })
+        };
+        TripEnd::Done(Done { status, taking, gave_up })
     }
 
     /// The filtered pose estimate.

@@ -42,7 +42,7 @@ pub trait Vehicle {
     }
     /// Takes the sample at `site`, the robot at rest there: the simulator stands still for
     /// the dwell; a real robot runs its arm's action and waits for its result. `Err` says
-    /// why the sample failed (the mission's `on_unreachable` policy then applies).
+    /// why the sample failed (the mission's `on_sample_failure` policy then applies).
     fn sample(&mut self, site: &SampleSite<'_>, dwell_s: f64) -> Result<(), String> {
         let _ = site;
         self.send(Command::default());

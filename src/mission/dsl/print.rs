@@ -53,6 +53,17 @@ pub fn statement_text(stmt: &Statement) -> String {
         Statement::Order(o) => format!("order {}", o.value.replace('-', " ")),
         Statement::Cost(c) => format!("cost {}", c.value),
         Statement::OnUnreachable(u) => format!("on unreachable {}", u.value),
+        Statement::OnSampleFailure(f) => {
+            // The language always says how often; YAML may leave it to the default.
+            let retry = f
+                .retry
+                .as_ref()
+                .map_or(crate::mission::OnSampleFailure::DEFAULT.retries.into(), |r| r.value);
+            match &f.then {
+                Some(then) => format!("on sample failure retry {retry} then {}", then.value),
+                None => format!("on sample failure retry {retry}"),
+            }
+        }
         Statement::Finish(RawFinish::Stay) => "finish stay".to_string(),
         Statement::Finish(RawFinish::Start) => "finish at start".to_string(),
         Statement::Finish(RawFinish::Pose(p)) => format!("finish at {}", pose_text(p)),
@@ -148,6 +159,9 @@ pub fn write(raw: &RawMission) -> String {
     }
     if let Some(u) = &raw.on_unreachable {
         stmts.push(Statement::OnUnreachable(u.clone()));
+    }
+    if let Some(f) = &raw.on_sample_failure {
+        stmts.push(Statement::OnSampleFailure(f.value.clone()));
     }
     if let Some(f) = &raw.finish {
         stmts.push(Statement::Finish(f.value.clone()));

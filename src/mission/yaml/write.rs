@@ -23,6 +23,8 @@ struct YamlMission<'a> {
     cost: Option<&'a str>,
     #[serde(skip_serializing_if = "Option::is_none")]
     on_unreachable: Option<&'a str>,
+    #[serde(skip_serializing_if = "serde_yaml::Mapping::is_empty")]
+    on_sample_failure: serde_yaml::Mapping,
     #[serde(skip_serializing_if = "Option::is_none")]
     finish: Option<serde_yaml::Value>,
     #[serde(skip_serializing_if = "serde_yaml::Mapping::is_empty")]
@@ -113,6 +115,15 @@ pub fn write(raw: &RawMission) -> Result<String, serde_yaml::Error> {
     for (key, value) in &raw.tour {
         tour.insert(key.word().into(), value.value.into());
     }
+    let mut on_sample_failure = serde_yaml::Mapping::new();
+    if let Some(f) = &raw.on_sample_failure {
+        if let Some(retry) = &f.value.retry {
+            on_sample_failure.insert("retry".into(), retry.value.into());
+        }
+        if let Some(then) = &f.value.then {
+            on_sample_failure.insert("then".into(), then.value.clone().into());
+        }
+    }
     let mission = YamlMission {
         mission: name(&raw.name).unwrap_or_default(),
         field: name(&raw.field).unwrap_or_default(),
@@ -126,6 +137,7 @@ pub fn write(raw: &RawMission) -> Result<String, serde_yaml::Error> {
             .map(|o| if o.value == "as listed" { "as-listed" } else { o.value.as_str() }),
         cost: name(&raw.cost),
         on_unreachable: name(&raw.on_unreachable),
+        on_sample_failure,
         finish: raw.finish.as_ref().map(|f| match &f.value {
             RawFinish::Stay => "stay".into(),
             RawFinish::Start => "start".into(),

@@ -103,6 +103,9 @@ impl Journal {
             next_line: lines.len() + 1,
             diverged: None,
             truncate_at: Some(offset),
+            header: serde_json::from_str(&lines[0].1).unwrap_or_else(|_| header.clone()),
+            samples: None,
+            continued_samples: done.len(),
         };
         Ok((journal, Continued { vehicle, done, note }))
     }
@@ -116,7 +119,7 @@ mod tests {
     fn sample(index: usize) -> Event {
         let status = SampleStatus::Ok { y_error_m: 0.01, lateral_error_m: 0.02 };
         let sample = SampleReport { index, row: 3, y_m: 12.0, label: Some("s".into()), status };
-        Event::SampleDone { time_s: 1.0, visit: 1, sample }
+        Event::SampleDone { time_s: 1.0, visit: 1, sample, taking: Default::default() }
     }
 
     #[test]

@@ -10,7 +10,7 @@ use crate::program::{Crossing, Phase, Trip};
 use crate::robot::FieldPose;
 
 use super::measure::{PhaseStats, Problem};
-use super::{Runner, Supervisor, Vehicle};
+use super::{Event, Runner, Supervisor, Vehicle};
 use crate::sim::SampleSite;
 
 impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
@@ -155,18 +155,53 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         self.s.drive.facing_up = up;
     }
 
-    /// Checks that the robot stands at the sample with the row on the arm side, then takes
-    /// the sample (the vehicle's [`Vehicle::sample`]: the simulator's dwell, a real robot's
-    /// arm); a robot that does not stand right dwells without sampling.
-    pub(super) fn sample(&mut self, trip: &Trip, site: SampleAt<'_>) -> Result<(), String> {
-        let SampleAt { index, label, row, y_m: y, dwell_s } = site;
+    /// Takes the sample at the trip's end, trying again as the mission's `on_sample_failure`
+    /// allows: an attempt whose stop was out of tolerance drives back to the sample first.
+    /// Returns the last attempt's result and the number of attempts.
+    pub(super) fn sample(
+        &mut self,
+        trip: &Trip,
+        site: SampleAt<'_>,
+        stats: &mut PhaseStats,
+    ) -> (Result<(), String>, u32) {
+        let of = 1 + u32::from(self.mission.on_sample_failure.retries);
+        let mut attempt = 1;
+        loop {
+            let (result, stood_wrong) = self.attempt(trip, &site);
+            let Err(why) = result else { return (Ok(()), attempt) };
+            if attempt == of || self.s.op.pending.detach.is_some() {
+                return (Err(why), attempt);
+            }
+            let time_s = self.vehicle.time_s();
+            let visit = self.s.cursor.samples.len() + 1;
+            let (sample, label) = (site.index, site.label.map(str::to_string));
+            self.emit(Event::SampleAttempt { time_s, visit, sample, label, attempt, of, why });
+            attempt += 1;
+            if stood_wrong {
+                let up = trip.end.heading == Heading::Up;
+                let ahead = (site.y_m - self.vehicle.true_pose().y_m) * if up { 1.0 } else { -1.0 };
+                self.follow_lane(trip.end.lane, site.y_m, up, ahead >= 0.0, stats);
+                if self.s.op.pending.detach.is_some() {
+                    let why = "not taken: the run was left at the sample".to_string();
+                    return (Err(why), attempt);
+                }
+            }
+        }
+    }
+
+    /// One attempt: checks that the robot stands at the sample with the row on the arm
+    /// side, then takes the sample (the vehicle's [`Vehicle::sample`]: the simulator's dwell,
+    /// a real robot's arm); a robot that does not stand right dwells without sampling.
+    /// Returns the result and whether it failed because of where the robot stood.
+    fn attempt(&mut self, trip: &Trip, site: &SampleAt<'_>) -> (Result<(), String>, bool) {
+        let SampleAt { index, label, row, y_m: y, dwell_s } = *site;
         let pose = self.vehicle.true_pose();
         let field = &self.mission.field;
         let lane_x = field.lane_x_m(trip.end.lane);
         let tol = self.config.sample_tol_m;
         let heading = wrap(pose.yaw_rad - facing_yaw(trip.end.heading == Heading::Up)).abs();
         let reach = self.mission.robot.arm_reach_m;
-        let result = if (pose.y_m - y).abs() > tol {
+        let stop = if (pose.y_m - y).abs() > tol {
             Err(format!(
                 "stopped {:.3} m from the sample's y (tolerance {tol} m)",
                 (pose.y_m - y).abs()
@@ -195,25 +230,26 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         while self.s.op.pending.detach.is_none() && self.faulted(false) {
             self.hold();
         }
-        if result.is_ok() && self.s.op.pending.detach.is_some() {
-            return Err("not taken: the run was left at the sample".to_string());
+        if stop.is_ok() && self.s.op.pending.detach.is_some() {
+            return (Err("not taken: the run was left at the sample".to_string()), false);
         }
-        match result {
+        match stop {
             Ok(()) => {
                 let pose_in_field = self.vehicle.true_pose();
                 let site = SampleSite { index, label, row, y_m: y, pose_in_field };
-                self.vehicle.sample(&site, dwell_s)
+                (self.vehicle.sample(&site, dwell_s), false)
             }
             Err(why) => {
                 self.vehicle.send(Command::default());
                 self.vehicle.advance(dwell_s);
-                Err(why)
+                (Err(why), true)
             }
         }
     }
 }
 
 /// A sample phase's sample: the mission's number (1-based; 0 for none), label, row and y.
+#[derive(Clone, Copy)]
 pub(super) struct SampleAt<'a> {
     pub index: usize,
     pub label: Option<&'a str>,

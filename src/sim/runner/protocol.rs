@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::mission::Mission;
-use crate::planner::PlannerKind;
+use crate::planner::{LanePose, PlannerKind};
 use crate::program::{self, Outcome, Program, Replan, Trip};
 use crate::robot::FieldPose;
 
@@ -25,6 +25,22 @@ pub enum Event {
         /// `sample`).
         visit: usize,
         sample: SampleReport,
+        /// Where it was planned and taken, and how often tried (for the sample log).
+        taking: Taking,
+    },
+    /// An attempt at a sample failed and the sample is tried again (the mission's
+    /// `on_sample_failure`); the last attempt's failure is the sample's own.
+    SampleAttempt {
+        time_s: f64,
+        /// The visit number the sample will have.
+        visit: usize,
+        /// The mission's index (1-based) and label.
+        sample: usize,
+        label: Option<String>,
+        /// This attempt (from 1) and how many there may be.
+        attempt: u32,
+        of: u32,
+        why: String,
     },
     /// A directive the runner took, at the tick it took it; `held`: while paused (from
     /// [`Supervisor::wait`], not [`Supervisor::poll`]).
@@ -48,6 +64,15 @@ pub enum Event {
         /// The robot's link and localisation then (a real robot's).
         link: Option<LinkState>,
     },
+}
+
+/// How a sample was taken: the stop its trip planned, where the robot stood at its last
+/// attempt, and how many attempts there were (0: never reached).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Taking {
+    pub planned: Option<LanePose>,
+    pub stop_in_field: Option<FieldPose>,
+    pub attempts: u32,
 }
 
 /// What a supervisor may ask of the run.
@@ -131,6 +156,10 @@ pub struct Status<'a> {
     pub planned_m: f64,
     pub driven_m: f64,
     pub cross_track_m: f64,
+    /// The heading's error from the way the robot faces along the rows, now.
+    pub heading_error_rad: f64,
+    /// The last command sent.
+    pub command: crate::control::Command,
     pub max_cross_track_m: f64,
     pub min_clearance_m: Option<f64>,
     /// The vehicle fault the run is paused for, until the operator resumes.
@@ -264,6 +293,8 @@ mod tests {
             planned_m: 0.0,
             driven_m: 0.0,
             cross_track_m: 0.0,
+            heading_error_rad: 0.0,
+            command: Default::default(),
             max_cross_track_m: 0.0,
             min_clearance_m: None,
             fault: None,

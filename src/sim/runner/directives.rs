@@ -1,0 +1,97 @@
+//! The operator's directives: taken at a tick, a pause held at rest, and a skip or replan
+//! carried out where the robot stands (the replan policy is the program's).
+
+use crate::program::{self, Outcome, Replan};
+
+use super::protocol::{Directive, Event, ReplanReport};
+use super::{Runner, SampleStatus, Supervisor, Taking, Vehicle};
+
+impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
+    /// Records a directive; the phases carry it out at their next safe point.
+    pub(super) fn take(&mut self, directive: Directive) {
+        let time_s = self.vehicle.time_s();
+        let held = self.s.op.paused;
+        self.emit(Event::Operator { tick: self.s.cursor.tick, time_s, held, directive });
+        let pending = &mut self.s.op.pending;
+        match directive {
+            Directive::Pause => pending.pause = true,
+            Directive::Resume | Directive::Speed { .. } => {}
+            // On the way to the finish there is no sample left to skip or replan.
+            Directive::Skip | Directive::Replan if self.s.cursor.on_finish => {}
+            Directive::Skip => pending.skip = true,
+            Directive::Replan => pending.replan = true,
+            Directive::Detach { why } => pending.detach = Some(why),
+        }
+    }
+
+    /// Waits, at rest, for the supervisor to resume (or skip, replan, detach).
+    pub(super) fn hold(&mut self) {
+        self.s.op.paused = true;
+        loop {
+            self.s.link = self.vehicle.link();
+            let status = self.s.status(&*self.vehicle);
+            let directive = self.sup.wait(&status);
+            self.take(directive);
+            if !matches!(directive, Directive::Pause | Directive::Speed { .. }) {
+                break;
+            }
+        }
+        self.s.op.paused = false;
+        self.s.op.pending.pause = false;
+        // A fault still there after the resume is reported again.
+        self.s.op.fault = None;
+    }
+
+    /// Carries out a pending skip or replan: the robot is at rest at `State::at`.
+    pub(super) fn redirect(&mut self) {
+        let (skip, replan) = (self.s.op.pending.skip, self.s.op.pending.replan);
+        self.s.op.pending.skip = false;
+        self.s.op.pending.replan = false;
+        if skip && let Some(step) = self.s.cursor.program.steps.get(self.s.cursor.next).cloned() {
+            self.finish_sample(
+                &step,
+                SampleStatus::Skipped { why: "skipped by the operator".into() },
+                Taking::default(),
+            );
+        }
+        let rest = &self.s.cursor.program.steps
+            [self.s.cursor.next.min(self.s.cursor.program.steps.len())..];
+        let mut samples: Vec<usize> = rest.iter().map(|s| s.sample).collect();
+        samples.sort_unstable();
+        let before = rest.iter().filter(|s| matches!(s.outcome, Outcome::Planned(_))).count();
+        let current = self.s.op.planner.unwrap_or(self.s.cursor.program.planner);
+        let (reason, asked) = if replan {
+            (
+                "the operator asked for the next planner",
+                Some(program::next_planner(current, &self.mission.field, &self.mission.robot)),
+            )
+        } else {
+            ("the operator skipped a sample", self.s.op.planner)
+        };
+        let what = Replan { start: self.s.cursor.at, samples, planner: asked };
+        let mut program = self.sup.replan(self.mission, &what);
+        let mut refused = None;
+        // The replan policy (`program::fewer_samples`): never a plan of fewer samples.
+        if replan
+            && let Some(fewer) = program::fewer_samples(&program, program.planner, current, before)
+        {
+            refused = Some(format!("{fewer}; keeping {current}"));
+            program = self.sup.replan(self.mission, &Replan { planner: self.s.op.planner, ..what });
+        } else if replan {
+            self.s.op.planner = asked;
+        }
+        let replan = ReplanReport {
+            reason,
+            asked: asked.unwrap_or(current),
+            planner: self.s.op.planner.unwrap_or(program.planner),
+            samples: program.totals.samples,
+            planned: program.totals.planned,
+            length_m: program.totals.length_m,
+            refused,
+        };
+        self.s.cursor.program = program;
+        self.s.cursor.next = 0;
+        let time_s = self.vehicle.time_s();
+        self.emit(Event::Replanned { time_s, replan });
+    }
+}
