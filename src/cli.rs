@@ -27,6 +27,7 @@ pub mod bench;
 pub mod check;
 mod common;
 pub mod convert;
+pub mod export;
 pub mod field;
 pub mod fmt;
 pub mod plan;
@@ -116,6 +117,12 @@ pub enum Command {
         after_help = "Exit codes:\n  0  done\n  3  bad input: a GIS file furrow cannot read, or data it will not fit (curved or unevenly spaced rows, ...), with the place and the fix\n  4  the output could not be written (it exists: --force replaces it)\n  64 bad command line"
     )]
     Field(field::FieldArgs),
+    /// Make a run's records afterwards from its journal and telemetry: an MCAP file for
+    /// Foxglove, of a finished or an interrupted run.
+    #[command(
+        after_help = "Exit codes:\n  0  written\n  1  the journal, its telemetry or its mission cannot be read\n  4  the output could not be written (it exists: --force replaces it)\n  64 bad command line"
+    )]
+    Export(export::ExportArgs),
     /// Print a mission in the other syntax.
     #[command(after_help = EXIT_CODES)]
     Convert(convert::ConvertArgs),

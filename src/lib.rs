@@ -6,7 +6,8 @@
 //! and its validator) -> [`batch`] (the plan-query JSON lines contract) -> [`bench`] (the
 //! paper's Table 1 and beyond); [`gis`] (fields from GIS files, and back as GeoJSON); [`mission`] (what operators write) -> [`program`] (planner
 //! calls and controller phases) -> [`sim`] (the runner, on a simulated robot) -> [`live`] (a
-//! run on its own thread, paced, commanded, journaled) -> [`tui`] (the terminal UI). [`cli`]
+//! run on its own thread, paced, commanded, journaled; [`records`] traces it and writes its
+//! MCAP file) -> [`tui`] (the terminal UI). [`cli`]
 //! is the `furrow` command's edge, the one module that prints.
 //!
 //! Planning one query on the paper's field:
@@ -46,6 +47,7 @@ pub mod live;
 pub mod mission;
 pub mod planner;
 pub mod program;
+pub mod records;
 pub mod rl;
 pub mod robot;
 pub mod sim;

@@ -29,6 +29,7 @@ fn main() -> ExitCode {
         Command::Train(args) => cli::train::train(args),
         Command::Fmt(args) => cli::fmt::fmt(args),
         Command::Convert(args) => cli::convert::convert(args),
+        Command::Export(args) => cli::export::export(args),
         Command::Field(args) => cli::field::field(args),
         Command::Bench(args) => cli::bench::bench(args),
     };

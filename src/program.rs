@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use crate::field::Field;
 pub use budget::{OverBudget, over_budget};
-pub use geojson::{GeoJsonError, to_geojson};
+pub use geojson::{GeoJsonError, to_geojson, trip_points};
 pub use replan::{FewerSamples, Replan, fewer_samples, lane_pose_at, next_planner};
 pub use text::render_text;
 pub use tour::{TourReport, problem as tour_problem};

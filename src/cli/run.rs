@@ -10,6 +10,9 @@ use super::common::{
     Force, compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
 };
 use crate::mission::Severity;
+use crate::records::RunRecorder;
+use crate::records::mcap_file::McapOut;
+use crate::records::telemetry::{self, Telemetry};
 use crate::sim::sample_log::{Clock, LogPaths, SampleLog, SampleLogError};
 use crate::sim::{SimConfig, journal};
 use crate::tui::headless;
@@ -42,6 +45,10 @@ pub struct SimArgs {
     /// geo-referenced field its GeoJSON points go beside it (.geojson).
     #[arg(long, value_name = "FILE")]
     samples: Option<PathBuf>,
+    /// Also write the run as an MCAP file for Foxglove (its telemetry trace is always
+    /// written beside the journal; `furrow export` makes an MCAP of it afterwards).
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
 }
 
 /// The arguments of `furrow run`.
@@ -66,6 +73,10 @@ pub struct RunArgs {
     /// geo-referenced field its GeoJSON points go beside it (.geojson).
     #[arg(long, value_name = "FILE")]
     samples: Option<PathBuf>,
+    /// Also write the run as an MCAP file for Foxglove (its telemetry trace is always
+    /// written beside the journal; `furrow export` makes an MCAP of it afterwards).
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
     /// No terminal UI: print progress lines and the recap (also without a terminal).
     #[arg(long)]
     headless: bool,
@@ -88,10 +99,19 @@ pub struct RunArgs {
 
 /// `furrow sim`: headless, as fast as possible unless `--speed` says otherwise.
 pub fn sim(args: SimArgs) -> Result<(), CliError> {
-    let SimArgs { mission, speed, seed, json, force: Force { force }, journal, resume, samples } =
-        args;
+    let SimArgs {
+        mission,
+        speed,
+        seed,
+        json,
+        force: Force { force },
+        journal,
+        resume,
+        samples,
+        mcap,
+    } = args;
     let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false, force };
-    let records = Records { json, journal, resume, samples };
+    let records = Records { json, journal, resume, samples, mcap };
     run_mission(&mission, how, &records, None)
 }
 
@@ -105,6 +125,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         journal,
         resume,
         samples,
+        mcap,
         headless,
         fps,
         json,
@@ -128,7 +149,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
     }
     let how = RunHow { speed, seed, fps, ui, force };
-    let records = Records { json, journal, resume, samples };
+    let records = Records { json, journal, resume, samples, mcap };
     run_mission(&mission, how, &records, vehicle.as_deref())
 }
 
@@ -153,6 +174,7 @@ struct Records {
     journal: Option<PathBuf>,
     resume: Option<PathBuf>,
     samples: Option<PathBuf>,
+    mcap: Option<PathBuf>,
 }
 
 /// The run's sample log: a new one, or for a resumed run the one it wrote, kept to the
@@ -182,6 +204,36 @@ fn sample_log(
     Ok(log)
 }
 
+/// The run's telemetry trace beside its journal and its MCAP file if asked for. A simulated
+/// run that is resumed replays from the start, so its trace is written again; a real
+/// robot's continued run appends to it.
+fn recorder(
+    journal: &journal::Journal,
+    mission: &crate::mission::Mission,
+    records: &Records,
+    force: bool,
+    on_robot: bool,
+) -> Result<RunRecorder, CliError> {
+    let failed = |e: String| CliError::Journal(e);
+    let trace = telemetry::beside(journal.path());
+    let telemetry = match (records.resume.is_some(), on_robot) {
+        (true, true) => Telemetry::append(&trace),
+        (true, false) => Telemetry::create(&trace, true),
+        (false, _) => Telemetry::create(&trace, force),
+    }
+    .map_err(|e| failed(e.to_string()))?;
+    let mcap = match &records.mcap {
+        Some(out) => Some(McapOut::create(out, &mission.field).map_err(|e| failed(e.to_string()))?),
+        None => None,
+    };
+    let (started, clock) = match (on_robot, journal.started_utc()) {
+        (false, Some(started)) => (started.to_string(), "simulated"),
+        (false, None) => (crate::sim::sample_log::now_utc(), "simulated"),
+        (true, _) => (crate::sim::sample_log::now_utc(), "utc"),
+    };
+    Ok(RunRecorder::new(mission, &started, clock, telemetry, mcap))
+}
+
 /// `furrow sim` and `furrow run`: the mission live on the simulated robot, journaled.
 fn run_mission(
     path: &Path,
@@ -201,6 +253,9 @@ fn run_mission(
     let (checked, mission, program) = compile_file(path)?;
     // The field file is an input too; known once the mission is checked, before the run.
     let inputs = inputs_of(path, &checked);
+    if let Some(out) = &records.mcap {
+        crate::files::check_output(out, &inputs, how.force).map_err(output_failure)?;
+    }
     for out in json.iter().chain(records.samples.as_deref().iter()) {
         crate::files::check_output(out, &inputs, how.force || resume.is_some())
             .map_err(output_failure)?;
@@ -256,9 +311,14 @@ fn run_mission(
             // that exists is refused first, with how to resume it).
             let log =
                 records.samples.as_deref().map_or_else(|| LogPaths::beside(&file), LogPaths::at);
+            let trace = telemetry::beside(&file);
             if !file.exists() {
                 SampleLog::check_free(&log, &mission.field, how.force)
                     .map_err(|e| CliError::Journal(e.to_string()))?;
+                if trace.exists() && !how.force {
+                    let e = telemetry::TelemetryError::Exists { path: trace.display().to_string() };
+                    return Err(CliError::Journal(e.to_string()));
+                }
             }
             let journal = journal::Journal::create(&file, &header).map_err(journal_error)?;
             say(&format!("journal: {}", file.display()));
@@ -276,6 +336,8 @@ fn run_mission(
         }
         None => (Drive::Simulator, mission),
     };
+    let recorder = recorder(&journal, &mission, records, how.force, vehicle.is_some())?;
+    journal.attach(Box::new(recorder));
     let journal_file = journal.path().to_path_buf();
     let started = std::time::Instant::now();
     let options = UiOptions { speed: how.speed, fps: how.fps };
@@ -310,6 +372,9 @@ fn run_mission(
     );
     say(&format!("journal: {}", journal_file.display()));
     say(&format!("sample log: {}", log_file.display()));
+    if let Some(out) = &records.mcap {
+        say(&format!("mcap: {}", out.display()));
+    }
     if report.detached.is_some() {
         let on_robot =
             vehicle.map_or(String::new(), |file| format!(" --vehicle {}", file.display()));

@@ -52,7 +52,9 @@ pub(super) struct Live<'m, W> {
 impl<'m, W: FnMut(Update)> Live<'m, W> {
     /// Tells the watcher the run ended: its report, and whether the journal kept up.
     pub(super) fn finish(mut self, report: &Report) {
-        let journal_error = self.journal_error.take().map(|e| e.to_string());
+        // The records are completed even after a journal error: what they hold is kept.
+        let finished = self.journal.finish_recording();
+        let journal_error = self.journal_error.take().or(finished.err()).map(|e| e.to_string());
         let finished = Finished { report: report.clone(), journal_error };
         (self.watch)(Update::Finished(Box::new(finished)));
     }
@@ -171,6 +173,22 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
         self.publish(status, true);
     }
 
+    /// What the journal or a recorder did: an error is logged once, and stops the run at
+    /// the next tick (the robot brakes to rest; the journal resumes it).
+    fn recorded<T>(&mut self, result: Result<T, JournalError>, status: &Status<'_>) -> Option<T> {
+        match result {
+            Ok(value) => Some(value),
+            Err(e) => {
+                if self.journal_error.is_none() {
+                    let text = format!("journal: {e}; the run stops here");
+                    (self.watch)(Update::Log(status.time_s, text));
+                    self.journal_error = Some(e);
+                }
+                None
+            }
+        }
+    }
+
     /// The next operator command that is a directive, answering previews on the way.
     fn command(&mut self, status: &Status<'_>) -> Option<RunCommand> {
         loop {
@@ -188,20 +206,12 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
         if matches!(event, Event::Replanned { .. }) {
             self.seen.replans += 1;
         }
-        let new = match self.journal.record(event).and_then(|new| {
+        let recorded = self.journal.record(event).and_then(|new| {
             self.journal.check()?;
+            self.journal.observe(event, status)?;
             Ok(new)
-        }) {
-            Ok(new) => new,
-            Err(e) => {
-                if self.journal_error.is_none() {
-                    let text = format!("journal: {e}; the run stops here");
-                    (self.watch)(Update::Log(status.time_s, text));
-                    self.journal_error = Some(e);
-                }
-                false
-            }
-        };
+        });
+        let new = self.recorded(recorded, status).unwrap_or(false);
         let routine = matches!(event, Event::PhaseDone { .. });
         if new {
             let (time_s, text) = event_line(event, self.mission.samples.len());
@@ -216,6 +226,8 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
 
     fn poll(&mut self, status: &Status<'_>) -> Option<Directive> {
         self.seen.observe(status);
+        let ticked = self.journal.tick(status);
+        self.recorded(ticked, status);
         if self.replaying() {
             if self.script.front().is_some_and(|o| o.tick == status.tick && !o.held) {
                 let directive = self.script.pop_front().map(|o| o.directive);

@@ -97,12 +97,23 @@ fn push_trip(
     lonlat: impl Fn(f64, f64) -> Result<Value, GeoError>,
     mission: &Mission,
 ) -> Result<(), GeoError> {
+    for (x, y) in trip_points(trip, mission) {
+        path.push(lonlat(x, y)?);
+    }
+    Ok(())
+}
+
+/// The corners of a trip in the field frame, after where it starts: the end of every lane
+/// drive, and every row switch by where the robot turns (out on the headland or in the
+/// alley, across, and back in; a switch around an obstacle by its corners).
+pub fn trip_points(trip: &Trip, mission: &Mission) -> Vec<(f64, f64)> {
     let field = &mission.field;
     let clear = mission.robot.switch_exit_m();
+    let mut path = Vec::new();
     for phase in &trip.phases {
         match phase {
             Phase::FollowLane { lane, to_y_m: to_y, .. } => {
-                path.push(lonlat(field.lane_x_m(*lane), *to_y)?)
+                path.push((field.lane_x_m(*lane), *to_y))
             }
             Phase::SwitchLane { at, from_lane, to_lane, y_m: y, via, .. } => {
                 if via.is_empty() {
@@ -112,18 +123,15 @@ fn push_trip(
                         Crossing::Alley(alley_y) => *alley_y,
                     };
                     if turn_y != *y {
-                        path.push(lonlat(field.lane_x_m(*from_lane), turn_y)?);
-                        path.push(lonlat(field.lane_x_m(*to_lane), turn_y)?);
+                        path.push((field.lane_x_m(*from_lane), turn_y));
+                        path.push((field.lane_x_m(*to_lane), turn_y));
                     }
                 }
-                // A switch around an obstacle goes by its corners.
-                for c in via {
-                    path.push(lonlat(c.x_m, c.y_m)?);
-                }
-                path.push(lonlat(field.lane_x_m(*to_lane), *y)?)
+                path.extend(via.iter().map(|c| (c.x_m, c.y_m)));
+                path.push((field.lane_x_m(*to_lane), *y))
             }
             Phase::Sample { .. } => {}
         }
     }
-    Ok(())
+    path
 }

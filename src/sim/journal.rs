@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::sample_log::{SampleLog, SampleLogError};
-use super::{Directive, Event, LinkState, PhaseReport, ReplanReport, SampleReport};
+use super::{
+    Directive, Event, LinkState, PhaseReport, Recorder, ReplanReport, SampleReport, Status,
+};
 use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
 
 mod robot;
@@ -81,6 +83,26 @@ impl Header {
             self.seed
         )
     }
+}
+
+/// The header of the journal at `path` (for a command that reads a run's records without
+/// resuming it).
+pub fn read_header(path: &Path) -> Result<Header, JournalError> {
+    let file = File::open(path).map_err(io(path))?;
+    let not_a_journal =
+        |why: &str| JournalError::NotAJournal { path: path.display().to_string(), why: why.into() };
+    let first = BoundedLines::new(BufReader::new(file), MAX_LINE_BYTES).next();
+    let bytes = match first {
+        Some(Ok((_, RawLine::Line { bytes, .. }))) => bytes,
+        Some(Err(e)) => return Err(io(path)(e)),
+        _ => return Err(not_a_journal("its first line is not a journal header")),
+    };
+    let header: Header = serde_json::from_slice(&bytes)
+        .map_err(|_| not_a_journal("its first line is not a journal header"))?;
+    if header.kind != "header" || header.version != 1 {
+        return Err(not_a_journal("its header is of another version"));
+    }
+    Ok(header)
 }
 
 /// A path as its canonical absolute form where it exists, else as given.
@@ -253,6 +275,8 @@ pub enum JournalError {
     NotOnRobot { path: String },
     #[error(transparent)]
     Samples(#[from] SampleLogError),
+    #[error("{why}")]
+    Recorder { why: String },
 }
 
 /// An open journal, appending.
@@ -273,6 +297,8 @@ pub struct Journal {
     samples: Option<SampleLog>,
     /// Samples finished by the runs a real robot's journal continues (not replayed).
     continued_samples: usize,
+    /// What else records the run (its telemetry, an MCAP file).
+    recorders: Vec<Box<dyn Recorder>>,
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> JournalError + '_ {
@@ -282,6 +308,18 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> JournalError + '_ {
 /// The folder that journals go to by default: `runs/` beside the mission, one place for a
 /// version-controlled missions folder to ignore.
 pub const RUNS_DIR: &str = "runs";
+
+/// A file of the run a journal records, beside it: `runs/NAME.journal.2.jsonl` has
+/// `runs/NAME.WHAT.2.EXT` (a journal not so named, `x.jsonl`, has `x.WHAT.EXT`).
+pub fn beside(journal: &Path, what: &str, ext: &str) -> PathBuf {
+    let name = journal.file_name().and_then(|n| n.to_str()).unwrap_or("run.jsonl");
+    let stem = name.strip_suffix(".jsonl").unwrap_or(name);
+    let stem = match stem.split_once(".journal") {
+        Some((before, after)) => format!("{before}.{what}{after}"),
+        None => format!("{stem}.{what}"),
+    };
+    journal.with_file_name(format!("{stem}.{ext}"))
+}
 
 /// A free journal path in `runs/` beside the mission (the folder made if missing):
 /// `runs/NAME.journal.jsonl`, or `runs/NAME.journal.2.jsonl` and so on, so an earlier run's
@@ -298,9 +336,10 @@ pub fn default_path(mission_file: &Path) -> Result<PathBuf, JournalError> {
             format!("{stem}.journal.{n}.jsonl")
         };
         let path = dir.join(name);
-        // Free for its sample log too, which goes beside it.
+        // Free for its sample log and telemetry too, which go beside it.
         let log = super::sample_log::LogPaths::beside(&path);
-        if !path.exists() && !log.csv.exists() && !log.geojson.exists() {
+        let telemetry = beside(&path, "telemetry", "jsonl");
+        if !path.exists() && !log.csv.exists() && !log.geojson.exists() && !telemetry.exists() {
             return Ok(path);
         }
         n += 1;
@@ -327,6 +366,7 @@ impl Journal {
             header: header.clone(),
             samples: None,
             continued_samples: 0,
+            recorders: Vec::new(),
         };
         let text = serde_json::to_string(header).unwrap_or_default();
         journal.write(&text, true)?;
@@ -379,6 +419,7 @@ impl Journal {
             header: serde_json::from_str(&lines[0].1).unwrap_or_else(|_| header.clone()),
             samples: None,
             continued_samples: 0,
+            recorders: Vec::new(),
         };
         Ok((journal, note))
     }
@@ -435,6 +476,36 @@ impl Journal {
             (&mut self.samples, event)
         {
             log.record(*visit, sample, taking, *time_s)?;
+        }
+        Ok(())
+    }
+
+    /// Has `recorder` see the run from here on: every event ([`Journal::observe`]) and
+    /// every tick ([`Journal::tick`]).
+    pub fn attach(&mut self, recorder: Box<dyn Recorder>) {
+        self.recorders.push(recorder);
+    }
+
+    /// Shows the recorders an event, with the run's status.
+    pub fn observe(&mut self, event: &Event, status: &Status<'_>) -> Result<(), JournalError> {
+        for r in &mut self.recorders {
+            r.event(event, status).map_err(|why| JournalError::Recorder { why })?;
+        }
+        Ok(())
+    }
+
+    /// Shows the recorders a tick.
+    pub fn tick(&mut self, status: &Status<'_>) -> Result<(), JournalError> {
+        for r in &mut self.recorders {
+            r.tick(status).map_err(|why| JournalError::Recorder { why })?;
+        }
+        Ok(())
+    }
+
+    /// The run is over or left: the recorders complete their files.
+    pub fn finish_recording(&mut self) -> Result<(), JournalError> {
+        for mut r in std::mem::take(&mut self.recorders) {
+            r.finish().map_err(|why| JournalError::Recorder { why })?;
         }
         Ok(())
     }

@@ -6,7 +6,7 @@ use super::{Event, Status};
 
 /// A record of a run kept beside its journal. An error stops the run as a journal error
 /// does: the robot brakes to rest and the run is left, to be resumed.
-pub trait Recorder: Send {
+pub trait Recorder: Send + std::fmt::Debug {
     /// An event, with the run's status as it happened.
     fn event(&mut self, event: &Event, status: &Status<'_>) -> Result<(), String>;
     /// One tick (a control period, or a sample's dwell).

@@ -156,13 +156,7 @@ impl LogPaths {
     /// The log beside a journal: `runs/NAME.journal.2.jsonl` keeps its samples in
     /// `runs/NAME.samples.2.csv` (a journal not so named, `x.jsonl`, in `x.samples.csv`).
     pub fn beside(journal: &Path) -> LogPaths {
-        let name = journal.file_name().and_then(|n| n.to_str()).unwrap_or("run.jsonl");
-        let stem = name.strip_suffix(".jsonl").unwrap_or(name);
-        let stem = match stem.split_once(".journal") {
-            Some((before, after)) => format!("{before}.samples{after}"),
-            None => format!("{stem}.samples"),
-        };
-        LogPaths::at(&journal.with_file_name(format!("{stem}.csv")))
+        LogPaths::at(&super::journal::beside(journal, "samples", "csv"))
     }
 }
 

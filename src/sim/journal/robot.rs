@@ -106,6 +106,7 @@ impl Journal {
             header: serde_json::from_str(&lines[0].1).unwrap_or_else(|_| header.clone()),
             samples: None,
             continued_samples: done.len(),
+            recorders: Vec::new(),
         };
         Ok((journal, Continued { vehicle, done, note }))
     }
