@@ -334,6 +334,13 @@ fn a_failing_arm_is_retried_and_its_attempts_logged() {
         ("s-2", "failed", "2")
     );
     assert!(second[22].contains("no stalk found"), "{second:?}");
+    // The trace of the real run: its clock is UTC, a pose every control period, and the
+    // attempts among its events.
+    let trace = std::fs::read_to_string(dir.path().join("run.telemetry.jsonl")).expect("a trace");
+    let first = trace.lines().next().expect("a segment");
+    assert!(first.starts_with("{\"kind\":\"segment\"") && first.contains("\"clock\":\"utc\""));
+    assert!(trace.matches("{\"kind\":\"pose\"").count() > 20, "poses at the control rate");
+    assert_eq!(trace.matches("trying again").count(), 2);
     // Taken now, by the computer's clock.
     let at =
         time::OffsetDateTime::parse(&second[18], &time::format_description::well_known::Rfc3339)
