@@ -8,6 +8,7 @@
 //! sees what the runner reports, and its errors stop the run as the journal's do.
 
 pub mod mcap_file;
+mod messages;
 pub mod scene;
 pub mod telemetry;
 

@@ -15,6 +15,11 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
+use serde::Serialize;
+
+use super::messages::{
+    Control, FrameTransform, LocationFix, PoseInFrame, PoseValue, Quaternion, Time, Vector3,
+};
 use super::scene;
 use super::telemetry::{Pose, Record};
 use crate::field::Field;
@@ -92,6 +97,8 @@ pub struct McapOut {
     field: Field,
     /// The field drawn already.
     drew_field: bool,
+    /// Each message's JSON, reused.
+    buffer: Vec<u8>,
 }
 
 impl std::fmt::Debug for McapOut {
@@ -137,6 +144,7 @@ impl McapOut {
             started_ns: 0,
             field: field.clone(),
             drew_field: false,
+            buffer: Vec::with_capacity(1024),
         })
     }
 
@@ -187,42 +195,46 @@ impl McapOut {
 
     fn pose(&mut self, pose: &Pose) -> Result<(), McapError> {
         let at = self.at(pose.time_s);
-        let t = stamp(at);
+        let timestamp = Time::of_ns(at);
         // Rounded to 1e-7 (a 0.00001 deg turn): full doubles only add bytes that do not
         // compress.
         let q = |v: f64| (v * 1e7).round() / 1e7;
         let (qz, qw) = (q((pose.yaw_rad / 2.0).sin()), q((pose.yaw_rad / 2.0).cos()));
-        let position = json!({ "x": pose.x_m, "y": pose.y_m, "z": 0.0 });
-        let orientation = json!({ "x": 0.0, "y": 0.0, "z": qz, "w": qw });
-        self.send(
-            "/robot/pose",
-            at,
-            &json!({ "timestamp": t, "frame_id": "field",
-                     "pose": { "position": position, "orientation": orientation } }),
-        )?;
-        self.send(
-            "/tf",
-            at,
-            &json!({ "timestamp": t, "parent_frame_id": "field", "child_frame_id": "robot",
-                     "translation": position, "rotation": orientation }),
-        )?;
-        self.send(
-            "/control",
-            at,
-            &json!({ "timestamp": t, "speed_mps": pose.speed_mps, "yaw_rate_rps": pose.yaw_rate_rps,
-                     "cross_track_m": pose.cross_track_m, "heading_error_rad": pose.heading_error_rad }),
-        )?;
+        let position = Vector3 { x: pose.x_m, y: pose.y_m, z: 0.0 };
+        let orientation = Quaternion { x: 0.0, y: 0.0, z: qz, w: qw };
+        let pose_value = PoseValue { position, orientation };
+        let in_frame = PoseInFrame { timestamp, frame_id: "field", pose: pose_value };
+        self.send("/robot/pose", at, &in_frame)?;
+        let transform = FrameTransform {
+            timestamp,
+            parent_frame_id: "field",
+            child_frame_id: "robot",
+            translation: position,
+            rotation: orientation,
+        };
+        self.send("/tf", at, &transform)?;
+        let control = Control {
+            timestamp,
+            speed_mps: pose.speed_mps,
+            yaw_rate_rps: pose.yaw_rate_rps,
+            cross_track_m: pose.cross_track_m,
+            heading_error_rad: pose.heading_error_rad,
+        };
+        self.send("/control", at, &control)?;
         if pose.tick.is_multiple_of(FIX_EVERY)
             && let Some(geo) = self.field.geo()
             && let Ok(Ok((lat, lon))) = geo.with_geo(|g| g.wgs84_from_field(pose.x_m, pose.y_m))
         {
             // No covariance is known here: type 0 (unknown), as Foxglove's schema says.
-            let covariance = [0.0_f64; 9];
-            let (lat, lon) = ((lat * 1e9).round() / 1e9, (lon * 1e9).round() / 1e9);
-            let fix = json!({
-                "timestamp": t, "frame_id": "robot", "latitude": lat, "longitude": lon,
-                "altitude": 0.0, "position_covariance": covariance, "position_covariance_type": 0,
-            });
+            let fix = LocationFix {
+                timestamp,
+                frame_id: "robot",
+                latitude: (lat * 1e9).round() / 1e9,
+                longitude: (lon * 1e9).round() / 1e9,
+                altitude: 0.0,
+                position_covariance: [0.0; 9],
+                position_covariance_type: 0,
+            };
             self.send("/robot/gps", at, &fix)?;
         }
         Ok(())
@@ -241,9 +253,11 @@ impl McapOut {
         self.started_ns + (time_s.max(0.0) * 1e9).round() as u64
     }
 
-    fn send(&mut self, topic: &str, at: u64, message: &Value) -> Result<(), McapError> {
+    fn send(&mut self, topic: &str, at: u64, message: &impl Serialize) -> Result<(), McapError> {
         let Some(&channel_id) = self.channels.get(topic) else { return Ok(()) };
-        let data = serde_json::to_vec(message).map_err(|e| self.error(e.to_string()))?;
+        let mut data = std::mem::take(&mut self.buffer);
+        data.clear();
+        serde_json::to_writer(&mut data, message).map_err(|e| self.error(e.to_string()))?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -251,7 +265,9 @@ impl McapOut {
             publish_time: at,
         };
         self.sequence = self.sequence.wrapping_add(1);
-        self.writer.write_to_known_channel(&header, &data).map_err(|e| self.error(e.to_string()))
+        let written = self.writer.write_to_known_channel(&header, &data);
+        self.buffer = data;
+        written.map_err(|e| self.error(e.to_string()))
     }
 
     /// Writes the summary: the file is complete.
