@@ -1,8 +1,8 @@
 //! A run as an MCAP file for Foxglove: the telemetry's records written as messages with
 //! Foxglove's well-known JSON schemas (`schemas/`), chunked and compressed with zstd by the
 //! `mcap` crate. JSON, not protobuf: Foxglove reads both, the schemas need no code
-//! generation, and measured on the 100-sample paper mission the file is 1.5 MB per simulated
-//! hour compressed (see the README), which is small beside the journal.
+//! generation, and compressed the file is small (the 100-sample paper mission: 2.7 MB per
+//! simulated hour; see the README).
 //!
 //! A chunk is closed at every sample and when it holds 256 KiB, so a run that is killed
 //! leaves a file readable up to its last complete chunk; `finish` writes the summary.

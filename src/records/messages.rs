@@ -1,7 +1,7 @@
 //! The messages written at the control rate, as typed structs in the shape of Foxglove's
-//! schemas: serialized straight into one reused buffer, they cost a fraction of building a
-//! `serde_json::Value` for each (measured: the MCAP's cost on a dry run fell from 11 % to
-//! the figure in the README).
+//! schemas, serialized straight into one reused buffer: no `serde_json::Value` tree is built
+//! for each of the hundreds of thousands a long run writes (`furrow export` of a 4 h 47 min
+//! run's trace, reading included, takes 0.62 s; see the README).
 
 use serde::Serialize;
 
