@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use super::mission_error::{MissionError, MissionErrorKind as K};
 use super::raw::{Part, RawFinish, RawMission, RawPose, RawTarget, RobotKey, Syntax};
 use super::source::{Source, Span, Spanned};
-use super::{Finish, GpsPoint, Mission, OnUnreachable, Order, Sample, did_you_mean};
+use super::{Finish, GpsPoint, Mission, Order, Sample, did_you_mean};
 use crate::field::{Field, Geo, GeoError};
 use crate::planner::{Cost, Destination, Goal, Heading, LanePose, PlanError, PlannerKind};
 use crate::robot::Robot;
@@ -38,7 +38,6 @@ pub struct SourceMap {
 const PLANNERS: &[&str] = &PlannerKind::NAMES;
 const HEADINGS: &[&str] = &["up", "down"];
 const ORDERS: &[&str] = &["as-listed", "nearest", "fastest"];
-const ON_UNREACHABLE: &[&str] = &["skip", "abort"];
 const COSTS: &[&str] = &Cost::NAMES;
 
 struct Analyzer<'a> {
@@ -129,15 +128,7 @@ impl Analyzer<'_> {
             Some("length") => Cost::Length,
             _ => Cost::Time,
         });
-        let what = match self.syntax {
-            Syntax::Yaml => "`on_unreachable` value",
-            Syntax::Dsl => "`on unreachable` choice",
-        };
-        let on_unreachable =
-            self.choice(raw.on_unreachable.as_ref(), what, ON_UNREACHABLE).map(|o| match o {
-                Some("abort") => OnUnreachable::Abort,
-                _ => OnUnreachable::Skip,
-            });
+        let on_unreachable = self.on_unreachable(raw.on_unreachable.as_ref());
         let on_sample_failure = self.on_sample_failure(raw.on_sample_failure.as_ref());
         let start = match &raw.start {
             Some(start) => field.as_ref().and_then(|f| self.pose(&start.value, f, "start")),

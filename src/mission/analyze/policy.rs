@@ -1,14 +1,31 @@
-//! A mission's sample-failure policy, checked: a retry count in range, then `skip` or
-//! `abort`.
+//! A mission's policies, checked: what a sample the planner cannot reach gets (`skip` or
+//! `abort`), and what a sample that fails gets (a retry count in range, then `skip` or
+//! `abort`).
 
 use super::{Analyzer, K};
 use crate::mission::raw::RawSampleFailure;
 use crate::mission::source::Spanned;
-use crate::mission::{AfterRetries, OnSampleFailure, Syntax};
+use crate::mission::{AfterRetries, OnSampleFailure, OnUnreachable, Syntax};
 
+const ON_UNREACHABLE: &[&str] = &["skip", "abort"];
 const AFTER_RETRIES: &[&str] = &["skip", "abort"];
 
 impl Analyzer<'_> {
+    /// The `on_unreachable` policy `raw` names (skip when it names none).
+    pub(super) fn on_unreachable(
+        &mut self,
+        raw: Option<&Spanned<String>>,
+    ) -> Option<OnUnreachable> {
+        let what = match self.syntax {
+            Syntax::Yaml => "`on_unreachable` value",
+            Syntax::Dsl => "`on unreachable` choice",
+        };
+        self.choice(raw, what, ON_UNREACHABLE).map(|o| match o {
+            Some("abort") => OnUnreachable::Abort,
+            _ => OnUnreachable::Skip,
+        })
+    }
+
     /// The policy `raw` says, over the default (one retry, then skip).
     pub(super) fn on_sample_failure(
         &mut self,
