@@ -61,18 +61,17 @@ pub const TOPICS: &[(&str, &str, &str)] = &[
 const CONTROL_SCHEMA: &str = r#"{"title":"furrow.Control","type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"speed_mps":{"type":"number"},"yaw_rate_rps":{"type":"number"},"cross_track_m":{"type":"number"},"heading_error_rad":{"type":"number"}}}"#;
 const SAMPLE_SCHEMA: &str = r#"{"title":"furrow.Sample","type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"visit":{"type":"integer"},"index":{"type":"integer"},"label":{"type":["string","null"]},"row":{"type":"integer"},"y_m":{"type":"number"},"status":{"type":"string"},"why":{"type":"string"}}}"#;
 
-fn schema(name: &str) -> &'static str {
-    match name {
-        "foxglove.PoseInFrame" => include_str!("schemas/PoseInFrame.json"),
-        "foxglove.FrameTransform" => include_str!("schemas/FrameTransform.json"),
-        "foxglove.LocationFix" => include_str!("schemas/LocationFix.json"),
-        "foxglove.SceneUpdate" => include_str!("schemas/SceneUpdate.json"),
-        "foxglove.GeoJSON" => include_str!("schemas/GeoJSON.json"),
-        "foxglove.Log" => include_str!("schemas/Log.json"),
-        "furrow.Control" => CONTROL_SCHEMA,
-        _ => SAMPLE_SCHEMA,
-    }
-}
+/// Each schema's JSON Schema text, by name.
+const SCHEMAS: &[(&str, &str)] = &[
+    ("foxglove.PoseInFrame", include_str!("schemas/PoseInFrame.json")),
+    ("foxglove.FrameTransform", include_str!("schemas/FrameTransform.json")),
+    ("foxglove.LocationFix", include_str!("schemas/LocationFix.json")),
+    ("foxglove.SceneUpdate", include_str!("schemas/SceneUpdate.json")),
+    ("foxglove.GeoJSON", include_str!("schemas/GeoJSON.json")),
+    ("foxglove.Log", include_str!("schemas/Log.json")),
+    ("furrow.Control", CONTROL_SCHEMA),
+    ("furrow.Sample", SAMPLE_SCHEMA),
+];
 
 /// Uncompressed bytes a chunk holds at most before it is closed.
 const CHUNK_BYTES: u64 = 256 * 1024;
@@ -128,8 +127,13 @@ impl McapOut {
             if !geo && matches!(*topic, "/robot/gps" | "/map/field" | "/map/plan") {
                 continue;
             }
+            let text = SCHEMAS
+                .iter()
+                .find(|(name, _)| name == schema_name)
+                .map(|(_, text)| *text)
+                .ok_or_else(|| err(format!("no schema {schema_name}")))?;
             let id = writer
-                .add_schema(schema_name, "jsonschema", schema(schema_name).as_bytes())
+                .add_schema(schema_name, "jsonschema", text.as_bytes())
                 .map_err(|e| err(e.to_string()))?;
             let channel = writer
                 .add_channel(id, topic, "json", &BTreeMap::new())

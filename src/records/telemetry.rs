@@ -148,10 +148,6 @@ impl Telemetry {
         Ok(Telemetry { path: path.to_path_buf(), out: BufWriter::new(file), unflushed: 0 })
     }
 
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
     /// Writes `record`: events at once, poses every few seconds of the run.
     pub fn write(&mut self, record: &Record) -> Result<(), TelemetryError> {
         let io = io(&self.path);

@@ -515,10 +515,6 @@ impl Journal {
         self.samples = Some(log);
     }
 
-    pub fn sample_log(&self) -> Option<&SampleLog> {
-        self.samples.as_ref()
-    }
-
     /// The samples the journal holds as finished (for a resumed run, those the replay will
     /// match): its sample log keeps as many rows.
     pub fn samples_finished(&self) -> usize {

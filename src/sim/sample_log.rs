@@ -277,15 +277,6 @@ impl SampleLog {
         &self.paths
     }
 
-    /// How many rows the log holds.
-    pub fn len(&self) -> usize {
-        self.rows.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.rows.is_empty()
-    }
-
     /// Records a finished sample (`visit` its number in the order taken, at run time
     /// `time_s`); a visit the log already holds (a replay's) is left as it is.
     pub fn record(
