@@ -27,7 +27,9 @@ pub use runner::{
     After, Detach, Directive, Event, ReplanReport, Status, Supervisor, Taking, run, supervise,
     supervise_after,
 };
-pub use vehicle::{GpsState, LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose};
+pub use vehicle::{
+    BodyVelocity, GpsState, LinkState, Noise, SampleSite, SimVehicle, Vehicle, start_pose,
+};
 
 /// How to simulate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

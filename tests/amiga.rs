@@ -292,11 +292,11 @@ impl<F: FnMut(&FakeAmiga)> furrow::sim::Supervisor for Operator<'_, F> {
     fn poll(&mut self, _: &furrow::sim::Status<'_>) -> Option<furrow::sim::Directive> {
         None
     }
-    fn wait(&mut self, _: &furrow::sim::Status<'_>) -> furrow::sim::Directive {
+    fn wait(&mut self, _: &furrow::sim::Status<'_>) -> Option<furrow::sim::Directive> {
         (self.on_pause)(self.fake);
         // A good estimate comes within a few of the filter's periods.
         std::thread::sleep(Duration::from_millis(300));
-        furrow::sim::Directive::Resume
+        Some(furrow::sim::Directive::Resume)
     }
 }
 
@@ -459,9 +459,9 @@ fn a_live_run_drives_the_amiga_vehicle() {
     assert_eq!((last.linear_velocity_x, last.angular_velocity), (0.0, 0.0));
 }
 
-/// A robot whose reported pose jumps half a metre sideways (it slid, or its GPS jumped)
-/// onto the plants: on a real robot (a vehicle with a link) that is a geofence fault, the
-/// robot brakes to rest and the run pauses; the simulator only records the failure.
+/// A robot whose reported pose slides sideways (a wheel sliding into a furrow) onto the
+/// plants: on a real robot (a vehicle with a link) that is a geofence fault, the robot is
+/// commanded to rest and the run pauses; the simulator only records the failure.
 struct Slid {
     inner: SimVehicle,
     real: bool,
@@ -471,11 +471,11 @@ struct Slid {
 }
 
 impl Slid {
+    /// Sliding sideways at 10 cm/s from the first second on: no jump, the wheel on the
+    /// plants before the robot is half a row off its lane (a jump is tests/amiga_faults.rs).
     fn offset(&self, mut pose: FieldPose) -> FieldPose {
         use furrow::sim::Vehicle;
-        if self.inner.time_s() > 1.0 {
-            pose.x_m += 0.5;
-        }
+        pose.x_m += 0.1 * (self.inner.time_s() - 1.0).max(0.0);
         pose
     }
 }
@@ -522,9 +522,9 @@ fn the_geofence_stops_a_real_robot_on_the_plants() {
         fn poll(&mut self, _: &Status<'_>) -> Option<Directive> {
             None
         }
-        fn wait(&mut self, status: &Status<'_>) -> Directive {
+        fn wait(&mut self, status: &Status<'_>) -> Option<Directive> {
             self.fault_shown_at_the_pause.get_or_insert(status.fault.is_some());
-            Directive::Detach { why: Detach::Quit }
+            Some(Directive::Detach { why: Detach::Quit })
         }
     }
     let m = short_mission();
@@ -599,9 +599,9 @@ fn latency_is_driven_through_and_a_lost_link_is_a_fault() {
                 fn poll(&mut self, s: &furrow::sim::Status<'_>) -> Option<furrow::sim::Directive> {
                     self.0.poll(s)
                 }
-                fn wait(&mut self, s: &furrow::sim::Status<'_>) -> furrow::sim::Directive {
+                fn wait(&mut self, s: &furrow::sim::Status<'_>) -> Option<furrow::sim::Directive> {
                     self.0.wait(s);
-                    furrow::sim::Directive::Detach { why: furrow::sim::Detach::Quit }
+                    Some(furrow::sim::Directive::Detach { why: furrow::sim::Detach::Quit })
                 }
             }
             sim::supervise(&m, &program, &config, &mut vehicle, &mut Quit(&mut operator))

@@ -1,6 +1,7 @@
 //! furrow's one integration-test binary: one module per feature.
 
 mod amiga;
+mod amiga_faults;
 mod amiga_gps;
 mod amiga_run;
 mod architecture;
@@ -18,6 +19,7 @@ mod obstacles;
 mod operate;
 mod order;
 mod paper;
+mod paused;
 mod planners;
 mod properties;
 mod readme;

@@ -24,15 +24,15 @@ use crate::support::{Recording, mission};
 use furrow::robot::Robot;
 
 /// Directives at fixed ticks; while paused, the next held one (or resume).
-struct Script {
-    at: VecDeque<(u64, Directive)>,
-    held: VecDeque<Directive>,
-    events: Vec<Event>,
-    programs: Vec<(Replan, Program)>,
+pub(crate) struct Script {
+    pub(crate) at: VecDeque<(u64, Directive)>,
+    pub(crate) held: VecDeque<Directive>,
+    pub(crate) events: Vec<Event>,
+    pub(crate) programs: Vec<(Replan, Program)>,
 }
 
 impl Script {
-    fn new(at: &[(u64, Directive)], held: &[Directive]) -> Script {
+    pub(crate) fn new(at: &[(u64, Directive)], held: &[Directive]) -> Script {
         Script {
             at: at.iter().copied().collect(),
             held: held.iter().copied().collect(),
@@ -52,8 +52,8 @@ impl Supervisor for Script {
         }
         None
     }
-    fn wait(&mut self, _: &Status<'_>) -> Directive {
-        self.held.pop_front().unwrap_or(Directive::Resume)
+    fn wait(&mut self, _: &Status<'_>) -> Option<Directive> {
+        Some(self.held.pop_front().unwrap_or(Directive::Resume))
     }
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
         let program = program::compile_with(mission, what, &|kind, field, robot, cost| {
@@ -64,7 +64,10 @@ impl Supervisor for Script {
     }
 }
 
-fn operated(m: &Mission, script: &mut Script) -> (Report, Vec<furrow::control::Command>) {
+pub(crate) fn operated(
+    m: &Mission,
+    script: &mut Script,
+) -> (Report, Vec<furrow::control::Command>) {
     let program = program::compile(m);
     let config = SimConfig::default();
     let mut vehicle = Recording::new(SimVehicle::at_start(m, config.noise, config.seed));
@@ -88,7 +91,7 @@ fn validate_replans(m: &Mission, programs: &[(Replan, Program)]) {
 }
 
 /// A tick 6 s into the demo mission's first lane drive (after the row switch at its start).
-fn mid_lane(m: &Mission) -> u64 {
+pub(crate) fn mid_lane(m: &Mission) -> u64 {
     let mut script = Script::new(&[], &[]);
     operated(m, &mut script);
     let switch_done = script.events.iter().find_map(|e| match e {
@@ -98,7 +101,7 @@ fn mid_lane(m: &Mission) -> u64 {
     (switch_done.expect("a first phase") / 0.1).round() as u64 + 60
 }
 
-fn ok(report: &Report) -> usize {
+pub(crate) fn ok(report: &Report) -> usize {
     report.samples.iter().filter(|s| matches!(s.status, SampleStatus::Ok { .. })).count()
 }
 
@@ -293,7 +296,7 @@ fn operator(leave: bool) -> impl FnMut(&Update) -> Vec<RunCommand> + Send + 'sta
     }
 }
 
-fn header() -> Header {
+pub(crate) fn header() -> Header {
     let path = Path::new("missions/demo.mission");
     let text = std::fs::read_to_string(path).expect("mission text");
     // One start for every journal made here: their lines are compared.

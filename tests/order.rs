@@ -190,6 +190,39 @@ fn check_refuses_a_mission_over_its_budget_and_names_what_to_leave_out() {
 }
 
 #[test]
+fn check_says_what_a_mission_that_checks_will_do_and_plan_says_the_budget_left() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string("tests/bad_missions/over_budget.mission")
+        .expect("mission")
+        .replace("budget 3 min", "budget 45 min");
+    let path = dir.path().join("kept.mission");
+    std::fs::write(&path, text).expect("written");
+    let file = path.to_str().expect("utf-8");
+    let out = furrow(&["check", file, "missions/demo.mission"], "");
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let lines: Vec<String> =
+        String::from_utf8_lossy(&out.stdout).lines().map(String::from).collect();
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    assert!(lines[0].starts_with(&format!("{file}: 5 samples: 5 planned; ")), "{lines:?}");
+    assert!(lines[0].contains("; est. ") && lines[0].contains("; budget 45 min 00 s, "));
+    assert!(lines[0].ends_with(" left"), "{lines:?}");
+    assert!(
+        lines[1].starts_with("missions/demo.mission: 4 samples") && !lines[1].contains("budget")
+    );
+    // --quiet: nothing for a mission that checks.
+    let quiet = furrow(&["check", "--quiet", file], "");
+    assert_eq!(quiet.status.code(), Some(0));
+    assert!(quiet.stdout.is_empty() && quiet.stderr.is_empty());
+    // A broken mission gets its diagnostics and no line; a plan says the budget too.
+    let broken = furrow(&["check", "tests/bad_missions/over_budget.mission"], "");
+    assert!(broken.stdout.is_empty(), "{}", String::from_utf8_lossy(&broken.stdout));
+    let plan = furrow(&["plan", file], "");
+    let plan_text = String::from_utf8_lossy(&plan.stdout);
+    let totals = plan_text.lines().find(|l| l.starts_with("5 samples: ")).expect("totals");
+    assert!(totals.contains("; budget 45 min 00 s, ") && totals.ends_with(" left"), "{plan_text}");
+}
+
+#[test]
 fn order_fastest_refuses_more_samples_than_a_matrix_holds() {
     let rows: String = (0..2001)
         .map(|i| format!("sample row {} at {} m\n", 1 + i % 65, (i / 65) as f64 * 6.0))

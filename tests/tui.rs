@@ -205,6 +205,46 @@ fn a_real_robot_is_marked_asked_about_and_its_link_shown() {
     }
 }
 
+/// The fault panel's instruction was cut at 100 columns (`...within 200 ms); space`): the
+/// fault and what clears it are shown whole at every size the UI draws in full.
+#[test]
+fn the_fault_panel_shows_the_fault_and_what_clears_it_whole_at_every_size() {
+    let fault = "the link to the canbus service is down (no answer to a twist within 200 ms)";
+    let mut app = app().on_robot("amiga-north");
+    app.state = furrow::tui::RunState::Running;
+    app.overlay = furrow::tui::Overlay::None;
+    let mut snapshot = app.snapshot.clone();
+    snapshot.paused = true;
+    snapshot.fault = Some(fault.into());
+    snapshot.link = Some(furrow::sim::LinkState {
+        robot: "amiga-north".into(),
+        estimate_age_s: Some(0.41),
+        ..Default::default()
+    });
+    app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
+    for (w, h) in [(80, 24), (90, 24), (100, 24), (100, 30), (120, 40), (160, 50)] {
+        let text = frame(&app, w, h);
+        // The panel's lines, joined across their wrapping.
+        let words: String = text
+            .lines()
+            .filter_map(|l| l.split("││").nth(1).or_else(|| l.split('│').nth(2)))
+            .map(|l| l.trim_end_matches(['│', '"']).trim())
+            .collect::<Vec<_>>()
+            .join(" ");
+        for part in [fault, "space resumes once it is cleared"] {
+            let part_words: Vec<&str> = part.split_whitespace().collect();
+            assert!(
+                words
+                    .split_whitespace()
+                    .collect::<Vec<_>>()
+                    .windows(part_words.len())
+                    .any(|w| w == part_words),
+                "{w}x{h}: `{part}` not whole in\n{text}"
+            );
+        }
+    }
+}
+
 #[test]
 fn a_finished_run_shows_its_recap() {
     let m = mission("missions/demo.mission");

@@ -25,13 +25,15 @@ use rand_distr::{Distribution, Normal};
 use super::proto::amiga::{FilterState, GpsFrame, GpsFrameStatus, Twist2d};
 use super::proto::core::event_service_server::{EventService, EventServiceServer};
 use super::proto::core::{
-    Event, Isometry3F64, ListUrisReply, ListUrisRequest, Pose, QuaternionF64, RequestReplyReply,
-    RequestReplyRequest, Rotation3F64, SubscribeReply, SubscribeRequest, Vec3F64, VecXf64,
+    Event, Isometry3F64, Isometry3F64Tangent, ListUrisReply, ListUrisRequest, Pose, QuaternionF64,
+    RequestReplyReply, RequestReplyRequest, Rotation3F64, SubscribeReply, SubscribeRequest,
+    Vec3F64, VecXf64,
 };
 use super::uri::{self, FILTER_STATE, GPS_FRAME, TWIST};
 use crate::control::Command;
 use crate::field::GeoReference;
 use crate::robot::FieldPose;
+use crate::sim::BodyVelocity;
 use crate::sim::{SimVehicle, Vehicle};
 
 /// How the fake behaves.
@@ -77,6 +79,20 @@ pub struct FilterHealth {
     pub sigma_m: f64,
 }
 
+/// What is wrong with the filter's pose, set by a test: the faults its health flags do not
+/// show.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum EstimateFault {
+    #[default]
+    None,
+    /// Every pose shifted by this much in the world frame from now on (a filter that jumped).
+    Shift { dx_m: f64, dy_m: f64 },
+    /// The pose of the moment repeated from now on, with fresh messages (a frozen filter).
+    Freeze,
+    /// The velocity reported as this forward speed whatever the robot does.
+    Velocity { forward_mps: f64 },
+}
+
 impl Default for FilterHealth {
     fn default() -> Self {
         FilterHealth { converged: true, sigma_m: 0.02 }
@@ -90,6 +106,9 @@ struct Robot {
     twist_at: Option<Instant>,
     twists: u64,
     health: FilterHealth,
+    fault: EstimateFault,
+    /// The pose a frozen filter repeats.
+    frozen: Option<FieldPose>,
     /// Whether the filter publishes its state.
     streaming: bool,
     gps: Option<FakeGps>,
@@ -130,6 +149,8 @@ impl FakeAmiga {
             twist_at: None,
             twists: 0,
             health: FilterHealth::default(),
+            fault: EstimateFault::None,
+            frozen: None,
             streaming: true,
             gps,
         };
@@ -164,6 +185,14 @@ impl FakeAmiga {
     pub fn set_health(&self, health: FilterHealth) {
         if let Ok(mut r) = self.robot.lock() {
             r.health = health;
+        }
+    }
+
+    /// What is wrong with the filter's pose from now on.
+    pub fn set_estimate_fault(&self, fault: EstimateFault) {
+        if let Ok(mut r) = self.robot.lock() {
+            r.fault = fault;
+            r.frozen = None;
         }
     }
 
@@ -274,8 +303,23 @@ async fn simulate(
             };
             r.vehicle.send(command);
             r.vehicle.advance(options.period.as_secs_f64());
-            let pose = r.vehicle.estimate();
-            r.streaming.then(|| state_reply(pose, r.health, sequence))
+            let mut pose = r.vehicle.estimate();
+            let applied = r.vehicle.applied();
+            let mut velocity =
+                BodyVelocity { forward_mps: applied.speed_mps, yaw_rate_rps: applied.yaw_rate_rps };
+            match r.fault {
+                EstimateFault::None => {}
+                EstimateFault::Shift { dx_m, dy_m } => {
+                    pose.x_m += dx_m;
+                    pose.y_m += dy_m;
+                }
+                EstimateFault::Freeze => {
+                    pose = *r.frozen.get_or_insert(pose);
+                    velocity = BodyVelocity::default();
+                }
+                EstimateFault::Velocity { forward_mps } => velocity.forward_mps = forward_mps,
+            }
+            r.streaming.then(|| state_reply(pose, velocity, r.health, sequence))
         };
         sequence += 1;
         // Nobody subscribed is no error.
@@ -336,8 +380,14 @@ fn publish_fixes(
     }
 }
 
-/// The filter's state for `pose` (the field frame as the filter's world frame).
-fn state_reply(pose: FieldPose, health: FilterHealth, sequence: i64) -> SubscribeReply {
+/// The filter's state for `pose` and `velocity` (the field frame as the filter's world
+/// frame).
+fn state_reply(
+    pose: FieldPose,
+    velocity: BodyVelocity,
+    health: FilterHealth,
+    sequence: i64,
+) -> SubscribeReply {
     let half = pose.yaw_rad / 2.0;
     let a_from_b = Isometry3F64 {
         rotation: Some(Rotation3F64 {
@@ -353,7 +403,10 @@ fn state_reply(pose: FieldPose, health: FilterHealth, sequence: i64) -> Subscrib
             a_from_b: Some(a_from_b),
             frame_a: "world".to_string(),
             frame_b: "robot".to_string(),
-            tangent_of_b_in_a: None,
+            tangent_of_b_in_a: Some(Isometry3F64Tangent {
+                linear_velocity: Some(Vec3F64 { x: velocity.forward_mps, y: 0.0, z: 0.0 }),
+                angular_velocity: Some(Vec3F64 { x: 0.0, y: 0.0, z: velocity.yaw_rate_rps }),
+            }),
         }),
         has_converged: health.converged,
         is_calibrated: true,

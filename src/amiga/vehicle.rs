@@ -17,7 +17,7 @@ use super::link::{Estimate, Link, LinkStats, Twist};
 use super::sampler::Sampler;
 use crate::control::Command;
 use crate::robot::FieldPose;
-use crate::sim::{GpsState, LinkState, SampleSite, Vehicle};
+use crate::sim::{BodyVelocity, GpsState, LinkState, SampleSite, Vehicle};
 
 /// The field frame from the filter's world frame: `pose_in_field = field_from_world *
 /// pose_in_world`.
@@ -55,6 +55,15 @@ fn isometry(p: FieldPose) -> Isometry2<f64> {
 pub fn world_pose(estimate: &Estimate) -> Option<FieldPose> {
     let t = estimate.state.pose.as_ref()?.a_from_b.as_ref()?.translation.as_ref()?;
     Some(FieldPose { x_m: t.x, y_m: t.y, yaw_rad: estimate.state.heading })
+}
+
+/// The robot's velocity as the filter reports it (`tangent_of_b_in_a`: the robot's velocity
+/// in the world, in its own axes), if the state carries one.
+pub fn body_velocity(estimate: &Estimate) -> Option<BodyVelocity> {
+    let tangent = estimate.state.pose.as_ref()?.tangent_of_b_in_a.as_ref()?;
+    let forward_mps = tangent.linear_velocity.as_ref()?.x;
+    let yaw_rate_rps = tangent.angular_velocity.as_ref().map_or(0.0, |w| w.z);
+    Some(BodyVelocity { forward_mps, yaw_rate_rps })
 }
 
 /// When the robot's pose is good enough to move on: the localisation gate.
@@ -286,6 +295,17 @@ impl Vehicle for AmigaVehicle {
             ));
         }
         self.gate.refuses(self.link.estimate().as_ref())
+    }
+
+    fn sampled_by(&self) -> &'static str {
+        match self.sampler {
+            Some(_) => "the robot file's sample program",
+            None => "a dwell (the robot file names no sample program)",
+        }
+    }
+
+    fn velocity(&self) -> Option<BodyVelocity> {
+        self.link.estimate().as_ref().and_then(body_velocity)
     }
 
     fn link(&self) -> Option<LinkState> {

@@ -1,4 +1,5 @@
-//! `furrow check`: every problem of each mission, its program compiled but not printed.
+//! `furrow check`: every problem of each mission, its program compiled; a mission that
+//! checks gets one line (samples, length, est. time, budget left) unless `--quiet`.
 
 use std::path::PathBuf;
 
@@ -11,6 +12,9 @@ pub struct CheckArgs {
     /// Mission files (.mission or .yaml).
     #[arg(required = true)]
     missions: Vec<PathBuf>,
+    /// Print only problems: no line for a mission that checks.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// Checks every mission; the worst of their verdicts (errors over warnings) is the exit.
@@ -20,7 +24,13 @@ pub fn check(args: CheckArgs) -> Result<(), CliError> {
         let result = compile_file(path).and_then(|(checked, mission, program)| {
             let extra = program_diagnostics(&mission, &program, &checked.map);
             print_diagnostics(&checked, &extra);
-            verdict(&checked, &extra)
+            let verdict = verdict(&checked, &extra);
+            // A mission that checks (warnings or not) says what it will do, in one line.
+            if !args.quiet && !matches!(verdict, Err(CliError::MissionErrors)) {
+                let summary = crate::program::text::summary(&program, &mission);
+                println!("{}: {summary}", path.display());
+            }
+            verdict
         });
         worst = match (worst, result) {
             (Err(CliError::MissionErrors), _) | (_, Err(CliError::MissionErrors)) => {

@@ -281,6 +281,7 @@ mod tests {
         Status {
             tick: 1,
             time_s: 100.0,
+            tick_end_s: 100.0,
             pose,
             paused: false,
             program,

@@ -17,6 +17,9 @@ use crate::program::{self, Program, Replan};
 use crate::sim::journal::{Journal, JournalError, OperatorLine};
 use crate::sim::{Detach, Directive, Event, Report, Status, Supervisor, event_line};
 
+/// How often a paused run looks at a real robot's link again, to show it as it changes.
+const LINK_REFRESH: Duration = Duration::from_millis(250);
+
 /// The supervisor of a live run.
 pub(super) struct Live<'m, W> {
     mission: &'m Mission,
@@ -40,9 +43,12 @@ pub(super) struct Live<'m, W> {
     stats: Arc<Mutex<PlanStats>>,
     /// Wall clock and run time at which the pace was last set.
     anchor: Option<(Instant, f64)>,
+    /// The tick last paced.
+    paced_tick: Option<u64>,
     published: Option<Instant>,
-    /// The tick of the last stop shown paused.
+    /// The tick of the last stop shown paused, and the link shown then.
     paused_shown: Option<u64>,
+    paused_link: Option<crate::sim::LinkState>,
     frame: Duration,
     seen: Seen,
     /// A replan candidate computed, for the next snapshot.
@@ -84,8 +90,10 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
             watch,
             stats,
             anchor: None,
+            paced_tick: None,
             published: None,
             paused_shown: None,
+            paused_link: None,
             frame: Duration::from_secs_f64(1.0 / options.fps.clamp(0.1, 1000.0)),
             seen: Seen::default(),
             candidate: None,
@@ -114,14 +122,15 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
         }
     }
 
-    /// Sleeps until the run's time is due on the wall clock, taking commands meanwhile.
+    /// Sleeps until the tick's end (a dwell's included) is due on the wall clock, taking
+    /// commands meanwhile (the first one ends the sleep).
     fn pace(&mut self, status: &Status<'_>) {
         if self.options.speed <= 0.0 {
             return;
         }
         let (wall, run) = *self.anchor.get_or_insert((Instant::now(), status.time_s));
-        let due =
-            wall + Duration::from_secs_f64((status.time_s - run).max(0.0) / self.options.speed);
+        let ahead_s = (status.tick_end_s - run).max(0.0) / self.options.speed;
+        let due = wall + Duration::from_secs_f64(ahead_s);
         while self.queued.is_empty() {
             let now = Instant::now();
             if now >= due {
@@ -254,21 +263,30 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
         if let Some(command) = self.command(status) {
             return Some(self.directive(command));
         }
-        self.pace(status);
+        // Paced once a tick: a command that came while pacing (through a sample's dwell too)
+        // is taken at this tick, and the rest of the pace is not waited for (a quit during a
+        // dwell leaves at once).
+        if self.paced_tick != Some(status.tick) {
+            self.paced_tick = Some(status.tick);
+            self.pace(status);
+        }
+        if let Some(command) = self.command(status) {
+            return Some(self.directive(command));
+        }
         self.publish(status, false);
         None
     }
 
-    fn wait(&mut self, status: &Status<'_>) -> Directive {
+    fn wait(&mut self, status: &Status<'_>) -> Option<Directive> {
         self.seen.observe(status);
         if self.replaying()
             && let Some(line) = self.script.pop_front()
         {
             self.paused_by_script = line.directive == Directive::Pause;
-            return line.directive;
+            return Some(line.directive);
         }
         if self.journal_error.is_some() {
-            return Directive::Detach { why: Detach::Quit };
+            return Some(Directive::Detach { why: Detach::Quit });
         }
         if !self.replay_over {
             self.replay_ended(status, true);
@@ -276,17 +294,26 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
         if self.resume_on_wait {
             self.resume_on_wait = false;
             self.anchor = None;
-            return Directive::Resume;
+            return Some(Directive::Resume);
         }
-        // One snapshot per stop, showing the run paused.
-        if self.paused_shown != Some(status.tick) {
+        // One snapshot per stop showing the run paused, and one whenever a real robot's link
+        // or localisation changes meanwhile (the runner reads it again at every return).
+        let link = status.link.cloned();
+        if self.paused_shown != Some(status.tick) || self.paused_link != link {
             self.paused_shown = Some(status.tick);
+            self.paused_link = link;
             self.publish(status, true);
         }
         let command = loop {
             let command = match self.queued.pop_front() {
                 Some(command) => command,
-                // Blocks: a paused run uses no processor time.
+                // A real robot's link is looked at again every `LINK_REFRESH`; the simulator
+                // has none, and blocks: a paused run uses no processor time.
+                None if status.link.is_some() => match self.inbox.recv_timeout(LINK_REFRESH) {
+                    Ok(command) => command,
+                    Err(RecvTimeoutError::Timeout) => return None,
+                    Err(RecvTimeoutError::Disconnected) => RunCommand::Detach(Detach::Quit),
+                },
                 None => self.inbox.recv().unwrap_or(RunCommand::Detach(Detach::Quit)),
             };
             match command {
@@ -298,7 +325,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
         if !matches!(directive, Directive::Pause | Directive::Speed { .. }) {
             self.anchor = None;
         }
-        directive
+        Some(directive)
     }
 
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {

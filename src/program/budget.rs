@@ -18,6 +18,21 @@ pub struct OverBudget {
     pub left_out: Vec<usize>,
 }
 
+/// The mission's budget and what `program` leaves of it, for a person: `budget 45 min, 13 min
+/// 50 s left` or `budget 1,500 m, 212 m over`; `None` without a budget.
+pub fn budget_words(mission: &Mission, program: &Program) -> Option<String> {
+    let (limit, needed, say): (f64, f64, fn(f64) -> String) = match mission.budget? {
+        Budget::DurationS(s) => (s, program.totals.duration_s, crate::units::duration),
+        Budget::LengthM(m) => (m, program.totals.length_m, crate::units::metres),
+    };
+    let left = if needed <= limit {
+        format!("{} left", say(limit - needed))
+    } else {
+        format!("{} over", say(needed - limit))
+    };
+    Some(format!("budget {}, {left}", say(limit)))
+}
+
 /// Whether `program` is over `mission`'s budget, and what fits: the planned samples, by
 /// the fastest (or shortest) ways between them, the least useful left out first
 /// ([`tour::fit`]).

@@ -29,6 +29,26 @@ pub fn phase_brief(phase: &Phase) -> String {
     }
 }
 
+/// A phase done, in the operator's words: `drove lane 3 to 12.0 m`, `switched to lane 5 at
+/// the top row end`, `turned around in the alley at 15 m`, `at the sample, row 3 at 12.0 m,`.
+pub fn phase_done(phase: &Phase) -> String {
+    match phase {
+        Phase::FollowLane { lane, to_y_m: to_y, direction, .. } => match direction {
+            Direction::Forward => format!("drove lane {lane} to {to_y:.1} m"),
+            Direction::Reverse => format!("backed along lane {lane} to {to_y:.1} m"),
+        },
+        Phase::SwitchLane { at, from_lane, to_lane, .. } => {
+            let place = place(at);
+            if from_lane == to_lane {
+                format!("turned around {place}")
+            } else {
+                format!("switched from lane {from_lane} to lane {to_lane} {place}")
+            }
+        }
+        Phase::Sample { row, y_m: y, .. } => format!("at the sample, row {row} at {y:.1} m,"),
+    }
+}
+
 /// A phase in a few words as the robot drives it, in `lane`, `facing` (already facing the
 /// way the phase ends) or not: a row switch that ends facing the other way is, once the
 /// robot is in the lane it switches to, a turn-around there (`turn around in the alley at 15
@@ -176,6 +196,13 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
         }
         None => {}
     }
+    let _ = writeln!(out, "\n{}", summary(program, mission));
+    out
+}
+
+/// The program in one line: `4 samples: 4 planned; 312 m; est. 6 min 03 s; budget 45 min,
+/// 38 min 57 s left` (`furrow plan`'s last line, `furrow check`'s only one).
+pub fn summary(program: &Program, mission: &Mission) -> String {
     let t = &program.totals;
     let mut parts = vec![format!("{} planned", t.planned)];
     let skipped: Vec<String> = program
@@ -192,15 +219,15 @@ pub fn render_text(program: &Program, mission: &Mission) -> String {
     if t.failed > 0 {
         parts.push(format!("aborted at sample {}", program.aborted_at.map_or(0, |i| i + 1)));
     }
-    let _ = writeln!(
-        out,
-        "\n{} samples: {}; {}; est. {}",
+    let budget =
+        super::budget::budget_words(mission, program).map(|b| format!("; {b}")).unwrap_or_default();
+    format!(
+        "{} samples: {}; {}; est. {}{budget}",
         t.samples,
         parts.join(", "),
         metres(t.length_m),
         duration(t.duration_s)
-    );
-    out
+    )
 }
 
 #[cfg(test)]

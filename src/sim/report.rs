@@ -26,6 +26,11 @@ pub struct Report {
     /// The run was left before its end (the operator quit, a hangup): its journal resumes it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub detached: Option<super::Detach>,
+    /// The real robot that was driven, as its link names it; `None`: the simulator.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    /// What took the samples (`Vehicle::sampled_by`).
+    pub sampled_by: &'static str,
 }
 
 /// One sample's result.
@@ -64,6 +69,8 @@ pub struct PhaseReport {
     pub sample: Option<usize>,
     pub phase: &'static str,
     pub controller: &'static str,
+    /// What was done, in the operator's words (`drove lane 3 to 12.0 m`).
+    pub words: String,
     pub planned_m: f64,
     pub driven_m: f64,
     pub time_s: f64,
@@ -92,12 +99,16 @@ pub struct Failure {
 }
 
 /// Sums over the run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Totals {
     pub ok: usize,
     pub skipped: usize,
     pub failed: usize,
+    /// The plan as driven: the trips driven, an interrupted one as far as it went.
     pub planned_m: f64,
+    /// What replans gave up of the trips they interrupted, and how many there were.
+    pub abandoned_m: f64,
+    pub replans: usize,
     pub driven_m: f64,
     pub sim_time_s: f64,
     pub max_cross_track_m: f64,
@@ -148,9 +159,13 @@ pub fn event_line(event: &Event, total: usize) -> (f64, String) {
             let name = named(*visit, *sample, label.as_deref(), Some(total));
             (*time_s, format!("{name}: attempt {attempt} of {of} failed: {why}; trying again"))
         }
-        Event::PhaseDone { time_s, phase } => {
-            (*time_s, format!("{} done ({})", phase.phase, phase.controller))
+        Event::PhaseDone { time_s, phase } if phase.driven_m < 0.05 => {
+            (*time_s, format!("{} for {}", phase.words, duration(phase.time_s)))
         }
+        Event::PhaseDone { time_s, phase } => (
+            *time_s,
+            format!("{}: {} in {}", phase.words, metres(phase.driven_m), duration(phase.time_s)),
+        ),
         Event::Operator { time_s, directive, .. } => {
             let what = match directive {
                 Directive::Pause => "pause: the robot brakes to rest".to_string(),
@@ -187,22 +202,49 @@ pub fn event_line(event: &Event, total: usize) -> (f64, String) {
 pub fn render_recap(report: &Report, wall_s: Option<f64>) -> String {
     let t = &report.totals;
     let mut out = String::new();
-    let _ = writeln!(out, "\nSIM RECAP {}", "*".repeat(60));
-    let _ =
-        writeln!(out, "mission {} on field {}, seed {}", report.mission, report.field, report.seed);
-    let _ = writeln!(out, "samples   ok={:<4} skipped={:<4} failed={}", t.ok, t.skipped, t.failed);
+    match &report.robot {
+        Some(robot) => {
+            let _ = writeln!(out, "\nRUN RECAP: REAL ROBOT {robot} {}", "*".repeat(40));
+            let _ = writeln!(out, "mission {} on field {}", report.mission, report.field);
+        }
+        None => {
+            let _ = writeln!(out, "\nSIM RECAP {}", "*".repeat(60));
+            let _ = writeln!(
+                out,
+                "mission {} on field {}, seed {}",
+                report.mission, report.field, report.seed
+            );
+        }
+    }
     let _ = writeln!(
         out,
-        "distance  planned {}, driven {} ({:+.1} m)",
+        "samples   ok={:<4} skipped={:<4} failed={}, taken by {}",
+        t.ok, t.skipped, t.failed, report.sampled_by
+    );
+    let replans = match t.replans {
+        0 => String::new(),
+        n => format!(
+            "; {n} replan{} gave up {} of the plan",
+            if n == 1 { "" } else { "s" },
+            metres(t.abandoned_m)
+        ),
+    };
+    let _ = writeln!(
+        out,
+        "distance  planned {}, driven {} ({:+.1} m){replans}",
         metres(t.planned_m),
         metres(t.driven_m),
         t.driven_m - t.planned_m
     );
-    let speed = wall_s
-        .filter(|w| *w > 0.0)
-        .map(|w| format!(" ({:.0}x real time)", t.sim_time_s / w))
-        .unwrap_or_default();
-    let _ = writeln!(out, "time      {} simulated{speed}", duration(t.sim_time_s));
+    if report.robot.is_some() {
+        let _ = writeln!(out, "time      {} on the robot's clock", duration(t.sim_time_s));
+    } else {
+        let speed = wall_s
+            .filter(|w| *w > 0.0)
+            .map(|w| format!(" ({:.0}x real time)", t.sim_time_s / w))
+            .unwrap_or_default();
+        let _ = writeln!(out, "time      {} simulated{speed}", duration(t.sim_time_s));
+    }
     let _ = writeln!(
         out,
         "tracking  cross-track max {:.3} m, rms {:.3} m; heading error max {:.1} deg",
@@ -279,6 +321,8 @@ mod tests {
             skipped: 1,
             failed: 0,
             planned_m: 0.0,
+            abandoned_m: 0.0,
+            replans: 0,
             driven_m: 0.0,
             sim_time_s: 0.0,
             max_cross_track_m: 0.0,
@@ -297,11 +341,40 @@ mod tests {
             aborted: false,
             abort_why: None,
             detached: None,
+            robot: None,
+            sampled_by: "the simulator's dwell",
         };
         let recap = render_recap(&report, None);
         assert!(
             recap.contains("skipped   sample 1 (mission #3, plot-101): row 4 at 30 m: unreachable"),
             "{recap}"
         );
+        assert!(recap.contains("SIM RECAP") && recap.contains("seed 1"), "{recap}");
+        assert!(recap.contains("taken by the simulator's dwell"), "{recap}");
+    }
+
+    #[test]
+    fn a_real_robot_runs_recap_says_robot_real_time_and_what_took_the_samples() {
+        let totals = Totals { ok: 1, sim_time_s: 14.0, ..Totals::default() };
+        let report = Report {
+            mission: "m".into(),
+            field: "f".into(),
+            seed: 1,
+            samples: Vec::new(),
+            phases: Vec::new(),
+            failures: Vec::new(),
+            totals,
+            aborted: false,
+            abort_why: None,
+            detached: None,
+            robot: Some("amiga at 10.95.76.1".into()),
+            sampled_by: "a dwell (the robot file names no sample program)",
+        };
+        let recap = render_recap(&report, Some(14.0));
+        assert!(recap.contains("RUN RECAP: REAL ROBOT amiga at 10.95.76.1"), "{recap}");
+        assert!(!recap.contains("SIM") && !recap.contains("seed"), "{recap}");
+        assert!(!recap.contains("simulated") && !recap.contains("real time)"), "{recap}");
+        assert!(recap.contains("14 s on the robot's clock"), "{recap}");
+        assert!(recap.contains("taken by a dwell (the robot file names no sample program)"));
     }
 }

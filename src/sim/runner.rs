@@ -18,6 +18,7 @@ mod directives;
 mod measure;
 mod phases;
 pub mod protocol;
+pub mod watch;
 
 use crate::control::pid::facing_yaw;
 use crate::control::{Command, Estimator, Limits, wrap};
@@ -32,6 +33,7 @@ use super::vehicle::{LinkState, Vehicle};
 use measure::{Measure, PhaseHead, PhaseStats, Problem};
 use phases::SampleAt;
 use protocol::{Listener, Pending};
+use watch::{Following, Observation, Watch};
 
 pub use protocol::{Detach, Directive, Event, ReplanReport, Status, Supervisor, Taking};
 
@@ -86,6 +88,8 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
 ) -> Report {
     let After { done, start } = after;
     let link = vehicle.link();
+    let robot = link.as_ref().map(|l| l.robot.clone());
+    let sampled_by = vehicle.sampled_by();
     let mut r = Runner {
         mission,
         config,
@@ -97,6 +101,7 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
                 previous: Command::default(),
                 estimator: Estimator::new(config.control.estimator_gain),
                 facing_up: start.heading == Heading::Up,
+                following: None,
             },
             measure: Measure::default(),
             cursor: Cursor {
@@ -108,9 +113,11 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
                 phase_driven_m: 0.0,
                 samples: done,
                 at: start,
+                dwell_ahead_s: 0.0,
             },
             op: Operator::default(),
             link,
+            watch: Watch::default(),
         },
     };
     let mut abort = None;
@@ -120,6 +127,10 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
         }
         if r.s.op.pending.skip || r.s.op.pending.replan {
             r.redirect();
+            // A skip or replan asked while paused leaves the run paused where it stands.
+            if std::mem::take(&mut r.s.op.hold_after) && r.s.op.pending.detach.is_none() {
+                r.hold();
+            }
             continue;
         }
         let Some(step) = r.s.cursor.program.steps.get(r.s.cursor.next).cloned() else { break };
@@ -172,6 +183,8 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
         aborted: abort.is_some(),
         abort_why: abort,
         detached: s.op.pending.detach,
+        robot,
+        sampled_by,
     }
 }
 
@@ -198,6 +211,8 @@ struct State {
     op: Operator,
     /// The vehicle's link state, as of the last tick.
     link: Option<LinkState>,
+    /// A real robot's estimate, checked for jumps, freezes and poses no drive reaches.
+    watch: Watch,
 }
 
 /// The controllers' side: the limits, the last command, the pose filter, the way the robot
@@ -207,6 +222,8 @@ struct Drive {
     previous: Command,
     estimator: Estimator,
     facing_up: bool,
+    /// The lane being followed, while a lane is.
+    following: Option<Following>,
 }
 
 /// Where the run is in its program.
@@ -222,6 +239,8 @@ struct Cursor {
     samples: Vec<SampleReport>,
     /// Where the robot stands, as a planner pose, when at rest between trips.
     at: LanePose,
+    /// At a sample's dwell tick, the dwell still to come.
+    dwell_ahead_s: f64,
 }
 
 /// What the operator asked, and the operator's choices in force.
@@ -233,6 +252,9 @@ struct Operator {
     planner: Option<crate::planner::PlannerKind>,
     /// The vehicle fault reported, until the operator resumes.
     fault: Option<String>,
+    /// A skip or replan was asked while paused: once it is carried out, the run holds
+    /// again (only a resume drives on).
+    hold_after: bool,
 }
 
 impl State {
@@ -241,6 +263,7 @@ impl State {
         Status {
             tick: c.tick,
             time_s: vehicle.time_s(),
+            tick_end_s: vehicle.time_s() + c.dwell_ahead_s,
             pose: vehicle.true_pose(),
             paused: self.op.paused,
             program: &c.program,
@@ -372,12 +395,14 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 sample,
                 name: phase_name(phase),
                 controller: phase.controller(),
+                words: program::text::phase_done(phase),
                 planned_m: phase.length_m(),
             };
             let time_s = self.vehicle.time_s() - started;
             let (lateral_m, heading_rad) =
                 (self.lateral_error(phase, end), self.heading_error(end));
             let report = stats.report(head, time_s, lateral_m, heading_rad);
+            let stats_driven_m = report.driven_m;
             self.s.measure.phases.push(report.clone());
             let time_s = self.vehicle.time_s();
             self.emit(Event::PhaseDone { time_s, phase: report });
@@ -399,8 +424,14 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             if self.s.op.pending.pause && self.s.op.pending.detach.is_none() {
                 self.hold();
             }
-            // A directive ends the trip where the robot stands, unless the trip is done.
+            // A directive ends the trip where the robot stands, unless the trip is done; what
+            // it gives up of the plan is counted apart.
             if self.s.op.pending.leaves_trip() && n + 1 < trip.phases.len() {
+                let done_m: f64 = trip.phases[..n].iter().map(Phase::length_m).sum::<f64>()
+                    + phase.length_m().min(stats_driven_m);
+                let given_up_m = (trip.length_m - done_m).max(0.0);
+                self.s.measure.planned_m -= given_up_m;
+                self.s.measure.abandoned_m += given_up_m;
                 self.s.cursor.at = match *phase {
                     Phase::FollowLane { lane, heading, .. } => {
                         let y = end.y_m.clamp(0.0, self.mission.field.row_length_m());
@@ -438,8 +469,9 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     }
 
     /// A vehicle fault, if there is one now: reported once (until the operator resumes) and
-    /// turned into a pause. On a real robot (a vehicle with a link) the geofence is a fault
-    /// too: a wheel on the plants, or out of the headland in a row switch.
+    /// turned into a pause. On a real robot (a vehicle with a link) an estimate the
+    /// [`Watch`] cannot trust and the geofence are faults too: a wheel on the plants, or out
+    /// of the headland in a row switch.
     fn faulted(&mut self, on_switch: bool) -> bool {
         let geofence = |vehicle: &V| {
             let pose = vehicle.true_pose();
@@ -450,7 +482,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         };
         let fault = match self.vehicle.fault() {
             Some(why) => Some(why),
-            None if self.s.link.is_some() => geofence(self.vehicle),
+            None if self.s.link.is_some() => self.implausible().or_else(|| geofence(self.vehicle)),
             None => None,
         };
         let Some(why) = fault else { return false };
@@ -462,6 +494,19 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         }
         self.s.op.pending.pause = true;
         true
+    }
+
+    /// Why a real robot's estimate cannot be trusted now, if it cannot (see [`watch`]).
+    fn implausible(&mut self) -> Option<String> {
+        let now = Observation {
+            time_s: self.vehicle.time_s(),
+            pose_in_field: self.vehicle.true_pose(),
+            command: self.s.drive.previous,
+            following: self.s.drive.following,
+            velocity: self.vehicle.velocity(),
+        };
+        let why = self.s.watch.observe(now, &self.mission.field, &self.s.drive.limits)?;
+        Some(format!("implausible estimate: {why}"))
     }
 
     /// One control period: send, advance, measure and check; then a tick. While the vehicle

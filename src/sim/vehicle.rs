@@ -40,6 +40,15 @@ pub trait Vehicle {
     fn link(&self) -> Option<LinkState> {
         None
     }
+    /// The velocity a real robot's filter reports with its estimate, if it reports one (the
+    /// runner checks it against the pose's motion); `None` for the simulator.
+    fn velocity(&self) -> Option<BodyVelocity> {
+        None
+    }
+    /// What takes the samples, for the recap: the simulator's dwell, a robot's arm program.
+    fn sampled_by(&self) -> &'static str {
+        "the simulator's dwell"
+    }
     /// Takes the sample at `site`, the robot at rest there: the simulator stands still for
     /// the dwell; a real robot runs its arm's action and waits for its result. `Err` says
     /// why the sample failed (the mission's `on_sample_failure` policy then applies).
@@ -49,6 +58,13 @@ pub trait Vehicle {
         self.advance(dwell_s);
         Ok(())
     }
+}
+
+/// A velocity in the robot's own axes: forward speed (negative: backwards) and yaw rate.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct BodyVelocity {
+    pub forward_mps: f64,
+    pub yaw_rate_rps: f64,
 }
 
 /// Where a sample is taken: the mission's sample and the robot's pose there.

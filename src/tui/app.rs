@@ -438,10 +438,12 @@ impl App {
             }
             ReplanStep::Shown(c) => {
                 let (planner, current) = (c.planner.clone(), c.current.clone());
-                self.note_key(
-                    key,
-                    format!("replan with {planner} instead of {current} (the robot stops first)"),
-                );
+                let how = if self.state == RunState::Paused {
+                    "carried out at rest; the run stays paused until space"
+                } else {
+                    "the robot stops first"
+                };
+                self.note_key(key, format!("replan with {planner} instead of {current} ({how})"));
                 self.replan = ReplanStep::Applying { planner, replans: self.snapshot.replans };
                 self.overlay = Overlay::None;
                 vec![RunCommand::ReplanNextPlanner]

@@ -15,11 +15,12 @@ pub(super) fn link_title(s: &Snapshot) -> String {
     s.link.as_ref().map_or("robot link".to_string(), |l| format!("robot link: {}", l.robot))
 }
 
-/// The link panel's lines for `rows` rows: the link, the localisation, and the fault the
-/// run is paused for (which takes the localisation's place when fewer than four fit).
-pub(super) fn link_lines(s: &Snapshot, rows: usize) -> Vec<Line<'static>> {
+/// The link panel's lines, each with its priority (lower: kept first), in the order shown:
+/// the link, the localisation, the fault the run is paused for and what clears it, the GPS
+/// alignment.
+fn link_parts(s: &Snapshot) -> Vec<(u8, Line<'static>)> {
     let Some(link) = &s.link else {
-        return vec![Line::raw("waiting for the robot's link")];
+        return vec![(0, Line::raw("waiting for the robot's link"))];
     };
     let latency = link.latency_ms.map_or("-".to_string(), |ms| format!("{ms:.1} ms"));
     let first = if link.connected {
@@ -33,34 +34,73 @@ pub(super) fn link_lines(s: &Snapshot, rows: usize) -> Vec<Line<'static>> {
     let age = link.estimate_age_s.map_or("none".to_string(), |a| format!("{a:.2} s old"));
     let sigma = link.sigma_m.map_or("-".to_string(), |m| format!("{:.1} cm", m * 100.0));
     let filter = if link.converged { "converged" } else { "NOT CONVERGED" };
-    let second = format!("filter {filter}, sigma {sigma}, estimate {age}");
     let bold = Style::default().add_modifier(Modifier::BOLD);
-    let mut lines = vec![Line::raw(first)];
-    match &s.fault {
-        Some(fault) => {
-            if rows >= 4 {
-                lines.push(Line::raw(second));
-            }
-            let clear = if fault.starts_with("geofence") {
-                "drive the robot back into its lane with the pendant, then space resumes"
-            } else {
-                "space resumes once it is cleared"
-            };
-            let text = format!("FAULT: {fault}; {clear}");
-            lines.push(Line::styled(text, bold));
-        }
-        None => lines.push(Line::raw(second)),
+    let mut parts = vec![
+        (0, Line::raw(first)),
+        (2, Line::raw(format!("filter {filter}, sigma {sigma}, estimate {age}"))),
+    ];
+    if let Some(fault) = &s.fault {
+        let clear = if fault.starts_with("geofence") || fault.starts_with("implausible") {
+            "drive the robot back into its lane with the pendant, then space resumes"
+        } else {
+            "space resumes once it is cleared"
+        };
+        parts.push((1, Line::styled(format!("FAULT: {fault}"), bold)));
+        parts.push((1, Line::styled(clear.to_string(), bold)));
     }
-    if let Some(gps) = link.gps.filter(|_| rows > lines.len()) {
+    if let Some(gps) = link.gps {
         // The turn is the correction of the placement's heading; the last fix's distance
         // from the alignment, how well GPS and filter agree.
         let last = gps.residual_m.map_or(String::new(), |m| format!(", {:.1} cm off", m * 100.0));
-        lines.push(Line::raw(format!(
+        let text = format!(
             "gps: {} fixes over {:.1} m, turned {:+.2} deg{last}",
             gps.fixes, gps.baseline_m, gps.turned_deg
-        )));
+        );
+        parts.push((3, Line::raw(text)));
     }
-    lines
+    parts
+}
+
+/// The rows `line` takes, word-wrapped at `width` columns (as the panel's paragraph wraps).
+fn wrapped_rows(line: &Line<'_>, width: usize) -> usize {
+    let width = width.max(1);
+    let text: String = line.spans.iter().map(|span| span.content.as_ref()).collect();
+    let mut rows = 1;
+    let mut used = 0;
+    for word in text.split_whitespace() {
+        let n = word.chars().count();
+        let need = if used == 0 { n } else { used + 1 + n };
+        if need <= width {
+            used = need;
+        } else if n > width {
+            // A word longer than the width is cut across rows.
+            rows += usize::from(used > 0) + (n - 1) / width;
+            used = (n - 1) % width + 1;
+        } else {
+            rows += 1;
+            used = n;
+        }
+    }
+    rows
+}
+
+/// The rows all the link panel's lines take at `width` columns.
+pub(super) fn link_rows_wanted(s: &Snapshot, width: usize) -> usize {
+    link_parts(s).iter().map(|(_, line)| wrapped_rows(line, width)).sum()
+}
+
+/// The link panel's lines that fit `rows` rows of `width` columns: when not all fit, the GPS
+/// and the localisation give way first; the fault and what clears it are kept whole.
+pub(super) fn link_lines(s: &Snapshot, rows: usize, width: usize) -> Vec<Line<'static>> {
+    let mut parts = link_parts(s);
+    for priority in [3, 2] {
+        let used: usize = parts.iter().map(|(_, line)| wrapped_rows(line, width)).sum();
+        if used <= rows {
+            break;
+        }
+        parts.retain(|(p, _)| *p != priority);
+    }
+    parts.into_iter().map(|(_, line)| line).collect()
 }
 
 /// The robot's link and localisation in one line, for the question before the first motion.

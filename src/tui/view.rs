@@ -423,31 +423,47 @@ impl Widget for &App {
                 })
                 .areas(body);
             self.map(left, buf);
-            // A real robot's link panel (two lines; one more when the screen is tall, for
-            // the fault the run is paused for or the GPS alignment) between the action and
-            // the statistics.
-            let gps = self.snapshot.link.as_ref().is_some_and(|l| l.gps.is_some());
+            // A real robot's link panel between the action and the statistics, as tall as
+            // its lines need (a fault and what clears it are never cut), leaving the
+            // statistics three rows.
+            let width = usize::from(right.width.saturating_sub(2));
+            // A fault takes rows from the current action (the robot is at rest meanwhile).
+            let faulted = self.real_robot.is_some() && self.snapshot.fault.is_some();
+            let action_rows: u16 = match (faulted, wide) {
+                (true, _) => 4,
+                (false, true) => 8,
+                (false, false) => 7,
+            };
+            let fixed: u16 = if wide { 5 } else { 4 } + action_rows;
+            // Without a fault the panel keeps to two lines (three when the screen is tall),
+            // so the statistics keep theirs.
             let tall = area.height >= 30;
-            let link_rows: u16 = match (&self.real_robot, &self.snapshot.fault) {
-                (None, _) => 0,
-                (Some(_), Some(_)) if tall => 6,
-                (Some(_), Some(_)) => 5,
-                (Some(_), None) if tall && gps => 5,
-                (Some(_), None) => 4,
+            let link_rows: u16 = match &self.real_robot {
+                None => 0,
+                Some(_) => {
+                    let wanted = super::robot_panel::link_rows_wanted(&self.snapshot, width);
+                    let room = right.height.saturating_sub(fixed + 3).max(3);
+                    let most = match (&self.snapshot.fault, tall) {
+                        (Some(_), _) => room,
+                        (None, true) => 5,
+                        (None, false) => 4,
+                    };
+                    let wanted = u16::try_from(wanted).unwrap_or(u16::MAX).saturating_add(2);
+                    wanted.min(most).min(room)
+                }
             };
             let [position, action, link, stats] = Layout::default()
                 .direction(Direction::Vertical)
                 .constraints([
                     Constraint::Length(if wide { 5 } else { 4 }),
-                    Constraint::Length(if wide { 8 } else { 7 }),
+                    Constraint::Length(action_rows),
                     Constraint::Length(link_rows),
                     Constraint::Min(3),
                 ])
                 .areas(right);
-            let width = usize::from(right.width.saturating_sub(2));
             if link_rows > 0 {
                 let rows = usize::from(link_rows - 2);
-                Paragraph::new(super::robot_panel::link_lines(&self.snapshot, rows))
+                Paragraph::new(super::robot_panel::link_lines(&self.snapshot, rows, width))
                     .block(panel(&super::robot_panel::link_title(&self.snapshot)))
                     .wrap(Wrap { trim: true })
                     .render(link, buf);

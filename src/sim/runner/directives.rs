@@ -24,22 +24,51 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         }
     }
 
-    /// Waits, at rest, for the supervisor to resume (or skip, replan, detach).
+    /// Waits, at rest, until the operator resumes or leaves. A skip or replan taken while
+    /// paused is carried out at the next safe point and the run stays paused: only a resume
+    /// drives on (`Operator::hold_after` says a hold must follow the redirect). While
+    /// waiting, the vehicle's link is read again whenever the supervisor asks nothing, so
+    /// the operator sees a link or a localisation that changes during the pause.
     pub(super) fn hold(&mut self) {
         self.s.op.paused = true;
         loop {
             self.s.link = self.vehicle.link();
             let status = self.s.status(&*self.vehicle);
-            let directive = self.sup.wait(&status);
+            let Some(directive) = self.sup.wait(&status) else { continue };
             self.take(directive);
-            if !matches!(directive, Directive::Pause | Directive::Speed { .. }) {
-                break;
+            match directive {
+                Directive::Pause | Directive::Speed { .. } => {}
+                // Nothing to skip or replan on the way to the finish: still paused.
+                Directive::Skip | Directive::Replan if self.s.cursor.on_finish => {}
+                // Still paused while it is carried out (what the operator is shown), and held
+                // again after it.
+                Directive::Skip | Directive::Replan => {
+                    self.s.op.hold_after = true;
+                    self.s.op.pending.pause = false;
+                    return;
+                }
+                Directive::Resume => {
+                    self.s.op.hold_after = false;
+                    // A fault still there after the resume is reported again; the estimate
+                    // is taken as it is now (the operator has seen the robot).
+                    self.s.op.fault = None;
+                    self.s.watch.reset();
+                    break;
+                }
+                Directive::Detach { .. } => break,
             }
         }
         self.s.op.paused = false;
         self.s.op.pending.pause = false;
-        // A fault still there after the resume is reported again.
-        self.s.op.fault = None;
+    }
+
+    /// Holds until the operator resumes, however many skips or replans come meanwhile: for
+    /// where a skip or replan cannot be carried out yet (inside a row switch).
+    pub(super) fn hold_until_resumed(&mut self) {
+        self.hold();
+        while self.s.op.hold_after && self.s.op.pending.detach.is_none() {
+            self.hold();
+        }
     }
 
     /// Carries out a pending skip or replan: the robot is at rest at `State::at`.
@@ -91,6 +120,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         };
         self.s.cursor.program = program;
         self.s.cursor.next = 0;
+        self.s.measure.replans += 1;
         let time_s = self.vehicle.time_s();
         self.emit(Event::Replanned { time_s, replan });
     }

@@ -70,6 +70,7 @@ impl PhaseStats {
             sample: phase.sample,
             phase: phase.name,
             controller: phase.controller,
+            words: phase.words,
             planned_m: phase.planned_m,
             driven_m: self.driven_m,
             time_s,
@@ -84,11 +85,12 @@ impl PhaseStats {
 }
 
 /// What a phase report says of the phase itself.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(super) struct PhaseHead {
     pub sample: Option<usize>,
     pub name: &'static str,
     pub controller: &'static str,
+    pub words: String,
     pub planned_m: f64,
 }
 
@@ -103,8 +105,12 @@ pub(super) struct Measure {
     max_heading_rad: f64,
     pub min_clearance_m: Option<f64>,
     pub driven_m: f64,
-    /// The planned lengths of the trips begun (an interrupted trip counts whole).
+    /// The planned lengths of the trips driven: an interrupted trip counts as far as it was
+    /// driven (what a skip or replan gave up is in `abandoned_m`).
     pub planned_m: f64,
+    pub abandoned_m: f64,
+    /// Replans (an operator's skip or planner change), each giving up the rest of a trip.
+    pub replans: usize,
     pub phases: Vec<PhaseReport>,
     pub failures: Vec<Failure>,
 }
@@ -136,6 +142,8 @@ impl Measure {
             skipped: count(|s| matches!(s, SampleStatus::Skipped { .. })),
             failed: count(|s| matches!(s, SampleStatus::Failed { .. })),
             planned_m: self.planned_m,
+            abandoned_m: self.abandoned_m,
+            replans: self.replans,
             driven_m: self.driven_m,
             sim_time_s,
             max_cross_track_m: self.max_xte_m,
@@ -192,9 +200,14 @@ mod tests {
             stats.clearance(clearance);
         }
         stats.driven_m = 12.5;
-        let head =
-            PhaseHead { sample: Some(2), name: "FollowLane", controller: "MPC", planned_m: 12.0 };
-        let r = stats.report(head, 14.0, 0.004, 0.0);
+        let head = PhaseHead {
+            sample: Some(2),
+            name: "FollowLane",
+            controller: "MPC",
+            words: "drove lane 3 to 12.0 m".into(),
+            planned_m: 12.0,
+        };
+        let r = stats.report(head.clone(), 14.0, 0.004, 0.0);
         assert_eq!(
             (r.sample, r.phase, r.controller, r.planned_m),
             (Some(2), "FollowLane", "MPC", 12.0)

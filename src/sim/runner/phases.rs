@@ -10,6 +10,7 @@ use crate::program::{Crossing, Phase, Trip};
 use crate::robot::FieldPose;
 
 use super::measure::{PhaseStats, Problem};
+use super::watch::Following;
 use super::{Event, Runner, Supervisor, Vehicle};
 use crate::sim::SampleSite;
 
@@ -50,6 +51,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         let follower = LaneFollower::new(lane_x, to_y, up, forward);
         let face = follower.facing_yaw();
         self.s.drive.facing_up = up;
+        self.s.drive.following = Some(Following { lane_x_m: lane_x, facing_yaw_rad: face });
         let start = self.vehicle.true_pose();
         let mut budget = self.step_budget((to_y - start.y_m).abs());
         loop {
@@ -89,6 +91,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 break;
             }
         }
+        self.s.drive.following = None;
         self.s.measure.lane_phase(stats);
     }
 
@@ -140,7 +143,9 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 if self.s.op.pending.detach.is_some() {
                     return;
                 }
-                self.hold();
+                // A skip or replan waits for the switch's end: until then only a resume
+                // drives on.
+                self.hold_until_resumed();
                 if self.s.op.pending.detach.is_some() {
                     return;
                 }
@@ -223,12 +228,15 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         } else {
             Ok(())
         };
-        // A tick at the dwell, so a supervisor sees (and paces) the sampling.
+        // A tick at the dwell, so a supervisor sees and paces the sampling, to the dwell's end:
+        // an operator who leaves meanwhile leaves at once, the sample not taken.
+        self.s.cursor.dwell_ahead_s = dwell_s;
         self.poll();
+        self.s.cursor.dwell_ahead_s = 0.0;
         // A real robot's arm waits out a fault (a stale or uncertain estimate, a lost link):
         // the run holds until the operator resumes. The simulator has none.
         while self.s.op.pending.detach.is_none() && self.faulted(false) {
-            self.hold();
+            self.hold_until_resumed();
         }
         if stop.is_ok() && self.s.op.pending.detach.is_some() {
             return (Err("not taken: the run was left at the sample".to_string()), false);

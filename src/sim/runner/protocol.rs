@@ -141,6 +141,10 @@ pub struct Status<'a> {
     /// Ticks so far: one per control period, and one at each sample's dwell.
     pub tick: u64,
     pub time_s: f64,
+    /// The run's time at this tick's end: `time_s`, or at a sample's dwell the dwell's end
+    /// (a supervisor that paces the run paces the dwell at its tick, so an operator who
+    /// leaves meanwhile leaves at once).
+    pub tick_end_s: f64,
     pub pose: FieldPose,
     pub paused: bool,
     /// The program being driven; `program.steps[next..]` are still to do.
@@ -187,8 +191,10 @@ pub trait Supervisor {
     fn event(&mut self, event: &Event, status: &Status<'_>);
     /// At every tick: the directives to take now, one per call, until `None`.
     fn poll(&mut self, status: &Status<'_>) -> Option<Directive>;
-    /// While paused, with the robot at rest: blocks until the next directive.
-    fn wait(&mut self, status: &Status<'_>) -> Directive;
+    /// While paused, with the robot at rest: blocks until the next directive, or returns
+    /// `None` after a while with none, so that the runner reads the vehicle's link again
+    /// (and a supervisor shows the operator a link that changes during the pause).
+    fn wait(&mut self, status: &Status<'_>) -> Option<Directive>;
     /// Compiles a replan (a supervisor may wrap the planners, to time them).
     fn replan(&mut self, mission: &Mission, what: &Replan) -> Program {
         program::compile_part(mission, what)
@@ -205,9 +211,9 @@ impl<F: FnMut(&Event)> Supervisor for Listener<F> {
     fn poll(&mut self, _: &Status<'_>) -> Option<Directive> {
         None
     }
-    fn wait(&mut self, _: &Status<'_>) -> Directive {
+    fn wait(&mut self, _: &Status<'_>) -> Option<Directive> {
         // Never paused: `poll` gives no directives.
-        Directive::Resume
+        Some(Directive::Resume)
     }
 }
 
@@ -282,6 +288,7 @@ mod tests {
         let status = Status {
             tick: 1,
             time_s: 0.1,
+            tick_end_s: 0.1,
             pose: FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad: 0.0 },
             paused: false,
             program: &program,
@@ -305,7 +312,7 @@ mod tests {
         let mut listener = Listener(|e: &Event| heard.push(e.clone()));
         listener.event(&event, &status);
         assert_eq!(listener.poll(&status), None);
-        assert_eq!(listener.wait(&status), Directive::Resume);
+        assert_eq!(listener.wait(&status), Some(Directive::Resume));
         assert_eq!(heard, vec![event]);
         assert_eq!(status.trip(), None);
     }
