@@ -6,6 +6,12 @@
 //! field, a batch); and it does not replace an existing file unless the user says `--force`.
 //! A device or FIFO (`--json /dev/stdout`) is written to directly: that replaces nothing.
 //! Journals and checkpoints are records, not reports: they are never replaced at all.
+//! Before anything is written an output's folder must exist and take a new file, so a
+//! command fails at its start, naming the folder, not after its work.
+//!
+//! A command with several outputs (a run's journal, sample log, trace, MCAP file and report)
+//! checks them together first (`outputs`): no two of them one file, none an input, `--force`
+//! or not; and what a run makes before it starts is removed again if it cannot start.
 //!
 //! `furrow fmt` rewrites a mission in place: the file's mode and owner are kept, a symlink's
 //! target is formatted (the link stays a link), and files that cannot be replaced faithfully
@@ -15,6 +21,9 @@ use std::io::{self, Write};
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
+mod outputs;
+pub use outputs::{Named, Provisional, check_distinct, check_regular, check_writable, is_stream};
+
 /// Why an output was not written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
@@ -22,6 +31,20 @@ pub enum OutputError {
     IsInput { path: String },
     #[error("{path} exists; add --force to replace it, or choose another file")]
     Exists { path: String },
+    #[error("{what} {path} is an input of this command ({input}); write it to another file")]
+    IsNamedInput { what: String, path: String, input: String },
+    #[error(
+        "{what} {path} is also {first}: each output of a run needs a file of its own (--force replaces an old output, never another of the same run); choose another file for one of them"
+    )]
+    Same { what: String, path: String, first: String },
+    #[error("{what} {path} is {kind}; {why}: give the path of a file")]
+    NotAFile { what: String, path: String, kind: &'static str, why: &'static str },
+    #[error(
+        "the folder {folder} does not exist; make it (mkdir -p {folder}) or write {path} elsewhere"
+    )]
+    NoFolder { path: String, folder: String },
+    #[error("{path} cannot be written: {folder} {why}")]
+    NotWritable { path: String, folder: String, why: String },
     #[error("{path}: {source}")]
     Io { path: String, source: io::Error },
 }
@@ -52,13 +75,24 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 /// Whether an output may go to `path`, by the rule in the module doc; a command checks
 /// before its work, so a long run is not lost to an output it cannot write.
 pub fn check_output(path: &Path, inputs: &[&Path], force: bool) -> Result<(), OutputError> {
+    check_output_to(path, inputs, force, false)
+}
+
+/// [`check_output`] for an output whose folder the command makes (with `folder_made`) when
+/// it writes it.
+pub fn check_output_to(
+    path: &Path,
+    inputs: &[&Path],
+    force: bool,
+    folder_made: bool,
+) -> Result<(), OutputError> {
     let name = || path.display().to_string();
     if inputs.iter().any(|input| same_file(path, input)) {
         return Err(OutputError::IsInput { path: name() });
     }
     match std::fs::metadata(path) {
         Ok(m) if m.is_file() && !force => Err(OutputError::Exists { path: name() }),
-        _ => Ok(()),
+        _ => check_writable(path, folder_made),
     }
 }
 
@@ -92,13 +126,15 @@ fn replace(
     keep: Option<&std::fs::Metadata>,
     no_clobber: bool,
 ) -> io::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = folder_of(path);
     // A new file gets the mode any program's new file gets (0666 less the umask), not the
     // temporary file's 0600: a field file or a plan is for the team to read.
     use std::os::unix::fs::PermissionsExt;
     let mut tmp = tempfile::Builder::new()
         .permissions(std::fs::Permissions::from_mode(0o666))
-        .tempfile_in(dir)?;
+        .tempfile_in(dir)
+        // The error names the folder, not the temporary file that was never made.
+        .map_err(|e| io::Error::new(e.kind(), format!("in {}: {}", dir.display(), e.kind())))?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     if let Some(m) = keep {
@@ -115,6 +151,11 @@ fn replace(
         tmp.persist(path).map_err(|e| e.error)?;
     }
     Ok(())
+}
+
+/// The folder a file goes in (`.` for a bare name).
+fn folder_of(path: &Path) -> &Path {
+    path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
 /// The file `fmt` reads and rewrites for `path`: a symlink's target (resolved), checked to

@@ -23,6 +23,7 @@ mod properties;
 mod readme;
 mod records;
 mod run_mcap;
+mod run_outputs;
 mod sim;
 mod support;
 mod terminal;

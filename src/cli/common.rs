@@ -14,8 +14,8 @@ use crate::program::{self, Outcome, Program};
 /// `--force`, for every command that writes an output file.
 #[derive(clap::Args, Debug, Clone, Copy)]
 pub struct Force {
-    /// Replace an existing output file (--json, --geojson, --plot); an input is never
-    /// replaced.
+    /// Replace an existing output file (--json, --geojson, --plot); an input, or another
+    /// output of the same command, is never replaced.
     #[arg(long)]
     pub force: bool,
 }

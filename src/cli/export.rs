@@ -4,8 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use super::CliError;
-use super::common::{Force, output_failure, say};
-use crate::records::telemetry;
+use super::common::{Force, inputs_of, output_failure, say};
+use crate::files::Named;
+use crate::records::{mcap_file, telemetry};
 use crate::sim::journal;
 
 /// The arguments of `furrow export`.
@@ -25,16 +26,25 @@ pub fn export(args: ExportArgs) -> Result<(), CliError> {
     let ExportArgs { journal: path, mcap: out, force: Force { force } } = args;
     let header = journal::read_header(&path).map_err(|e| CliError::Journal(e.to_string()))?;
     let mission_file = Path::new(&header.mission_file);
-    crate::files::check_output(&out, &[&path, mission_file], force).map_err(output_failure)?;
     // The field is drawn from the mission the run was of.
     let checked = crate::mission::check_file(mission_file);
-    let Some(mission) = checked.mission else {
+    let Some(mission) = checked.mission.clone() else {
         return Err(CliError::Journal(format!(
             "{}: the run's mission {} cannot be read now (the field is drawn from it); restore it and export again",
             path.display(),
             mission_file.display()
         )));
     };
+    let trace = telemetry::beside(&path);
+    // Every file the export reads is an input, the trace too: --force never replaces one.
+    let mut inputs =
+        vec![Named::new("the journal", &path), Named::new("its telemetry trace", &trace)];
+    let read = inputs_of(mission_file, &checked);
+    inputs.push(Named::new("the run's mission", read[0]));
+    inputs.extend(read[1..].iter().map(|field| Named::new("its field file", field)));
+    crate::files::check_distinct(&[Named::new("--mcap", &out)], &inputs).map_err(output_failure)?;
+    crate::files::check_regular("--mcap", &out, mcap_file::SEEKS).map_err(output_failure)?;
+    crate::files::check_output(&out, &[], force).map_err(output_failure)?;
     let now = journal::Header::new(&mission.name, mission_file, &checked.source.text, header.seed);
     if now.mission_sha256 != header.mission_sha256 {
         err_line!(
@@ -42,7 +52,6 @@ pub fn export(args: ExportArgs) -> Result<(), CliError> {
             mission_file.display()
         );
     }
-    let trace = telemetry::beside(&path);
     let records = telemetry::read(&trace).map_err(|e| match e {
         telemetry::TelemetryError::Io { source, .. }
             if source.kind() == std::io::ErrorKind::NotFound =>

@@ -120,7 +120,9 @@ fn import(args: ImportArgs) -> Result<(), CliError> {
         None => default_out(imported.field.name())?,
     };
     let inputs: Vec<&Path> = args.files.iter().map(PathBuf::as_path).collect();
-    crate::files::check_output(&out, &inputs, args.force.force).map_err(output_failure)?;
+    // The default folder (fields/) is made when the file is written.
+    crate::files::check_output_to(&out, &inputs, args.force.force, args.out.is_none())
+        .map_err(output_failure)?;
     let sources: Vec<String> = args.files.iter().map(|f| f.display().to_string()).collect();
     let mut imported = imported;
     imported.warnings.extend(imported.field.unit_warnings());
@@ -177,12 +179,20 @@ fn show(args: ShowArgs) -> Result<(), CliError> {
     let input = Path::new(&args.field);
     let inputs: Vec<&Path> = if input.is_file() { vec![input] } else { Vec::new() };
     if let Some(lines) = &args.geojson {
-        let areas = areas_layer(lines);
-        for file in [lines.as_path(), areas.as_path()] {
+        // A device or FIFO has no folder for the areas beside it (no /dev/null.areas.geojson).
+        let areas = (!crate::files::is_stream(lines)).then(|| areas_layer(lines));
+        if areas.is_none() {
+            err_line!(
+                "note: --geojson {} is not a file, so the areas layer that goes beside one (NAME.areas.geojson) was not written; give a file for it",
+                lines.display()
+            );
+        }
+        for file in std::iter::once(lines).chain(&areas) {
             crate::files::check_output(file, &inputs, args.force.force).map_err(output_failure)?;
         }
         let layers = gis::field_layers(&field).map_err(|e| CliError::Unplanned(e.to_string()))?;
-        let files = [(lines.as_path(), &layers.lines), (areas.as_path(), &layers.areas)];
+        let mut files = vec![(lines.as_path(), &layers.lines)];
+        files.extend(areas.iter().map(|areas| (areas.as_path(), &layers.areas)));
         write_json_files(&files, &inputs, args.force.force)?;
     }
     let mut stdout = std::io::stdout().lock();

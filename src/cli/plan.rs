@@ -14,6 +14,7 @@ use super::common::{
 };
 use crate::batch::{self, Answer};
 use crate::field::{self, Field};
+use crate::files::Named;
 use crate::mission::{Mission, Order};
 use crate::planner::{Cost, Goal, LanePose, PlanError, PlannerKind, Query};
 use crate::program;
@@ -75,6 +76,14 @@ pub fn plan(args: PlanArgs) -> Result<(), CliError> {
             mission: Some(mission), json, geojson, matrix, force: Force { force }, ..
         } => {
             if let Some(out) = matrix {
+                // Each output a file of its own: the matrix is not one of the GeoJSON layers.
+                let mut outputs = vec![Named::new("--matrix", &out)];
+                if let Some(points) = geojson.as_deref().filter(|p| !crate::files::is_stream(p)) {
+                    outputs.push(Named::new("--geojson", points));
+                    let layers = layer_files(points);
+                    outputs.extend(layers.iter().map(|l| Named::new("a --geojson layer", l)));
+                }
+                crate::files::check_distinct(&outputs, &[]).map_err(output_failure)?;
                 write_matrix(&mission, &out, force)?;
             }
             plan_mission(&mission, json, geojson.as_deref().map(|g| (g, force)))
@@ -96,26 +105,39 @@ fn layer_files(points: &Path) -> [PathBuf; 3] {
     ["path", "field", "areas"].map(|layer| points.with_file_name(format!("{stem}.{layer}.geojson")))
 }
 
+/// The layers beside `--geojson FILE`, or none when it is a device or FIFO (a stream has no
+/// folder to put them in: `/dev/null` must not get `/dev/null.path.geojson`), said so.
+fn layers_beside(points: &Path) -> Option<[PathBuf; 3]> {
+    if !crate::files::is_stream(points) {
+        return Some(layer_files(points));
+    }
+    err_line!(
+        "note: --geojson {} is not a file, so the layers that go beside one (NAME.path.geojson, NAME.field.geojson, NAME.areas.geojson: the path, the field's lines and its areas) were not written; give a file for them",
+        points.display()
+    );
+    None
+}
+
 /// A mission's program, as text or JSON, and with `--geojson` its start, samples and path.
 fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Result<(), CliError> {
-    let geojson = geojson.map(|(out, force)| (out, layer_files(out), force));
+    let geojson = geojson.map(|(out, force)| (out, layers_beside(out), force));
     if let Some((out, layers, force)) = &geojson {
-        for file in std::iter::once(*out).chain(layers.iter().map(PathBuf::as_path)) {
+        for file in std::iter::once(*out).chain(layers.iter().flatten().map(PathBuf::as_path)) {
             crate::files::check_output(file, &[path], *force).map_err(output_failure)?;
         }
     }
     let (checked, mission, program) = compile_file(path)?;
     let inputs = inputs_of(path, &checked);
-    if let Some((out, [lines, field_lines, areas], force)) = &geojson {
+    if let Some((out, layer_files, force)) = &geojson {
         let unplanned = |e: &dyn std::fmt::Display| CliError::Unplanned(e.to_string());
         let layers = program::to_geojson(&program, &mission).map_err(|e| unplanned(&e))?;
         let field = crate::gis::field_layers(&mission.field).map_err(|e| unplanned(&e))?;
-        let files = [
-            (*out, &layers.points),
-            (lines.as_path(), &layers.path),
-            (field_lines.as_path(), &field.lines),
-            (areas.as_path(), &field.areas),
-        ];
+        let mut files = vec![(*out, &layers.points)];
+        if let Some([lines, field_lines, areas]) = layer_files {
+            files.push((lines.as_path(), &layers.path));
+            files.push((field_lines.as_path(), &field.lines));
+            files.push((areas.as_path(), &field.areas));
+        }
         write_json_files(&files, &inputs, *force)?;
     }
     let extra = program_diagnostics(&mission, &program, &checked.map);

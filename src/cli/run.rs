@@ -9,14 +9,14 @@ use super::CliError;
 use super::common::{
     Force, compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
 };
+use crate::files::Provisional;
 use crate::mission::Severity;
-use crate::records::RunRecorder;
-use crate::records::mcap_file::McapOut;
-use crate::records::telemetry::{self, Telemetry};
-use crate::sim::sample_log::{Clock, LogPaths, SampleLog, SampleLogError};
-use crate::sim::{SimConfig, journal};
+use crate::sim::{Detach, SimConfig, journal};
 use crate::tui::headless;
 use crate::tui::term::{Drive, UiOptions, UiOutcome};
+
+mod outputs;
+use outputs::{Records, RunFiles};
 
 /// The arguments of `furrow sim`.
 #[derive(clap::Args, Debug)]
@@ -42,7 +42,8 @@ pub struct SimArgs {
     #[arg(long)]
     resume: Option<PathBuf>,
     /// The sample log, a CSV (default: beside the journal, runs/NAME.samples.csv); for a
-    /// geo-referenced field its GeoJSON points go beside it (.geojson).
+    /// geo-referenced field its GeoJSON points go beside it (lab.csv: lab.geojson; another
+    /// name gets .geojson added).
     #[arg(long, value_name = "FILE")]
     samples: Option<PathBuf>,
     /// Also write the run as an MCAP file for Foxglove (its telemetry trace is always
@@ -70,7 +71,8 @@ pub struct RunArgs {
     #[arg(long)]
     resume: Option<PathBuf>,
     /// The sample log, a CSV (default: beside the journal, runs/NAME.samples.csv); for a
-    /// geo-referenced field its GeoJSON points go beside it (.geojson).
+    /// geo-referenced field its GeoJSON points go beside it (lab.csv: lab.geojson; another
+    /// name gets .geojson added).
     #[arg(long, value_name = "FILE")]
     samples: Option<PathBuf>,
     /// Also write the run as an MCAP file for Foxglove (its telemetry trace is always
@@ -166,74 +168,6 @@ struct RunHow {
     force: bool,
 }
 
-/// The records a run leaves, as asked: the `--json` report, the journal (new or resumed)
-/// and the sample log.
-#[derive(Debug)]
-struct Records {
-    json: Option<PathBuf>,
-    journal: Option<PathBuf>,
-    resume: Option<PathBuf>,
-    samples: Option<PathBuf>,
-    mcap: Option<PathBuf>,
-}
-
-/// The run's sample log: a new one, or for a resumed run the one it wrote, kept to the
-/// samples its journal finished. A real robot's times are UTC; a simulated run's count the
-/// simulated time from the run's start.
-fn sample_log(
-    journal: &journal::Journal,
-    mission: &crate::mission::Mission,
-    records: &Records,
-    force: bool,
-    on_robot: bool,
-) -> Result<SampleLog, CliError> {
-    let paths = match &records.samples {
-        Some(file) => LogPaths::at(file),
-        None => LogPaths::beside(journal.path()),
-    };
-    let clock = if on_robot { Clock::Utc } else { Clock::simulated(journal.started_utc()) };
-    let failed = |e: SampleLogError| CliError::Journal(e.to_string());
-    if records.resume.is_none() {
-        return SampleLog::create(paths, mission, clock, force).map_err(failed);
-    }
-    let finished = journal.samples_finished();
-    let (log, note) = SampleLog::resume(paths, mission, clock, finished).map_err(failed)?;
-    if let Some(note) = note {
-        say(&format!("recovered: {note}"));
-    }
-    Ok(log)
-}
-
-/// The run's telemetry trace beside its journal and its MCAP file if asked for. A simulated
-/// run that is resumed replays from the start, so its trace is written again; a real
-/// robot's continued run appends to it.
-fn recorder(
-    journal: &journal::Journal,
-    mission: &crate::mission::Mission,
-    records: &Records,
-    force: bool,
-    on_robot: bool,
-) -> Result<RunRecorder, CliError> {
-    let failed = |e: String| CliError::Journal(e);
-    let trace = telemetry::beside(journal.path());
-    let telemetry = match (records.resume.is_some(), on_robot) {
-        (true, true) => Telemetry::append(&trace),
-        (true, false) => Telemetry::create(&trace, true),
-        (false, _) => Telemetry::create(&trace, force),
-    }
-    .map_err(|e| failed(e.to_string()))?;
-    let mcap = match &records.mcap {
-        Some(out) => Some(McapOut::create(out, &mission.field).map_err(|e| failed(e.to_string()))?),
-        None => None,
-    };
-    let (started, clock) = match (on_robot, journal.started_utc()) {
-        (false, Some(started)) => (started.to_string(), "simulated"),
-        (false, None) => (crate::sim::sample_log::now_utc(), "simulated"),
-        (true, _) => (crate::sim::sample_log::now_utc(), "utc"),
-    };
-    Ok(RunRecorder::new(mission, &started, clock, telemetry, mcap))
-}
-
 /// `furrow sim` and `furrow run`: the mission live on the simulated robot, journaled.
 fn run_mission(
     path: &Path,
@@ -241,42 +175,39 @@ fn run_mission(
     records: &Records,
     vehicle: Option<&Path>,
 ) -> Result<(), CliError> {
-    let json = records.json.as_deref();
-    let (journal_path, resume) = (records.journal.as_deref(), records.resume.as_deref());
+    let resume = records.resume.as_deref();
     let valid = how.speed >= 0.0 && how.speed.is_finite() && how.fps > 0.0 && how.fps.is_finite();
     if !valid {
         return Err(CliError::Usage("--speed must be 0 or more and --fps more than 0".into()));
     }
-    if let Some(out) = json {
-        crate::files::check_output(out, &[path], how.force).map_err(output_failure)?;
-    }
     let (checked, mission, program) = compile_file(path)?;
     // The field file is an input too; known once the mission is checked, before the run.
     let inputs = inputs_of(path, &checked);
-    if let Some(out) = &records.mcap {
-        crate::files::check_output(out, &inputs, how.force).map_err(output_failure)?;
-    }
-    for out in json.iter().chain(records.samples.as_deref().iter()) {
-        crate::files::check_output(out, &inputs, how.force || resume.is_some())
-            .map_err(output_failure)?;
-    }
     let extra = program_diagnostics(&mission, &program, &checked.map);
+    let config = SimConfig { seed: how.seed, ..SimConfig::default() };
+    let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
+    let journal_error = |e: journal::JournalError| CliError::Journal(e.to_string());
+    // A journal to resume is read first (reading it changes nothing), so a damaged one is
+    // refused as that. A real robot's run is continued, never replayed: its journal read for
+    // the samples done and the calibration.
+    let (mut continued, mut resumed) = (None, None);
+    match (vehicle, resume) {
+        (Some(_), Some(resume)) => {
+            let read = journal::Journal::continue_on_robot(resume, &header);
+            continued = Some(read.map_err(journal_error)?);
+        }
+        (None, Some(resume)) => {
+            resumed = Some(journal::Journal::resume(resume, &header).map_err(journal_error)?);
+        }
+        _ => {}
+    }
+    let files = RunFiles::name(path, records);
+    files.check(&inputs, mission.field.geo().is_some(), how.force)?;
     // Printed before the UI takes the screen, so they are there again when it gives it back.
     print_diagnostics(&checked, &extra);
     if extra.iter().any(|d| d.severity() == Severity::Error) {
         return Err(CliError::MissionErrors);
     }
-    let config = SimConfig { seed: how.seed, ..SimConfig::default() };
-    let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
-    let journal_error = |e: journal::JournalError| CliError::Journal(e.to_string());
-    // A real robot's run is continued, never replayed: its journal read first, for the
-    // samples done and the calibration.
-    let continued = match (vehicle, resume) {
-        (Some(_), Some(resume)) => {
-            Some(journal::Journal::continue_on_robot(resume, &header).map_err(journal_error)?)
-        }
-        _ => None,
-    };
     // The robot, connected and localised, before a journal is made: a robot that is not
     // ready leaves nothing behind.
     let connected = match vehicle {
@@ -285,47 +216,27 @@ fn run_mission(
         }
         None => None,
     };
-    let mut journal = match (continued, resume) {
-        (Some((journal, continued)), Some(resume)) => {
-            say(&format!("continuing {}", resume.display()));
+    // What is made from here until the run starts is removed again if it cannot start.
+    let mut made = Provisional::default();
+    let mut journal = match (continued, resumed) {
+        (Some((journal, continued)), _) => {
+            say(&format!("continuing {}", journal.path().display()));
             if let Some(note) = continued.note {
                 say(&format!("recovered: {note}"));
             }
             journal
         }
-        (_, Some(resume)) => {
-            let (journal, note) =
-                journal::Journal::resume(resume, &header).map_err(journal_error)?;
-            say(&format!("resuming {}", resume.display()));
+        (None, Some((journal, note))) => {
+            say(&format!("resuming {}", journal.path().display()));
             if let Some(note) = note {
                 say(&format!("recovered: {note}"));
             }
             journal
         }
-        (_, None) => {
-            let file = match journal_path {
-                Some(file) => file.to_path_buf(),
-                None => journal::default_path(path).map_err(journal_error)?,
-            };
-            // Before the journal is made, so a refused log leaves nothing behind (a journal
-            // that exists is refused first, with how to resume it).
-            let log =
-                records.samples.as_deref().map_or_else(|| LogPaths::beside(&file), LogPaths::at);
-            let trace = telemetry::beside(&file);
-            if !file.exists() {
-                SampleLog::check_free(&log, &mission.field, how.force)
-                    .map_err(|e| CliError::Journal(e.to_string()))?;
-                if trace.exists() && !how.force {
-                    let e = telemetry::TelemetryError::Exists { path: trace.display().to_string() };
-                    return Err(CliError::Journal(e.to_string()));
-                }
-            }
-            let journal = journal::Journal::create(&file, &header).map_err(journal_error)?;
-            say(&format!("journal: {}", file.display()));
-            journal
-        }
+        (None, None) => files.new_journal(&header, &mut made)?,
     };
-    let sample_log = sample_log(&journal, &mission, records, how.force, vehicle.is_some())?;
+    let on_robot = vehicle.is_some();
+    let sample_log = files.sample_log(&journal, &mission, how.force, on_robot, &mut made)?;
     say(&format!("sample log: {}", sample_log.paths().csv.display()));
     let log_file = sample_log.paths().csv.clone();
     journal.keep_samples(sample_log);
@@ -336,8 +247,9 @@ fn run_mission(
         }
         None => (Drive::Simulator, mission),
     };
-    let recorder = recorder(&journal, &mission, records, how.force, vehicle.is_some())?;
+    let recorder = files.recorder(&journal, &mission, how.force, on_robot, &mut made)?;
     journal.attach(Box::new(recorder));
+    made.keep();
     let journal_file = journal.path().to_path_buf();
     let started = std::time::Instant::now();
     let options = UiOptions { speed: how.speed, fps: how.fps };
@@ -351,6 +263,30 @@ fn run_mission(
         }
         run.finish(say)
     };
+    let ended =
+        Ended { journal: journal_file, log: log_file, elapsed_s: started.elapsed().as_secs_f64() };
+    conclude(outcome, &ended, path, &files, &inputs, how.force, vehicle)
+}
+
+/// Where a run's records are, once it ended, and how long it took.
+struct Ended {
+    journal: PathBuf,
+    log: PathBuf,
+    elapsed_s: f64,
+}
+
+/// After the run: the recap, where its records are, how to resume a run that was left, the
+/// `--json` report, and the exit code of how it went. A run stopped because a record could
+/// not be written says so, and how to resume it once the record can be written.
+fn conclude(
+    outcome: UiOutcome,
+    ended: &Ended,
+    mission_file: &Path,
+    files: &RunFiles,
+    inputs: &[&Path],
+    force: bool,
+    vehicle: Option<&Path>,
+) -> Result<(), CliError> {
     let UiOutcome { report, started: run_started, journal_error: journal_problem, signal } =
         outcome;
     if !run_started {
@@ -362,32 +298,35 @@ fn run_mission(
             "the run ended without a report (it panicked); the journal keeps what it did".into(),
         ));
     };
+    let on_robot = vehicle.map_or(String::new(), |file| format!(" --vehicle {}", file.display()));
+    let resume_with = format!(
+        "furrow run {}{on_robot} --resume {}",
+        mission_file.display(),
+        ended.journal.display()
+    );
     if let Some(e) = journal_problem {
+        if report.detached == Some(Detach::Unwritable) {
+            say(&format!(
+                "the run stopped: a record could not be written ({e}); the journal keeps what \
+                 it did. Once it can be written (free space, or fix the file), resume with: \
+                 {resume_with}"
+            ));
+        }
         return Err(CliError::Journal(e));
     }
-    let _ = write!(
-        io::stdout(),
-        "{}",
-        crate::sim::render_recap(&report, Some(started.elapsed().as_secs_f64()))
-    );
-    say(&format!("journal: {}", journal_file.display()));
-    say(&format!("sample log: {}", log_file.display()));
-    if let Some(out) = &records.mcap {
+    let _ = write!(io::stdout(), "{}", crate::sim::render_recap(&report, Some(ended.elapsed_s)));
+    say(&format!("journal: {}", ended.journal.display()));
+    say(&format!("sample log: {}", ended.log.display()));
+    if let Some(out) = &files.mcap {
         say(&format!("mcap: {}", out.display()));
     }
     if report.detached.is_some() {
-        let on_robot =
-            vehicle.map_or(String::new(), |file| format!(" --vehicle {}", file.display()));
-        say(&format!(
-            "resume with: furrow run {}{on_robot} --resume {}",
-            path.display(),
-            journal_file.display()
-        ));
+        say(&format!("resume with: {resume_with}"));
     }
-    if let Some(out) = json {
+    if let Some(out) = &files.json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| CliError::Output(e.to_string()))?;
-        crate::files::write_output(out, (text + "\n").as_bytes(), &inputs, how.force)
+        crate::files::write_output(out, (text + "\n").as_bytes(), inputs, force)
             .map_err(output_failure)?;
     }
     match (signal, report.detached) {

@@ -189,6 +189,15 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
         }
     }
 
+    /// Why a journal error leaves the run: a record that could not be written (the run is
+    /// resumed once it can be), else (the journal of another run) as a quit.
+    fn left_for(&self) -> Detach {
+        match &self.journal_error {
+            Some(e) if e.is_write() => Detach::Unwritable,
+            _ => Detach::Quit,
+        }
+    }
+
     /// The next operator command that is a directive, answering previews on the way.
     fn command(&mut self, status: &Status<'_>) -> Option<RunCommand> {
         loop {
@@ -241,7 +250,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
             // A journal that cannot be written (or belongs to another run) ends the run.
             let first = !self.left_for_journal;
             self.left_for_journal = true;
-            return first.then_some(Directive::Detach { why: Detach::Quit });
+            return first.then_some(Directive::Detach { why: self.left_for() });
         }
         if !self.replay_over {
             self.replay_ended(status, self.paused_by_script);
@@ -268,7 +277,7 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
             return line.directive;
         }
         if self.journal_error.is_some() {
-            return Directive::Detach { why: Detach::Quit };
+            return Directive::Detach { why: self.left_for() };
         }
         if !self.replay_over {
             self.replay_ended(status, true);

@@ -78,6 +78,9 @@ const CHUNK_BYTES: u64 = 256 * 1024;
 /// Control periods between GPS fixes: 2 Hz at the 0.1 s period.
 const FIX_EVERY: u64 = 5;
 
+/// Why an MCAP file goes to a regular file only: its summary points back into it.
+pub const SEEKS: &str = "an MCAP file is written with seeks";
+
 #[derive(Debug, thiserror::Error)]
 #[error("{path}: {why}")]
 pub struct McapError {
@@ -108,10 +111,14 @@ impl std::fmt::Debug for McapOut {
 
 impl McapOut {
     /// A new file at `path` for a run on `field` (replacing one there: the caller checked
-    /// that it may).
+    /// that it may). A device or FIFO is refused: the writer seeks back in its file (and
+    /// opening a FIFO waits for a reader).
     pub fn create(path: &Path, field: &Field) -> Result<McapOut, McapError> {
         let name = path.display().to_string();
         let err = |why: String| McapError { path: name.clone(), why };
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+            return Err(err(format!("it is not a regular file; {SEEKS}: give the path of a file")));
+        }
         let file = File::create(path).map_err(|e| err(e.to_string()))?;
         let options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))

@@ -279,6 +279,19 @@ pub enum JournalError {
     Recorder { why: String },
 }
 
+impl JournalError {
+    /// Whether a record could not be written (the journal, the sample log or a recorder's
+    /// file: a full disk, a file gone), so the run can go on from its journal once it can be.
+    pub fn is_write(&self) -> bool {
+        matches!(
+            self,
+            JournalError::Io { .. }
+                | JournalError::Samples(SampleLogError::Io { .. })
+                | JournalError::Recorder { .. }
+        )
+    }
+}
+
 /// An open journal, appending.
 #[derive(Debug)]
 pub struct Journal {
@@ -321,13 +334,12 @@ pub fn beside(journal: &Path, what: &str, ext: &str) -> PathBuf {
     journal.with_file_name(format!("{stem}.{ext}"))
 }
 
-/// A free journal path in `runs/` beside the mission (the folder made if missing):
-/// `runs/NAME.journal.jsonl`, or `runs/NAME.journal.2.jsonl` and so on, so an earlier run's
-/// journal (or sample log) is never overwritten.
-pub fn default_path(mission_file: &Path) -> Result<PathBuf, JournalError> {
+/// A free journal path in `runs/` beside the mission (the caller makes the folder if it is
+/// missing): `runs/NAME.journal.jsonl`, or `runs/NAME.journal.2.jsonl` and so on, so an
+/// earlier run's journal (or sample log) is never overwritten.
+pub fn default_path(mission_file: &Path) -> PathBuf {
     let stem = mission_file.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
     let dir = mission_file.parent().unwrap_or(Path::new("")).join(RUNS_DIR);
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
     let mut n = 1;
     loop {
         let name = if n == 1 {
@@ -339,8 +351,9 @@ pub fn default_path(mission_file: &Path) -> Result<PathBuf, JournalError> {
         // Free for its sample log and telemetry too, which go beside it.
         let log = super::sample_log::LogPaths::beside(&path);
         let telemetry = beside(&path, "telemetry", "jsonl");
-        if !path.exists() && !log.csv.exists() && !log.geojson.exists() && !telemetry.exists() {
-            return Ok(path);
+        let taken = [&path, &log.csv, &log.geojson, &telemetry];
+        if taken.iter().all(|p| std::fs::symlink_metadata(p).is_err()) {
+            return path;
         }
         n += 1;
     }
@@ -369,7 +382,12 @@ impl Journal {
             recorders: Vec::new(),
         };
         let text = serde_json::to_string(header).unwrap_or_default();
-        journal.write(&text, true)?;
+        if let Err(e) = journal.write(&text, true) {
+            // A journal without its header (a full disk) would block the next run and could
+            // not be resumed: it is removed.
+            let _ = std::fs::remove_file(path);
+            return Err(e);
+        }
         Ok(journal)
     }
 

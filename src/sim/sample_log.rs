@@ -140,7 +140,7 @@ pub enum SampleLogError {
     Foreign { path: String, why: String },
 }
 
-/// The sample log's files: the CSV, and the GeoJSON beside it (`.geojson`).
+/// The sample log's files: the CSV, and the GeoJSON beside it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogPaths {
     pub csv: PathBuf,
@@ -148,9 +148,16 @@ pub struct LogPaths {
 }
 
 impl LogPaths {
-    /// `FILE` and `FILE` with `.geojson` for its extension.
+    /// `FILE` and its GeoJSON beside it: `lab.csv` has `lab.geojson`, and a log named
+    /// otherwise keeps its whole name, `lab.txt` has `lab.txt.geojson` (`lab.geojson`,
+    /// `lab.geojson.geojson`), so the GeoJSON is never the log itself.
     pub fn at(csv: &Path) -> LogPaths {
-        LogPaths { csv: csv.to_path_buf(), geojson: csv.with_extension("geojson") }
+        use std::os::unix::ffi::{OsStrExt, OsStringExt};
+        let name = csv.file_name().map_or(&[][..], |n| n.as_bytes());
+        let stem = name.strip_suffix(b".csv").filter(|s| !s.is_empty()).unwrap_or(name);
+        let geojson = [stem, &b".geojson"[..]].concat();
+        let geojson = csv.with_file_name(std::ffi::OsString::from_vec(geojson));
+        LogPaths { csv: csv.to_path_buf(), geojson }
     }
 
     /// The log beside a journal: `runs/NAME.journal.2.jsonl` keeps its samples in
@@ -203,6 +210,7 @@ impl SampleLog {
             true => options.create(true).truncate(true),
             false => options.create_new(true),
         };
+        let new = std::fs::symlink_metadata(&paths.csv).is_err();
         let file = options.open(&paths.csv).map_err(&io)?;
         let mut log = SampleLog {
             paths,
@@ -214,8 +222,14 @@ impl SampleLog {
             truncate_at: None,
         };
         let header = COLUMNS.join(",") + "\n";
-        log.append(header.as_bytes())?;
-        log.write_geojson()?;
+        let begun = log.append(header.as_bytes()).and_then(|()| log.write_geojson());
+        if let Err(e) = begun {
+            // A log without its header (a full disk) would be refused by a resume: gone.
+            if new {
+                let _ = std::fs::remove_file(&log.paths.csv);
+            }
+            return Err(e);
+        }
         Ok(log)
     }
 
@@ -435,6 +449,20 @@ mod tests {
             LogPaths::beside(Path::new("a/b.jsonl")).geojson,
             Path::new("a/b.samples.geojson")
         );
+    }
+
+    #[test]
+    fn a_sample_log_named_geojson_keeps_its_geojson_apart() {
+        let geojson = |csv: &str| LogPaths::at(Path::new(csv)).geojson.display().to_string();
+        assert_eq!(geojson("out/lab.csv"), "out/lab.geojson");
+        assert_eq!(geojson("out/lab.geojson"), "out/lab.geojson.geojson");
+        assert_eq!(geojson("lab.txt"), "lab.txt.geojson");
+        assert_eq!(geojson("lab"), "lab.geojson");
+        assert_eq!(geojson(".csv"), ".csv.geojson");
+        assert_eq!(geojson("lab.csv.csv"), "lab.csv.geojson");
+        for name in ["a.csv", "a.geojson", "a", ".csv", "a.csv.geojson", ".geojson", "a."] {
+            assert_ne!(LogPaths::at(Path::new(name)).geojson, Path::new(name), "{name}");
+        }
     }
 
     #[test]

@@ -106,6 +106,9 @@ pub enum Detach {
     Hangup,
     /// The process was asked to terminate (SIGTERM).
     Terminate,
+    /// A record of the run (the journal, the sample log, the trace, the MCAP file) could not
+    /// be written: a full disk, a file gone. Resumed once it can be.
+    Unwritable,
 }
 
 impl Detach {
@@ -114,6 +117,7 @@ impl Detach {
             Detach::Quit => "the operator quit",
             Detach::Hangup => "the terminal hung up",
             Detach::Terminate => "furrow was terminated",
+            Detach::Unwritable => "a record of the run could not be written",
         }
     }
 }
