@@ -22,7 +22,8 @@
 //! reconnecting, a stop on every way out), [`vehicle`] (the Amiga as a `Vehicle`: twists
 //! out, the filter's estimate carried into the field frame by a start-pose calibration,
 //! wall-clock time, the localisation gate and the link as faults), [`config`] (the robot
-//! file), [`sampler`] (the arm's program at each sample), [`align`] (a geo-referenced field's
+//! file), [`probe`] (what answers on the robot file's ports, by `listUris`, before anything
+//! moves), [`sampler`] (the arm's program at each sample), [`align`] (a geo-referenced field's
 //! alignment from the GPS service's `/pvt` fixes, port 50010 in farm-ng's examples),
 //! [`fake`] (an in-process fake Amiga on loopback, a `SimVehicle` behind an EventService,
 //! for tests).
@@ -31,6 +32,7 @@ pub mod align;
 pub mod config;
 pub mod fake;
 pub mod link;
+pub mod probe;
 pub mod sampler;
 mod uri;
 pub mod vehicle;

@@ -63,7 +63,8 @@ stops the robot and pauses the run until the operator resumes.
 
 Exit codes:
   0  every sample was reached and sampled, or the operator quit (resume it from the journal)
-  1  an error before or while running (mission errors, an abort, a bad journal)
+  1  an error before or while running (mission errors, a bad robot file or journal, a
+     robot not ready or its ports not its services, an abort)
   2  the mission ran, but samples failed or were skipped
   64 bad command line
   129, 130, 131, 143  left on SIGHUP, SIGINT, SIGQUIT, SIGTERM: the robot was paused and the
@@ -153,7 +154,8 @@ pub enum CliError {
     Train(String),
     /// A journal that could not be created, resumed or written. Exit 1.
     Journal(String),
-    /// A run that ended without a report. Exit 1.
+    /// A run that could not start (a bad robot file, a robot not ready) or ended without a
+    /// report. Exit 1.
     Run(String),
     /// Bad input: a field file, a query, a batch or model file. Exit 3.
     Input(miette::Report),

@@ -378,9 +378,11 @@ fn a_real_robot_is_never_driven_without_an_explicit_go_or_from_a_bad_robot_file(
         &["run", path(&mission), "--vehicle", path(&bad), "--headless", "--go"],
         "",
     );
-    assert_eq!(o.status.code(), Some(3), "{}", crate::support::stderr(&o));
+    // Exit 1, as `run` documents for every error before it starts.
+    assert_eq!(o.status.code(), Some(1), "{}", crate::support::stderr(&o));
     let e = crate::support::stderr(&o);
     assert!(e.contains("bad.yaml") && e.contains("unknown field `hots`"), "{e}");
+    assert!(e.contains("did you mean `host`?"), "{e}");
     assert!(moved(&fake, start_in_world) < 0.01);
 }
 

@@ -34,7 +34,7 @@ const MAY_IMPORT: &[(&str, &[&str])] = &[
         "sim",
         &["field", "robot", "control", "planner", "mission", "program", "lines", "units", "files"],
     ),
-    ("amiga", &["field", "robot", "control", "sim"]),
+    ("amiga", &["field", "robot", "control", "sim", "suggest"]),
     ("records", &["field", "mission", "program", "gis", "sim", "lines", "units"]),
     ("live", &["field", "robot", "control", "planner", "mission", "program", "sim", "units"]),
     ("tui", &["field", "robot", "planner", "mission", "program", "sim", "live", "units"]),

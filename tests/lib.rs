@@ -22,6 +22,7 @@ mod planners;
 mod properties;
 mod readme;
 mod records;
+mod robot_file;
 mod run_mcap;
 mod sim;
 mod support;

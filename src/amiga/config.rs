@@ -21,6 +21,7 @@
 //!   max_start_offset_m: 0.3
 //! ```
 
+use std::net::{IpAddr, Ipv6Addr, SocketAddr, ToSocketAddrs};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -30,6 +31,8 @@ use super::align::GpsSetup;
 use super::link::Endpoints;
 use super::sampler::Sampler;
 use super::vehicle::Gate;
+use crate::field::limits::{code_point, unprintable};
+use crate::suggest::did_you_mean;
 
 /// A robot file, read and checked.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,22 +138,28 @@ impl RobotFile {
 
     /// A robot file's text; `base` is the directory relative commands are taken from.
     pub fn parse(text: &str, base: &Path) -> Result<RobotFile, String> {
-        let raw: Raw = serde_yaml::from_str(text).map_err(|e| e.to_string())?;
+        let raw: Raw = serde_yaml::from_str(text).map_err(|e| with_suggestion(&e.to_string()))?;
         let name = raw.name.trim().to_string();
-        if name.is_empty() || name.chars().any(char::is_control) || name.len() > 100 {
+        if name.is_empty() || name.chars().count() > 100 {
             return Err("`name` must be 1 to 100 printable characters".into());
         }
-        let host = raw.amiga.host.trim().to_string();
-        let host_ok = !host.is_empty()
-            && host.len() <= 253
-            && host.chars().all(|c| c.is_ascii_alphanumeric() || ".-:".contains(c));
-        if !host_ok {
+        if let Some(c) = unprintable(&name) {
             return Err(format!(
-                "amiga.host `{}` is not a host name or address (write `localhost` when furrow \
-                 runs on the brain)",
-                host.escape_debug()
+                "`name` has the character {} (a control character or a bidirectional override, \
+                 which would change what a terminal shows); write the name without it",
+                code_point(c)
             ));
         }
+        let host = raw.amiga.host.trim().to_string();
+        let address = host_address(&host).map_err(|why| {
+            format!(
+                "amiga.host `{}` {why} (write `localhost` when furrow runs on the brain, or the \
+                 brain's address, like 10.95.76.1)",
+                host.escape_debug()
+            )
+        })?;
+        // An address is kept bare (`::1`, not `[::1]`): it is resolved as it is.
+        let host = address.map_or(host, |a| a.to_string());
         for (port, what) in
             [(raw.amiga.canbus_port, "canbus_port"), (raw.amiga.filter_port, "filter_port")]
         {
@@ -161,7 +170,10 @@ impl RobotFile {
             }
         }
         // An IPv6 address goes in brackets in a URL.
-        let at = if host.contains(':') { format!("[{host}]") } else { host.clone() };
+        let at = match address {
+            Some(IpAddr::V6(v6)) => format!("[{v6}]"),
+            _ => host.clone(),
+        };
         let gps = raw.gps.as_ref().map(gps_config).transpose()?;
         let endpoints = Endpoints {
             canbus: format!("http://{at}:{}", raw.amiga.canbus_port),
@@ -210,6 +222,31 @@ impl RobotFile {
         };
         Ok(RobotFile { name, host, endpoints, gate, sampler, gps })
     }
+
+    /// The addresses of the robot's host, by the system's resolver (`/etc/hosts`, DNS): a
+    /// name that does not resolve is said at once, named, rather than as a connection that
+    /// keeps failing until the wait for the robot is up.
+    pub fn resolve(&self) -> Result<Vec<SocketAddr>, String> {
+        resolve_with(&self.host, |host| (host, 0).to_socket_addrs().map(Iterator::collect))
+    }
+}
+
+/// [`RobotFile::resolve`] with the resolver `lookup`.
+fn resolve_with(
+    host: &str,
+    lookup: impl Fn(&str) -> std::io::Result<Vec<SocketAddr>>,
+) -> Result<Vec<SocketAddr>, String> {
+    let found = |why: String| {
+        format!(
+            "amiga.host `{host}` has no address ({why}): check the name, or write the brain's \
+             address (like 10.95.76.1; `localhost` when furrow runs on the brain)"
+        )
+    };
+    match lookup(host) {
+        Ok(addresses) if addresses.is_empty() => Err(found("the resolver found none".into())),
+        Ok(addresses) => Ok(addresses),
+        Err(e) => Err(found(e.to_string())),
+    }
 }
 
 /// The `gps` section, checked.
@@ -240,6 +277,89 @@ fn gps_config(raw: &RawGps) -> Result<GpsConfig, String> {
     }
     let antenna_in_robot = nalgebra::Vector2::new(forward_m, left_m);
     Ok(GpsConfig { setup: GpsSetup { antenna_in_robot, max_sigma_m }, max_start_offset_m })
+}
+
+/// The keys of each section of a robot file, for did-you-mean.
+const KEYS: [&[&str]; 6] = [
+    &["name", "amiga", "localisation", "sample", "gps"],
+    &["host", "canbus_port", "filter_port"],
+    &["max_sigma_m", "max_estimate_age_s"],
+    &["command", "timeout_s"],
+    &["port", "antenna", "max_sigma_m", "max_start_offset_m"],
+    &["forward_m", "left_m"],
+];
+
+/// serde_yaml's `message`, with the nearest key for an unknown one: serde names the unknown
+/// key and lists the section's keys (`unknown field `hots`, expected one of `host`, ...`).
+fn with_suggestion(message: &str) -> String {
+    let Some((_, rest)) = message.split_once("unknown field `") else {
+        return message.to_string();
+    };
+    let unknown = rest.split('`').next().unwrap_or_default();
+    let listed = |keys: &&[&str]| keys.iter().all(|k| rest.contains(&format!("`{k}`")));
+    let Some(keys) = KEYS.into_iter().find(listed) else {
+        return message.to_string();
+    };
+    match did_you_mean(unknown, keys) {
+        Some(key) => format!("{message}; did you mean `{key}`?"),
+        None => message.to_string(),
+    }
+}
+
+/// The address `host` is, if it is one (an IPv6 one may be written in brackets), or `None`
+/// for a host name; `Err` says why it is neither. A port is refused: the ports have their own
+/// keys.
+fn host_address(host: &str) -> Result<Option<IpAddr>, String> {
+    if host.is_empty() {
+        return Err("is empty".into());
+    }
+    if host.contains("://") {
+        return Err("is a URL; write the host alone, like `localhost`".into());
+    }
+    let bare = host.strip_prefix('[').and_then(|h| h.strip_suffix(']'));
+    if let Some(v6) = bare {
+        return match v6.parse::<Ipv6Addr>() {
+            Ok(a) => Ok(Some(IpAddr::V6(a))),
+            Err(_) => Err("is not an IPv6 address in brackets".into()),
+        };
+    }
+    if let Ok(a) = host.parse::<IpAddr>() {
+        return Ok(Some(a));
+    }
+    if let Some((before, port)) = host.rsplit_once(':') {
+        let port_like = !port.is_empty() && port.chars().all(|c| c.is_ascii_digit());
+        let before = before.strip_prefix('[').and_then(|h| h.strip_suffix(']')).unwrap_or(before);
+        if port_like && (host_name(before) || before.parse::<IpAddr>().is_ok()) {
+            return Err(format!(
+                "has a port (`:{port}`); write the host alone: the ports go in \
+                 amiga.canbus_port and amiga.filter_port"
+            ));
+        }
+        return Err("is not an IPv6 address".into());
+    }
+    if !host_name(host) {
+        return Err("is not a host name (letters, digits and `-` in dot-separated labels of 1 to \
+                    63 characters, none starting or ending with `-`) or an address"
+            .into());
+    }
+    // All labels digits: meant as an IPv4 address, which it is not.
+    if host.split('.').all(|l| l.chars().all(|c| c.is_ascii_digit())) {
+        return Err("is not an IPv4 address (four numbers 0 to 255, like 10.95.76.1)".into());
+    }
+    Ok(None)
+}
+
+/// Whether `name` is a host name (RFC 1123): labels of 1 to 63 letters, digits and `-`, not
+/// starting or ending with `-`, joined by dots (a trailing dot allowed), 253 characters at most.
+fn host_name(name: &str) -> bool {
+    let name = name.strip_suffix('.').unwrap_or(name);
+    let label = |l: &str| {
+        (1..=63).contains(&l.len())
+            && l.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+            && !l.starts_with('-')
+            && !l.ends_with('-')
+    };
+    !name.is_empty() && name.len() <= 253 && name.split('.').all(label)
 }
 
 #[cfg(test)]
@@ -289,9 +409,9 @@ mod tests {
     fn bad_robot_files_are_refused_with_the_place_and_the_fix() {
         let cases = [
             (GOOD.replace("host", "hots"), "unknown field `hots`"),
+            (GOOD.replace("localhost", "a b"), "is not a host name"),
             (GOOD.replace("6001", "0"), "canbus_port must be 1 to 65535"),
             (GOOD.replace("6001", "70000"), "canbus_port"),
-            (GOOD.replace("localhost", "a b"), "is not a host name"),
             (format!("{GOOD}localisation:\n  max_sigma_m: -1\n"), "max_sigma_m is -1"),
             (
                 format!("{GOOD}localisation:\n  max_estimate_age_s: .nan\n"),
@@ -316,6 +436,100 @@ mod tests {
         for (text, expected) in cases {
             let e = RobotFile::parse(&text, Path::new(".")).expect_err(&text);
             assert!(e.contains(expected), "{text:?}: {e}");
+        }
+    }
+
+    /// A robot file with `host` (quoted for YAML, unless it is already).
+    fn host(host: &str) -> Result<RobotFile, String> {
+        let quoted = if host.starts_with('"') { host.to_string() } else { format!("'{host}'") };
+        RobotFile::parse(&GOOD.replace("localhost", &quoted), Path::new("."))
+    }
+
+    #[test]
+    fn a_host_with_a_port_or_that_is_no_name_is_refused() {
+        for (written, expected) in [
+            ("127.0.0.1:9999", "has a port (`:9999`)"),
+            ("localhost:6001", "has a port (`:6001`)"),
+            ("\"[::1]:6001\"", "has a port (`:6001`)"),
+            ("...", "is not a host name"),
+            ("-", "is not a host name"),
+            ("brain-", "is not a host name"),
+            ("a..b", "is not a host name"),
+            (":::::", "is not an IPv6 address"),
+            ("\"[10.0.0.1]\"", "is not an IPv6 address in brackets"),
+            ("999.1.1.1", "is not an IPv4 address"),
+            ("10.95.76", "is not an IPv4 address"),
+            ("http://brain", "is a URL"),
+            ("\"\"", "is empty"),
+        ] {
+            let e = host(written).expect_err(written);
+            assert!(e.contains(expected) && e.contains("amiga.host"), "{written}: {e}");
+        }
+        let long_label = "a".repeat(64);
+        assert!(host(&long_label).is_err());
+        assert!(host(&"a".repeat(63)).is_ok());
+        for (written, canbus) in [
+            ("localhost", "http://localhost:6001"),
+            ("10.95.76.1", "http://10.95.76.1:6001"),
+            ("amiga-north.local", "http://amiga-north.local:6001"),
+            ("brain.", "http://brain.:6001"),
+            ("::1", "http://[::1]:6001"),
+            ("\"[::1]\"", "http://[::1]:6001"),
+            ("fe80::1", "http://[fe80::1]:6001"),
+        ] {
+            let file = host(written).unwrap_or_else(|e| panic!("{written}: {e}"));
+            assert_eq!(file.endpoints.canbus, canbus);
+        }
+    }
+
+    #[test]
+    fn a_key_typo_gets_a_did_you_mean() {
+        let cases = [
+            (GOOD.replace("host", "hots"), "did you mean `host`?"),
+            (GOOD.replace("filter_port", "filter_prot"), "did you mean `filter_port`?"),
+            (format!("{GOOD}localisaton:\n  max_sigma_m: 0.05\n"), "did you mean `localisation`?"),
+            (format!("{GOOD}sample:\n  comand: [x]\n  timeout_s: 5\n"), "did you mean `command`?"),
+            (
+                format!("{GOOD}gps: {{port: 1, antenna: {{forwrd_m: 0, left_m: 0}}}}\n"),
+                "did you mean `forward_m`?",
+            ),
+        ];
+        for (text, expected) in cases {
+            let e = RobotFile::parse(&text, Path::new(".")).expect_err(&text);
+            assert!(e.contains(expected) && e.contains("line"), "{text:?}: {e}");
+        }
+        // Nothing near: serde's list of the keys, no guess.
+        let e = RobotFile::parse(&format!("{GOOD}zzzzzz: 1\n"), Path::new(".")).expect_err("bad");
+        assert!(e.contains("unknown field `zzzzzz`") && !e.contains("did you mean"), "{e}");
+    }
+
+    #[test]
+    fn a_robot_name_with_a_bidi_override_or_a_control_character_is_refused() {
+        for name in ["\"amiga\\u202Eevil\"", "\"amiga\\e[31m\"", "\"a\\u2066b\""] {
+            let text = GOOD.replace("name: north", &format!("name: {name}"));
+            let e = RobotFile::parse(&text, Path::new(".")).expect_err(name);
+            assert!(e.contains("`name` has the character U+"), "{name}: {e}");
+        }
+        let text = GOOD.replace("name: north", "name: amiga-nord-é");
+        assert_eq!(RobotFile::parse(&text, Path::new(".")).expect("valid").name, "amiga-nord-é");
+        let long = GOOD.replace("north", &"é".repeat(100));
+        assert!(RobotFile::parse(&long, Path::new(".")).is_ok(), "100 characters, 200 bytes");
+    }
+
+    #[test]
+    fn an_unresolvable_host_is_named_at_once() {
+        let refused = resolve_with("brain.invalid", |_| {
+            Err(std::io::Error::other("failed to lookup address information"))
+        });
+        let e = refused.expect_err("no address");
+        assert!(e.contains("amiga.host `brain.invalid` has no address"), "{e}");
+        assert!(e.contains("failed to lookup"), "{e}");
+        assert!(resolve_with("brain", |_| Ok(Vec::new())).is_err());
+        // The system's resolver, on names it answers without a network.
+        for written in ["localhost", "127.0.0.1", "::1"] {
+            let file = host(written).expect("valid");
+            let found = file.resolve().unwrap_or_else(|e| panic!("{written}: {e}"));
+            assert!(found.iter().all(|a| a.ip().is_loopback()), "{found:?}");
         }
     }
 }

@@ -5,6 +5,11 @@
 //! answers, fail its filter (not converged, large uncertainty) or go away and come back.
 //! With a [`FakeGps`] it also serves the GPS service's `/pvt`: fixes of its antenna on a
 //! geo-referenced field whose frame is not the filter's world frame.
+//!
+//! [`FakeAmiga::start_split`] serves the canbus and the filter as two services on two ports,
+//! each as farm-ng-core's `EventService` behaves: `listUris` names the service
+//! (`service_name=`), a subscription to a path it does not publish stays open and silent, and
+//! a service without a request handler answers a request with an empty reply, doing nothing.
 
 use std::net::SocketAddr;
 use std::pin::Pin;
@@ -43,6 +48,8 @@ pub struct FakeOptions {
     pub command_timeout: Duration,
     /// Added before every answer to a twist.
     pub latency: Duration,
+    /// The canbus refuses every twist with this message (`None`: it takes them).
+    pub refuse_with: Option<&'static str>,
 }
 
 impl Default for FakeOptions {
@@ -51,6 +58,7 @@ impl Default for FakeOptions {
             period: Duration::from_millis(20),
             command_timeout: Duration::from_millis(500),
             latency: Duration::ZERO,
+            refuse_with: None,
         }
     }
 }
@@ -95,14 +103,22 @@ struct Robot {
     gps: Option<FakeGps>,
 }
 
+/// Which of the robot's services one port serves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Roles {
+    canbus: bool,
+    filter: bool,
+}
+
 /// A running fake Amiga.
 #[derive(Debug)]
 pub struct FakeAmiga {
     runtime: Option<tokio::runtime::Runtime>,
-    addr: SocketAddr,
+    /// Where it listens, and what each port serves.
+    listens: Vec<(SocketAddr, Roles)>,
     robot: Arc<Mutex<Robot>>,
     options: FakeOptions,
-    shutdown: Option<oneshot::Sender<()>>,
+    shutdown: Vec<oneshot::Sender<()>>,
     /// Set to stop the GPS's thread.
     gps_stop: Arc<AtomicBool>,
 }
@@ -124,6 +140,30 @@ impl FakeAmiga {
         options: FakeOptions,
         gps: Option<FakeGps>,
     ) -> std::io::Result<FakeAmiga> {
+        let both = Roles { canbus: true, filter: true };
+        FakeAmiga::serving(vec![(addr, both)], vehicle, options, gps)
+    }
+
+    /// The canbus service on `canbus`, the filter on `filter`, as on the robot's brain.
+    pub fn start_split(
+        canbus: SocketAddr,
+        filter: SocketAddr,
+        vehicle: SimVehicle,
+        options: FakeOptions,
+    ) -> std::io::Result<FakeAmiga> {
+        let listens = vec![
+            (canbus, Roles { canbus: true, filter: false }),
+            (filter, Roles { canbus: false, filter: true }),
+        ];
+        FakeAmiga::serving(listens, vehicle, options, None)
+    }
+
+    fn serving(
+        listens: Vec<(SocketAddr, Roles)>,
+        vehicle: SimVehicle,
+        options: FakeOptions,
+        gps: Option<FakeGps>,
+    ) -> std::io::Result<FakeAmiga> {
         let robot = Robot {
             vehicle,
             twist: Twist2d::default(),
@@ -135,19 +175,26 @@ impl FakeAmiga {
         };
         let mut fake = FakeAmiga {
             runtime: None,
-            addr,
+            listens,
             robot: Arc::new(Mutex::new(robot)),
             options,
-            shutdown: None,
+            shutdown: Vec::new(),
             gps_stop: Arc::new(AtomicBool::new(false)),
         };
         fake.serve()?;
         Ok(fake)
     }
 
-    /// Where it listens: both services on one address.
+    /// Where it listens: both services on one address ([`FakeAmiga::start`]), or the canbus
+    /// service's ([`FakeAmiga::start_split`]).
     pub fn endpoint(&self) -> String {
-        format!("http://{}", self.addr)
+        self.listens.first().map(|(a, _)| format!("http://{a}")).unwrap_or_default()
+    }
+
+    /// Where the filter service listens.
+    pub fn filter_endpoint(&self) -> String {
+        let filter = self.listens.iter().find(|(_, r)| r.filter);
+        filter.map(|(a, _)| format!("http://{a}")).unwrap_or_default()
     }
 
     /// The robot's true pose now.
@@ -185,7 +232,7 @@ impl FakeAmiga {
 
     /// Goes away (the robot stops, as without commands) until [`FakeAmiga::restart`].
     pub fn kill(&mut self) {
-        if let Some(stop) = self.shutdown.take() {
+        for stop in self.shutdown.drain(..) {
             let _ = stop.send(());
         }
         self.gps_stop.store(true, Ordering::Relaxed);
@@ -210,16 +257,29 @@ impl FakeAmiga {
             .thread_name("furrow-fake-amiga")
             .enable_all()
             .build()?;
-        let listener = runtime.block_on(tokio::net::TcpListener::bind(self.addr))?;
-        self.addr = listener.local_addr()?;
         let (states, _) = broadcast::channel(64);
         let (fixes, _) = broadcast::channel(64);
-        let service = Service {
-            robot: self.robot.clone(),
-            states: states.clone(),
-            fixes: fixes.clone(),
-            options: self.options,
-        };
+        for (addr, roles) in &mut self.listens {
+            let listener = runtime.block_on(tokio::net::TcpListener::bind(*addr))?;
+            *addr = listener.local_addr()?;
+            let service = Service {
+                robot: self.robot.clone(),
+                states: states.clone(),
+                fixes: fixes.clone(),
+                options: self.options,
+                roles: *roles,
+            };
+            let (stop, stopped) = oneshot::channel::<()>();
+            runtime.spawn(async move {
+                let _ = tonic::transport::Server::builder()
+                    .add_service(EventServiceServer::new(service))
+                    .serve_with_incoming_shutdown(TcpListenerStream::new(listener), async {
+                        let _ = stopped.await;
+                    })
+                    .await;
+            });
+            self.shutdown.push(stop);
+        }
         if self.robot.lock().is_ok_and(|r| r.gps.is_some()) {
             self.gps_stop = Arc::new(AtomicBool::new(false));
             let (robot, stop) = (self.robot.clone(), self.gps_stop.clone());
@@ -227,19 +287,9 @@ impl FakeAmiga {
                 .name("furrow-fake-gps".into())
                 .spawn(move || publish_fixes(&robot, &fixes, &stop))?;
         }
-        let (stop, stopped) = oneshot::channel::<()>();
-        runtime.spawn(async move {
-            let _ = tonic::transport::Server::builder()
-                .add_service(EventServiceServer::new(service))
-                .serve_with_incoming_shutdown(TcpListenerStream::new(listener), async {
-                    let _ = stopped.await;
-                })
-                .await;
-        });
         let (robot, options) = (self.robot.clone(), self.options);
         runtime.spawn(async move { simulate(robot, states, options).await });
         self.runtime = Some(runtime);
-        self.shutdown = Some(stop);
         Ok(())
     }
 }
@@ -377,6 +427,7 @@ struct Service {
     states: broadcast::Sender<SubscribeReply>,
     fixes: broadcast::Sender<SubscribeReply>,
     options: FakeOptions,
+    roles: Roles,
 }
 
 type States = Pin<Box<dyn Stream<Item = Result<SubscribeReply, Status>> + Send>>;
@@ -387,8 +438,14 @@ impl EventService for Service {
         &self,
         _: Request<ListUrisRequest>,
     ) -> Result<Response<ListUrisReply>, Status> {
-        let uris = vec![uri::uri("/state", FILTER_STATE, "filter")];
-        Ok(Response::new(ListUrisReply { uris }))
+        // What each of its services serves, named as farm-ng's services name themselves.
+        let gps = self.roles.filter && self.robot.lock().is_ok_and(|r| r.gps.is_some());
+        let uris = [
+            self.roles.canbus.then(|| uri::uri("/twist", TWIST, "canbus")),
+            self.roles.filter.then(|| uri::uri("/state", FILTER_STATE, "filter")),
+            gps.then(|| uri::uri("/pvt", GPS_FRAME, "gps")),
+        ];
+        Ok(Response::new(ListUrisReply { uris: uris.into_iter().flatten().collect() }))
     }
 
     type subscribeStream = States;
@@ -400,9 +457,15 @@ impl EventService for Service {
         let path = request.into_inner().uri.map(|u| u.path).unwrap_or_default();
         let gps = self.robot.lock().is_ok_and(|r| r.gps.is_some());
         let topic = match path.as_str() {
-            "/state" => &self.states,
-            "/pvt" if gps => &self.fixes,
-            _ => return Err(Status::not_found(format!("no topic {path}; this fake has /state"))),
+            "/state" if self.roles.filter => &self.states,
+            "/pvt" if gps && self.roles.filter => &self.fixes,
+            // A path it does not publish: open and silent, as an EventService keeps it for
+            // when the path is published.
+            _ => {
+                return Ok(Response::new(Box::pin(tokio_stream::pending::<
+                    Result<SubscribeReply, Status>,
+                >())));
+            }
         };
         // A subscriber too slow for the stream misses states, as on the robot.
         let stream = BroadcastStream::new(topic.subscribe()).filter_map(|r| r.ok().map(Ok));
@@ -418,6 +481,25 @@ impl EventService for Service {
             return Err(Status::invalid_argument("a request without its event"));
         };
         let uri = event.uri.clone().unwrap_or_default();
+        if !self.roles.canbus {
+            // farm-ng-core's EventService without a request handler: an empty reply, from
+            // this service, and nothing done.
+            let reply_uri = super::proto::core::Uri {
+                path: format!("/reply/request{}", uri.path),
+                query:
+                    "type=google.protobuf.Empty&pb=google/protobuf/empty.proto&service_name=filter"
+                        .to_string(),
+                ..uri
+            };
+            let event = Event { uri: Some(reply_uri), payload_length: 0, ..event };
+            return Ok(Response::new(RequestReplyReply {
+                event: Some(event),
+                payload: Vec::new(),
+            }));
+        }
+        if let Some(message) = self.options.refuse_with {
+            return Err(Status::unavailable(message));
+        }
         if uri.path != "/twist" || uri::payload_name(&uri) != Some(TWIST.name) {
             return Err(Status::not_found(format!("no request {} of {}", uri.path, uri.query)));
         }
@@ -433,7 +515,12 @@ impl EventService for Service {
         }
         // The canbus service answers with an empty message (`google.protobuf.Empty`, no
         // bytes) on `/reply/request/twist`.
-        let reply_uri = super::proto::core::Uri { path: "/reply/request/twist".to_string(), ..uri };
+        let reply_uri = super::proto::core::Uri {
+            path: "/reply/request/twist".to_string(),
+            query: "type=google.protobuf.Empty&pb=google/protobuf/empty.proto&service_name=canbus"
+                .to_string(),
+            ..uri
+        };
         let event = Event { uri: Some(reply_uri), payload_length: 0, ..event };
         Ok(Response::new(RequestReplyReply { event: Some(event), payload: Vec::new() }))
     }

@@ -23,9 +23,10 @@ use tokio::sync::watch;
 use tonic::transport::{Channel, Endpoint};
 
 use super::proto::amiga::{FilterState, GpsFrame, Twist2d};
-use super::proto::core::SubscribeRequest;
 use super::proto::core::event_service_client::EventServiceClient;
+use super::proto::core::{SubscribeReply, SubscribeRequest};
 use super::uri::{self, FILTER_STATE, GPS_FRAME, TWIST};
+use crate::field::limits::printable;
 
 /// Where the Amiga's services listen: `http://HOST:PORT` each.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -268,14 +269,33 @@ impl Drop for Link {
 }
 
 /// Connects to `endpoint`, failing after the given time.
-async fn connect(endpoint: &str, within: Duration) -> Result<Client, LinkError> {
-    let failed = |message: String| LinkError::Connect { endpoint: endpoint.to_string(), message };
+pub(super) async fn connect(endpoint: &str, within: Duration) -> Result<Client, LinkError> {
+    let failed = |e: &dyn std::error::Error| LinkError::Connect {
+        endpoint: endpoint.to_string(),
+        message: causes(e),
+    };
     let channel = Endpoint::from_shared(endpoint.to_string())
-        .map_err(|e| failed(e.to_string()))?
+        .map_err(|e| failed(&e))?
         .connect_timeout(within)
         .tcp_nodelay(true);
-    let channel = channel.connect().await.map_err(|e| failed(e.to_string()))?;
+    let channel = channel.connect().await.map_err(|e| failed(&e))?;
     Ok(EventServiceClient::new(channel))
+}
+
+/// `e` and its causes, printable: tonic's "transport error" alone does not say that the
+/// connection was refused.
+fn causes(e: &dyn std::error::Error) -> String {
+    let mut words = e.to_string();
+    let mut source = e.source();
+    while let Some(cause) = source {
+        let cause_words = cause.to_string();
+        if !words.contains(&cause_words) {
+            words.push_str(": ");
+            words.push_str(&cause_words);
+        }
+        source = cause.source();
+    }
+    printable(&words, 300)
 }
 
 /// One command to the canbus service, connecting first if need be.
@@ -302,7 +322,7 @@ async fn send(
         Ok(Err(status)) => {
             // A dead connection is made afresh next time.
             *guard = None;
-            Err(LinkError::Refused(status.message().to_string()))
+            Err(LinkError::Refused(printable(status.message(), 200)))
         }
         Err(_) => {
             *guard = None;
@@ -348,8 +368,32 @@ impl Topic {
         }
     }
 
-    /// Keeps one message of this topic; one that does not decode is skipped.
-    fn keep(self, s: &mut Shared, payload: &[u8]) {
+    /// The payload type its messages carry.
+    fn payload(self) -> uri::PayloadType {
+        match self {
+            Topic::State => FILTER_STATE,
+            Topic::Pvt => GPS_FRAME,
+        }
+    }
+
+    /// Keeps one message of this topic; one that does not decode, or whose event names
+    /// another payload type (another service's stream of the same path: a message of one
+    /// type may decode as another's, as garbage), is skipped, the latter said in the stats.
+    fn keep(self, s: &mut Shared, reply: &SubscribeReply) {
+        let named = reply.event.as_ref().and_then(|e| e.uri.as_ref()).and_then(uri::payload_name);
+        if let Some(name) = named.filter(|n| *n != self.payload().name) {
+            let path = reply.event.as_ref().and_then(|e| e.uri.as_ref()).map(|u| u.path.as_str());
+            s.stats.last_error = Some(printable(
+                &format!(
+                    "{} carries {name}, not {}",
+                    path.unwrap_or_default(),
+                    self.payload().name
+                ),
+                300,
+            ));
+            return;
+        }
+        let payload = reply.payload.as_slice();
         let received = Instant::now();
         match self {
             Topic::State => {
@@ -406,13 +450,13 @@ async fn follow(endpoint: String, topic: Topic, shared: Arc<Mutex<Shared>>) {
                     match stream.message().await {
                         Ok(Some(reply)) => {
                             if let Ok(mut s) = shared.lock() {
-                                topic.keep(&mut s, &reply.payload);
+                                topic.keep(&mut s, &reply);
                             }
                         }
                         Ok(None) => break,
                         Err(status) => {
                             if let Ok(mut s) = shared.lock() {
-                                s.stats.last_error = Some(status.message().to_string());
+                                s.stats.last_error = Some(printable(status.message(), 200));
                             }
                             break;
                         }
@@ -421,7 +465,7 @@ async fn follow(endpoint: String, topic: Topic, shared: Arc<Mutex<Shared>>) {
             }
             Err(status) => {
                 if let Ok(mut s) = shared.lock() {
-                    s.stats.last_error = Some(status.message().to_string());
+                    s.stats.last_error = Some(printable(status.message(), 300));
                 }
             }
         }
@@ -430,5 +474,42 @@ async fn follow(endpoint: String, topic: Topic, shared: Arc<Mutex<Shared>>) {
         }
         tokio::time::sleep(backoff).await;
         backoff = (backoff * 2).min(BACKOFF.1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::amiga::proto::core::Event;
+
+    fn reply(payload_type: uri::PayloadType, payload: Vec<u8>) -> SubscribeReply {
+        let event = Event { uri: Some(uri::uri("/state", payload_type, "x")), ..Event::default() };
+        SubscribeReply { event: Some(event), payload }
+    }
+
+    #[test]
+    fn a_state_stream_of_another_message_type_is_not_taken_for_the_filters() {
+        let mut s = Shared::default();
+        // An empty payload decodes as any message: only the type the event names tells.
+        Topic::State.keep(&mut s, &reply(TWIST, Vec::new()));
+        assert!(s.estimates.is_empty());
+        let why = s.stats.last_error.clone().expect("said");
+        assert_eq!(
+            why,
+            "/state carries farm_ng.canbus.proto.Twist2d, not farm_ng.filter.proto.FilterState"
+        );
+        Topic::State.keep(&mut s, &reply(FILTER_STATE, Vec::new()));
+        assert_eq!((s.estimates.len(), s.stats.states_received), (1, 1));
+        // An event that names no type is decoded as the topic's, as the SDK would.
+        let mut unnamed = reply(FILTER_STATE, Vec::new());
+        unnamed.event = None;
+        Topic::State.keep(&mut s, &unnamed);
+        assert_eq!(s.estimates.len(), 2);
+    }
+
+    #[test]
+    fn a_robots_error_text_is_kept_without_its_terminal_escapes() {
+        let e = std::io::Error::other("\u{1b}[31mE-STOP\u{1b}[0m pressed\u{7}");
+        assert_eq!(causes(&e), "E-STOP pressed\\u{7}");
     }
 }

@@ -10,6 +10,12 @@
 //! `FURROW_SAMPLE_X_M`, `FURROW_SAMPLE_YAW_DEG`: the pose in the field frame). Its standard
 //! input is empty and its standard output discarded (the terminal is the UI's); the last line
 //! of its standard error is the failure's reason.
+//!
+//! Placeholders are replaced verbatim, so none may stand inside code that an interpreter's
+//! `-c` or `-e` runs (`[/bin/sh, -c, "echo {label}"]`): a label `a-$(touch x)` would run
+//! `touch`. Such a script reads `$FURROW_SAMPLE_LABEL`, or takes the placeholders as its
+//! arguments after the script (`[/bin/sh, -c, 'echo "$1"', sample, "{label}"]`), where they stay
+//! data. And the program is checked (found, a file, executable) before the robot moves.
 
 use std::io::Read;
 use std::os::unix::process::CommandExt;
@@ -17,10 +23,29 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::field::limits::printable;
 use crate::sim::SampleSite;
 
 /// The placeholders an argument may hold.
 const PLACEHOLDERS: [&str; 6] = ["index", "label", "row", "y_m", "x_m", "yaw_deg"];
+/// Programs that run an argument as code, with the option that takes it: a placeholder there
+/// would be code.
+const INTERPRETERS: [(&str, char); 14] = [
+    ("sh", 'c'),
+    ("bash", 'c'),
+    ("dash", 'c'),
+    ("zsh", 'c'),
+    ("ksh", 'c'),
+    ("mksh", 'c'),
+    ("ash", 'c'),
+    ("busybox", 'c'),
+    ("fish", 'c'),
+    ("python", 'c'),
+    ("python3", 'c'),
+    ("perl", 'e'),
+    ("ruby", 'e'),
+    ("node", 'e'),
+];
 /// How much of the program's standard error is kept.
 const STDERR_KEPT: usize = 4096;
 
@@ -46,7 +71,56 @@ impl Sampler {
                 }
             }
         }
+        if let Some((script, name)) = placeholder_in_code(&program, &args) {
+            return Err(format!(
+                "sample.command: `{{{name}}}` is inside the code `{}` runs (`{}`): it is \
+                 replaced verbatim, so a label like `a-$(touch x)` would run as code. Read it \
+                 from the environment (`$FURROW_SAMPLE_{}`), or pass it after the code as an \
+                 argument (`[/bin/sh, -c, 'arm \"$1\"', sample, \"{{{name}}}\"]`)",
+                program.display(),
+                script.escape_debug(),
+                name.to_uppercase()
+            ));
+        }
         Ok(Sampler { program, args, timeout })
+    }
+
+    /// Whether the program can run: found (on `PATH`, for a bare name), a file and
+    /// executable. The check before the first motion: a robot that drove the whole field to
+    /// fail every sample has wasted the run.
+    pub fn check(&self) -> Result<(), String> {
+        let shown = self.program.display();
+        let path = if self.program.components().count() > 1 || self.program.is_absolute() {
+            self.program.clone()
+        } else {
+            let dirs = std::env::var_os("PATH").unwrap_or_default();
+            let found = std::env::split_paths(&dirs)
+                .map(|d| d.join(&self.program))
+                .find(|p| p.is_file() && executable(p));
+            found.ok_or_else(|| {
+                format!(
+                    "sample.command: `{shown}` is not found on PATH; write its path (a \
+                     relative one, like arm/sample, is taken from the robot file's directory)"
+                )
+            })?
+        };
+        let meta = std::fs::metadata(&path).map_err(|e| {
+            format!(
+                "sample.command: {} cannot be run: {e}; write the path of the arm's program (a \
+                 relative one is taken from the robot file's directory)",
+                path.display()
+            )
+        })?;
+        if !meta.is_file() {
+            return Err(format!("sample.command: {} is not a file", path.display()));
+        }
+        if !executable(&path) {
+            return Err(format!(
+                "sample.command: {} is not executable (chmod +x {0})",
+                path.display()
+            ));
+        }
+        Ok(())
     }
 
     pub fn program(&self) -> &Path {
@@ -105,7 +179,8 @@ impl Sampler {
             .lines()
             .rev()
             .find(|l| !l.trim().is_empty())
-            .map(|l| l.trim().chars().take(200).collect::<String>());
+            // The program's words go to the terminal: no escapes, no controls.
+            .map(|l| printable(l.trim(), 200));
         let status = status?;
         if status.success() {
             return Ok(());
@@ -119,6 +194,44 @@ impl Sampler {
             None => format!("{shown} {how}"),
         })
     }
+}
+
+/// Whether this process may execute `path`.
+fn executable(path: &Path) -> bool {
+    rustix::fs::access(path, rustix::fs::Access::EXEC_OK).is_ok()
+}
+
+/// The code argument of an interpreter in `program args` that holds a placeholder, with the
+/// placeholder. The interpreter is the program or, after `env`, `sudo`, `busybox` and the
+/// like, an argument; its code is the word after its code option (`-c`, `-ec`, `-lc`, `-e`),
+/// which comes before its first operand.
+fn placeholder_in_code<'a>(program: &Path, args: &'a [String]) -> Option<(&'a str, &'a str)> {
+    let program = program.to_str().unwrap_or_default();
+    let words = args.iter().enumerate().map(|(i, a)| (a.as_str(), i + 1));
+    for (word, options_from) in std::iter::once((program, 0)).chain(words) {
+        let Some(flag) = code_option(word) else { continue };
+        for (i, option) in args.iter().enumerate().skip(options_from) {
+            if option == "--" || !option.starts_with('-') {
+                break;
+            }
+            if !option.starts_with("--") && option[1..].contains(flag) {
+                let script = args.get(i + 1)?;
+                if let Some(name) = placeholders(script).next() {
+                    return Some((script, name));
+                }
+                break;
+            }
+        }
+    }
+    None
+}
+
+/// The option with which `program` (a path or a name) runs code given as an argument, if it
+/// is an interpreter (`python3.11` is `python`'s family).
+fn code_option(program: &str) -> Option<char> {
+    let base = program.rsplit('/').next().unwrap_or(program);
+    let family = base.trim_end_matches(|c: char| c.is_ascii_digit() || c == '.');
+    INTERPRETERS.iter().find(|(name, _)| *name == base || *name == family).map(|&(_, flag)| flag)
 }
 
 /// Kills the process group `pid` leads.
@@ -228,5 +341,79 @@ mod tests {
     fn placeholders_fill_and_other_braces_stay() {
         let value = |n: &str| (n == "row").then(|| "7".to_string());
         assert_eq!(fill("r{row}-{x}{", &value), "r7-{x}{");
+    }
+
+    fn command(words: &[&str]) -> Result<Sampler, String> {
+        let args = words[1..].iter().map(|w| w.to_string()).collect();
+        Sampler::new(words[0].into(), args, Duration::from_secs(1))
+    }
+
+    #[test]
+    fn a_placeholder_inside_a_shells_script_is_refused() {
+        for words in [
+            &["/bin/sh", "-c", "echo sampling {label} >&2"][..],
+            &["sh", "-ec", "arm --row {row}"],
+            &["bash", "--norc", "-c", "arm {y_m}"],
+            &["/usr/bin/env", "FOO=1", "sh", "-c", "arm {row}"],
+            &["busybox", "sh", "-c", "arm {row}"],
+            &["python3.11", "-c", "print('{label}')"],
+            &["perl", "-le", "print {index}"],
+        ] {
+            let e = command(words).expect_err(&words.join(" "));
+            assert!(e.contains("is inside the code") && e.contains("$FURROW_SAMPLE_"), "{e}");
+        }
+        let e = command(&["/bin/sh", "-c", "echo {label}"]).expect_err("refused");
+        assert!(e.contains("`{label}`") && e.contains("$FURROW_SAMPLE_LABEL"), "{e}");
+        // As arguments after the script, in a script file, to a program that is no
+        // interpreter, or a shell's own braces: data, not code.
+        for words in [
+            &["/bin/sh", "-c", "echo \"$1\" >&2", "sample", "{label}"][..],
+            &["/bin/sh", "arm.sh", "{label}"],
+            &["sh", "-c", "echo ${HOME}; { arm; }"],
+            &["sh", "--", "-c", "{row}"],
+            &["arm", "-c", "{label}"],
+        ] {
+            assert!(command(words).is_ok(), "{words:?}");
+        }
+    }
+
+    #[test]
+    fn a_label_passed_as_an_argument_to_a_shell_stays_data() {
+        let dir = tempfile::tempdir().expect("a directory");
+        let out = dir.path().join("out");
+        let script = format!("cd '{}' && printf %s \"$1\" > out", dir.path().display());
+        let args = vec!["-c".into(), script, "sample".into(), "{label}".into()];
+        let sampler = Sampler::new("/bin/sh".into(), args, Duration::from_secs(5)).expect("valid");
+        let mut hostile = site();
+        hostile.label = Some("a-$(touch pwned)");
+        assert_eq!(sampler.take(&hostile), Ok(()));
+        assert_eq!(std::fs::read_to_string(out).expect("written"), "a-$(touch pwned)");
+        assert!(!dir.path().join("pwned").exists());
+    }
+
+    #[test]
+    fn a_missing_or_unexecutable_sample_program_is_found_before_the_run() {
+        let dir = tempfile::tempdir().expect("a directory");
+        let plain = dir.path().join("arm.txt");
+        std::fs::write(&plain, "#!/bin/sh\n").expect("written");
+        let check = |program: &Path| {
+            Sampler::new(program.into(), vec![], Duration::from_secs(1)).expect("valid").check()
+        };
+        let e = check(Path::new("/no/such/arm")).expect_err("missing");
+        assert!(e.contains("/no/such/arm cannot be run") && e.contains("No such file"), "{e}");
+        let e = check(dir.path()).expect_err("a directory");
+        assert!(e.contains("is not a file"), "{e}");
+        let e = check(&plain).expect_err("not executable");
+        assert!(e.contains("is not executable (chmod +x"), "{e}");
+        let e = check(Path::new("no-such-arm-program")).expect_err("not on PATH");
+        assert!(e.contains("`no-such-arm-program` is not found on PATH"), "{e}");
+        assert_eq!(check(Path::new("/bin/sh")), Ok(()));
+        assert_eq!(check(Path::new("sh")), Ok(()));
+    }
+
+    #[test]
+    fn a_programs_error_line_is_printed_without_its_terminal_escapes() {
+        let e = sh(r"printf '\033[31mE-stop\033[0m \007pressed\n' >&2; exit 1", 5000).take(&site());
+        assert_eq!(e, Err("/bin/sh exited with status 1: E-stop \\u{7}pressed".into()));
     }
 }

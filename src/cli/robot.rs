@@ -14,7 +14,8 @@ use super::CliError;
 use super::common::say;
 use crate::amiga::align::{Aligner, PLACEMENT_SIGMA_RAD};
 use crate::amiga::config::{GpsConfig, RobotFile};
-use crate::amiga::link::Link;
+use crate::amiga::link::{Endpoints, Link};
+use crate::amiga::probe::{self, Service};
 use crate::amiga::vehicle::{AmigaVehicle, Calibration, ready, world_pose};
 use crate::live::Begin;
 use crate::mission::Mission;
@@ -51,20 +52,23 @@ pub fn connect(
     mission: &Mission,
     continued: Option<&Continued>,
 ) -> Result<Connected, CliError> {
-    let file = RobotFile::load(robot_file).map_err(|e| CliError::Input(miette::miette!("{e}")))?;
+    let file = checked(robot_file)?;
     let RobotFile { name, host, endpoints, gate, sampler, gps } = file;
     let gps_line = endpoints.gps.as_ref().map(|g| format!(" and {g} (GPS)")).unwrap_or_default();
     say(&format!(
         "REAL ROBOT {name}: connecting to {} (commands), {} (pose){gps_line}",
         endpoints.canbus, endpoints.filter
     ));
+    services_at_their_ports(robot_file, &endpoints, &name)?;
+    let filter_endpoint = endpoints.filter.clone();
     let link = Link::start(endpoints)
         .map_err(|e| CliError::Run(format!("the link to {name} cannot start: {e}")))?;
     let estimate = ready(&link, &gate, READY_WITHIN).map_err(|why| {
         CliError::Run(format!(
-            "{name} at {host} is not ready to move after {} s: {why}; nothing was sent to it but \
-             stops (check its services and its GPS, then run again)",
-            READY_WITHIN.as_secs()
+            "{name} at {host} is not ready to move after {} s: {why} ({}); nothing was sent to \
+             it but stops (check its services and its GPS, then run again)",
+            READY_WITHIN.as_secs(),
+            what_answered(Service::Filter, &filter_endpoint)
         ))
     })?;
     let Some(in_world) = world_pose(&estimate) else {
@@ -153,6 +157,55 @@ pub fn connect(
     let vehicle = AmigaVehicle::new(&name, link, gate, calibration, here, sampler, aligner);
     let drive = Drive::Robot { name, vehicle: Box::new(vehicle), begin };
     Ok(Connected { drive, mission, vehicle_line })
+}
+
+/// The robot file at `path`, read and checked, with what can be checked before connecting:
+/// the sample program runs (found, executable) and the host has an address. Every failure
+/// exits as the run's other errors before it starts do, naming the file.
+fn checked(path: &Path) -> Result<RobotFile, CliError> {
+    let shown = path.display();
+    let file = RobotFile::load(path).map_err(|e| CliError::Run(e.to_string()))?;
+    if let Some(sampler) = &file.sampler {
+        sampler.check().map_err(|why| CliError::Run(format!("{shown}: {why}")))?;
+    }
+    file.resolve()
+        .map_err(|why| CliError::Run(format!("{shown}: {why}; nothing was sent to the robot")))?;
+    Ok(file)
+}
+
+/// How long a service has to say what it is.
+const PROBE_WITHIN: Duration = Duration::from_secs(2);
+
+/// Asks each port of the robot file what service answers there (farm-ng's `listUris`); a
+/// port that another of the robot's services answers is refused, with what answered where.
+fn services_at_their_ports(path: &Path, endpoints: &Endpoints, name: &str) -> Result<(), CliError> {
+    let mut ports =
+        vec![(Service::Canbus, &endpoints.canbus), (Service::Filter, &endpoints.filter)];
+    if let Some(gps) = &endpoints.gps {
+        ports.push((Service::Gps, gps));
+    }
+    let answers: Vec<_> = ports
+        .into_iter()
+        .map(|(service, endpoint)| {
+            (service, endpoint.as_str(), probe::list(endpoint, PROBE_WITHIN))
+        })
+        .collect();
+    match probe::misplaced(&answers) {
+        None => Ok(()),
+        Some(why) => Err(CliError::Run(format!(
+            "{}: the ports are not {name}'s services: {why}; nothing was sent to it (correct \
+             the ports, then run again)",
+            path.display()
+        ))),
+    }
+}
+
+/// What answers on `service`'s port, in words, for a robot that is not ready.
+fn what_answered(service: Service, endpoint: &str) -> String {
+    match probe::list(endpoint, PROBE_WITHIN) {
+        Ok(listing) => format!("{} ({endpoint}) is {}", service.port_key(), listing.describe()),
+        Err(e) => format!("{} ({endpoint}) does not say what it is: {e}", service.port_key()),
+    }
 }
 
 /// A continued run's beginning: the samples not yet done (a failed one is tried again),

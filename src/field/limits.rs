@@ -94,8 +94,55 @@ pub fn unit_warnings(row_spacing_m: f64, row_length_m: f64) -> Vec<String> {
 /// mission file: a control character (newline, escape, bell, ...) or a bidirectional
 /// override, which would break a line or change what a terminal shows.
 pub fn unprintable(text: &str) -> Option<char> {
-    text.chars()
-        .find(|c| c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}'))
+    text.chars().find(|&c| is_unprintable(c))
+}
+
+fn is_unprintable(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `text` that came from elsewhere (a robot's error message, a program's output) made safe
+/// to print: its terminal escape sequences (colours, titles: `ESC [ ... m`, `ESC ] ... BEL`)
+/// dropped, every other character [`unprintable`] finds written as its escape (`\u{7}`),
+/// and at most `max_chars` characters kept (an ellipsis says some were cut).
+pub fn printable(text: &str, max_chars: usize) -> String {
+    let mut out = String::new();
+    let mut chars = text.chars().peekable();
+    let mut kept = 0;
+    while let Some(c) = chars.next() {
+        if kept == max_chars {
+            out.push('…');
+            break;
+        }
+        match c {
+            // CSI: parameters and intermediates up to a final byte in @..~.
+            '\u{1b}' if chars.peek() == Some(&'[') => {
+                chars.next();
+                for c in chars.by_ref() {
+                    if ('@'..='~').contains(&c) {
+                        break;
+                    }
+                }
+            }
+            // OSC: up to BEL or ESC \.
+            '\u{1b}' if chars.peek() == Some(&']') => {
+                while let Some(c) = chars.next() {
+                    if c == '\u{7}' || (c == '\u{1b}' && chars.next_if_eq(&'\\').is_some()) {
+                        break;
+                    }
+                }
+            }
+            c if is_unprintable(c) => {
+                out.extend(c.escape_unicode());
+                kept += 1;
+            }
+            c => {
+                out.push(c);
+                kept += 1;
+            }
+        }
+    }
+    out
 }
 
 /// Whether [`normalize`] may change `text` (a BOM, or a carriage return).
@@ -140,6 +187,19 @@ mod tests {
         assert_eq!(unprintable("x\u{202e}y"), Some('\u{202e}'));
         assert_eq!(code_point('\u{7}'), "U+0007");
         assert!(!ROW_SPACING_M.admits(f64::NAN) && !ROW_SPACING_M.admits(1e308));
+    }
+
+    #[test]
+    fn printable_drops_terminal_escapes_and_shows_other_controls() {
+        assert_eq!(printable("\u{1b}[1;31mE-stop\u{1b}[0m pressed", 200), "E-stop pressed");
+        assert_eq!(printable("\u{1b}]0;owned\u{7}title", 200), "title");
+        assert_eq!(printable("\u{1b}]0;owned\u{1b}\\title", 200), "title");
+        assert_eq!(printable("bell\u{7}\nnext", 200), "bell\\u{7}\\u{a}next");
+        assert_eq!(printable("a\u{202e}b", 200), "a\\u{202e}b");
+        assert_eq!(printable("lone \u{1b}", 200), "lone \\u{1b}");
+        assert_eq!(printable("plot-101 é", 200), "plot-101 é");
+        assert_eq!(printable("abcdef", 3), "abc…");
+        assert_eq!(printable("abc", 3), "abc");
     }
 
     #[test]
