@@ -15,7 +15,8 @@ localisation:
 # The arm: a program run at each sample with the robot at rest, given the sample as
 # arguments ({index} {label} {row} {y_m} {x_m} {yaw_deg}) and as FURROW_SAMPLE_* variables;
 # exit status 0 is sampled. A relative path is taken from this file's directory. Without a
-# `sample` section the robot stands for the mission's dwell.
+# `sample` section the robot stands for the mission's dwell. No placeholder may stand inside
+# an `sh -c` script (it would run as code): there, read $FURROW_SAMPLE_LABEL and the others.
 # sample:
 #   command: [arm/sample-stalk, --row, "{row}", --y, "{y_m}", --label, "{label}"]
 #   timeout_s: 60
