@@ -24,6 +24,7 @@ mod planners;
 mod properties;
 mod readme;
 mod records;
+mod robot_file;
 mod run_mcap;
 mod run_outputs;
 mod sim;
