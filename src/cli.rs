@@ -157,6 +157,9 @@ pub enum CliError {
     Run(String),
     /// Bad input: a field file, a query, a batch or model file. Exit 3.
     Input(miette::Report),
+    /// A field file's errors, each drawn on its own (miette heads the `related` errors of
+    /// one report with a bare `Error:` line). Exit 3.
+    Inputs(Vec<miette::Report>),
     /// An output that could not be written. Exit 4.
     Output(String),
     /// A bad command line that clap cannot see (values out of range). Exit 64.
@@ -176,7 +179,7 @@ impl CliError {
             | CliError::Journal(_)
             | CliError::Run(_) => 1,
             CliError::MissionWarnings => 2,
-            CliError::Input(_) => 3,
+            CliError::Input(_) | CliError::Inputs(_) => 3,
             CliError::Output(_) => 4,
             CliError::Usage(_) => 64,
             CliError::Signal(code) => *code,
@@ -196,6 +199,11 @@ impl CliError {
             | CliError::Run(message)
             | CliError::Usage(message) => err_line!("error: {message}"),
             CliError::Input(report) => err_line!("{report:?}"),
+            CliError::Inputs(reports) => {
+                for report in reports {
+                    err_line!("{report:?}");
+                }
+            }
             CliError::Output(message) => err_line!("error: cannot write output: {message}"),
         }
     }
@@ -203,7 +211,7 @@ impl CliError {
 
 impl From<FieldError> for CliError {
     fn from(e: FieldError) -> Self {
-        CliError::Input(miette::Report::new(e))
+        CliError::Inputs(e.into_each().into_iter().map(miette::Report::new).collect())
     }
 }
 

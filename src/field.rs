@@ -10,11 +10,13 @@
 //! [`raw::RawField`] is exactly what serde reads from YAML (unknown keys rejected), and
 //! [`Field::from_raw`] checks it into a [`Field`] whose invariants every later stage relies on.
 
+pub mod crs;
 mod field_error;
 pub mod geo;
 pub mod limits;
 mod obstacle;
 mod polygon;
+pub(crate) mod proj_log;
 mod raw;
 mod resolve;
 
@@ -297,24 +299,11 @@ impl Field {
                     origin_northing_m: given.map_or(0.0, |g| if g.2 { g.0 } else { g.1 }),
                     row_azimuth_deg: azimuth,
                 };
-                if ok && given.is_some() {
-                    match reference.check_projected() {
-                        Err(kind) => errors.push(kind),
-                        Ok(()) => {
-                            if let Some((lat, lon, true)) = given {
-                                match geo::crs_from_wgs84(&reference.crs, lat, lon) {
-                                    Ok((e, n)) => {
-                                        (reference.origin_easting_m, reference.origin_northing_m) =
-                                            (e, n);
-                                    }
-                                    Err(e) => errors.push(K::UnknownCrs {
-                                        crs: reference.crs.clone(),
-                                        message: e.message,
-                                    }),
-                                }
-                            }
-                        }
-                    }
+                if ok
+                    && given.is_some()
+                    && let Err(kind) = geo_checked(&mut reference, given)
+                {
+                    errors.push(kind);
                 }
                 Some(reference)
             }
@@ -493,6 +482,22 @@ impl Field {
             .find(|b| b.from_y_m < y && y < b.to_y_m)
             .filter(|_| !self.alleys.iter().any(|a| a.y_m == y))
     }
+}
+
+/// A geo-reference checked: its CRS projected, an origin given in degrees put into it, and
+/// the CRS measuring metres at the origin.
+fn geo_checked(
+    reference: &mut GeoReference,
+    given: Option<(f64, f64, bool)>,
+) -> Result<(), FieldErrorKind> {
+    reference.check_projected()?;
+    if let Some((lat, lon, true)) = given {
+        let (e, n) = geo::crs_from_wgs84(&reference.crs, lat, lon).map_err(|e| {
+            FieldErrorKind::UnknownCrs { crs: reference.crs.clone(), message: e.message }
+        })?;
+        (reference.origin_easting_m, reference.origin_northing_m) = (e, n);
+    }
+    reference.check_measures()
 }
 
 fn lane_bounds(rows: u32, outer_lanes: bool) -> (u32, u32) {

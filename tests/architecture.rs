@@ -234,6 +234,31 @@ fn nothing_below_the_cli_prints() {
     assert!(wrong.is_empty(), "printing below the CLI:\n{}", wrong.join("\n"));
 }
 
+/// PROJ objects are made in `field::proj_log` only, so PROJ's log is always captured (a
+/// `Proj::new` elsewhere would print `proj_create: ...` on stderr again), and its hook is
+/// furrow's only unsafe code.
+#[test]
+fn only_proj_log_makes_proj_objects_and_holds_unsafe_code() {
+    let making = ["Proj::new", "new_known_crs", "ProjBuilder", "create_crs_to_crs", "proj_sys::"];
+    let mut wrong = Vec::new();
+    for file in files() {
+        if file.module == "field::proj_log" {
+            assert!(file.code.contains("proj_log_func"), "the hook moved out of proj_log");
+            continue;
+        }
+        for p in making.iter().chain(&["unsafe"]) {
+            if file.code.contains(p) {
+                wrong.push(format!("{}: {p}", file.path.display()));
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "PROJ objects or unsafe code outside field::proj_log:\n{}",
+        wrong.join("\n")
+    );
+}
+
 /// The checker sees what it must: a path in a group, a deep path, and not a comment.
 #[test]
 fn the_checker_reads_paths_groups_and_skips_comments() {

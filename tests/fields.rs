@@ -198,3 +198,99 @@ fn regression_bom_and_cr_line_endings_are_read() {
     .expect("loads");
     assert_eq!((field.name(), field.rows()), ("bom", 3));
 }
+
+#[test]
+fn a_web_mercator_field_is_refused_for_measurement() {
+    // EPSG:3857's grid is 1/cos(latitude) of the ground: 1.3183 m a metre at 40.5 N.
+    let geo = |crs: &str, lat: f64, lon: f64| {
+        format!("{HEAD}crs: {crs}\norigin: {{ lat: {lat}, lon: {lon} }}\nrow_azimuth_deg: 0.0\n")
+    };
+    let text = diagnostic(&geo("EPSG:3857", 40.5, -87.0));
+    assert!(text.contains("does not measure metres at the field"), "{text}");
+    assert!(text.contains("1.3183 m of its grid"), "{text}");
+    assert!(text.contains("EPSG:32616 (UTM zone 16N)"), "{text}");
+    // The rule's edges: a grid within 0.1 % of the ground is used. UTM zone 15N (central
+    // meridian 93 W) on the equator: 2.9 degrees off its meridian within, 3.2 beyond.
+    assert!(Field::from_yaml_str(&geo("EPSG:32615", 0.0, -90.1), "in.yaml").is_ok());
+    let text = diagnostic(&geo("EPSG:32615", 0.0, -89.8));
+    assert!(text.contains("EPSG:32616 (UTM zone 16N)"), "{text}");
+    // Web Mercator never measures: on the equator its north-south scale is still 1/(1-e^2)
+    // (its sphere's formulas on the ellipsoid), 0.67 % off.
+    let text = diagnostic(&geo("EPSG:3857", 0.0, -87.0));
+    assert!(text.contains("1.0067 m of its grid"), "{text}");
+}
+
+#[test]
+fn a_field_in_us_survey_feet_is_in_metres() {
+    // Indiana East (EPSG:2966) counts US survey feet: the origin is in metres, and GPS
+    // goes through the foot's 1200/3937 m to the field frame.
+    let yaml = format!(
+        "{HEAD}crs: EPSG:2966\norigin: {{ lat: 40.4996, lon: -86.9985 }}\nrow_azimuth_deg: 10.0\n"
+    );
+    let field = Field::from_yaml_str(&yaml, "feet.yaml").expect("valid");
+    let reference = field.geo().expect("geo-referenced");
+    // In feet the easting would be 2976325; in metres it is that times 0.3048006.
+    assert!((reference.origin_easting_m - 907_190.0).abs() < 10.0, "{reference:?}");
+    let geo = reference.geo().expect("PROJ sets up");
+    let (lat, lon) = geo.wgs84_from_field(0.0, 100.0).expect("converts");
+    let utm = furrow::field::GeoReference {
+        crs: "EPSG:32616".into(),
+        origin_easting_m: 0.0,
+        origin_northing_m: 0.0,
+        row_azimuth_deg: 0.0,
+    }
+    .geo()
+    .expect("PROJ sets up");
+    let (e0, n0) = utm.crs_from_wgs84(40.4996, -86.9985).expect("converts");
+    let (e1, n1) = utm.crs_from_wgs84(lat, lon).expect("converts");
+    // 100 m along the rows is 100 m on the ground (within both grids' scales, 0.05 %).
+    let ground_m = (e1 - e0).hypot(n1 - n0) / 0.9996;
+    assert!((ground_m - 100.0).abs() < 0.05, "{ground_m}");
+}
+
+#[test]
+fn too_many_rows_names_the_real_limit() {
+    let text = diagnostic("name: bad\nrows: 100001\nrow_spacing_m: 0.76\nrow_length_m: 100.0\n");
+    assert!(text.contains("`rows` is 100001; a field has at most 100000 rows"), "{text}");
+    assert!(!text.contains("4294967295"), "{text}");
+    let most = "name: big\nrows: 100000\nrow_spacing_m: 0.76\nrow_length_m: 100.0\n";
+    assert!(Field::from_yaml_str(most, "big.yaml").is_ok());
+}
+
+#[test]
+fn a_spacing_out_of_range_in_centimetres_gets_a_units_hint() {
+    // 7.6 is in range and warned about; 76 is out of range, and its error says why.
+    let text = diagnostic("name: bad\nrows: 3\nrow_spacing_m: 76\nrow_length_m: 100.0\n");
+    assert!(text.contains("76 cm is 0.76 m"), "{text}");
+    assert!(text.contains("write metres"), "{text}");
+    let text = diagnostic("name: bad\nrows: 3\nrow_spacing_m: 1e308\nrow_length_m: 100.0\n");
+    assert!(text.contains("give the value in the unit its key names"), "{text}");
+}
+
+#[test]
+fn an_unknown_key_prints_no_empty_error_line() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("cm.yaml");
+    std::fs::write(&file, "name: t\nrows: 5\nrow_spacing_cm: 76\nrow_length_m: 60\n").expect("w");
+    let out = crate::support::furrow(&["field", "show", file.to_str().expect("utf-8")], "");
+    assert_eq!(out.status.code(), Some(3));
+    let text = crate::support::stderr(&out);
+    assert!(text.contains("unknown key `row_spacing_cm`"), "{text}");
+    assert!(text.contains("is missing `row_spacing_m`"), "{text}");
+    assert!(!text.lines().any(|l| l.trim() == "Error:"), "{text}");
+}
+
+#[test]
+fn proj_s_own_log_does_not_reach_stderr() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("unknown.yaml");
+    let yaml =
+        format!("{HEAD}crs: EPSG:99999\norigin: {{ lat: 40.5, lon: -87.0 }}\nrow_azimuth_deg: 0\n");
+    std::fs::write(&file, yaml).expect("written");
+    let out = crate::support::furrow(&["field", "show", file.to_str().expect("utf-8")], "");
+    assert_eq!(out.status.code(), Some(3));
+    let text = crate::support::stderr(&out);
+    // PROJ's words are in furrow's error, and its own line is gone.
+    assert!(text.contains("is not a CRS PROJ knows: crs not found"), "{text}");
+    assert!(!text.contains("proj_create"), "{text}");
+}

@@ -13,14 +13,18 @@ use crate::support::{ROOT, furrow, shipped, stderr, stdout};
 
 const FIXTURES: &str = "tests/fixtures/gis";
 /// Row 1's bottom end of every fixture field, in EPSG:32616.
-const ORIGIN: (f64, f64) = (500_123.456, 4_483_210.987);
+pub(crate) const ORIGIN: (f64, f64) = (500_123.456, 4_483_210.987);
 
-fn fixture(name: &str) -> String {
+pub(crate) fn fixture(name: &str) -> String {
     format!("{FIXTURES}/{name}")
 }
 
 /// Imports `files` into `dir/out.yaml` with `extra` arguments; the output and the field.
-fn import(dir: &Path, files: &[&str], extra: &[&str]) -> (std::process::Output, Option<Field>) {
+pub(crate) fn import(
+    dir: &Path,
+    files: &[&str],
+    extra: &[&str],
+) -> (std::process::Output, Option<Field>) {
     let out = dir.join("out.yaml");
     let mut args = vec!["field", "import"];
     args.extend_from_slice(files);
@@ -31,12 +35,12 @@ fn import(dir: &Path, files: &[&str], extra: &[&str]) -> (std::process::Output, 
     (output, field)
 }
 
-fn origin_of(field: &Field) -> (f64, f64) {
+pub(crate) fn origin_of(field: &Field) -> (f64, f64) {
     let geo = field.geo().expect("geo-referenced");
     (geo.origin_easting_m, geo.origin_northing_m)
 }
 
-fn near(a: f64, b: f64, tolerance: f64) -> bool {
+pub(crate) fn near(a: f64, b: f64, tolerance: f64) -> bool {
     (a - b).abs() <= tolerance
 }
 
@@ -129,7 +133,7 @@ fn a_boundary_and_a_keep_out_are_recognised_by_their_geometry() {
 }
 
 /// The exit code and stderr of an import that must be refused; nothing is written.
-fn refused(files: &[&str], extra: &[&str]) -> String {
+pub(crate) fn refused(files: &[&str], extra: &[&str]) -> String {
     let dir = tempfile::tempdir().expect("temp dir");
     let (out, field) = import(dir.path(), files, extra);
     assert_eq!(out.status.code(), Some(3), "{files:?}: {}{}", stdout(&out), stderr(&out));

@@ -11,6 +11,7 @@ mod fields;
 mod files;
 mod format;
 mod gis;
+mod gis_crs;
 mod hostile_input;
 mod learning;
 mod missions;

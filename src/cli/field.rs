@@ -43,8 +43,8 @@ pub struct ImportArgs {
     /// name).
     #[arg(long)]
     name: Option<String>,
-    /// Where to write the field file (default fields/NAME.yaml); never over an existing
-    /// file without --force.
+    /// Where to write the field file (default fields/NAME.yaml; a folder: NAME.yaml in
+    /// it); never over an existing file without --force.
     #[arg(short = 'o', long = "out")]
     out: Option<PathBuf>,
     /// Refuse a row with a vertex farther than this from its straight line, or from a line
@@ -116,8 +116,10 @@ fn import(args: ImportArgs) -> Result<(), CliError> {
     let options = gis::Options { name: args.name.clone(), tolerances };
     let imported = gis::import(&layers, &options).map_err(report)?;
     let out = match &args.out {
+        // A folder: the field's file in it, as `fields/` is by default.
+        Some(dir) if dir.is_dir() => dir.join(file_name(imported.field.name())?),
         Some(out) => out.clone(),
-        None => default_out(imported.field.name())?,
+        None => Path::new("fields").join(file_name(imported.field.name())?),
     };
     let inputs: Vec<&Path> = args.files.iter().map(PathBuf::as_path).collect();
     crate::files::check_output(&out, &inputs, args.force.force).map_err(output_failure)?;
@@ -151,8 +153,8 @@ fn import(args: ImportArgs) -> Result<(), CliError> {
     say(format!("wrote {} (field {})", out.display(), imported.field.name()))
 }
 
-/// `fields/NAME.yaml`, for a name that is a plain file name.
-fn default_out(name: &str) -> Result<PathBuf, CliError> {
+/// `NAME.yaml`, for a name that is a plain file name.
+fn file_name(name: &str) -> Result<String, CliError> {
     let plain = !name.is_empty()
         && name != "."
         && name != ".."
@@ -163,7 +165,7 @@ fn default_out(name: &str) -> Result<PathBuf, CliError> {
             "the field's name {name:?} is no file name: give the file with -o FILE"
         )));
     }
-    Ok(Path::new("fields").join(format!("{name}.yaml")))
+    Ok(format!("{name}.yaml"))
 }
 
 /// The areas layer beside `--geojson FILE`: `NAME.areas.geojson`.

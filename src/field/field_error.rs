@@ -42,7 +42,7 @@ pub enum FieldErrorKind {
     EmptyName,
     #[error("`rows` is {rows}; a field needs at least 1 row")]
     NoRows { rows: i64 },
-    #[error("`rows` is {rows}; furrow supports at most 4294967295 rows")]
+    #[error("`rows` is {rows}; a field has at most {} rows", super::limits::MAX_ROWS)]
     TooManyRows { rows: i64 },
     #[error("one row and `outer_lanes: false` leave no lane to drive")]
     NoLanes,
@@ -117,6 +117,10 @@ pub enum FieldErrorKind {
         "`crs` {crs} is a {kind}, not a projected CRS: the field frame is in metres, and its coordinates are not"
     )]
     NotProjected { crs: String, kind: String, utm: Option<String> },
+    #[error(
+        "`crs` {crs} does not measure metres at the field: a metre on the ground is {} m of its grid there, and the field frame is in metres", (.scale * 1e4).round() / 1e4
+    )]
+    NotMetres { crs: String, scale: f64, utm: String },
 }
 
 /// A number as a person reads it back: `1e308` and `1e-300`, not three hundred digits.
@@ -168,7 +172,9 @@ impl FieldErrorKind {
             K::MissingKey { .. } | K::NotAFieldFile => return None,
             K::Unprintable { what, .. } if what.contains("obstacles[") => return None,
             K::Unprintable { .. } => ("name", None, None),
-            K::UnknownCrs { .. } | K::NotProjected { .. } => ("crs", None, None),
+            K::UnknownCrs { .. } | K::NotProjected { .. } | K::NotMetres { .. } => {
+                ("crs", None, None)
+            }
             K::UnknownKey { under: Some((top, index)), .. } => (top, Some(*index), None),
             K::UnknownKey { .. } => return None,
             K::Io { .. }
@@ -221,7 +227,10 @@ impl FieldErrorKind {
             K::ObstacleInRows { .. } => {
                 "headland obstacles lie beyond the row ends (all y <= 0 or all y >= row_length_m); for something in a lane, write a `blocked` stretch".into()
             }
-            K::OutOfRange { .. } => "give the value in the unit its key names (`_m`: metres, `_deg`: degrees)".into(),
+            K::OutOfRange { key, value, .. } => match super::limits::unit_guess(key, *value) {
+                Some(guess) => guess,
+                None => "give the value in the unit its key names (`_m`: metres, `_deg`: degrees)".into(),
+            },
             K::UnknownKey { suggestion: Some(s), allowed, .. } => {
                 format!("did you mean `{s}`? the keys here are: {}", allowed.join(", "))
             }
@@ -242,6 +251,9 @@ impl FieldErrorKind {
             K::NotProjected { .. } => {
                 "use the field's UTM zone (EPSG:326ZZ north, EPSG:327ZZ south, ZZ = floor((lon + 180) / 6) + 1) and give `origin` in its metres".into()
             }
+            K::NotMetres { utm, .. } => format!(
+                "use the UTM zone of the field, {utm}, and give `origin` in its metres; Web Mercator (EPSG:3857) draws maps and does not measure"
+            ),
             K::ObstacleBeyond { .. } => {
                 "the robot never drives there: remove the obstacle, or widen `headland_m` if the headland is deeper".into()
             }
@@ -326,6 +338,12 @@ impl FieldError {
     /// This error and the file's others, in the order found.
     pub fn all(&self) -> impl Iterator<Item = &FieldError> {
         std::iter::once(self).chain(&self.others)
+    }
+
+    /// This error and the file's others, each on its own (none carrying the others).
+    pub fn into_each(mut self) -> Vec<FieldError> {
+        let others = std::mem::take(&mut self.others);
+        std::iter::once(self).chain(others.into_iter().flat_map(FieldError::into_each)).collect()
     }
 
     /// The 1-based line of the file the error points at, if it points.

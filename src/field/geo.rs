@@ -5,6 +5,9 @@
 //! every machine runs the same PROJ); CRS <-> field frame is a rigid motion (a nalgebra
 //! isometry): the origin is row 1's bottom end, +y runs along the rows at `row_azimuth_deg`
 //! clockwise from grid north, and +x is 90 degrees clockwise from +y (towards higher rows).
+//! The field frame is in metres: a CRS in feet is converted by its unit (`crs.rs`), so
+//! `origin_easting_m` is metres whatever the CRS's unit, and a CRS that does not measure
+//! metres where the field lies (Web Mercator) is refused.
 
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -12,12 +15,16 @@ use std::rc::Rc;
 use nalgebra::{Isometry2, Point2, Vector2};
 use proj::Proj;
 
+use super::crs::{self, MOST_SCALE_ERROR};
+use super::proj_log;
+
 /// A field's geo-reference, as its file states it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeoReference {
     /// A projected CRS as `AUTHORITY:CODE`, e.g. `EPSG:32615` (UTM 15N).
     pub crs: String,
-    /// Row 1's bottom end in the CRS.
+    /// Row 1's bottom end in the CRS, in metres (a CRS in feet: its coordinates times the
+    /// metres of its foot).
     pub origin_easting_m: f64,
     pub origin_northing_m: f64,
     /// Direction of the field's +y, clockwise from grid north.
@@ -38,7 +45,9 @@ pub struct GeoError {
 pub struct Geo {
     to_crs: Proj,
     from_crs: Proj,
-    /// Field frame to CRS.
+    /// Metres in one unit of the CRS (1, or 0.3048006 for US survey feet).
+    metres_per_unit: f64,
+    /// Field frame to CRS (metres).
     crs_from_field: Isometry2<f64>,
 }
 
@@ -60,21 +69,14 @@ impl GeoReference {
     pub fn check_projected(&self) -> Result<(), super::FieldErrorKind> {
         use super::FieldErrorKind as K;
         let crs = self.crs.clone();
-        // PROJ's own words here are "Unknown error (code 4096)".
-        let message = "PROJ's database has no CRS of that code".to_string();
-        let object =
-            Proj::new(&self.crs).map_err(|_| K::UnknownCrs { crs: crs.clone(), message })?;
-        let json = object.to_projjson(Some(false), None, None).unwrap_or_default();
-        let kind = serde_json::from_str::<serde_json::Value>(&json)
-            .ok()
-            .and_then(|v| v.get("type").and_then(|t| t.as_str()).map(str::to_string))
-            .unwrap_or_default();
-        match kind.as_str() {
+        let described = crs::describe(&self.crs)
+            .map_err(|message| K::UnknownCrs { crs: crs.clone(), message })?;
+        match described.kind.as_str() {
             "ProjectedCRS" => Ok(()),
             "" => Err(K::UnknownCrs { crs, message: "PROJ cannot describe it".into() }),
-            _ => {
+            kind => {
                 let utm = self.origin_utm_zone();
-                let kind = match kind.as_str() {
+                let kind = match kind {
                     "GeographicCRS" => "geographic CRS (latitude and longitude in degrees)".into(),
                     "GeodeticCRS" => "geocentric CRS".into(),
                     other => format!("{other} (not a map projection)"),
@@ -84,17 +86,40 @@ impl GeoReference {
         }
     }
 
+    /// Whether the projected CRS measures metres at the origin (its scale within
+    /// [`MOST_SCALE_ERROR`] of 1): the field frame's metres are the grid's, and Web
+    /// Mercator's are 1/cos(latitude) of the ground's. The error names the origin's UTM zone.
+    pub fn check_measures(&self) -> Result<(), super::FieldErrorKind> {
+        use super::FieldErrorKind as K;
+        let unknown = |message: String| K::UnknownCrs { crs: self.crs.clone(), message };
+        let described = crs::describe(&self.crs).map_err(unknown)?;
+        let (lon, lat) = self.origin_wgs84(&described).map_err(unknown)?;
+        let scale = crs::scale_at(&self.crs, &described, lon, lat).map_err(unknown)?;
+        if (scale - 1.0).abs() <= MOST_SCALE_ERROR {
+            return Ok(());
+        }
+        let (code, zone) = crs::utm_zone(lon, lat);
+        Err(K::NotMetres { crs: self.crs.clone(), scale, utm: format!("{code} ({zone})") })
+    }
+
+    /// The origin in WGS84 (longitude, latitude).
+    fn origin_wgs84(&self, described: &crs::Crs) -> Result<(f64, f64), String> {
+        let to_wgs84 = proj_log::between(&self.crs, "EPSG:4326")?;
+        let f = described.metres_per_unit;
+        proj_log::convert(&to_wgs84, (self.origin_easting_m / f, self.origin_northing_m / f))
+    }
+
     /// The UTM zone of the origin, read in the CRS as (longitude, latitude): `EPSG:32615
     /// (UTM zone 15N)`.
     fn origin_utm_zone(&self) -> Option<String> {
-        let to_wgs84 = Proj::new_known_crs(&self.crs, "EPSG:4326", None).ok()?;
-        let (lon, lat) = to_wgs84.convert((self.origin_easting_m, self.origin_northing_m)).ok()?;
+        let to_wgs84 = proj_log::between(&self.crs, "EPSG:4326").ok()?;
+        let point = (self.origin_easting_m, self.origin_northing_m);
+        let (lon, lat) = proj_log::convert(&to_wgs84, point).ok()?;
         if !((-180.0..=180.0).contains(&lon) && (-90.0..=90.0).contains(&lat)) {
             return None;
         }
-        let zone = (((lon + 180.0) / 6.0).floor() as u32 + 1).min(60);
-        let (base, hemisphere) = if lat >= 0.0 { (32600, 'N') } else { (32700, 'S') };
-        Some(format!("EPSG:{} (UTM zone {zone}{hemisphere})", base + zone))
+        let (code, zone) = crs::utm_zone(lon, lat);
+        Some(format!("{code} ({zone})"))
     }
 
     /// `f` with this reference's transforms, set up once per thread and kept: a PROJ object
@@ -126,35 +151,39 @@ impl GeoReference {
 
     /// Sets up the PROJ transforms between WGS84 and this field's CRS.
     pub fn geo(&self) -> Result<Geo, GeoError> {
-        let err =
-            |e: proj::ProjCreateError| GeoError { crs: self.crs.clone(), message: e.to_string() };
+        let err = |message: String| GeoError { crs: self.crs.clone(), message };
         Ok(Geo {
-            to_crs: Proj::new_known_crs("EPSG:4326", &self.crs, None).map_err(err)?,
-            from_crs: Proj::new_known_crs(&self.crs, "EPSG:4326", None).map_err(err)?,
+            to_crs: proj_log::between("EPSG:4326", &self.crs).map_err(err)?,
+            from_crs: proj_log::between(&self.crs, "EPSG:4326").map_err(err)?,
+            metres_per_unit: crs::describe(&self.crs).map_err(err)?.metres_per_unit,
             crs_from_field: self.crs_from_field(),
         })
     }
 }
 
-/// WGS84 latitude/longitude to `crs`'s easting/northing, for an origin a field file gives
-/// in degrees.
+/// WGS84 latitude/longitude to `crs`'s easting/northing in metres, for an origin a field
+/// file gives in degrees.
 pub fn crs_from_wgs84(crs: &str, lat_deg: f64, lon_deg: f64) -> Result<(f64, f64), GeoError> {
     let err = |message: String| GeoError { crs: crs.to_string(), message };
-    let to_crs = Proj::new_known_crs("EPSG:4326", crs, None).map_err(|e| err(e.to_string()))?;
-    to_crs.convert((lon_deg, lat_deg)).map_err(|e| err(e.to_string()))
+    let f = crs::describe(crs).map_err(err)?.metres_per_unit;
+    let to_crs = proj_log::between("EPSG:4326", crs).map_err(err)?;
+    let (e, n) = proj_log::convert(&to_crs, (lon_deg, lat_deg)).map_err(err)?;
+    Ok((e * f, n * f))
 }
 
 impl Geo {
     /// WGS84 latitude/longitude (degrees) to the CRS's easting/northing (metres).
     pub fn crs_from_wgs84(&self, lat_deg: f64, lon_deg: f64) -> Result<(f64, f64), GeoError> {
         // `new_known_crs` normalises axis order to (longitude, latitude).
-        self.to_crs.convert((lon_deg, lat_deg)).map_err(|e| self.error(e))
+        let (e, n) = self.to_crs.convert((lon_deg, lat_deg)).map_err(|e| self.error(e))?;
+        Ok((e * self.metres_per_unit, n * self.metres_per_unit))
     }
 
-    /// The CRS's easting/northing to WGS84 latitude/longitude.
+    /// The CRS's easting/northing (metres) to WGS84 latitude/longitude.
     pub fn wgs84_from_crs(&self, easting_m: f64, northing_m: f64) -> Result<(f64, f64), GeoError> {
+        let f = self.metres_per_unit;
         let (lon, lat) =
-            self.from_crs.convert((easting_m, northing_m)).map_err(|e| self.error(e))?;
+            self.from_crs.convert((easting_m / f, northing_m / f)).map_err(|e| self.error(e))?;
         Ok((lat, lon))
     }
 

@@ -90,6 +90,31 @@ pub fn unit_warnings(row_spacing_m: f64, row_length_m: f64) -> Vec<String> {
     out
 }
 
+/// For a row spacing or length out of range, the units that would make it a usual one:
+/// `76` is refused as metres, and is 0.76 m in centimetres. None when no unit fits.
+pub fn unit_guess(key: &str, value: f64) -> Option<String> {
+    let usual = |m: f64| match key {
+        "row_spacing_m" => LIKELY_ROW_SPACING_M.contains(&m),
+        "row_length_m" => ROW_LENGTH_M.admits(m) && m <= LIKELY_ROW_LENGTH_M,
+        _ => false,
+    };
+    // Each unit's metres as a fraction, so that 3000 mm is exactly 3 m.
+    let units = [
+        ("mm", 1.0, 1000.0),
+        ("cm", 1.0, 100.0),
+        ("in", 254.0, 10_000.0),
+        ("ft", 3048.0, 10_000.0),
+    ];
+    let fits: Vec<String> = units
+        .iter()
+        .map(|(unit, times, per)| (unit, value * times / per))
+        .filter(|(_, m)| usual(*m))
+        .map(|(unit, m)| format!("{value} {unit} is {} m", (m * 1e4).round() / 1e4))
+        .collect();
+    (!fits.is_empty() && value.is_finite())
+        .then(|| format!("given in another unit? {}: write metres", fits.join(", ")))
+}
+
 /// The first character of `text` that must not be printed to a terminal or written into a
 /// mission file: a control character (newline, escape, bell, ...) or a bidirectional
 /// override, which would break a line or change what a terminal shows.
@@ -148,5 +173,17 @@ mod tests {
         assert!(unit_warnings(30.0, 180.0)[0].contains("row_spacing_m is 30 m"));
         assert_eq!(unit_warnings(0.12, 180.0).len(), 1);
         assert!(unit_warnings(0.76, 5_000.0)[0].contains("row_length_m is 5000 m"));
+    }
+
+    #[test]
+    fn a_spacing_out_of_range_gets_a_units_hint_too() {
+        let hint = unit_guess("row_spacing_m", 76.0).expect("76 cm");
+        assert!(hint.contains("76 cm is 0.76 m") && hint.contains("76 in is 1.9304 m"), "{hint}");
+        // The edges: 20 m is the most a spacing may be, 300 mm the most a unit makes usual.
+        assert_eq!(unit_guess("row_spacing_m", 3001.0), None);
+        assert!(unit_guess("row_spacing_m", 3000.0).is_some_and(|h| h.contains("3000 mm is 3 m")));
+        assert_eq!(unit_guess("row_spacing_m", 1e308), None);
+        assert!(unit_guess("row_length_m", 18_000.0).is_some_and(|h| h.contains("180 m")));
+        assert_eq!(unit_guess("headland_m", 600.0), None);
     }
 }

@@ -1,15 +1,20 @@
 //! The import's CRS: what each file's coordinates are (PROJ says whether a CRS is
-//! geographic or projected), whether the coordinates look like it (degrees in a projected
-//! CRS, metres in a geographic one, latitude and longitude swapped), and the projected CRS
-//! the field is written in: the data's own when it is projected and has a code, else the
-//! UTM zone of the field's centre.
+//! geographic or projected, and its unit), whether the coordinates look like it (degrees in
+//! a projected CRS, metres in a geographic one, latitude and longitude swapped, beyond the
+//! earth), and the projected CRS the field is written in: the data's own when it is
+//! projected, has a code and measures metres at the field (`field::crs`), else the UTM zone
+//! of the field's centre.
 
 use proj::Proj;
-use serde_json::Value;
 
 use super::import_error::ImportError;
 use super::layers::{Layer, SourceCrs};
 use super::read::short;
+use crate::field::crs::{self as field_crs, MOST_SCALE_ERROR};
+use crate::field::limits::CRS_COORDINATE_M;
+use crate::field::proj_log;
+
+pub use crate::field::crs::utm_zone;
 
 /// What a file's CRS is.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,6 +26,10 @@ pub struct Source {
     pub code: Option<String>,
     /// For messages: `EPSG:32616`, or a WKT's name.
     pub label: String,
+    /// Metres in one unit of a projected CRS (1, or 0.3048006 for US survey feet).
+    pub metres_per_unit: f64,
+    /// `US survey foot, 0.3048006 m` for a projected CRS not in metres.
+    pub unit_note: Option<String>,
 }
 
 /// The CRS of a layer, checked by PROJ.
@@ -35,31 +44,27 @@ pub fn source(layer: &Layer) -> Result<Source, ImportError> {
         crs: short(&definition),
         message,
     };
-    let object = Proj::new(&definition).map_err(|e| unknown(e.to_string()))?;
-    let json = object.to_projjson(Some(false), None, None).map_err(|e| unknown(e.to_string()))?;
-    let value: Value = serde_json::from_str(&json).map_err(|e| unknown(e.to_string()))?;
-    let kind = value.get("type").and_then(Value::as_str).unwrap_or_default();
-    let geographic = match kind {
+    let described = field_crs::describe(&definition).map_err(unknown)?;
+    let geographic = match described.kind.as_str() {
         "GeographicCRS" => true,
         "ProjectedCRS" => false,
         other => return Err(unknown(format!("a {other}, not a geographic or projected CRS"))),
     };
-    let code = value.get("id").and_then(|id| {
-        let authority = id.get("authority")?.as_str()?;
-        let code = id.get("code")?;
-        Some(format!(
-            "{authority}:{}",
-            code.as_str().map_or_else(|| code.to_string(), str::to_string)
-        ))
-    });
-    let name = value.get("name").and_then(Value::as_str).unwrap_or_default();
-    let label = code.clone().unwrap_or_else(|| format!("\"{name}\""));
-    Ok(Source { definition, geographic, code, label })
+    let label = described.code.clone().unwrap_or_else(|| format!("\"{}\"", described.name));
+    Ok(Source {
+        definition,
+        geographic,
+        code: described.code.clone(),
+        label,
+        metres_per_unit: described.metres_per_unit,
+        unit_note: described.unit_note(),
+    })
 }
 
 /// Refuses coordinates that do not look like the CRS's: outside the degrees of a
-/// geographic CRS (and, where latitude and longitude swapped would fit, says so), or all of
-/// a layer within a degree's range in a projected one.
+/// geographic CRS (and, where latitude and longitude swapped would fit, says so), all of
+/// a layer within a degree's range in a projected one, or farther from a projected CRS's
+/// origin than any place on the earth.
 pub fn check_coordinates(layer: &Layer, source: &Source) -> Result<(), ImportError> {
     let degrees = |[x, y]: [f64; 2]| x.abs() <= 180.0 && y.abs() <= 90.0;
     // Where UTM is defined, and crops grow.
@@ -77,33 +82,39 @@ pub fn check_coordinates(layer: &Layer, source: &Source) -> Result<(), ImportErr
                 return Err(ImportError::NotDegrees { place, x, y, crs: source.label.clone() });
             }
         }
-    } else {
-        let mut vertices = layer.features.iter().flat_map(|f| f.vertices().map(move |p| (f, p)));
-        if let Some((feature, first)) = vertices.next()
-            && degrees(first)
-            && vertices.all(|(_, p)| degrees(p))
-        {
-            return Err(ImportError::DegreesInProjected {
-                place: feature.place.clone(),
-                x: first[0],
-                y: first[1],
-                crs: source.label.clone(),
-            });
+        return Ok(());
+    }
+    let on_earth =
+        |p: [f64; 2]| p.iter().all(|c| CRS_COORDINATE_M.admits(c * source.metres_per_unit));
+    for feature in &layer.features {
+        if let Some([x, y]) = feature.vertices().find(|p| !on_earth(*p)) {
+            let (place, crs) = (feature.place.clone(), source.label.clone());
+            return Err(ImportError::NotOnEarth { place, x, y, crs });
         }
+    }
+    let mut vertices = layer.features.iter().flat_map(|f| f.vertices().map(move |p| (f, p)));
+    if let Some((feature, first)) = vertices.next()
+        && degrees(first)
+        && vertices.all(|(_, p)| degrees(p))
+    {
+        return Err(ImportError::DegreesInProjected {
+            place: feature.place.clone(),
+            x: first[0],
+            y: first[1],
+            crs: source.label.clone(),
+        });
     }
     Ok(())
 }
 
-/// The WGS84 UTM zone of a longitude and latitude: `(EPSG:32616, "UTM zone 16N")`.
-pub fn utm_zone(lon_deg: f64, lat_deg: f64) -> (String, String) {
-    let zone = (((lon_deg + 180.0) / 6.0).floor() as i64 + 1).clamp(1, 60);
-    let (base, hemisphere) = if lat_deg >= 0.0 { (32600, 'N') } else { (32700, 'S') };
-    (format!("EPSG:{}", base + zone), format!("UTM zone {zone}{hemisphere}"))
-}
-
 /// `from` to `to`, in (x, y) order: longitude first for geographic CRSs, as the files are.
 pub fn transform(from: &str, to: &str) -> Result<Proj, String> {
-    Proj::new_known_crs(from, to, None).map_err(|e| e.to_string())
+    proj_log::between(from, to)
+}
+
+/// `point` through `proj`, with PROJ's words when it fails.
+pub fn convert(proj: &Proj, point: [f64; 2]) -> Result<[f64; 2], String> {
+    proj_log::convert(proj, (point[0], point[1])).map(|(x, y)| [x, y])
 }
 
 /// Whether the projected `source` is `code` (a CRS without an identifier, as a .prj's
@@ -111,20 +122,26 @@ pub fn transform(from: &str, to: &str) -> Result<Proj, String> {
 pub fn same_as(source: &Source, code: &str, near: [f64; 2]) -> bool {
     let Ok(there) = transform(&source.definition, code) else { return false };
     [near, [near[0] + 1000.0, near[1] + 1000.0]].iter().all(|p| {
-        there
-            .convert((p[0], p[1]))
-            .is_ok_and(|(x, y)| (x - p[0]).abs() < 1e-3 && (y - p[1]).abs() < 1e-3)
+        convert(&there, *p).is_ok_and(|[x, y]| (x - p[0]).abs() < 1e-3 && (y - p[1]).abs() < 1e-3)
     })
 }
 
 /// Whether PROJ knows `code` as a projected CRS.
 pub fn is_projected(code: &str) -> bool {
-    let Ok(object) = Proj::new(code) else { return false };
-    let json = object.to_projjson(Some(false), None, None).unwrap_or_default();
-    serde_json::from_str::<Value>(&json)
-        .ok()
-        .and_then(|v| v.get("type").and_then(Value::as_str).map(|t| t == "ProjectedCRS"))
-        .unwrap_or(false)
+    field_crs::describe(code).is_ok_and(|c| c.is_projected())
+}
+
+/// The metres in one unit of the projected CRS `code` (1 when PROJ cannot say).
+pub fn metres_per_unit(code: &str) -> f64 {
+    field_crs::describe(code).map_or(1.0, |c| c.metres_per_unit)
+}
+
+/// The scale of the projected CRS `definition` at (`lon_deg`, `lat_deg`) when it is off by
+/// more than the field's tolerance (none when it measures metres there).
+pub fn distortion(definition: &str, lon_deg: f64, lat_deg: f64) -> Option<f64> {
+    let described = field_crs::describe(definition).ok()?;
+    let scale = field_crs::scale_at(definition, &described, lon_deg, lat_deg).ok()?;
+    ((scale - 1.0).abs() > MOST_SCALE_ERROR).then_some(scale)
 }
 
 #[cfg(test)]
@@ -168,16 +185,31 @@ mod tests {
             check_coordinates(&degrees, &projected),
             Err(ImportError::DegreesInProjected { .. })
         ));
-        assert_eq!(check_coordinates(&layer(utm, vec![[435919.0, 4652319.0]]), &projected), Ok(()));
+        assert_eq!(
+            check_coordinates(&layer(utm.clone(), vec![[435919.0, 4652319.0]]), &projected),
+            Ok(())
+        );
+        // Beyond 40,000 km of the origin is no place on the earth (in the CRS's metres).
+        let far = |x: f64| layer(utm.clone(), vec![[x, 4652319.0], [435919.0, 4652319.0]]);
+        assert_eq!(check_coordinates(&far(4.0e7), &projected), Ok(()));
+        assert!(matches!(
+            check_coordinates(&far(4.0001e7), &projected),
+            Err(ImportError::NotOnEarth { .. })
+        ));
+        let feet = SourceCrs::Given { definition: "EPSG:2966".into(), from: "--crs" };
+        let in_feet = source(&layer(feet.clone(), vec![])).expect("PROJ knows EPSG:2966");
+        let feet_far = layer(feet, vec![[1.3e8, 0.0], [0.0, 0.0]]);
+        assert_eq!(check_coordinates(&feet_far, &in_feet), Ok(()), "1.3e8 ft is 39,624 km");
         let missing = layer(SourceCrs::Missing, vec![]);
         assert!(matches!(super::source(&missing), Err(ImportError::NoPrj { .. })));
     }
 
     #[test]
-    fn the_utm_zone_is_the_centres() {
-        assert_eq!(utm_zone(-93.774, 42.02).0, "EPSG:32615");
-        assert_eq!(utm_zone(-87.1, 41.0), ("EPSG:32616".into(), "UTM zone 16N".into()));
-        assert_eq!(utm_zone(151.2, -33.9).0, "EPSG:32756");
+    fn projected_codes_are_known_with_their_units() {
         assert!(is_projected("EPSG:32616") && !is_projected("EPSG:4326"));
+        assert_eq!(metres_per_unit("EPSG:32616"), 1.0);
+        assert!((metres_per_unit("EPSG:2966") - 0.3048006).abs() < 1e-7);
+        assert_eq!(distortion("EPSG:32616", -87.0, 40.5), None);
+        assert!(distortion("EPSG:3857", -87.0, 40.5).is_some_and(|s| (s - 1.315).abs() < 0.01));
     }
 }

@@ -10,7 +10,7 @@ use super::crs::{self, Source};
 use super::fit::{self, Fit, FitError, Piece, Tolerances};
 use super::import_error::ImportError;
 use super::layers::{Coords, Feature, Kind, Layer, Place, Projected, Shape, round};
-use crate::field::{Field, RawBlock, RawField, RawOrigin};
+use crate::field::{Field, RawBlock, RawField, RawOrigin, number};
 
 /// What the command line may set.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -66,16 +66,17 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
     for (layer, source) in layers.iter().zip(&sources) {
         crs::check_coordinates(layer, source)?;
         let what = if source.geographic { "longitude/latitude" } else { "projected" };
+        let unit = source.unit_note.as_ref().map_or(String::new(), |u| format!(" ({u})"));
         report.push(format!(
-            "read {}: {} features, {what} in {}",
+            "read {}: {} features, {what} in {}{unit}",
             layer.file,
             layer.features.len(),
             source.label
         ));
     }
     let boundary = features.iter().find(|f| f.kind() == Some(Kind::Boundary)).copied();
-    let (target, why) = target_crs(layers, &sources, boundary)?;
-    report.push(format!("the field's CRS: {target} ({why})"));
+    let target = target_crs(layers, &sources, boundary)?;
+    report.push(format!("the field's CRS: {} ({})", target.code, target.why));
 
     let (projected, reference) = project(layers, &sources, &target)?;
 
@@ -143,7 +144,7 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
     raw.obstacles = areas.obstacles.clone();
     raw.blocked = blocks(&fit, &blocked_lines, &raw)?;
     let origin = [fit.frame.origin[0] + reference[0], fit.frame.origin[1] + reference[1]];
-    raw.crs = Some(target.clone());
+    raw.crs = Some(target.code.clone());
     raw.origin = Some(RawOrigin {
         easting_m: Some(round(origin[0], 4)),
         northing_m: Some(round(origin[1], 4)),
@@ -151,9 +152,11 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
     });
     raw.row_azimuth_deg = Some(round(fit.frame.azimuth_deg(), 6));
 
-    let origin_deg = crs::transform(&target, "EPSG:4326")
+    let f = target.metres_per_unit;
+    let origin_deg = crs::transform(&target.code, "EPSG:4326")
         .ok()
-        .and_then(|t| t.convert((origin[0], origin[1])).ok());
+        .and_then(|t| crs::convert(&t, [origin[0] / f, origin[1] / f]).ok())
+        .map(|[lon, lat]| (lon, lat));
     super::report::describe(&fit, &areas, &raw, origin_deg, &tol, &mut report, &mut warnings);
     for (kind, count) in ignored {
         warnings
@@ -167,17 +170,26 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
     Ok(Imported { raw, field, report, warnings })
 }
 
-/// Every feature in the `target` CRS, shifted by the first vertex (returned): sums of
-/// squares far from a false origin lose their precision.
+/// The CRS a field is written in, why, and the metres of its unit.
+struct Target {
+    code: String,
+    why: String,
+    metres_per_unit: f64,
+}
+
+/// Every feature in the `target` CRS, in metres (a CRS in feet converted by its unit),
+/// shifted by the first vertex (returned): sums of squares far from a false origin lose
+/// their precision.
 fn project<'a>(
     layers: &'a [Layer],
     sources: &[Source],
-    target: &str,
+    target: &Target,
 ) -> Result<(Vec<Projected<'a>>, [f64; 2]), ImportError> {
     let mut projected = Vec::new();
     let mut reference = None;
+    let (code, f) = (&target.code, target.metres_per_unit);
     for (layer, source) in layers.iter().zip(sources) {
-        let proj = crs::transform(&source.definition, target).map_err(|message| {
+        let proj = crs::transform(&source.definition, code).map_err(|message| {
             ImportError::UnknownCrs { file: layer.file.clone(), crs: source.label.clone(), message }
         })?;
         for feature in &layer.features {
@@ -185,15 +197,16 @@ fn project<'a>(
                 points
                     .iter()
                     .map(|p| {
-                        let (x, y) =
-                            proj.convert((p[0], p[1])).map_err(|e| ImportError::Feature {
-                                place: feature.place.clone(),
-                                message: format!(
-                                    "PROJ cannot put ({}, {}) in {target}: {e}",
-                                    p[0], p[1]
-                                ),
-                                help: "check the feature's coordinates and the file's CRS".into(),
-                            })?;
+                        let [x, y] = crs::convert(&proj, *p).map_err(|e| ImportError::Feature {
+                            place: feature.place.clone(),
+                            message: format!(
+                                "PROJ cannot put ({}, {}) in {code}: {e}",
+                                number(&p[0]),
+                                number(&p[1])
+                            ),
+                            help: "check the feature's coordinates and the file's CRS".into(),
+                        })?;
+                        let (x, y) = (x * f, y * f);
                         let r = *reference.get_or_insert([x, y]);
                         Ok([x - r[0], y - r[1]])
                     })
@@ -218,15 +231,21 @@ fn project<'a>(
 }
 
 /// The field's CRS and why: a boundary's `crs` attribute (as `field show` writes it), the
-/// data's own projected CRS, or the UTM zone of the data's centre.
+/// data's own projected CRS where it measures metres at the field's centre, or the UTM
+/// zone of the data's centre (data in Web Mercator goes through WGS84 into UTM).
 fn target_crs(
     layers: &[Layer],
     sources: &[Source],
     boundary: Option<&Feature>,
-) -> Result<(String, String), ImportError> {
+) -> Result<Target, ImportError> {
     if let Some(code) = boundary.and_then(|b| b.text("crs")) {
         if crs::is_projected(&code) {
-            return Ok((code, "the boundary's `crs` attribute".into()));
+            let metres_per_unit = crs::metres_per_unit(&code);
+            return Ok(Target {
+                code,
+                why: "the boundary's `crs` attribute".into(),
+                metres_per_unit,
+            });
         }
         return Err(ImportError::Feature {
             place: boundary.map(|b| b.place.clone()).unwrap_or_else(|| Place { file: String::new(), index: 0, name: None }),
@@ -240,49 +259,90 @@ fn target_crs(
         .zip(sources)
         .find(|(l, _)| l.features.iter().any(|f| f.vertices().next().is_some()))
         .unwrap_or((&layers[0], &sources[0]));
-    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0f64);
-    for p in layer.features.iter().flat_map(|f| f.vertices()) {
-        (sx, sy, n) = (sx + p[0], sy + p[1], n + 1.0);
-    }
-    let centre = [sx / n.max(1.0), sy / n.max(1.0)];
-    let (lon, lat) = if source.geographic {
-        (centre[0], centre[1])
+    let points = layer.features.iter().flat_map(|f| f.vertices());
+    let centre = if source.geographic { centre_deg(points) } else { mean(points) };
+    let [lon, lat] = if source.geographic {
+        centre
     } else {
         crs::transform(&source.definition, "EPSG:4326")
-            .and_then(|t| t.convert((centre[0], centre[1])).map_err(|e| e.to_string()))
-            .map_err(|message| ImportError::UnknownCrs {
+            .and_then(|t| crs::convert(&t, centre))
+            .map_err(|message| ImportError::OffEarth {
                 file: layer.file.clone(),
+                x: centre[0],
+                y: centre[1],
                 crs: source.label.clone(),
                 message,
             })?
     };
     let (utm, zone) = crs::utm_zone(lon, lat);
+    let utm_target = |why: String| Target { code: utm.clone(), why, metres_per_unit: 1.0 };
     let projected: Vec<&Source> = sources.iter().filter(|s| !s.geographic).collect();
+    let hemisphere = if lat >= 0.0 { "N" } else { "S" };
+    let side = if lon >= 0.0 { "E" } else { "W" };
+    let place = format!(
+        "{zone}, the zone of the field's centre, {:.5} {hemisphere}, {:.5} {side}",
+        lat.abs(),
+        lon.abs()
+    );
     if projected.len() == sources.len() {
         let first = projected[0];
         if let Some(code) = &first.code
             && projected.iter().all(|s| s.code.as_ref() == Some(code))
         {
-            return Ok((code.clone(), "the data's CRS".into()));
+            let Some(scale) = crs::distortion(code, lon, lat) else {
+                let unit = first.unit_note.as_ref().map_or(String::new(), |u| {
+                    format!("; its unit is the {u}: the coordinates are converted to metres")
+                });
+                return Ok(Target {
+                    code: code.clone(),
+                    why: format!("the data's CRS{unit}"),
+                    metres_per_unit: first.metres_per_unit,
+                });
+            };
+            return Ok(utm_target(format!(
+                "{place}: the data's CRS, {code}, does not measure metres there (a metre on the ground is {:.4} m of its grid; Web Mercator's is 1/cos(latitude)), so the data goes through WGS84 into UTM",
+                scale
+            )));
         }
         if projected.iter().all(|s| crs::same_as(s, &utm, centre)) {
-            return Ok((utm, format!("the data's CRS, {zone}")));
+            return Ok(utm_target(format!("the data's CRS, {zone}")));
         }
-    }
-    let hemisphere = if lat >= 0.0 { "N" } else { "S" };
-    let side = if lon >= 0.0 { "E" } else { "W" };
-    let why = if projected.is_empty() {
-        format!(
-            "{zone}, the zone of the field's centre, {:.5} {hemisphere}, {:.5} {side}",
-            lat.abs(),
-            lon.abs()
-        )
-    } else {
-        format!(
+        return Ok(utm_target(format!(
             "{zone}, the zone of the field's centre: the data's CRS has no code furrow can name"
-        )
-    };
-    Ok((utm, why))
+        )));
+    }
+    Ok(utm_target(place))
+}
+
+/// The mean of `points`.
+fn mean(points: impl Iterator<Item = [f64; 2]>) -> [f64; 2] {
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0f64);
+    for p in points {
+        (sx, sy, n) = (sx + p[0], sy + p[1], n + 1.0);
+    }
+    [sx / n.max(1.0), sy / n.max(1.0)]
+}
+
+/// The mean of longitude/latitude `points`, on the unwrapped longitudes: a field across the
+/// antimeridian (longitudes spanning more than 180 degrees, 179.99 E beside 179.99 W) is
+/// averaged with its western longitudes taken 360 degrees east, then wrapped back into
+/// -180..180, so its centre is on the field and not half the earth away.
+fn centre_deg(points: impl Iterator<Item = [f64; 2]>) -> [f64; 2] {
+    let (mut west, mut east) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut sx, mut sx_east, mut sy, mut n) = (0.0, 0.0, 0.0, 0.0f64);
+    for [x, y] in points {
+        (west, east) = (west.min(x), east.max(x));
+        sx += x;
+        sx_east += if x < 0.0 { x + 360.0 } else { x };
+        sy += y;
+        n += 1.0;
+    }
+    let n = n.max(1.0);
+    if east - west <= 180.0 {
+        return [sx / n, sy / n];
+    }
+    let lon = sx_east / n;
+    [if lon > 180.0 { lon - 360.0 } else { lon }, sy / n]
 }
 
 fn file_stem(file: &str) -> String {

@@ -3,6 +3,7 @@
 //! give. Rendered with miette at the CLI.
 
 use super::layers::Place;
+use crate::field::number;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error, miette::Diagnostic)]
 pub enum ImportError {
@@ -45,31 +46,43 @@ pub enum ImportError {
     #[diagnostic(help("export the layer with its features, or name the right file"))]
     NoFeatures { files: String },
 
-    #[error("{place}: coordinates ({x}, {y}) look like latitude and longitude swapped")]
+    #[error("{place}: coordinates ({}, {}) look like latitude and longitude swapped", number(.x), number(.y))]
     #[diagnostic(help(
-        "GeoJSON, KML and shapefiles in EPSG:4326 give longitude first ([lon, lat]); read so, this point lies at latitude {y}, beyond the 80 S to 84 N where UTM (and farming) reaches. Re-export with the axes in that order"
+        "GeoJSON, KML and shapefiles in EPSG:4326 give longitude first ([lon, lat]); read so, this point lies at latitude {}, beyond the 80 S to 84 N where UTM (and farming) reaches. Re-export with the axes in that order", number(.y)
     ))]
     Swapped { place: Place, x: f64, y: f64 },
 
-    #[error("{place}: ({x}, {y}) is a place near a pole, beyond the UTM zones (80 S to 84 N)")]
+    #[error("{place}: ({}, {}) is a place near a pole, beyond the UTM zones (80 S to 84 N)", number(.x), number(.y))]
     #[diagnostic(help(
         "check the coordinates: GeoJSON and KML give longitude first, then latitude"
     ))]
     Polar { place: Place, x: f64, y: f64 },
 
-    #[error("{place}: coordinates ({x}, {y}) are not degrees, but the CRS ({crs}) is geographic")]
+    #[error("{place}: coordinates ({}, {}) are not degrees, but the CRS ({crs}) is geographic", number(.x), number(.y))]
     #[diagnostic(help(
         "the data is probably in a projected CRS (metres): fix its .prj, or for a file with none give --crs EPSG:XXXX"
     ))]
     NotDegrees { place: Place, x: f64, y: f64, crs: String },
 
     #[error(
-        "{place}: coordinates ({x}, {y}) look like degrees, but the CRS ({crs}) is projected, in metres"
+        "{place}: coordinates ({}, {}) look like degrees, but the CRS ({crs}) is projected, in metres", number(.x), number(.y)
     )]
     #[diagnostic(help(
         "the data is probably longitude/latitude: fix its .prj, or for a file with none give --crs EPSG:4326"
     ))]
     DegreesInProjected { place: Place, x: f64, y: f64, crs: String },
+
+    #[error(
+        "{place}: coordinates ({}, {}) lie farther from the origin of {crs} than any place on the earth (40,000 km)", number(.x), number(.y)
+    )]
+    #[diagnostic(help(
+        "check the feature's coordinates (a unit or an exponent typed wrong?) and the file's CRS"
+    ))]
+    NotOnEarth { place: Place, x: f64, y: f64, crs: String },
+
+    #[error("{file}: PROJ cannot put the data's centre ({}, {}) in {crs} on the earth: {message}", number(.x), number(.y))]
+    #[diagnostic(help("check the features' coordinates and the file's CRS"))]
+    OffEarth { file: String, x: f64, y: f64, crs: String, message: String },
 
     #[error("no row lines in {files}")]
     #[diagnostic(help(

@@ -39,6 +39,15 @@ pub(super) fn read(path: &Path) -> Result<Layer, ImportError> {
         let mut reader = shapefile::dbase::Reader::from_path(&dbf)
             .map_err(|e| parse(format!("its .dbf: {e}")))?;
         let records = reader.read().map_err(|e| parse(format!("its .dbf: {e}")))?;
+        // A record a shape, in order: with fewer or more, the attributes (kinds, row
+        // numbers) would belong to the wrong shapes.
+        if records.len() != shapes.len() {
+            return Err(parse(format!(
+                "its .dbf has {} records for the .shp's {} shapes: they are not one layer (a file replaced, or cut short); export the layer again",
+                records.len(),
+                shapes.len()
+            )));
+        }
         records.into_iter().map(attributes).collect()
     } else {
         Vec::new()
