@@ -548,3 +548,30 @@ fn regression_control_characters_are_refused_and_never_printed() {
     assert_eq!(out.status.code(), Some(1));
     assert!(!out.stdout.contains(&0x1b) && !out.stdout.contains(&0x07));
 }
+
+#[test]
+fn a_gps_point_in_the_wrong_hemisphere_is_hinted_at_where_flipping_lands_it_in_the_field() {
+    // Once "10680700 m outside the field" with no hint, and a false "no sample is
+    // labelled" for the sequence naming it.
+    let iowa = shipped("iowa-corn");
+    let geo = iowa.geo().expect("geo-referenced").geo().expect("PROJ sets up");
+    let (length, headland) = (iowa.row_length_m(), iowa.headland_m());
+    let check = |y_m: f64| {
+        let (lat, lon) = geo.wgs84_from_field(3.0 * 0.76, y_m).expect("converts");
+        // The longitude typed east: its sign flipped.
+        let text = format!(
+            "mission \"m\" on field \"iowa-corn\"\nstart at lane 4, 0 m, heading up\nsample at {lat:.9} N, {:.9} E as \"gps-7\"\nsequence \"gps-7\"\n",
+            -lon
+        );
+        let c = mission::check(Source::new("m.mission", text));
+        let kinds: Vec<_> = c.diagnostics.iter().map(|d| d.kind.clone()).collect();
+        assert_eq!(kinds.len(), 1, "{kinds:#?}");
+        let help = kinds[0].help().expect("help");
+        assert!(kinds[0].to_string().contains("m outside the field"), "{}", kinds[0]);
+        help.contains("is a sign or a hemisphere (N/S, E/W) flipped?")
+    };
+    // The rule's edges: flipped onto the rows or the headland is hinted; beyond it, not.
+    assert!(check(length / 2.0));
+    assert!(check(length + headland - 0.5));
+    assert!(!check(length + headland + 0.5));
+}

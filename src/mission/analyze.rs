@@ -3,6 +3,7 @@
 //! Every check runs even after an earlier one failed, as long as it has what it needs, so
 //! one run reports every independent problem of a file.
 
+mod gps;
 mod order;
 mod policy;
 mod resolve;
@@ -18,6 +19,7 @@ use crate::field::{Field, Geo, GeoError};
 use crate::planner::{Cost, Destination, Goal, Heading, LanePose, PlanError, PlannerKind};
 use crate::robot::Robot;
 
+use gps::outside_m;
 pub use resolve::resolve_field;
 
 /// Where each part of a checked mission was written, for later diagnostics (the
@@ -76,6 +78,22 @@ pub fn analyze(
 impl Analyzer<'_> {
     fn error(&mut self, span: Span, kind: K) {
         self.errors.push(MissionError::new(span, kind));
+    }
+
+    /// A whole number as the user wrote it: digits past the range of i64 read saturated
+    /// (`99999999999999999999` as 9223372036854775807), so those are echoed from the file.
+    fn written(&self, value: &Spanned<i64>) -> String {
+        if value.value != i64::MAX && value.value != i64::MIN {
+            return value.value.to_string();
+        }
+        let end = value.span.offset + value.span.len;
+        let text = self.source.text.get(value.span.offset..end).unwrap_or_default();
+        let text = text.trim().trim_matches(['"', '\'']);
+        match text.char_indices().nth(40) {
+            Some((cut, _)) => format!("{}...", &text[..cut]),
+            None if text.is_empty() => value.value.to_string(),
+            None => text.to_string(),
+        }
     }
 
     fn example(&self, yaml: &'static str, dsl: &'static str) -> &'static str {
@@ -322,7 +340,7 @@ impl Analyzer<'_> {
             self.error(
                 lane.span,
                 K::NoSuchLane {
-                    lane: lane.value,
+                    lane: self.written(lane),
                     field: field.name().to_string(),
                     first: *lanes.start(),
                     last: *lanes.end(),
@@ -338,7 +356,7 @@ impl Analyzer<'_> {
             self.error(
                 row.span,
                 K::NoSuchRow {
-                    row: row.value,
+                    row: self.written(row),
                     field: field.name().to_string(),
                     rows: field.rows(),
                 },
@@ -395,7 +413,9 @@ impl Analyzer<'_> {
                 let span = lat.span.to(lon.span);
                 if off_m > s / 2.0 {
                     let (nearest, outside_m) = (format!("lane {nearest}"), outside_m(field, x, y));
-                    self.error(span, K::GpsFar { what, distance_m: off_m, nearest, outside_m });
+                    let flipped = self.flipped(lat.value, lon.value, outside_m, field);
+                    let kind = K::GpsFar { what, distance_m: off_m, nearest, outside_m, flipped };
+                    self.error(span, kind);
                     return None;
                 }
                 let y = self.y_near_rows(y, span, field)?;
@@ -421,70 +441,6 @@ impl Analyzer<'_> {
             return None;
         }
         Some(pose)
-    }
-
-    /// A GPS position in the field frame, or an error when the field has no geo-reference.
-    fn field_xy(
-        &mut self,
-        lat: &Spanned<f64>,
-        lon: &Spanned<f64>,
-        field: &Field,
-    ) -> Option<(f64, f64)> {
-        let span = lat.span.to(lon.span);
-        if !(-90.0..=90.0).contains(&lat.value) {
-            self.error(
-                lat.span,
-                K::BadCoordinate {
-                    what: "the latitude",
-                    value: lat.value,
-                    kind: "latitude (-90 to 90)",
-                },
-            );
-            return None;
-        }
-        if !(-180.0..=180.0).contains(&lon.value) {
-            self.error(
-                lon.span,
-                K::BadCoordinate {
-                    what: "the longitude",
-                    value: lon.value,
-                    kind: "longitude (-180 to 180)",
-                },
-            );
-            return None;
-        }
-        let Some(reference) = field.geo() else {
-            self.error(span, K::NoGeoReference { field: field.name().to_string() });
-            return None;
-        };
-        let geo = self.geo.get_or_insert_with(|| reference.geo());
-        let result = match geo {
-            Ok(geo) => geo.field_from_wgs84(lat.value, lon.value),
-            Err(e) => Err(e.clone()),
-        };
-        match result {
-            Ok(xy) => Some(xy),
-            Err(e) => {
-                self.error(span, K::Geo { message: e.to_string() });
-                None
-            }
-        }
-    }
-
-    /// A GPS y clamped onto the rows and rounded to the millimetre; an error when it lies beyond a row end by more than
-    /// the GPS tolerance.
-    fn y_near_rows(&mut self, y: f64, span: Span, field: &Field) -> Option<f64> {
-        let length = field.row_length_m();
-        let tolerance = GPS_ERROR_SHARE * field.row_spacing_m();
-        if y < -tolerance || y > length + tolerance {
-            self.error(
-                span,
-                K::OutsideRows { y, field: field.name().to_string(), length_m: length },
-            );
-            return None;
-        }
-        // GPS is good to about 2 cm; keep millimetres so plans do not show float noise.
-        Some(((y * 1000.0).round() / 1000.0).clamp(0.0, length))
     }
 
     fn samples(
@@ -531,13 +487,16 @@ impl Analyzer<'_> {
                     let row = ((x / s).round().max(0.0) as u32 + 1).clamp(1, field.rows());
                     let snap_m = (x - field.row_x_m(row)).abs();
                     if snap_m > GPS_ERROR_SHARE * s {
+                        let outside_m = outside_m(field, x, y);
+                        let flipped = self.flipped(lat.value, lon.value, outside_m, field);
                         self.error(
                             span,
                             K::GpsFar {
                                 what: "sample",
                                 distance_m: snap_m,
                                 nearest: format!("row {row}"),
-                                outside_m: outside_m(field, x, y),
+                                outside_m,
+                                flipped,
                             },
                         );
                         continue;
@@ -573,14 +532,6 @@ impl Analyzer<'_> {
         }
         (samples, map)
     }
-}
-
-/// How far a point of the field frame lies outside the rectangle of the rows (0 inside).
-fn outside_m(field: &Field, x: f64, y: f64) -> f64 {
-    let x_max = field.row_x_m(field.rows());
-    let dx = (-x).max(x - x_max).max(0.0);
-    let dy = (-y).max(y - field.row_length_m()).max(0.0);
-    dx.hypot(dy)
 }
 
 /// The key two samples share when they are the same sample: the row, and the bits of y with

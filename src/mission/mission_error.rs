@@ -92,9 +92,9 @@ pub enum MissionErrorKind {
     #[error("field {field}: {message}")]
     FieldUnits { field: String, message: String },
     #[error("lane {lane} does not exist in field {field}")]
-    NoSuchLane { lane: i64, field: String, first: u32, last: u32 },
+    NoSuchLane { lane: String, field: String, first: u32, last: u32 },
     #[error("row {row} does not exist in field {field}")]
-    NoSuchRow { row: i64, field: String, rows: u32 },
+    NoSuchRow { row: String, field: String, rows: u32 },
     #[error("y {} m is outside the rows of field {field}, which run from 0 to {} m", mm(.y), mm(.length_m))]
     OutsideRows { y: f64, field: String, length_m: f64 },
     #[error("the {what} is inside the blocked segment {from_y_m}..{to_y_m} m of lane {lane}")]
@@ -110,7 +110,14 @@ pub enum MissionErrorKind {
     #[error("{what} is {value}, which is not a {kind}")]
     BadCoordinate { what: &'static str, value: f64, kind: &'static str },
     #[error("the {what} is {}{distance_m:.2} m from {nearest}, the nearest", outside(.outside_m))]
-    GpsFar { what: &'static str, distance_m: f64, nearest: String, outside_m: f64 },
+    GpsFar {
+        what: &'static str,
+        distance_m: f64,
+        nearest: String,
+        outside_m: f64,
+        /// Where a flipped sign or swapped axes would put the point on the field, in words.
+        flipped: Option<String>,
+    },
     /// A warning: a GPS sample was moved onto its row.
     #[error("this GPS point is {distance_m:.2} m from row {row}; it is snapped onto the row")]
     GpsSnapped { row: u32, distance_m: f64 },
@@ -272,6 +279,9 @@ impl MissionErrorKind {
             }
             K::EmptyRange { .. } => "write the lower row first, e.g. 40..44".to_string(),
             K::TooLarge { .. } => "split the mission into several smaller files".to_string(),
+            K::GpsFar { flipped: Some(flipped), .. } => format!(
+                "with {flipped} the point is on the field: is a sign or a hemisphere (N/S, E/W) flipped?"
+            ),
             K::GpsFar { .. } => {
                 "check the coordinates (and the field's origin and row_azimuth_deg), or give the sample as a row and y".to_string()
             }

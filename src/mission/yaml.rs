@@ -299,8 +299,16 @@ impl Reader<'_> {
 
     fn integer(&mut self, node: &Node, key: &str) -> Option<Spanned<i64>> {
         let s = self.scalar(node, key, "a whole number")?;
+        let digits = s.trim().strip_prefix(['-', '+']).unwrap_or(s.trim());
+        let whole = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
         match s.trim().parse::<i64>() {
             Ok(v) => Some(Spanned::new(v, self.span(node))),
+            // A whole number past i64 saturates, as the DSL's do: the range check then says
+            // what the value may be, quoting it as written.
+            Err(_) if whole => {
+                let v = if s.trim().starts_with('-') { i64::MIN } else { i64::MAX };
+                Some(Spanned::new(v, self.span(node)))
+            }
             Err(_) => {
                 self.error(
                     self.span(node),

@@ -2,7 +2,7 @@
 //! sample, each sample is in one sequence at most, `order as listed` keeps every sequence,
 //! a budget is a time or a distance in range.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use super::{Analyzer, K};
 use crate::mission::raw::{BudgetUnit, RawBudget, RawMission, TourKey};
@@ -36,6 +36,13 @@ impl Analyzer<'_> {
                 by_label.entry(label.as_str()).or_default().push(i);
             }
         }
+        // Labels of samples written but not checked (a GPS point off the field, a row that
+        // does not exist): the sample has its own error, and still owns its label.
+        let written: HashSet<&str> = raw
+            .samples
+            .iter()
+            .filter_map(|s| s.value.label.as_ref().map(|l| l.value.as_str()))
+            .collect();
         let labels: Vec<&str> = if by_label.len() <= SUGGEST_AMONG {
             let mut labels: Vec<&str> = by_label.keys().copied().collect();
             labels.sort_unstable();
@@ -51,6 +58,9 @@ impl Analyzer<'_> {
             let mut seq = Vec::with_capacity(q.value.labels.len());
             for label in &q.value.labels {
                 let Some(found) = by_label.get(label.value.as_str()) else {
+                    if written.contains(label.value.as_str()) {
+                        continue;
+                    }
                     let suggestion = did_you_mean(&label.value, &labels).map(str::to_string);
                     self.error(
                         label.span,
@@ -131,7 +141,8 @@ impl Analyzer<'_> {
             ),
         };
         if !(value > 0.0 && value <= most) {
-            let value = format!("{} {}", b.value.amount.value, b.value.unit.word());
+            let amount = crate::field::number(&b.value.amount.value);
+            let value = format!("{amount} {}", b.value.unit.word());
             let help =
                 "a time in h, min or s (YAML: max_duration_s), or a distance in m (max_length_m)";
             self.error(b.value.amount.span, K::Limit { what: "the budget", value, limit, help });
@@ -145,17 +156,22 @@ impl Analyzer<'_> {
         let mut tour = TourOptions::default();
         let mut ok = true;
         for (key, value) in &raw.tour {
-            let (most, what, limit) = match key {
-                TourKey::Seed => {
-                    (i64::from(u32::MAX), "the tour's seed", "a seed is 0 to 4294967295")
-                }
-                TourKey::Rounds => {
-                    (MOST_ROUNDS, "the tour's rounds", "rounds are 0 to 100000 (more take minutes)")
-                }
+            let (most, what, limit, help) = match key {
+                TourKey::Seed => (
+                    i64::from(u32::MAX),
+                    "the tour's seed",
+                    "a seed is 0 to 4294967295",
+                    "any seed finds a tour; the same seed and rounds find the same one",
+                ),
+                TourKey::Rounds => (
+                    MOST_ROUNDS,
+                    "the tour's rounds",
+                    "rounds are 0 to 100000 (more take minutes)",
+                    "3000 rounds (the default) find tours within a percent of PyVRP's best in a minute",
+                ),
             };
             if !(0..=most).contains(&value.value) {
-                let help = "3000 rounds (the default) find tours within a percent of PyVRP's best in a minute";
-                let (span, value) = (value.span, value.value.to_string());
+                let (span, value) = (value.span, self.written(value));
                 self.error(span, K::Limit { what, value, limit, help });
                 ok = false;
                 continue;

@@ -45,7 +45,7 @@ impl Analyzer<'_> {
                         }
                         Syntax::Dsl => "`on sample failure retry 1 then skip` (the default)",
                     };
-                    let value = retry.value.to_string();
+                    let value = self.written(retry);
                     let limit = "a sample is retried 0 to 10 times";
                     self.error(
                         retry.span,
