@@ -142,6 +142,35 @@ fn export_says_what_is_missing() {
     assert!(stderr(&out).contains("is not a furrow journal"), "{}", stderr(&out));
 }
 
+/// A journal beside another mission's trace (files copied or renamed): its poses would be
+/// drawn on the journal's field, so `furrow export` refuses and says so.
+#[test]
+fn export_refuses_a_trace_of_another_mission() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (demo, yard) = (dir.path().join("demo.jsonl"), dir.path().join("yard.jsonl"));
+    for (mission, journal) in
+        [("missions/demo.mission", &demo), ("missions/yard-12.mission", &yard)]
+    {
+        let out = furrow(&["sim", mission, "--journal", path(journal)], "");
+        assert_eq!(out.status.code(), Some(0), "{mission}: {}", stderr(&out));
+    }
+    let mcap = dir.path().join("x.mcap");
+    let export = || furrow(&["export", path(&demo), "--mcap", path(&mcap)], "");
+    std::fs::copy(dir.path().join("demo.telemetry.jsonl"), dir.path().join("own.jsonl"))
+        .expect("kept");
+    std::fs::copy(dir.path().join("yard.telemetry.jsonl"), dir.path().join("demo.telemetry.jsonl"))
+        .expect("copied");
+    let out = export();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let text = stderr(&out);
+    assert!(text.contains("is of mission \"yard\", the journal of mission \"demo\""), "{text}");
+    assert!(!mcap.exists(), "nothing written");
+    // Its own trace back, it exports.
+    std::fs::copy(dir.path().join("own.jsonl"), dir.path().join("demo.telemetry.jsonl"))
+        .expect("restored");
+    assert_eq!(export().status.code(), Some(0));
+}
+
 /// The Python `mcap` package reads every message of a simulated run's file, and a killed
 /// run's file up to its cut (tests/peers/mcap_read.py).
 #[test]

@@ -55,6 +55,20 @@ pub fn export(args: ExportArgs) -> Result<(), CliError> {
         }
         e => CliError::Journal(e.to_string()),
     })?;
+    // A trace of another mission (files copied or renamed) would draw its poses on this
+    // mission's field.
+    let traced = records.iter().find_map(|r| match r {
+        telemetry::Record::Segment(s) if s.mission != header.mission => Some(&s.mission),
+        _ => None,
+    });
+    if let Some(traced) = traced {
+        return Err(CliError::Journal(format!(
+            "{}: the telemetry beside it, {}, is of mission \"{traced}\", the journal of mission \"{}\": its poses would be drawn on the wrong field; put the run's own trace beside the journal",
+            path.display(),
+            trace.display(),
+            header.mission
+        )));
+    }
     let n = crate::records::export(&records, &mission.field, &out)
         .map_err(|e| CliError::Output(e.to_string()))?;
     say(&format!("mcap: {} ({n} records of {})", out.display(), trace.display()));
