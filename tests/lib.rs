@@ -12,6 +12,7 @@ mod fields;
 mod files;
 mod format;
 mod gis;
+mod gis_crs;
 mod hostile_input;
 mod learning;
 mod missions;
