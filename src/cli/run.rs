@@ -16,7 +16,7 @@ use crate::tui::headless;
 use crate::tui::term::{Drive, UiOptions, UiOutcome};
 
 mod outputs;
-use outputs::{Records, RunFiles};
+use outputs::{Earlier, Records, RunFiles};
 
 /// The arguments of `furrow sim`.
 #[derive(clap::Args, Debug)]
@@ -187,20 +187,7 @@ fn run_mission(
     let config = SimConfig { seed: how.seed, ..SimConfig::default() };
     let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
     let journal_error = |e: journal::JournalError| CliError::Journal(e.to_string());
-    // A journal to resume is read first (reading it changes nothing), so a damaged one is
-    // refused as that. A real robot's run is continued, never replayed: its journal read for
-    // the samples done and the calibration.
-    let (mut continued, mut resumed) = (None, None);
-    match (vehicle, resume) {
-        (Some(_), Some(resume)) => {
-            let read = journal::Journal::continue_on_robot(resume, &header);
-            continued = Some(read.map_err(journal_error)?);
-        }
-        (None, Some(resume)) => {
-            resumed = Some(journal::Journal::resume(resume, &header).map_err(journal_error)?);
-        }
-        _ => {}
-    }
+    let earlier = Earlier::read(resume, vehicle.is_some(), &header)?;
     let files = RunFiles::name(path, records);
     files.check(&inputs, mission.field.geo().is_some(), how.force)?;
     // Printed before the UI takes the screen, so they are there again when it gives it back.
@@ -211,30 +198,12 @@ fn run_mission(
     // The robot, connected and localised, before a journal is made: a robot that is not
     // ready leaves nothing behind.
     let connected = match vehicle {
-        Some(file) => {
-            Some(super::robot::connect(file, &mission, continued.as_ref().map(|c| &c.1))?)
-        }
+        Some(file) => Some(super::robot::connect(file, &mission, earlier.continued())?),
         None => None,
     };
     // What is made from here until the run starts is removed again if it cannot start.
     let mut made = Provisional::default();
-    let mut journal = match (continued, resumed) {
-        (Some((journal, continued)), _) => {
-            say(&format!("continuing {}", journal.path().display()));
-            if let Some(note) = continued.note {
-                say(&format!("recovered: {note}"));
-            }
-            journal
-        }
-        (None, Some((journal, note))) => {
-            say(&format!("resuming {}", journal.path().display()));
-            if let Some(note) = note {
-                say(&format!("recovered: {note}"));
-            }
-            journal
-        }
-        (None, None) => files.new_journal(&header, &mut made)?,
-    };
+    let mut journal = files.journal(earlier, &header, &mut made)?;
     let on_robot = vehicle.is_some();
     let sample_log = files.sample_log(&journal, &mission, how.force, on_robot, &mut made)?;
     say(&format!("sample log: {}", sample_log.paths().csv.display()));

@@ -57,6 +57,49 @@ fn journal_error(e: JournalError) -> CliError {
     CliError::Journal(e.to_string())
 }
 
+/// The journal a run goes on from, read before anything is checked or made (reading it
+/// changes nothing), so a damaged one is refused as that.
+#[derive(Debug)]
+pub(super) enum Earlier {
+    /// A new run.
+    Nothing,
+    /// A simulated run, replayed from its journal; a note on what was recovered.
+    Replayed(Journal, Option<String>),
+    /// A real robot's run, continued, never replayed: its journal read for the samples done
+    /// and the calibration.
+    Continued(Journal, journal::Continued),
+}
+
+impl Earlier {
+    /// The journal `resume` names (none: a new run) for the run `header` describes.
+    pub(super) fn read(
+        resume: Option<&Path>,
+        on_robot: bool,
+        header: &journal::Header,
+    ) -> Result<Earlier, CliError> {
+        Ok(match (resume, on_robot) {
+            (None, _) => Earlier::Nothing,
+            (Some(resume), true) => {
+                let (journal, continued) =
+                    Journal::continue_on_robot(resume, header).map_err(journal_error)?;
+                Earlier::Continued(journal, continued)
+            }
+            (Some(resume), false) => {
+                let (journal, note) = Journal::resume(resume, header).map_err(journal_error)?;
+                Earlier::Replayed(journal, note)
+            }
+        })
+    }
+
+    /// What a real robot's journal says of the run it continues.
+    pub(super) fn continued(&self) -> Option<&journal::Continued> {
+        match self {
+            Earlier::Continued(_, continued) => Some(continued),
+            _ => None,
+        }
+    }
+}
+
 impl RunFiles {
     /// Names the files of a run of `mission_file` from what was asked: a new journal where
     /// `--journal` says, else a free one in `runs/` beside the mission; the sample log where
@@ -148,8 +191,27 @@ impl RunFiles {
         Ok(())
     }
 
-    /// Makes the new journal (and its folder, for the default one).
-    pub(super) fn new_journal(
+    /// The run's journal: the earlier one it goes on from, or a new one made (and its
+    /// folder, for the default one).
+    pub(super) fn journal(
+        &self,
+        earlier: Earlier,
+        header: &journal::Header,
+        made: &mut Provisional,
+    ) -> Result<Journal, CliError> {
+        let (journal, verb, note) = match earlier {
+            Earlier::Nothing => return self.new_journal(header, made),
+            Earlier::Replayed(journal, note) => (journal, "resuming", note),
+            Earlier::Continued(journal, continued) => (journal, "continuing", continued.note),
+        };
+        say(&format!("{verb} {}", journal.path().display()));
+        if let Some(note) = note {
+            say(&format!("recovered: {note}"));
+        }
+        Ok(journal)
+    }
+
+    fn new_journal(
         &self,
         header: &journal::Header,
         made: &mut Provisional,
