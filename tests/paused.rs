@@ -362,3 +362,35 @@ fn a_quit_during_a_samples_dwell_leaves_at_once_the_sample_not_taken() {
     let furrow::sim::SampleStatus::Failed { why } = &first.status else { panic!("{first:?}") };
     assert!(why.starts_with("not taken"), "{why}");
 }
+
+#[test]
+fn after_a_replan_the_recaps_planned_distance_is_the_plan_driven() {
+    // The recap counted the abandoned plan too (`planned 864 m, driven 752 m (-111.7 m)`).
+    let m = mission("missions/demo.mission");
+    let (plain, _) = operated(&m, &mut Script::new(&[], &[]));
+    let mut script = Script::new(&[(mid_lane(&m), Directive::Replan)], &[]);
+    let (report, _) = operated(&m, &mut script);
+    let t = &report.totals;
+    assert_eq!((t.replans, plain.totals.replans), (1, 0));
+    assert!(t.abandoned_m > 1.0 && plain.totals.abandoned_m == 0.0, "{t:?}");
+    // The plan driven: every phase's planned length, the one the replan cut short as far
+    // as it was driven.
+    let mut expected_m = 0.0;
+    let mut last_phase = None;
+    for event in &script.events {
+        match event {
+            Event::PhaseDone { phase, .. } => {
+                expected_m += phase.planned_m;
+                last_phase = Some(phase.clone());
+            }
+            Event::Replanned { .. } => {
+                let cut = last_phase.take().expect("a phase before the replan");
+                expected_m += cut.planned_m.min(cut.driven_m) - cut.planned_m;
+            }
+            _ => {}
+        }
+    }
+    assert!((t.planned_m - expected_m).abs() < 1e-6, "{} against {expected_m}", t.planned_m);
+    let recap = furrow::sim::render_recap(&report, None);
+    assert!(recap.contains("; 1 replan gave up "), "{recap}");
+}

@@ -313,37 +313,32 @@ mod tests {
         );
     }
 
-    #[test]
-    fn the_recap_names_skipped_samples_as_taken() {
-        let skipped = SampleStatus::Skipped { why: "unreachable".into() };
-        let totals = Totals {
-            ok: 0,
-            skipped: 1,
-            failed: 0,
-            planned_m: 0.0,
-            abandoned_m: 0.0,
-            replans: 0,
-            driven_m: 0.0,
-            sim_time_s: 0.0,
-            max_cross_track_m: 0.0,
-            rms_cross_track_m: 0.0,
-            max_heading_error_deg: 0.0,
-            min_clearance_m: None,
-        };
-        let report = Report {
+    /// A report of `samples` with `totals`, on `robot` (`None`: the simulator).
+    fn report(samples: Vec<SampleReport>, totals: Totals, robot: Option<&str>) -> Report {
+        Report {
             mission: "m".into(),
             field: "f".into(),
             seed: 1,
-            samples: vec![sample(3, Some("plot-101"), skipped)],
+            samples,
             phases: Vec::new(),
             failures: Vec::new(),
             totals,
             aborted: false,
             abort_why: None,
             detached: None,
-            robot: None,
-            sampled_by: "the simulator's dwell",
-        };
+            robot: robot.map(str::to_string),
+            sampled_by: match robot {
+                None => "the simulator's dwell",
+                Some(_) => "a dwell (the robot file names no sample program)",
+            },
+        }
+    }
+
+    #[test]
+    fn the_recap_names_skipped_samples_as_taken() {
+        let skipped = SampleStatus::Skipped { why: "unreachable".into() };
+        let totals = Totals { skipped: 1, ..Totals::default() };
+        let report = report(vec![sample(3, Some("plot-101"), skipped)], totals, None);
         let recap = render_recap(&report, None);
         assert!(
             recap.contains("skipped   sample 1 (mission #3, plot-101): row 4 at 30 m: unreachable"),
@@ -356,20 +351,7 @@ mod tests {
     #[test]
     fn a_real_robot_runs_recap_says_robot_real_time_and_what_took_the_samples() {
         let totals = Totals { ok: 1, sim_time_s: 14.0, ..Totals::default() };
-        let report = Report {
-            mission: "m".into(),
-            field: "f".into(),
-            seed: 1,
-            samples: Vec::new(),
-            phases: Vec::new(),
-            failures: Vec::new(),
-            totals,
-            aborted: false,
-            abort_why: None,
-            detached: None,
-            robot: Some("amiga at 10.95.76.1".into()),
-            sampled_by: "a dwell (the robot file names no sample program)",
-        };
+        let report = report(Vec::new(), totals, Some("amiga at 10.95.76.1"));
         let recap = render_recap(&report, Some(14.0));
         assert!(recap.contains("RUN RECAP: REAL ROBOT amiga at 10.95.76.1"), "{recap}");
         assert!(!recap.contains("SIM") && !recap.contains("seed"), "{recap}");
