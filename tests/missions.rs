@@ -334,6 +334,13 @@ fn geojson_puts_the_path_on_the_earth() {
     assert_eq!(points["type"], "FeatureCollection");
     let features = points["features"].as_array().expect("features");
     assert_eq!(features.len(), 1 + 3, "start and three samples");
+    // plan_geojson_sample_points_carry_their_visit_number: the order the robot takes them,
+    // beside the mission's index.
+    let program = furrow::program::compile(&crate::support::mission("missions/iowa-corn-gps.yaml"));
+    for (k, (feature, step)) in features[1..].iter().zip(&program.steps).enumerate() {
+        assert_eq!(feature["properties"]["visit"], k + 1, "{feature}");
+        assert_eq!(feature["properties"]["index"], step.sample + 1, "{feature}");
+    }
     // The start is where the mission's GPS start was (to the millimetre it was rounded to).
     let start = &features[0]["geometry"]["coordinates"];
     assert!((start[0].as_f64().expect("lon") + 93.77396788).abs() < 1e-7, "{start}");

@@ -62,7 +62,14 @@ pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers,
             "path_length_m": metres(program.totals.length_m),
         },
     })];
+    // A planned sample's visit: its number in the order the robot will take it (the sample
+    // log's and the progress lines' number); a skipped or failed one has none.
+    let mut visits = 0;
     for step in &program.steps {
+        let visit = matches!(step.outcome, Outcome::Planned(_)).then(|| {
+            visits += 1;
+            visits
+        });
         let outcome = match step.outcome {
             Outcome::Planned(_) => "planned",
             Outcome::Skipped { .. } => "skipped",
@@ -74,6 +81,7 @@ pub fn to_geojson(program: &Program, mission: &Mission) -> Result<GeoJsonLayers,
             "geometry": { "type": "Point", "coordinates": lonlat(field.row_x_m(step.row), step.y_m)? },
             "properties": {
                 "kind": "sample",
+                "visit": visit,
                 "index": step.sample + 1,
                 "row": step.row,
                 "y_m": metres(step.y_m),
