@@ -119,6 +119,23 @@ impl Clock {
     }
 }
 
+/// A time as every row of the log writes it: RFC 3339 in UTC to the millisecond, always
+/// three digits (`2026-06-01T12:00:41.300Z`), whichever clock it came from; RFC 3339's own
+/// formatting drops or adds digits with the value, so a column's times would not line up.
+pub fn utc_millis(at: OffsetDateTime) -> String {
+    let at = at.to_offset(time::UtcOffset::UTC);
+    format!(
+        "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:03}Z",
+        at.year(),
+        u8::from(at.month()),
+        at.day(),
+        at.hour(),
+        at.minute(),
+        at.second(),
+        at.millisecond()
+    )
+}
+
 /// The start of a run now, as a journal's header keeps it (whole seconds, UTC).
 pub fn now_utc() -> String {
     let now = OffsetDateTime::now_utc();
@@ -336,9 +353,9 @@ impl SampleLog {
         let (time_utc, clock) = match self.clock {
             Clock::Simulated { started } => {
                 let at = started + time::Duration::milliseconds((time_s * 1e3).round() as i64);
-                (at.format(&Rfc3339).unwrap_or_default(), "simulated")
+                (utc_millis(at), "simulated")
             }
-            Clock::Utc => (OffsetDateTime::now_utc().format(&Rfc3339).unwrap_or_default(), "utc"),
+            Clock::Utc => (utc_millis(OffsetDateTime::now_utc()), "utc"),
         };
         let mm = |v: f64| round(v, 1e4);
         Row {
@@ -438,6 +455,31 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> SampleLogError + use<> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_time_in_the_log_has_the_same_precision() {
+        let start = OffsetDateTime::parse("2026-06-01T12:00:00Z", &Rfc3339).expect("a time");
+        let times = [
+            start,
+            start + time::Duration::milliseconds(41_300),
+            start + time::Duration::nanoseconds(1_999_999_999),
+            OffsetDateTime::parse("2026-06-01T14:00:00.5+02:00", &Rfc3339).expect("a time"),
+        ];
+        let written: Vec<String> = times.iter().map(|t| utc_millis(*t)).collect();
+        assert_eq!(
+            written,
+            [
+                "2026-06-01T12:00:00.000Z",
+                "2026-06-01T12:00:41.300Z",
+                "2026-06-01T12:00:01.999Z",
+                "2026-06-01T12:00:00.500Z",
+            ]
+        );
+        for (t, w) in times.iter().zip(&written) {
+            let read = OffsetDateTime::parse(w, &Rfc3339).expect("RFC 3339 reads it");
+            assert!((*t - read).abs() < time::Duration::milliseconds(1), "{w}");
+        }
+    }
 
     #[test]
     fn a_log_is_named_after_its_journal() {
