@@ -313,3 +313,64 @@ fn a_sample_log_is_never_overwritten_without_force() {
     assert_eq!(out.status.code(), Some(0), "{}", crate::support::stderr(&out));
     assert_eq!(read_rows(&log).len(), 4);
 }
+
+#[test]
+fn the_sample_log_names_its_mission_and_field_and_puts_the_stop_on_the_earth() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (rows, _) = sim_rows("missions/iowa-corn-gps.mission", dir.path(), "gps", &[]);
+    let m = crate::support::mission("missions/iowa-corn-gps.mission");
+    let geo = m.field.geo().expect("geo-referenced");
+    let azimuth = 1.5;
+    for row in &rows {
+        assert_eq!((row.mission.as_str(), row.field.as_str()), (m.name.as_str(), "iowa-corn"));
+        // The stop's own place, not the plant's: its field position carried into WGS84.
+        let (x, y) = (row.stop_x_m.expect("x"), row.stop_y_m.expect("y"));
+        let (lat, lon) = geo.with_geo(|g| g.wgs84_from_field(x, y)).expect("geo").expect("lat");
+        let (stop_lat, stop_lon) = (row.stop_lat.expect("lat"), row.stop_lon.expect("lon"));
+        let dn = (stop_lat - lat) * 111_320.0;
+        let de = (stop_lon - lon) * 111_320.0 * lat.to_radians().cos();
+        assert!(dn.hypot(de) < 0.001, "{row:?}");
+        assert_ne!((row.lat, row.lon), (row.stop_lat, row.stop_lon), "the plant is elsewhere");
+        // Facing along the rows: the rows' azimuth up, its opposite down (within the grid's
+        // convergence and the stop's own heading error).
+        let bearing = row.stop_bearing_deg.expect("a bearing");
+        assert!((0.0..360.0).contains(&bearing), "{bearing}");
+        let along = if row.heading.as_deref() == Some("up") { azimuth } else { azimuth + 180.0 };
+        let off = (bearing - along + 540.0).rem_euclid(360.0) - 180.0;
+        assert!(off.abs() < 2.0, "{bearing} against {along}: {row:?}");
+    }
+    // Without a geo-reference, names but no place on the earth.
+    let (plain, _) = sim_rows("missions/demo.mission", dir.path(), "demo", &[]);
+    assert!(plain.iter().all(|r| r.field == "demo-8" && r.mission == "demo"));
+    assert!(plain.iter().all(|r| r.stop_lat.is_none() && r.stop_bearing_deg.is_none()));
+}
+
+#[test]
+fn a_sample_log_of_an_older_furrow_is_resumed_with_every_column() {
+    // A log begun before the mission, field and stop-position columns: resumed, it is
+    // rewritten with every column, its old row kept as it was (new columns empty).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mission = "missions/iowa-corn-gps.mission";
+    let (whole, _) = sim_rows(mission, dir.path(), "m", &[]);
+    let journal = dir.path().join("m.journal.jsonl");
+    let csv_path = dir.path().join("m.samples.csv");
+    let text = std::fs::read_to_string(&journal).expect("journal");
+    let first = text.find("{\"kind\":\"sample\"").expect("a sample line");
+    let end = first + text[first..].find('\n').expect("a newline") + 1;
+    std::fs::write(&journal, &text[..end]).expect("cut");
+    let mut reader = csv::Reader::from_path(&csv_path).expect("log");
+    let mut old = csv::Writer::from_writer(Vec::new());
+    let older = COLUMNS.iter().position(|c| *c == "mission").expect("the new columns");
+    old.write_record(&COLUMNS[..older]).expect("header");
+    let first_row = reader.records().next().expect("a row").expect("a record");
+    old.write_record(first_row.iter().take(older)).expect("row");
+    std::fs::write(&csv_path, old.into_inner().expect("bytes")).expect("an older log");
+    let out = furrow(&["sim", mission, "--resume", journal.to_str().expect("utf-8")], "");
+    assert_eq!(out.status.code(), Some(0), "{}", crate::support::stderr(&out));
+    let rows = read_rows(&csv_path);
+    let mut expected = whole.clone();
+    expected[0].mission.clear();
+    expected[0].field.clear();
+    (expected[0].stop_lat, expected[0].stop_lon, expected[0].stop_bearing_deg) = (None, None, None);
+    assert_eq!(rows, expected);
+}

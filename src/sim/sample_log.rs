@@ -69,6 +69,20 @@ pub struct Row {
     pub why: String,
     /// Attempts at the stop (0: never reached; over 1: retried, `on_sample_failure`).
     pub attempts: u32,
+    /// The mission and the field, by name, for the lab to merge logs on (empty in the rows
+    /// of a log an older furrow began).
+    #[serde(default)]
+    pub mission: String,
+    #[serde(default)]
+    pub field: String,
+    /// Where the robot stood, in WGS84, and the way it faced as a compass bearing (degrees
+    /// clockwise from true north), where the field is geo-referenced.
+    #[serde(default)]
+    pub stop_lat: Option<f64>,
+    #[serde(default)]
+    pub stop_lon: Option<f64>,
+    #[serde(default)]
+    pub stop_bearing_deg: Option<f64>,
 }
 
 /// The CSV header: the columns of [`Row`].
@@ -97,7 +111,16 @@ pub const COLUMNS: &[&str] = &[
     "status",
     "why",
     "attempts",
+    "mission",
+    "field",
+    "stop_lat",
+    "stop_lon",
+    "stop_bearing_deg",
 ];
+
+/// The columns of the logs furrow wrote before `mission` and what follows: such a log is
+/// resumed, and rewritten with every column at its first new row.
+const COLUMNS_BEFORE_NAMES: usize = 24;
 
 /// The clock a log's times are read from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -195,8 +218,11 @@ pub struct SampleLog {
     /// The mission's samples' GPS points, where it gave them so (by mission index - 1).
     gps: Vec<Option<(f64, f64)>>,
     clock: Clock,
+    mission: String,
     /// Where a resumed log is cut back to before its first new row.
     truncate_at: Option<u64>,
+    /// A resumed log of an older furrow's columns: rewritten whole at its first new row.
+    upgrade: bool,
 }
 
 impl SampleLog {
@@ -236,7 +262,9 @@ impl SampleLog {
             field: mission.field.clone(),
             gps: gps_points(mission),
             clock,
+            mission: mission.name.clone(),
             truncate_at: None,
+            upgrade: false,
         };
         let header = COLUMNS.join(",") + "\n";
         let begun = log.append(header.as_bytes()).and_then(|()| log.write_geojson());
@@ -270,7 +298,8 @@ impl SampleLog {
         let bytes = std::fs::read(&paths.csv).map_err(&io)?;
         let mut reader = csv::Reader::from_reader(bytes.as_slice());
         let header = reader.headers().map_err(|e| foreign(e.to_string()))?.clone();
-        if header.iter().ne(COLUMNS.iter().copied()) {
+        let upgrade = header.iter().eq(COLUMNS[..COLUMNS_BEFORE_NAMES].iter().copied());
+        if !upgrade && header.iter().ne(COLUMNS.iter().copied()) {
             return Err(foreign("its columns are not a furrow sample log's".into()));
         }
         let mut rows = Vec::new();
@@ -300,7 +329,9 @@ impl SampleLog {
         });
         let file = OpenOptions::new().write(true).open(&paths.csv).map_err(&io)?;
         let (field, gps) = (mission.field.clone(), gps_points(mission));
-        let log = SampleLog { paths, file, rows, field, gps, clock, truncate_at: Some(end) };
+        let mission = mission.name.clone();
+        let truncate_at = Some(end);
+        let log = SampleLog { paths, file, rows, field, gps, clock, mission, truncate_at, upgrade };
         Ok((log, note))
     }
 
@@ -358,6 +389,11 @@ impl SampleLog {
             Clock::Utc => (utc_millis(OffsetDateTime::now_utc()), "utc"),
         };
         let mm = |v: f64| round(v, 1e4);
+        let (stop_lat, stop_lon, stop_bearing_deg) = stop
+            .and_then(|s| stop_on_earth(field, s))
+            .map_or((None, None, None), |(lat, lon, b)| {
+                (Some(round(lat, 1e9)), Some(round(lon, 1e9)), Some(round(b, 1e2)))
+            });
         Row {
             visit,
             label: sample.label.clone().unwrap_or_else(|| format!("sample-{}", sample.index)),
@@ -383,18 +419,46 @@ impl SampleLog {
             status: status.to_string(),
             why,
             attempts: taking.attempts,
+            mission: self.mission.clone(),
+            field: field.name().to_string(),
+            stop_lat,
+            stop_lon,
+            stop_bearing_deg,
         }
     }
 
     /// Appends `bytes` to the CSV and syncs it, cutting a resumed log back first.
     fn append(&mut self, bytes: &[u8]) -> Result<(), SampleLogError> {
         let io = io(&self.paths.csv);
+        if std::mem::take(&mut self.upgrade) {
+            self.truncate_at = None;
+            self.rewrite_whole()?;
+        }
         if let Some(end) = self.truncate_at.take() {
             self.file.set_len(end).map_err(&io)?;
         }
         self.file.seek(SeekFrom::End(0)).map_err(&io)?;
         self.file.write_all(bytes).map_err(&io)?;
         self.file.sync_data().map_err(&io)
+    }
+
+    /// Writes the header and the rows kept in today's columns, replacing the file
+    /// atomically (a crash leaves the old log or the new one), and appends from there.
+    fn rewrite_whole(&mut self) -> Result<(), SampleLogError> {
+        let io = io(&self.paths.csv);
+        let mut writer = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+        writer.write_record(COLUMNS).map_err(|e| io(e.into()))?;
+        for row in &self.rows {
+            writer.serialize(row).map_err(|e| io(e.into()))?;
+        }
+        let bytes = writer.into_inner().map_err(|e| io(e.into_error()))?;
+        let folder = self.paths.csv.parent().filter(|p| !p.as_os_str().is_empty());
+        let mut temp =
+            tempfile::NamedTempFile::new_in(folder.unwrap_or(Path::new("."))).map_err(&io)?;
+        temp.write_all(&bytes).map_err(&io)?;
+        temp.as_file().sync_data().map_err(&io)?;
+        self.file = temp.persist(&self.paths.csv).map_err(|e| io(e.error))?;
+        Ok(())
     }
 
     /// The GeoJSON of every row, replacing the last (a field without a geo-reference has
@@ -430,6 +494,25 @@ impl SampleLog {
             }
         })
     }
+}
+
+/// A stop in WGS84 and the way the robot faced as a compass bearing (degrees clockwise from
+/// true north, [0, 360)), where the field is geo-referenced: the bearing of the step of a
+/// metre ahead, carried through the field's geo-reference (so the grid's convergence is in
+/// it).
+fn stop_on_earth(field: &Field, stop: FieldPose) -> Option<(f64, f64, f64)> {
+    let ahead = (stop.x_m + stop.yaw_rad.cos(), stop.y_m + stop.yaw_rad.sin());
+    let both = field.geo()?.with_geo(|g| {
+        Ok::<_, crate::field::GeoError>((
+            g.wgs84_from_field(stop.x_m, stop.y_m)?,
+            g.wgs84_from_field(ahead.0, ahead.1)?,
+        ))
+    });
+    let ((lat, lon), (lat2, lon2)) = both.ok()?.ok()?;
+    let east = (lon2 - lon).to_radians() * lat.to_radians().cos();
+    let north = (lat2 - lat).to_radians();
+    let bearing_deg = east.atan2(north).to_degrees().rem_euclid(360.0);
+    Some((lat, lon, bearing_deg))
 }
 
 fn gps_points(mission: &Mission) -> Vec<Option<(f64, f64)>> {
