@@ -2,7 +2,7 @@
 //! the sample-failure policy whose attempts it counts.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use furrow::mission::{self, Mission};
 use furrow::program;
@@ -257,19 +257,25 @@ fn a_skipped_sample_is_logged_with_why_and_without_a_stop() {
     assert!(!dir.path().join("s.samples.geojson").exists());
 }
 
+/// Runs `mission` journaled as `m` in `dir`, then cuts its journal after its first sample
+/// line, as a kill leaves it; returns the whole run's rows, the journal and the log's path.
+fn run_cut_after_the_first_sample(mission: &str, dir: &Path) -> (Vec<Row>, PathBuf, PathBuf) {
+    let (whole, _) = sim_rows(mission, dir, "m", &[]);
+    let journal = dir.join("m.journal.jsonl");
+    let text = std::fs::read_to_string(&journal).expect("journal");
+    let first = text.find("{\"kind\":\"sample\"").expect("a sample line");
+    let end = first + text[first..].find('\n').expect("a newline") + 1;
+    std::fs::write(&journal, &text[..end]).expect("cut");
+    (whole, journal, dir.join("m.samples.csv"))
+}
+
 /// A run cut after its first sample (the journal and the log cut as a kill leaves them:
 /// `log_rows` rows kept, the last maybe torn) resumes into the log an uninterrupted run
 /// writes, row for row.
 fn resumed_log_matches(log_rows: usize, torn: bool) {
     let dir = tempfile::tempdir().expect("tempdir");
     let mission = "missions/iowa-corn-gps.mission";
-    let (whole, _) = sim_rows(mission, dir.path(), "m", &[]);
-    let journal = dir.path().join("m.journal.jsonl");
-    let csv_path = dir.path().join("m.samples.csv");
-    let text = std::fs::read_to_string(&journal).expect("journal");
-    let first = text.find("{\"kind\":\"sample\"").expect("a sample line");
-    let end = first + text[first..].find('\n').expect("a newline") + 1;
-    std::fs::write(&journal, &text[..end]).expect("cut");
+    let (whole, journal, csv_path) = run_cut_after_the_first_sample(mission, dir.path());
     let csv_text = std::fs::read_to_string(&csv_path).expect("log");
     let mut cut: String = csv_text.lines().take(1 + log_rows).map(|l| format!("{l}\n")).collect();
     if torn {
@@ -351,13 +357,7 @@ fn a_sample_log_of_an_older_furrow_is_resumed_with_every_column() {
     // rewritten with every column, its old row kept as it was (new columns empty).
     let dir = tempfile::tempdir().expect("tempdir");
     let mission = "missions/iowa-corn-gps.mission";
-    let (whole, _) = sim_rows(mission, dir.path(), "m", &[]);
-    let journal = dir.path().join("m.journal.jsonl");
-    let csv_path = dir.path().join("m.samples.csv");
-    let text = std::fs::read_to_string(&journal).expect("journal");
-    let first = text.find("{\"kind\":\"sample\"").expect("a sample line");
-    let end = first + text[first..].find('\n').expect("a newline") + 1;
-    std::fs::write(&journal, &text[..end]).expect("cut");
+    let (whole, journal, csv_path) = run_cut_after_the_first_sample(mission, dir.path());
     let mut reader = csv::Reader::from_path(&csv_path).expect("log");
     let mut old = csv::Writer::from_writer(Vec::new());
     let older = COLUMNS.iter().position(|c| *c == "mission").expect("the new columns");

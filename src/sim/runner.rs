@@ -427,11 +427,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             // A directive ends the trip where the robot stands, unless the trip is done; what
             // it gives up of the plan is counted apart.
             if self.s.op.pending.leaves_trip() && n + 1 < trip.phases.len() {
-                let done_m: f64 = trip.phases[..n].iter().map(Phase::length_m).sum::<f64>()
-                    + phase.length_m().min(stats_driven_m);
-                let given_up_m = (trip.length_m - done_m).max(0.0);
-                self.s.measure.planned_m -= given_up_m;
-                self.s.measure.abandoned_m += given_up_m;
+                self.s.measure.give_up(trip, n, stats_driven_m);
                 self.s.cursor.at = match *phase {
                     Phase::FollowLane { lane, heading, .. } => {
                         let y = end.y_m.clamp(0.0, self.mission.field.row_length_m());

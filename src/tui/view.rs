@@ -200,6 +200,33 @@ impl App {
         }
     }
 
+    /// The rows of the current action and of a real robot's link panel in the right column
+    /// `right` (`width` columns inside the panels). The link panel is as tall as its lines
+    /// need (a fault and what clears it are never cut), leaving the statistics three rows;
+    /// a fault takes rows from the current action (the robot is at rest meanwhile), and
+    /// without one the panel keeps to two lines (three when the screen is `tall`).
+    fn robot_rows(&self, right: Rect, width: usize, wide: bool, tall: bool) -> (u16, u16) {
+        let faulted = self.real_robot.is_some() && self.snapshot.fault.is_some();
+        let action_rows: u16 = match (faulted, wide) {
+            (true, _) => 4,
+            (false, true) => 8,
+            (false, false) => 7,
+        };
+        if self.real_robot.is_none() {
+            return (action_rows, 0);
+        }
+        let fixed: u16 = if wide { 5 } else { 4 } + action_rows;
+        let room = right.height.saturating_sub(fixed + 3).max(3);
+        let most = match (faulted, tall) {
+            (true, _) => room,
+            (false, true) => 5,
+            (false, false) => 4,
+        };
+        let wanted = super::robot_panel::link_rows_wanted(&self.snapshot, width);
+        let wanted = u16::try_from(wanted).unwrap_or(u16::MAX).saturating_add(2);
+        (action_rows, wanted.min(most).min(room))
+    }
+
     fn current_action(&self, width: usize, wide: bool) -> Vec<Line<'_>> {
         let s = &self.snapshot;
         let mut first = match &s.phase {
@@ -423,35 +450,8 @@ impl Widget for &App {
                 })
                 .areas(body);
             self.map(left, buf);
-            // A real robot's link panel between the action and the statistics, as tall as
-            // its lines need (a fault and what clears it are never cut), leaving the
-            // statistics three rows.
             let width = usize::from(right.width.saturating_sub(2));
-            // A fault takes rows from the current action (the robot is at rest meanwhile).
-            let faulted = self.real_robot.is_some() && self.snapshot.fault.is_some();
-            let action_rows: u16 = match (faulted, wide) {
-                (true, _) => 4,
-                (false, true) => 8,
-                (false, false) => 7,
-            };
-            let fixed: u16 = if wide { 5 } else { 4 } + action_rows;
-            // Without a fault the panel keeps to two lines (three when the screen is tall),
-            // so the statistics keep theirs.
-            let tall = area.height >= 30;
-            let link_rows: u16 = match &self.real_robot {
-                None => 0,
-                Some(_) => {
-                    let wanted = super::robot_panel::link_rows_wanted(&self.snapshot, width);
-                    let room = right.height.saturating_sub(fixed + 3).max(3);
-                    let most = match (&self.snapshot.fault, tall) {
-                        (Some(_), _) => room,
-                        (None, true) => 5,
-                        (None, false) => 4,
-                    };
-                    let wanted = u16::try_from(wanted).unwrap_or(u16::MAX).saturating_add(2);
-                    wanted.min(most).min(room)
-                }
-            };
+            let (action_rows, link_rows) = self.robot_rows(right, width, wide, area.height >= 30);
             let [position, action, link, stats] = Layout::default()
                 .direction(Direction::Vertical)
                 .constraints([

@@ -130,6 +130,16 @@ impl Measure {
         self.max_heading_rad = self.max_heading_rad.max(stats.max_heading_rad);
     }
 
+    /// A trip left in its phase `n`, `driven_m` into it: what is left of its plan is given
+    /// up, counted apart from the plan driven.
+    pub fn give_up(&mut self, trip: &crate::program::Trip, n: usize, driven_m: f64) {
+        let before: f64 = trip.phases[..n].iter().map(crate::program::Phase::length_m).sum();
+        let done_m = before + trip.phases.get(n).map_or(0.0, |p| p.length_m().min(driven_m));
+        let given_up_m = (trip.length_m - done_m).max(0.0);
+        self.planned_m -= given_up_m;
+        self.abandoned_m += given_up_m;
+    }
+
     pub fn max_xte_m(&self) -> f64 {
         self.max_xte_m
     }
