@@ -2,14 +2,18 @@
 //! which (layers only import downwards), no import circle among the files, the mission's
 //! syntax seen only by `mission` and the CLI, and nothing below the CLI printing.
 //!
-//! Imports are read as text (`crate::a::b` paths, `use crate::{a, b}` groups) outside
-//! comments and test modules: the code keeps to `use crate::...` and `super::...` paths, and
-//! a path written any other way would have to name the crate, which this would see too.
+//! Imports are read from the code of every file ([`source`]: comments and literals blanked,
+//! test items left out, the production code before and after them kept): `crate::`,
+//! `super::` and `self::` paths, use groups nested to any depth, resolved to the file they
+//! lead into. A module naming its own child by its bare name (`mod moves; use moves::X;`) is
+//! no edge: a parent file is its children's interface, and the children reach it by
+//! `super::`; any other path would have to name the crate, which this sees too.
+
+mod source;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
 
-use crate::support::ROOT;
+use source::{File, files, imports, target};
 
 /// What each top-level module of the library may import, besides itself. The order is the
 /// layering, lowest first: a module names only modules above it in this list.
@@ -37,7 +41,17 @@ const MAY_IMPORT: &[(&str, &[&str])] = &[
     ("amiga", &["field", "robot", "control", "sim", "suggest"]),
     ("records", &["field", "mission", "program", "gis", "sim", "lines", "units"]),
     ("live", &["field", "robot", "control", "planner", "mission", "program", "sim", "units"]),
-    ("tui", &["field", "robot", "planner", "mission", "program", "sim", "live", "units"]),
+    (
+        "session",
+        &[
+            "field", "robot", "files", "planner", "mission", "program", "sim", "amiga", "records",
+            "live",
+        ],
+    ),
+    (
+        "tui",
+        &["field", "robot", "planner", "mission", "program", "sim", "live", "session", "units"],
+    ),
 ];
 
 /// The CLI sees everything; nothing sees the CLI.
@@ -46,92 +60,20 @@ const EDGE: &str = "cli";
 /// Paths only `mission` itself and the CLI may name: the syntax of mission files.
 const MISSION_SYNTAX: &[&str] = &["mission::dsl", "mission::yaml", "mission::raw"];
 
-/// A source file: its module path (`planner::hybrid::grid`), its text without comments and
-/// test modules.
-struct File {
-    path: PathBuf,
-    module: String,
-    code: String,
-}
-
-fn files() -> Vec<File> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for entry in std::fs::read_dir(dir).expect("src/ is readable") {
-            let path = entry.expect("entry").path();
-            if path.is_dir() {
-                walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                out.push(path);
-            }
-        }
-    }
-    let src = Path::new(ROOT).join("src");
-    let mut paths = Vec::new();
-    walk(&src, &mut paths);
-    paths.sort();
-    paths
-        .into_iter()
-        .filter(|p| !p.ends_with("main.rs"))
-        .map(|path| {
-            let rel = path.strip_prefix(&src).expect("under src").with_extension("");
-            let module = rel.to_string_lossy().replace('/', "::");
-            let module = if module == "lib" { String::new() } else { module };
-            let text = std::fs::read_to_string(&path).expect("readable");
-            File { path, module, code: code_of(&text) }
-        })
-        .collect()
-}
-
-/// The text without `//` comments and without everything from the first `#[cfg(test)]` on
-/// (tests sit at the bottom of their file and may use anything).
-fn code_of(text: &str) -> String {
-    let text = text.split("#[cfg(test)]").next().unwrap_or_default();
-    text.lines()
-        .map(|l| l.split_once("//").map_or(l, |(code, _)| code))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-/// Every `crate::...` path the code names, `crate::{a::b, c}` groups spread out.
-fn crate_paths(code: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut rest = code;
-    while let Some(at) = rest.find("crate::") {
-        rest = &rest[at + "crate::".len()..];
-        if let Some(group) = rest.strip_prefix('{') {
-            let end = group.find('}').unwrap_or(group.len());
-            out.extend(group[..end].split(',').map(|p| path_head(p.trim())));
-        } else {
-            out.push(path_head(rest));
-        }
-    }
-    out.retain(|p| !p.is_empty());
-    out
-}
-
-/// The leading `a::b::c` of `text`.
-fn path_head(text: &str) -> String {
-    let end =
-        text.find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':')).unwrap_or(text.len());
-    text[..end].trim_end_matches(':').to_string()
-}
-
-/// The file a path leads into: its longest prefix that is a module of `modules`.
-fn target<'m>(path: &str, modules: &'m BTreeSet<String>) -> Option<&'m String> {
-    let segments: Vec<&str> = path.split("::").collect();
-    (1..=segments.len()).rev().find_map(|k| modules.get(&segments[..k].join("::")))
-}
-
 fn top(module: &str) -> &str {
     module.split("::").next().unwrap_or_default()
 }
 
+/// The library's production files (test files may import what they like).
+fn production() -> Vec<File> {
+    files().into_iter().filter(|f| !f.test).collect()
+}
+
 #[test]
 fn layers_only_import_downwards() {
-    let files = files();
     let allowed: BTreeMap<&str, &[&str]> = MAY_IMPORT.iter().copied().collect();
     let mut wrong = Vec::new();
-    for file in &files {
+    for file in production() {
         let from = top(&file.module);
         if from.is_empty() || from == EDGE {
             continue;
@@ -140,7 +82,7 @@ fn layers_only_import_downwards() {
             wrong.push(format!("{}: module `{from}` is not in MAY_IMPORT", file.path.display()));
             continue;
         };
-        for path in crate_paths(&file.code) {
+        for path in imports(&file.code, &file.module) {
             let to = top(&path);
             if to != from && !may.contains(&to) {
                 wrong.push(format!("{}: `{from}` imports `crate::{path}`", file.path.display()));
@@ -157,56 +99,81 @@ fn layers_only_import_downwards() {
     }
 }
 
+/// Which file imports which: `module -> the modules (files) it names`, itself left out.
+fn import_graph(files: &[File]) -> BTreeMap<String, BTreeSet<String>> {
+    let modules: BTreeSet<String> = files.iter().map(|f| f.module.clone()).collect();
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for file in files {
+        let out = edges.entry(file.module.clone()).or_default();
+        for path in imports(&file.code, &file.module) {
+            if let Some(to) = target(&path, &modules).filter(|to| **to != file.module) {
+                out.insert(to.clone());
+            }
+        }
+    }
+    edges
+}
+
+/// Every import circle of `edges`: its strongly connected components of more than one file
+/// (Tarjan's algorithm), each sorted, in order.
+fn circles(edges: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
+    struct Tarjan<'a> {
+        edges: &'a BTreeMap<String, BTreeSet<String>>,
+        index: BTreeMap<&'a str, (usize, usize)>,
+        stack: Vec<&'a str>,
+        out: Vec<Vec<String>>,
+    }
+    impl<'a> Tarjan<'a> {
+        fn visit(&mut self, at: &'a str) -> usize {
+            let n = self.index.len();
+            self.index.insert(at, (n, n));
+            self.stack.push(at);
+            let mut low = n;
+            for next in self.edges.get(at).into_iter().flatten() {
+                let next = next.as_str();
+                match self.index.get(next) {
+                    None => low = low.min(self.visit(next)),
+                    Some(&(i, _)) if self.stack.contains(&next) => low = low.min(i),
+                    Some(_) => {}
+                }
+            }
+            self.index.insert(at, (n, low));
+            if low == n {
+                let from = self.stack.iter().rposition(|m| *m == at).expect("on the stack");
+                let mut part: Vec<String> = self.stack.drain(from..).map(str::to_string).collect();
+                if part.len() > 1 {
+                    part.sort();
+                    self.out.push(part);
+                }
+            }
+            low
+        }
+    }
+    let mut t = Tarjan { edges, index: BTreeMap::new(), stack: Vec::new(), out: Vec::new() };
+    for module in edges.keys() {
+        if !t.index.contains_key(module.as_str()) {
+            t.visit(module);
+        }
+    }
+    t.out.sort();
+    t.out
+}
+
 #[test]
 fn no_import_circle_among_the_files() {
-    let files = files();
-    let modules: BTreeSet<String> = files.iter().map(|f| f.module.clone()).collect();
-    let mut edges: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
-    for file in &files {
-        let out = edges.entry(&file.module).or_default();
-        for path in crate_paths(&file.code) {
-            if let Some(to) = target(&path, &modules).filter(|to| **to != file.module) {
-                out.insert(to);
-            }
-        }
-    }
-    // Depth-first search for a back edge; the circle is the stack from its target.
-    fn visit<'a>(
-        at: &'a str,
-        edges: &BTreeMap<&'a str, BTreeSet<&'a str>>,
-        done: &mut BTreeSet<&'a str>,
-        stack: &mut Vec<&'a str>,
-    ) -> Option<Vec<&'a str>> {
-        if let Some(i) = stack.iter().position(|m| *m == at) {
-            return Some(stack[i..].to_vec());
-        }
-        if !done.insert(at) {
-            return None;
-        }
-        stack.push(at);
-        for next in edges.get(at).into_iter().flatten() {
-            if let Some(circle) = visit(next, edges, done, stack) {
-                return Some(circle);
-            }
-        }
-        stack.pop();
-        None
-    }
-    let mut done = BTreeSet::new();
-    for module in edges.keys() {
-        let circle = visit(module, &edges, &mut done, &mut Vec::new());
-        assert_eq!(circle, None, "an import circle among src/ files");
-    }
+    let found = circles(&import_graph(&production()));
+    let shown: Vec<String> = found.iter().map(|c| c.join(" <-> ")).collect();
+    assert!(found.is_empty(), "import circles among src/ files:\n{}", shown.join("\n"));
 }
 
 #[test]
 fn only_mission_and_the_cli_know_the_mission_syntax() {
     let mut wrong = Vec::new();
-    for file in files() {
+    for file in production() {
         if matches!(top(&file.module), "mission" | EDGE) {
             continue;
         }
-        for path in crate_paths(&file.code) {
+        for path in imports(&file.code, &file.module) {
             if MISSION_SYNTAX.iter().any(|s| path.starts_with(s)) {
                 wrong.push(format!("{}: crate::{path}", file.path.display()));
             }
@@ -221,7 +188,7 @@ fn nothing_below_the_cli_prints() {
     let drawing = ["tui::term"];
     let printing = ["println!", "eprintln!", "print!(", "eprint!(", "io::stdout()", "io::stderr()"];
     let mut wrong = Vec::new();
-    for file in files() {
+    for file in production() {
         if top(&file.module) == EDGE || drawing.contains(&file.module.as_str()) {
             continue;
         }
@@ -236,7 +203,7 @@ fn nothing_below_the_cli_prints() {
 
 /// PROJ objects are made in `field::proj_log` only, so PROJ's log is always captured (a
 /// `Proj::new` elsewhere would print `proj_create: ...` on stderr again), and its hook is
-/// furrow's only unsafe code.
+/// furrow's only unsafe code. Test code is read too: a test's PROJ object would print.
 #[test]
 fn only_proj_log_makes_proj_objects_and_holds_unsafe_code() {
     let making = ["Proj::new", "new_known_crs", "ProjBuilder", "create_crs_to_crs", "proj_sys::"];
@@ -246,8 +213,9 @@ fn only_proj_log_makes_proj_objects_and_holds_unsafe_code() {
             assert!(file.code.contains("proj_log_func"), "the hook moved out of proj_log");
             continue;
         }
+        let whole = source::blank(&std::fs::read_to_string(&file.path).expect("readable"));
         for p in making.iter().chain(&["unsafe"]) {
-            if file.code.contains(p) {
+            if whole.contains(p) {
                 wrong.push(format!("{}: {p}", file.path.display()));
             }
         }
@@ -259,15 +227,44 @@ fn only_proj_log_makes_proj_objects_and_holds_unsafe_code() {
     );
 }
 
-/// The checker sees what it must: a path in a group, a deep path, and not a comment.
+/// The longest a function of the library may be, in lines from `fn` to its closing brace:
+/// a longer one does several steps, each of which wants its own name.
+const LONGEST_FUNCTION: usize = 120;
+
 #[test]
-fn the_checker_reads_paths_groups_and_skips_comments() {
-    let code = code_of(
-        "use crate::{field::Field, robot::clearance};\n// crate::tui\nlet x = crate::planner::hybrid::grid::Grid::of(a);\n#[cfg(test)]\nuse crate::cli;",
-    );
+fn no_function_is_longer_than_120_lines() {
+    let mut long = Vec::new();
+    for file in production() {
+        for (name, line, lines) in source::functions(&file.code) {
+            if lines > LONGEST_FUNCTION {
+                long.push(format!("{}:{line}: fn {name}: {lines} lines", file.path.display()));
+            }
+        }
+    }
+    assert!(long.is_empty(), "functions over {LONGEST_FUNCTION} lines:\n{}", long.join("\n"));
+}
+
+/// The checker sees what it must: paths in nested groups, `super::` and `self::` paths
+/// resolved, deep paths, code after a test module, and not comments, strings or tests.
+#[test]
+fn the_checker_reads_paths_groups_and_skips_comments_and_tests() {
+    let text = "use crate::{field::Field, robot::{clearance, Robot}};\n// crate::tui\n\
+        let s = \"crate::cli // \";\nlet x = crate::planner::hybrid::grid::Grid::of(a);\n\
+        #[cfg(test)]\nmod tests { use crate::cli; }\n#[cfg(test)]\nuse crate::bench;\n\
+        use super::{moves::Move, inner::Y};\nuse super::super::plan::Leg;\nuse self::inner::X;\n";
+    let code = source::without_tests(&source::blank(text));
     assert_eq!(
-        crate_paths(&code),
-        ["field::Field", "robot::clearance", "planner::hybrid::grid::Grid::of"]
+        imports(&code, "planner::tour::search"),
+        [
+            "field::Field",
+            "robot::clearance",
+            "robot::Robot",
+            "planner::hybrid::grid::Grid::of",
+            "planner::tour::moves::Move",
+            "planner::tour::inner::Y",
+            "planner::plan::Leg",
+            "planner::tour::search::inner::X",
+        ]
     );
     let modules: BTreeSet<String> =
         ["planner", "planner::hybrid", "planner::hybrid::grid"].map(String::from).into();
@@ -275,4 +272,115 @@ fn the_checker_reads_paths_groups_and_skips_comments() {
         target("planner::hybrid::grid::Grid::of", &modules).map(String::as_str),
         Some("planner::hybrid::grid")
     );
+}
+
+/// The circle check finds a circle of two files tied by `super::` and one of three, and
+/// no circle where the edges only go one way.
+#[test]
+fn the_checker_finds_circles_tied_by_super() {
+    let file = |module: &str, text: &str| File {
+        path: format!("src/{}.rs", module.replace("::", "/")).into(),
+        module: module.to_string(),
+        test: false,
+        code: source::without_tests(&source::blank(text)),
+    };
+    let files = [
+        file("a", "mod b; mod c;"),
+        file("a::b", "use super::c::C;\nfn f() {}\n#[cfg(test)]\nmod tests;\nuse super::d::D;"),
+        file("a::c", "use super::b::B;"),
+        file("a::d", "use crate::e::E;"),
+        file("e", "use crate::a::b::{self};"),
+        file("f", "use crate::a::c::C;"),
+    ];
+    let found = circles(&import_graph(&files));
+    assert_eq!(found, [vec!["a::b", "a::c", "a::d", "e"]]);
+    assert_eq!(
+        source::functions("fn f(x: u32) -> Vec<u32> {\n  vec![x]\n}\n"),
+        [("f".to_string(), 1, 3)]
+    );
+}
+
+/// Files of the library whose production code names any of `names`, outside `allowed`
+/// modules (and their children).
+fn naming(names: &[&str], allowed: &[&str]) -> Vec<String> {
+    let within = |module: &str, m: &str| module == m || module.starts_with(&format!("{m}::"));
+    let mut wrong = Vec::new();
+    for file in production() {
+        if allowed.iter().any(|m| within(&file.module, m)) {
+            continue;
+        }
+        for name in names {
+            if file.code.contains(name) {
+                wrong.push(format!("{}: {name}", file.path.display()));
+            }
+        }
+    }
+    wrong
+}
+
+/// Planners do no I/O and read no clock (their callers time them); `program::compile`
+/// neither; the runner reads no clock (pacing is the live supervisor's), nor do the
+/// controllers.
+#[test]
+fn planners_the_program_and_the_runner_do_no_io_and_read_no_clock() {
+    let io_and_clocks = [
+        "std::fs",
+        "fs::read",
+        "File::open",
+        "File::create",
+        "Instant::now",
+        "SystemTime",
+        "now_utc",
+    ];
+    let mut wrong = Vec::new();
+    for file in production() {
+        let module = file.module.as_str();
+        let pure = ["planner", "program", "control", "sim::runner"]
+            .iter()
+            .any(|m| module == *m || module.starts_with(&format!("{m}::")));
+        if !pure {
+            continue;
+        }
+        for name in io_and_clocks {
+            if file.code.contains(name) {
+                wrong.push(format!("{}: {name}", file.path.display()));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "I/O or a clock where there must be none:\n{}", wrong.join("\n"));
+}
+
+/// The robot is an argument, never a default: `Robot::AMIGA` is named only where it is
+/// defined, where a mission's unset settings start from it, and at the CLI's one constant
+/// for the commands without a mission.
+#[test]
+fn the_robot_is_named_only_where_a_mission_starts_from_it() {
+    let wrong = naming(&["Robot::AMIGA"], &["robot", "mission::analyze", "cli::common"]);
+    assert!(wrong.is_empty(), "the Amiga's profile as a default:\n{}", wrong.join("\n"));
+}
+
+/// Only the vehicle backend builds a real robot's vehicle: nothing else knows which robot
+/// it drives.
+#[test]
+fn only_the_session_builds_a_real_robot() {
+    let wrong = naming(&["AmigaVehicle::new", "AmigaVehicle {"], &["amiga", "session::robot"]);
+    assert!(wrong.is_empty(), "a real robot built outside session::robot:\n{}", wrong.join("\n"));
+}
+
+/// The validator shares no code with the planners: of the planner module it names only
+/// types (the plan and query contract), never a function or a planner's module.
+#[test]
+fn the_validator_shares_no_code_with_the_planners() {
+    let file = production().into_iter().find(|f| f.module == "planner::validate").expect("there");
+    let mut wrong = Vec::new();
+    for path in imports(&file.code, &file.module) {
+        let Some(rest) = path.strip_prefix("planner::") else { continue };
+        let last = rest.rsplit("::").next().unwrap_or_default();
+        let contract =
+            ["plan", "query", "plan_error"].contains(&rest.split("::").next().unwrap_or(""));
+        if !last.starts_with(char::is_uppercase) || (rest.contains("::") && !contract) {
+            wrong.push(path);
+        }
+    }
+    assert!(wrong.is_empty(), "the validator names planner code: {wrong:?}");
 }
