@@ -30,6 +30,7 @@
 
 pub mod align;
 pub mod config;
+pub mod estimate;
 pub mod fake;
 pub mod link;
 pub mod probe;

@@ -16,6 +16,7 @@ use std::path::Path;
 
 use crate::mission::Mission;
 use crate::program::{Outcome, Program};
+use crate::sim::clock::ClockKind;
 use crate::sim::{Event, Recorder, Status, event_line, journal};
 use mcap_file::McapOut;
 use telemetry::{Level, Pose, Record, Segment, Telemetry};
@@ -34,20 +35,17 @@ pub struct RunRecorder {
 }
 
 impl RunRecorder {
-    /// A recorder for a run of `mission` starting at `started_utc` on `clock` (`simulated`
-    /// or `utc`), tracing into `telemetry` and, with `mcap`, writing that file too.
+    /// A recorder for a run of `mission` starting at `started_utc` on `clock`, tracing into
+    /// `telemetry` and, with `mcap`, writing that file too.
     pub fn new(
         mission: &Mission,
         started_utc: &str,
-        clock: &str,
+        clock: ClockKind,
         telemetry: Telemetry,
         mcap: Option<McapOut>,
     ) -> RunRecorder {
-        let segment = Segment {
-            mission: mission.name.clone(),
-            started_utc: started_utc.to_string(),
-            clock: clock.to_string(),
-        };
+        let segment =
+            Segment { mission: mission.name.clone(), started_utc: started_utc.to_string(), clock };
         RunRecorder {
             samples: mission.samples.len(),
             segment,

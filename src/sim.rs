@@ -5,9 +5,11 @@
 //! [`Program`] (phases) and the [`Mission`]'s field and robot profile, and drives a
 //! [`Vehicle`]; nothing here parses, plans or prints.
 
+pub mod clock;
 pub mod journal;
 mod recorder;
 mod report;
+pub mod run_paths;
 mod runner;
 pub mod sample_log;
 

@@ -199,7 +199,7 @@ fn a_simulated_run_logs_every_sample_with_its_gps_point_and_clock() {
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row.visit, k + 1);
         assert_eq!((row.status.as_str(), row.why.as_str(), row.attempts), ("ok", "", 1));
-        assert_eq!((row.clock.as_str(), row.arm_side.as_deref()), ("simulated", Some("left")));
+        assert_eq!((row.clock.name(), row.arm_side.as_deref()), ("simulated", Some("left")));
         let sample = &m.samples[row.mission_index - 1];
         assert_eq!((row.row, row.y_m), (sample.row, sample.y_m));
         let error = row.stop_error_m.expect("stopped");

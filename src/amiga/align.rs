@@ -20,8 +20,8 @@ use std::time::Instant;
 
 use nalgebra::{Isometry2, Point2, Rotation2, Vector2};
 
+use super::estimate::world_pose;
 use super::link::{Estimate, Fix};
-use super::vehicle::world_pose;
 use crate::field::{GeoError, GeoReference};
 use crate::robot::FieldPose;
 

@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use nalgebra::{Isometry2, Vector2};
 
 use super::align::{AlignError, Aligner};
+use super::estimate::{body_velocity, world_pose};
 use super::link::{Estimate, Link, LinkStats, Twist};
 use super::sampler::Sampler;
 use crate::control::Command;
@@ -48,22 +49,6 @@ impl Calibration {
 
 fn isometry(p: FieldPose) -> Isometry2<f64> {
     Isometry2::new(Vector2::new(p.x_m, p.y_m), p.yaw_rad)
-}
-
-/// The robot's pose in the filter's world frame from its state: the pose's translation and
-/// its rotation about z (the filter's `heading`).
-pub fn world_pose(estimate: &Estimate) -> Option<FieldPose> {
-    let t = estimate.state.pose.as_ref()?.a_from_b.as_ref()?.translation.as_ref()?;
-    Some(FieldPose { x_m: t.x, y_m: t.y, yaw_rad: estimate.state.heading })
-}
-
-/// The robot's velocity as the filter reports it (`tangent_of_b_in_a`: the robot's velocity
-/// in the world, in its own axes), if the state carries one.
-pub fn body_velocity(estimate: &Estimate) -> Option<BodyVelocity> {
-    let tangent = estimate.state.pose.as_ref()?.tangent_of_b_in_a.as_ref()?;
-    let forward_mps = tangent.linear_velocity.as_ref()?.x;
-    let yaw_rate_rps = tangent.angular_velocity.as_ref().map_or(0.0, |w| w.z);
-    Some(BodyVelocity { forward_mps, yaw_rate_rps })
 }
 
 /// When the robot's pose is good enough to move on: the localisation gate.

@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
+use crate::sim::clock::ClockKind;
 
 /// One line of the trace.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,7 +41,7 @@ pub struct Segment {
     /// RFC 3339, UTC.
     pub started_utc: String,
     /// `simulated` or `utc` (a real robot's, the computer's clock).
-    pub clock: String,
+    pub clock: ClockKind,
 }
 
 /// The robot's pose (field frame), its command and its errors at one control period.
@@ -109,7 +110,7 @@ pub enum TelemetryError {
 /// The trace beside a journal: `runs/NAME.journal.jsonl` traces into
 /// `runs/NAME.telemetry.jsonl`.
 pub fn beside(journal: &Path) -> PathBuf {
-    crate::sim::journal::beside(journal, "telemetry", "jsonl")
+    crate::sim::run_paths::beside(journal, "telemetry", "jsonl")
 }
 
 /// Pose lines between writes: five seconds of a run at the control rate.
@@ -206,7 +207,7 @@ mod tests {
         let segment = Segment {
             mission: "m".into(),
             started_utc: "2026-06-01T12:00:00Z".into(),
-            clock: "simulated".into(),
+            clock: ClockKind::Simulated,
         };
         let pose = Pose {
             tick: 1,

@@ -51,7 +51,7 @@ impl Header {
             mission_file: canonical(mission_file),
             mission_sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
             seed,
-            started_utc: Some(super::sample_log::now_utc()),
+            started_utc: Some(super::clock::now_utc()),
         }
     }
 
@@ -316,47 +316,6 @@ pub struct Journal {
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> JournalError + '_ {
     move |source| JournalError::Io { path: path.display().to_string(), source }
-}
-
-/// The folder that journals go to by default: `runs/` beside the mission, one place for a
-/// version-controlled missions folder to ignore.
-pub const RUNS_DIR: &str = "runs";
-
-/// A file of the run a journal records, beside it: `runs/NAME.journal.2.jsonl` has
-/// `runs/NAME.WHAT.2.EXT` (a journal not so named, `x.jsonl`, has `x.WHAT.EXT`).
-pub fn beside(journal: &Path, what: &str, ext: &str) -> PathBuf {
-    let name = journal.file_name().and_then(|n| n.to_str()).unwrap_or("run.jsonl");
-    let stem = name.strip_suffix(".jsonl").unwrap_or(name);
-    let stem = match stem.split_once(".journal") {
-        Some((before, after)) => format!("{before}.{what}{after}"),
-        None => format!("{stem}.{what}"),
-    };
-    journal.with_file_name(format!("{stem}.{ext}"))
-}
-
-/// A free journal path in `runs/` beside the mission (the caller makes the folder if it is
-/// missing): `runs/NAME.journal.jsonl`, or `runs/NAME.journal.2.jsonl` and so on, so an
-/// earlier run's journal (or sample log) is never overwritten.
-pub fn default_path(mission_file: &Path) -> PathBuf {
-    let stem = mission_file.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
-    let dir = mission_file.parent().unwrap_or(Path::new("")).join(RUNS_DIR);
-    let mut n = 1;
-    loop {
-        let name = if n == 1 {
-            format!("{stem}.journal.jsonl")
-        } else {
-            format!("{stem}.journal.{n}.jsonl")
-        };
-        let path = dir.join(name);
-        // Free for its sample log and telemetry too, which go beside it.
-        let log = super::sample_log::LogPaths::beside(&path);
-        let telemetry = beside(&path, "telemetry", "jsonl");
-        let taken = [&path, &log.csv, &log.geojson, &telemetry];
-        if taken.iter().all(|p| std::fs::symlink_metadata(p).is_err()) {
-            return path;
-        }
-        n += 1;
-    }
 }
 
 impl Journal {

@@ -14,12 +14,13 @@
 
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use time::OffsetDateTime;
-use time::format_description::well_known::Rfc3339;
 
+use super::clock::{Clock, ClockKind, utc_millis};
+pub use super::run_paths::LogPaths;
 use super::{SampleReport, SampleStatus, Taking};
 use crate::field::Field;
 use crate::mission::Mission;
@@ -61,7 +62,7 @@ pub struct Row {
     pub time_utc: String,
     /// `utc` (a real robot: the computer's clock) or `simulated` (the run's start plus the
     /// simulated time).
-    pub clock: String,
+    pub clock: ClockKind,
     /// Seconds since the run began, on the run's clock.
     pub run_time_s: f64,
     /// `ok`, `failed` or `skipped`, and why for the last two.
@@ -122,50 +123,6 @@ pub const COLUMNS: &[&str] = &[
 /// resumed, and rewritten with every column at its first new row.
 const COLUMNS_BEFORE_NAMES: usize = 24;
 
-/// The clock a log's times are read from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Clock {
-    /// A simulated run: its start (UTC) plus the simulated time.
-    Simulated { started: OffsetDateTime },
-    /// A real robot: the time now.
-    Utc,
-}
-
-impl Clock {
-    /// The simulated clock of a run that started at `started_utc` (RFC 3339; a journal from
-    /// before sample logs has none, and its run's times are counted from the Unix epoch).
-    pub fn simulated(started_utc: Option<&str>) -> Clock {
-        let started = started_utc
-            .and_then(|s| OffsetDateTime::parse(s, &Rfc3339).ok())
-            .unwrap_or(OffsetDateTime::UNIX_EPOCH);
-        Clock::Simulated { started }
-    }
-}
-
-/// A time as every row of the log writes it: RFC 3339 in UTC to the millisecond, always
-/// three digits (`2026-06-01T12:00:41.300Z`), whichever clock it came from; RFC 3339's own
-/// formatting drops or adds digits with the value, so a column's times would not line up.
-pub fn utc_millis(at: OffsetDateTime) -> String {
-    let at = at.to_offset(time::UtcOffset::UTC);
-    format!(
-        "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:03}Z",
-        at.year(),
-        u8::from(at.month()),
-        at.day(),
-        at.hour(),
-        at.minute(),
-        at.second(),
-        at.millisecond()
-    )
-}
-
-/// The start of a run now, as a journal's header keeps it (whole seconds, UTC).
-pub fn now_utc() -> String {
-    let now = OffsetDateTime::now_utc();
-    let now = now.replace_nanosecond(0).unwrap_or(now);
-    now.format(&Rfc3339).unwrap_or_default()
-}
-
 #[derive(Debug, thiserror::Error)]
 pub enum SampleLogError {
     #[error("{path}: {source}")]
@@ -178,33 +135,6 @@ pub enum SampleLogError {
         "the sample log {path} is not one furrow wrote ({why}); nothing was changed: move it away to start a new one beside the journal"
     )]
     Foreign { path: String, why: String },
-}
-
-/// The sample log's files: the CSV, and the GeoJSON beside it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LogPaths {
-    pub csv: PathBuf,
-    pub geojson: PathBuf,
-}
-
-impl LogPaths {
-    /// `FILE` and its GeoJSON beside it: `lab.csv` has `lab.geojson`, and a log named
-    /// otherwise keeps its whole name, `lab.txt` has `lab.txt.geojson` (`lab.geojson`,
-    /// `lab.geojson.geojson`), so the GeoJSON is never the log itself.
-    pub fn at(csv: &Path) -> LogPaths {
-        use std::os::unix::ffi::{OsStrExt, OsStringExt};
-        let name = csv.file_name().map_or(&[][..], |n| n.as_bytes());
-        let stem = name.strip_suffix(b".csv").filter(|s| !s.is_empty()).unwrap_or(name);
-        let geojson = [stem, &b".geojson"[..]].concat();
-        let geojson = csv.with_file_name(std::ffi::OsString::from_vec(geojson));
-        LogPaths { csv: csv.to_path_buf(), geojson }
-    }
-
-    /// The log beside a journal: `runs/NAME.journal.2.jsonl` keeps its samples in
-    /// `runs/NAME.samples.2.csv` (a journal not so named, `x.jsonl`, in `x.samples.csv`).
-    pub fn beside(journal: &Path) -> LogPaths {
-        LogPaths::at(&super::journal::beside(journal, "samples", "csv"))
-    }
 }
 
 /// An open sample log, appending.
@@ -381,13 +311,13 @@ impl SampleLog {
             SampleStatus::Failed { why } => ("failed", why.clone()),
             SampleStatus::Skipped { why } => ("skipped", why.clone()),
         };
-        let (time_utc, clock) = match self.clock {
+        let time_utc = match self.clock {
             Clock::Simulated { started } => {
-                let at = started + time::Duration::milliseconds((time_s * 1e3).round() as i64);
-                (utc_millis(at), "simulated")
+                utc_millis(started + time::Duration::milliseconds((time_s * 1e3).round() as i64))
             }
-            Clock::Utc => (utc_millis(OffsetDateTime::now_utc()), "utc"),
+            Clock::Utc => utc_millis(OffsetDateTime::now_utc()),
         };
+        let clock = self.clock.kind();
         let mm = |v: f64| round(v, 1e4);
         let (stop_lat, stop_lon, stop_bearing_deg) = stop
             .and_then(|s| stop_on_earth(field, s))
@@ -414,7 +344,7 @@ impl SampleLog {
             lateral_error_m: errors.map(|e| mm(e.2)),
             arm_side: stop.map(|s| side(s, field.row_x_m(sample.row), sample.y_m).to_string()),
             time_utc,
-            clock: clock.to_string(),
+            clock,
             run_time_s: round(time_s, 1e3),
             status: status.to_string(),
             why,

@@ -1,6 +1,7 @@
 //! The sample log's naming, clock, times and arm side.
 
 use super::*;
+use time::format_description::well_known::Rfc3339;
 
 #[test]
 fn every_time_in_the_log_has_the_same_precision() {
