@@ -18,21 +18,22 @@ mod directives;
 mod measure;
 mod phases;
 pub mod protocol;
+mod trip;
 pub mod watch;
 
 use crate::control::pid::facing_yaw;
 use crate::control::{Command, Estimator, Limits, wrap};
 use crate::mission::{AfterRetries, Mission, OnUnreachable};
 use crate::planner::{Heading, LanePose};
-use crate::program::{self, Direction, Outcome, Phase, Program, Trip};
+use crate::program::{self, Outcome, Phase, Program};
 use crate::robot::{FieldPose, clearance};
 
 use super::SimConfig;
-use super::report::{Failure, Report, SampleReport, SampleStatus};
+use super::report::{Report, SampleReport, SampleStatus};
 use super::vehicle::{LinkState, Vehicle};
-use measure::{Measure, PhaseHead, PhaseStats, Problem};
-use phases::SampleAt;
+use measure::{Measure, PhaseStats, Problem};
 use protocol::{Listener, Pending};
+use trip::TripEnd;
 use watch::{Following, Observation, Watch};
 
 pub use protocol::{Detach, Directive, Event, ReplanReport, Status, Supervisor, Taking};
@@ -86,83 +87,12 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
     supervisor: &mut S,
     after: After,
 ) -> Report {
-    let After { done, start } = after;
     let link = vehicle.link();
     let robot = link.as_ref().map(|l| l.robot.clone());
     let sampled_by = vehicle.sampled_by();
-    let mut r = Runner {
-        mission,
-        config,
-        vehicle,
-        sup: supervisor,
-        s: State {
-            drive: Drive {
-                limits: Limits::of(&mission.robot),
-                previous: Command::default(),
-                estimator: Estimator::new(config.control.estimator_gain),
-                facing_up: start.heading == Heading::Up,
-                following: None,
-            },
-            measure: Measure::default(),
-            cursor: Cursor {
-                tick: 0,
-                program: program.clone(),
-                next: 0,
-                on_finish: false,
-                phase: None,
-                phase_driven_m: 0.0,
-                samples: done,
-                at: start,
-                dwell_ahead_s: 0.0,
-            },
-            op: Operator::default(),
-            link,
-            watch: Watch::default(),
-        },
-    };
-    let mut abort = None;
-    loop {
-        if r.s.op.pending.detach.is_some() {
-            break;
-        }
-        if r.s.op.pending.skip || r.s.op.pending.replan {
-            r.redirect();
-            // A skip or replan asked while paused leaves the run paused where it stands.
-            if std::mem::take(&mut r.s.op.hold_after) && r.s.op.pending.detach.is_none() {
-                r.hold();
-            }
-            continue;
-        }
-        let Some(step) = r.s.cursor.program.steps.get(r.s.cursor.next).cloned() else { break };
-        let index = step.sample + 1;
-        let (status, taking, gave_up) = match &step.outcome {
-            Outcome::Planned(trip) => match r.trip(Some(index), trip) {
-                TripEnd::Done(done) => (done.status, done.taking, done.gave_up),
-                TripEnd::Interrupted => continue,
-            },
-            Outcome::Skipped { why } => {
-                (SampleStatus::Skipped { why: why.clone() }, Taking::default(), false)
-            }
-            Outcome::Failed { why } => {
-                (SampleStatus::Failed { why: why.clone() }, Taking::default(), false)
-            }
-        };
-        let failed = matches!(status, SampleStatus::Failed { .. });
-        r.finish_sample(&step, status, taking);
-        abort = if gave_up && mission.on_sample_failure.then == AfterRetries::Abort {
-            Some("a sample failed at its last attempt (on_sample_failure: then abort)")
-        } else if failed
-            && (mission.on_unreachable == OnUnreachable::Abort
-                || r.s.cursor.program.aborted_at.is_some())
-        {
-            Some("a sample failed (on_unreachable: abort)")
-        } else {
-            None
-        };
-        if abort.is_some() {
-            break;
-        }
-    }
+    let state = State::new(mission, program, config, after, link);
+    let mut r = Runner { mission, config, vehicle, sup: supervisor, s: state };
+    let abort = r.steps();
     if abort.is_none()
         && r.s.op.pending.detach.is_none()
         && let Some(trip) = r.s.cursor.program.finish.clone()
@@ -186,20 +116,6 @@ pub fn supervise_after<V: Vehicle + ?Sized, S: Supervisor>(
         robot,
         sampled_by,
     }
-}
-
-enum TripEnd {
-    Done(Done),
-    /// Left for a pending skip, replan or detach; the robot is at rest at `Cursor::at`.
-    Interrupted,
-}
-
-/// A trip driven to its end: the sample's status, how it was taken, and whether its
-/// attempts at the stop were all used up (the mission's `on_sample_failure` follows).
-struct Done {
-    status: SampleStatus,
-    taking: Taking,
-    gave_up: bool,
 }
 
 /// The runner's state: the drive's, what is measured, where in the program the run is, and
@@ -258,6 +174,42 @@ struct Operator {
 }
 
 impl State {
+    /// The state of a run of `program` that begins `after` what was done before, with the
+    /// vehicle's `link` as it is now.
+    fn new(
+        mission: &Mission,
+        program: &Program,
+        config: &SimConfig,
+        after: After,
+        link: Option<LinkState>,
+    ) -> State {
+        let After { done, start } = after;
+        State {
+            drive: Drive {
+                limits: Limits::of(&mission.robot),
+                previous: Command::default(),
+                estimator: Estimator::new(config.control.estimator_gain),
+                facing_up: start.heading == Heading::Up,
+                following: None,
+            },
+            measure: Measure::default(),
+            cursor: Cursor {
+                tick: 0,
+                program: program.clone(),
+                next: 0,
+                on_finish: false,
+                phase: None,
+                phase_driven_m: 0.0,
+                samples: done,
+                at: start,
+                dwell_ahead_s: 0.0,
+            },
+            op: Operator::default(),
+            link,
+            watch: Watch::default(),
+        }
+    }
+
     fn status<'s>(&'s self, vehicle: &(impl Vehicle + ?Sized)) -> Status<'s> {
         let (c, m) = (&self.cursor, &self.measure);
         Status {
@@ -311,6 +263,52 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         }
     }
 
+    /// The program's steps, in order, each sample's trip driven and its sample finished,
+    /// until the last, a detach or an abort (why the mission's policy aborts the run).
+    fn steps(&mut self) -> Option<&'static str> {
+        loop {
+            if self.s.op.pending.detach.is_some() {
+                return None;
+            }
+            if self.s.op.pending.skip || self.s.op.pending.replan {
+                self.redirect();
+                // A skip or replan asked while paused leaves the run paused where it stands.
+                if std::mem::take(&mut self.s.op.hold_after) && self.s.op.pending.detach.is_none() {
+                    self.hold();
+                }
+                continue;
+            }
+            let Some(step) = self.s.cursor.program.steps.get(self.s.cursor.next).cloned() else {
+                return None;
+            };
+            let index = step.sample + 1;
+            let (status, taking, gave_up) = match &step.outcome {
+                Outcome::Planned(trip) => match self.trip(Some(index), trip) {
+                    TripEnd::Done(done) => (done.status, done.taking, done.gave_up),
+                    TripEnd::Interrupted => continue,
+                },
+                Outcome::Skipped { why } => {
+                    (SampleStatus::Skipped { why: why.clone() }, Taking::default(), false)
+                }
+                Outcome::Failed { why } => {
+                    (SampleStatus::Failed { why: why.clone() }, Taking::default(), false)
+                }
+            };
+            let failed = matches!(status, SampleStatus::Failed { .. });
+            self.finish_sample(&step, status, taking);
+            let mission = self.mission;
+            if gave_up && mission.on_sample_failure.then == AfterRetries::Abort {
+                return Some("a sample failed at its last attempt (on_sample_failure: then abort)");
+            }
+            if failed
+                && (mission.on_unreachable == OnUnreachable::Abort
+                    || self.s.cursor.program.aborted_at.is_some())
+            {
+                return Some("a sample failed (on_unreachable: abort)");
+            }
+        }
+    }
+
     fn finish_sample(&mut self, step: &program::Step, status: SampleStatus, taking: Taking) {
         let sample = SampleReport {
             index: step.sample + 1,
@@ -324,138 +322,6 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         let time_s = self.vehicle.time_s();
         let visit = self.s.cursor.samples.len();
         self.emit(Event::SampleDone { time_s, visit, sample, taking });
-    }
-
-    /// Drives one trip; returns the sample's status (for the finish trip, the status is
-    /// ignored), or that a directive cut it short.
-    fn trip(&mut self, sample: Option<usize>, trip: &Trip) -> TripEnd {
-        self.s.measure.planned_m += trip.length_m;
-        let mut first_problem: Option<String> = None;
-        let mut taking = Taking { planned: Some(trip.end), ..Taking::default() };
-        let mut gave_up = false;
-        for (n, phase) in trip.phases.iter().enumerate() {
-            self.s.cursor.phase = Some(n);
-            self.s.cursor.phase_driven_m = 0.0;
-            let started = self.vehicle.time_s();
-            let mut stats = PhaseStats::default();
-            let status = match phase {
-                Phase::FollowLane { lane, to_y_m: to_y, heading, direction, .. } => {
-                    self.follow_lane(
-                        *lane,
-                        *to_y,
-                        *heading == Heading::Up,
-                        *direction == Direction::Forward,
-                        &mut stats,
-                    );
-                    None
-                }
-                Phase::SwitchLane { at, y_m: y, from_lane, to_lane, heading, via, .. } => {
-                    self.switch_lane(
-                        *at,
-                        *y,
-                        (*from_lane, *to_lane),
-                        *heading == Heading::Up,
-                        via,
-                        &mut stats,
-                    );
-                    None
-                }
-                Phase::Sample { row, y_m, dwell_s, label, .. } => {
-                    let index = sample.unwrap_or(0);
-                    let (row, y_m, dwell_s, label) = (*row, *y_m, *dwell_s, label.as_deref());
-                    let at = SampleAt { index, label, row, y_m, dwell_s };
-                    let (result, attempts) = self.sample(trip, at, &mut stats);
-                    taking.attempts = attempts;
-                    taking.stop_in_field = Some(self.vehicle.true_pose());
-                    // A detach at the sample is no failure of the sample's.
-                    gave_up = result.is_err() && self.s.op.pending.detach.is_none();
-                    Some(result)
-                }
-            };
-            let name = format!("phase {} ({})", n + 1, phase_name(phase));
-            // Only the first problem of a trip is reported: later ones follow from it.
-            if let Some(problem) = stats.take_problem()
-                && first_problem.is_none()
-            {
-                let Problem { row, why, time_s, pose } = problem;
-                let failure = Failure {
-                    time_s,
-                    sample,
-                    phase: name.clone(),
-                    x_m: pose.x_m,
-                    y_m: pose.y_m,
-                    row,
-                    why: why.clone(),
-                };
-                first_problem = Some(why);
-                self.s.measure.failures.push(failure);
-            }
-            let end = self.vehicle.true_pose();
-            let head = PhaseHead {
-                sample,
-                name: phase_name(phase),
-                controller: phase.controller(),
-                words: program::text::phase_done(phase),
-                planned_m: phase.length_m(),
-            };
-            let time_s = self.vehicle.time_s() - started;
-            let (lateral_m, heading_rad) =
-                (self.lateral_error(phase, end), self.heading_error(end));
-            let report = stats.report(head, time_s, lateral_m, heading_rad);
-            let stats_driven_m = report.driven_m;
-            self.s.measure.phases.push(report.clone());
-            let time_s = self.vehicle.time_s();
-            self.emit(Event::PhaseDone { time_s, phase: report });
-            if let Some(Err(why)) = status
-                && first_problem.is_none()
-            {
-                let pose = self.vehicle.true_pose();
-                self.s.measure.failures.push(Failure {
-                    time_s: self.vehicle.time_s(),
-                    sample,
-                    phase: name,
-                    x_m: pose.x_m,
-                    y_m: pose.y_m,
-                    row: None,
-                    why: why.clone(),
-                });
-                first_problem = Some(why);
-            }
-            if self.s.op.pending.pause && self.s.op.pending.detach.is_none() {
-                self.hold();
-            }
-            // A directive ends the trip where the robot stands, unless the trip is done; what
-            // it gives up of the plan is counted apart.
-            if self.s.op.pending.leaves_trip() && n + 1 < trip.phases.len() {
-                self.s.measure.give_up(trip, n, stats_driven_m);
-                self.s.cursor.at = match *phase {
-                    Phase::FollowLane { lane, heading, .. } => {
-                        let y = end.y_m.clamp(0.0, self.mission.field.row_length_m());
-                        LanePose { lane, y_m: y, heading }
-                    }
-                    Phase::SwitchLane { to_lane, y_m: y, heading, .. } => {
-                        LanePose { lane: to_lane, y_m: y, heading }
-                    }
-                    Phase::Sample { .. } => trip.end,
-                };
-                self.s.cursor.phase = None;
-                return TripEnd::Interrupted;
-            }
-        }
-        self.s.cursor.phase = None;
-        self.s.cursor.at = trip.end;
-        let status = match first_problem {
-            None => {
-                let end = self.vehicle.true_pose();
-                let lane_x = self.mission.field.lane_x_m(trip.end.lane);
-                SampleStatus::Ok {
-                    y_error_m: (end.y_m - trip.end.y_m).abs(),
-                    lateral_error_m: (end.x_m - lane_x).abs(),
-                }
-            }
-            Some(why) => SampleStatus::Failed { why },
-        };
-        TripEnd::Done(Done { status, taking, gave_up })
     }
 
     /// The filtered pose estimate.
@@ -508,18 +374,18 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// One control period: send, advance, measure and check; then a tick. While the vehicle
     /// reports a fault, the command is only ever a braking one.
     fn step(&mut self, command: Command, stats: &mut PhaseStats, on_switch: bool) {
-        let dt = self.config.control.dt_s;
+        let dt_s = self.config.control.dt_s;
         // A real robot (a vehicle with a link) is commanded to rest at once: its own drive
         // brakes, and a ramp of commands would carry it on over the plants or past a lost
         // link. The simulator has no faults.
         let command = match self.faulted(on_switch) {
             true if self.s.link.is_some() => Command::default(),
-            true => self.s.drive.limits.clamp(self.s.drive.previous, Command::default(), dt),
+            true => self.s.drive.limits.clamp(self.s.drive.previous, Command::default(), dt_s),
             false => command,
         };
         let before = self.vehicle.true_pose();
         self.vehicle.send(command);
-        self.vehicle.advance(dt);
+        self.vehicle.advance(dt_s);
         self.s.drive.previous = command;
         let pose = self.vehicle.true_pose();
         let moved = (pose.x_m - before.x_m).hypot(pose.y_m - before.y_m);
