@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::mpsc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
+use furrow::live::{AfterReplay, Drive, LiveOptions, LiveRun, RunCommand, Update};
 use furrow::mission;
 use furrow::sim::SimConfig;
 use furrow::sim::journal::{Header, Journal};
@@ -35,7 +35,15 @@ fn app_after_two_samples(path: &str) -> App {
         let _ = updates.send(update);
     };
     let options = LiveOptions { speed: 0.0, fps: 1000.0, after_replay: AfterReplay::Go };
-    let run = LiveRun::start_on((tx, rx), m.clone(), SimConfig::default(), journal, options, watch);
+    let run = LiveRun::start(
+        (tx, rx),
+        m.clone(),
+        SimConfig::default(),
+        journal,
+        options,
+        Drive::Simulator,
+        watch,
+    );
     let mut app = App::for_mission(&m);
     for update in seen {
         if !matches!(update, Update::Finished(_)) {

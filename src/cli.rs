@@ -31,7 +31,6 @@ pub mod export;
 pub mod field;
 pub mod fmt;
 pub mod plan;
-mod robot;
 pub mod run;
 pub mod train;
 

@@ -7,7 +7,8 @@
 //! paper's Table 1 and beyond); [`gis`] (fields from GIS files, and back as GeoJSON); [`mission`] (what operators write) -> [`program`] (planner
 //! calls and controller phases) -> [`sim`] (the runner, on a simulated robot) -> [`live`] (a
 //! run on its own thread, paced, commanded, journaled; [`records`] traces it and writes its
-//! MCAP file) -> [`tui`] (the terminal UI). [`cli`]
+//! MCAP file) -> [`session`] (a run as one thing: its vehicle, the simulator or a real
+//! robot, and its records) -> [`tui`] (the terminal UI). [`cli`]
 //! is the `furrow` command's edge, the one module that prints.
 //!
 //! Planning one query on the paper's field:
@@ -50,6 +51,7 @@ pub mod program;
 pub mod records;
 pub mod rl;
 pub mod robot;
+pub mod session;
 pub mod sim;
 mod snippet;
 mod suggest;

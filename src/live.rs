@@ -204,15 +204,45 @@ pub enum Begin {
     After { plan: Replan, done: Vec<SampleReport> },
 }
 
-/// What a live run drives, and where it begins.
-pub struct Driving {
-    pub vehicle: Box<dyn Vehicle + Send>,
-    pub begin: Begin,
+/// What a live run drives.
+pub enum Drive {
+    /// The simulated robot, at the mission's start.
+    Simulator,
+    /// A real robot (or any other [`Vehicle`]), named for the operator, from where `begin`
+    /// says: the UI asks before its first motion, and a headless run needs the caller's
+    /// explicit go.
+    Robot { name: String, vehicle: Box<dyn Vehicle + Send>, begin: Begin },
 }
 
-impl std::fmt::Debug for Driving {
+impl Drive {
+    /// The real robot's name (`None`: the simulator).
+    pub fn robot_name(&self) -> Option<&str> {
+        match self {
+            Drive::Simulator => None,
+            Drive::Robot { name, .. } => Some(name),
+        }
+    }
+
+    /// Whether the run goes on from samples done before (a real robot's continued run).
+    pub fn continues(&self) -> bool {
+        matches!(self, Drive::Robot { begin: Begin::After { .. }, .. })
+    }
+
+    /// The real robot's vehicle (`None`: the simulator, made when the run starts).
+    pub fn vehicle_mut(&mut self) -> Option<&mut (dyn Vehicle + Send)> {
+        match self {
+            Drive::Simulator => None,
+            Drive::Robot { vehicle, .. } => Some(vehicle.as_mut()),
+        }
+    }
+}
+
+impl std::fmt::Debug for Drive {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Driving").field("begin", &self.begin).finish_non_exhaustive()
+        match self {
+            Drive::Simulator => write!(f, "Simulator"),
+            Drive::Robot { name, begin, .. } => write!(f, "Robot({name}, {begin:?})"),
+        }
     }
 }
 
@@ -229,46 +259,26 @@ pub struct LiveRun {
 const DROP_WAIT: std::time::Duration = std::time::Duration::from_secs(5);
 
 impl LiveRun {
-    /// Compiles `mission` (with timed planners) and runs it on a [`SimVehicle`], recording
-    /// into `journal`; `watch` receives every [`Update`].
+    /// Compiles `mission` (with timed planners) and runs it on what `drive` drives (the
+    /// [`SimVehicle`] at the mission's start, or a given vehicle from where it begins),
+    /// recording into `journal`; `watch` receives every [`Update`]. The run takes its
+    /// commands from `channel`, so a watcher can hold a sender too (and answer an update
+    /// with a command the run takes at its very next tick).
     pub fn start(
-        mission: Mission,
-        config: SimConfig,
-        journal: Journal,
-        options: LiveOptions,
-        watch: impl FnMut(Update) + Send + 'static,
-    ) -> LiveRun {
-        let (commands, inbox) = std::sync::mpsc::channel();
-        LiveRun::start_on((commands, inbox), mission, config, journal, options, watch)
-    }
-
-    /// [`LiveRun::start`] on a given command channel, so a watcher can hold a sender too
-    /// (and answer an update with a command the run takes at its very next tick).
-    pub fn start_on(
-        channel: (Sender<RunCommand>, Receiver<RunCommand>),
-        mission: Mission,
-        config: SimConfig,
-        journal: Journal,
-        options: LiveOptions,
-        watch: impl FnMut(Update) + Send + 'static,
-    ) -> LiveRun {
-        let vehicle = Box::new(SimVehicle::at_start(&mission, config.noise, config.seed));
-        let driving = Driving { vehicle, begin: Begin::Start };
-        LiveRun::start_driving(channel, mission, config, journal, options, driving, watch)
-    }
-
-    /// [`LiveRun::start_on`] driving `driving`'s vehicle (a real robot's, or any other)
-    /// instead of the simulated robot, from where `driving` begins.
-    pub fn start_driving(
         (commands, inbox): (Sender<RunCommand>, Receiver<RunCommand>),
         mission: Mission,
         config: SimConfig,
         journal: Journal,
         options: LiveOptions,
-        driving: Driving,
+        drive: Drive,
         watch: impl FnMut(Update) + Send + 'static,
     ) -> LiveRun {
-        let Driving { mut vehicle, begin } = driving;
+        let (mut vehicle, begin): (Box<dyn Vehicle + Send>, Begin) = match drive {
+            Drive::Simulator => {
+                (Box::new(SimVehicle::at_start(&mission, config.noise, config.seed)), Begin::Start)
+            }
+            Drive::Robot { vehicle, begin, .. } => (vehicle, begin),
+        };
         let thread = std::thread::spawn(move || {
             let stats = Arc::new(Mutex::new(PlanStats::default()));
             let (plan, after) = match begin {

@@ -223,7 +223,8 @@ fn peers_the_vendor_sdk_takes_our_twists_and_we_read_its_state() {
 /// start calibration ties them): the sample is reached within 5 cm and the robot is at rest.
 #[test]
 fn a_mission_runs_on_the_amiga_vehicle_over_the_link() {
-    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate, world_pose};
+    use furrow::amiga::estimate::world_pose;
+    use furrow::amiga::vehicle::{AmigaVehicle, Calibration, Gate};
     use furrow::sim::{self, SampleStatus, SimConfig};
 
     let m = short_mission();
@@ -435,13 +436,17 @@ fn a_live_run_drives_the_amiga_vehicle() {
     let journal = Journal::create(&dir.path().join("j.jsonl"), &header).expect("journal");
     let options = LiveOptions { speed: 1.0, fps: 10.0, after_replay: AfterReplay::Go };
     let (tx, rx) = std::sync::mpsc::channel();
-    let run = LiveRun::start_driving(
+    let run = LiveRun::start(
         std::sync::mpsc::channel(),
         m,
         furrow::sim::SimConfig::default(),
         journal,
         options,
-        furrow::live::Driving { vehicle: Box::new(vehicle), begin: furrow::live::Begin::Start },
+        furrow::live::Drive::Robot {
+            name: "fake".into(),
+            vehicle: Box::new(vehicle),
+            begin: furrow::live::Begin::Start,
+        },
         move |update| {
             if let Update::Finished(f) = update {
                 let _ = tx.send(f);

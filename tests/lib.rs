@@ -28,6 +28,7 @@ mod records;
 mod robot_file;
 mod run_mcap;
 mod run_outputs;
+mod session;
 mod sim;
 mod support;
 mod terminal;

@@ -8,7 +8,9 @@ use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 
 use furrow::control::Limits;
-use furrow::live::{AfterReplay, Candidate, LiveOptions, LiveRun, RunCommand, Snapshot, Update};
+use furrow::live::{
+    AfterReplay, Candidate, Drive, LiveOptions, LiveRun, RunCommand, Snapshot, Update,
+};
 use furrow::mission::{self, Mission};
 use furrow::planner::{Destination, Goal, Heading, PlannerKind, validate_to};
 use furrow::program::{self, Outcome, Program, Replan};
@@ -264,7 +266,15 @@ fn live_at(
         seen.lock().expect("updates").push(update);
     };
     let options = LiveOptions { speed: 0.0, fps, after_replay: AfterReplay::Go };
-    let run = LiveRun::start_on((tx, rx), m, SimConfig::default(), journal, options, watch);
+    let run = LiveRun::start(
+        (tx, rx),
+        m,
+        SimConfig::default(),
+        journal,
+        options,
+        Drive::Simulator,
+        watch,
+    );
     let report = run.join().expect("the run ends");
     let updates = updates.lock().expect("updates").clone();
     (report, updates)

@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use crossterm::event::{KeyCode, KeyEvent};
 use furrow::control::Command;
-use furrow::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
+use furrow::live::{AfterReplay, Drive, LiveOptions, LiveRun, RunCommand, Update};
 use furrow::mission::Mission;
 use furrow::program;
 use furrow::robot::FieldPose;
@@ -307,7 +307,15 @@ fn the_uis_space_p_p_leaves_the_run_paused_until_space() {
         }
     };
     let options = LiveOptions { speed: 0.0, fps: 50.0, after_replay: AfterReplay::Go };
-    let run = LiveRun::start_on((tx, rx), m, SimConfig::default(), journal, options, watch);
+    let run = LiveRun::start(
+        (tx, rx),
+        m,
+        SimConfig::default(),
+        journal,
+        options,
+        Drive::Simulator,
+        watch,
+    );
     let report = run.join().expect("the run ends");
     assert_eq!(ok(&report), 4, "{report:#?}");
     let log = seen.lock().expect("log").clone();
@@ -352,7 +360,15 @@ fn a_quit_during_a_samples_dwell_leaves_at_once_the_sample_not_taken() {
         }
     };
     let options = LiveOptions { speed: 20.0, fps: 10.0, after_replay: AfterReplay::Go };
-    let run = LiveRun::start_on((tx, rx), m, SimConfig::default(), journal, options, watch);
+    let run = LiveRun::start(
+        (tx, rx),
+        m,
+        SimConfig::default(),
+        journal,
+        options,
+        Drive::Simulator,
+        watch,
+    );
     let report = run.join().expect("the run ends");
     assert_eq!(report.detached, Some(furrow::sim::Detach::Quit));
     let began = dwell_began.lock().expect("began").expect("a dwell began");

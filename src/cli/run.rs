@@ -9,60 +9,15 @@ use super::CliError;
 use super::common::{
     Force, compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
 };
-use crate::files::Provisional;
 use crate::mission::Severity;
-use crate::sim::{Detach, SimConfig, journal};
+use crate::session::{RecordPaths, Records, RunRequest, Session, SessionError};
+use crate::sim::Detach;
 use crate::tui::headless;
-use crate::tui::term::{Drive, UiOptions, UiOutcome};
+use crate::tui::term::{UiOptions, UiOutcome};
 
-mod outputs;
-use outputs::{Earlier, Records, RunFiles};
-
-/// The arguments of `furrow sim`.
+/// The records of a run, as `furrow sim` and `furrow run` ask for them.
 #[derive(clap::Args, Debug)]
-pub struct SimArgs {
-    /// A mission file (.mission or .yaml).
-    mission: PathBuf,
-    /// Run at this many times real time (default: as fast as possible).
-    #[arg(long)]
-    speed: Option<f64>,
-    /// Seed of the simulated noise; the same seed gives the same run, bit for bit.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Write the full report as JSON to this file.
-    #[arg(long)]
-    json: Option<PathBuf>,
-    #[command(flatten)]
-    force: Force,
-    /// Journal file (default: runs/NAME.journal.jsonl beside the mission, never
-    /// overwriting one).
-    #[arg(long, conflicts_with = "resume")]
-    journal: Option<PathBuf>,
-    /// Continue the run this journal recorded, from its last completed sample.
-    #[arg(long)]
-    resume: Option<PathBuf>,
-    /// The sample log, a CSV (default: beside the journal, runs/NAME.samples.csv); for a
-    /// geo-referenced field its GeoJSON points go beside it (lab.csv: lab.geojson; another
-    /// name gets .geojson added).
-    #[arg(long, value_name = "FILE")]
-    samples: Option<PathBuf>,
-    /// Also write the run as an MCAP file for Foxglove (its telemetry trace is always
-    /// written beside the journal; `furrow export` makes an MCAP of it afterwards).
-    #[arg(long, value_name = "FILE")]
-    mcap: Option<PathBuf>,
-}
-
-/// The arguments of `furrow run`.
-#[derive(clap::Args, Debug)]
-pub struct RunArgs {
-    /// A mission file (.mission or .yaml).
-    mission: PathBuf,
-    /// Run at this many times real time.
-    #[arg(long, default_value_t = 1.0)]
-    speed: f64,
-    /// Seed of the simulated noise; the same seed gives the same run, bit for bit.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+pub struct RecordArgs {
     /// Journal file (default: runs/NAME.journal.jsonl beside the mission, never
     /// overwriting one).
     #[arg(long, conflicts_with = "resume")]
@@ -79,6 +34,51 @@ pub struct RunArgs {
     /// written beside the journal; `furrow export` makes an MCAP of it afterwards).
     #[arg(long, value_name = "FILE")]
     mcap: Option<PathBuf>,
+}
+
+impl RecordArgs {
+    fn with_json(self, json: Option<PathBuf>) -> Records {
+        let RecordArgs { journal, resume, samples, mcap } = self;
+        Records { json, journal, resume, samples, mcap }
+    }
+}
+
+/// The arguments of `furrow sim`.
+#[derive(clap::Args, Debug)]
+#[command(mut_arg("resume", |a| {
+    a.help("Continue the run this journal recorded, from its last completed sample")
+}))]
+pub struct SimArgs {
+    /// A mission file (.mission or .yaml).
+    mission: PathBuf,
+    /// Run at this many times real time (default: as fast as possible).
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Seed of the simulated noise; the same seed gives the same run, bit for bit.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write the full report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    #[command(flatten)]
+    force: Force,
+    #[command(flatten)]
+    records: RecordArgs,
+}
+
+/// The arguments of `furrow run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// A mission file (.mission or .yaml).
+    mission: PathBuf,
+    /// Run at this many times real time.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Seed of the simulated noise; the same seed gives the same run, bit for bit.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[command(flatten)]
+    records: RecordArgs,
     /// No terminal UI: print progress lines and the recap (also without a terminal).
     #[arg(long)]
     headless: bool,
@@ -101,40 +101,15 @@ pub struct RunArgs {
 
 /// `furrow sim`: headless, as fast as possible unless `--speed` says otherwise.
 pub fn sim(args: SimArgs) -> Result<(), CliError> {
-    let SimArgs {
-        mission,
-        speed,
-        seed,
-        json,
-        force: Force { force },
-        journal,
-        resume,
-        samples,
-        mcap,
-    } = args;
+    let SimArgs { mission, speed, seed, json, force: Force { force }, records } = args;
     let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false, force };
-    let records = Records { json, journal, resume, samples, mcap };
-    run_mission(&mission, how, &records, None)
+    start(&mission, how, records.with_json(json), None)
 }
 
 /// `furrow run`: the terminal UI when both stdin and stdout are a terminal (the keys come
 /// in, the screen goes out), else headless.
 pub fn run(args: RunArgs) -> Result<(), CliError> {
-    let RunArgs {
-        mission,
-        speed,
-        seed,
-        journal,
-        resume,
-        samples,
-        mcap,
-        headless,
-        fps,
-        json,
-        force: Force { force },
-        vehicle,
-        go,
-    } = args;
+    let RunArgs { mission, speed, seed, records, headless, fps, json, force, vehicle, go } = args;
     let ui = !headless && io::stdout().is_terminal() && io::stdin().is_terminal();
     if vehicle.is_some() {
         if speed != 1.0 {
@@ -150,9 +125,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             ));
         }
     }
-    let how = RunHow { speed, seed, fps, ui, force };
-    let records = Records { json, journal, resume, samples, mcap };
-    run_mission(&mission, how, &records, vehicle.as_deref())
+    let how = RunHow { speed, seed, fps, ui, force: force.force };
+    start(&mission, how, records.with_json(json), vehicle.as_deref())
 }
 
 /// How `furrow sim` and `furrow run` run a mission.
@@ -168,14 +142,15 @@ struct RunHow {
     force: bool,
 }
 
-/// `furrow sim` and `furrow run`: the mission live on the simulated robot, journaled.
-fn run_mission(
+/// The run of the mission at `path` with `records`, on the simulator or the robot of
+/// `robot_file`: checked, made into a [`Session`], driven by the UI or headless, and its
+/// outcome reported.
+fn start(
     path: &Path,
     how: RunHow,
-    records: &Records,
-    vehicle: Option<&Path>,
+    records: Records,
+    robot_file: Option<&Path>,
 ) -> Result<(), CliError> {
-    let resume = records.resume.as_deref();
     let valid = how.speed >= 0.0 && how.speed.is_finite() && how.fps > 0.0 && how.fps.is_finite();
     if !valid {
         return Err(CliError::Usage("--speed must be 0 or more and --fps more than 0".into()));
@@ -184,66 +159,55 @@ fn run_mission(
     // The field file is an input too; known once the mission is checked, before the run.
     let inputs = inputs_of(path, &checked);
     let extra = program_diagnostics(&mission, &program, &checked.map);
-    let config = SimConfig { seed: how.seed, ..SimConfig::default() };
-    let header = journal::Header::new(&mission.name, path, &checked.source.text, how.seed);
-    let journal_error = |e: journal::JournalError| CliError::Journal(e.to_string());
-    let earlier = Earlier::read(resume, vehicle.is_some(), &header)?;
-    let files = RunFiles::name(path, records);
-    files.check(&inputs, mission.field.geo().is_some(), how.force)?;
+    let request = RunRequest {
+        mission_file: path,
+        mission_text: &checked.source.text,
+        seed: how.seed,
+        records,
+        inputs: &inputs,
+        force: how.force,
+        robot_file,
+    };
+    let prepared = Session::prepare(&request, &mission).map_err(session_failure)?;
     // Printed before the UI takes the screen, so they are there again when it gives it back.
     print_diagnostics(&checked, &extra);
     if extra.iter().any(|d| d.severity() == Severity::Error) {
         return Err(CliError::MissionErrors);
     }
-    // The robot, connected and localised, before a journal is made: a robot that is not
-    // ready leaves nothing behind.
-    let connected = match vehicle {
-        Some(file) => Some(super::robot::connect(file, &mission, earlier.continued())?),
-        None => None,
-    };
-    // What is made from here until the run starts is removed again if it cannot start.
-    let mut made = Provisional::default();
-    let mut journal = files.journal(earlier, &header, &mut made)?;
-    let on_robot = vehicle.is_some();
-    let sample_log = files.sample_log(&journal, &mission, how.force, on_robot, &mut made)?;
-    say(&format!("sample log: {}", sample_log.paths().csv.display()));
-    let log_file = sample_log.paths().csv.clone();
-    journal.keep_samples(sample_log);
-    let (drive, mission) = match connected {
-        Some(c) => {
-            journal.record_vehicle(&c.vehicle_line).map_err(journal_error)?;
-            (c.drive, c.mission)
-        }
-        None => (Drive::Simulator, mission),
-    };
-    let recorder = files.recorder(&journal, &mission, how.force, on_robot, &mut made)?;
-    journal.attach(Box::new(recorder));
-    made.keep();
-    let journal_file = journal.path().to_path_buf();
+    let session = prepared.open(mission, &mut say).map_err(session_failure)?;
+    let paths = session.paths().clone();
     let started = std::time::Instant::now();
     let options = UiOptions { speed: how.speed, fps: how.fps };
     let outcome = if how.ui {
-        crate::tui::term::run(mission.clone(), config, journal, options, drive)
+        crate::tui::term::run(session, options)
             .map_err(|e| CliError::Output(format!("the terminal: {e}")))?
     } else {
-        let (run, watching) = headless::start(mission.clone(), config, journal, options, drive);
+        let (run, watching) = headless::start(session, options);
         if let Err(e) = watching {
             err_line!("warning: signals cannot be caught ({e}); SIGTERM ends furrow at once");
         }
         run.finish(say)
     };
-    let ended =
-        Ended { journal: journal_file, log: log_file, elapsed_s: started.elapsed().as_secs_f64() };
-    conclude(outcome, &ended, path, &files, &inputs, how.force, vehicle)
+    let ended = Ended { paths, elapsed_s: started.elapsed().as_secs_f64() };
+    conclude(outcome, &ended, path, &inputs, how.force, robot_file)
+}
+
+/// A run that could not be made, as the CLI reports it (the exit code of its kind).
+fn session_failure(e: SessionError) -> CliError {
+    match e {
+        SessionError::Output(e) => output_failure(e),
+        SessionError::Robot(why) => CliError::Run(why),
+        e @ (SessionError::Journal(_) | SessionError::SampleLog(_) | SessionError::Records(_)) => {
+            CliError::Journal(e.to_string())
+        }
+    }
 }
 
 /// Where a run's records are, once it ended, and how long it took.
 struct Ended {
-    journal: PathBuf,
-    log: PathBuf,
+    paths: RecordPaths,
     elapsed_s: f64,
 }
-
 /// After the run: the recap, where its records are, how to resume a run that was left, the
 /// `--json` report, and the exit code of how it went. A run stopped because a record could
 /// not be written says so, and how to resume it once the record can be written.
@@ -251,7 +215,6 @@ fn conclude(
     outcome: UiOutcome,
     ended: &Ended,
     mission_file: &Path,
-    files: &RunFiles,
     inputs: &[&Path],
     force: bool,
     vehicle: Option<&Path>,
@@ -271,7 +234,7 @@ fn conclude(
     let resume_with = format!(
         "furrow run {}{on_robot} --resume {}",
         mission_file.display(),
-        ended.journal.display()
+        ended.paths.journal.display()
     );
     if let Some(e) = journal_problem {
         if report.detached == Some(Detach::Unwritable) {
@@ -284,15 +247,15 @@ fn conclude(
         return Err(CliError::Journal(e));
     }
     let _ = write!(io::stdout(), "{}", crate::sim::render_recap(&report, Some(ended.elapsed_s)));
-    say(&format!("journal: {}", ended.journal.display()));
-    say(&format!("sample log: {}", ended.log.display()));
-    if let Some(out) = &files.mcap {
+    say(&format!("journal: {}", ended.paths.journal.display()));
+    say(&format!("sample log: {}", ended.paths.sample_log.display()));
+    if let Some(out) = &ended.paths.mcap {
         say(&format!("mcap: {}", out.display()));
     }
     if report.detached.is_some() {
         say(&format!("resume with: {resume_with}"));
     }
-    if let Some(out) = &files.json {
+    if let Some(out) = &ended.paths.json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| CliError::Output(e.to_string()))?;
         crate::files::write_output(out, (text + "\n").as_bytes(), inputs, force)

@@ -11,20 +11,21 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::cli::CliError;
-use crate::cli::common::{output_failure, say};
+use super::SessionError;
 use crate::files::{self, Named, Provisional};
 use crate::mission::Mission;
 use crate::records::RunRecorder;
 use crate::records::mcap_file::{self, McapOut};
 use crate::records::telemetry::{self, Telemetry};
+use crate::sim::clock::{self, Clock, ClockKind};
 use crate::sim::journal::{self, Journal, JournalError};
-use crate::sim::sample_log::{self, Clock, LogPaths, SampleLog, SampleLogError};
+use crate::sim::run_paths::{self, LogPaths};
+use crate::sim::sample_log::SampleLog;
 
 /// The records a run leaves, as asked: the `--json` report, the journal (new or resumed),
-/// the sample log and the MCAP file.
-#[derive(Debug)]
-pub(super) struct Records {
+/// the sample log and the MCAP file (`None`: where the rules put it, or not at all).
+#[derive(Debug, Clone, Default)]
+pub struct Records {
     pub json: Option<PathBuf>,
     pub journal: Option<PathBuf>,
     pub resume: Option<PathBuf>,
@@ -33,8 +34,8 @@ pub(super) struct Records {
 }
 
 /// Every file a run writes, named before any is made.
-#[derive(Debug)]
-pub(super) struct RunFiles {
+#[derive(Debug, Clone)]
+pub struct RunFiles {
     /// The journal: new, or the one resumed.
     pub journal: PathBuf,
     /// The folder of the default journal (`runs/`), when it is still to be made.
@@ -53,14 +54,10 @@ const LOG_WHY: &str = "a sample log is appended to, and cut back when its run is
 const POINTS_WHY: &str = "the sample log's GeoJSON is replaced as each sample finishes";
 const TRACE_WHY: &str = "a telemetry trace is appended to, and read back by furrow export";
 
-fn journal_error(e: JournalError) -> CliError {
-    CliError::Journal(e.to_string())
-}
-
 /// The journal a run goes on from, read before anything is checked or made (reading it
 /// changes nothing), so a damaged one is refused as that.
 #[derive(Debug)]
-pub(super) enum Earlier {
+pub enum Earlier {
     /// A new run.
     Nothing,
     /// A simulated run, replayed from its journal; a note on what was recovered.
@@ -72,27 +69,26 @@ pub(super) enum Earlier {
 
 impl Earlier {
     /// The journal `resume` names (none: a new run) for the run `header` describes.
-    pub(super) fn read(
+    pub fn read(
         resume: Option<&Path>,
         on_robot: bool,
         header: &journal::Header,
-    ) -> Result<Earlier, CliError> {
+    ) -> Result<Earlier, SessionError> {
         Ok(match (resume, on_robot) {
             (None, _) => Earlier::Nothing,
             (Some(resume), true) => {
-                let (journal, continued) =
-                    Journal::continue_on_robot(resume, header).map_err(journal_error)?;
+                let (journal, continued) = Journal::continue_on_robot(resume, header)?;
                 Earlier::Continued(journal, continued)
             }
             (Some(resume), false) => {
-                let (journal, note) = Journal::resume(resume, header).map_err(journal_error)?;
+                let (journal, note) = Journal::resume(resume, header)?;
                 Earlier::Replayed(journal, note)
             }
         })
     }
 
     /// What a real robot's journal says of the run it continues.
-    pub(super) fn continued(&self) -> Option<&journal::Continued> {
+    pub fn continued(&self) -> Option<&journal::Continued> {
         match self {
             Earlier::Continued(_, continued) => Some(continued),
             _ => None,
@@ -104,12 +100,12 @@ impl RunFiles {
     /// Names the files of a run of `mission_file` from what was asked: a new journal where
     /// `--journal` says, else a free one in `runs/` beside the mission; the sample log where
     /// `--samples` says, else beside the journal; the trace beside the journal.
-    pub(super) fn name(mission_file: &Path, records: &Records) -> RunFiles {
+    pub fn name(mission_file: &Path, records: &Records) -> RunFiles {
         let (journal, journal_name, runs_folder) = match (&records.resume, &records.journal) {
             (Some(resume), _) => (resume.clone(), "--resume", None),
             (None, Some(journal)) => (journal.clone(), "--journal", None),
             (None, None) => {
-                let journal = journal::default_path(mission_file);
+                let journal = run_paths::default_path(mission_file);
                 let folder = journal.parent().map(Path::to_path_buf);
                 let missing = folder.filter(|f| std::fs::symlink_metadata(f).is_err());
                 (journal, "the journal", missing)
@@ -161,12 +157,12 @@ impl RunFiles {
     /// Checks every file of the run, by the rules in the module doc, before any is made.
     /// `inputs` are the mission and its field file; `geo` whether the field has a
     /// geo-reference (the sample log's GeoJSON).
-    pub(super) fn check(&self, inputs: &[&Path], geo: bool, force: bool) -> Result<(), CliError> {
+    pub fn check(&self, inputs: &[&Path], geo: bool, force: bool) -> Result<(), SessionError> {
         let [journal_name, ..] = self.names;
-        files::check_regular(journal_name, &self.journal, JOURNAL_WHY).map_err(output_failure)?;
+        files::check_regular(journal_name, &self.journal, JOURNAL_WHY)?;
         if !self.resume && std::fs::symlink_metadata(&self.journal).is_ok() {
             let path = self.journal.display().to_string();
-            return Err(journal_error(JournalError::Exists { path }));
+            return Err(JournalError::Exists { path }.into());
         }
         let outputs = self.outputs(geo, force);
         let named: Vec<Named> = outputs.iter().map(|(n, ..)| n.clone()).collect();
@@ -175,32 +171,32 @@ impl RunFiles {
             .enumerate()
             .map(|(i, p)| Named::new(if i == 0 { "the mission" } else { "its field file" }, p))
             .collect();
-        files::check_distinct(&named, &inputs).map_err(output_failure)?;
+        files::check_distinct(&named, &inputs)?;
         for (output, why, _) in &outputs {
             if let Some(why) = why {
-                files::check_regular(&output.what, &output.path, why).map_err(output_failure)?;
+                files::check_regular(&output.what, &output.path, why)?;
             }
         }
         for (output, _, replaced) in &outputs {
             // The default journal's folder is made with it, for the files beside it too.
             let folder = output.path.parent();
             let folder_made = self.runs_folder.is_some() && folder == self.runs_folder.as_deref();
-            files::check_output_to(&output.path, &[], *replaced, folder_made)
-                .map_err(output_failure)?;
+            files::check_output_to(&output.path, &[], *replaced, folder_made)?;
         }
         Ok(())
     }
 
     /// The run's journal: the earlier one it goes on from, or a new one made (and its
     /// folder, for the default one).
-    pub(super) fn journal(
+    pub fn journal(
         &self,
         earlier: Earlier,
         header: &journal::Header,
         made: &mut Provisional,
-    ) -> Result<Journal, CliError> {
+        say: &mut dyn FnMut(&str),
+    ) -> Result<Journal, SessionError> {
         let (journal, verb, note) = match earlier {
-            Earlier::Nothing => return self.new_journal(header, made),
+            Earlier::Nothing => return self.new_journal(header, made, say),
             Earlier::Replayed(journal, note) => (journal, "resuming", note),
             Earlier::Continued(journal, continued) => (journal, "continuing", continued.note),
         };
@@ -215,14 +211,16 @@ impl RunFiles {
         &self,
         header: &journal::Header,
         made: &mut Provisional,
-    ) -> Result<Journal, CliError> {
+        say: &mut dyn FnMut(&str),
+    ) -> Result<Journal, SessionError> {
         if let Some(folder) = &self.runs_folder {
-            made.make_folder(folder).map_err(|source| {
-                journal_error(JournalError::Io { path: folder.display().to_string(), source })
+            made.make_folder(folder).map_err(|source| JournalError::Io {
+                path: folder.display().to_string(),
+                source,
             })?;
         }
         made.making(&self.journal);
-        let journal = Journal::create(&self.journal, header).map_err(journal_error)?;
+        let journal = Journal::create(&self.journal, header)?;
         say(&format!("journal: {}", self.journal.display()));
         Ok(journal)
     }
@@ -230,24 +228,24 @@ impl RunFiles {
     /// The run's sample log: a new one, or for a resumed run the one it wrote, kept to the
     /// samples its journal finished. A real robot's times are UTC; a simulated run's count
     /// the simulated time from the run's start.
-    pub(super) fn sample_log(
+    pub fn sample_log(
         &self,
         journal: &Journal,
         mission: &Mission,
         force: bool,
         on_robot: bool,
         made: &mut Provisional,
-    ) -> Result<SampleLog, CliError> {
+        say: &mut dyn FnMut(&str),
+    ) -> Result<SampleLog, SessionError> {
         let paths = self.log.clone();
         let clock = if on_robot { Clock::Utc } else { Clock::simulated(journal.started_utc()) };
-        let failed = |e: SampleLogError| CliError::Journal(e.to_string());
         let log_files = [paths.csv.clone(), paths.geojson.clone()];
         making(made, &log_files, !self.resume, || {
             if !self.resume {
-                return SampleLog::create(paths, mission, clock, force).map_err(failed);
+                return Ok(SampleLog::create(paths, mission, clock, force)?);
             }
             let finished = journal.samples_finished();
-            let (log, note) = SampleLog::resume(paths, mission, clock, finished).map_err(failed)?;
+            let (log, note) = SampleLog::resume(paths, mission, clock, finished)?;
             if let Some(note) = note {
                 say(&format!("recovered: {note}"));
             }
@@ -258,15 +256,15 @@ impl RunFiles {
     /// The run's MCAP file if asked for, and its telemetry trace beside its journal (made
     /// last: a simulated run that is resumed replays from the start, so its trace is
     /// written again; a real robot's continued run appends to it).
-    pub(super) fn recorder(
+    pub fn recorder(
         &self,
         journal: &Journal,
         mission: &Mission,
         force: bool,
         on_robot: bool,
         made: &mut Provisional,
-    ) -> Result<RunRecorder, CliError> {
-        let failed = |e: String| CliError::Journal(e);
+    ) -> Result<RunRecorder, SessionError> {
+        let failed = |e: String| SessionError::Records(e);
         let mcap = match &self.mcap {
             Some(out) => Some(making(made, std::slice::from_ref(out), true, || {
                 McapOut::create(out, &mission.field).map_err(|e| failed(e.to_string()))
@@ -283,9 +281,9 @@ impl RunFiles {
             .map_err(|e| failed(e.to_string()))
         })?;
         let (started, clock) = match (on_robot, journal.started_utc()) {
-            (false, Some(started)) => (started.to_string(), "simulated"),
-            (false, None) => (sample_log::now_utc(), "simulated"),
-            (true, _) => (sample_log::now_utc(), "utc"),
+            (false, Some(started)) => (started.to_string(), ClockKind::Simulated),
+            (false, None) => (clock::now_utc(), ClockKind::Simulated),
+            (true, _) => (clock::now_utc(), ClockKind::Utc),
         };
         Ok(RunRecorder::new(mission, &started, clock, telemetry, mcap))
     }
@@ -298,8 +296,8 @@ fn making<T>(
     made: &mut Provisional,
     paths: &[PathBuf],
     replaces: bool,
-    make: impl FnOnce() -> Result<T, CliError>,
-) -> Result<T, CliError> {
+    make: impl FnOnce() -> Result<T, SessionError>,
+) -> Result<T, SessionError> {
     for path in paths {
         made.making(path);
     }

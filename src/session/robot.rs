@@ -10,21 +10,21 @@ use std::time::Duration;
 
 use nalgebra::{Isometry2, Vector2};
 
-use super::CliError;
-use super::common::say;
+use super::SessionError;
 use crate::amiga::align::{Aligner, PLACEMENT_SIGMA_RAD};
 use crate::amiga::config::{GpsConfig, RobotFile};
+use crate::amiga::estimate::world_pose;
 use crate::amiga::link::{Endpoints, Link};
 use crate::amiga::probe::{self, Service};
-use crate::amiga::vehicle::{AmigaVehicle, Calibration, ready, world_pose};
-use crate::live::Begin;
+use crate::amiga::vehicle::{AmigaVehicle, Calibration, Gate, ready};
+use crate::field::GeoReference;
+use crate::live::{Begin, Drive};
 use crate::mission::Mission;
 use crate::planner::Heading;
 use crate::program::{Replan, lane_pose_at};
 use crate::robot::FieldPose;
 use crate::sim::journal::{Alignment, Continued, VehicleLine};
 use crate::sim::{SampleReport, SampleStatus, start_pose};
-use crate::tui::term::Drive;
 
 /// How long the robot has to answer and localise before a run: the filter needs a few
 /// of its periods, a link that is coming up a few backoffs.
@@ -32,12 +32,10 @@ const READY_WITHIN: Duration = Duration::from_secs(10);
 /// How many GPS fixes put the robot in the field before a run (a second or so of them).
 const FIXES_BEFORE: u64 = 5;
 
-/// The robot of `robot_file`, connected and localised, for `mission`; with the run's
-/// mission (the same, or for a continued run starting where the robot stands), and the
-/// journal's line for it.
+/// The robot of `robot_file`, connected and localised, for a mission (a continued run
+/// starting where the robot stands), and the journal's line for it.
 pub struct Connected {
     pub drive: Drive,
-    pub mission: Mission,
     pub vehicle_line: VehicleLine,
 }
 
@@ -51,63 +49,22 @@ pub fn connect(
     robot_file: &Path,
     mission: &Mission,
     continued: Option<&Continued>,
-) -> Result<Connected, CliError> {
-    let file = checked(robot_file)?;
-    let RobotFile { name, host, endpoints, gate, sampler, gps } = file;
-    let gps_line = endpoints.gps.as_ref().map(|g| format!(" and {g} (GPS)")).unwrap_or_default();
-    say(&format!(
-        "REAL ROBOT {name}: connecting to {} (commands), {} (pose){gps_line}",
-        endpoints.canbus, endpoints.filter
-    ));
-    services_at_their_ports(robot_file, &endpoints, &name)?;
-    let filter_endpoint = endpoints.filter.clone();
-    let link = Link::start(endpoints)
-        .map_err(|e| CliError::Run(format!("the link to {name} cannot start: {e}")))?;
-    let estimate = ready(&link, &gate, READY_WITHIN).map_err(|why| {
-        CliError::Run(format!(
-            "{name} at {host} is not ready to move after {} s: {why} ({}); nothing was sent to \
-             it but stops (check its services and its GPS, then run again)",
-            READY_WITHIN.as_secs(),
-            what_answered(Service::Filter, &filter_endpoint)
-        ))
-    })?;
-    let Some(in_world) = world_pose(&estimate) else {
-        return Err(CliError::Run(format!("{name}'s filter sends no pose")));
-    };
-    let gps = match (mission.field.geo(), gps) {
-        (Some(reference), Some(config)) => Some((reference.clone(), config)),
-        (Some(_), None) => {
-            say(&format!(
-                "note: the field is geo-referenced, but {} has no `gps` section: the field frame \
-                 is taken from the start pose",
-                robot_file.display()
-            ));
-            None
-        }
-        (None, Some(_)) => {
-            say("note: the field has no geo-reference (crs, origin, row_azimuth_deg): the GPS is \
-                 not used, the field frame is taken from the start pose");
-            None
-        }
-        (None, None) => None,
-    };
-    // The placement's calibration, and with a GPS the alignment that starts from it.
-    let placed = match continued {
-        None => Calibration::at_start(in_world, start_pose(mission)),
-        Some(c) => {
-            let v = &c.vehicle;
-            Calibration { field_from_world: Isometry2::new(Vector2::new(v.x_m, v.y_m), v.yaw_rad) }
-        }
-    };
-    let mut start_limit_m = f64::INFINITY;
+    say: &mut dyn FnMut(&str),
+) -> Result<Connected, SessionError> {
+    let RobotFile { name, host, endpoints, gate, sampler, gps } = checked(robot_file)?;
+    let (link, in_world) = link_up(robot_file, &name, &host, endpoints, &gate, say)?;
+    let gps = gps_for(mission, gps, robot_file, say);
+    let start_limit_m = gps.as_ref().map_or(f64::INFINITY, |(_, c)| c.max_start_offset_m);
+    let placed = placement(mission, continued, in_world);
     let (calibration, aligner, in_world) = match gps {
         None => (placed, None, in_world),
         Some((reference, config)) => {
-            start_limit_m = config.max_start_offset_m;
+            // With a GPS, the alignment starts from the placement's calibration.
+            let field_from_world = placed.field_from_world;
             let aligner = Aligner::new(
                 reference,
                 config.setup.clone(),
-                placed.field_from_world,
+                field_from_world,
                 PLACEMENT_SIGMA_RAD,
             );
             let (aligner, in_world) = locate(&link, aligner, &config, &name)?;
@@ -115,28 +72,13 @@ pub fn connect(
         }
     };
     let alignment = if aligner.is_some() { Alignment::Gps } else { Alignment::Start };
-    let (mission, begin, before) = match continued {
+    let here = calibration.to_field(in_world);
+    let (begin, before) = match continued {
         None => {
-            let start = start_pose(mission);
-            match &aligner {
-                None => say(&format!(
-                    "{name} is ready: the field frame is tied to where it stands, which must be \
-                     the mission's start (lane {}, {} m, heading {})",
-                    mission.start.lane,
-                    mission.start.y_m,
-                    heading(mission.start.heading)
-                )),
-                Some(_) => {
-                    let here = calibration.to_field(in_world);
-                    placed_at_start(mission, here, start, start_limit_m, &name)?;
-                }
-            }
-            (mission.clone(), Begin::Start, 0)
+            starts_here(mission, here, aligner.is_some(), start_limit_m, &name, say)?;
+            (Begin::Start, 0)
         }
-        Some(c) => {
-            let (begin, before) = continue_here(mission, c, calibration.to_field(in_world), &name)?;
-            (mission.clone(), begin, before)
-        }
+        Some(c) => continue_here(mission, c, here, &name, say)?,
     };
     if sampler.is_none() {
         say(&format!(
@@ -153,23 +95,118 @@ pub fn connect(
         samples_before: before,
         alignment,
     };
-    let here = calibration.to_field(in_world);
     let vehicle = AmigaVehicle::new(&name, link, gate, calibration, here, sampler, aligner);
     let drive = Drive::Robot { name, vehicle: Box::new(vehicle), begin };
-    Ok(Connected { drive, mission, vehicle_line })
+    Ok(Connected { drive, vehicle_line })
+}
+
+/// The link to the robot, up: its services checked at their ports, a stop answered, and its
+/// filter past the localisation gate; with where the filter has the robot in its world.
+fn link_up(
+    robot_file: &Path,
+    name: &str,
+    host: &str,
+    endpoints: Endpoints,
+    gate: &Gate,
+    say: &mut dyn FnMut(&str),
+) -> Result<(Link, FieldPose), SessionError> {
+    let gps_line = endpoints.gps.as_ref().map(|g| format!(" and {g} (GPS)")).unwrap_or_default();
+    say(&format!(
+        "REAL ROBOT {name}: connecting to {} (commands), {} (pose){gps_line}",
+        endpoints.canbus, endpoints.filter
+    ));
+    services_at_their_ports(robot_file, &endpoints, name)?;
+    let filter_endpoint = endpoints.filter.clone();
+    let link = Link::start(endpoints)
+        .map_err(|e| SessionError::Robot(format!("the link to {name} cannot start: {e}")))?;
+    let estimate = ready(&link, gate, READY_WITHIN).map_err(|why| {
+        SessionError::Robot(format!(
+            "{name} at {host} is not ready to move after {} s: {why} ({}); nothing was sent to \
+             it but stops (check its services and its GPS, then run again)",
+            READY_WITHIN.as_secs(),
+            what_answered(Service::Filter, &filter_endpoint)
+        ))
+    })?;
+    let Some(in_world) = world_pose(&estimate) else {
+        return Err(SessionError::Robot(format!("{name}'s filter sends no pose")));
+    };
+    Ok((link, in_world))
+}
+
+/// The GPS to align with: the robot file's, on a geo-referenced field; said why not when
+/// only one of the two has what it needs.
+fn gps_for(
+    mission: &Mission,
+    gps: Option<GpsConfig>,
+    robot_file: &Path,
+    say: &mut dyn FnMut(&str),
+) -> Option<(GeoReference, GpsConfig)> {
+    match (mission.field.geo(), gps) {
+        (Some(reference), Some(config)) => Some((reference.clone(), config)),
+        (Some(_), None) => {
+            say(&format!(
+                "note: the field is geo-referenced, but {} has no `gps` section: the field frame \
+                 is taken from the start pose",
+                robot_file.display()
+            ));
+            None
+        }
+        (None, Some(_)) => {
+            say("note: the field has no geo-reference (crs, origin, row_azimuth_deg): the GPS is \
+                 not used, the field frame is taken from the start pose");
+            None
+        }
+        (None, None) => None,
+    }
+}
+
+/// The placement's calibration: a new run's from where the robot stands (at the mission's
+/// start), a continued run's from its journal.
+fn placement(mission: &Mission, continued: Option<&Continued>, in_world: FieldPose) -> Calibration {
+    match continued {
+        None => Calibration::at_start(in_world, start_pose(mission)),
+        Some(c) => {
+            let v = &c.vehicle;
+            Calibration { field_from_world: Isometry2::new(Vector2::new(v.x_m, v.y_m), v.yaw_rad) }
+        }
+    }
+}
+
+/// A new run's start: where the robot stands is the mission's start, taken as that (no
+/// GPS), or checked by the GPS within `limit_m`.
+fn starts_here(
+    mission: &Mission,
+    here: FieldPose,
+    by_gps: bool,
+    limit_m: f64,
+    name: &str,
+    say: &mut dyn FnMut(&str),
+) -> Result<(), SessionError> {
+    if by_gps {
+        return placed_at_start(mission, here, start_pose(mission), limit_m, name, say);
+    }
+    say(&format!(
+        "{name} is ready: the field frame is tied to where it stands, which must be the \
+         mission's start (lane {}, {} m, heading {})",
+        mission.start.lane,
+        mission.start.y_m,
+        heading(mission.start.heading)
+    ));
+    Ok(())
 }
 
 /// The robot file at `path`, read and checked, with what can be checked before connecting:
 /// the sample program runs (found, executable) and the host has an address. Every failure
 /// exits as the run's other errors before it starts do, naming the file.
-fn checked(path: &Path) -> Result<RobotFile, CliError> {
+fn checked(path: &Path) -> Result<RobotFile, SessionError> {
     let shown = path.display();
-    let file = RobotFile::load(path).map_err(|e| CliError::Run(e.to_string()))?;
+    let file = RobotFile::load(path).map_err(|e| SessionError::Robot(e.to_string()))?;
     if let Some(sampler) = &file.sampler {
-        sampler.check().map_err(|why| CliError::Run(format!("{shown}: {why}")))?;
+        sampler.check().map_err(|why| SessionError::Robot(format!("{shown}: {why}")))?;
     }
-    file.resolve()
-        .map_err(|why| CliError::Run(format!("{shown}: {why}; nothing was sent to the robot")))?;
+    file.resolve().map_err(|why| {
+        SessionError::Robot(format!("{shown}: {why}; nothing was sent to the robot"))
+    })?;
     Ok(file)
 }
 
@@ -178,7 +215,11 @@ const PROBE_WITHIN: Duration = Duration::from_secs(2);
 
 /// Asks each port of the robot file what service answers there (farm-ng's `listUris`); a
 /// port that another of the robot's services answers is refused, with what answered where.
-fn services_at_their_ports(path: &Path, endpoints: &Endpoints, name: &str) -> Result<(), CliError> {
+fn services_at_their_ports(
+    path: &Path,
+    endpoints: &Endpoints,
+    name: &str,
+) -> Result<(), SessionError> {
     let mut ports =
         vec![(Service::Canbus, &endpoints.canbus), (Service::Filter, &endpoints.filter)];
     if let Some(gps) = &endpoints.gps {
@@ -192,7 +233,7 @@ fn services_at_their_ports(path: &Path, endpoints: &Endpoints, name: &str) -> Re
         .collect();
     match probe::misplaced(&answers) {
         None => Ok(()),
-        Some(why) => Err(CliError::Run(format!(
+        Some(why) => Err(SessionError::Robot(format!(
             "{}: the ports are not {name}'s services: {why}; nothing was sent to it (correct \
              the ports, then run again)",
             path.display()
@@ -215,9 +256,10 @@ fn continue_here(
     c: &Continued,
     here: FieldPose,
     name: &str,
-) -> Result<(Begin, usize), CliError> {
+    say: &mut dyn FnMut(&str),
+) -> Result<(Begin, usize), SessionError> {
     let start = lane_pose_at(&mission.field, here).map_err(|why| {
-        CliError::Run(format!(
+        SessionError::Robot(format!(
             "{name} cannot continue the run from where it stands: {why}; drive it into a lane \
              (with the pendant), facing along it, and continue again"
         ))
@@ -256,11 +298,11 @@ fn locate(
     mut aligner: Aligner,
     config: &GpsConfig,
     name: &str,
-) -> Result<(Aligner, FieldPose), CliError> {
+) -> Result<(Aligner, FieldPose), SessionError> {
     let started = std::time::Instant::now();
     while aligner.state().fixes < FIXES_BEFORE {
         aligner.ingest(&link.estimates(), link.take_fixes()).map_err(|e| {
-            CliError::Run(format!("{name} cannot be put in the field by its GPS: {e}"))
+            SessionError::Robot(format!("{name} cannot be put in the field by its GPS: {e}"))
         })?;
         if started.elapsed() >= READY_WITHIN {
             let stats = link.stats();
@@ -277,7 +319,7 @@ fn locate(
                     config.setup.max_sigma_m
                 )
             };
-            return Err(CliError::Run(format!(
+            return Err(SessionError::Robot(format!(
                 "{name} has no GPS position after {} s: {why}; nothing was sent to it but stops",
                 READY_WITHIN.as_secs()
             )));
@@ -286,7 +328,7 @@ fn locate(
     }
     let in_world = link.estimate().as_ref().and_then(world_pose);
     let in_world =
-        in_world.ok_or_else(|| CliError::Run(format!("{name}'s filter sends no pose")))?;
+        in_world.ok_or_else(|| SessionError::Robot(format!("{name}'s filter sends no pose")))?;
     Ok((aligner, in_world))
 }
 
@@ -298,7 +340,8 @@ fn placed_at_start(
     start: FieldPose,
     limit_m: f64,
     name: &str,
-) -> Result<(), CliError> {
+    say: &mut dyn FnMut(&str),
+) -> Result<(), SessionError> {
     let off_m = (here.x_m - start.x_m).hypot(here.y_m - start.y_m);
     let wanted = format!(
         "lane {}, {} m, heading {}",
@@ -313,7 +356,7 @@ fn placed_at_start(
                 format!("at x {:.2} m, y {:.2} m of the field, not in a lane", here.x_m, here.y_m)
             }
         };
-        return Err(CliError::Run(format!(
+        return Err(SessionError::Robot(format!(
             "the GPS puts {name} {at}, {off_m:.2} m from the mission's start ({wanted}; at most \
              {limit_m} m, the robot file's gps.max_start_offset_m): drive it to the start, \
              facing along the lane, and run again; nothing was sent to it but stops"

@@ -14,12 +14,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::signals::{self, Watcher, detach_for};
-use super::term::{Drive, UiOptions, UiOutcome};
+use super::term::{UiOptions, UiOutcome};
 use crate::live::{AfterReplay, LiveOptions, LiveRun, RunCommand, Update};
-use crate::mission::Mission;
+use crate::session::Session;
 use crate::sim::Detach;
-use crate::sim::SimConfig;
-use crate::sim::journal::Journal;
 use crate::units::duration;
 
 /// A headless run, started: [`Headless::finish`] follows it to its end.
@@ -33,21 +31,15 @@ pub struct Headless {
     caught: Arc<Mutex<Option<i32>>>,
 }
 
-/// Starts `mission` live, going on at once after a resumed journal's replay (there is no
+/// Starts `session` live, going on at once after a resumed journal's replay (there is no
 /// operator to resume it), and the signal watcher. The `Err` says the signals cannot be
 /// caught: the run goes on without them, and the caller says so (before any progress line).
-pub fn start(
-    mission: Mission,
-    config: SimConfig,
-    journal: Journal,
-    options: UiOptions,
-    drive: Drive,
-) -> (Headless, io::Result<()>) {
+pub fn start(session: Session, options: UiOptions) -> (Headless, io::Result<()>) {
     let (tx, updates) = std::sync::mpsc::channel();
     let options =
         LiveOptions { speed: options.speed, fps: options.fps, after_replay: AfterReplay::Go };
     let to_log = tx.clone();
-    let run = drive.start(mission, config, journal, options, move |update| {
+    let run = session.start(std::sync::mpsc::channel(), options, move |update| {
         // Snapshots are for the UI.
         if !matches!(update, Update::Snapshot(_)) {
             let _ = tx.send(update);

@@ -18,51 +18,9 @@ use std::sync::atomic::{AtomicI32, Ordering};
 
 use super::app::{App, UiEvent, Update};
 use super::signals::{self, detach_for};
-use crate::live::{AfterReplay, Begin, Driving, LiveOptions, LiveRun};
-use crate::mission::Mission;
-use crate::sim::journal::Journal;
-use crate::sim::{Detach, Report, SimConfig, Vehicle};
-
-/// What a run drives.
-pub enum Drive {
-    /// The simulated robot, at the mission's start.
-    Simulator,
-    /// A real robot (named for the operator), from where `begin` says: the UI asks before
-    /// its first motion, and a headless run needs the caller's explicit go.
-    Robot { name: String, vehicle: Box<dyn Vehicle + Send>, begin: Begin },
-}
-
-impl std::fmt::Debug for Drive {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Drive::Simulator => write!(f, "Simulator"),
-            Drive::Robot { name, .. } => write!(f, "Robot({name})"),
-        }
-    }
-}
-
-impl Drive {
-    /// Starts `mission` live on what this drives.
-    pub(super) fn start(
-        self,
-        mission: Mission,
-        config: SimConfig,
-        journal: Journal,
-        options: LiveOptions,
-        watch: impl FnMut(crate::live::Update) + Send + 'static,
-    ) -> LiveRun {
-        let channel = mpsc::channel();
-        match self {
-            Drive::Simulator => {
-                LiveRun::start_on(channel, mission, config, journal, options, watch)
-            }
-            Drive::Robot { vehicle, begin, .. } => {
-                let driving = Driving { vehicle, begin };
-                LiveRun::start_driving(channel, mission, config, journal, options, driving, watch)
-            }
-        }
-    }
-}
+use crate::live::{AfterReplay, LiveOptions, LiveRun};
+use crate::session::Session;
+use crate::sim::{Detach, Report};
 
 /// How to run the UI.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,28 +74,32 @@ fn enter() -> io::Result<(Guard, Terminal<CrosstermBackend<Stdout>>)> {
     Ok((guard, terminal))
 }
 
-/// Runs `mission` live on `drive` under the terminal UI until the operator quits (or a
-/// signal comes). A real robot's run starts only when the operator answers the question
-/// before its first motion; until then nothing is sent to it but the link's stops.
-pub fn run(
-    mission: Mission,
-    config: SimConfig,
-    journal: Journal,
-    options: UiOptions,
-    drive: Drive,
-) -> io::Result<UiOutcome> {
+/// Runs `session` live under the terminal UI until the operator quits (or a signal comes).
+/// A real robot's run starts only when the operator answers the question before its first
+/// motion; until then nothing is sent to it but the link's stops.
+pub fn run(session: Session, options: UiOptions) -> io::Result<UiOutcome> {
     let (tx, rx) = mpsc::channel::<UiEvent>();
     // In raw mode Ctrl-C is a key, but SIGINT and SIGQUIT can still come from `kill` or a
     // supervisor: every catchable signal that would end the process stops the robot first.
-    let to_ui = tx.clone();
     let caught = Arc::new(AtomicI32::new(0));
     let caught_by_watcher = caught.clone();
+    let to_ui = tx.clone();
     let watcher = signals::watch(move |signal| {
         caught_by_watcher.store(signal, Ordering::SeqCst);
         to_ui.send(UiEvent::Signal(detach_for(signal))).is_ok()
     })?;
     let (guard, mut terminal) = enter()?;
-    let to_ui = tx.clone();
+    read_keys(tx.clone());
+    let mut ui = Ui::new(session, options, tx);
+    ui.run(&mut terminal, &rx, &caught);
+    drop(guard);
+    watcher.close();
+    Ok(ui.outcome())
+}
+
+/// Sends the terminal's keys (and resizes, as ticks) to the UI, on a thread of their own,
+/// until the terminal or the UI is gone.
+fn read_keys(to_ui: mpsc::Sender<UiEvent>) {
     std::thread::spawn(move || {
         loop {
             let event = match crossterm::event::read() {
@@ -152,100 +114,182 @@ pub fn run(
             }
         }
     });
-    let mut app = App::for_mission(&mission);
-    app.speed = options.speed;
-    if let Drive::Robot { name, begin, .. } = &drive {
-        app = app.on_robot(name);
-        app.continuing = matches!(begin, Begin::After { .. });
-    }
-    let live_options =
-        LiveOptions { speed: options.speed, fps: options.fps, after_replay: AfterReplay::Pause };
-    let to_ui = tx;
-    // Started at once on the simulator; on a real robot when the operator says go.
-    let mut waiting = Some((drive, mission, config, journal));
-    let mut run: Option<LiveRun> = None;
-    let mut rested: Option<Instant> = None;
-    let frame = Duration::from_secs_f64(1.0 / options.fps.clamp(0.5, 120.0));
-    let mut dirty = true;
-    let mut drawn: Option<Instant> = None;
-    let mut finished = None;
-    let mut signal = None;
-    let mut screen = true;
-    loop {
-        let due = drawn.map_or(Duration::ZERO, |at| frame.saturating_sub(at.elapsed()));
-        if dirty && due.is_zero() && screen {
-            // A terminal that went away (a hangup) stops the drawing, not the run.
-            screen = terminal.draw(|f| f.render_widget(&app, f.area())).is_ok();
-            drawn = Some(Instant::now());
-            dirty = false;
+}
+
+/// The UI's loop state: the app, the run (or the session waiting for the operator's go),
+/// and when it last drew.
+struct Ui {
+    app: App,
+    /// Started at once on the simulator; on a real robot when the operator says go.
+    waiting: Option<Session>,
+    run: Option<LiveRun>,
+    to_ui: mpsc::Sender<UiEvent>,
+    live_options: LiveOptions,
+    frame: Duration,
+    /// Something changed since the last frame; when that was drawn.
+    dirty: bool,
+    drawn: Option<Instant>,
+    /// When a waiting real robot was last sent a stop.
+    rested: Option<Instant>,
+    /// The run's end (its journal error, if any), and the signal that ended the UI.
+    finished: Option<Option<String>>,
+    signal: Option<i32>,
+    /// The terminal is there to draw on (a hangup takes it away, not the run).
+    screen: bool,
+}
+
+impl Ui {
+    fn new(session: Session, options: UiOptions, to_ui: mpsc::Sender<UiEvent>) -> Ui {
+        let mut app = App::for_mission(session.mission());
+        app.speed = options.speed;
+        if let Some(name) = session.drive().robot_name() {
+            app = app.on_robot(name);
+            app.continuing = session.drive().continues();
         }
-        if run.is_none()
-            && (app.go || app.real_robot.is_none())
-            && let Some((drive, mission, config, journal)) = waiting.take()
-        {
-            let to_ui = to_ui.clone();
-            run = Some(drive.start(mission, config, journal, live_options, move |update| {
-                let _ = to_ui.send(UiEvent::Run(update));
-            }));
-        }
-        // Finished, never started, or its thread gone (a panic: its vehicle was dropped, so a
-        // real robot's last command was a stop).
-        let over = finished.is_some() || run.as_ref().is_none_or(LiveRun::is_finished);
-        if app.quit && over {
-            break;
-        }
-        // A real robot not yet started: its link and localisation as they are now, for the
-        // operator deciding whether to start it (refreshed twice a second, or on each key).
-        if let Some((Drive::Robot { vehicle, .. }, ..)) = &mut waiting {
-            // A stop now and then (never faster than 5 a second, whatever the keys) keeps the
-            // command link's state honest, and the robot at rest.
-            if rested.is_none_or(|at: Instant| at.elapsed() >= Duration::from_millis(200)) {
-                vehicle.rest();
-                rested = Some(Instant::now());
-            }
-            let link = vehicle.link();
-            dirty |= link != app.snapshot.link;
-            app.snapshot.link = link;
-        }
-        // Nothing to draw: block until something happens (a paused UI uses no processor).
-        let event = if waiting.is_some() && app.real_robot.is_some() {
-            match rx.recv_timeout(Duration::from_millis(500)) {
-                Ok(event) => event,
-                Err(mpsc::RecvTimeoutError::Timeout) => continue,
-                Err(mpsc::RecvTimeoutError::Disconnected) => break,
-            }
-        } else if dirty && screen {
-            match rx.recv_timeout(due.max(Duration::from_millis(1))) {
-                Ok(event) => event,
-                Err(mpsc::RecvTimeoutError::Timeout) => continue,
-                Err(mpsc::RecvTimeoutError::Disconnected) => break,
-            }
-        } else {
-            match rx.recv() {
-                Ok(event) => event,
-                Err(_) => break,
-            }
+        let live_options = LiveOptions {
+            speed: options.speed,
+            fps: options.fps,
+            after_replay: AfterReplay::Pause,
         };
+        Ui {
+            app,
+            waiting: Some(session),
+            run: None,
+            to_ui,
+            live_options,
+            frame: Duration::from_secs_f64(1.0 / options.fps.clamp(0.5, 120.0)),
+            dirty: true,
+            drawn: None,
+            rested: None,
+            finished: None,
+            signal: None,
+            screen: true,
+        }
+    }
+
+    /// The loop: draw when due, start the run when it may, keep a waiting robot at rest,
+    /// and hand each event to the app, its commands to the run; until the operator quits
+    /// a run that is over.
+    fn run(
+        &mut self,
+        terminal: &mut Terminal<CrosstermBackend<Stdout>>,
+        rx: &mpsc::Receiver<UiEvent>,
+        caught: &AtomicI32,
+    ) {
+        loop {
+            let due = self.draw_if_due(terminal);
+            self.start_if_go();
+            // Finished, never started, or its thread gone (a panic: its vehicle was
+            // dropped, so a real robot's last command was a stop).
+            let over =
+                self.finished.is_some() || self.run.as_ref().is_none_or(LiveRun::is_finished);
+            if self.app.quit && over {
+                break;
+            }
+            self.rest_waiting_robot();
+            let event = match self.next_event(rx, due) {
+                Next::Event(event) => event,
+                Next::Again => continue,
+                Next::Gone => break,
+            };
+            self.take(event, caught);
+        }
+    }
+
+    /// Draws if something changed and a frame is due; how long until one is.
+    fn draw_if_due(&mut self, terminal: &mut Terminal<CrosstermBackend<Stdout>>) -> Duration {
+        let due = self.drawn.map_or(Duration::ZERO, |at| self.frame.saturating_sub(at.elapsed()));
+        if self.dirty && due.is_zero() && self.screen {
+            // A terminal that went away (a hangup) stops the drawing, not the run.
+            self.screen = terminal.draw(|f| f.render_widget(&self.app, f.area())).is_ok();
+            self.drawn = Some(Instant::now());
+            self.dirty = false;
+        }
+        due
+    }
+
+    /// Starts the waiting run: at once on the simulator, on a real robot at the go.
+    fn start_if_go(&mut self) {
+        if self.run.is_some() || !(self.app.go || self.app.real_robot.is_none()) {
+            return;
+        }
+        let Some(session) = self.waiting.take() else { return };
+        let to_ui = self.to_ui.clone();
+        self.run = Some(session.start(mpsc::channel(), self.live_options, move |update| {
+            let _ = to_ui.send(UiEvent::Run(update));
+        }));
+    }
+
+    /// A real robot not yet started: its link and localisation as they are now, for the
+    /// operator deciding whether to start it, and a stop now and then (never faster than 5
+    /// a second, whatever the keys), which keeps the command link's state honest and the
+    /// robot at rest.
+    fn rest_waiting_robot(&mut self) {
+        let Some(vehicle) = self.waiting.as_mut().and_then(|s| s.drive_mut().vehicle_mut()) else {
+            return;
+        };
+        if self.rested.is_none_or(|at: Instant| at.elapsed() >= Duration::from_millis(200)) {
+            vehicle.rest();
+            self.rested = Some(Instant::now());
+        }
+        let link = vehicle.link();
+        self.dirty |= link != self.app.snapshot.link;
+        self.app.snapshot.link = link;
+    }
+
+    /// The next event; with nothing to draw it blocks until something happens (a paused UI
+    /// uses no processor), a waiting robot's panel is refreshed twice a second.
+    fn next_event(&self, rx: &mpsc::Receiver<UiEvent>, due: Duration) -> Next {
+        let wait = if self.waiting.is_some() && self.app.real_robot.is_some() {
+            Some(Duration::from_millis(500))
+        } else if self.dirty && self.screen {
+            Some(due.max(Duration::from_millis(1)))
+        } else {
+            None
+        };
+        match wait {
+            Some(wait) => match rx.recv_timeout(wait) {
+                Ok(event) => Next::Event(event),
+                Err(mpsc::RecvTimeoutError::Timeout) => Next::Again,
+                Err(mpsc::RecvTimeoutError::Disconnected) => Next::Gone,
+            },
+            None => rx.recv().map_or(Next::Gone, Next::Event),
+        }
+    }
+
+    /// Hands `event` to the app and its commands to the run.
+    fn take(&mut self, event: UiEvent, caught: &AtomicI32) {
         match &event {
-            UiEvent::Run(Update::Finished(f)) => finished = Some(f.journal_error.clone()),
+            UiEvent::Run(Update::Finished(f)) => self.finished = Some(f.journal_error.clone()),
             UiEvent::Signal(why) => {
-                signal = Some(caught.load(Ordering::SeqCst));
+                self.signal = Some(caught.load(Ordering::SeqCst));
                 if *why == Detach::Hangup {
-                    screen = false;
+                    self.screen = false;
                 }
             }
             _ => {}
         }
-        for command in app.update(event) {
-            if let Some(run) = &run {
+        for command in self.app.update(event) {
+            if let Some(run) = &self.run {
                 run.send(command);
             }
         }
-        dirty = true;
+        self.dirty = true;
     }
-    drop(guard);
-    watcher.close();
-    let started = run.is_some();
-    let report = run.and_then(LiveRun::join);
-    Ok(UiOutcome { report, started, journal_error: finished.flatten(), signal })
+
+    /// How the UI ended.
+    fn outcome(self) -> UiOutcome {
+        let started = self.run.is_some();
+        let report = self.run.and_then(LiveRun::join);
+        UiOutcome { report, started, journal_error: self.finished.flatten(), signal: self.signal }
+    }
+}
+
+/// What the loop does next.
+enum Next {
+    Event(UiEvent),
+    /// Nothing came in time: round the loop again.
+    Again,
+    /// Every sender is gone.
+    Gone,
 }
