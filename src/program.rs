@@ -451,34 +451,34 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
     let mut end = from;
     for leg in &plan.legs {
         match *leg {
-            Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading } => {
+            Leg::Drive { lane, from_y_m, to_y_m, heading } => {
                 let forward = leg.action()[1] == 0;
-                let length_m = (to_y - from_y).abs();
+                let length_m = (to_y_m - from_y_m).abs();
                 let direction = if forward { Direction::Forward } else { Direction::Reverse };
                 phases.push(Phase::FollowLane {
                     lane,
-                    from_y_m: from_y,
-                    to_y_m: to_y,
+                    from_y_m,
+                    to_y_m,
                     heading,
                     direction,
                     length_m,
                     duration_s: leg.time_s(robot, field.row_spacing_m()),
                 });
-                end = LanePose { lane, y_m: to_y, heading };
+                end = LanePose { lane, y_m: to_y_m, heading };
             }
-            Leg::Cross { y_m: y, from_lane, to_lane, heading, ref via } => {
-                let at = if y == 0.0 {
+            Leg::Cross { y_m, from_lane, to_lane, heading, ref via } => {
+                let at = if y_m == 0.0 {
                     Crossing::Bottom
-                } else if y == field.row_length_m() {
+                } else if y_m == field.row_length_m() {
                     Crossing::Top
                 } else {
-                    Crossing::Alley(y)
+                    Crossing::Alley(y_m)
                 };
                 let length_m = leg.length_m(field.row_spacing_m());
                 let duration_s = leg.time_s(robot, field.row_spacing_m());
                 phases.push(Phase::SwitchLane {
                     at,
-                    y_m: y,
+                    y_m,
                     from_lane,
                     to_lane,
                     heading,
@@ -486,7 +486,7 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
                     length_m,
                     duration_s,
                 });
-                end = LanePose { lane: to_lane, y_m: y, heading };
+                end = LanePose { lane: to_lane, y_m, heading };
             }
         }
     }

@@ -61,18 +61,18 @@ pub(super) fn path_of(
     for (n, leg) in trip.plan.legs.iter().enumerate().skip(from) {
         let current = under_way && n == from;
         match leg {
-            Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, .. } => {
+            Leg::Drive { lane, from_y_m, to_y_m, .. } => {
                 if !current {
-                    out.push((map_x(*lane), *from_y));
+                    out.push((map_x(*lane), *from_y_m));
                 }
-                out.push((map_x(*lane), *to_y));
+                out.push((map_x(*lane), *to_y_m));
             }
-            Leg::Cross { y_m: y, from_lane, to_lane, via, .. } => {
+            Leg::Cross { y_m, from_lane, to_lane, via, .. } => {
                 if !current {
-                    out.push((map_x(*from_lane), *y));
+                    out.push((map_x(*from_lane), *y_m));
                 }
                 out.extend(via.iter().map(|c| (c.x_m / spacing_m + 0.5, c.y_m)));
-                out.push((map_x(*to_lane), *y));
+                out.push((map_x(*to_lane), *y_m));
             }
         }
     }

@@ -120,23 +120,21 @@ pub fn trip_points(trip: &Trip, mission: &Mission) -> Vec<(f64, f64)> {
     let mut path = Vec::new();
     for phase in &trip.phases {
         match phase {
-            Phase::FollowLane { lane, to_y_m: to_y, .. } => {
-                path.push((field.lane_x_m(*lane), *to_y))
-            }
-            Phase::SwitchLane { at, from_lane, to_lane, y_m: y, via, .. } => {
+            Phase::FollowLane { lane, to_y_m, .. } => path.push((field.lane_x_m(*lane), *to_y_m)),
+            Phase::SwitchLane { at, from_lane, to_lane, y_m, via, .. } => {
                 if via.is_empty() {
-                    let turn_y = match at {
+                    let turn_y_m = match at {
                         Crossing::Bottom => -clear,
                         Crossing::Top => field.row_length_m() + clear,
-                        Crossing::Alley(alley_y) => *alley_y,
+                        Crossing::Alley(alley_y_m) => *alley_y_m,
                     };
-                    if turn_y != *y {
-                        path.push((field.lane_x_m(*from_lane), turn_y));
-                        path.push((field.lane_x_m(*to_lane), turn_y));
+                    if turn_y_m != *y_m {
+                        path.push((field.lane_x_m(*from_lane), turn_y_m));
+                        path.push((field.lane_x_m(*to_lane), turn_y_m));
                     }
                 }
                 path.extend(via.iter().map(|c| (c.x_m, c.y_m)));
-                path.push((field.lane_x_m(*to_lane), *y))
+                path.push((field.lane_x_m(*to_lane), *y_m))
             }
             Phase::Sample { .. } => {}
         }

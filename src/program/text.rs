@@ -10,12 +10,12 @@ use crate::units::{duration, metres};
 /// A phase in a few words, for a status line: `follow lane 12 to 45.2 m, reverse`.
 pub fn phase_brief(phase: &Phase) -> String {
     match phase {
-        Phase::FollowLane { lane, to_y_m: to_y, direction, .. } => {
+        Phase::FollowLane { lane, to_y_m, direction, .. } => {
             let way = match direction {
                 Direction::Forward => "forward",
                 Direction::Reverse => "reverse",
             };
-            format!("follow lane {lane} to {to_y:.1} m, {way}")
+            format!("follow lane {lane} to {to_y_m:.1} m, {way}")
         }
         Phase::SwitchLane { at, from_lane, to_lane, .. } => {
             let place = place(at);
@@ -25,7 +25,7 @@ pub fn phase_brief(phase: &Phase) -> String {
                 format!("switch {place} to lane {to_lane}")
             }
         }
-        Phase::Sample { row, y_m: y, .. } => format!("sample row {row} at {y:.1} m"),
+        Phase::Sample { row, y_m, .. } => format!("sample row {row} at {y_m:.1} m"),
     }
 }
 
@@ -33,9 +33,9 @@ pub fn phase_brief(phase: &Phase) -> String {
 /// the top row end`, `turned around in the alley at 15 m`, `at the sample, row 3 at 12.0 m,`.
 pub fn phase_done(phase: &Phase) -> String {
     match phase {
-        Phase::FollowLane { lane, to_y_m: to_y, direction, .. } => match direction {
-            Direction::Forward => format!("drove lane {lane} to {to_y:.1} m"),
-            Direction::Reverse => format!("backed along lane {lane} to {to_y:.1} m"),
+        Phase::FollowLane { lane, to_y_m, direction, .. } => match direction {
+            Direction::Forward => format!("drove lane {lane} to {to_y_m:.1} m"),
+            Direction::Reverse => format!("backed along lane {lane} to {to_y_m:.1} m"),
         },
         Phase::SwitchLane { at, from_lane, to_lane, .. } => {
             let place = place(at);
@@ -45,7 +45,7 @@ pub fn phase_done(phase: &Phase) -> String {
                 format!("switched from lane {from_lane} to lane {to_lane} {place}")
             }
         }
-        Phase::Sample { row, y_m: y, .. } => format!("at the sample, row {row} at {y:.1} m,"),
+        Phase::Sample { row, y_m, .. } => format!("at the sample, row {row} at {y_m:.1} m,"),
     }
 }
 
@@ -75,21 +75,13 @@ fn place(at: &Crossing) -> String {
 
 fn phase_line(phase: &Phase) -> String {
     match phase {
-        Phase::FollowLane {
-            lane,
-            from_y_m: from_y,
-            to_y_m: to_y,
-            heading,
-            direction,
-            length_m,
-            duration_s,
-        } => {
+        Phase::FollowLane { lane, from_y_m, to_y_m, heading, direction, length_m, duration_s } => {
             let way = match direction {
                 Direction::Forward => "forward",
                 Direction::Reverse => "reverse",
             };
             format!(
-                "follow lane {lane} from {from_y} m to {to_y} m, facing {}, {way}  [MPC]  {length_m:.1} m, {}",
+                "follow lane {lane} from {from_y_m} m to {to_y_m} m, facing {}, {way}  [MPC]  {length_m:.1} m, {}",
                 heading.name(),
                 duration(*duration_s)
             )
@@ -112,9 +104,9 @@ fn phase_line(phase: &Phase) -> String {
                 duration(*duration_s)
             )
         }
-        Phase::Sample { row, y_m: y, label, dwell_s, .. } => {
+        Phase::Sample { row, y_m, label, dwell_s, .. } => {
             let label = label.as_ref().map(|l| format!(" \"{l}\"")).unwrap_or_default();
-            format!("sample row {row} at {y} m{label}  [arm]  {}", duration(*dwell_s))
+            format!("sample row {row} at {y_m} m{label}  [arm]  {}", duration(*dwell_s))
         }
     }
 }

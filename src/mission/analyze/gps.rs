@@ -91,17 +91,14 @@ impl Analyzer<'_> {
     /// A GPS y clamped onto the rows and rounded to the millimetre; an error when it lies beyond a row end by more than
     /// the GPS tolerance.
     pub(super) fn y_near_rows(&mut self, y: f64, span: Span, field: &Field) -> Option<f64> {
-        let length = field.row_length_m();
+        let length_m = field.row_length_m();
         let tolerance = GPS_ERROR_SHARE * field.row_spacing_m();
-        if y < -tolerance || y > length + tolerance {
-            self.error(
-                span,
-                K::OutsideRows { y, field: field.name().to_string(), length_m: length },
-            );
+        if y < -tolerance || y > length_m + tolerance {
+            self.error(span, K::OutsideRows { y, field: field.name().to_string(), length_m });
             return None;
         }
         // GPS is good to about 2 cm; keep millimetres so plans do not show float noise.
-        Some(((y * 1000.0).round() / 1000.0).clamp(0.0, length))
+        Some(((y * 1000.0).round() / 1000.0).clamp(0.0, length_m))
     }
 }
 

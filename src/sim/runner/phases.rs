@@ -36,24 +36,24 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         ((5.0 * length_m / slowest + 120.0) / self.config.control.dt_s) as usize
     }
 
-    /// Follows the lane to `to_y` by MPC, braking into the stop; a pause brakes to rest in
+    /// Follows the lane to `to_y_m` by MPC, braking into the stop; a pause brakes to rest in
     /// the lane and waits, a skip, replan or detach leaves the phase there.
     pub(super) fn follow_lane(
         &mut self,
         lane: u32,
-        to_y: f64,
+        to_y_m: f64,
         up: bool,
         forward: bool,
         stats: &mut PhaseStats,
     ) {
         let c = self.config.control;
-        let lane_x = self.mission.field.lane_x_m(lane);
-        let follower = LaneFollower::new(lane_x, to_y, up, forward);
-        let face = follower.facing_yaw();
+        let lane_x_m = self.mission.field.lane_x_m(lane);
+        let follower = LaneFollower::new(lane_x_m, to_y_m, up, forward);
+        let facing_yaw_rad = follower.facing_yaw();
         self.s.drive.facing_up = up;
-        self.s.drive.following = Some(Following { lane_x_m: lane_x, facing_yaw_rad: face });
+        self.s.drive.following = Some(Following { lane_x_m, facing_yaw_rad });
         let start = self.vehicle.true_pose();
-        let mut budget = self.step_budget((to_y - start.y_m).abs());
+        let mut budget = self.step_budget((to_y_m - start.y_m).abs());
         loop {
             let mut arrived = true;
             while budget > 0 {
@@ -71,9 +71,9 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                     };
                 self.step(command, stats, false);
                 let truth = self.vehicle.true_pose();
-                let xte = (truth.x_m - lane_x).abs();
+                let xte = (truth.x_m - lane_x_m).abs();
                 self.s.measure.xte_now_m = xte;
-                stats.lane_step(xte, wrap(truth.yaw_rad - face).abs());
+                stats.lane_step(xte, wrap(truth.yaw_rad - facing_yaw_rad).abs());
                 let p = self.s.op.pending;
                 if p.pause || p.leaves_trip() {
                     arrived = false;
@@ -199,27 +199,27 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// a real robot's arm); a robot that does not stand right dwells without sampling.
     /// Returns the result and whether it failed because of where the robot stood.
     fn attempt(&mut self, trip: &Trip, site: &SampleAt<'_>) -> (Result<(), String>, bool) {
-        let SampleAt { index, label, row, y_m: y, dwell_s } = *site;
+        let SampleAt { index, label, row, y_m, dwell_s } = *site;
         let pose = self.vehicle.true_pose();
         let field = &self.mission.field;
-        let lane_x = field.lane_x_m(trip.end.lane);
-        let tol = self.config.sample_tol_m;
+        let lane_x_m = field.lane_x_m(trip.end.lane);
+        let tol_m = self.config.sample_tol_m;
         let heading = wrap(pose.yaw_rad - facing_yaw(trip.end.heading == Heading::Up)).abs();
-        let reach = self.mission.robot.arm_reach_m;
-        let stop = if (pose.y_m - y).abs() > tol {
+        let reach_m = self.mission.robot.arm_reach_m;
+        let stop = if (pose.y_m - y_m).abs() > tol_m {
             Err(format!(
-                "stopped {:.3} m from the sample's y (tolerance {tol} m)",
-                (pose.y_m - y).abs()
+                "stopped {:.3} m from the sample's y (tolerance {tol_m} m)",
+                (pose.y_m - y_m).abs()
             ))
-        } else if (pose.x_m - lane_x).abs() > tol {
+        } else if (pose.x_m - lane_x_m).abs() > tol_m {
             Err(format!(
-                "stopped {:.3} m off lane {}'s centre (tolerance {tol} m)",
-                (pose.x_m - lane_x).abs(),
+                "stopped {:.3} m off lane {}'s centre (tolerance {tol_m} m)",
+                (pose.x_m - lane_x_m).abs(),
                 trip.end.lane
             ))
-        } else if (pose.x_m - field.row_x_m(row)).abs() > reach {
+        } else if (pose.x_m - field.row_x_m(row)).abs() > reach_m {
             let d = (pose.x_m - field.row_x_m(row)).abs();
-            Err(format!("row {row} is {d:.2} m away, beyond the arm's reach of {reach} m"))
+            Err(format!("row {row} is {d:.2} m away, beyond the arm's reach of {reach_m} m"))
         } else if heading > 10.0_f64.to_radians() {
             Err(format!(
                 "stopped {:.1} deg askew; the row is not on the arm's side",
@@ -244,7 +244,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         match stop {
             Ok(()) => {
                 let pose_in_field = self.vehicle.true_pose();
-                let site = SampleSite { index, label, row, y_m: y, pose_in_field };
+                let site = SampleSite { index, label, row, y_m, pose_in_field };
                 (self.vehicle.sample(&site, dwell_s), false)
             }
             Err(why) => {
