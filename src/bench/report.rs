@@ -16,9 +16,19 @@ fn num(x: f64, decimals: usize) -> String {
     if x.is_nan() { "-".into() } else { format!("{x:.decimals$}") }
 }
 
-/// Renders a report for a person.
+/// Renders a report for a person: the planners' table with its notes, the paper's figures,
+/// hybrid-astar by grid resolution, and astar's scaling.
 pub fn render_text(report: &Report) -> String {
     let mut out = String::new();
+    planners_table(&mut out, report);
+    paper_table(&mut out);
+    hybrid_table(&mut out, report);
+    scaling_table(&mut out, report);
+    out
+}
+
+/// The header, a row per planner, and which planners ran fewer queries or made invalid plans.
+fn planners_table(out: &mut String, report: &Report) {
     let _ = writeln!(
         out,
         "furrow bench: field {} ({} rows), {} queries ({})\n",
@@ -72,10 +82,19 @@ pub fn render_text(report: &Report) -> String {
             let _ = writeln!(out, "  {v}");
         }
     }
+}
+
+/// The paper's Table 1, for comparison.
+fn paper_table(out: &mut String) {
     let _ = writeln!(out, "\nthe paper (Table 1, 10,000 queries on 65 rows; its own machine):");
     for (name, us, success) in PAPER {
         let _ = writeln!(out, "{name:<10} {us:>9} us mean, {success} success");
     }
+}
+
+/// hybrid-astar by grid resolution (when it ran), and the runs whose paths had a pose the
+/// exact check refuses.
+fn hybrid_table(out: &mut String, report: &Report) {
     if !report.hybrid.is_empty() {
         let _ = writeln!(
             out,
@@ -125,6 +144,10 @@ pub fn render_text(report: &Report) -> String {
             h.field, h.search, h.resolution_m, h.bad_poses
         );
     }
+}
+
+/// astar on the synthetic wide fields (when it ran).
+fn scaling_table(out: &mut String, report: &Report) {
     if !report.scaling.is_empty() {
         let _ = writeln!(out, "\nastar scaling (2.38 m rows, 207 m long, a 2 m alley every 50 m):");
         let _ = writeln!(
@@ -156,5 +179,4 @@ pub fn render_text(report: &Report) -> String {
             );
         }
     }
-    out
 }

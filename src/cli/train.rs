@@ -2,14 +2,19 @@
 //! curriculum, with a progress bar, a CSV log, a checkpoint per stage, the learning curves,
 //! and Ctrl-C that stops at an episode's end with everything written.
 
+use std::collections::VecDeque;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::CliError;
 use super::common::Force;
 use super::common::say;
 use crate::rl::Formulation;
-use crate::rl::dqn::DqnConfig;
-use crate::rl::train::Curriculum;
+use crate::rl::curves;
+use crate::rl::dqn::{DqnConfig, EpisodeLog};
+use crate::rl::train::{Curriculum, Run, TrainError, save};
 
 /// The arguments of `furrow train`.
 #[derive(clap::Args, Debug)]
@@ -97,7 +102,15 @@ pub fn train(args: TrainArgs) -> Result<(), CliError> {
     )
 }
 
-/// The curriculum with a progress bar, a CSV log, a checkpoint per stage.
+/// Every failure of training exits 1, as `--help` says: the plot's too (not 4, as other
+/// outputs).
+fn fail(e: &dyn std::fmt::Display) -> CliError {
+    CliError::Train(e.to_string())
+}
+
+/// The curriculum with a progress bar, a CSV log, a checkpoint per stage: the outputs
+/// checked, the run started (or resumed), trained with its progress shown, then the log
+/// flushed, the outcome said and the curves drawn.
 fn train_curriculum(
     config: DqnConfig,
     curriculum: Curriculum,
@@ -106,10 +119,59 @@ fn train_curriculum(
     plot: Option<(&Path, bool)>,
     resume: Option<&Path>,
 ) -> Result<(), CliError> {
-    use crate::rl::curves;
-    use crate::rl::train::{Run, save};
-    // Every failure here exits 1, as `--help` says: the plot's too (not 4, as other outputs).
-    let fail = |e: &dyn std::fmt::Display| CliError::Train(e.to_string());
+    check_outputs(out, plot, resume)?;
+    let mut run = match resume {
+        Some(from) => Run::resume(from).map_err(|e| fail(&e))?,
+        None => Run::new(config, curriculum).map_err(|e| fail(&e))?,
+    };
+    let log_path = log.unwrap_or_else(|| out.with_extension("csv"));
+    let mut csv = curves::CsvLog::open(&log_path)
+        .map_err(|e| fail(&format!("{}: {e}", log_path.display())))?;
+    let stages = run.checkpoint.curriculum.stages();
+    let bar = progress_bar(&run, stages.len());
+    let interrupted = catch_signals();
+    let started = std::time::Instant::now();
+    let mut progress = Progress::default();
+    let result = run.train(
+        |e| progress.episode(e, &mut csv, &bar, &stages, &interrupted),
+        |r| stage_done(r, &stages, out, &bar),
+    );
+    bar.finish_and_clear();
+    csv.flush().map_err(|e| fail(&e))?;
+    if let Some(e) = progress.write_error {
+        return Err(fail(&format!("{}: {e}", log_path.display())));
+    }
+    let stopped = matches!(result, Err(crate::rl::train::TrainError::Interrupted { .. }));
+    if !stopped {
+        result.map_err(|e| fail(&e))?;
+    }
+    if stopped {
+        say(&format!(
+            "interrupted after {} steps; log {}; the checkpoint is the last finished stage's ({}); go on with --resume {}",
+            run.trainer.steps(),
+            log_path.display(),
+            out.display(),
+            out.display()
+        ));
+        draw_curves(plot, &log_path, out, progress.episodes)?;
+        return Err(CliError::Signal(130));
+    }
+    say(&format!(
+        "trained {} steps in {:.0} s; checkpoint {}, log {}",
+        run.trainer.steps(),
+        started.elapsed().as_secs_f64(),
+        out.display(),
+        log_path.display()
+    ));
+    draw_curves(plot, &log_path, out, progress.episodes)
+}
+
+/// Refuses to overwrite a checkpoint other than the one resumed, and checks the plot's file.
+fn check_outputs(
+    out: &Path,
+    plot: Option<(&Path, bool)>,
+    resume: Option<&Path>,
+) -> Result<(), CliError> {
     if resume != Some(out) && (out.exists() || crate::rl::train::sidecar(out).exists()) {
         return Err(fail(&format!(
             "{} exists; resume it with --resume {0} or choose another --out",
@@ -119,15 +181,12 @@ fn train_curriculum(
     if let Some((plot, force)) = plot {
         crate::files::check_output(plot, &[out], force).map_err(|e| fail(&e))?;
     }
-    let mut run = match resume {
-        Some(from) => Run::resume(from).map_err(|e| fail(&e))?,
-        None => Run::new(config, curriculum).map_err(|e| fail(&e))?,
-    };
-    let log_path = log.unwrap_or_else(|| out.with_extension("csv"));
-    let mut csv = curves::CsvLog::open(&log_path)
-        .map_err(|e| fail(&format!("{}: {e}", log_path.display())))?;
-    let stages = run.checkpoint.curriculum.stages();
-    let total = (stages.len() * run.checkpoint.curriculum.stage_steps) as u64;
+    Ok(())
+}
+
+/// The progress bar over every stage's steps, at the run's steps so far.
+fn progress_bar(run: &Run, stages: usize) -> indicatif::ProgressBar {
+    let total = (stages * run.checkpoint.curriculum.stage_steps) as u64;
     let bar = indicatif::ProgressBar::new(total);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -140,105 +199,111 @@ fn train_curriculum(
         .progress_chars("=> "),
     );
     bar.set_position(run.trainer.steps() as u64);
-    // Ctrl-C (or SIGTERM) stops at the next episode's end, so the log is flushed and the
-    // curves drawn for what was learnt; the checkpoint is the last finished stage's.
-    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    bar
+}
+
+/// Ctrl-C (or SIGTERM) stops at the next episode's end, so the log is flushed and the curves
+/// drawn for what was learnt; the checkpoint is the last finished stage's. The flag the
+/// signals set.
+fn catch_signals() -> Arc<AtomicBool> {
+    let interrupted = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         if let Err(e) = signal_hook::flag::register(signal, interrupted.clone()) {
             err_line!("warning: signals cannot be caught ({e}); Ctrl-C ends training at once");
         }
     }
-    let started = std::time::Instant::now();
-    let mut recent = std::collections::VecDeque::new();
-    let mut episodes = Vec::new();
-    let mut write_error = None;
-    let result = run.train(
-        |e| {
-            if let Err(err) = csv.write(e) {
-                write_error.get_or_insert(err);
-            }
-            recent.push_back((e.success, e.reward));
-            if recent.len() > 100 {
-                recent.pop_front();
-            }
-            let n = recent.len() as f64;
-            let ok = recent.iter().filter(|(s, _)| *s).count() as f64 / n;
-            let reward = recent.iter().map(|(_, r)| f64::from(*r)).sum::<f64>() / n;
-            bar.set_position(e.total_steps as u64);
-            let stage = stages.iter().position(|&r| r == e.rows).map_or(0, |i| i + 1);
-            bar.set_message(format!(
-                "stage {stage}/{}: {} rows, eps {:.2}, success {:.0}%, reward {reward:.1}",
-                stages.len(),
-                e.rows,
-                e.epsilon,
-                100.0 * ok
-            ));
-            episodes.push(*e);
-            if interrupted.load(std::sync::atomic::Ordering::Relaxed) {
-                std::ops::ControlFlow::Break(())
-            } else {
-                std::ops::ControlFlow::Continue(())
-            }
-        },
-        |r| {
-            save(&r.trainer, &r.checkpoint, out)?;
-            let rows = stages[r.checkpoint.stage - 1];
-            let env = crate::rl::EnvConfig::new(rows);
-            let greedy = crate::rl::dqn::evaluate(&r.trainer.agent, env, 500, 1 << 40)?;
-            let line = format!(
-                "stage {} of {} done ({rows} rows): greedy success {:.1}% on 500 episodes; checkpoint {}",
-                r.checkpoint.stage,
-                stages.len(),
-                100.0 * greedy,
-                out.display()
-            );
-            // A hidden bar (no terminal) drops its println; logs keep the line.
-            if bar.is_hidden() {
-                err_line!("{line}");
-            } else {
-                bar.println(line);
-            }
-            Ok(())
-        },
-    );
-    bar.finish_and_clear();
-    csv.flush().map_err(|e| fail(&e))?;
-    if let Some(e) = write_error {
-        return Err(fail(&format!("{}: {e}", log_path.display())));
-    }
-    let stopped = matches!(result, Err(crate::rl::train::TrainError::Interrupted { .. }));
-    if !stopped {
-        result.map_err(|e| fail(&e))?;
-    }
-    let draw = |episodes: Vec<crate::rl::dqn::EpisodeLog>| -> Result<(), CliError> {
-        if let Some((plot, force)) = plot {
-            // The whole run's curves, earlier stages of a resumed run included.
-            let all = curves::read_csv(&log_path).unwrap_or(episodes);
-            let svg = curves::plot_svg(&all).map_err(|e| fail(&e))?;
-            let inputs = [out, log_path.as_path()];
-            crate::files::write_output(plot, svg.as_bytes(), &inputs, force)
-                .map_err(|e| fail(&e))?;
-            say(&format!("curves: {}", plot.display()));
+    interrupted
+}
+
+/// What training has shown so far: the last 100 episodes' outcomes for the bar, every
+/// episode for the curves, and the log's first write error.
+#[derive(Default)]
+struct Progress {
+    recent: VecDeque<(bool, f32)>,
+    episodes: Vec<EpisodeLog>,
+    write_error: Option<std::io::Error>,
+}
+
+impl Progress {
+    /// One episode ended: logged, shown on the bar, kept; training stops if a signal came.
+    fn episode(
+        &mut self,
+        e: &EpisodeLog,
+        csv: &mut curves::CsvLog,
+        bar: &indicatif::ProgressBar,
+        stages: &[u32],
+        interrupted: &AtomicBool,
+    ) -> ControlFlow<()> {
+        if let Err(err) = csv.write(e) {
+            self.write_error.get_or_insert(err);
         }
-        Ok(())
-    };
-    if stopped {
-        say(&format!(
-            "interrupted after {} steps; log {}; the checkpoint is the last finished stage's ({}); go on with --resume {}",
-            run.trainer.steps(),
-            log_path.display(),
-            out.display(),
-            out.display()
+        let recent = &mut self.recent;
+        recent.push_back((e.success, e.reward));
+        if recent.len() > 100 {
+            recent.pop_front();
+        }
+        let n = recent.len() as f64;
+        let ok = recent.iter().filter(|(s, _)| *s).count() as f64 / n;
+        let reward = recent.iter().map(|(_, r)| f64::from(*r)).sum::<f64>() / n;
+        bar.set_position(e.total_steps as u64);
+        let stage = stages.iter().position(|&r| r == e.rows).map_or(0, |i| i + 1);
+        bar.set_message(format!(
+            "stage {stage}/{}: {} rows, eps {:.2}, success {:.0}%, reward {reward:.1}",
+            stages.len(),
+            e.rows,
+            e.epsilon,
+            100.0 * ok
         ));
-        draw(episodes)?;
-        return Err(CliError::Signal(130));
+        self.episodes.push(*e);
+        if interrupted.load(Ordering::Relaxed) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     }
-    say(&format!(
-        "trained {} steps in {:.0} s; checkpoint {}, log {}",
-        run.trainer.steps(),
-        started.elapsed().as_secs_f64(),
-        out.display(),
-        log_path.display()
-    ));
-    draw(episodes)
+}
+
+/// One stage finished: its checkpoint saved, its greedy success measured and said.
+fn stage_done(
+    r: &Run,
+    stages: &[u32],
+    out: &Path,
+    bar: &indicatif::ProgressBar,
+) -> Result<(), TrainError> {
+    save(&r.trainer, &r.checkpoint, out)?;
+    let rows = stages[r.checkpoint.stage - 1];
+    let env = crate::rl::EnvConfig::new(rows);
+    let greedy = crate::rl::dqn::evaluate(&r.trainer.agent, env, 500, 1 << 40)?;
+    let line = format!(
+        "stage {} of {} done ({rows} rows): greedy success {:.1}% on 500 episodes; checkpoint {}",
+        r.checkpoint.stage,
+        stages.len(),
+        100.0 * greedy,
+        out.display()
+    );
+    // A hidden bar (no terminal) drops its println; logs keep the line.
+    if bar.is_hidden() {
+        err_line!("{line}");
+    } else {
+        bar.println(line);
+    }
+    Ok(())
+}
+
+/// The learning curves, if asked for: the whole run's (earlier stages of a resumed run
+/// included, from the log), else the episodes of this one.
+fn draw_curves(
+    plot: Option<(&Path, bool)>,
+    log_path: &Path,
+    out: &Path,
+    episodes: Vec<EpisodeLog>,
+) -> Result<(), CliError> {
+    if let Some((plot, force)) = plot {
+        let all = curves::read_csv(log_path).unwrap_or(episodes);
+        let svg = curves::plot_svg(&all).map_err(|e| fail(&e))?;
+        let inputs = [out, log_path];
+        crate::files::write_output(plot, svg.as_bytes(), &inputs, force).map_err(|e| fail(&e))?;
+        say(&format!("curves: {}", plot.display()));
+    }
+    Ok(())
 }

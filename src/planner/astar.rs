@@ -183,6 +183,8 @@ impl Planner for Astar {
         if self.time.is_some() { Cost::Time } else { Cost::Length }
     }
 
+    /// Checks the query, then searches the time graph (built by [`Astar::fastest`]) or the
+    /// lane graph in metres.
     fn plan_to(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
         let f = &self.field;
         super::query::check_pose(f, start, "start")?;
@@ -193,155 +195,256 @@ impl Planner for Astar {
         if let Some(graph) = &self.time {
             return self.plan_fastest(graph, start, dest).ok_or_else(|| self.unreachable(dest));
         }
-        let s = f.row_spacing_m();
-        let crossings = f.crossings_y_m();
-        let goal_y = dest.y();
-        let states = dest.end_states(f);
-        let goal_lanes: Vec<(u32, Heading)> = states.iter().flatten().copied().collect();
-        let (start_below, start_above) = bracket(crossings, start.y_m);
-        let (goal_below, goal_above) = bracket(crossings, goal_y);
-        let lateral = |a: u32, b: u32| f64::from(a.abs_diff(b)) * s;
+        self.plan_shortest(start, dest)
+    }
+}
 
-        let headlands = &self.headlands;
-        let open = headlands.is_open();
-        let successors = |node: &Node| {
-            let mut out: Vec<(Node, Metres)> = Vec::with_capacity(6);
-            let mut push = |node: Node, cost: f64| out.push((node, OrderedFloat(cost)));
-            match *node {
-                Node::Start => {
-                    for &(lane, heading) in &goal_lanes {
-                        if lane == start.lane
-                            && heading == start.heading
-                            && !f.drive_blocked(lane, start.y_m, goal_y)
-                        {
-                            push(Node::Goal { lane }, (start.y_m - goal_y).abs());
-                        }
-                    }
-                    let levels =
-                        [Some(start_below), (start_above != start_below).then_some(start_above)];
-                    for level in levels.into_iter().flatten() {
-                        let y = crossings[level];
-                        if !f.drive_blocked(start.lane, start.y_m, y) {
-                            let at = Node::At {
-                                lane: start.lane,
-                                level: level as u32,
-                                heading: start.heading,
-                            };
-                            push(at, (start.y_m - y).abs());
-                        }
-                    }
-                }
-                Node::At { lane, level, heading } => {
-                    let level = level as usize;
-                    let y = crossings[level];
-                    if level == goal_below || level == goal_above {
-                        for &(g, gh) in &goal_lanes {
-                            let stays = g == lane && gh == heading;
-                            if !f.drive_blocked(g, y, goal_y)
-                                && (stays || headlands.can_switch(f, y, lane, g))
-                            {
-                                push(Node::Goal { lane: g }, lateral(lane, g) + (y - goal_y).abs());
-                            }
-                        }
-                    }
-                    // The segment below this crossing, then the one above.
-                    let neighbours = [
-                        level.checked_sub(1).map(|to| (to, to)),
-                        (level + 1 < crossings.len()).then_some((level, level + 1)),
-                    ];
-                    let here = headlands.class_of(f, y, lane);
-                    for (segment, to) in neighbours.into_iter().flatten() {
-                        let rise = (crossings[to] - y).abs();
-                        let way = if to > level { Heading::Up } else { Heading::Down };
-                        let mut go = |m: u32| {
-                            if m == NONE {
-                                return;
-                            }
-                            let at = |heading| Node::At { lane: m, level: to as u32, heading };
-                            // The heading after a switch is free; facing the way of travel
-                            // serves unless the next crossing forbids turning in lane `m`,
-                            // when arriving the other way round may be the only way.
-                            let pinned = !open && headlands.class_of(f, crossings[to], m).sealed;
-                            if m != lane {
-                                push(at(way), lateral(lane, m) + rise);
-                                if pinned {
-                                    push(at(way.flip()), lateral(lane, m) + rise);
-                                }
-                                return;
-                            }
-                            push(at(heading), rise);
-                            if pinned && !here.sealed {
-                                push(at(heading.flip()), rise);
-                            }
-                        };
-                        if open {
-                            // One class everywhere: the nearest open lane on each side.
-                            let [below, above] = self.open_lanes(segment, lane);
-                            go(below);
-                            if above != below {
-                                go(above);
-                            }
-                            continue;
-                        }
-                        // Lanes this crossing can switch to, by the class each belongs to at
-                        // the next crossing: the nearest open one per class on each side.
-                        let (first, last) =
-                            if here.sealed { (lane, lane) } else { (here.first, here.last) };
-                        for next in headlands.classes(f, crossings[to]) {
-                            let (lo, hi) = (next.first.max(first), next.last.min(last));
-                            if lo > hi {
-                                continue;
-                            }
-                            let [below, above] = self.open_within(segment, lane, lo, hi);
-                            go(below);
-                            if above != below {
-                                go(above);
-                            }
-                        }
-                    }
-                }
-                Node::Goal { .. } => {}
-            }
-            out
-        };
-
-        let heuristic = |node: &Node| {
-            OrderedFloat(match *node {
-                Node::At { lane, level, .. } => {
-                    let dy = (crossings[level as usize] - goal_y).abs();
-                    goal_lanes
-                        .iter()
-                        .map(|&(g, _)| lateral(lane, g) + dy)
-                        .fold(f64::INFINITY, f64::min)
-                }
-                Node::Start | Node::Goal { .. } => 0.0,
-            })
-        };
-
-        let Some((path, _cost)) =
-            astar(&Node::Start, successors, heuristic, |n| matches!(n, Node::Goal { .. }))
-        else {
+impl Astar {
+    /// The shortest plan from `start` to `dest`: A* over the lane graph, then the path's
+    /// nodes as legs.
+    fn plan_shortest(&self, start: LanePose, dest: Destination) -> Result<Plan, PlanError> {
+        let search = LengthSearch::new(self, start, dest);
+        let Some((path, _cost)) = astar(
+            &Node::Start,
+            |node| search.successors(node),
+            |node| search.heuristic(node),
+            |node| matches!(node, Node::Goal { .. }),
+        ) else {
             return Err(self.unreachable(dest));
         };
+        Ok(search.plan_along(path))
+    }
+}
 
-        let mut plan = PlanBuilder::new(start, s);
+/// The edges out of a node, with their metres.
+type Edges = Vec<(Node, Metres)>;
+
+fn push(out: &mut Edges, node: Node, cost_m: f64) {
+    out.push((node, OrderedFloat(cost_m)));
+}
+
+/// One search in metres: what the successors, the heuristic and the plan read of the query.
+struct LengthSearch<'a> {
+    astar: &'a Astar,
+    start: LanePose,
+    goal_y_m: f64,
+    /// The lanes that reach the goal, each with the heading it is reached facing.
+    goal_lanes: Vec<(u32, Heading)>,
+    crossings_y_m: &'a [f64],
+    /// The crossings just below and above the start's y and the goal's (one, twice, where it
+    /// stands on a crossing).
+    start_levels: (usize, usize),
+    goal_levels: (usize, usize),
+    spacing_m: f64,
+    /// No headland obstacle divides a crossing: one class of lanes everywhere.
+    open: bool,
+}
+
+/// A step from a crossing to the next one up or down, through segment `segment`.
+#[derive(Clone, Copy)]
+struct Hop {
+    lane: u32,
+    heading: Heading,
+    segment: usize,
+    to: usize,
+    /// The way of travel.
+    way: Heading,
+    rise_m: f64,
+    /// The robot cannot turn out of its lane at the crossing it leaves.
+    sealed_here: bool,
+}
+
+impl<'a> LengthSearch<'a> {
+    fn new(astar: &'a Astar, start: LanePose, dest: Destination) -> Self {
+        let f = &astar.field;
+        let crossings_y_m = f.crossings_y_m();
+        let goal_y_m = dest.y();
+        let goal_lanes = dest.end_states(f).iter().flatten().copied().collect();
+        LengthSearch {
+            astar,
+            start,
+            goal_y_m,
+            goal_lanes,
+            crossings_y_m,
+            start_levels: bracket(crossings_y_m, start.y_m),
+            goal_levels: bracket(crossings_y_m, goal_y_m),
+            spacing_m: f.row_spacing_m(),
+            open: astar.headlands.is_open(),
+        }
+    }
+
+    /// Metres along a crossing from lane `a` to lane `b`.
+    fn lateral_m(&self, a: u32, b: u32) -> f64 {
+        f64::from(a.abs_diff(b)) * self.spacing_m
+    }
+
+    /// Every edge out of `node` (at most six a crossing, whatever the field's width).
+    fn successors(&self, node: &Node) -> Edges {
+        let mut out: Edges = Vec::with_capacity(6);
+        match *node {
+            Node::Start => self.start_edges(&mut out),
+            Node::At { lane, level, heading } => {
+                let level = level as usize;
+                self.goal_edges(lane, level, heading, &mut out);
+                self.crossing_edges(lane, level, heading, &mut out);
+            }
+            Node::Goal { .. } => {}
+        }
+        out
+    }
+
+    /// Start -> straight to the goal, if the robot stands in a goal lane facing the right
+    /// way; then -> the crossing below and above it in the start lane.
+    fn start_edges(&self, out: &mut Edges) {
+        let (f, start, goal_y_m) = (&self.astar.field, self.start, self.goal_y_m);
+        for &(lane, heading) in &self.goal_lanes {
+            if lane == start.lane
+                && heading == start.heading
+                && !f.drive_blocked(lane, start.y_m, goal_y_m)
+            {
+                push(out, Node::Goal { lane }, (start.y_m - goal_y_m).abs());
+            }
+        }
+        let (below, above) = self.start_levels;
+        for level in [Some(below), (above != below).then_some(above)].into_iter().flatten() {
+            let y_m = self.crossings_y_m[level];
+            if !f.drive_blocked(start.lane, start.y_m, y_m) {
+                let at = Node::At { lane: start.lane, level: level as u32, heading: start.heading };
+                push(out, at, (start.y_m - y_m).abs());
+            }
+        }
+    }
+
+    /// Crossing -> goal, from the crossings just below and above the goal's y: into every goal
+    /// lane the robot stays in or can switch to there.
+    fn goal_edges(&self, lane: u32, level: usize, heading: Heading, out: &mut Edges) {
+        let (below, above) = self.goal_levels;
+        if level != below && level != above {
+            return;
+        }
+        let (f, headlands) = (&self.astar.field, &self.astar.headlands);
+        let y_m = self.crossings_y_m[level];
+        for &(g, gh) in &self.goal_lanes {
+            let stays = g == lane && gh == heading;
+            if !f.drive_blocked(g, y_m, self.goal_y_m)
+                && (stays || headlands.can_switch(f, y_m, lane, g))
+            {
+                let cost_m = self.lateral_m(lane, g) + (y_m - self.goal_y_m).abs();
+                push(out, Node::Goal { lane: g }, cost_m);
+            }
+        }
+    }
+
+    /// Crossing -> the next crossing down, then up: through the nearest lane on each side
+    /// whose segment is open (per class of lanes at the next crossing, where headland
+    /// obstacles divide the row ends).
+    fn crossing_edges(&self, lane: u32, level: usize, heading: Heading, out: &mut Edges) {
+        let (f, headlands) = (&self.astar.field, &self.astar.headlands);
+        let crossings = self.crossings_y_m;
+        let y_m = crossings[level];
+        // The segment below this crossing, then the one above.
+        let neighbours = [
+            level.checked_sub(1).map(|to| (to, to)),
+            (level + 1 < crossings.len()).then_some((level, level + 1)),
+        ];
+        let here = headlands.class_of(f, y_m, lane);
+        for (segment, to) in neighbours.into_iter().flatten() {
+            let hop = Hop {
+                lane,
+                heading,
+                segment,
+                to,
+                way: if to > level { Heading::Up } else { Heading::Down },
+                rise_m: (crossings[to] - y_m).abs(),
+                sealed_here: here.sealed,
+            };
+            if self.open {
+                // One class everywhere: the nearest open lane on each side.
+                let [below, above] = self.astar.open_lanes(segment, lane);
+                self.hop_edges(hop, below, out);
+                if above != below {
+                    self.hop_edges(hop, above, out);
+                }
+                continue;
+            }
+            // Lanes this crossing can switch to, by the class each belongs to at the next
+            // crossing: the nearest open one per class on each side.
+            let (first, last) = if here.sealed { (lane, lane) } else { (here.first, here.last) };
+            for next in headlands.classes(f, crossings[to]) {
+                let (lo, hi) = (next.first.max(first), next.last.min(last));
+                if lo > hi {
+                    continue;
+                }
+                let [below, above] = self.astar.open_within(hop.segment, lane, lo, hi);
+                self.hop_edges(hop, below, out);
+                if above != below {
+                    self.hop_edges(hop, above, out);
+                }
+            }
+        }
+    }
+
+    /// The edges of `hop` through lane `m` (none for [`NONE`]): a drive, after a row switch
+    /// when `m` is another lane.
+    fn hop_edges(&self, hop: Hop, m: u32, out: &mut Edges) {
+        if m == NONE {
+            return;
+        }
+        let (f, headlands) = (&self.astar.field, &self.astar.headlands);
+        let at = |heading| Node::At { lane: m, level: hop.to as u32, heading };
+        // The heading after a switch is free; facing the way of travel serves unless the next
+        // crossing forbids turning in lane `m`, when arriving the other way round may be the
+        // only way.
+        let pinned = !self.open && headlands.class_of(f, self.crossings_y_m[hop.to], m).sealed;
+        if m != hop.lane {
+            push(out, at(hop.way), self.lateral_m(hop.lane, m) + hop.rise_m);
+            if pinned {
+                push(out, at(hop.way.flip()), self.lateral_m(hop.lane, m) + hop.rise_m);
+            }
+            return;
+        }
+        push(out, at(hop.heading), hop.rise_m);
+        if pinned && !hop.sealed_here {
+            push(out, at(hop.heading.flip()), hop.rise_m);
+        }
+    }
+
+    /// `|lane - g|·s + |y - goal y|` to the nearer goal lane `g`: exact without blocks, and
+    /// consistent.
+    fn heuristic(&self, node: &Node) -> Metres {
+        OrderedFloat(match *node {
+            Node::At { lane, level, .. } => {
+                let dy_m = (self.crossings_y_m[level as usize] - self.goal_y_m).abs();
+                self.goal_lanes
+                    .iter()
+                    .map(|&(g, _)| self.lateral_m(lane, g) + dy_m)
+                    .fold(f64::INFINITY, f64::min)
+            }
+            Node::Start | Node::Goal { .. } => 0.0,
+        })
+    }
+
+    /// The plan of a path the search found: a cross and a drive per node after the start.
+    fn plan_along(&self, path: Vec<Node>) -> Plan {
+        let mut plan = PlanBuilder::new(self.start, self.spacing_m);
         for node in path.into_iter().skip(1) {
             match node {
                 Node::At { lane, level, heading } => {
                     plan.cross(lane, heading);
-                    plan.drive(crossings[level as usize]);
+                    plan.drive(self.crossings_y_m[level as usize]);
                 }
                 Node::Goal { lane } => {
-                    let heading = goal_lanes
+                    let heading = self
+                        .goal_lanes
                         .iter()
                         .find(|(g, _)| *g == lane)
                         .map_or(plan.heading(), |(_, h)| *h);
                     plan.cross(lane, heading);
-                    plan.drive(goal_y);
+                    plan.drive(self.goal_y_m);
                 }
                 Node::Start => {}
             }
         }
-        Ok(plan.finish())
+        plan.finish()
     }
 }

@@ -183,7 +183,9 @@ fn pose_ok(field: &Field, robot: &Robot, (x, y): (f64, f64), yaw: f64) -> Result
 }
 
 /// Replays `plan` from `start` to `dest` on `field` for `robot`, whose size decides which row
-/// switches the headland obstacles obstruct. Returns the replayed length in metres.
+/// switches the headland obstacles obstruct: the start on the field, each leg from where the
+/// last one left the robot, the end at the destination, and the reported length. Returns the
+/// replayed length in metres.
 pub fn validate_to(
     field: &Field,
     robot: &Robot,
@@ -191,149 +193,178 @@ pub fn validate_to(
     dest: Destination,
     plan: &Plan,
 ) -> Result<f64, Violation> {
-    let fail = |leg: Option<usize>, what: String| Err(Violation { leg, what });
-    let length = field.row_length_m();
-    let spacing = field.row_spacing_m();
-    let (mut lane, mut y, mut heading) = (start.lane, start.y_m, start.heading);
-    if !field.has_lane(lane) || !(0.0..=length).contains(&y) {
-        return fail(None, format!("the start (lane {lane}, y {y}) is not on the field"));
-    }
-    let mut driven = 0.0;
+    let fail = |leg: Option<usize>| move |what: String| Violation { leg, what };
+    let mut replay = Replay::start(field, robot, start).map_err(fail(None))?;
     for (i, leg) in plan.legs.iter().enumerate() {
-        let at = Some(i);
+        replay.leg(leg).map_err(fail(Some(i)))?;
+    }
+    replay.arrives(dest).map_err(fail(None))?;
+    let driven_m = replay.driven_m;
+    if !near(plan.length_m, driven_m, LENGTH_EPS_M) {
+        let what = format!("reports length {} m but drives {driven_m} m", plan.length_m);
+        return Err(fail(None)(what));
+    }
+    Ok(driven_m)
+}
+
+/// The robot as a plan's replay leaves it after each leg, and the metres it drove.
+struct Replay<'f> {
+    field: &'f Field,
+    robot: &'f Robot,
+    lane: u32,
+    y_m: f64,
+    heading: Heading,
+    driven_m: f64,
+}
+
+impl<'f> Replay<'f> {
+    /// The robot at `start`, which must be on the field.
+    fn start(field: &'f Field, robot: &'f Robot, start: LanePose) -> Result<Self, String> {
+        let (lane, y_m) = (start.lane, start.y_m);
+        if !field.has_lane(lane) || !(0.0..=field.row_length_m()).contains(&y_m) {
+            return Err(format!("the start (lane {lane}, y {y_m}) is not on the field"));
+        }
+        Ok(Replay { field, robot, lane, y_m, heading: start.heading, driven_m: 0.0 })
+    }
+
+    /// Replays one leg, or says what is wrong with it.
+    fn leg(&mut self, leg: &Leg) -> Result<(), String> {
         match *leg {
-            Leg::Drive { lane: l, from_y_m: from_y, to_y_m: to_y, heading: h } => {
-                if l != lane {
-                    return fail(at, format!("drives lane {l} but the robot is in lane {lane}"));
-                }
-                if !near(from_y, y, EPS_M) {
-                    return fail(at, format!("starts at y {from_y} but the robot is at y {y}"));
-                }
-                if h != heading {
-                    return fail(at, format!("turns inside lane {l} (from {heading:?} to {h:?})"));
-                }
-                if !(to_y.is_finite() && (-EPS_M..=length + EPS_M).contains(&to_y)) {
-                    return fail(at, format!("drives to y {to_y}, outside the rows [0, {length}]"));
-                }
-                let (lo, hi) = (from_y.min(to_y), from_y.max(to_y));
-                if let Some(b) = field
-                    .blocked()
-                    .iter()
-                    .find(|b| b.lane == l && lo < b.to_y_m - EPS_M && hi > b.from_y_m + EPS_M)
-                {
-                    return fail(
-                        at,
-                        format!(
-                            "drives through the blocked segment {}..{} of lane {l}",
-                            b.from_y_m, b.to_y_m
-                        ),
-                    );
-                }
-                if let Some(name) = drive_hits(field, robot, l, lo, hi) {
-                    return fail(
-                        at,
-                        format!(
-                            "drives lane {l} from {from_y} to {to_y} into the headland obstacle `{name}`"
-                        ),
-                    );
-                }
-                driven += (to_y - from_y).abs();
-                y = to_y;
+            Leg::Drive { lane, from_y_m, to_y_m, heading } => {
+                self.drive(lane, from_y_m, to_y_m, heading)
             }
-            Leg::Cross { y_m: cy, from_lane, to_lane, heading: h, ref via } => {
-                if from_lane != lane {
-                    return fail(
-                        at,
-                        format!("crosses from lane {from_lane} but the robot is in lane {lane}"),
-                    );
-                }
-                if !near(cy, y, EPS_M) {
-                    return fail(at, format!("crosses at y {cy} but the robot is at y {y}"));
-                }
-                let at_crossing = cy.abs() <= EPS_M
-                    || (cy - length).abs() <= EPS_M
-                    || field.alleys().iter().any(|a| (cy - a.y_m).abs() <= EPS_M);
-                if !at_crossing {
-                    return fail(
-                        at,
-                        format!(
-                            "changes lane or heading at y {cy}, which is neither a row end nor an alley centre"
-                        ),
-                    );
-                }
-                if !field.has_lane(to_lane) {
-                    return fail(at, format!("crosses to lane {to_lane}, which does not exist"));
-                }
-                let at_row_end = cy.abs() <= EPS_M || (cy - length).abs() <= EPS_M;
-                if !via.is_empty() {
-                    if !at_row_end {
-                        return fail(at, format!("has corners at y {cy}, which is not a row end"));
-                    }
-                    let way = Switch { y: cy, from_lane, to_lane, from: heading, to: h };
-                    match way.drive(field, robot, via) {
-                        Ok(metres) => driven += metres,
-                        Err(what) => return fail(at, what),
-                    }
-                    lane = to_lane;
-                    heading = h;
-                    continue;
-                }
-                if at_row_end
-                    && !field.obstacles().is_empty()
-                    && let Some(name) = obstructed_by(field, robot, cy, from_lane, to_lane)
-                {
-                    return fail(
-                        at,
-                        format!(
-                            "the row switch at y {cy} from lane {from_lane} to lane {to_lane} runs into the headland obstacle `{name}`"
-                        ),
-                    );
-                }
-                driven += f64::from(from_lane.abs_diff(to_lane)) * spacing;
-                lane = to_lane;
-                heading = h;
+            Leg::Cross { y_m, from_lane, to_lane, heading, ref via } => {
+                self.cross(y_m, from_lane, to_lane, heading, via)
             }
         }
     }
-    let goal_y = match dest {
-        Destination::Sample(goal) => goal.y_m,
-        Destination::Pose(pose) => pose.y_m,
-    };
-    if !near(y, goal_y, EPS_M) {
-        return fail(None, format!("ends at y {y}, not at the destination's y {goal_y}"));
+
+    /// A drive along lane `l`: from where the robot is, keeping its heading, inside the rows,
+    /// through no blocked segment and into no headland obstacle.
+    fn drive(&mut self, l: u32, from_y_m: f64, to_y_m: f64, h: Heading) -> Result<(), String> {
+        let (field, lane, y_m, heading) = (self.field, self.lane, self.y_m, self.heading);
+        let length_m = field.row_length_m();
+        if l != lane {
+            return Err(format!("drives lane {l} but the robot is in lane {lane}"));
+        }
+        if !near(from_y_m, y_m, EPS_M) {
+            return Err(format!("starts at y {from_y_m} but the robot is at y {y_m}"));
+        }
+        if h != heading {
+            return Err(format!("turns inside lane {l} (from {heading:?} to {h:?})"));
+        }
+        if !(to_y_m.is_finite() && (-EPS_M..=length_m + EPS_M).contains(&to_y_m)) {
+            return Err(format!("drives to y {to_y_m}, outside the rows [0, {length_m}]"));
+        }
+        let (lo_m, hi_m) = (from_y_m.min(to_y_m), from_y_m.max(to_y_m));
+        if let Some(b) = field
+            .blocked()
+            .iter()
+            .find(|b| b.lane == l && lo_m < b.to_y_m - EPS_M && hi_m > b.from_y_m + EPS_M)
+        {
+            return Err(format!(
+                "drives through the blocked segment {}..{} of lane {l}",
+                b.from_y_m, b.to_y_m
+            ));
+        }
+        if let Some(name) = drive_hits(field, self.robot, l, lo_m, hi_m) {
+            return Err(format!(
+                "drives lane {l} from {from_y_m} to {to_y_m} into the headland obstacle `{name}`"
+            ));
+        }
+        self.driven_m += (to_y_m - from_y_m).abs();
+        self.y_m = to_y_m;
+        Ok(())
     }
-    match dest {
-        Destination::Sample(goal) => {
-            let arm_row = match heading {
-                Heading::Up => lane,
-                Heading::Down => lane + 1,
-            };
-            if arm_row != goal.row {
-                return fail(
-                    None,
-                    format!(
+
+    /// A lane change or turn-around at crossing `cy_m`: from the robot's lane and y, at a row
+    /// end or alley centre, to a lane that exists; with corners only at a row end, replayed
+    /// pose by pose; without, clear of the headland obstacles.
+    fn cross(
+        &mut self,
+        cy_m: f64,
+        from_lane: u32,
+        to_lane: u32,
+        h: Heading,
+        via: &[super::Corner],
+    ) -> Result<(), String> {
+        let (field, lane, y_m) = (self.field, self.lane, self.y_m);
+        let length_m = field.row_length_m();
+        if from_lane != lane {
+            return Err(format!("crosses from lane {from_lane} but the robot is in lane {lane}"));
+        }
+        if !near(cy_m, y_m, EPS_M) {
+            return Err(format!("crosses at y {cy_m} but the robot is at y {y_m}"));
+        }
+        let at_crossing = cy_m.abs() <= EPS_M
+            || (cy_m - length_m).abs() <= EPS_M
+            || field.alleys().iter().any(|a| (cy_m - a.y_m).abs() <= EPS_M);
+        if !at_crossing {
+            return Err(format!(
+                "changes lane or heading at y {cy_m}, which is neither a row end nor an alley centre"
+            ));
+        }
+        if !field.has_lane(to_lane) {
+            return Err(format!("crosses to lane {to_lane}, which does not exist"));
+        }
+        let at_row_end = cy_m.abs() <= EPS_M || (cy_m - length_m).abs() <= EPS_M;
+        if !via.is_empty() {
+            if !at_row_end {
+                return Err(format!("has corners at y {cy_m}, which is not a row end"));
+            }
+            let way = Switch { y: cy_m, from_lane, to_lane, from: self.heading, to: h };
+            self.driven_m += way.drive(field, self.robot, via)?;
+        } else {
+            if at_row_end
+                && !field.obstacles().is_empty()
+                && let Some(name) = obstructed_by(field, self.robot, cy_m, from_lane, to_lane)
+            {
+                return Err(format!(
+                    "the row switch at y {cy_m} from lane {from_lane} to lane {to_lane} runs into the headland obstacle `{name}`"
+                ));
+            }
+            self.driven_m += f64::from(from_lane.abs_diff(to_lane)) * field.row_spacing_m();
+        }
+        self.lane = to_lane;
+        self.heading = h;
+        Ok(())
+    }
+
+    /// Whether the robot stands where `dest` asks: at its y, and in a lane facing so the arm
+    /// reaches the goal row (a sample) or in the pose's lane and heading (a pose).
+    fn arrives(&self, dest: Destination) -> Result<(), String> {
+        let (lane, y_m, heading) = (self.lane, self.y_m, self.heading);
+        let goal_y_m = match dest {
+            Destination::Sample(goal) => goal.y_m,
+            Destination::Pose(pose) => pose.y_m,
+        };
+        if !near(y_m, goal_y_m, EPS_M) {
+            return Err(format!("ends at y {y_m}, not at the destination's y {goal_y_m}"));
+        }
+        match dest {
+            Destination::Sample(goal) => {
+                let arm_row = match heading {
+                    Heading::Up => lane,
+                    Heading::Down => lane + 1,
+                };
+                if arm_row != goal.row {
+                    return Err(format!(
                         "ends in lane {lane} facing {heading:?}: the arm reaches row {arm_row}, not row {}",
                         goal.row
-                    ),
-                );
+                    ));
+                }
             }
-        }
-        Destination::Pose(pose) => {
-            if (lane, heading) != (pose.lane, pose.heading) {
-                return fail(
-                    None,
-                    format!(
+            Destination::Pose(pose) => {
+                if (lane, heading) != (pose.lane, pose.heading) {
+                    return Err(format!(
                         "ends in lane {lane} facing {heading:?}, not in lane {} facing {:?}",
                         pose.lane, pose.heading
-                    ),
-                );
+                    ));
+                }
             }
         }
+        Ok(())
     }
-    if !near(plan.length_m, driven, LENGTH_EPS_M) {
-        return fail(None, format!("reports length {} m but drives {driven} m", plan.length_m));
-    }
-    Ok(driven)
 }
 
 #[cfg(test)]
