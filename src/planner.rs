@@ -8,6 +8,7 @@
 //! Architecture invariant: planners do no I/O and read no clock. Callers time them.
 
 mod astar;
+mod crossings;
 pub mod dqn;
 mod headland;
 mod heuristic;

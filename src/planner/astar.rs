@@ -25,6 +25,7 @@
 use ordered_float::OrderedFloat;
 use pathfinding::directed::astar::astar;
 
+use super::crossings::bracket;
 use super::headland::Headlands;
 use super::plan::PlanBuilder;
 use super::time_graph::TimeGraph;
@@ -166,12 +167,6 @@ impl Astar {
         };
         [if inside(below) { below } else { NONE }, if inside(above) { above } else { NONE }]
     }
-}
-
-/// Index of the last crossing `<= y` and of the first crossing `>= y`.
-pub(super) fn bracket(crossings: &[f64], y: f64) -> (usize, usize) {
-    let above = crossings.partition_point(|&c| c < y);
-    if crossings.get(above) == Some(&y) { (above, above) } else { (above - 1, above) }
 }
 
 impl Planner for Astar {

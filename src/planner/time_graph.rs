@@ -22,7 +22,7 @@ use std::collections::BinaryHeap;
 
 use ordered_float::OrderedFloat;
 
-use super::astar::bracket;
+use super::crossings::bracket;
 use super::headland::Headlands;
 use super::plan::PlanBuilder;
 use super::{Heading, LanePose, Plan};

@@ -17,6 +17,7 @@
 //! Planners read no clock: a caller that wants a time limit passes `stop`, which the search
 //! asks between rounds (and the tour says it was stopped).
 
+mod edges;
 mod moves;
 mod precedence;
 mod search;

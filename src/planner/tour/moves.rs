@@ -8,7 +8,7 @@
 //! times the rounds it had (3000, not 200) in less time.
 
 use super::Matrix;
-use super::search::{END, EPS, after, before, e};
+use super::edges::{END, EPS, after, before, e};
 
 /// How many of a group's nearest groups a visit is tried next to.
 pub(super) const NEAR: usize = 10;

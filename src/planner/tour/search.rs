@@ -9,12 +9,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::edges::{END, EPS, after, before, e};
 use super::{Matrix, TourOptions, moves};
-
-/// A move must gain more than this to count (float noise is no gain).
-pub(super) const EPS: f64 = 1e-9;
-/// The node after the last: the finish.
-pub(super) const END: usize = usize::MAX;
 
 pub(super) struct Found {
     pub nodes: Vec<usize>,
@@ -58,21 +54,6 @@ pub(super) fn search(m: &Matrix, options: &TourOptions, stop: &dyn Fn() -> bool)
         }
     }
     Found { nodes: best, stopped, rounds }
-}
-
-/// The cost from `a` to `b`, where `b` may be [`END`] (the finish).
-pub(super) fn e(m: &Matrix, a: usize, b: usize) -> f64 {
-    if b == END { m.to_finish[a] } else { m.c(a, b) }
-}
-
-/// The node before position `i` (the start before the first).
-pub(super) fn before(tour: &[usize], i: usize) -> usize {
-    if i == 0 { 0 } else { tour[i - 1] }
-}
-
-/// The node after position `i` ([`END`] after the last).
-pub(super) fn after(tour: &[usize], i: usize) -> usize {
-    tour.get(i + 1).copied().unwrap_or(END)
 }
 
 /// Nearest next: from the start, always the cheapest state of a group not yet visited (ties
