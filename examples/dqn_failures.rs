@@ -11,7 +11,11 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let path = args.first().map_or("models/dqn.safetensors", String::as_str);
     let count = args.get(1).and_then(|n| n.parse().ok()).unwrap_or(10_000);
-    let model = Model::load(path.as_ref()).expect("the model loads");
+    // The planner reads no file: the weights and the sidecar are read here.
+    let weights = std::fs::read(path).expect("the weights read");
+    let side = std::fs::read_to_string(furrow::rl::train::sidecar(path.as_ref()))
+        .expect("the sidecar reads");
+    let model = Model::from_bytes(&weights, &side, path).expect("the model loads");
     let field = furrow::field::resolve("paper-65").expect("shipped field");
     let planner =
         Dqn::new(PlannerKind::Dqn, &field, &furrow::robot::Robot::AMIGA, Ok(Arc::new(model)));

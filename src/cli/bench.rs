@@ -10,6 +10,7 @@ use super::common::{Force, ROBOT_WITHOUT_MISSION, open, output_error, output_fai
 use crate::batch;
 use crate::bench::{self, BenchConfig};
 use crate::field;
+use crate::planner::{Model, ModelError};
 
 /// The arguments of `furrow bench`.
 #[derive(clap::Args, Debug)]
@@ -79,8 +80,7 @@ pub fn bench(args: BenchArgs) -> Result<(), CliError> {
     let models = models
         .iter()
         .map(|path| {
-            let model = crate::planner::Model::load(path)
-                .map_err(|e| CliError::Input(miette::miette!("{e}")))?;
+            let model = load_model(path).map_err(|e| CliError::Input(miette::miette!("{e}")))?;
             let name = path.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default();
             Ok((format!("dqn:{name}"), std::sync::Arc::new(model)))
         })
@@ -151,4 +151,33 @@ pub fn bench(args: BenchArgs) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// A DQN model from a weights file and its sidecar (`NAME.json` beside `NAME.safetensors`):
+/// both read here, at the edge, and parsed by the planner, which reads no file.
+fn load_model(weights: &Path) -> Result<Model, ModelError> {
+    let file = weights.display().to_string();
+    let bytes = std::fs::read(weights)
+        .map_err(|e| ModelError::Read { file: file.clone(), why: e.to_string() })?;
+    let side = crate::rl::train::sidecar(weights);
+    let text = std::fs::read_to_string(&side)
+        .map_err(|e| ModelError::Read { file: side.display().to_string(), why: e.to_string() })?;
+    Model::from_bytes(&bytes, &text, &file)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_model_file_that_cannot_be_read_is_named() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let weights = dir.path().join("none.safetensors");
+        let file = weights.display().to_string();
+        assert!(matches!(load_model(&weights), Err(ModelError::Read { file: f, .. }) if f == file));
+        // The weights there, the sidecar not: the sidecar is named.
+        std::fs::write(&weights, b"").expect("writes");
+        let side = dir.path().join("none.json").display().to_string();
+        assert!(matches!(load_model(&weights), Err(ModelError::Read { file: f, .. }) if f == side));
+    }
 }

@@ -7,7 +7,6 @@
 //! against candle's 3.1 us for the same input, in one run. The test
 //! `the_planning_network_computes_what_candle_computes` holds the two to the same Q-values.
 
-use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
 use nalgebra::{DMatrix, DVector};
@@ -15,12 +14,14 @@ use safetensors::{Dtype, SafeTensors};
 
 use super::Policy;
 use crate::rl::dqn::DqnConfig;
-use crate::rl::train::{Checkpoint, sidecar};
+use crate::rl::train::Checkpoint;
 use crate::rl::{Action, CropRowEnv, Formulation};
 
 /// Why a model could not be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
+    /// A file the caller could not read (the planner reads none; `furrow bench --model`
+    /// reads the weights and the sidecar).
     #[error("{file}: {why}")]
     Read { file: String, why: String },
     #[error("{file}: not a safetensors file: {why}")]
@@ -79,19 +80,6 @@ impl Model {
             });
         }
         Ok(Model { config, trained_rows, layers })
-    }
-
-    /// A model from a weights file and its sidecar (`NAME.json` beside `NAME.safetensors`).
-    pub fn load(weights: &Path) -> Result<Model, ModelError> {
-        let file = weights.display().to_string();
-        let bytes = std::fs::read(weights)
-            .map_err(|e| ModelError::Read { file: file.clone(), why: e.to_string() })?;
-        let side = sidecar(weights);
-        let text = std::fs::read_to_string(&side).map_err(|e| ModelError::Read {
-            file: side.display().to_string(),
-            why: e.to_string(),
-        })?;
-        Model::from_bytes(&bytes, &text, &file)
     }
 
     pub fn config(&self) -> &DqnConfig {
@@ -200,7 +188,14 @@ mod tests {
     use super::*;
     use crate::rl::EnvConfig;
     use crate::rl::dqn::{Agent, Trainer};
-    use crate::rl::train::{Curriculum, save};
+    use crate::rl::train::{Curriculum, save, sidecar};
+
+    /// The model a checkpoint saved at `weights` holds, read as `furrow bench --model` reads it.
+    fn load(weights: &std::path::Path) -> Model {
+        let bytes = std::fs::read(weights).expect("reads the weights");
+        let text = std::fs::read_to_string(sidecar(weights)).expect("reads the sidecar");
+        Model::from_bytes(&bytes, &text, &weights.display().to_string()).expect("loads")
+    }
 
     fn checkpoint(config: DqnConfig, stage: usize) -> Checkpoint {
         let curriculum = Curriculum { from: 5, to: 10, step: 5, stage_steps: 1 };
@@ -215,7 +210,7 @@ mod tests {
             let trainer = Trainer::new(config.clone(), EnvConfig::new(10)).expect("trainer");
             let weights = dir.path().join(format!("{}.safetensors", formulation.name()));
             save(&trainer, &checkpoint(config.clone(), 2), &weights).expect("saves");
-            let model = Model::load(&weights).expect("loads");
+            let model = load(&weights);
             assert_eq!(model.trained_rows(), 10);
             let agent: &Agent = &trainer.agent;
             let mut env = CropRowEnv::new(EnvConfig::new(10));
@@ -265,10 +260,6 @@ mod tests {
             Err(ModelError::Format { .. })
         ));
         assert!(matches!(Model::from_bytes(&bytes, "{", "m"), Err(ModelError::Sidecar { .. })));
-        assert!(matches!(
-            Model::load(&dir.path().join("none.safetensors")),
-            Err(ModelError::Read { .. })
-        ));
     }
 
     #[test]
