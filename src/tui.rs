@@ -13,6 +13,7 @@ mod field_map;
 pub mod headless;
 mod keys;
 mod map;
+mod overlay;
 mod robot_panel;
 pub mod signals;
 pub mod term;

@@ -4,6 +4,7 @@ use crossterm::event::KeyEvent;
 
 pub use super::field_map::FieldMap;
 pub use super::keys::{Action, KEYS, action_for, key_name};
+pub use super::overlay::Overlay;
 pub use super::text::{clock, signed_change};
 use super::text::{signed, signed_percent};
 pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Target, Update};
@@ -42,20 +43,6 @@ impl RunState {
             RunState::Aborted => "ABORTED",
         }
     }
-}
-
-/// What is drawn over the screen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Overlay {
-    None,
-    Help,
-    ConfirmQuit,
-    /// A replan candidate against the plan in use (the `p` key).
-    Replan,
-    /// The run's recap, once it has ended.
-    Recap,
-    /// A real robot: drive it? (before the first motion)
-    ConfirmDrive,
 }
 
 /// Where a replan asked for with `p` is. The first `p` asks the run for a candidate (which

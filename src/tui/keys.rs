@@ -3,7 +3,7 @@
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
-use super::app::Overlay;
+use super::overlay::Overlay;
 
 /// Every thing an operator can ask for; keys map to these.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
