@@ -14,6 +14,7 @@ pub mod headless;
 mod keys;
 mod map;
 mod overlay;
+mod panel;
 mod robot_panel;
 pub mod signals;
 pub mod term;

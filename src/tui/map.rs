@@ -8,7 +8,11 @@ use ratatui::text::Line;
 use ratatui::widgets::Widget;
 
 use super::app::{App, Mark, Overlay, ReplanStep, View};
-use super::view::{LEGEND, ordinal, panel};
+use super::panel::panel;
+use super::text::ordinal;
+
+/// The map's symbols (also in the help overlay).
+pub const LEGEND: &str = " ^v robot <> arm : path ahead . driven + replan o to do @ next * done x skipped ! failed # blocked % obstacle ";
 
 impl App {
     /// The map's scale for an inner area of `width` x `height` cells.

@@ -8,7 +8,7 @@ use ratatui::text::Line;
 use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
 
 use super::app::{App, Snapshot};
-use super::view::panel;
+use super::panel::{centered, panel};
 
 /// The link panel's title: the robot's name.
 pub(super) fn link_title(s: &Snapshot) -> String {
@@ -144,12 +144,7 @@ impl App {
         ];
         let width = 56.min(area.width);
         let height = (lines.len() as u16 + 2).min(area.height);
-        let box_area = Rect {
-            x: area.x + area.width.saturating_sub(width) / 2,
-            y: area.y + area.height.saturating_sub(height) / 2,
-            width,
-            height,
-        };
+        let box_area = centered(area, width, height);
         Clear.render(box_area, buf);
         Paragraph::new(lines)
             .block(panel("drive the real robot?"))

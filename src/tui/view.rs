@@ -6,38 +6,20 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Modifier, Style};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
 
 use super::app::{
     App, Candidate, KEYS, Overlay, REPLAN_LONGER_LIMIT, ReplanStep, RunState, clock, signed_change,
 };
-use super::text::target_words;
+use super::panel::{centered, panel};
+use super::text::{target_words, wrap};
 use crate::program::text::{phase_brief, phase_now};
 use crate::units::metres;
 
-/// The map's symbols (also in the help overlay).
-pub const LEGEND: &str = " ^v robot <> arm : path ahead . driven + replan o to do @ next * done x skipped ! failed # blocked % obstacle ";
+pub use super::map::LEGEND;
 
 /// The smallest terminal the UI draws in.
 pub const MIN_SIZE: (u16, u16) = (60, 16);
-
-pub(super) fn panel(title: &str) -> Block<'_> {
-    Block::default()
-        .borders(Borders::ALL)
-        .title(Span::styled(format!(" {title} "), Style::default().add_modifier(Modifier::BOLD)))
-}
-
-/// `1st`, `2nd`, `3rd`, `4th`, ..., `11th`, `21st`.
-pub(super) fn ordinal(n: u32) -> String {
-    let suffix = match (n % 10, n % 100) {
-        (_, 11..=13) => "th",
-        (1, _) => "st",
-        (2, _) => "nd",
-        (3, _) => "rd",
-        _ => "th",
-    };
-    format!("{n}{suffix}")
-}
 
 /// Planning times in microseconds, or in milliseconds once they are large.
 fn plan_times(t: &super::app::PlanTally) -> String {
@@ -52,42 +34,6 @@ fn plan_times(t: &super::app::PlanTally) -> String {
     } else {
         format!("plan time {:.1} last, {:.1} mean, {:.1} max us", t.last_us, t.mean_us, t.max_us)
     }
-}
-
-/// Word-wraps `text` to `width` columns; continuation lines start with `indent` spaces.
-fn wrap(text: &str, width: usize, indent: usize) -> Vec<String> {
-    let width = width.max(indent + 8);
-    let mut lines = Vec::new();
-    let mut line = String::new();
-    for word in text.split(' ') {
-        let room = width - if lines.is_empty() { 0 } else { indent };
-        let len = line.chars().count();
-        let word_len = word.chars().count();
-        if len > 0 && len + 1 + word_len > room {
-            lines.push(std::mem::take(&mut line));
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-        // A word longer than a line is cut across lines.
-        loop {
-            let room = width - if lines.is_empty() { 0 } else { indent };
-            if line.chars().count() <= room {
-                break;
-            }
-            let head: String = line.chars().take(room).collect();
-            line = line.chars().skip(room).collect();
-            lines.push(head);
-        }
-    }
-    lines.push(line);
-    let pad = " ".repeat(indent);
-    lines
-        .into_iter()
-        .enumerate()
-        .map(|(i, l)| if i == 0 { l } else { format!("{pad}{l}") })
-        .collect()
 }
 
 impl App {
@@ -523,42 +469,5 @@ impl Widget for &App {
                 Paragraph::new(text).block(panel("quit")).render(box_area, buf);
             }
         }
-    }
-}
-
-fn centered(area: Rect, width: u16, height: u16) -> Rect {
-    Rect {
-        x: area.x + area.width.saturating_sub(width) / 2,
-        y: area.y + area.height.saturating_sub(height) / 2,
-        width,
-        height,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn wrapping_keeps_words_and_indents() {
-        assert_eq!(wrap("00:00:01 a b c", 40, 9), vec!["00:00:01 a b c"]);
-        let lines = wrap("00:00:01 replanned (the operator skipped a sample): astar", 30, 9);
-        assert_eq!(
-            lines,
-            vec![
-                "00:00:01 replanned (the",
-                "         operator skipped a",
-                "         sample): astar"
-            ]
-        );
-        assert!(wrap(&"x".repeat(100), 30, 9).iter().all(|l| l.chars().count() <= 30));
-    }
-
-    #[test]
-    fn ordinals() {
-        assert_eq!(
-            [1, 2, 3, 4, 11, 12, 13, 21, 22].map(ordinal),
-            ["1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd"]
-        );
     }
 }
