@@ -9,13 +9,20 @@
 //! both catch the signals of [`signals`] with its one watcher.
 
 pub mod app;
+mod current_action;
+mod events;
 mod field_map;
+mod header;
 pub mod headless;
 mod keys;
 mod map;
 mod overlay;
 mod panel;
+mod plan_statistics;
+mod popups;
+mod replan_box;
 mod robot_panel;
+mod row_position;
 pub mod signals;
 pub mod term;
 mod text;

@@ -5,7 +5,7 @@
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::Line;
-use ratatui::widgets::Widget;
+use ratatui::widgets::{Block, Widget};
 
 use super::app::{App, Mark, Overlay, ReplanStep, View};
 use super::panel::panel;
@@ -14,27 +14,38 @@ use super::text::ordinal;
 /// The map's symbols (also in the help overlay).
 pub const LEGEND: &str = " ^v robot <> arm : path ahead . driven + replan o to do @ next * done x skipped ! failed # blocked % obstacle ";
 
-impl App {
+/// The map panel's widget: the field, where the robot has been and goes (and where a
+/// replan candidate would), the samples and the robot, at the app's view and zoom.
+pub(super) struct Map<'a> {
+    app: &'a App,
+}
+
+impl<'a> Map<'a> {
+    pub(super) fn new(app: &'a App) -> Map<'a> {
+        Map { app }
+    }
+
     /// The map's scale for an inner area of `width` x `height` cells.
     fn scale(&self, width: u16, height: u16) -> MapScale {
-        let m = &self.map;
-        let zoom = if self.view == View::Whole { 1.0 } else { self.zoom };
+        let app = self.app;
+        let m = &app.map;
+        let zoom = if app.view == View::Whole { 1.0 } else { app.zoom };
         // The field: its lanes and headlands, and any obstacle beyond them.
         let (mut x0, mut x1) = (-0.5_f64, f64::from(m.rows) + 0.5);
         let (mut y0, mut y1) = (-m.headland_m, m.row_length_m + m.headland_m);
         for &(x, y) in m.obstacles.iter().flatten() {
             (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
         }
-        let (cx, cy) = match self.view {
+        let (cx, cy) = match app.view {
             View::Whole => ((x0 + x1) / 2.0, (y0 + y1) / 2.0),
-            _ => self.centre(),
+            _ => app.centre(),
         };
         let total_lanes = x1 - x0;
         let cols_per_lane = f64::from(width.max(1)) / (total_lanes / zoom);
         // Whole columns per lane, and an even number, so a row sits between every two lanes'
         // columns: the nearest, or for the whole field the most that fit. Below that, lanes
         // in groups, every k-th row drawn.
-        let whole = self.view == View::Whole;
+        let whole = app.view == View::Whole;
         let even = |c: f64| if whole { (c / 2.0).floor() * 2.0 } else { (c / 2.0).round() * 2.0 };
         let (lanes, cols) = if even(cols_per_lane) >= 2.0 {
             (1, (even(cols_per_lane) as i64).min(8))
@@ -68,42 +79,46 @@ impl App {
         }
     }
 
-    pub(super) fn map(&self, area: Rect, buf: &mut Buffer) {
-        let s = &self.snapshot;
-        let m = &self.map;
-        let view = match self.view {
-            View::Follow => format!("follow {}x", self.zoom),
+    /// The panel's block: the view in its title, and below the map the legend, or the
+    /// scale when not every row is drawn.
+    fn block(&self, scale: &MapScale, width: u16) -> Block<'static> {
+        let app = self.app;
+        let view = match app.view {
+            View::Follow => format!("follow {}x", app.zoom),
             View::Whole => "whole field".to_string(),
-            View::Free { .. } => format!("panned {}x", self.zoom),
+            View::Free { .. } => format!("panned {}x", app.zoom),
         };
-        let inner_width = area.width.saturating_sub(2);
-        let inner_height = area.height.saturating_sub(2);
-        let scale = self.scale(inner_width, inner_height);
-        let mut block = panel("map").title(Line::raw(format!(" {view} ")).right_aligned());
+        let block = panel("map").title(Line::raw(format!(" {view} ")).right_aligned());
+        let width = usize::from(width);
         if scale.lanes > 1 {
             let rows = format!(" | every {} row ", ordinal(scale.lanes as u32));
             let short = format!(" every {} row ", ordinal(scale.lanes as u32));
-            if rows.len() + 2 <= usize::from(area.width) {
-                block = block.title_bottom(Line::raw(rows));
-            } else if short.len() + 2 <= usize::from(area.width) {
-                block = block.title_bottom(Line::raw(short));
+            if rows.len() + 2 <= width {
+                block.title_bottom(Line::raw(rows))
+            } else if short.len() + 2 <= width {
+                block.title_bottom(Line::raw(short))
+            } else {
+                block
             }
-        } else if usize::from(area.width) >= LEGEND.chars().count() + 2 {
-            block = block.title_bottom(Line::raw(LEGEND));
+        } else if width >= LEGEND.chars().count() + 2 {
+            block.title_bottom(Line::raw(LEGEND))
+        } else {
+            block
         }
-        let inner = block.inner(area);
-        block.render(area, buf);
-        let mut grid = Grid::new(&scale);
-        // Rows, broken at the alleys; the field's edge beyond the headlands.
+    }
+
+    /// The field: its rows, broken at the alleys; its edge beyond the headlands; the
+    /// headland obstacles (the cells their outlines cross and their insides).
+    fn draw_field(&self, grid: &mut Grid, scale: &MapScale) {
+        let m = &self.app.map;
         for line in 0..scale.height {
-            let (lo, hi) = scale.line_span(line);
-            let y = (lo + hi) / 2.0;
+            let (lo_m, hi_m) = scale.line_span(line);
+            let y_m = (lo_m + hi_m) / 2.0;
             // An alley is a gap however narrow: the line its centre is on is one.
-            let in_alley = m
-                .alleys
-                .iter()
-                .any(|&(ay, aw)| (y - ay).abs() < aw / 2.0 || scale.line(ay) == Some(line));
-            if !(0.0..=m.row_length_m).contains(&y) || in_alley {
+            let in_alley = m.alleys.iter().any(|&(alley_y_m, width_m)| {
+                (y_m - alley_y_m).abs() < width_m / 2.0 || scale.line(alley_y_m) == Some(line)
+            });
+            if !(0.0..=m.row_length_m).contains(&y_m) || in_alley {
                 continue;
             }
             for row in 1..=m.rows {
@@ -113,38 +128,48 @@ impl App {
             }
         }
         let (left, right) = (scale.x_col(-0.5), scale.x_col(f64::from(m.rows) + 0.5));
-        for y in [-m.headland_m, m.row_length_m + m.headland_m] {
-            if let Some(line) = scale.line(y) {
+        for y_m in [-m.headland_m, m.row_length_m + m.headland_m] {
+            if let Some(line) = scale.line(y_m) {
                 for col in left..=right {
                     grid.set(col, line, '─');
                 }
             }
         }
-        // Headland obstacles: the cells their outlines cross and their insides.
         for outline in &m.obstacles {
             for pair in outline.windows(2) {
-                grid.segment(&scale, pair[0], pair[1], '%');
+                grid.segment(scale, pair[0], pair[1], '%');
             }
-            grid.fill(&scale, outline, '%');
+            grid.fill(scale, outline, '%');
         }
-        // Where the robot has been, where it goes, and where a replan candidate would.
-        grid.polyline(&scale, &s.trail, '.');
-        grid.polyline(&scale, &s.path, ':');
-        if self.overlay == Overlay::Replan
-            && let ReplanStep::Shown(c) = &self.replan
+    }
+
+    /// Where the robot has been, where it goes, and where a replan candidate would; then
+    /// the blocked stretches over them.
+    fn draw_paths(&self, grid: &mut Grid, scale: &MapScale) {
+        let app = self.app;
+        let s = &app.snapshot;
+        grid.polyline(scale, &s.trail, '.');
+        grid.polyline(scale, &s.path, ':');
+        if app.overlay == Overlay::Replan
+            && let ReplanStep::Shown(c) = &app.replan
         {
-            grid.polyline(&scale, &c.path, '+');
+            grid.polyline(scale, &c.path, '+');
         }
-        for &(lane, from, to) in &m.blocks {
+        for &(lane, from_y_m, to_y_m) in &app.map.blocks {
             let col = scale.lane_col(lane);
             for line in 0..scale.height {
-                let (lo, hi) = scale.line_span(line);
-                if hi > from && lo < to {
+                let (lo_m, hi_m) = scale.line_span(line);
+                if hi_m > from_y_m && lo_m < to_y_m {
                     grid.set(col, line, '#');
                 }
             }
         }
-        for (i, &(row, y)) in m.samples.iter().enumerate() {
+    }
+
+    /// The samples, each with its mark, and the robot with its arm.
+    fn draw_samples_and_robot(&self, grid: &mut Grid, scale: &MapScale) {
+        let s = &self.app.snapshot;
+        for (i, &(row, y_m)) in self.app.map.samples.iter().enumerate() {
             let symbol = match s.marks.get(i).copied().unwrap_or_default() {
                 Mark::Pending => 'o',
                 Mark::Current => '@',
@@ -153,7 +178,7 @@ impl App {
                 Mark::Failed => '!',
             };
             let col = scale.row_col(row).unwrap_or_else(|| scale.lane_col(row));
-            if let Some(line) = scale.line(y) {
+            if let Some(line) = scale.line(y_m) {
                 grid.set(col, line, symbol);
             }
         }
@@ -169,6 +194,19 @@ impl App {
             }
             grid.set(col, line, if s.heading_up { '^' } else { 'v' });
         }
+    }
+}
+
+impl Widget for Map<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let scale = self.scale(area.width.saturating_sub(2), area.height.saturating_sub(2));
+        let block = self.block(&scale, area.width);
+        let inner = block.inner(area);
+        block.render(area, buf);
+        let mut grid = Grid::new(&scale);
+        self.draw_field(&mut grid, &scale);
+        self.draw_paths(&mut grid, &scale);
+        self.draw_samples_and_robot(&mut grid, &scale);
         grid.render(inner, buf);
     }
 }

@@ -1,5 +1,6 @@
-//! What the UI shows of a real robot: its link and localisation panel, and the question
-//! asked before its first motion. The simulator has neither.
+//! What the UI shows of a real robot: its link and localisation panel ([`RobotLink`]), and
+//! the question asked before its first motion ([`DriveQuestion`]). The simulator has
+//! neither.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -8,11 +9,94 @@ use ratatui::text::Line;
 use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
 
 use super::app::{App, Snapshot};
-use super::panel::{centered, panel};
+use super::panel::panel;
 
-/// The link panel's title: the robot's name.
-pub(super) fn link_title(s: &Snapshot) -> String {
-    s.link.as_ref().map_or("robot link".to_string(), |l| format!("robot link: {}", l.robot))
+/// The robot link panel's widget: the link, the localisation, the fault the run is paused
+/// for and what clears it, the GPS alignment, as many as fit its area.
+pub(super) struct RobotLink<'a> {
+    snapshot: &'a Snapshot,
+}
+
+impl<'a> RobotLink<'a> {
+    pub(super) fn new(snapshot: &'a Snapshot) -> RobotLink<'a> {
+        RobotLink { snapshot }
+    }
+
+    /// The rows all the panel's lines take at `width` columns (without its borders).
+    pub(super) fn rows_wanted(&self, width: usize) -> usize {
+        link_parts(self.snapshot).iter().map(|(_, line)| wrapped_rows(line, width)).sum()
+    }
+
+    /// The panel's title: the robot's name.
+    fn title(&self) -> String {
+        let link = self.snapshot.link.as_ref();
+        link.map_or("robot link".to_string(), |l| format!("robot link: {}", l.robot))
+    }
+}
+
+impl Widget for RobotLink<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let rows = usize::from(area.height.saturating_sub(2));
+        let width = usize::from(area.width.saturating_sub(2));
+        Paragraph::new(link_lines(self.snapshot, rows, width))
+            .block(panel(&self.title()))
+            .wrap(Wrap { trim: true })
+            .render(area, buf);
+    }
+}
+
+/// The question before a real robot's first motion: what it drives, where it must stand,
+/// its link now, and the keys.
+pub(super) struct DriveQuestion<'a> {
+    app: &'a App,
+}
+
+impl<'a> DriveQuestion<'a> {
+    pub(super) fn new(app: &'a App) -> DriveQuestion<'a> {
+        DriveQuestion { app }
+    }
+
+    /// The rows the box wants: its lines and its borders.
+    pub(super) fn rows(&self) -> u16 {
+        self.lines().len() as u16 + 2
+    }
+
+    fn lines(&self) -> Vec<Line<'static>> {
+        let app = self.app;
+        let robot = app.real_robot.as_deref().unwrap_or("the robot");
+        let bold = Style::default().add_modifier(Modifier::BOLD);
+        let placement = if app.continuing {
+            [
+                "It continues the run from where it stands, with",
+                "the field frame of the run's start.",
+            ]
+        } else {
+            [
+                "It must stand at the mission's start, facing straight",
+                "along the lane: the field is taken from how it stands.",
+            ]
+        };
+        vec![
+            Line::styled(format!("REAL ROBOT: {robot}"), bold),
+            Line::raw(format!("drives mission {} now.", app.mission)),
+            Line::raw(placement[0]),
+            Line::raw(placement[1]),
+            Line::raw("Stand clear; keep the robot's e-stop at hand."),
+            Line::raw(link_now(&app.snapshot)),
+            Line::raw(""),
+            Line::styled("g: start driving   q: quit, nothing moves", bold),
+        ]
+    }
+}
+
+impl Widget for DriveQuestion<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        Clear.render(area, buf);
+        Paragraph::new(self.lines())
+            .block(panel("drive the real robot?"))
+            .wrap(Wrap { trim: false })
+            .render(area, buf);
+    }
 }
 
 /// The link panel's lines, each with its priority (lower: kept first), in the order shown:
@@ -84,14 +168,9 @@ fn wrapped_rows(line: &Line<'_>, width: usize) -> usize {
     rows
 }
 
-/// The rows all the link panel's lines take at `width` columns.
-pub(super) fn link_rows_wanted(s: &Snapshot, width: usize) -> usize {
-    link_parts(s).iter().map(|(_, line)| wrapped_rows(line, width)).sum()
-}
-
 /// The link panel's lines that fit `rows` rows of `width` columns: when not all fit, the GPS
 /// and the localisation give way first; the fault and what clears it are kept whole.
-pub(super) fn link_lines(s: &Snapshot, rows: usize, width: usize) -> Vec<Line<'static>> {
+fn link_lines(s: &Snapshot, rows: usize, width: usize) -> Vec<Line<'static>> {
     let mut parts = link_parts(s);
     for priority in [3, 2] {
         let used: usize = parts.iter().map(|(_, line)| wrapped_rows(line, width)).sum();
@@ -113,42 +192,5 @@ fn link_now(s: &Snapshot) -> String {
             let filter = if l.converged { "converged" } else { "NOT CONVERGED" };
             format!("{link}; filter {filter}, sigma {sigma}")
         }
-    }
-}
-
-impl App {
-    /// The question before a real robot's first motion.
-    pub(super) fn confirm_drive_box(&self, area: Rect, buf: &mut Buffer) {
-        let robot = self.real_robot.as_deref().unwrap_or("the robot");
-        let bold = Style::default().add_modifier(Modifier::BOLD);
-        let placement = if self.continuing {
-            [
-                "It continues the run from where it stands, with",
-                "the field frame of the run's start.",
-            ]
-        } else {
-            [
-                "It must stand at the mission's start, facing straight",
-                "along the lane: the field is taken from how it stands.",
-            ]
-        };
-        let lines = vec![
-            Line::styled(format!("REAL ROBOT: {robot}"), bold),
-            Line::raw(format!("drives mission {} now.", self.mission)),
-            Line::raw(placement[0]),
-            Line::raw(placement[1]),
-            Line::raw("Stand clear; keep the robot's e-stop at hand."),
-            Line::raw(link_now(&self.snapshot)),
-            Line::raw(""),
-            Line::styled("g: start driving   q: quit, nothing moves", bold),
-        ];
-        let width = 56.min(area.width);
-        let height = (lines.len() as u16 + 2).min(area.height);
-        let box_area = centered(area, width, height);
-        Clear.render(box_area, buf);
-        Paragraph::new(lines)
-            .block(panel("drive the real robot?"))
-            .wrap(Wrap { trim: false })
-            .render(box_area, buf);
     }
 }

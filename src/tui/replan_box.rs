@@ -1,0 +1,113 @@
+//! The replan box (the `p` key): what a replan with the next planner would do, asked for and
+//! not yet come, or the candidate against the plan in use and the keys that answer it. Its
+//! path is on the map (`+`) meanwhile.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Modifier, Style};
+use ratatui::text::Line;
+use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
+
+use super::app::{Candidate, REPLAN_LONGER_LIMIT, ReplanStep};
+use super::panel::panel;
+use super::text::{clock, signed_change};
+use crate::units::metres;
+
+/// The replan box's widget.
+pub(super) struct ReplanBox<'a> {
+    replan: &'a ReplanStep,
+    /// The planner in use.
+    planner: &'a str,
+}
+
+impl<'a> ReplanBox<'a> {
+    pub(super) fn new(replan: &'a ReplanStep, planner: &'a str) -> ReplanBox<'a> {
+        ReplanBox { replan, planner }
+    }
+
+    /// The box's title and lines.
+    fn text(&self) -> (&'static str, Vec<Line<'static>>) {
+        match self.replan {
+            ReplanStep::Shown(c) => ("replan? (+ on the map)", candidate_lines(c)),
+            _ => (
+                "replan?",
+                vec![
+                    Line::raw("planning the remaining samples with the next planner,"),
+                    Line::raw("from where the robot is; the run goes on meanwhile."),
+                    Line::raw(""),
+                    Line::raw(format!("Esc: never mind (keep {})", self.planner)),
+                ],
+            ),
+        }
+    }
+
+    /// The rows the box wants: its lines and its borders.
+    pub(super) fn rows(&self) -> u16 {
+        self.text().1.len() as u16 + 2
+    }
+}
+
+impl Widget for ReplanBox<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let (title, lines) = self.text();
+        Clear.render(area, buf);
+        Paragraph::new(lines).block(panel(title)).wrap(Wrap { trim: false }).render(area, buf);
+    }
+}
+
+/// A candidate against the plan in use, and the keys that answer it.
+fn candidate_lines(c: &Candidate) -> Vec<Line<'static>> {
+    let row = |name: &str, length_m: f64, eta_s: f64, planned: usize| {
+        format!("{name:<19} {:>9}  {}  {planned} of {}", metres(length_m), clock(eta_s), c.samples)
+    };
+    let mut lines = vec![
+        Line::raw(format!("{:<19} {:>9}  {:<8}  samples", "from here", "length", "ETA")),
+        Line::raw(row(
+            &format!("{} (now)", c.current),
+            c.current_m,
+            c.current_eta_s,
+            c.current_planned,
+        )),
+    ];
+    match &c.refused {
+        Some(why) if c.planned == 0 && c.length_m == 0.0 => {
+            lines.push(Line::raw(why.clone()));
+            lines.push(Line::raw(""));
+            lines.push(Line::raw("Esc: close"));
+        }
+        Some(why) => {
+            lines.push(Line::raw(row(&c.planner, c.length_m, c.eta_s, c.planned)));
+            lines.push(Line::raw(why.clone()));
+            lines.push(Line::raw(""));
+            lines.push(Line::raw("nothing to apply; Esc: close"));
+        }
+        None => {
+            lines.push(Line::raw(row(&c.planner, c.length_m, c.eta_s, c.planned)));
+            lines.push(Line::raw(format!(
+                "{}; planned in {:.0} ms",
+                signed_change(c),
+                c.compute_ms.ceil()
+            )));
+            lines.extend(answer_lines(c));
+        }
+    }
+    lines
+}
+
+/// The keys that answer a candidate: a much longer one is applied only with `y`.
+fn answer_lines(c: &Candidate) -> Vec<Line<'static>> {
+    if c.much_longer() {
+        vec![
+            Line::styled(
+                format!(
+                    "much longer (over {:.0}%): y applies it anyway",
+                    100.0 * REPLAN_LONGER_LIMIT
+                ),
+                Style::default().add_modifier(Modifier::BOLD),
+            ),
+            Line::raw(format!("Esc or n: keep {}", c.current)),
+        ]
+    } else {
+        vec![Line::raw(format!("p or Enter: apply it   Esc or n: keep {}", c.current))]
+    }
+}
