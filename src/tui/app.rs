@@ -1,4 +1,7 @@
-//! The UI's state and its one closed event type (the key map is in `keys.rs`).
+//! The UI's state and its one closed event type (the key map is in `keys.rs`). What the
+//! keys do is here and in the files below: the map's view (`app/map_view.rs`), the replan
+//! with the next planner (`app/replan.rs`), a real robot before its first motion
+//! (`app/robot.rs`).
 
 use crossterm::event::KeyEvent;
 
@@ -6,11 +9,9 @@ pub use super::field_map::FieldMap;
 pub use super::keys::{Action, KEYS, action_for, key_name};
 pub use super::overlay::Overlay;
 pub use super::text::{clock, signed_change};
-use super::text::{signed, signed_percent};
 pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Target, Update};
 use crate::mission::Mission;
 use crate::sim::{Detach, Report, render_recap};
-use crate::units::{duration, metres};
 
 /// A replan candidate longer than what is left of the plan in use by more than this
 /// fraction (and [`REPLAN_SLACK_M`]) is applied only with `y`, not with a second `p`.
@@ -181,26 +182,6 @@ impl App {
         self.note(self.snapshot.time_s, format!("key {key} ignored: {why}"));
     }
 
-    /// A change of the map's view: one line for a run of them (the last replaces the one
-    /// before), so panning does not push the run's events out of the log.
-    fn note_view(&mut self, key: &str) {
-        let view = match self.view {
-            View::Follow => format!("map follows the robot, zoom {}x", self.zoom),
-            View::Whole => "map shows the whole field".to_string(),
-            View::Free { x, y } => {
-                format!("map centred at lane {x:.1}, {y:.0} m, zoom {}x", self.zoom)
-            }
-        };
-        let line = (self.snapshot.time_s, format!("key {key}: {view}"));
-        match self.log.last_mut() {
-            Some(last) if self.view_noted => *last = line,
-            _ => {
-                self.note(line.0, line.1);
-                self.view_noted = true;
-            }
-        }
-    }
-
     fn running(&self) -> bool {
         matches!(self.state, RunState::Running | RunState::Paused)
     }
@@ -320,129 +301,6 @@ impl App {
         }
     }
 
-    /// The map's current centre: (lane units, metres).
-    pub fn centre(&self) -> (f64, f64) {
-        let m = &self.map;
-        let whole = (f64::from(m.rows) / 2.0, m.row_length_m / 2.0);
-        match (self.view, self.snapshot.pose) {
-            (View::Follow, Some(pose)) => (f64::from(self.snapshot.lane), pose.y_m),
-            (View::Free { x, y }, _) => (x, y),
-            _ => whole,
-        }
-    }
-
-    /// A replan candidate came from the run: show it, if it is still wanted.
-    fn candidate_came(&mut self, candidate: Box<Candidate>) {
-        // Asked for and then closed with Esc: not wanted any more.
-        if !matches!(self.replan, ReplanStep::Asked | ReplanStep::Shown(_)) {
-            return;
-        }
-        let c = &candidate;
-        let text = match &c.refused {
-            Some(why) => format!("replan candidate: {why}"),
-            None => {
-                let dt = c.eta_s - c.current_eta_s;
-                format!(
-                    "replan candidate: {} {} against {} {} ({}, ETA {}); {}",
-                    c.planner,
-                    metres(c.length_m),
-                    c.current,
-                    metres(c.current_m),
-                    signed_percent(c.longer_by()),
-                    signed(dt.round(), duration(dt.abs())),
-                    if c.much_longer() {
-                        format!("much longer: y applies it, Esc keeps {}", c.current)
-                    } else {
-                        format!("p applies it, Esc keeps {}", c.current)
-                    }
-                )
-            }
-        };
-        self.note(self.snapshot.time_s, text);
-        self.replan = ReplanStep::Shown(candidate);
-    }
-
-    /// Drops a candidate the run has gone past (a replan or a finished sample since), and
-    /// ends an applied replan once the run has carried it out.
-    fn replan_still_holds(&mut self) {
-        let s = &self.snapshot;
-        let why = match &self.replan {
-            ReplanStep::Shown(c) if s.replans != c.replans => Some("the run replanned since"),
-            ReplanStep::Shown(c) if s.samples_finished() > c.finished => {
-                Some("a sample finished since")
-            }
-            ReplanStep::Applying { replans, .. } if s.replans > *replans => {
-                self.replan = ReplanStep::Idle;
-                None
-            }
-            _ => None,
-        };
-        if let Some(why) = why {
-            self.note(s.time_s, format!("replan candidate dropped: {why}; p plans a new one"));
-            self.replan = ReplanStep::Idle;
-            if self.overlay == Overlay::Replan {
-                self.overlay = Overlay::None;
-            }
-        }
-    }
-
-    /// `p`: ask for a candidate; with one shown, apply it.
-    fn replan_key(&mut self, key: &str, confirmed: bool) -> Vec<RunCommand> {
-        // A candidate hidden behind another overlay is shown again, not applied unseen.
-        if matches!(self.replan, ReplanStep::Shown(_)) && self.overlay != Overlay::Replan {
-            self.overlay = Overlay::Replan;
-            self.note_key(key, "the replan candidate again (p applies it, Esc closes it)");
-            return Vec::new();
-        }
-        match &self.replan {
-            ReplanStep::Idle => {
-                self.replan = ReplanStep::Asked;
-                self.overlay = Overlay::Replan;
-                self.note_key(key, "replan preview with the next planner (nothing changes yet)");
-                vec![RunCommand::PreviewReplan]
-            }
-            ReplanStep::Asked => {
-                self.overlay = Overlay::Replan;
-                self.ignored(key, "the replan candidate is still being planned");
-                Vec::new()
-            }
-            ReplanStep::Shown(c) if c.refused.is_some() => {
-                let why = c.refused.clone().unwrap_or_default();
-                self.ignored(key, format!("nothing to apply: {why}"));
-                Vec::new()
-            }
-            ReplanStep::Shown(c) if c.much_longer() && !confirmed => {
-                let text = format!(
-                    "{}'s plan is {}% longer than what is left of {}'s (the limit is {:.0}%); y applies it anyway, Esc keeps {}",
-                    c.planner,
-                    (100.0 * c.longer_by()).round(),
-                    c.current,
-                    100.0 * REPLAN_LONGER_LIMIT,
-                    c.current
-                );
-                self.ignored(key, text);
-                Vec::new()
-            }
-            ReplanStep::Shown(c) => {
-                let (planner, current) = (c.planner.clone(), c.current.clone());
-                let how = if self.state == RunState::Paused {
-                    "carried out at rest; the run stays paused until space"
-                } else {
-                    "the robot stops first"
-                };
-                self.note_key(key, format!("replan with {planner} instead of {current} ({how})"));
-                self.replan = ReplanStep::Applying { planner, replans: self.snapshot.replans };
-                self.overlay = Overlay::None;
-                vec![RunCommand::ReplanNextPlanner]
-            }
-            ReplanStep::Applying { planner, .. } => {
-                let text = format!("the replan with {planner} is under way");
-                self.ignored(key, text);
-                Vec::new()
-            }
-        }
-    }
-
     /// Carries out an operator's action. Commands to the run are logged by the run itself
     /// (from its journal), so the log shows what the run did, not only what was asked; what
     /// only the UI does (a replan shown, the map moved) and keys that did nothing are logged
@@ -451,6 +309,8 @@ impl App {
         self.act_on(action, action.key())
     }
 
+    /// [`App::act`] for a key named `key`: a real robot not yet started answers only its
+    /// question; else each action does its one thing, or is logged as ignored and why.
     fn act_on(&mut self, action: Action, key: &str) -> Vec<RunCommand> {
         let mut commands = Vec::new();
         if self.state == RunState::Ready {
@@ -458,29 +318,12 @@ impl App {
             return commands;
         }
         match action {
-            Action::TogglePause if self.running() => {
-                let (state, command) = match self.state {
-                    RunState::Paused => (RunState::Running, RunCommand::Resume),
-                    _ => (RunState::Paused, RunCommand::Pause),
-                };
-                self.pause_sent = Some(state == RunState::Paused);
-                self.state = state;
-                commands.push(command);
-            }
+            Action::TogglePause if self.running() => commands.push(self.toggle_pause()),
             Action::Faster | Action::Slower if self.real_robot.is_some() => {
                 self.ignored(key, "a real robot runs in real time");
             }
             Action::Faster | Action::Slower if self.running() => {
-                let factor = if action == Action::Faster { 2.0 } else { 0.5 };
-                // From "as fast as it goes" (0), slower and faster both start at 1x.
-                let speed =
-                    if self.speed > 0.0 { (self.speed * factor).clamp(0.25, 1024.0) } else { 1.0 };
-                if speed == self.speed {
-                    self.ignored(key, format!("the speed is at its limit, {speed}x"));
-                } else {
-                    self.speed = speed;
-                    commands.push(RunCommand::SetSpeed(self.speed));
-                }
+                commands.extend(self.change_speed(action == Action::Faster, key));
             }
             Action::SkipSample if self.running() => commands.push(RunCommand::SkipSample),
             Action::ReplanNextPlanner if self.running() => {
@@ -489,66 +332,15 @@ impl App {
             Action::Confirm if self.overlay == Overlay::Replan && self.running() => {
                 commands = self.replan_key(key, true);
             }
-            Action::Cancel if self.overlay == Overlay::Replan => {
-                let what = match &self.replan {
-                    ReplanStep::Asked => "the replan candidate is not wanted any more",
-                    _ => "the replan candidate was not applied",
-                };
-                self.note_key(key, format!("{what}; {} stays", self.snapshot.planner));
-                self.replan = ReplanStep::Idle;
-                self.overlay = Overlay::None;
-            }
-            Action::ToggleFollow => {
-                self.view = if self.view == View::Follow { View::Whole } else { View::Follow };
-                self.note_view(key);
-            }
-            Action::Pan { dx, dy } => {
-                let (x, y) = self.centre();
-                let zoom = if self.view == View::Whole { 1.0 } else { self.zoom };
-                if self.view == View::Whole {
-                    self.zoom = 1.0;
-                }
-                let (step_x, step_y) =
-                    (f64::from(self.map.rows) / 8.0 / zoom, self.map.row_length_m / 8.0 / zoom);
-                self.view =
-                    View::Free { x: x + f64::from(dx) * step_x, y: y + f64::from(dy) * step_y };
-                self.note_view(key);
-            }
-            Action::ZoomIn | Action::ZoomOut => {
-                if self.view == View::Whole {
-                    let (x, y) = self.centre();
-                    self.view = View::Free { x, y };
-                    self.zoom = 1.0;
-                }
-                let zoom = if action == Action::ZoomIn {
-                    (self.zoom * 2.0).min(64.0)
-                } else {
-                    (self.zoom / 2.0).max(1.0)
-                };
-                if zoom == self.zoom {
-                    self.ignored(key, format!("the zoom is at its limit, {zoom}x"));
-                } else {
-                    self.zoom = zoom;
-                    self.note_view(key);
-                }
-            }
-            Action::ScrollLog { back } => {
-                let most = self.log.len().saturating_sub(1);
-                self.log_back = if back {
-                    (self.log_back + 5).min(most)
-                } else {
-                    self.log_back.saturating_sub(5)
-                };
-            }
+            Action::Cancel if self.overlay == Overlay::Replan => self.keep_plan(key),
+            Action::ToggleFollow => self.toggle_follow(key),
+            Action::Pan { dx, dy } => self.pan(dx, dy, key),
+            Action::ZoomIn | Action::ZoomOut => self.zoom_by(action == Action::ZoomIn, key),
+            Action::ScrollLog { back } => self.scroll_log(back),
             Action::ToggleLog => self.log_full = !self.log_full,
             Action::Help => self.overlay = Overlay::Help,
             Action::Quit if self.running() => self.overlay = Overlay::ConfirmQuit,
-            Action::Quit | Action::Confirm => {
-                commands = self.leave(Detach::Quit);
-                self.quit = true;
-                // The run brakes to rest before the UI goes: show the map, not the question.
-                self.overlay = Overlay::None;
-            }
+            Action::Quit | Action::Confirm => commands = self.quit_now(),
             Action::Cancel => self.overlay = Overlay::None,
             Action::Go => self.ignored(key, "the run has started"),
             Action::TogglePause
@@ -562,8 +354,51 @@ impl App {
         }
         commands
     }
+
+    /// Space: pause a running run, resume a paused one (shown at once, the snapshot that
+    /// agrees awaited).
+    fn toggle_pause(&mut self) -> RunCommand {
+        let (state, command) = match self.state {
+            RunState::Paused => (RunState::Running, RunCommand::Resume),
+            _ => (RunState::Paused, RunCommand::Pause),
+        };
+        self.pause_sent = Some(state == RunState::Paused);
+        self.state = state;
+        command
+    }
+
+    /// `+` / `-`: twice or half the simulation's speed, within its limits.
+    fn change_speed(&mut self, faster: bool, key: &str) -> Option<RunCommand> {
+        let factor = if faster { 2.0 } else { 0.5 };
+        // From "as fast as it goes" (0), slower and faster both start at 1x.
+        let speed = if self.speed > 0.0 { (self.speed * factor).clamp(0.25, 1024.0) } else { 1.0 };
+        if speed == self.speed {
+            self.ignored(key, format!("the speed is at its limit, {speed}x"));
+            return None;
+        }
+        self.speed = speed;
+        Some(RunCommand::SetSpeed(self.speed))
+    }
+
+    /// PgUp / PgDn: the log five entries back or forward.
+    fn scroll_log(&mut self, back: bool) {
+        let most = self.log.len().saturating_sub(1);
+        self.log_back =
+            if back { (self.log_back + 5).min(most) } else { self.log_back.saturating_sub(5) };
+    }
+
+    /// Quit (confirmed, or nothing runs): leave the run and the UI.
+    fn quit_now(&mut self) -> Vec<RunCommand> {
+        let commands = self.leave(Detach::Quit);
+        self.quit = true;
+        // The run brakes to rest before the UI goes: show the map, not the question.
+        self.overlay = Overlay::None;
+        commands
+    }
 }
 
+mod map_view;
+mod replan;
 mod robot;
 #[cfg(test)]
 mod tests;
