@@ -10,6 +10,7 @@
 //! [`raw::RawField`] is exactly what serde reads from YAML (unknown keys rejected), and
 //! [`Field::from_raw`] checks it into a [`Field`] whose invariants every later stage relies on.
 
+mod check;
 pub mod crs;
 mod field_error;
 pub mod geo;
@@ -27,9 +28,7 @@ use crate::input::ReadError;
 
 pub use field_error::{FieldError, FieldErrorKind, number};
 pub use geo::{Geo, GeoError, GeoReference};
-use limits::Limit;
 pub use obstacle::Obstacle;
-use obstacle::obstacle;
 pub use raw::{RawAlley, RawBlock, RawField, RawObstacle, RawOrigin};
 pub use resolve::{builtin, resolve};
 
@@ -138,215 +137,6 @@ impl Field {
     /// Checks a raw field into a [`Field`]; the first problem, if any.
     pub fn from_raw(raw: RawField) -> Result<Field, FieldErrorKind> {
         Field::check(raw).map_err(|mut kinds| kinds.swap_remove(0))
-    }
-
-    /// Checks a raw field into a [`Field`], or every independent problem it has (never an
-    /// empty list).
-    pub fn check(raw: RawField) -> Result<Field, Vec<FieldErrorKind>> {
-        use FieldErrorKind as K;
-        let mut errors = Vec::new();
-        let range = |errors: &mut Vec<K>, key: &str, value: f64, limit: &Limit| {
-            let ok = limit.admits(value);
-            if !ok {
-                errors.push(K::OutOfRange {
-                    key: key.to_string(),
-                    value,
-                    range: limit.range.clone(),
-                    why: limit.why,
-                });
-            }
-            ok
-        };
-        if raw.name.trim().is_empty() {
-            errors.push(K::EmptyName);
-        } else if let Some(c) = limits::unprintable(&raw.name) {
-            errors.push(K::Unprintable { what: "`name`".into(), code: limits::code_point(c) });
-        }
-        if raw.rows < 1 {
-            errors.push(K::NoRows { rows: raw.rows });
-        } else if raw.rows > limits::MAX_ROWS {
-            errors.push(K::TooManyRows { rows: raw.rows });
-        }
-        let rows = u32::try_from(raw.rows.clamp(1, limits::MAX_ROWS)).unwrap_or(1);
-        let spacing_ok =
-            range(&mut errors, "row_spacing_m", raw.row_spacing_m, &limits::ROW_SPACING_M);
-        let length_ok = range(&mut errors, "row_length_m", raw.row_length_m, &limits::ROW_LENGTH_M);
-        let headland_m = raw.headland_m.unwrap_or(DEFAULT_HEADLAND_M);
-        let row_width_m = raw.row_width_m.unwrap_or(DEFAULT_ROW_WIDTH_M);
-        let headland_ok = range(&mut errors, "headland_m", headland_m, &limits::HEADLAND_M);
-        let width_ok = range(&mut errors, "row_width_m", row_width_m, &limits::ROW_WIDTH_M);
-        if spacing_ok && width_ok && row_width_m >= raw.row_spacing_m {
-            errors.push(K::RowTooWide { row_width_m, row_spacing_m: raw.row_spacing_m });
-        }
-        let outer_lanes = raw.outer_lanes.unwrap_or(true);
-        if raw.rows == 1 && !outer_lanes {
-            errors.push(K::NoLanes);
-        }
-        let length = raw.row_length_m;
-
-        let mut alleys = Vec::with_capacity(raw.alleys.len());
-        for (index, a) in raw.alleys.iter().enumerate() {
-            let key = format!("alleys[{index}].width_m");
-            if !range(&mut errors, &key, a.width_m, &limits::ALLEY_WIDTH_M) || !length_ok {
-                continue;
-            }
-            let (lo, hi) = (a.y_m - a.width_m / 2.0, a.y_m + a.width_m / 2.0);
-            if !(a.y_m.is_finite() && lo > 0.0 && hi < length) {
-                errors.push(K::AlleyOutside {
-                    index,
-                    y_m: a.y_m,
-                    width_m: a.width_m,
-                    length_m: length,
-                });
-                continue;
-            }
-            alleys.push((index, Alley { y_m: a.y_m, width_m: a.width_m }));
-        }
-        alleys.sort_by(|a, b| a.1.y_m.total_cmp(&b.1.y_m));
-        for pair in alleys.windows(2) {
-            let ((i, a), (k, b)) = (pair[0], pair[1]);
-            if a.y_m + a.width_m / 2.0 >= b.y_m - b.width_m / 2.0 {
-                errors.push(K::AlleysOverlap { first: i.min(k), second: i.max(k) });
-            }
-        }
-        let alleys: Vec<Alley> = alleys.into_iter().map(|(_, a)| a).collect();
-
-        let (first_lane, last_lane) = lane_bounds(rows, outer_lanes || rows == 1);
-        let mut blocked = Vec::with_capacity(raw.blocked.len());
-        for (index, b) in raw.blocked.iter().enumerate() {
-            let lane = u32::try_from(b.lane).ok().filter(|l| (first_lane..=last_lane).contains(l));
-            let Some(lane) = lane else {
-                errors.push(K::BlockLane { index, lane: b.lane, first_lane, last_lane });
-                continue;
-            };
-            if !length_ok {
-                continue;
-            }
-            if !(b.from_y_m.is_finite()
-                && b.to_y_m.is_finite()
-                && 0.0 <= b.from_y_m
-                && b.to_y_m <= length)
-            {
-                errors.push(K::BlockOutside {
-                    index,
-                    from_y_m: b.from_y_m,
-                    to_y_m: b.to_y_m,
-                    length_m: length,
-                });
-            } else if b.from_y_m >= b.to_y_m {
-                errors.push(K::BlockEmpty { index, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
-            } else {
-                blocked.push(Block { lane, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
-            }
-        }
-        blocked.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.from_y_m.total_cmp(&b.from_y_m)));
-
-        let mut crossings_y_m = Vec::with_capacity(alleys.len() + 2);
-        crossings_y_m.push(0.0);
-        crossings_y_m.extend(alleys.iter().map(|a| a.y_m));
-        crossings_y_m.push(length);
-
-        let geo = match (raw.crs, raw.origin, raw.row_azimuth_deg) {
-            (None, None, None) => None,
-            (Some(crs), Some(origin), Some(azimuth)) => {
-                let code = crs.split_once(':');
-                let mut ok = true;
-                if !code.is_some_and(|(a, c)| {
-                    !a.is_empty() && !c.is_empty() && c.chars().all(|ch| ch.is_ascii_digit())
-                }) {
-                    errors.push(K::BadCrs { crs: crs.clone() });
-                    ok = false;
-                }
-                ok &= range(&mut errors, "row_azimuth_deg", azimuth, &limits::ROW_AZIMUTH_DEG);
-                let given = match (origin.easting_m, origin.northing_m, origin.lat, origin.lon) {
-                    (Some(e), Some(n), None, None) => Some((e, n, false)),
-                    (None, None, Some(lat), Some(lon)) => Some((lat, lon, true)),
-                    (Some(_), _, Some(_), _)
-                    | (Some(_), _, _, Some(_))
-                    | (_, Some(_), Some(_), _)
-                    | (_, Some(_), _, Some(_)) => {
-                        errors.push(K::BadOrigin {
-                            why: "mixes easting/northing with lat/lon: give one pair",
-                        });
-                        None
-                    }
-                    _ => {
-                        errors.push(K::BadOrigin {
-                            why: "needs easting_m and northing_m, or lat and lon",
-                        });
-                        None
-                    }
-                };
-                let keys = match given {
-                    Some((_, _, true)) => [
-                        ("origin.lat", &limits::LATITUDE_DEG),
-                        ("origin.lon", &limits::LONGITUDE_DEG),
-                    ],
-                    _ => [
-                        ("origin.easting_m", &limits::CRS_COORDINATE_M),
-                        ("origin.northing_m", &limits::CRS_COORDINATE_M),
-                    ],
-                };
-                if let Some((a, b, _)) = given {
-                    ok &= range(&mut errors, keys[0].0, a, keys[0].1);
-                    ok &= range(&mut errors, keys[1].0, b, keys[1].1);
-                }
-                let mut reference = GeoReference {
-                    crs,
-                    // Degrees as (lon, lat) until converted: a geographic CRS's error names the
-                    // UTM zone of that place.
-                    origin_easting_m: given.map_or(0.0, |g| if g.2 { g.1 } else { g.0 }),
-                    origin_northing_m: given.map_or(0.0, |g| if g.2 { g.0 } else { g.1 }),
-                    row_azimuth_deg: azimuth,
-                };
-                if ok
-                    && given.is_some()
-                    && let Err(kind) = geo_checked(&mut reference, given)
-                {
-                    errors.push(kind);
-                }
-                Some(reference)
-            }
-            (crs, origin, azimuth) => {
-                let missing: Vec<&'static str> = [
-                    ("crs", crs.is_none()),
-                    ("origin", origin.is_none()),
-                    ("row_azimuth_deg", azimuth.is_none()),
-                ]
-                .into_iter()
-                .filter_map(|(k, m)| m.then_some(k))
-                .collect();
-                errors.push(K::PartialGeo { missing: missing.join(", ") });
-                None
-            }
-        };
-
-        let mut obstacles = Vec::with_capacity(raw.obstacles.len());
-        if length_ok && headland_ok {
-            for (index, o) in raw.obstacles.iter().enumerate() {
-                match obstacle(index, o, length, headland_m) {
-                    Ok(o) => obstacles.push(o),
-                    Err(kind) => errors.push(kind),
-                }
-            }
-        }
-        if !errors.is_empty() {
-            return Err(errors);
-        }
-        Ok(Field {
-            name: raw.name,
-            rows,
-            row_spacing_m: raw.row_spacing_m,
-            row_length_m: length,
-            outer_lanes,
-            alleys,
-            blocked,
-            crossings_y_m,
-            headland_m,
-            row_width_m,
-            geo,
-            obstacles,
-        })
     }
 
     /// What in this field looks like a value in the wrong unit (warnings, not errors).
@@ -482,22 +272,6 @@ impl Field {
             .find(|b| b.from_y_m < y && y < b.to_y_m)
             .filter(|_| !self.alleys.iter().any(|a| a.y_m == y))
     }
-}
-
-/// A geo-reference checked: its CRS projected, an origin given in degrees put into it, and
-/// the CRS measuring metres at the origin.
-fn geo_checked(
-    reference: &mut GeoReference,
-    given: Option<(f64, f64, bool)>,
-) -> Result<(), FieldErrorKind> {
-    reference.check_projected()?;
-    if let Some((lat, lon, true)) = given {
-        let (e, n) = geo::crs_from_wgs84(&reference.crs, lat, lon).map_err(|e| {
-            FieldErrorKind::UnknownCrs { crs: reference.crs.clone(), message: e.message }
-        })?;
-        (reference.origin_easting_m, reference.origin_northing_m) = (e, n);
-    }
-    reference.check_measures()
 }
 
 fn lane_bounds(rows: u32, outer_lanes: bool) -> (u32, u32) {

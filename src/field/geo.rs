@@ -209,12 +209,12 @@ impl Geo {
 mod tests {
     use super::*;
 
-    fn iowa(azimuth: f64) -> GeoReference {
+    fn iowa(row_azimuth_deg: f64) -> GeoReference {
         GeoReference {
             crs: "EPSG:32615".into(),
             origin_easting_m: 435_919.332,
             origin_northing_m: 4_652_319.856,
-            row_azimuth_deg: azimuth,
+            row_azimuth_deg,
         }
     }
 

@@ -21,11 +21,11 @@ impl Obstacle {
     }
 }
 
-/// Checks one raw obstacle into an [`Obstacle`] on a field of rows `length` long.
+/// Checks one raw obstacle into an [`Obstacle`] on a field of rows `row_length_m` long.
 pub(super) fn obstacle(
     index: usize,
     raw: &RawObstacle,
-    length: f64,
+    row_length_m: f64,
     headland_m: f64,
 ) -> Result<Obstacle, FieldErrorKind> {
     use ::geo::coord;
@@ -74,10 +74,10 @@ pub(super) fn obstacle(
     }
     let o = Obstacle { name, polygon };
     let ((_, y_lo), (_, y_hi)) = o.bounds();
-    if y_lo < length && y_hi > 0.0 {
-        return Err(K::ObstacleInRows { index, name: o.name, y_lo, y_hi, length_m: length });
+    if y_lo < row_length_m && y_hi > 0.0 {
+        return Err(K::ObstacleInRows { index, name: o.name, y_lo, y_hi, length_m: row_length_m });
     }
-    if y_lo >= length + headland_m || y_hi <= -headland_m {
+    if y_lo >= row_length_m + headland_m || y_hi <= -headland_m {
         return Err(K::ObstacleBeyond { index, name: o.name, headland_m });
     }
     Ok(o)
