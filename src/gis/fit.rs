@@ -9,7 +9,11 @@
 //! median start and end; gaps every row shares are alleys. Written here rather than taken
 //! from a crate: no GIS crate fits a row model, and the sums are a few lines of nalgebra.
 
+mod rows;
+
 use nalgebra::{Matrix2, Vector2};
+
+use rows::{Extent, check_crossings, extents, rows};
 
 /// How far digitised rows may stray from furrow's model of straight, parallel, evenly
 /// spaced rows before the import refuses them.
@@ -176,21 +180,69 @@ fn median(values: &mut [f64]) -> f64 {
     if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
 }
 
-/// A piece's extent along (`u`) and across (`v`) the common direction.
-#[derive(Debug, Clone, Copy)]
-struct Extent {
-    u: (f64, f64),
-    v: (f64, f64),
-    v_mean: f64,
-}
-
 /// Fits straight parallel rows to `pieces` (coordinates in metres; for precision, near
-/// each other rather than near a false origin: the caller may shift them).
+/// each other rather than near a false origin: the caller may shift them). The steps: the
+/// common direction (`direction`) and which way along it the rows run (`orient`), each
+/// piece's extent in that frame (`extents`) and that no two pieces cross
+/// (`check_crossings`), the pieces grouped into rows ordered across the field (`rows`),
+/// each row's own line (`row_line`), the spacing (`spacing`), and the frame at the common
+/// extent with the rows and gaps in it (`fitted_rows`, `gaps`).
 pub fn fit(pieces: &[Piece], tol: &Tolerances) -> Result<Fit, FitError> {
     if pieces.is_empty() {
         return Err(FitError::NoRows);
     }
-    // The common direction: every piece centred on its own mean, scatters summed.
+    let direction = direction(pieces)?;
+    let numbered = pieces.iter().all(|p| p.number.is_some());
+    let along = orient(direction, pieces, numbered);
+    let across = across_of(along);
+    let extents = extents(pieces, along, across);
+    check_crossings(pieces, &extents, tol)?;
+    let rows = rows(pieces, &extents, numbered, tol)?;
+    let lines = rows
+        .iter()
+        .enumerate()
+        .map(|(k, row)| row_line(k, row, pieces, along, tol))
+        .collect::<Result<Vec<RowLine>, FitError>>()?;
+    let offsets: Vec<f64> = lines.iter().map(|line| line.offset).collect();
+    let (spacing_m, spacing_spread) = spacing(&offsets, &rows, tol)?;
+
+    // The fitted grid: row 1's offset, from the rows' mean offset and the spacing.
+    let mean_k = (offsets.len() as f64 - 1.0) / 2.0;
+    let mean_v = offsets.iter().sum::<f64>() / offsets.len() as f64;
+    let v0 = mean_v - spacing_m * mean_k;
+    // The common extent: the median start and end.
+    let starts: Vec<f64> = rows.iter().map(|r| extents[r[0]].u.0).collect();
+    let ends: Vec<f64> =
+        rows.iter().map(|r| r.iter().map(|&i| extents[i].u.1).fold(f64::MIN, f64::max)).collect();
+    let u0 = median(&mut starts.clone());
+    let u1 = median(&mut ends.clone());
+    let origin = [u0 * along[0] + v0 * across[0], u0 * along[1] + v0 * across[1]];
+    let frame = Frame { origin, along, across };
+
+    let fitted = fitted_rows(rows, &lines, &starts, &ends, v0, u0);
+    let (alleys, other_gaps) = gaps(&fitted, &extents, u0);
+    Ok(Fit {
+        frame,
+        spacing_m,
+        spacing_spread,
+        length_m: u1 - u0,
+        rows: fitted,
+        alleys,
+        other_gaps,
+        numbered,
+    })
+}
+
+/// The direction across the rows (+x) of a direction along them (+y): 90 degrees
+/// clockwise.
+fn across_of(along: [f64; 2]) -> [f64; 2] {
+    [along[1], -along[0]]
+}
+
+/// The common-direction step: every piece centred on its own mean, their scatters summed,
+/// and the direction of the largest spread (total least squares); a piece of no length is
+/// refused.
+fn direction(pieces: &[Piece]) -> Result<[f64; 2], FitError> {
     let mut pooled = Matrix2::zeros();
     for (index, piece) in pieces.iter().enumerate() {
         let (s, _) = scatter(piece.points.iter().copied());
@@ -199,9 +251,14 @@ pub fn fit(pieces: &[Piece], tol: &Tolerances) -> Result<Fit, FitError> {
         }
         pooled += s;
     }
-    let mut along = principal(pooled).ok_or(FitError::NoRows)?;
-    let numbered = pieces.iter().all(|p| p.number.is_some());
-    let across_of = |d: [f64; 2]| [d[1], -d[0]];
+    principal(pooled).ok_or(FitError::NoRows)
+}
+
+/// The orientation step: which way along the common direction `along` the rows run (+y).
+/// With row numbers on every piece, the way that puts +x towards the higher numbers;
+/// without, the way whose azimuth is in [-45, 135).
+fn orient(along: [f64; 2], pieces: &[Piece], numbered: bool) -> [f64; 2] {
+    let turned = [-along[0], -along[1]];
     if numbered {
         // +x towards higher row numbers.
         let across = across_of(along);
@@ -214,231 +271,137 @@ pub fn fit(pieces: &[Piece], tol: &Tolerances) -> Result<Fit, FitError> {
             }
         }
         if snv - sn * sv / n < 0.0 {
-            along = [-along[0], -along[1]];
+            return turned;
         }
     } else {
         // Rows run one way or the other; without numbers, the way whose azimuth is in
         // [-45, 135): rows running north-south point north (row 1 the westmost), east-west
         // east (row 1 the northmost). The cut lies on the diagonals, away from the usual
         // directions, where a hair of noise would otherwise turn the numbering round.
-        let azimuth = along[0].atan2(along[1]).to_degrees();
-        if !(-45.0..135.0).contains(&azimuth) {
-            along = [-along[0], -along[1]];
+        let azimuth_deg = along[0].atan2(along[1]).to_degrees();
+        if !(-45.0..135.0).contains(&azimuth_deg) {
+            return turned;
         }
     }
+    along
+}
+
+/// One row's own line, as the row-line step measures it.
+struct RowLine {
+    /// The offset of the row's mean across the common direction.
+    offset: f64,
+    /// The largest distance of a vertex from the row's own straight line.
+    deviation_m: f64,
+    /// The angle between the row's own line and the common direction.
+    angle_deg: f64,
+    /// The largest distance of a vertex from the parallel line through the row's mean.
+    off_model_m: f64,
+}
+
+/// The row-line step, for row `k` (from 0) of the pieces `row`: the row's own straight
+/// line, no vertex farther from it than the tolerance (else curved), then its angle to the
+/// common direction `along` and its vertices' distance from the parallel line through its
+/// mean (else not parallel).
+fn row_line(
+    k: usize,
+    row: &[usize],
+    pieces: &[Piece],
+    along: [f64; 2],
+    tol: &Tolerances,
+) -> Result<RowLine, FitError> {
     let across = across_of(along);
-
-    let extents: Vec<Extent> = pieces
-        .iter()
-        .map(|piece| {
-            let (mut u, mut v, mut sum) = ((f64::MAX, f64::MIN), (f64::MAX, f64::MIN), 0.0);
-            for p in &piece.points {
-                let (pu, pv) = (dot(*p, along), dot(*p, across));
-                u = (u.0.min(pu), u.1.max(pu));
-                v = (v.0.min(pv), v.1.max(pv));
-                sum += pv;
-            }
-            Extent { u, v, v_mean: sum / piece.points.len() as f64 }
-        })
-        .collect();
-    check_crossings(pieces, &extents, tol)?;
-
-    let mut rows = group(pieces, &extents, numbered, tol);
-    rows.sort_by(|a, b| mean_v(a, &extents).total_cmp(&mean_v(b, &extents)));
-    if numbered {
-        for pair in rows.windows(2) {
-            let (a, b) = (pieces[pair[0][0]].number, pieces[pair[1][0]].number);
-            if a >= b {
-                let row = rows.iter().position(|r| r == &pair[1]).unwrap_or(0) + 1;
-                return Err(FitError::Numbering { row, piece: pair[1][0], number: b.unwrap_or(0) });
+    let points = row.iter().flat_map(|&i| pieces[i].points.iter().copied());
+    let (s, mean) = scatter(points.clone());
+    let d = principal(s).unwrap_or(along);
+    let normal = across_of(d);
+    let mut worst = (0.0, row[0]);
+    for &i in row {
+        for p in &pieces[i].points {
+            let off = (dot(*p, normal) - dot(mean, normal)).abs();
+            if off > worst.0 {
+                worst = (off, i);
             }
         }
     }
-    for (k, row) in rows.iter_mut().enumerate() {
-        row.sort_by(|a, b| extents[*a].u.0.total_cmp(&extents[*b].u.0));
-        for pair in row.windows(2) {
-            if extents[pair[0]].u.1 - extents[pair[1]].u.0 > 1e-3 {
-                return Err(FitError::Overlap { row: k + 1, first: pair[0], second: pair[1] });
+    if worst.0 > tol.max_deviation_m {
+        return Err(FitError::Curved { row: k + 1, piece: worst.1, deviation_m: worst.0 });
+    }
+    let angle_deg = dot(d, along).abs().min(1.0).acos().to_degrees();
+    let offset = dot(mean, across);
+    let mut off = (0.0f64, row[0]);
+    for &i in row {
+        for p in &pieces[i].points {
+            let d = (dot(*p, across) - offset).abs();
+            if d > off.0 {
+                off = (d, i);
             }
         }
     }
+    if angle_deg > tol.max_angle_deg || off.0 > tol.max_deviation_m {
+        return Err(FitError::NotParallel { row: k + 1, piece: off.1, angle_deg, off_m: off.0 });
+    }
+    Ok(RowLine { offset, deviation_m: worst.0, angle_deg, off_model_m: off.0 })
+}
 
-    // Each row's own line: curvature, then whether it is parallel to the common direction.
-    let mut offsets = Vec::with_capacity(rows.len());
-    let mut own = Vec::with_capacity(rows.len());
-    for (k, row) in rows.iter().enumerate() {
-        let points = row.iter().flat_map(|&i| pieces[i].points.iter().copied());
-        let (s, mean) = scatter(points.clone());
-        let d = principal(s).unwrap_or(along);
-        let normal = across_of(d);
-        let mut worst = (0.0, row[0]);
-        for &i in row {
-            for p in &pieces[i].points {
-                let off = (dot(*p, normal) - dot(mean, normal)).abs();
-                if off > worst.0 {
-                    worst = (off, i);
-                }
-            }
-        }
-        if worst.0 > tol.max_deviation_m {
-            return Err(FitError::Curved { row: k + 1, piece: worst.1, deviation_m: worst.0 });
-        }
-        let angle = dot(d, along).abs().min(1.0).acos().to_degrees();
-        let offset = dot(mean, across);
-        let mut off = (0.0f64, row[0]);
-        for &i in row {
-            for p in &pieces[i].points {
-                let d = (dot(*p, across) - offset).abs();
-                if d > off.0 {
-                    off = (d, i);
-                }
-            }
-        }
-        if angle > tol.max_angle_deg || off.0 > tol.max_deviation_m {
-            return Err(FitError::NotParallel {
+/// The spacing step: the median of adjacent rows' offsets, each within the tolerated
+/// spread of it (else uneven, named by the rows `rows`), then the least-squares slope of
+/// offset on row index, the reported spacing. The spacing and the largest spread; both 0
+/// for one row.
+fn spacing(offsets: &[f64], rows: &[Vec<usize>], tol: &Tolerances) -> Result<(f64, f64), FitError> {
+    if rows.len() <= 1 {
+        return Ok((0.0, 0.0));
+    }
+    let mut spread = 0.0;
+    let gaps: Vec<f64> = offsets.windows(2).map(|w| w[1] - w[0]).collect();
+    let median_m = median(&mut gaps.clone());
+    for (k, gap) in gaps.iter().enumerate() {
+        let off = (gap - median_m).abs() / median_m;
+        spread = f64::max(spread, off);
+        if off > tol.max_spacing_spread {
+            return Err(FitError::Uneven {
                 row: k + 1,
-                piece: off.1,
-                angle_deg: angle,
-                off_m: off.0,
+                next: k + 2,
+                piece: rows[k + 1][0],
+                gap_m: *gap,
+                median_m,
             });
         }
-        own.push((worst.0, angle, off.0));
-        offsets.push(offset);
     }
-
-    // Spacing: the median of adjacent offsets, each within the spread; then least squares.
-    let mut spacing_m = 0.0;
-    let mut spread = 0.0;
-    if rows.len() > 1 {
-        let gaps: Vec<f64> = offsets.windows(2).map(|w| w[1] - w[0]).collect();
-        let med = median(&mut gaps.clone());
-        for (k, gap) in gaps.iter().enumerate() {
-            let off = (gap - med).abs() / med;
-            spread = f64::max(spread, off);
-            if off > tol.max_spacing_spread {
-                return Err(FitError::Uneven {
-                    row: k + 1,
-                    next: k + 2,
-                    piece: rows[k + 1][0],
-                    gap_m: *gap,
-                    median_m: med,
-                });
-            }
-        }
-        let n = offsets.len() as f64;
-        let (sk, sv) =
-            offsets.iter().enumerate().fold((0.0, 0.0), |(a, b), (k, v)| (a + k as f64, b + v));
-        let (km, vm) = (sk / n, sv / n);
-        let (mut num, mut den) = (0.0, 0.0);
-        for (k, v) in offsets.iter().enumerate() {
-            num += (k as f64 - km) * (v - vm);
-            den += (k as f64 - km).powi(2);
-        }
-        spacing_m = num / den;
+    let n = offsets.len() as f64;
+    let (sk, sv) =
+        offsets.iter().enumerate().fold((0.0, 0.0), |(a, b), (k, v)| (a + k as f64, b + v));
+    let (km, vm) = (sk / n, sv / n);
+    let (mut num, mut den) = (0.0, 0.0);
+    for (k, v) in offsets.iter().enumerate() {
+        num += (k as f64 - km) * (v - vm);
+        den += (k as f64 - km).powi(2);
     }
-    let mean_k = (offsets.len() as f64 - 1.0) / 2.0;
-    let mean_v = offsets.iter().sum::<f64>() / offsets.len() as f64;
-    let v0 = mean_v - spacing_m * mean_k;
+    Ok((num / den, spread))
+}
 
-    // The common extent: the median start and end.
-    let starts: Vec<f64> = rows.iter().map(|r| extents[r[0]].u.0).collect();
-    let ends: Vec<f64> =
-        rows.iter().map(|r| r.iter().map(|&i| extents[i].u.1).fold(f64::MIN, f64::max)).collect();
-    let u0 = median(&mut starts.clone());
-    let u1 = median(&mut ends.clone());
-    let origin = [u0 * along[0] + v0 * across[0], u0 * along[1] + v0 * across[1]];
-    let frame = Frame { origin, along, across };
-
-    let mut fitted = Vec::with_capacity(rows.len());
-    for (k, row) in rows.iter().enumerate() {
-        let (deviation_m, angle_deg, off_model_m) = own[k];
-        fitted.push(Row {
-            pieces: row.clone(),
-            x_m: offsets[k] - v0,
+/// The rows in the field frame: each one's offset from row 1's fitted place `v0`, its
+/// extent from the common start `u0`, and its own line's measures.
+fn fitted_rows(
+    rows: Vec<Vec<usize>>,
+    lines: &[RowLine],
+    starts: &[f64],
+    ends: &[f64],
+    v0: f64,
+    u0: f64,
+) -> Vec<Row> {
+    rows.into_iter()
+        .zip(lines)
+        .enumerate()
+        .map(|(k, (pieces, line))| Row {
+            pieces,
+            x_m: line.offset - v0,
             from_y_m: starts[k] - u0,
             to_y_m: ends[k] - u0,
-            deviation_m,
-            angle_deg,
-            off_model_m,
-        });
-    }
-    let (alleys, other_gaps) = gaps(&fitted, &extents, u0);
-    Ok(Fit {
-        frame,
-        spacing_m,
-        spacing_spread: spread,
-        length_m: u1 - u0,
-        rows: fitted,
-        alleys,
-        other_gaps,
-        numbered,
-    })
-}
-
-fn mean_v(row: &[usize], extents: &[Extent]) -> f64 {
-    row.iter().map(|&i| extents[i].v_mean).sum::<f64>() / row.len() as f64
-}
-
-/// Two pieces whose extents overlap both along and across the rows, and whose lines meet;
-/// two on one line (a row digitised twice) are left to the row check, which says so.
-fn check_crossings(pieces: &[Piece], extents: &[Extent], tol: &Tolerances) -> Result<(), FitError> {
-    use geo::Intersects;
-    let mut order: Vec<usize> = (0..pieces.len()).collect();
-    order.sort_by(|a, b| extents[*a].v.0.total_cmp(&extents[*b].v.0));
-    let line = |i: usize| {
-        geo::LineString::from(pieces[i].points.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>())
-    };
-    let mut active: Vec<usize> = Vec::new();
-    for &i in &order {
-        active.retain(|&a| extents[a].v.1 >= extents[i].v.0);
-        for &a in &active {
-            let (ea, ei) = (extents[a], extents[i]);
-            let overlap_u = ea.u.1.min(ei.u.1) - ea.u.0.max(ei.u.0);
-            let same_line = (ea.v_mean - ei.v_mean).abs() <= tol.max_deviation_m;
-            if overlap_u > 1e-3 && !same_line && line(a).intersects(&line(i)) {
-                let (first, second) = (a.min(i), a.max(i));
-                return Err(FitError::Crossing { first, second });
-            }
-        }
-        active.push(i);
-    }
-    Ok(())
-}
-
-/// The pieces of each row: by their `row` numbers, or by their offsets across the rows
-/// (pieces closer than a third of the typical step between offsets are one row).
-fn group(
-    pieces: &[Piece],
-    extents: &[Extent],
-    numbered: bool,
-    tol: &Tolerances,
-) -> Vec<Vec<usize>> {
-    if numbered {
-        let mut by_number: std::collections::BTreeMap<i64, Vec<usize>> = Default::default();
-        for (i, piece) in pieces.iter().enumerate() {
-            by_number.entry(piece.number.unwrap_or(0)).or_default().push(i);
-        }
-        return by_number.into_values().collect();
-    }
-    let mut order: Vec<usize> = (0..pieces.len()).collect();
-    order.sort_by(|a, b| extents[*a].v_mean.total_cmp(&extents[*b].v_mean));
-    let steps: Vec<f64> = order
-        .windows(2)
-        .map(|w| extents[w[1]].v_mean - extents[w[0]].v_mean)
-        .filter(|s| *s > tol.max_deviation_m)
-        .collect();
-    let join = if steps.is_empty() { f64::INFINITY } else { median(&mut steps.clone()) / 3.0 };
-    let mut rows: Vec<Vec<usize>> = Vec::new();
-    let mut last = f64::NEG_INFINITY;
-    for &i in &order {
-        let v = extents[i].v_mean;
-        match rows.last_mut() {
-            Some(row) if v - last < join => row.push(i),
-            _ => rows.push(vec![i]),
-        }
-        last = v;
-    }
-    rows
+            deviation_m: line.deviation_m,
+            angle_deg: line.angle_deg,
+            off_model_m: line.off_model_m,
+        })
+        .collect()
 }
 
 /// The gaps between each row's pieces; those every row shares (overlapping) are alleys,
