@@ -6,10 +6,13 @@
 use std::fmt::Write as _;
 
 use super::areas::Areas;
-use super::fit::{Fit, Tolerances};
+use super::fit::{Fit, Row, Tolerances};
 use crate::field::RawField;
 
-/// The report's lines (facts) and warnings (what to look at).
+/// The report's lines (facts) and warnings (what to look at). The steps: the rows' fit
+/// (`describe_fit`), each row's ends against the common extent (`describe_row_ends`), the
+/// alleys and the gaps that are not (`describe_alleys`), the headland (`describe_headland`)
+/// and the rest of the field file: keep-outs, blocks and the origin (`describe_raw`).
 pub(super) fn describe(
     fit: &Fit,
     areas: &Areas,
@@ -19,6 +22,28 @@ pub(super) fn describe(
     report: &mut Vec<String>,
     warnings: &mut Vec<String>,
 ) {
+    describe_fit(fit, tol, report);
+    describe_row_ends(fit, tol, warnings);
+    warnings.extend(areas.dropped.iter().cloned());
+    describe_alleys(fit, areas, report, warnings);
+    describe_headland(areas, report, warnings);
+    describe_raw(raw, origin_deg, report);
+}
+
+/// The row with the largest `measure` and its number (from 1); `(0.0, 1)` when none
+/// exceeds 0.
+fn worst(fit: &Fit, measure: impl Fn(usize, &Row) -> f64) -> (f64, usize) {
+    fit.rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| (measure(k, r), k + 1))
+        .fold((0.0, 1), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// The fit step: how many rows from how many lines and how numbered, the spacing and its
+/// spread, the rows' distance off the even grid, the azimuth, the straightness and
+/// parallelism of the worst rows, and the row length.
+fn describe_fit(fit: &Fit, tol: &Tolerances, report: &mut Vec<String>) {
     let lines: usize = fit.rows.iter().map(|r| r.pieces.len()).sum();
     let order = if fit.numbered {
         "numbered by their `row` attribute".to_string()
@@ -32,12 +57,7 @@ pub(super) fn describe(
         100.0 * fit.spacing_spread,
         100.0 * tol.max_spacing_spread
     ));
-    let residual = fit
-        .rows
-        .iter()
-        .enumerate()
-        .map(|(k, r)| ((r.x_m - k as f64 * fit.spacing_m).abs(), k + 1))
-        .fold((0.0, 1), |a, b| if b.0 > a.0 { b } else { a });
+    let residual = worst(fit, |k, r| (r.x_m - k as f64 * fit.spacing_m).abs());
     report.push(format!(
         "rows off the even grid by at most {:.3} m (row {})",
         residual.0, residual.1
@@ -46,29 +66,27 @@ pub(super) fn describe(
         "azimuth {:.6} deg (the rows' direction, clockwise from grid north)",
         fit.frame.azimuth_deg()
     ));
-    let worst = |f: fn(&super::fit::Row) -> f64| {
-        fit.rows
-            .iter()
-            .enumerate()
-            .map(|(k, r)| (f(r), k + 1))
-            .fold((0.0, 1), |a, b| if b.0 > a.0 { b } else { a })
-    };
-    let (dev, dev_row) = worst(|r| r.deviation_m);
-    let (angle, angle_row) = worst(|r| r.angle_deg);
-    let (off, off_row) = worst(|r| r.off_model_m);
+    let (deviation_m, deviation_row) = worst(fit, |_, r| r.deviation_m);
+    let (angle_deg, angle_row) = worst(fit, |_, r| r.angle_deg);
+    let (off_model_m, off_row) = worst(fit, |_, r| r.off_model_m);
     report.push(format!(
-        "straightness: a vertex at most {dev:.3} m from its row's line (row {dev_row}; tolerance {} m)",
+        "straightness: a vertex at most {deviation_m:.3} m from its row's line (row {deviation_row}; tolerance {} m)",
         tol.max_deviation_m
     ));
     report.push(format!(
-        "parallelism: rows at most {angle:.3} deg off the common direction (row {angle_row}; tolerance {} deg), {off:.3} m from a parallel line (row {off_row})",
+        "parallelism: rows at most {angle_deg:.3} deg off the common direction (row {angle_row}; tolerance {} deg), {off_model_m:.3} m from a parallel line (row {off_row})",
         tol.max_angle_deg
     ));
     report.push(format!("row length {:.3} m (the median extent of the rows)", fit.length_m));
+}
+
+/// The row-ends step: a warning for each row that starts or ends farther from the common
+/// extent than the tolerance, short or into a headland.
+fn describe_row_ends(fit: &Fit, tol: &Tolerances, warnings: &mut Vec<String>) {
     for (k, row) in fit.rows.iter().enumerate() {
-        let (start, end) = (row.from_y_m, row.to_y_m - fit.length_m);
-        if start.abs() > tol.max_end_offset_m {
-            let how = if start > 0.0 {
+        let (start_m, end_m) = (row.from_y_m, row.to_y_m - fit.length_m);
+        if start_m.abs() > tol.max_end_offset_m {
+            let how = if start_m > 0.0 {
                 "starts late (short)"
             } else {
                 "starts early, into the bottom headland"
@@ -76,11 +94,11 @@ pub(super) fn describe(
             warnings.push(format!(
                 "row {} {how}: at y {:.2} m, the common start is 0 m",
                 k + 1,
-                start
+                start_m
             ));
         }
-        if end.abs() > tol.max_end_offset_m {
-            let how = if end < 0.0 {
+        if end_m.abs() > tol.max_end_offset_m {
+            let how = if end_m < 0.0 {
                 "ends early (short)"
             } else {
                 "ends late, into the top headland, where the robot turns"
@@ -93,7 +111,11 @@ pub(super) fn describe(
             ));
         }
     }
-    warnings.extend(areas.dropped.iter().cloned());
+}
+
+/// The alleys step: each alley and where it came from (or none), and a warning for each
+/// gap not every row has (at most ten named).
+fn describe_alleys(fit: &Fit, areas: &Areas, report: &mut Vec<String>, warnings: &mut Vec<String>) {
     if areas.alleys.is_empty() {
         report.push("no alleys".into());
     }
@@ -114,12 +136,17 @@ pub(super) fn describe(
         warnings
             .push(format!("and {} more gaps that not every row has", fit.other_gaps.len() - MOST));
     }
+}
+
+/// The headland step: its depth from the boundary (a warning when the two ends differ), or
+/// that there is no boundary and the default stands.
+fn describe_headland(areas: &Areas, report: &mut Vec<String>, warnings: &mut Vec<String>) {
     match (areas.headland_m, areas.depths_m) {
-        (Some(h), Some((bottom, top))) => {
-            report.push(format!("headland {h:.3} m, from the boundary (bottom {bottom:.3} m, top {top:.3} m)"));
-            if (bottom - top).abs() > 0.5 {
+        (Some(headland_m), Some((bottom_m, top_m))) => {
+            report.push(format!("headland {headland_m:.3} m, from the boundary (bottom {bottom_m:.3} m, top {top_m:.3} m)"));
+            if (bottom_m - top_m).abs() > 0.5 {
                 warnings.push(format!(
-                    "the headlands differ (bottom {bottom:.2} m, top {top:.2} m): furrow keeps one depth, the smaller"
+                    "the headlands differ (bottom {bottom_m:.2} m, top {top_m:.2} m): furrow keeps one depth, the smaller"
                 ));
             }
         }
@@ -128,6 +155,11 @@ pub(super) fn describe(
             crate::field::DEFAULT_HEADLAND_M
         )),
     }
+}
+
+/// The field-file step: the named keep-outs, the blocked stretches, and the origin in the
+/// CRS and in degrees.
+fn describe_raw(raw: &RawField, origin_deg: Option<(f64, f64)>, report: &mut Vec<String>) {
     let names: Vec<&str> = raw.obstacles.iter().filter_map(|o| o.name.as_deref()).collect();
     if !names.is_empty() {
         report.push(format!("{} keep-out(s) on the headlands: {}", names.len(), names.join(", ")));
@@ -135,13 +167,14 @@ pub(super) fn describe(
     if !raw.blocked.is_empty() {
         report.push(format!("{} blocked stretch(es)", raw.blocked.len()));
     }
-    if let Some((e, n)) = raw.origin.as_ref().and_then(|o| o.easting_m.zip(o.northing_m)) {
+    let origin = raw.origin.as_ref().and_then(|o| o.easting_m.zip(o.northing_m));
+    if let Some((easting_m, northing_m)) = origin {
         let place = origin_deg.map_or(String::new(), |(lon, lat)| {
             let (ns, ew) = (if lat >= 0.0 { 'N' } else { 'S' }, if lon >= 0.0 { 'E' } else { 'W' });
             format!(" ({:.8} {ns}, {:.8} {ew})", lat.abs(), lon.abs())
         });
         report.push(format!(
-            "origin (row 1's bottom end): easting {e:.4} m, northing {n:.4} m{place}"
+            "origin (row 1's bottom end): easting {easting_m:.4} m, northing {northing_m:.4} m{place}"
         ));
     }
 }
@@ -185,11 +218,11 @@ pub fn to_yaml(
     if let Some(outer) = raw.outer_lanes {
         let _ = writeln!(out, "outer_lanes: {outer}");
     }
-    if let Some(h) = raw.headland_m {
-        let _ = writeln!(out, "headland_m: {}", num(h, 3));
+    if let Some(headland_m) = raw.headland_m {
+        let _ = writeln!(out, "headland_m: {}", num(headland_m, 3));
     }
-    if let Some(w) = raw.row_width_m {
-        let _ = writeln!(out, "row_width_m: {}", num(w, 4));
+    if let Some(row_width_m) = raw.row_width_m {
+        let _ = writeln!(out, "row_width_m: {}", num(row_width_m, 4));
     }
     if !raw.alleys.is_empty() {
         let _ = writeln!(out, "alleys:");
@@ -224,10 +257,17 @@ pub fn to_yaml(
         }
     }
     let origin = raw.origin.as_ref().and_then(|o| o.easting_m.zip(o.northing_m));
-    if let (Some(crs), Some((e, n)), Some(azimuth)) = (&raw.crs, origin, raw.row_azimuth_deg) {
+    if let (Some(crs), Some((easting_m, northing_m)), Some(row_azimuth_deg)) =
+        (&raw.crs, origin, raw.row_azimuth_deg)
+    {
         let _ = writeln!(out, "crs: {crs}");
-        let _ = writeln!(out, "origin: {{ easting_m: {}, northing_m: {} }}", num(e, 4), num(n, 4));
-        let _ = writeln!(out, "row_azimuth_deg: {}", num(azimuth, 6));
+        let _ = writeln!(
+            out,
+            "origin: {{ easting_m: {}, northing_m: {} }}",
+            num(easting_m, 4),
+            num(northing_m, 4)
+        );
+        let _ = writeln!(out, "row_azimuth_deg: {}", num(row_azimuth_deg, 6));
     }
     out
 }
