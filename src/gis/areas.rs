@@ -7,7 +7,7 @@ use geo::{Contains, Coord, LineString, Polygon, Rect};
 
 use super::fit::{Fit, Gap};
 use super::import_error::ImportError;
-use super::layers::{Feature, Kind, Projected, Shape, round};
+use super::layers::{Coords, Feature, Kind, Projected, Shape, round};
 use crate::field::{RawAlley, RawObstacle};
 
 /// What the polygons (and the boundary's attributes) add to the rows.
@@ -28,7 +28,11 @@ pub struct Areas {
     pub dropped: Vec<String>,
 }
 
-/// Places the polygons and reads the boundary's attributes.
+/// Places the polygons and reads the boundary's attributes. The steps: the boundary's
+/// attributes (`boundary_attributes`), where the rows and lanes lie (`Spans::of`), then for
+/// each polygon its outer ring in the field frame (`Ring::of`), what it is (`kind_of`) and
+/// its place as the boundary (`place_boundary`), an alley or a keep-out
+/// (`place_keep_out`); last the alleys of polygons and of gaps merged (`merge_alleys`).
 pub fn place(
     fit: &Fit,
     polygons: &[&Projected],
@@ -36,59 +40,16 @@ pub fn place(
 ) -> Result<Areas, ImportError> {
     let mut areas = Areas::default();
     if let Some(b) = boundary {
-        // GDAL cuts a shapefile's attribute names to 10 characters: `outer_lane`.
-        let outer = b.text("outer_lanes").or_else(|| b.text("outer_lane"));
-        areas.outer_lanes = outer.and_then(|t| match t.to_lowercase().as_str() {
-            "true" | "1" | "yes" => Some(true),
-            "false" | "0" | "no" => Some(false),
-            _ => None,
-        });
-        areas.row_width_m = b.number("row_width_m").or_else(|| b.number("row_width_"));
+        boundary_attributes(b, &mut areas);
     }
-    let (s, l, n) = (fit.spacing_m, fit.length_m, fit.rows.len() as f64);
-    // The lanes' centres span this across the field.
-    let (first_lane, last_lane) =
-        if areas.outer_lanes.unwrap_or(true) { (0.0, n) } else { (1.0, n - 1.0) };
-    let lanes_x = ((first_lane - 0.5) * s, (last_lane - 0.5) * s);
-    let rows_x = (0.0, (n - 1.0) * s);
+    let spans = Spans::of(fit, areas.outer_lanes.unwrap_or(true));
     let mut polygon_alleys: Vec<(f64, f64)> = Vec::new();
     let mut boundary_seen = false;
     for p in polygons {
         let Shape::Polygons(list) = &p.shape else { continue };
         for rings in list {
-            let field_ring: Vec<Coord> = rings
-                .first()
-                .map(|r| {
-                    r.iter().map(|q| fit.frame.to_field(*q)).map(|(x, y)| Coord { x, y }).collect()
-                })
-                .unwrap_or_default();
-            if field_ring.len() < 3 {
-                return Err(feature_error(
-                    p.feature,
-                    "a polygon of fewer than three corners",
-                    "delete or redraw it",
-                ));
-            }
-            let polygon = Polygon::new(LineString::new(field_ring.clone()), Vec::new());
-            let ys = field_ring.iter().map(|c| c.y);
-            let (y0, y1) = (ys.clone().fold(f64::MAX, f64::min), ys.fold(f64::MIN, f64::max));
-            let xs = field_ring.iter().map(|c| c.x);
-            let (x0, x1) = (xs.clone().fold(f64::MAX, f64::min), xs.fold(f64::MIN, f64::max));
-            let holds_rows = contains_rect(&polygon, rows_x, (0.0, l));
-            let kind = p.feature.kind().unwrap_or(if holds_rows {
-                Kind::Boundary
-            } else if y0 > 0.0 && y1 < l && x0 <= rows_x.0 && x1 >= rows_x.1 {
-                Kind::Alley
-            } else if y1 <= 1e-6 || y0 >= l - 1e-6 {
-                Kind::Obstacle
-            } else {
-                return Err(feature_error(
-                    p.feature,
-                    &format!("a polygon over part of the rows (x {x0:.2}..{x1:.2} m, y {y0:.2}..{y1:.2} m; the rows span x 0..{:.2}, y 0..{l:.2})", rows_x.1),
-                    "say what it is with a `kind` attribute (boundary, alley, keep-out); furrow has no obstacles among the rows: draw a `blocked` line on the lane's centre instead",
-                ));
-            });
-            match kind {
+            let ring = Ring::of(fit, p.feature, rings)?;
+            match kind_of(p.feature, &ring, &spans)? {
                 Kind::Boundary => {
                     if boundary_seen {
                         return Err(feature_error(
@@ -98,53 +59,14 @@ pub fn place(
                         ));
                     }
                     boundary_seen = true;
-                    if !contains_rect(&polygon, lanes_x, (0.0, l)) {
-                        return Err(feature_error(
-                            p.feature,
-                            "the rows and their lanes reach outside the boundary",
-                            "the boundary holds the rows and the headlands: redraw it around them",
-                        ));
-                    }
-                    let bottom = depth(&polygon, lanes_x, |d| (-d, 0.0));
-                    let top = depth(&polygon, lanes_x, |d| (l, l + d));
-                    areas.depths_m = Some((bottom, top));
-                    areas.headland_m = Some(bottom.min(top));
+                    place_boundary(p.feature, &ring, &spans, &mut areas)?;
                 }
-                Kind::Alley => polygon_alleys.push((y0.max(0.0), y1.min(l))),
+                Kind::Alley => {
+                    polygon_alleys.push((ring.y0_m.max(0.0), ring.y1_m.min(spans.length_m)))
+                }
                 Kind::Obstacle => {
-                    if !(y1 <= 1e-6 || y0 >= l - 1e-6) {
-                        return Err(feature_error(
-                            p.feature,
-                            &format!(
-                                "a keep-out that reaches into the rows: it spans y {y0:.2}..{y1:.2} m, the rows run 0..{l:.2}"
-                            ),
-                            "keep-outs lie on the headlands, beyond the row ends; for something in a lane, draw a `blocked` line on the lane's centre",
-                        ));
-                    }
-                    let mut corners: Vec<[f64; 2]> =
-                        field_ring.iter().map(|c| [round(c.x, 3), round(c.y, 3)]).collect();
-                    if corners.len() > 1 && corners.first() == corners.last() {
-                        corners.pop();
-                    }
-                    let name = p
-                        .feature
-                        .place
-                        .name
-                        .clone()
-                        .unwrap_or_else(|| format!("keep-out {}", areas.obstacles.len() + 1));
-                    if rings.len() > 1 {
-                        areas.dropped.push(format!(
-                            "keep-out {name:?} ({}): its {} hole(s) dropped: the robot keeps out of all of it",
-                            p.feature.place,
-                            rings.len() - 1
-                        ));
-                    }
-                    areas.obstacles.push(RawObstacle {
-                        name: Some(name),
-                        x_m: None,
-                        y_m: None,
-                        polygon: Some(corners),
-                    });
+                    let holes = rings.len() - 1;
+                    place_keep_out(p.feature, &ring, holes, spans.length_m, &mut areas)?;
                 }
                 _ => {}
             }
@@ -152,6 +74,173 @@ pub fn place(
     }
     merge_alleys(&mut areas, &fit.alleys, &polygon_alleys);
     Ok(areas)
+}
+
+/// The boundary's attributes step: `outer_lanes` and `row_width_m`, as `field show`
+/// writes them (or as GDAL cuts their names for a shapefile).
+fn boundary_attributes(boundary: &Feature, areas: &mut Areas) {
+    // GDAL cuts a shapefile's attribute names to 10 characters: `outer_lane`.
+    let outer = boundary.text("outer_lanes").or_else(|| boundary.text("outer_lane"));
+    areas.outer_lanes = outer.and_then(|t| match t.to_lowercase().as_str() {
+        "true" | "1" | "yes" => Some(true),
+        "false" | "0" | "no" => Some(false),
+        _ => None,
+    });
+    areas.row_width_m = boundary.number("row_width_m").or_else(|| boundary.number("row_width_"));
+}
+
+/// Where the fitted rows lie in the field frame.
+struct Spans {
+    /// Across: from row 1 to the last row.
+    rows_x_m: (f64, f64),
+    /// Across: from the first lane's centre to the last's.
+    lanes_x_m: (f64, f64),
+    /// Along: the row length, from 0.
+    length_m: f64,
+}
+
+impl Spans {
+    /// The rows' and lanes' spans of `fit`, with or without the outer lanes.
+    fn of(fit: &Fit, outer_lanes: bool) -> Spans {
+        let (spacing_m, n) = (fit.spacing_m, fit.rows.len() as f64);
+        // The lanes' centres span this across the field.
+        let (first_lane, last_lane) = if outer_lanes { (0.0, n) } else { (1.0, n - 1.0) };
+        Spans {
+            rows_x_m: (0.0, (n - 1.0) * spacing_m),
+            lanes_x_m: ((first_lane - 0.5) * spacing_m, (last_lane - 0.5) * spacing_m),
+            length_m: fit.length_m,
+        }
+    }
+}
+
+/// A polygon's outer ring in the field frame, and its bounding box.
+struct Ring {
+    corners: Vec<Coord>,
+    polygon: Polygon,
+    x0_m: f64,
+    x1_m: f64,
+    y0_m: f64,
+    y1_m: f64,
+}
+
+impl Ring {
+    /// The ring step: the outer one of `rings` in the field frame; one of fewer than three
+    /// corners is refused.
+    fn of(fit: &Fit, feature: &Feature, rings: &[Coords]) -> Result<Ring, ImportError> {
+        let corners: Vec<Coord> = rings
+            .first()
+            .map(|r| {
+                r.iter().map(|q| fit.frame.to_field(*q)).map(|(x, y)| Coord { x, y }).collect()
+            })
+            .unwrap_or_default();
+        if corners.len() < 3 {
+            return Err(feature_error(
+                feature,
+                "a polygon of fewer than three corners",
+                "delete or redraw it",
+            ));
+        }
+        let polygon = Polygon::new(LineString::new(corners.clone()), Vec::new());
+        let ys = corners.iter().map(|c| c.y);
+        let (y0_m, y1_m) = (ys.clone().fold(f64::MAX, f64::min), ys.fold(f64::MIN, f64::max));
+        let xs = corners.iter().map(|c| c.x);
+        let (x0_m, x1_m) = (xs.clone().fold(f64::MAX, f64::min), xs.fold(f64::MIN, f64::max));
+        Ok(Ring { corners, polygon, x0_m, x1_m, y0_m, y1_m })
+    }
+}
+
+/// The kind step: what a polygon is, by its `kind` attribute, else by where it lies:
+/// holding every row, the boundary; across every row between the row ends, an alley;
+/// wholly beyond a row end, a keep-out. Where it lies is read first, so one over part of
+/// the rows is refused whatever its `kind` says.
+fn kind_of(feature: &Feature, ring: &Ring, spans: &Spans) -> Result<Kind, ImportError> {
+    let Ring { x0_m, x1_m, y0_m, y1_m, .. } = *ring;
+    let (rows_x_m, length_m) = (spans.rows_x_m, spans.length_m);
+    let holds_rows = contains_rect(&ring.polygon, rows_x_m, (0.0, length_m));
+    let by_place = if holds_rows {
+        Kind::Boundary
+    } else if y0_m > 0.0 && y1_m < length_m && x0_m <= rows_x_m.0 && x1_m >= rows_x_m.1 {
+        Kind::Alley
+    } else if y1_m <= 1e-6 || y0_m >= length_m - 1e-6 {
+        Kind::Obstacle
+    } else {
+        return Err(feature_error(
+            feature,
+            &format!(
+                "a polygon over part of the rows (x {x0_m:.2}..{x1_m:.2} m, y {y0_m:.2}..{y1_m:.2} m; the rows span x 0..{:.2}, y 0..{length_m:.2})",
+                rows_x_m.1
+            ),
+            "say what it is with a `kind` attribute (boundary, alley, keep-out); furrow has no obstacles among the rows: draw a `blocked` line on the lane's centre instead",
+        ));
+    };
+    Ok(feature.kind().unwrap_or(by_place))
+}
+
+/// The boundary step: it holds the rows and their lanes, and how deep it reaches beyond
+/// each row end is the headland's depth (the smaller of the two is the field's).
+fn place_boundary(
+    feature: &Feature,
+    ring: &Ring,
+    spans: &Spans,
+    areas: &mut Areas,
+) -> Result<(), ImportError> {
+    let (lanes_x_m, length_m) = (spans.lanes_x_m, spans.length_m);
+    if !contains_rect(&ring.polygon, lanes_x_m, (0.0, length_m)) {
+        return Err(feature_error(
+            feature,
+            "the rows and their lanes reach outside the boundary",
+            "the boundary holds the rows and the headlands: redraw it around them",
+        ));
+    }
+    let bottom_m = depth(&ring.polygon, lanes_x_m, |d| (-d, 0.0));
+    let top_m = depth(&ring.polygon, lanes_x_m, |d| (length_m, length_m + d));
+    areas.depths_m = Some((bottom_m, top_m));
+    areas.headland_m = Some(bottom_m.min(top_m));
+    Ok(())
+}
+
+/// The keep-out step: it lies wholly beyond a row end, and becomes an obstacle of its
+/// corners (rounded to the millimetre) and its name; its `holes` are dropped, and said so.
+fn place_keep_out(
+    feature: &Feature,
+    ring: &Ring,
+    holes: usize,
+    length_m: f64,
+    areas: &mut Areas,
+) -> Result<(), ImportError> {
+    let (y0_m, y1_m) = (ring.y0_m, ring.y1_m);
+    if !(y1_m <= 1e-6 || y0_m >= length_m - 1e-6) {
+        return Err(feature_error(
+            feature,
+            &format!(
+                "a keep-out that reaches into the rows: it spans y {y0_m:.2}..{y1_m:.2} m, the rows run 0..{length_m:.2}"
+            ),
+            "keep-outs lie on the headlands, beyond the row ends; for something in a lane, draw a `blocked` line on the lane's centre",
+        ));
+    }
+    let mut corners: Vec<[f64; 2]> =
+        ring.corners.iter().map(|c| [round(c.x, 3), round(c.y, 3)]).collect();
+    if corners.len() > 1 && corners.first() == corners.last() {
+        corners.pop();
+    }
+    let name = feature
+        .place
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("keep-out {}", areas.obstacles.len() + 1));
+    if holes > 0 {
+        areas.dropped.push(format!(
+            "keep-out {name:?} ({}): its {holes} hole(s) dropped: the robot keeps out of all of it",
+            feature.place
+        ));
+    }
+    areas.obstacles.push(RawObstacle {
+        name: Some(name),
+        x_m: None,
+        y_m: None,
+        polygon: Some(corners),
+    });
+    Ok(())
 }
 
 fn feature_error(feature: &Feature, message: &str, help: &str) -> ImportError {
