@@ -33,12 +33,57 @@ pub struct Imported {
     pub warnings: Vec<String>,
 }
 
-/// Makes a field of `layers`, one per file.
+/// Makes a field of `layers`, one per file. The steps: the features checked
+/// (`checked_features`), each file's CRS read and its coordinates checked (`read_sources`),
+/// the field's CRS chosen (`target_crs`) and every feature projected into it (`project`),
+/// the features sorted by what they are (`sort_features`), the rows fitted (`fit::fit`) and
+/// the polygons placed (`areas::place`), the field file's keys set (`raw_field`), the
+/// report worded (`report::describe`), and the field checked as any field file
+/// (`checked_field`).
 pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportError> {
     let files = layers.iter().map(|l| l.file.as_str()).collect::<Vec<_>>().join(", ");
+    let features = checked_features(layers, &files)?;
+    let mut report = Vec::new();
+    let mut warnings = Vec::new();
+    let sources = read_sources(layers, &mut report)?;
+    let boundary = features.iter().find(|f| f.kind() == Some(Kind::Boundary)).copied();
+    let target = target_crs(layers, &sources, boundary)?;
+    report.push(format!("the field's CRS: {} ({})", target.code, target.why));
+
+    let (projected, reference) = project(layers, &sources, &target)?;
+    let sorted = sort_features(&projected)?;
+    if sorted.pieces.is_empty() {
+        return Err(ImportError::NoRows { files });
+    }
+    let tol = options.tolerances;
+    let fit = fit::fit(&sorted.pieces, &tol).map_err(|e| fit_error(e, &sorted.places, &tol))?;
+    if fit.rows.len() < 2 {
+        return Err(ImportError::OneRow { files });
+    }
+    let areas = areas::place(&fit, &sorted.polygons, boundary)?;
+    let name = options
+        .name
+        .clone()
+        .or_else(|| boundary.and_then(|b| b.text("field")))
+        .unwrap_or_else(|| file_stem(&layers[0].file));
+    let (raw, origin) = raw_field(name, &fit, &areas, &sorted.blocked_lines, &target, reference)?;
+
+    let origin_deg = wgs84_of(&target, origin);
+    super::report::describe(&fit, &areas, &raw, origin_deg, &tol, &mut report, &mut warnings);
+    for (kind, count) in sorted.ignored {
+        warnings
+            .push(format!("ignored {count} {kind} feature(s): furrow derives them from the rows"));
+    }
+    let field = checked_field(&raw)?;
+    Ok(Imported { raw, field, report, warnings })
+}
+
+/// The features step: every feature of every layer (there must be some), each a line or a
+/// polygon with finite coordinates.
+fn checked_features<'a>(layers: &'a [Layer], files: &str) -> Result<Vec<&'a Feature>, ImportError> {
     let features: Vec<&Feature> = layers.iter().flat_map(|l| &l.features).collect();
     if features.is_empty() {
-        return Err(ImportError::NoFeatures { files });
+        return Err(ImportError::NoFeatures { files: files.to_string() });
     }
     for feature in &features {
         match feature.shape {
@@ -60,8 +105,12 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
             });
         }
     }
-    let mut report = Vec::new();
-    let mut warnings = Vec::new();
+    Ok(features)
+}
+
+/// The sources step: each layer's CRS as PROJ knows it, its coordinates checked against
+/// it, and a report line a file.
+fn read_sources(layers: &[Layer], report: &mut Vec<String>) -> Result<Vec<Source>, ImportError> {
     let sources = layers.iter().map(crs::source).collect::<Result<Vec<Source>, _>>()?;
     for (layer, source) in layers.iter().zip(&sources) {
         crs::check_coordinates(layer, source)?;
@@ -74,33 +123,49 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
             source.label
         ));
     }
-    let boundary = features.iter().find(|f| f.kind() == Some(Kind::Boundary)).copied();
-    let target = target_crs(layers, &sources, boundary)?;
-    report.push(format!("the field's CRS: {} ({})", target.code, target.why));
+    Ok(sources)
+}
 
-    let (projected, reference) = project(layers, &sources, &target)?;
+/// The projected features by what they are.
+struct Sorted<'p, 'a> {
+    /// The row lines, each line of a feature one piece.
+    pieces: Vec<Piece>,
+    /// Where each piece came from, for the fit's errors.
+    places: Vec<Place>,
+    /// The kinds furrow derives itself (lanes, paths, headlands), with their counts.
+    ignored: std::collections::BTreeMap<&'static str, usize>,
+    blocked_lines: Vec<&'p Projected<'a>>,
+    polygons: Vec<&'p Projected<'a>>,
+}
 
-    // Rows: lines that say they are, or say nothing.
-    let mut pieces = Vec::new();
-    let mut piece_places = Vec::new();
-    let mut ignored: std::collections::BTreeMap<&'static str, usize> = Default::default();
-    let mut blocked_lines = Vec::new();
-    let mut polygons = Vec::new();
-    for p in &projected {
+/// The sorting step: rows are lines that say they are, or say nothing; blocked lines and
+/// polygons are kept for later steps, lanes, paths and headlands counted and ignored, and
+/// a feature whose `kind` its geometry contradicts is refused.
+fn sort_features<'p, 'a>(projected: &'p [Projected<'a>]) -> Result<Sorted<'p, 'a>, ImportError> {
+    let mut sorted = Sorted {
+        pieces: Vec::new(),
+        places: Vec::new(),
+        ignored: Default::default(),
+        blocked_lines: Vec::new(),
+        polygons: Vec::new(),
+    };
+    for p in projected {
         let kind = p.feature.kind();
         match (&p.shape, kind) {
             (Shape::Lines(lines), None | Some(Kind::Row)) => {
                 for line in lines {
-                    pieces.push(Piece { number: p.feature.row_number(), points: line.clone() });
-                    piece_places.push(p.feature.place.clone());
+                    sorted
+                        .pieces
+                        .push(Piece { number: p.feature.row_number(), points: line.clone() });
+                    sorted.places.push(p.feature.place.clone());
                 }
             }
-            (Shape::Lines(_), Some(Kind::Blocked)) => blocked_lines.push(p),
+            (Shape::Lines(_), Some(Kind::Blocked)) => sorted.blocked_lines.push(p),
             (Shape::Lines(_), Some(kind @ (Kind::Lane | Kind::Path))) => {
-                *ignored.entry(kind.name()).or_default() += 1
+                *sorted.ignored.entry(kind.name()).or_default() += 1
             }
             (Shape::Polygons(_), Some(kind @ Kind::Headland)) => {
-                *ignored.entry(kind.name()).or_default() += 1
+                *sorted.ignored.entry(kind.name()).or_default() += 1
             }
             (Shape::Polygons(_), Some(Kind::Row | Kind::Lane | Kind::Blocked | Kind::Path))
             | (Shape::Lines(_), Some(_)) => {
@@ -116,33 +181,33 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
                     help: format!("a {kind} is a {should}: fix its geometry or its `kind`"),
                 });
             }
-            (Shape::Polygons(_), _) => polygons.push(p),
+            (Shape::Polygons(_), _) => sorted.polygons.push(p),
             _ => {}
         }
     }
-    if pieces.is_empty() {
-        return Err(ImportError::NoRows { files });
-    }
-    let tol = options.tolerances;
-    let fit = fit::fit(&pieces, &tol).map_err(|e| fit_error(e, &piece_places, &tol))?;
-    if fit.rows.len() < 2 {
-        return Err(ImportError::OneRow { files });
-    }
-    let areas = areas::place(&fit, &polygons, boundary)?;
+    Ok(sorted)
+}
 
+/// The field-file step: the keys of the field file from the fit and the areas, values
+/// rounded as the file writes them; the origin (row 1's bottom end) in the target CRS's
+/// metres, unrounded, beside it. `reference` is the shift `project` took off.
+fn raw_field(
+    name: String,
+    fit: &Fit,
+    areas: &areas::Areas,
+    blocked_lines: &[&Projected],
+    target: &Target,
+    reference: [f64; 2],
+) -> Result<(RawField, [f64; 2]), ImportError> {
     let mut raw =
         RawField::plain("", fit.rows.len() as i64, round(fit.spacing_m, 4), round(fit.length_m, 3));
-    raw.name = options
-        .name
-        .clone()
-        .or_else(|| boundary.and_then(|b| b.text("field")))
-        .unwrap_or_else(|| file_stem(&layers[0].file));
+    raw.name = name;
     raw.outer_lanes = areas.outer_lanes;
     raw.row_width_m = areas.row_width_m;
     raw.headland_m = areas.headland_m;
     raw.alleys = areas.alleys.clone();
     raw.obstacles = areas.obstacles.clone();
-    raw.blocked = blocks(&fit, &blocked_lines, &raw)?;
+    raw.blocked = blocks(fit, blocked_lines, &raw)?;
     let origin = [fit.frame.origin[0] + reference[0], fit.frame.origin[1] + reference[1]];
     raw.crs = Some(target.code.clone());
     raw.origin = Some(RawOrigin {
@@ -151,23 +216,26 @@ pub fn import(layers: &[Layer], options: &Options) -> Result<Imported, ImportErr
         ..RawOrigin::default()
     });
     raw.row_azimuth_deg = Some(round(fit.frame.azimuth_deg(), 6));
+    Ok((raw, origin))
+}
 
+/// `origin`, in the target CRS's metres, as WGS84 (longitude, latitude), when PROJ can say.
+fn wgs84_of(target: &Target, origin: [f64; 2]) -> Option<(f64, f64)> {
     let f = target.metres_per_unit;
-    let origin_deg = crs::transform(&target.code, "EPSG:4326")
+    crs::transform(&target.code, "EPSG:4326")
         .ok()
         .and_then(|t| crs::convert(&t, [origin[0] / f, origin[1] / f]).ok())
-        .map(|[lon, lat]| (lon, lat));
-    super::report::describe(&fit, &areas, &raw, origin_deg, &tol, &mut report, &mut warnings);
-    for (kind, count) in ignored {
-        warnings
-            .push(format!("ignored {count} {kind} feature(s): furrow derives them from the rows"));
-    }
-    let field = Field::check(raw.clone()).map_err(|kinds| {
+        .map(|[lon, lat]| (lon, lat))
+}
+
+/// The last step: the field file's keys checked as any field file's are; every problem in
+/// one message, the first one's help.
+fn checked_field(raw: &RawField) -> Result<Field, ImportError> {
+    Field::check(raw.clone()).map_err(|kinds| {
         let message = kinds.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ");
         let help = kinds.first().and_then(|k| k.help()).unwrap_or_default();
         ImportError::Field { message, help }
-    })?;
-    Ok(Imported { raw, field, report, warnings })
+    })
 }
 
 /// The CRS a field is written in, why, and the metres of its unit.
@@ -357,14 +425,14 @@ fn file_stem(file: &str) -> String {
 /// Blocked stretches: lines along a lane's centre.
 fn blocks(fit: &Fit, lines: &[&Projected], raw: &RawField) -> Result<Vec<RawBlock>, ImportError> {
     let mut out = Vec::new();
-    let s = fit.spacing_m;
+    let spacing_m = fit.spacing_m;
     for p in lines {
         let Shape::Lines(lines) = &p.shape else { continue };
         for line in lines {
             let field: Vec<(f64, f64)> = line.iter().map(|q| fit.frame.to_field(*q)).collect();
             let x = field.iter().map(|q| q.0).sum::<f64>() / field.len().max(1) as f64;
-            let lane = (x / s + 0.5).round();
-            if (x - (lane - 0.5) * s).abs() > s / 4.0 {
+            let lane = (x / spacing_m + 0.5).round();
+            if (x - (lane - 0.5) * spacing_m).abs() > spacing_m / 4.0 {
                 return Err(ImportError::Feature {
                     place: p.feature.place.clone(),
                     message: format!(
