@@ -77,19 +77,18 @@ fn collection(name: &str, features: Vec<Value>) -> Value {
     json!({ "type": "FeatureCollection", "name": name, "features": features })
 }
 
-/// The field's features in WGS84, each with its `name` and `kind`.
-pub fn field_layers(field: &Field) -> Result<FieldLayers, ExportError> {
-    let geo = FieldGeo::of(field)?;
-    let lonlat = |x: f64, y: f64| geo.lonlat(x, y);
-    let crs = field.geo().map(|r| r.crs.clone()).unwrap_or_default();
-    let line = |points: &[(f64, f64)]| -> Result<Value, GeoError> {
+impl FieldGeo {
+    /// A LineString through field-frame `points`.
+    fn line(&self, points: &[(f64, f64)]) -> Result<Value, GeoError> {
         let coordinates =
-            points.iter().map(|&(x, y)| lonlat(x, y)).collect::<Result<Vec<_>, _>>()?;
+            points.iter().map(|&(x, y)| self.lonlat(x, y)).collect::<Result<Vec<_>, _>>()?;
         Ok(json!({ "type": "LineString", "coordinates": coordinates }))
-    };
-    // Corners counter-clockwise in the field frame, which is counter-clockwise on the map
-    // (the frame is a rotation of easting/northing); the ring is closed.
-    let ring = |corners: &[(f64, f64)]| -> Result<Value, GeoError> {
+    }
+
+    /// A Polygon of field-frame `corners`: counter-clockwise in the field frame, which is
+    /// counter-clockwise on the map (the frame is a rotation of easting/northing); the ring
+    /// is closed.
+    fn ring(&self, corners: &[(f64, f64)]) -> Result<Value, GeoError> {
         let mut c: Vec<(f64, f64)> = corners.to_vec();
         let area2: f64 =
             c.iter().zip(c.iter().cycle().skip(1)).map(|(a, b)| a.0 * b.1 - b.0 * a.1).sum();
@@ -99,64 +98,92 @@ pub fn field_layers(field: &Field) -> Result<FieldLayers, ExportError> {
         if let Some(first) = c.first().copied() {
             c.push(first);
         }
-        let coordinates = c.iter().map(|&(x, y)| lonlat(x, y)).collect::<Result<Vec<_>, _>>()?;
+        let coordinates =
+            c.iter().map(|&(x, y)| self.lonlat(x, y)).collect::<Result<Vec<_>, _>>()?;
         Ok(json!({ "type": "Polygon", "coordinates": [coordinates] }))
-    };
-    let rect = |x0: f64, x1: f64, y0: f64, y1: f64| ring(&[(x0, y0), (x1, y0), (x1, y1), (x0, y1)]);
-    let l = field.row_length_m();
+    }
 
+    /// The field-frame rectangle `x0..x1` by `y0..y1` as a Polygon.
+    fn rect(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Result<Value, GeoError> {
+        self.ring(&[(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+    }
+}
+
+/// The field's features in WGS84, each with its `name` and `kind`: the lines layer
+/// (`line_features`), then the areas layer (`area_features`).
+pub fn field_layers(field: &Field) -> Result<FieldLayers, ExportError> {
+    let geo = FieldGeo::of(field)?;
+    let lines = line_features(field, &geo)?;
+    let areas = area_features(field, &geo)?;
+    Ok(FieldLayers { lines: collection("field", lines), areas: collection("areas", areas) })
+}
+
+/// The lines layer: each row's planted stretches, each lane's centre line and each blocked
+/// stretch on its lane's centre.
+fn line_features(field: &Field, geo: &FieldGeo) -> Result<Vec<Value>, GeoError> {
+    let row_length_m = field.row_length_m();
     let mut lines = Vec::new();
     for row in 1..=field.rows() {
-        let x = field.row_x_m(row);
+        let x_m = field.row_x_m(row);
         for (from, to) in field.planted_stretches() {
             lines.push(feature(
-                line(&[(x, from), (x, to)])?,
+                geo.line(&[(x_m, from), (x_m, to)])?,
                 json!({ "kind": "row", "name": format!("row {row}"), "row": row,
                         "from_y_m": metres(from), "to_y_m": metres(to) }),
             ));
         }
     }
     for lane in field.lanes() {
-        let x = field.lane_x_m(lane);
+        let x_m = field.lane_x_m(lane);
         lines.push(feature(
-            line(&[(x, 0.0), (x, l)])?,
+            geo.line(&[(x_m, 0.0), (x_m, row_length_m)])?,
             json!({ "kind": "lane", "name": format!("lane {lane}"), "lane": lane,
-                    "from_y_m": 0.0, "to_y_m": metres(l) }),
+                    "from_y_m": 0.0, "to_y_m": metres(row_length_m) }),
         ));
     }
     for b in field.blocked() {
-        let x = field.lane_x_m(b.lane);
+        let x_m = field.lane_x_m(b.lane);
         lines.push(feature(
-            line(&[(x, b.from_y_m), (x, b.to_y_m)])?,
+            geo.line(&[(x_m, b.from_y_m), (x_m, b.to_y_m)])?,
             json!({ "kind": "blocked", "name": format!("lane {} blocked", b.lane), "lane": b.lane,
                     "from_y_m": metres(b.from_y_m), "to_y_m": metres(b.to_y_m) }),
         ));
     }
+    Ok(lines)
+}
 
+/// The areas layer: the boundary (with the attributes an import reads back), the two
+/// headlands, the alleys and the obstacles.
+fn area_features(field: &Field, geo: &FieldGeo) -> Result<Vec<Value>, GeoError> {
+    let crs = field.geo().map(|r| r.crs.clone()).unwrap_or_default();
+    let row_length_m = field.row_length_m();
     let lanes = field.lanes();
-    let s = field.row_spacing_m();
-    let (x0, x1) =
-        (field.lane_x_m(*lanes.start()) - s / 2.0, field.lane_x_m(*lanes.end()) + s / 2.0);
-    let h = field.headland_m();
+    let row_spacing_m = field.row_spacing_m();
+    let (x0, x1) = (
+        field.lane_x_m(*lanes.start()) - row_spacing_m / 2.0,
+        field.lane_x_m(*lanes.end()) + row_spacing_m / 2.0,
+    );
+    let headland_m = field.headland_m();
     let width = x1 - x0;
     let mut areas = vec![feature(
-        rect(x0, x1, -h, l + h)?,
+        geo.rect(x0, x1, -headland_m, row_length_m + headland_m)?,
         json!({ "kind": "boundary", "name": field.name(), "field": field.name(),
                 "crs": crs, "outer_lanes": field.outer_lanes(),
-                "row_width_m": metres(field.row_width_m()), "headland_m": metres(h),
-                "area_ha": (width * (l + 2.0 * h) / 10.0).round() / 1e3 }),
+                "row_width_m": metres(field.row_width_m()), "headland_m": metres(headland_m),
+                "area_ha": (width * (row_length_m + 2.0 * headland_m) / 10.0).round() / 1e3 }),
     )];
-    for (end, y0, y1) in [("bottom", -h, 0.0), ("top", l, l + h)] {
+    let ends = [("bottom", -headland_m, 0.0), ("top", row_length_m, row_length_m + headland_m)];
+    for (end, y0, y1) in ends {
         areas.push(feature(
-            rect(x0, x1, y0, y1)?,
+            geo.rect(x0, x1, y0, y1)?,
             json!({ "kind": "headland", "name": format!("{end} headland"), "end": end,
-                    "depth_m": metres(h) }),
+                    "depth_m": metres(headland_m) }),
         ));
     }
     for (i, a) in field.alleys().iter().enumerate() {
         let (y0, y1) = (a.y_m - a.width_m / 2.0, a.y_m + a.width_m / 2.0);
         areas.push(feature(
-            rect(x0, x1, y0, y1)?,
+            geo.rect(x0, x1, y0, y1)?,
             json!({ "kind": "alley", "name": format!("alley {}", i + 1),
                     "y_m": metres(a.y_m), "width_m": metres(a.width_m) }),
         ));
@@ -165,9 +192,9 @@ pub fn field_layers(field: &Field) -> Result<FieldLayers, ExportError> {
         let corners: Vec<(f64, f64)> = o.polygon.exterior().coords().map(|c| (c.x, c.y)).collect();
         // geo closes its rings: the last corner repeats the first.
         let open = &corners[..corners.len().saturating_sub(1)];
-        areas.push(feature(ring(open)?, json!({ "kind": "obstacle", "name": o.name })));
+        areas.push(feature(geo.ring(open)?, json!({ "kind": "obstacle", "name": o.name })));
     }
-    Ok(FieldLayers { lines: collection("field", lines), areas: collection("areas", areas) })
+    Ok(areas)
 }
 
 /// Items joined by commas, or `none`.
@@ -180,12 +207,12 @@ fn listed(items: &[String]) -> String {
 pub fn describe(field: &Field) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
-    let (s, l) = (field.row_spacing_m(), field.row_length_m());
+    let (row_spacing_m, row_length_m) = (field.row_spacing_m(), field.row_length_m());
     let lanes = field.lanes();
     let _ = writeln!(out, "field {}", field.name());
     let _ = writeln!(
         out,
-        "rows      {} rows, {s} m apart, {l} m long (row k at x = (k-1) x {s} m)",
+        "rows      {} rows, {row_spacing_m} m apart, {row_length_m} m long (row k at x = (k-1) x {row_spacing_m} m)",
         field.rows()
     );
     let _ = writeln!(
@@ -220,14 +247,14 @@ pub fn describe(field: &Field) -> String {
         })
         .collect();
     let _ = writeln!(out, "obstacles {}", listed(&obstacles));
-    let width = field.lane_x_m(*lanes.end()) - field.lane_x_m(*lanes.start()) + s;
-    let h = field.headland_m();
+    let width = field.lane_x_m(*lanes.end()) - field.lane_x_m(*lanes.start()) + row_spacing_m;
+    let headland_m = field.headland_m();
     let _ = writeln!(
         out,
-        "area      {:.2} ha planted ({:.1} x {l} m), {:.2} ha with the headlands",
-        width * l / 1e4,
+        "area      {:.2} ha planted ({:.1} x {row_length_m} m), {:.2} ha with the headlands",
+        width * row_length_m / 1e4,
         width,
-        width * (l + 2.0 * h) / 1e4
+        width * (row_length_m + 2.0 * headland_m) / 1e4
     );
     match field.geo() {
         None => {
