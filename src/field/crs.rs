@@ -109,11 +109,26 @@ pub fn scale_at(definition: &str, crs: &Crs, lon_deg: f64, lat_deg: f64) -> Resu
     if scale.is_finite() { Ok(scale) } else { Err("PROJ gives no grid there".into()) }
 }
 
-/// The WGS84 UTM zone of a longitude and latitude: `("EPSG:32616", "UTM zone 16N")`.
-pub fn utm_zone(lon_deg: f64, lat_deg: f64) -> (String, String) {
+/// A WGS84 UTM zone; it reads `EPSG:32616 (UTM zone 16N)`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UtmZone {
+    /// The CRS: `EPSG:32616`.
+    pub code: String,
+    /// For a person: `UTM zone 16N`.
+    pub name: String,
+}
+
+impl std::fmt::Display for UtmZone {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({})", self.code, self.name)
+    }
+}
+
+/// The WGS84 UTM zone of a longitude and latitude: `EPSG:32616`, `UTM zone 16N`.
+pub fn utm_zone(lon_deg: f64, lat_deg: f64) -> UtmZone {
     let zone = (((lon_deg + 180.0) / 6.0).floor() as i64 + 1).clamp(1, 60);
     let (base, hemisphere) = if lat_deg >= 0.0 { (32600, 'N') } else { (32700, 'S') };
-    (format!("EPSG:{}", base + zone), format!("UTM zone {zone}{hemisphere}"))
+    UtmZone { code: format!("EPSG:{}", base + zone), name: format!("UTM zone {zone}{hemisphere}") }
 }
 
 #[cfg(test)]
@@ -156,10 +171,12 @@ mod tests {
 
     #[test]
     fn the_utm_zone_is_the_longitude_s() {
-        assert_eq!(utm_zone(-93.774, 42.02).0, "EPSG:32615");
-        assert_eq!(utm_zone(-87.1, 41.0), ("EPSG:32616".into(), "UTM zone 16N".into()));
-        assert_eq!(utm_zone(151.2, -33.9).0, "EPSG:32756");
-        assert_eq!(utm_zone(180.0, -16.8).0, "EPSG:32760");
-        assert_eq!(utm_zone(-180.0, -16.8).0, "EPSG:32701");
+        assert_eq!(utm_zone(-93.774, 42.02).code, "EPSG:32615");
+        let zone = utm_zone(-87.1, 41.0);
+        assert_eq!(zone, UtmZone { code: "EPSG:32616".into(), name: "UTM zone 16N".into() });
+        assert_eq!(zone.to_string(), "EPSG:32616 (UTM zone 16N)");
+        assert_eq!(utm_zone(151.2, -33.9).code, "EPSG:32756");
+        assert_eq!(utm_zone(180.0, -16.8).code, "EPSG:32760");
+        assert_eq!(utm_zone(-180.0, -16.8).code, "EPSG:32701");
     }
 }

@@ -98,8 +98,8 @@ impl GeoReference {
         if (scale - 1.0).abs() <= MOST_SCALE_ERROR {
             return Ok(());
         }
-        let (code, zone) = crs::utm_zone(lon, lat);
-        Err(K::NotMetres { crs: self.crs.clone(), scale, utm: format!("{code} ({zone})") })
+        let utm = crs::utm_zone(lon, lat).to_string();
+        Err(K::NotMetres { crs: self.crs.clone(), scale, utm })
     }
 
     /// The origin in WGS84 (longitude, latitude).
@@ -118,8 +118,7 @@ impl GeoReference {
         if !((-180.0..=180.0).contains(&lon) && (-90.0..=90.0).contains(&lat)) {
             return None;
         }
-        let (code, zone) = crs::utm_zone(lon, lat);
-        Some(format!("{code} ({zone})"))
+        Some(crs::utm_zone(lon, lat).to_string())
     }
 
     /// `f` with this reference's transforms, set up once per thread and kept: a PROJ object

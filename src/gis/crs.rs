@@ -14,7 +14,19 @@ use crate::field::crs::{self as field_crs, MOST_SCALE_ERROR};
 use crate::field::limits::CRS_COORDINATE_M;
 use crate::field::proj_log;
 
-pub use crate::field::crs::utm_zone;
+pub use crate::field::crs::{UtmZone, utm_zone};
+
+/// PROJ refused a transform or a point: what it was asked, and what it said. It reads as
+/// PROJ's words alone (`crs not found`), as the messages that quote it always have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProjError {
+    /// PROJ has no transform from the CRS `from` to `to`.
+    #[error("{said}")]
+    Transform { from: String, to: String, said: String },
+    /// The transform cannot take `point`.
+    #[error("{said}")]
+    Point { point: [f64; 2], said: String },
+}
 
 /// What a file's CRS is.
 #[derive(Debug, Clone, PartialEq)]
@@ -108,13 +120,19 @@ pub fn check_coordinates(layer: &Layer, source: &Source) -> Result<(), ImportErr
 }
 
 /// `from` to `to`, in (x, y) order: longitude first for geographic CRSs, as the files are.
-pub fn transform(from: &str, to: &str) -> Result<Proj, String> {
-    proj_log::between(from, to)
+pub fn transform(from: &str, to: &str) -> Result<Proj, ProjError> {
+    proj_log::between(from, to).map_err(|said| ProjError::Transform {
+        from: from.to_string(),
+        to: to.to_string(),
+        said,
+    })
 }
 
 /// `point` through `proj`, with PROJ's words when it fails.
-pub fn convert(proj: &Proj, point: [f64; 2]) -> Result<[f64; 2], String> {
-    proj_log::convert(proj, (point[0], point[1])).map(|(x, y)| [x, y])
+pub fn convert(proj: &Proj, point: [f64; 2]) -> Result<[f64; 2], ProjError> {
+    proj_log::convert(proj, (point[0], point[1]))
+        .map(|(x, y)| [x, y])
+        .map_err(|said| ProjError::Point { point, said })
 }
 
 /// Whether the projected `source` is `code` (a CRS without an identifier, as a .prj's
@@ -202,6 +220,20 @@ mod tests {
         assert_eq!(check_coordinates(&feet_far, &in_feet), Ok(()), "1.3e8 ft is 39,624 km");
         let missing = layer(SourceCrs::Missing, vec![]);
         assert!(matches!(super::source(&missing), Err(ImportError::NoPrj { .. })));
+    }
+
+    #[test]
+    fn proj_s_refusals_say_what_it_was_asked_and_read_as_its_words() {
+        let Err(e) = transform("EPSG:4326", "EPSG:99999999") else { panic!("no such CRS") };
+        let ProjError::Transform { from, to, said } = &e else { panic!("{e:?}") };
+        assert_eq!((from.as_str(), to.as_str()), ("EPSG:4326", "EPSG:99999999"));
+        assert!(said.contains("crs not found"), "{said}");
+        assert_eq!(&e.to_string(), said);
+        let to_utm = transform("EPSG:4326", "EPSG:32616").expect("PROJ knows UTM");
+        let Err(e) = convert(&to_utm, [0.0, 100.0]) else { panic!("latitude 100 is no place") };
+        let ProjError::Point { point, said } = &e else { panic!("{e:?}") };
+        assert_eq!(*point, [0.0, 100.0]);
+        assert_eq!(&e.to_string(), said);
     }
 
     #[test]

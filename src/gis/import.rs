@@ -6,7 +6,7 @@
 //! and the result is checked as any field file is (`Field::check`).
 
 use super::areas;
-use super::crs::{self, Source};
+use super::crs::{self, Source, UtmZone};
 use super::fit::{self, Fit, FitError, Piece, Tolerances};
 use super::import_error::ImportError;
 use super::layers::{Coords, Feature, Kind, Layer, Place, Projected, Shape, round};
@@ -257,8 +257,9 @@ fn project<'a>(
     let mut reference = None;
     let (code, f) = (&target.code, target.metres_per_unit);
     for (layer, source) in layers.iter().zip(sources) {
-        let proj = crs::transform(&source.definition, code).map_err(|message| {
-            ImportError::UnknownCrs { file: layer.file.clone(), crs: source.label.clone(), message }
+        let proj = crs::transform(&source.definition, code).map_err(|e| {
+            let (file, crs) = (layer.file.clone(), source.label.clone());
+            ImportError::UnknownCrs { file, crs, message: e.to_string() }
         })?;
         for feature in &layer.features {
             let mut convert = |points: &Coords| -> Result<Coords, ImportError> {
@@ -334,15 +335,15 @@ fn target_crs(
     } else {
         crs::transform(&source.definition, "EPSG:4326")
             .and_then(|t| crs::convert(&t, centre))
-            .map_err(|message| ImportError::OffEarth {
+            .map_err(|e| ImportError::OffEarth {
                 file: layer.file.clone(),
                 x: centre[0],
                 y: centre[1],
                 crs: source.label.clone(),
-                message,
+                message: e.to_string(),
             })?
     };
-    let (utm, zone) = crs::utm_zone(lon, lat);
+    let UtmZone { code: utm, name: zone } = crs::utm_zone(lon, lat);
     let utm_target = |why: String| Target { code: utm.clone(), why, metres_per_unit: 1.0 };
     let projected: Vec<&Source> = sources.iter().filter(|s| !s.geographic).collect();
     let hemisphere = if lat >= 0.0 { "N" } else { "S" };
