@@ -31,16 +31,16 @@ pub use stats::Summary;
 pub fn random_queries(field: &Field, count: usize, seed: u64) -> Vec<Query> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let lanes = field.lanes();
-    let length = field.row_length_m();
+    let length_m = field.row_length_m();
     let mut queries = Vec::with_capacity(count);
     while queries.len() < count {
         let lane = rng.random_range(lanes.clone());
-        let y = rng.random_range(0.0..=length);
+        let y_m = rng.random_range(0.0..=length_m);
         let heading = if rng.random_bool(0.5) { Heading::Up } else { Heading::Down };
         let goal =
-            Goal { row: rng.random_range(1..=field.rows()), y_m: rng.random_range(0.0..=length) };
-        if field.block_at(lane, y).is_none() {
-            queries.push(Query { start: LanePose { lane, y_m: y, heading }, goal });
+            Goal { row: rng.random_range(1..=field.rows()), y_m: rng.random_range(0.0..=length_m) };
+        if field.block_at(lane, y_m).is_none() {
+            queries.push(Query { start: LanePose { lane, y_m, heading }, goal });
         }
     }
     queries
@@ -50,24 +50,24 @@ pub fn random_queries(field: &Field, count: usize, seed: u64) -> Vec<Query> {
 /// 2 m alley every `alley_every_m` metres, and, when `blocks` is set, a random 2-20 m block in
 /// one lane out of ten.
 pub fn scaled_field(rows: u32, alley_every_m: f64, blocks: bool, seed: u64) -> Field {
-    let length = 207.0;
+    let length_m = 207.0;
     let mut alleys = Vec::new();
-    let mut y = alley_every_m;
-    while y + 1.0 < length {
-        alleys.push(RawAlley { y_m: y, width_m: 2.0 });
-        y += alley_every_m;
+    let mut y_m = alley_every_m;
+    while y_m + 1.0 < length_m {
+        alleys.push(RawAlley { y_m, width_m: 2.0 });
+        y_m += alley_every_m;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut blocked = Vec::new();
     if blocks {
         for lane in 1..rows {
             if rng.random_bool(0.1) {
-                let len = rng.random_range(2.0..20.0);
-                let from = rng.random_range(0.0..length - len);
+                let len_m = rng.random_range(2.0..20.0);
+                let from_y_m = rng.random_range(0.0..length_m - len_m);
                 blocked.push(RawBlock {
                     lane: i64::from(lane),
-                    from_y_m: from,
-                    to_y_m: from + len,
+                    from_y_m,
+                    to_y_m: from_y_m + len_m,
                 });
             }
         }
@@ -77,7 +77,7 @@ pub fn scaled_field(rows: u32, alley_every_m: f64, blocks: bool, seed: u64) -> F
         outer_lanes: Some(false),
         alleys,
         blocked,
-        ..RawField::plain(&name, i64::from(rows), 2.38, length)
+        ..RawField::plain(&name, i64::from(rows), 2.38, length_m)
     };
     Field::from_raw(raw).expect("scaled_field builds a valid field")
 }
@@ -299,9 +299,9 @@ fn run_planner(
         }
         let (result, us) = timed_plan(planner, q);
         times_us.push(us);
-        let length = match result {
+        let length_m = match result {
             Ok(plan) => match validate(field, robot, q, &plan) {
-                Ok(length) => Some(length),
+                Ok(length_m) => Some(length_m),
                 Err(v) => {
                     invalid += 1;
                     if violations.len() < 5 {
@@ -312,7 +312,7 @@ fn run_planner(
             },
             Err(_) => None,
         };
-        lengths_m.push(length);
+        lengths_m.push(length_m);
     }
     let succeeded = lengths_m.iter().flatten().count();
     // No plan, no mean (an empty float sum is -0.0, which would print as a length).

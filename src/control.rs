@@ -58,17 +58,17 @@ impl Limits {
 
     /// `command` moved the least way into the limits from `previous`.
     pub fn clamp(&self, previous: Command, command: Command, dt_s: f64) -> Command {
-        let dv = self.accel_mps2 * dt_s;
-        let dw = self.yaw_accel_rps2 * dt_s;
-        let speed = command
+        let dv_mps = self.accel_mps2 * dt_s;
+        let dw_rps = self.yaw_accel_rps2 * dt_s;
+        let speed_mps = command
             .speed_mps
-            .clamp(previous.speed_mps - dv, previous.speed_mps + dv)
+            .clamp(previous.speed_mps - dv_mps, previous.speed_mps + dv_mps)
             .clamp(-self.reverse_speed_mps, self.speed_mps);
-        let yaw = command
+        let yaw_rate_rps = command
             .yaw_rate_rps
-            .clamp(previous.yaw_rate_rps - dw, previous.yaw_rate_rps + dw)
+            .clamp(previous.yaw_rate_rps - dw_rps, previous.yaw_rate_rps + dw_rps)
             .clamp(-self.yaw_rate_rps, self.yaw_rate_rps);
-        Command { speed_mps: speed, yaw_rate_rps: yaw }
+        Command { speed_mps, yaw_rate_rps }
     }
 }
 
@@ -117,12 +117,12 @@ impl Estimator {
         let next = match self.pose {
             None => measured,
             Some(p) => {
-                let yaw = p.yaw_rad + command.yaw_rate_rps * dt_s;
-                let mid = p.yaw_rad + 0.5 * command.yaw_rate_rps * dt_s;
+                let yaw_rad = p.yaw_rad + command.yaw_rate_rps * dt_s;
+                let mid_rad = p.yaw_rad + 0.5 * command.yaw_rate_rps * dt_s;
                 let predicted = FieldPose {
-                    x_m: p.x_m + command.speed_mps * mid.cos() * dt_s,
-                    y_m: p.y_m + command.speed_mps * mid.sin() * dt_s,
-                    yaw_rad: yaw,
+                    x_m: p.x_m + command.speed_mps * mid_rad.cos() * dt_s,
+                    y_m: p.y_m + command.speed_mps * mid_rad.sin() * dt_s,
+                    yaw_rad,
                 };
                 FieldPose {
                     x_m: predicted.x_m + self.gain * (measured.x_m - predicted.x_m),

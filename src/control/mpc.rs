@@ -247,19 +247,19 @@ impl LaneFollower {
         limits: &Limits,
         config: &ControlConfig,
     ) -> Option<Result<Command, MpcError>> {
-        let dt = config.dt_s;
+        let dt_s = config.dt_s;
         // Travel along +y when facing up and driving forward, or facing down and reversing.
         let travel = if self.up == self.forward { 1.0 } else { -1.0 };
-        let remaining = (self.to_y_m - est.y_m) * travel;
-        if time_to_brake(remaining, previous.speed_mps, limits.accel_mps2, dt) {
+        let remaining_m = (self.to_y_m - est.y_m) * travel;
+        if time_to_brake(remaining_m, previous.speed_mps, limits.accel_mps2, dt_s) {
             return None;
         }
         let lateral_m = if self.up { self.lane_x_m - est.x_m } else { est.x_m - self.lane_x_m };
         Some(solve(
             &config.mpc,
             limits,
-            dt,
-            &self.input(lateral_m, est, previous, remaining, limits, config),
+            dt_s,
+            &self.input(lateral_m, est, previous, remaining_m, limits, config),
         ))
     }
 
@@ -275,13 +275,13 @@ impl LaneFollower {
         config: &ControlConfig,
     ) -> MpcInput {
         let sign = if self.forward { 1.0 } else { -1.0 };
-        let top = if self.forward { limits.speed_mps } else { limits.reverse_speed_mps };
+        let top_mps = if self.forward { limits.speed_mps } else { limits.reverse_speed_mps };
         let mut speed_ref_mps = Vec::with_capacity(config.mpc.horizon);
-        let mut left = remaining_m;
+        let mut left_m = remaining_m;
         for _ in 0..config.mpc.horizon {
-            let v = approach_speed(left, top, limits.accel_mps2, config.creep_mps);
-            speed_ref_mps.push(sign * v);
-            left -= v * config.dt_s;
+            let v_mps = approach_speed(left_m, top_mps, limits.accel_mps2, config.creep_mps);
+            speed_ref_mps.push(sign * v_mps);
+            left_m -= v_mps * config.dt_s;
         }
         MpcInput {
             lateral_m,

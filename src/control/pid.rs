@@ -83,43 +83,43 @@ pub fn facing_yaw(up: bool) -> f64 {
 }
 
 impl Switch {
-    /// The stages of a switch at `crossing_y` from the lane at `from_x` (where the robot now
-    /// stands, facing `from_up`) to the lane at `to_x`, ending there facing `to_up` at
-    /// `crossing_y`. `exit_y` is where the whole robot is clear of the rows.
+    /// The stages of a switch at `crossing_y_m` from the lane at `from_x_m` (where the robot now
+    /// stands, facing `from_up`) to the lane at `to_x_m`, ending there facing `to_up` at
+    /// `crossing_y_m`. `exit_y_m` is where the whole robot is clear of the rows.
     pub fn plan(
         config: &ControlConfig,
-        from_x: f64,
-        to_x: f64,
-        crossing_y: f64,
-        exit_y: f64,
+        from_x_m: f64,
+        to_x_m: f64,
+        crossing_y_m: f64,
+        exit_y_m: f64,
         from_up: bool,
         to_up: bool,
     ) -> Switch {
         let mut stages = VecDeque::new();
-        let out_up = exit_y > crossing_y;
-        if (exit_y - crossing_y).abs() > 1e-9 {
+        let out_up = exit_y_m > crossing_y_m;
+        if (exit_y_m - crossing_y_m).abs() > 1e-9 {
             // Leaving the rows: forward when facing the way out.
             stages.push_back(Stage::Line {
-                from: (from_x, crossing_y),
-                to: (from_x, exit_y),
+                from: (from_x_m, crossing_y_m),
+                to: (from_x_m, exit_y_m),
                 forward: from_up == out_up,
             });
         }
-        if (to_x - from_x).abs() > 1e-9 {
-            let east = to_x > from_x;
+        if (to_x_m - from_x_m).abs() > 1e-9 {
+            let east = to_x_m > from_x_m;
             stages.push_back(Stage::Turn { yaw_rad: if east { 0.0 } else { PI } });
             stages.push_back(Stage::Line {
-                from: (from_x, exit_y),
-                to: (to_x, exit_y),
+                from: (from_x_m, exit_y_m),
+                to: (to_x_m, exit_y_m),
                 forward: true,
             });
         }
         stages.push_back(Stage::Turn { yaw_rad: facing_yaw(to_up) });
-        if (exit_y - crossing_y).abs() > 1e-9 {
+        if (exit_y_m - crossing_y_m).abs() > 1e-9 {
             // Back in: forward when facing into the rows.
             stages.push_back(Stage::Line {
-                from: (to_x, exit_y),
-                to: (to_x, crossing_y),
+                from: (to_x_m, exit_y_m),
+                to: (to_x_m, crossing_y_m),
                 forward: to_up != out_up,
             });
         }
@@ -128,32 +128,32 @@ impl Switch {
     }
 
     /// The stages of a switch by corners, around a headland obstacle: from the lane at
-    /// `from_x` (at `crossing_y`, facing `from_up`) straight out to the first corner, at each
+    /// `from_x_m` (at `crossing_y_m`, facing `from_up`) straight out to the first corner, at each
     /// corner a turn in place to its yaw and a straight line (forward or reversing, as that
-    /// yaw faces) to the next, and from the last straight in to `(to_x, crossing_y)`.
+    /// yaw faces) to the next, and from the last straight in to `(to_x_m, crossing_y_m)`.
     /// `corners` are `(x, y, yaw)`.
     pub fn by_corners(
         config: &ControlConfig,
-        from_x: f64,
-        to_x: f64,
-        crossing_y: f64,
+        from_x_m: f64,
+        to_x_m: f64,
+        crossing_y_m: f64,
         from_up: bool,
         corners: &[(f64, f64, f64)],
     ) -> Switch {
         let mut stages = VecDeque::new();
-        let mut at = (from_x, crossing_y);
-        let mut yaw = facing_yaw(from_up);
-        let ends = corners.iter().map(|&(x, y, yaw)| ((x, y), Some(yaw)));
-        for (to, turn) in ends.chain(std::iter::once(((to_x, crossing_y), None))) {
+        let mut at = (from_x_m, crossing_y_m);
+        let mut yaw_rad = facing_yaw(from_up);
+        let ends = corners.iter().map(|&(x_m, y_m, yaw_rad)| ((x_m, y_m), Some(yaw_rad)));
+        for (to, turn) in ends.chain(std::iter::once(((to_x_m, crossing_y_m), None))) {
             let (dx, dy) = (to.0 - at.0, to.1 - at.1);
             if dx.hypot(dy) > 1e-9 {
-                let forward = dx * yaw.cos() + dy * yaw.sin() > 0.0;
+                let forward = dx * yaw_rad.cos() + dy * yaw_rad.sin() > 0.0;
                 stages.push_back(Stage::Line { from: at, to, forward });
             }
             at = to;
-            if let Some(next) = turn {
-                stages.push_back(Stage::Turn { yaw_rad: next });
-                yaw = next;
+            if let Some(next_rad) = turn {
+                stages.push_back(Stage::Turn { yaw_rad: next_rad });
+                yaw_rad = next_rad;
             }
         }
         let p = config.pid;
@@ -173,7 +173,7 @@ impl Switch {
         limits: &Limits,
         config: &ControlConfig,
     ) -> Option<Command> {
-        let dt = config.dt_s;
+        let dt_s = config.dt_s;
         loop {
             let stage = *self.stages.front()?;
             let wanted = match stage {
@@ -183,40 +183,48 @@ impl Switch {
                     {
                         None
                     } else {
-                        Some(Command { speed_mps: 0.0, yaw_rate_rps: self.heading.step(error, dt) })
+                        Some(Command {
+                            speed_mps: 0.0,
+                            yaw_rate_rps: self.heading.step(error, dt_s),
+                        })
                     }
                 }
                 Stage::Line { from, to, forward } => {
                     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
-                    let length = dx.hypot(dy).max(1e-9);
-                    let (tx, ty) = (dx / length, dy / length);
-                    let remaining = (to.0 - est.x_m) * tx + (to.1 - est.y_m) * ty;
-                    if time_to_brake(remaining, previous.speed_mps, limits.accel_mps2, dt) {
+                    let length_m = dx.hypot(dy).max(1e-9);
+                    let (tx, ty) = (dx / length_m, dy / length_m);
+                    let remaining_m = (to.0 - est.x_m) * tx + (to.1 - est.y_m) * ty;
+                    if time_to_brake(remaining_m, previous.speed_mps, limits.accel_mps2, dt_s) {
                         None
                     } else {
                         let face = if forward { ty.atan2(tx) } else { (-ty).atan2(-tx) };
                         // Lateral offset to the left of the facing direction.
                         let (fx, fy) = (face.cos(), face.sin());
-                        let lateral = fx * (est.y_m - to.1) - fy * (est.x_m - to.0);
+                        let lateral_m = fx * (est.y_m - to.1) - fy * (est.x_m - to.0);
                         let sign = if forward { 1.0 } else { -1.0 };
-                        let wanted_heading = -sign * (config.pid.lateral_gain * lateral).atan();
+                        let wanted_heading = -sign * (config.pid.lateral_gain * lateral_m).atan();
                         let error = wrap(wanted_heading - wrap(est.yaw_rad - face));
-                        let top = if forward { limits.speed_mps } else { limits.reverse_speed_mps };
-                        let speed =
-                            approach_speed(remaining, top, limits.accel_mps2, config.creep_mps);
+                        let top_mps =
+                            if forward { limits.speed_mps } else { limits.reverse_speed_mps };
+                        let speed_mps = approach_speed(
+                            remaining_m,
+                            top_mps,
+                            limits.accel_mps2,
+                            config.creep_mps,
+                        );
                         Some(Command {
-                            speed_mps: sign * speed,
-                            yaw_rate_rps: self.heading.step(error, dt),
+                            speed_mps: sign * speed_mps,
+                            yaw_rate_rps: self.heading.step(error, dt_s),
                         })
                     }
                 }
             };
             match wanted {
-                Some(command) => return Some(limits.clamp(previous, command, dt)),
+                Some(command) => return Some(limits.clamp(previous, command, dt_s)),
                 None => {
                     // Stage done: stop before the next one, which may go the other way.
                     if previous.speed_mps.abs() > 1e-9 || previous.yaw_rate_rps.abs() > 1e-9 {
-                        return Some(limits.clamp(previous, Command::default(), dt));
+                        return Some(limits.clamp(previous, Command::default(), dt_s));
                     }
                     self.stages.pop_front();
                     let p = config.pid;

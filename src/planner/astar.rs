@@ -75,8 +75,8 @@ impl Astar {
     pub fn new(field: &Field, robot: &Robot) -> Self {
         let headlands = Headlands::new(field, robot);
         let field = &super::headland::lane_graph_field(field, robot);
-        let crossings = field.crossings_y_m();
-        let closed_runs = crossings
+        let crossings_y_m = field.crossings_y_m();
+        let closed_runs = crossings_y_m
             .windows(2)
             .map(|seg| {
                 let mut closed: Vec<u32> = field
@@ -124,7 +124,7 @@ impl Astar {
     /// The error for a destination no route reaches.
     fn unreachable(&self, dest: Destination) -> PlanError {
         let f = &self.field;
-        let obstacles = [0.0, f.row_length_m()].map(|y| self.headlands.names_at(f, y));
+        let obstacles = [0.0, f.row_length_m()].map(|y_m| self.headlands.names_at(f, y_m));
         let obstacles: Vec<&str> =
             obstacles.iter().map(String::as_str).filter(|n| !n.is_empty()).collect();
         let why = if obstacles.is_empty() {
@@ -335,12 +335,12 @@ impl<'a> LengthSearch<'a> {
     /// obstacles divide the row ends).
     fn crossing_edges(&self, lane: u32, level: usize, heading: Heading, out: &mut Edges) {
         let (f, headlands) = (&self.astar.field, &self.astar.headlands);
-        let crossings = self.crossings_y_m;
-        let y_m = crossings[level];
+        let crossings_y_m = self.crossings_y_m;
+        let y_m = crossings_y_m[level];
         // The segment below this crossing, then the one above.
         let neighbours = [
             level.checked_sub(1).map(|to| (to, to)),
-            (level + 1 < crossings.len()).then_some((level, level + 1)),
+            (level + 1 < crossings_y_m.len()).then_some((level, level + 1)),
         ];
         let here = headlands.class_of(f, y_m, lane);
         for (segment, to) in neighbours.into_iter().flatten() {
@@ -350,7 +350,7 @@ impl<'a> LengthSearch<'a> {
                 segment,
                 to,
                 way: if to > level { Heading::Up } else { Heading::Down },
-                rise_m: (crossings[to] - y_m).abs(),
+                rise_m: (crossings_y_m[to] - y_m).abs(),
                 sealed_here: here.sealed,
             };
             if self.open {
@@ -365,7 +365,7 @@ impl<'a> LengthSearch<'a> {
             // Lanes this crossing can switch to, by the class each belongs to at the next
             // crossing: the nearest open one per class on each side.
             let (first, last) = if here.sealed { (lane, lane) } else { (here.first, here.last) };
-            for next in headlands.classes(f, crossings[to]) {
+            for next in headlands.classes(f, crossings_y_m[to]) {
                 let (lo, hi) = (next.first.max(first), next.last.min(last));
                 if lo > hi {
                     continue;

@@ -81,19 +81,19 @@ impl Mapping {
 
     /// The environment position of a y in metres: a row end to the row-end position, else
     /// the nearest section point.
-    pub fn position(&self, y: f64) -> i32 {
-        if y <= 0.0 {
+    pub fn position(&self, y_m: f64) -> i32 {
+        if y_m <= 0.0 {
             -1
-        } else if y >= self.length_m {
+        } else if y_m >= self.length_m {
             self.sections as i32 + 1
         } else {
-            self.section(y)
+            self.section(y_m)
         }
     }
 
     /// The nearest section point `0..=sections` of a y in metres (for goals).
-    pub fn section(&self, y: f64) -> i32 {
-        let k = (y / self.length_m * f64::from(self.sections)).round();
+    pub fn section(&self, y_m: f64) -> i32 {
+        let k = (y_m / self.length_m * f64::from(self.sections)).round();
         k.clamp(0.0, f64::from(self.sections)) as i32
     }
 
@@ -169,8 +169,8 @@ pub fn rollout(
             plan.cross(now.lane, heading(now.orientation));
             // The drive that reaches the goal's section point goes to the goal itself,
             // so snapping never adds a step past the goal and back.
-            let to = if env.at_goal() { goal.y_m } else { mapping.metres(now.y) };
-            plan.drive(to);
+            let to_y_m = if env.at_goal() { goal.y_m } else { mapping.metres(now.y) };
+            plan.drive(to_y_m);
         }
     }
     // The environment stops at the goal's section point; the robot stops at the goal.
@@ -298,21 +298,21 @@ mod tests {
         let m = Mapping::of(&field, 10, 65).expect("plain");
         let astar = PlannerKind::Astar.build(&field, &Robot::AMIGA);
         let mut worst: f64 = 1.0;
-        for (lane, y, h, row, gy) in [
+        for (lane, y_m, h, row, goal_y_m) in [
             (3, 10.5, Heading::Up, 12, 45.0),
             (40, 0.0, Heading::Down, 2, 200.0),
             (1, 207.0, Heading::Up, 65, 3.3),
             (64, 100.0, Heading::Down, 1, 100.0),
             (20, 150.0, Heading::Up, 20, 160.0),
         ] {
-            let start = LanePose { lane, y_m: y, heading: h };
-            let goal = Goal { row, y_m: gy };
+            let start = LanePose { lane, y_m, heading: h };
+            let goal = Goal { row, y_m: goal_y_m };
             let plan = rollout(&field, m, &Scripted, start, goal, 100).expect("reaches");
             let dest = Destination::Sample(goal);
-            let length = validate_to(&field, &Robot::AMIGA, start, dest, &plan).expect("valid");
-            let best = astar.plan_to(start, dest).expect("astar").length_m;
-            worst = worst.max(length / best);
-            assert!(length >= best - 1e-9);
+            let length_m = validate_to(&field, &Robot::AMIGA, start, dest, &plan).expect("valid");
+            let best_m = astar.plan_to(start, dest).expect("astar").length_m;
+            worst = worst.max(length_m / best_m);
+            assert!(length_m >= best_m - 1e-9);
         }
         assert!(worst < 1.5, "{worst}");
     }

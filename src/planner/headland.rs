@@ -49,26 +49,30 @@ pub(crate) fn lane_graph_field(field: &Field, robot: &Robot) -> Field {
     if field.obstacles().is_empty() {
         return field.clone();
     }
-    let half_len = robot.length_m / 2.0;
-    let half_w = (robot.track_m + robot.wheel_width_m) / 2.0;
-    let length = field.row_length_m();
+    let half_len_m = robot.length_m / 2.0;
+    let half_w_m = (robot.track_m + robot.wheel_width_m) / 2.0;
+    let length_m = field.row_length_m();
     let mut blocks = Vec::new();
     for lane in field.lanes() {
-        let x = field.lane_x_m(lane);
+        let x_m = field.lane_x_m(lane);
         for top in [false, true] {
             // The footprint standing at the row end, facing along the lane.
-            let (y0, y1) = if top { (length, length + half_len) } else { (-half_len, 0.0) };
-            let standing = Rect::new((x - half_w, y0), (x + half_w, y1)).to_polygon();
-            let reach = field
-                .obstacles()
-                .iter()
-                .filter_map(|o| o.polygon.intersection(&standing).bounding_rect())
-                .filter(|b| b.width() > 0.0 && b.height() > 0.0)
-                .map(|b| if top { length + half_len - b.min().y } else { b.max().y + half_len })
-                .fold(0.0f64, f64::max)
-                .min(length);
-            if reach > 0.0 {
-                let (from_y_m, to_y_m) = if top { (length - reach, length) } else { (0.0, reach) };
+            let (y0, y1) = if top { (length_m, length_m + half_len_m) } else { (-half_len_m, 0.0) };
+            let standing = Rect::new((x_m - half_w_m, y0), (x_m + half_w_m, y1)).to_polygon();
+            let reach_m =
+                field
+                    .obstacles()
+                    .iter()
+                    .filter_map(|o| o.polygon.intersection(&standing).bounding_rect())
+                    .filter(|b| b.width() > 0.0 && b.height() > 0.0)
+                    .map(|b| {
+                        if top { length_m + half_len_m - b.min().y } else { b.max().y + half_len_m }
+                    })
+                    .fold(0.0f64, f64::max)
+                    .min(length_m);
+            if reach_m > 0.0 {
+                let (from_y_m, to_y_m) =
+                    if top { (length_m - reach_m, length_m) } else { (0.0, reach_m) };
                 blocks.push(Block { lane, from_y_m, to_y_m });
             }
         }
@@ -86,20 +90,22 @@ impl Headlands {
         if field.obstacles().is_empty() {
             return Headlands { ends, alley, names };
         }
-        let r = robot.turn_radius_m();
-        let depth = robot.switch_depth_m();
-        let length = field.row_length_m();
-        let (x_lo, x_hi) =
+        let radius_m = robot.turn_radius_m();
+        let depth_m = robot.switch_depth_m();
+        let length_m = field.row_length_m();
+        let (x_lo_m, x_hi_m) =
             (field.lane_x_m(*lanes.start()) - 1e3, field.lane_x_m(*lanes.end()) + 1e3);
-        for (end, (y0, y1)) in [(-depth, 0.0), (length, length + depth)].into_iter().enumerate() {
-            let band = Rect::new((x_lo, y0), (x_hi, y1)).to_polygon();
+        for (end, (y0, y1)) in
+            [(-depth_m, 0.0), (length_m, length_m + depth_m)].into_iter().enumerate()
+        {
+            let band = Rect::new((x_lo_m, y0), (x_hi_m, y1)).to_polygon();
             // x-extents of each obstacle's part inside the band, widened by the turn radius.
             let mut closed: Vec<(f64, f64)> = Vec::new();
             for o in field.obstacles() {
                 if let Some(r_box) = o.polygon.intersection(&band).bounding_rect() {
                     // Touching the band's edge only is no overlap.
                     if r_box.height() > 0.0 {
-                        closed.push((r_box.min().x - r, r_box.max().x + r));
+                        closed.push((r_box.min().x - radius_m, r_box.max().x + radius_m));
                         names[end].push(o.name.clone());
                     }
                 }
@@ -107,15 +113,15 @@ impl Headlands {
             if closed.is_empty() {
                 continue;
             }
-            let shut = |x: f64| closed.iter().any(|&(a, b)| a <= x && x <= b);
+            let shut = |x_m: f64| closed.iter().any(|&(a, b)| a <= x_m && x_m <= b);
             // The obstacle between two adjacent lanes, if any, splits them apart.
             let split = |xa: f64, xb: f64| closed.iter().any(|&(a, b)| a <= xb && b >= xa);
             let mut classes: Vec<Class> = Vec::new();
             for lane in lanes.clone() {
-                let x = field.lane_x_m(lane);
-                let sealed = shut(x);
+                let x_m = field.lane_x_m(lane);
+                let sealed = shut(x_m);
                 match classes.last_mut() {
-                    Some(c) if !sealed && !c.sealed && !split(field.lane_x_m(c.last), x) => {
+                    Some(c) if !sealed && !c.sealed && !split(field.lane_x_m(c.last), x_m) => {
                         c.last = lane
                     }
                     _ => classes.push(Class { first: lane, last: lane, sealed }),
@@ -131,43 +137,43 @@ impl Headlands {
         self.ends.iter().all(|c| c.len() == 1 && !c[0].sealed)
     }
 
-    /// The row end at crossing `y` (0: bottom, 1: top), or `None` for an alley centre, where
+    /// The row end at crossing `y_m` (0: bottom, 1: top), or `None` for an alley centre, where
     /// nothing obstructs.
-    fn end(field: &Field, y: f64) -> Option<usize> {
-        if y == 0.0 {
+    fn end(field: &Field, y_m: f64) -> Option<usize> {
+        if y_m == 0.0 {
             Some(0)
-        } else if y == field.row_length_m() {
+        } else if y_m == field.row_length_m() {
             Some(1)
         } else {
             None
         }
     }
 
-    /// The classes at crossing `y`; an alley centre is one open class.
-    pub(crate) fn classes(&self, field: &Field, y: f64) -> &[Class] {
-        match Self::end(field, y) {
+    /// The classes at crossing `y_m`; an alley centre is one open class.
+    pub(crate) fn classes(&self, field: &Field, y_m: f64) -> &[Class] {
+        match Self::end(field, y_m) {
             Some(end) => &self.ends[end],
             None => &self.alley,
         }
     }
 
-    /// The class of `lane` at crossing `y`.
-    pub(crate) fn class_of(&self, field: &Field, y: f64, lane: u32) -> Class {
-        let classes = self.classes(field, y);
+    /// The class of `lane` at crossing `y_m`.
+    pub(crate) fn class_of(&self, field: &Field, y_m: f64, lane: u32) -> Class {
+        let classes = self.classes(field, y_m);
         let at = classes.partition_point(|c| c.last < lane);
         // Every lane of the field is in one class; a lane that is not is sealed.
         classes.get(at).copied().unwrap_or(Class { first: lane, last: lane, sealed: true })
     }
 
-    /// Whether the row switch at crossing `y` from lane `a` to lane `b` (a turn-around when
+    /// Whether the row switch at crossing `y_m` from lane `a` to lane `b` (a turn-around when
     /// `a == b`) is free of obstacles.
-    pub(crate) fn can_switch(&self, field: &Field, y: f64, a: u32, b: u32) -> bool {
-        let c = self.class_of(field, y, a);
+    pub(crate) fn can_switch(&self, field: &Field, y_m: f64, a: u32, b: u32) -> bool {
+        let c = self.class_of(field, y_m, a);
         !c.sealed && (c.first..=c.last).contains(&b)
     }
 
-    /// The obstacles that obstruct switches at crossing `y`, comma-separated.
-    pub(crate) fn names_at(&self, field: &Field, y: f64) -> String {
-        Self::end(field, y).map(|end| self.names[end].join(", ")).unwrap_or_default()
+    /// The obstacles that obstruct switches at crossing `y_m`, comma-separated.
+    pub(crate) fn names_at(&self, field: &Field, y_m: f64) -> String {
+        Self::end(field, y_m).map(|end| self.names[end].join(", ")).unwrap_or_default()
     }
 }

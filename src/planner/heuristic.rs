@@ -32,7 +32,7 @@ pub struct Heuristic {
 /// One headland-only route: an optional row end to cross at, and the goal lane and heading.
 #[derive(Clone, Copy, Debug)]
 struct Route {
-    end_y: Option<f64>,
+    end_y_m: Option<f64>,
     goal_lane: u32,
     goal_heading: super::Heading,
     length_m: f64,
@@ -50,8 +50,8 @@ impl Heuristic {
     /// row switch no headland obstacle obstructs), if any.
     fn best_route(&self, start: LanePose, dest: Destination, obstacles: bool) -> Option<Route> {
         let f = &self.field;
-        let spacing = f.row_spacing_m();
-        let goal_y = dest.y();
+        let spacing_m = f.row_spacing_m();
+        let goal_y_m = dest.y();
         let ends = dest.end_states(f);
         let ends = ends.iter().flatten().copied();
         let mut best: Option<Route> = None;
@@ -64,30 +64,30 @@ impl Heuristic {
             // Straight there: already in a goal lane with the arm on the goal's side.
             if lane == start.lane
                 && heading == start.heading
-                && !f.drive_blocked(lane, start.y_m, goal_y)
+                && !f.drive_blocked(lane, start.y_m, goal_y_m)
             {
-                let length_m = (start.y_m - goal_y).abs();
-                consider(Route { end_y: None, goal_lane: lane, goal_heading: heading, length_m });
+                let length_m = (start.y_m - goal_y_m).abs();
+                consider(Route { end_y_m: None, goal_lane: lane, goal_heading: heading, length_m });
             }
         }
-        for end_y in [0.0, f.row_length_m()] {
-            if f.drive_blocked(start.lane, start.y_m, end_y) {
+        for end_y_m in [0.0, f.row_length_m()] {
+            if f.drive_blocked(start.lane, start.y_m, end_y_m) {
                 continue;
             }
             for (lane, heading) in ends.clone() {
                 let stays = lane == start.lane && heading == start.heading;
-                if f.drive_blocked(lane, end_y, goal_y)
+                if f.drive_blocked(lane, end_y_m, goal_y_m)
                     || (obstacles
                         && !stays
-                        && !self.headlands.can_switch(f, end_y, start.lane, lane))
+                        && !self.headlands.can_switch(f, end_y_m, start.lane, lane))
                 {
                     continue;
                 }
-                let length_m = (start.y_m - end_y).abs()
-                    + f64::from(start.lane.abs_diff(lane)) * spacing
-                    + (end_y - goal_y).abs();
+                let length_m = (start.y_m - end_y_m).abs()
+                    + f64::from(start.lane.abs_diff(lane)) * spacing_m
+                    + (end_y_m - goal_y_m).abs();
                 consider(Route {
-                    end_y: Some(end_y),
+                    end_y_m: Some(end_y_m),
                     goal_lane: lane,
                     goal_heading: heading,
                     length_m,
@@ -112,7 +112,7 @@ impl Planner for Heuristic {
             }
             if self.best_route(start, dest, false).is_some() {
                 let f = &self.field;
-                let names = [0.0, f.row_length_m()].map(|y| self.headlands.names_at(f, y));
+                let names = [0.0, f.row_length_m()].map(|y_m| self.headlands.names_at(f, y_m));
                 let names: Vec<&str> =
                     names.iter().map(String::as_str).filter(|n| !n.is_empty()).collect();
                 return Err(PlanError::NeedsAstar {
@@ -127,8 +127,8 @@ impl Planner for Heuristic {
             });
         };
         let mut plan = PlanBuilder::new(start, self.field.row_spacing_m());
-        if let Some(end_y) = route.end_y {
-            plan.drive(end_y);
+        if let Some(end_y_m) = route.end_y_m {
+            plan.drive(end_y_m);
             plan.cross(route.goal_lane, route.goal_heading);
         }
         plan.drive(dest.y());

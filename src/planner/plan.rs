@@ -64,21 +64,21 @@ pub struct Corner {
 
 impl Leg {
     /// A plain cross (the lane graph's row switch).
-    pub fn cross(y: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
-        Leg::Cross { y_m: y, from_lane, to_lane, heading, via: Vec::new() }
+    pub fn cross(y_m: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
+        Leg::Cross { y_m, from_lane, to_lane, heading, via: Vec::new() }
     }
 
     /// Metres this leg drives on a field with rows `spacing_m` apart.
     pub fn length_m(&self, spacing_m: f64) -> f64 {
         match self {
-            Leg::Drive { from_y_m: from_y, to_y_m: to_y, .. } => (to_y - from_y).abs(),
+            Leg::Drive { from_y_m, to_y_m, .. } => (to_y_m - from_y_m).abs(),
             Leg::Cross { from_lane, to_lane, via, .. } if via.is_empty() => {
                 f64::from(from_lane.abs_diff(*to_lane)) * spacing_m
             }
-            Leg::Cross { y_m: y, from_lane, to_lane, via, .. } => {
+            Leg::Cross { y_m, from_lane, to_lane, via, .. } => {
                 // Lane j's centre, as `Field::lane_x_m` has it (a plan knows only the spacing).
-                let x = |lane: u32| (f64::from(lane) - 0.5) * spacing_m;
-                corners_length_m((x(*from_lane), *y), via, (x(*to_lane), *y))
+                let lane_x_m = |lane: u32| (f64::from(lane) - 0.5) * spacing_m;
+                corners_length_m((lane_x_m(*from_lane), *y_m), via, (lane_x_m(*to_lane), *y_m))
             }
         }
     }
@@ -147,10 +147,10 @@ impl Leg {
     /// This leg's `[orientation, move]`.
     pub fn action(&self) -> Action {
         match *self {
-            Leg::Drive { from_y_m: from_y, to_y_m: to_y, heading, .. } => {
+            Leg::Drive { from_y_m, to_y_m, heading, .. } => {
                 let forward = match heading {
-                    Heading::Up => to_y >= from_y,
-                    Heading::Down => to_y <= from_y,
+                    Heading::Up => to_y_m >= from_y_m,
+                    Heading::Down => to_y_m <= from_y_m,
                 };
                 [heading.code(), u32::from(!forward)]
             }
@@ -174,7 +174,7 @@ impl Plan {
 #[derive(Debug)]
 pub(crate) struct PlanBuilder {
     lane: u32,
-    y: f64,
+    y_m: f64,
     heading: Heading,
     spacing_m: f64,
     legs: Vec<Leg>,
@@ -184,7 +184,7 @@ impl PlanBuilder {
     pub(crate) fn new(start: LanePose, spacing_m: f64) -> Self {
         PlanBuilder {
             lane: start.lane,
-            y: start.y_m,
+            y_m: start.y_m,
             heading: start.heading,
             spacing_m,
             legs: Vec::with_capacity(4),
@@ -200,27 +200,31 @@ impl PlanBuilder {
     }
 
     pub(crate) fn y(&self) -> f64 {
-        self.y
+        self.y_m
     }
 
-    /// Drives the current lane to `to_y`, keeping the heading.
-    pub(crate) fn drive(&mut self, to_y: f64) {
-        if to_y == self.y {
+    /// Drives the current lane to `to_y_m`, keeping the heading.
+    pub(crate) fn drive(&mut self, to_y_m: f64) {
+        if to_y_m == self.y_m {
             return;
         }
-        let (lane, heading, from_y) = (self.lane, self.heading, self.y);
-        if let Some(Leg::Drive { lane: l, from_y_m: f, to_y_m: t, heading: h }) =
-            self.legs.last_mut()
+        let (lane, heading, from_y_m) = (self.lane, self.heading, self.y_m);
+        if let Some(Leg::Drive {
+            lane: l,
+            from_y_m: last_from_y_m,
+            to_y_m: last_to_y_m,
+            heading: h,
+        }) = self.legs.last_mut()
         {
-            let same_way = (*t - *f).signum() == (to_y - from_y).signum();
+            let same_way = (*last_to_y_m - *last_from_y_m).signum() == (to_y_m - from_y_m).signum();
             if *l == lane && *h == heading && same_way {
-                *t = to_y;
-                self.y = to_y;
+                *last_to_y_m = to_y_m;
+                self.y_m = to_y_m;
                 return;
             }
         }
-        self.legs.push(Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading });
-        self.y = to_y;
+        self.legs.push(Leg::Drive { lane, from_y_m, to_y_m, heading });
+        self.y_m = to_y_m;
     }
 
     /// Moves laterally at the current y to `to_lane` and continues with `heading`.
@@ -233,7 +237,7 @@ impl PlanBuilder {
         if to_lane == self.lane && heading == self.heading && via.is_empty() {
             return;
         }
-        self.legs.push(Leg::Cross { y_m: self.y, from_lane: self.lane, to_lane, heading, via });
+        self.legs.push(Leg::Cross { y_m: self.y_m, from_lane: self.lane, to_lane, heading, via });
         self.lane = to_lane;
         self.heading = heading;
     }
@@ -248,28 +252,28 @@ impl std::fmt::Display for Leg {
     /// A leg in words, for `furrow plan --from/--to`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
-            Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading } => {
+            Leg::Drive { lane, from_y_m, to_y_m, heading } => {
                 let way = if self.action()[1] == 0 { "forward" } else { "reverse" };
                 write!(
                     f,
-                    "drive lane {lane} from {from_y} m to {to_y} m facing {} ({way})",
+                    "drive lane {lane} from {from_y_m} m to {to_y_m} m facing {} ({way})",
                     heading.name()
                 )
             }
-            Leg::Cross { y_m: y, from_lane, to_lane, heading, ref via } if !via.is_empty() => {
+            Leg::Cross { y_m, from_lane, to_lane, heading, ref via } if !via.is_empty() => {
                 write!(
                     f,
-                    "switch at {y} m from lane {from_lane} to lane {to_lane} around a headland obstacle ({} corners), facing {}",
+                    "switch at {y_m} m from lane {from_lane} to lane {to_lane} around a headland obstacle ({} corners), facing {}",
                     via.len(),
                     heading.name()
                 )
             }
-            Leg::Cross { y_m: y, from_lane, to_lane, heading, .. } if from_lane == to_lane => {
-                write!(f, "turn around at {y} m in lane {to_lane}, now facing {}", heading.name())
+            Leg::Cross { y_m, from_lane, to_lane, heading, .. } if from_lane == to_lane => {
+                write!(f, "turn around at {y_m} m in lane {to_lane}, now facing {}", heading.name())
             }
-            Leg::Cross { y_m: y, from_lane, to_lane, heading, .. } => write!(
+            Leg::Cross { y_m, from_lane, to_lane, heading, .. } => write!(
                 f,
-                "switch at {y} m from lane {from_lane} to lane {to_lane}, facing {}",
+                "switch at {y_m} m from lane {from_lane} to lane {to_lane}, facing {}",
                 heading.name()
             ),
         }

@@ -108,9 +108,9 @@ impl Destination {
     /// Checks that the destination makes sense on `field`.
     pub fn check(&self, field: &Field) -> Result<(), PlanError> {
         let length_m = field.row_length_m();
-        let y = self.y();
-        if !y.is_finite() {
-            return Err(PlanError::NotFinite { what: "goal y", value: y });
+        let y_m = self.y();
+        if !y_m.is_finite() {
+            return Err(PlanError::NotFinite { what: "goal y", value: y_m });
         }
         match *self {
             Destination::Sample(goal) if !field.has_row(goal.row) => {
@@ -119,8 +119,8 @@ impl Destination {
             Destination::Pose(pose) => check_pose(field, pose, "end")?,
             Destination::Sample(_) => {}
         }
-        if !(0.0..=length_m).contains(&y) {
-            return Err(PlanError::OutsideRows { what: "goal y", y, length_m });
+        if !(0.0..=length_m).contains(&y_m) {
+            return Err(PlanError::OutsideRows { what: "goal y", y: y_m, length_m });
         }
         Ok(())
     }
@@ -145,10 +145,10 @@ pub(crate) fn check_pose(
     what: &'static str,
 ) -> Result<(), PlanError> {
     let length_m = field.row_length_m();
-    let LanePose { lane, y_m: y, .. } = pose;
-    if !y.is_finite() {
+    let LanePose { lane, y_m, .. } = pose;
+    if !y_m.is_finite() {
         let what = if what == "start" { "start y" } else { "end y" };
-        return Err(PlanError::NotFinite { what, value: y });
+        return Err(PlanError::NotFinite { what, value: y_m });
     }
     if !field.has_lane(lane) {
         let lanes = field.lanes();
@@ -159,12 +159,18 @@ pub(crate) fn check_pose(
             last: *lanes.end(),
         });
     }
-    if !(0.0..=length_m).contains(&y) {
+    if !(0.0..=length_m).contains(&y_m) {
         let what = if what == "start" { "start y" } else { "end y" };
-        return Err(PlanError::OutsideRows { what, y, length_m });
+        return Err(PlanError::OutsideRows { what, y: y_m, length_m });
     }
-    if let Some(b) = field.block_at(lane, y) {
-        return Err(PlanError::InBlock { what, lane, y, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
+    if let Some(b) = field.block_at(lane, y_m) {
+        return Err(PlanError::InBlock {
+            what,
+            lane,
+            y: y_m,
+            from_y_m: b.from_y_m,
+            to_y_m: b.to_y_m,
+        });
     }
     Ok(())
 }

@@ -106,44 +106,44 @@ impl TimeGraph {
         }
     }
 
-    /// Seconds to drive along a lane from `from_y` to `to_y` facing `heading`.
-    pub(crate) fn drive_s(&self, heading: Heading, from_y: f64, to_y: f64) -> f64 {
-        let metres = (to_y - from_y).abs();
-        let forward = (to_y > from_y) == (heading == Heading::Up);
+    /// Seconds to drive along a lane from `from_y_m` to `to_y_m` facing `heading`.
+    pub(crate) fn drive_s(&self, heading: Heading, from_y_m: f64, to_y_m: f64) -> f64 {
+        let metres = (to_y_m - from_y_m).abs();
+        let forward = (to_y_m > from_y_m) == (heading == Heading::Up);
         metres / if forward { self.speed_mps } else { self.reverse_speed_mps }
     }
 
     /// Every way on from `node`, with its seconds.
     fn edges(&self, node: Node, out: &mut Vec<(Node, f64)>) {
         let f = &self.field;
-        let crossings = f.crossings_y_m();
+        let crossings_y_m = f.crossings_y_m();
         let lanes = f.lanes();
         match node {
             Node::Lane { lane, level, heading } => {
-                let y = crossings[level];
+                let y_m = crossings_y_m[level];
                 for to in [level.checked_sub(1), Some(level + 1).filter(|&l| l < self.levels)]
                     .into_iter()
                     .flatten()
                 {
-                    let y2 = crossings[to];
-                    if !f.drive_blocked(lane, y.min(y2), y.max(y2)) {
+                    let y2_m = crossings_y_m[to];
+                    if !f.drive_blocked(lane, y_m.min(y2_m), y_m.max(y2_m)) {
                         let next = Node::Lane { lane, level: to, heading };
-                        out.push((next, self.drive_s(heading, y, y2)));
+                        out.push((next, self.drive_s(heading, y_m, y2_m)));
                     }
                 }
-                if self.headlands.can_switch(f, y, lane, lane) {
+                if self.headlands.can_switch(f, y_m, lane, lane) {
                     out.push((Node::Beside { lane, level }, self.turn_s / 2.0));
                 }
             }
             Node::Beside { lane, level } => {
-                let y = crossings[level];
+                let y_m = crossings_y_m[level];
                 for heading in [Heading::Up, Heading::Down] {
                     out.push((Node::Lane { lane, level, heading }, self.turn_s / 2.0));
                 }
-                let step = f.row_spacing_m() / self.speed_mps;
+                let step_s = f.row_spacing_m() / self.speed_mps;
                 for next in [lane.checked_sub(1), lane.checked_add(1)].into_iter().flatten() {
-                    if lanes.contains(&next) && self.headlands.can_switch(f, y, lane, next) {
-                        out.push((Node::Beside { lane: next, level }, step));
+                    if lanes.contains(&next) && self.headlands.can_switch(f, y_m, lane, next) {
+                        out.push((Node::Beside { lane: next, level }, step_s));
                     }
                 }
             }
@@ -156,36 +156,36 @@ impl TimeGraph {
         let mut time_s = vec![f64::INFINITY; n];
         let mut from = vec![FROM_START; n];
         let mut heap = BinaryHeap::new();
-        let crossings = self.field.crossings_y_m();
+        let crossings_y_m = self.field.crossings_y_m();
         if self.field.lanes().contains(&start.lane) {
-            let (below, above) = bracket(crossings, start.y_m);
+            let (below, above) = bracket(crossings_y_m, start.y_m);
             for level in [below, above] {
-                let y = crossings[level];
-                let (lo, hi) = (y.min(start.y_m), y.max(start.y_m));
-                if !self.field.drive_blocked(start.lane, lo, hi) {
+                let y_m = crossings_y_m[level];
+                let (lo_m, hi_m) = (y_m.min(start.y_m), y_m.max(start.y_m));
+                if !self.field.drive_blocked(start.lane, lo_m, hi_m) {
                     let node = Node::Lane { lane: start.lane, level, heading: start.heading };
-                    let t = self.drive_s(start.heading, start.y_m, y);
+                    let t_s = self.drive_s(start.heading, start.y_m, y_m);
                     let id = self.id(node);
-                    if t < time_s[id] {
-                        time_s[id] = t;
-                        heap.push(Reverse((OrderedFloat(t), id)));
+                    if t_s < time_s[id] {
+                        time_s[id] = t_s;
+                        heap.push(Reverse((OrderedFloat(t_s), id)));
                     }
                 }
             }
         }
         let mut out = Vec::with_capacity(4);
-        while let Some(Reverse((OrderedFloat(t), id))) = heap.pop() {
-            if t > time_s[id] {
+        while let Some(Reverse((OrderedFloat(t_s), id))) = heap.pop() {
+            if t_s > time_s[id] {
                 continue;
             }
             out.clear();
             self.edges(self.node(id), &mut out);
-            for &(next, dt) in &out {
+            for &(next, dt_s) in &out {
                 let next = self.id(next);
-                if t + dt < time_s[next] {
-                    time_s[next] = t + dt;
+                if t_s + dt_s < time_s[next] {
+                    time_s[next] = t_s + dt_s;
                     from[next] = id;
-                    heap.push(Reverse((OrderedFloat(t + dt), next)));
+                    heap.push(Reverse((OrderedFloat(t_s + dt_s), next)));
                 }
             }
         }
@@ -202,24 +202,24 @@ impl Reach<'_> {
         if !f.lanes().contains(&to.lane) {
             return None;
         }
-        let crossings = f.crossings_y_m();
+        let crossings_y_m = f.crossings_y_m();
         let mut best: Option<(f64, Option<usize>)> = None;
         let s = self.start;
-        let (lo, hi) = (s.y_m.min(to.y_m), s.y_m.max(to.y_m));
-        if s.lane == to.lane && s.heading == to.heading && !f.drive_blocked(s.lane, lo, hi) {
+        let (lo_m, hi_m) = (s.y_m.min(to.y_m), s.y_m.max(to.y_m));
+        if s.lane == to.lane && s.heading == to.heading && !f.drive_blocked(s.lane, lo_m, hi_m) {
             best = Some((g.drive_s(s.heading, s.y_m, to.y_m), None));
         }
-        let (below, above) = bracket(crossings, to.y_m);
+        let (below, above) = bracket(crossings_y_m, to.y_m);
         for level in [below, above] {
-            let y = crossings[level];
+            let y_m = crossings_y_m[level];
             let id = g.id(Node::Lane { lane: to.lane, level, heading: to.heading });
-            let (lo, hi) = (y.min(to.y_m), y.max(to.y_m));
-            if !self.time_s[id].is_finite() || f.drive_blocked(to.lane, lo, hi) {
+            let (lo_m, hi_m) = (y_m.min(to.y_m), y_m.max(to.y_m));
+            if !self.time_s[id].is_finite() || f.drive_blocked(to.lane, lo_m, hi_m) {
                 continue;
             }
-            let t = self.time_s[id] + g.drive_s(to.heading, y, to.y_m);
-            if best.is_none_or(|(b, _)| t < b) {
-                best = Some((t, Some(id)));
+            let t_s = self.time_s[id] + g.drive_s(to.heading, y_m, to.y_m);
+            if best.is_none_or(|(b, _)| t_s < b) {
+                best = Some((t_s, Some(id)));
             }
         }
         best
@@ -227,7 +227,7 @@ impl Reach<'_> {
 
     /// The fastest time to `to`, if it can be reached.
     pub(crate) fn time_s(&self, to: LanePose) -> Option<f64> {
-        self.best(to).map(|(t, _)| t)
+        self.best(to).map(|(t_s, _)| t_s)
     }
 
     /// The fastest plan to `to`, if it can be reached, and its time.
@@ -240,12 +240,12 @@ impl Reach<'_> {
             at = Some(self.from[id]).filter(|&f| f != FROM_START);
         }
         nodes.reverse();
-        let crossings = self.graph.field.crossings_y_m();
+        let crossings_y_m = self.graph.field.crossings_y_m();
         let mut plan = PlanBuilder::new(self.start, self.graph.field.row_spacing_m());
         for node in nodes {
             if let Node::Lane { lane, level, heading } = node {
                 plan.cross(lane, heading);
-                plan.drive(crossings[level]);
+                plan.drive(crossings_y_m[level]);
             }
         }
         plan.cross(to.lane, to.heading);

@@ -45,21 +45,31 @@ pub fn validate(
     validate_to(field, robot, query.start, query.destination(), plan)
 }
 
-/// The headland obstacle a row switch at `y` between lanes `a` and `b` would run into.
-fn obstructed_by<'f>(field: &'f Field, robot: &Robot, y: f64, a: u32, b: u32) -> Option<&'f str> {
-    let r = robot.turn_radius_m();
-    let depth = robot.switch_depth_m();
-    let (xa, xb) = (field.lane_x_m(a), field.lane_x_m(b));
-    let (y0, y1) = if y <= EPS_M { (-depth, 0.0) } else { (y, y + depth) };
-    obstacle_in(field, Rect::new((xa.min(xb) - r, y0), (xa.max(xb) + r, y1)))
+/// The headland obstacle a row switch at `y_m` between lanes `a` and `b` would run into.
+fn obstructed_by<'f>(field: &'f Field, robot: &Robot, y_m: f64, a: u32, b: u32) -> Option<&'f str> {
+    let radius_m = robot.turn_radius_m();
+    let depth_m = robot.switch_depth_m();
+    let (xa_m, xb_m) = (field.lane_x_m(a), field.lane_x_m(b));
+    let (y0, y1) = if y_m <= EPS_M { (-depth_m, 0.0) } else { (y_m, y_m + depth_m) };
+    obstacle_in(field, Rect::new((xa_m.min(xb_m) - radius_m, y0), (xa_m.max(xb_m) + radius_m, y1)))
 }
 
 /// The headland obstacle the robot's footprint would overlap driving lane `lane` between
-/// `lo` and `hi` (it reaches half its length beyond its centre).
-fn drive_hits<'f>(field: &'f Field, robot: &Robot, lane: u32, lo: f64, hi: f64) -> Option<&'f str> {
-    let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
-    let x = field.lane_x_m(lane);
-    obstacle_in(field, Rect::new((x - half_w, lo - half_len), (x + half_w, hi + half_len)))
+/// `lo_m` and `hi_m` (it reaches half its length beyond its centre).
+fn drive_hits<'f>(
+    field: &'f Field,
+    robot: &Robot,
+    lane: u32,
+    lo_m: f64,
+    hi_m: f64,
+) -> Option<&'f str> {
+    let (half_len_m, half_w_m) =
+        (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
+    let x_m = field.lane_x_m(lane);
+    obstacle_in(
+        field,
+        Rect::new((x_m - half_w_m, lo_m - half_len_m), (x_m + half_w_m, hi_m + half_len_m)),
+    )
 }
 
 /// The first headland obstacle that overlaps `area` (touching is not overlapping).
@@ -74,7 +84,7 @@ fn obstacle_in(field: &Field, area: Rect<f64>) -> Option<&str> {
 
 /// A row switch with its own corners, replayed pose by pose.
 struct Switch {
-    y: f64,
+    y_m: f64,
     from_lane: u32,
     to_lane: u32,
     from: Heading,
@@ -92,12 +102,12 @@ impl Switch {
     fn drive(&self, field: &Field, robot: &Robot, via: &[super::Corner]) -> Result<f64, String> {
         use std::f64::consts::FRAC_PI_2;
         let facing = |h: Heading| if h == Heading::Up { FRAC_PI_2 } else { -FRAC_PI_2 };
-        let (xa, xb) = (field.lane_x_m(self.from_lane), field.lane_x_m(self.to_lane));
+        let (xa_m, xb_m) = (field.lane_x_m(self.from_lane), field.lane_x_m(self.to_lane));
         let (first, last) = (via[0], via[via.len() - 1]);
-        if (first.x_m - xa).abs() > 1e-6 {
+        if (first.x_m - xa_m).abs() > 1e-6 {
             return Err(format!("its first corner is not in lane {}", self.from_lane));
         }
-        if (last.x_m - xb).abs() > 1e-6 {
+        if (last.x_m - xb_m).abs() > 1e-6 {
             return Err(format!("its last corner is not in lane {}", self.to_lane));
         }
         let out = facing(self.to);
@@ -108,10 +118,11 @@ impl Switch {
             ));
         }
         let mut yaw = facing(self.from);
-        let mut at = (xa, self.y);
-        let mut driven = 0.0;
+        let mut at = (xa_m, self.y_m);
+        let mut driven_m = 0.0;
         let targets = via.iter().map(|c| ((c.x_m, c.y_m), Some(c.yaw_deg.to_radians())));
-        for (i, (to, turn)) in targets.chain(std::iter::once(((xb, self.y), None))).enumerate() {
+        for (i, (to, turn)) in targets.chain(std::iter::once(((xb_m, self.y_m), None))).enumerate()
+        {
             let (dx, dy) = (to.0 - at.0, to.1 - at.1);
             let d = dx.hypot(dy);
             if (dx * yaw.sin() - dy * yaw.cos()).abs() > 1e-6 * d.max(1.0) {
@@ -123,7 +134,7 @@ impl Switch {
                 pose_ok(field, robot, (at.0 + t * dx, at.1 + t * dy), yaw)
                     .map_err(|e| format!("on the way to corner {i}: {e}"))?;
             }
-            driven += d;
+            driven_m += d;
             at = to;
             if let Some(to_yaw) = turn {
                 let turn = wrap(to_yaw - yaw);
@@ -135,7 +146,7 @@ impl Switch {
                 yaw = to_yaw;
             }
         }
-        Ok(driven)
+        Ok(driven_m)
     }
 }
 
@@ -149,22 +160,23 @@ fn wrap(a: f64) -> f64 {
 /// and off the rows unless it faces along them.
 fn pose_ok(field: &Field, robot: &Robot, (x, y): (f64, f64), yaw: f64) -> Result<(), String> {
     let (c, s) = (yaw.cos(), yaw.sin());
-    let (half_len, half_w) = (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
+    let (half_len_m, half_w_m) =
+        (robot.length_m / 2.0, (robot.track_m + robot.wheel_width_m) / 2.0);
     let corners = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].map(|(a, b)| {
-        (x + a * half_len * c - b * half_w * s, y + a * half_len * s + b * half_w * c)
+        (x + a * half_len_m * c - b * half_w_m * s, y + a * half_len_m * s + b * half_w_m * c)
     });
     let lanes = field.lanes();
-    let spacing = field.row_spacing_m();
-    let x_lo = field.lane_x_m(*lanes.start()) - spacing / 2.0 - robot.track_m;
-    let x_hi = field.lane_x_m(*lanes.end()) + spacing / 2.0 + robot.track_m;
-    let (y_lo, y_hi) = (-field.headland_m(), field.row_length_m() + field.headland_m());
-    if corners.iter().any(|&(px, py)| px < x_lo || px > x_hi || py < y_lo || py > y_hi) {
+    let spacing_m = field.row_spacing_m();
+    let x_lo_m = field.lane_x_m(*lanes.start()) - spacing_m / 2.0 - robot.track_m;
+    let x_hi_m = field.lane_x_m(*lanes.end()) + spacing_m / 2.0 + robot.track_m;
+    let (y_lo_m, y_hi_m) = (-field.headland_m(), field.row_length_m() + field.headland_m());
+    if corners.iter().any(|&(px, py)| px < x_lo_m || px > x_hi_m || py < y_lo_m || py > y_hi_m) {
         return Err("the robot leaves the field's free area".into());
     }
-    let length = field.row_length_m();
+    let length_m = field.row_length_m();
     let among = corners.iter().any(|&(_, py)| {
         py > EPS_M
-            && py < length - EPS_M
+            && py < length_m - EPS_M
             && !field.alleys().iter().any(|a| (py - a.y_m).abs() < a.width_m / 2.0)
     });
     if among && c.abs() > 1e-6 {
@@ -312,7 +324,7 @@ impl<'f> Replay<'f> {
             if !at_row_end {
                 return Err(format!("has corners at y {cy_m}, which is not a row end"));
             }
-            let way = Switch { y: cy_m, from_lane, to_lane, from: self.heading, to: h };
+            let way = Switch { y_m: cy_m, from_lane, to_lane, from: self.heading, to: h };
             self.driven_m += way.drive(field, self.robot, via)?;
         } else {
             if at_row_end
@@ -381,16 +393,16 @@ mod tests {
         .unwrap()
     }
 
-    fn query(lane: u32, y: f64, heading: Heading, row: u32, gy: f64) -> Query {
-        Query { start: LanePose { lane, y_m: y, heading }, goal: Goal { row, y_m: gy } }
+    fn query(lane: u32, y_m: f64, heading: Heading, row: u32, goal_y_m: f64) -> Query {
+        Query { start: LanePose { lane, y_m, heading }, goal: Goal { row, y_m: goal_y_m } }
     }
 
-    fn drive(lane: u32, from_y: f64, to_y: f64, heading: Heading) -> Leg {
-        Leg::Drive { lane, from_y_m: from_y, to_y_m: to_y, heading }
+    fn drive(lane: u32, from_y_m: f64, to_y_m: f64, heading: Heading) -> Leg {
+        Leg::Drive { lane, from_y_m, to_y_m, heading }
     }
 
-    fn cross(y: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
-        Leg::cross(y, from_lane, to_lane, heading)
+    fn cross(y_m: f64, from_lane: u32, to_lane: u32, heading: Heading) -> Leg {
+        Leg::cross(y_m, from_lane, to_lane, heading)
     }
 
     /// The replayed length, or the violation's message.

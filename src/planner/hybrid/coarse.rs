@@ -66,29 +66,30 @@ pub struct Cells {
 impl Cells {
     /// The coarse cells of `field` for `robot`, over the extent of its fine `grid`.
     pub fn new(field: &Field, robot: &Robot, grid: &Grid) -> Cells {
-        let spacing = field.row_spacing_m();
+        let spacing_m = field.row_spacing_m();
         let lanes = field.lanes();
-        let (x_lo, y_lo) = grid.origin_m();
+        let (x_lo_m, y_lo_m) = grid.origin_m();
         let (fine_cols, fine_rows) = grid.size();
         let cells_of = |fine: usize| (fine as f64 * grid.resolution_m() / CELL_M).ceil() as usize;
         let (cols, rows) = (cells_of(fine_cols), cells_of(fine_rows));
         let mut cells = Cells {
-            x0_m: x_lo,
-            y0_m: y_lo,
+            x0_m: x_lo_m,
+            y0_m: y_lo_m,
             cols,
             rows,
             closed: vec![false; cols * rows],
             among_rows: vec![false; cols * rows],
         };
         let planted = field.planted_stretches();
-        let inscribed = robot.length_m.min(robot.track_m + robot.wheel_width_m) / 2.0;
-        let half = CELL_M / 2.0;
+        let inscribed_m = robot.length_m.min(robot.track_m + robot.wheel_width_m) / 2.0;
+        let half_m = CELL_M / 2.0;
         // How far a point is from the planted rows, along y.
         let from_rows = |y: f64| {
             planted.iter().map(|&(a, b)| (a - y).max(y - b).max(0.0)).fold(f64::INFINITY, f64::min)
         };
-        let offsets: Vec<f64> =
-            (0..SAMPLES).map(|k| -half + 2.0 * half * k as f64 / (SAMPLES - 1) as f64).collect();
+        let offsets: Vec<f64> = (0..SAMPLES)
+            .map(|k| -half_m + 2.0 * half_m * k as f64 / (SAMPLES - 1) as f64)
+            .collect();
         for r in 0..rows {
             for c in 0..cols {
                 let (x, y) = cells.centre(c, r);
@@ -98,15 +99,18 @@ impl Cells {
                     .iter()
                     .filter(|o| {
                         let ((ox0, oy0), (ox1, oy1)) = o.bounds();
-                        let reach = inscribed + half;
-                        x > ox0 - reach && x < ox1 + reach && y > oy0 - reach && y < oy1 + reach
+                        let reach_m = inscribed_m + half_m;
+                        x > ox0 - reach_m
+                            && x < ox1 + reach_m
+                            && y > oy0 - reach_m
+                            && y < oy1 + reach_m
                     })
                     .collect();
                 let clear = |px: f64, py: f64| {
                     let p = Point::new(px, py);
-                    near.iter().all(|o| Euclidean.distance(&p, &o.polygon) >= inscribed)
+                    near.iter().all(|o| Euclidean.distance(&p, &o.polygon) >= inscribed_m)
                 };
-                let off_rows = |dy: &f64| from_rows(y + dy) >= inscribed;
+                let off_rows = |dy: &f64| from_rows(y + dy) >= inscribed_m;
                 let (mut free, mut lateral) = (near.is_empty(), false);
                 if free {
                     // Nowhere near an obstacle: only the rows decide.
@@ -122,13 +126,13 @@ impl Cells {
                 }
                 // Among the planted rows the centre is on a lane's centreline.
                 if from_rows(y) == 0.0 {
-                    let lane = (x / spacing + 0.5).round();
+                    let lane = (x / spacing_m + 0.5).round();
                     let on_field =
                         lane >= f64::from(*lanes.start()) && lane <= f64::from(*lanes.end());
-                    let lane_x = field.lane_x_m(lane.max(0.0) as u32);
+                    let lane_x_m = field.lane_x_m(lane.max(0.0) as u32);
                     free = on_field
-                        && (lane_x - x).abs() <= half
-                        && offsets.iter().any(|&dy| clear(lane_x, y + dy));
+                        && (lane_x_m - x).abs() <= half_m
+                        && offsets.iter().any(|&dy| clear(lane_x_m, y + dy));
                 }
                 cells.closed[i] = !free;
                 cells.among_rows[i] = !lateral;

@@ -45,14 +45,14 @@ impl Footprint {
     /// The masks of `robot` on a grid of `resolution_m` cells with `bins` heading bins.
     pub fn new(robot: &Robot, resolution_m: f64, bins: usize) -> Footprint {
         let bins = bins.max(1);
-        let half_len = robot.length_m / 2.0;
-        let outer = robot.track_m / 2.0 + robot.wheel_width_m / 2.0;
-        let swing = half_len.hypot(outer) * (PI / bins as f64).sin();
-        let inflation_m = resolution_m * std::f64::consts::SQRT_2 + swing;
-        let reach = half_len.hypot(outer) + inflation_m;
-        let span = (reach / resolution_m).ceil() as i32 + 1;
-        let footprint = |yaw: f64| {
-            let pose = crate::robot::FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
+        let half_len_m = robot.length_m / 2.0;
+        let outer_m = robot.track_m / 2.0 + robot.wheel_width_m / 2.0;
+        let swing_m = half_len_m.hypot(outer_m) * (PI / bins as f64).sin();
+        let inflation_m = resolution_m * std::f64::consts::SQRT_2 + swing_m;
+        let reach_m = half_len_m.hypot(outer_m) + inflation_m;
+        let span = (reach_m / resolution_m).ceil() as i32 + 1;
+        let footprint = |yaw_rad: f64| {
+            let pose = crate::robot::FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad };
             crate::robot::clearance::footprint(robot, pose)
         };
         let rows = (0..bins)
@@ -67,8 +67,8 @@ impl Footprint {
             .collect();
         let wheels = (0..bins)
             .map(|k| {
-                let yaw = k as f64 * TAU / bins as f64;
-                let strips = strips(robot, yaw);
+                let yaw_rad = k as f64 * TAU / bins as f64;
+                let strips = strips(robot, yaw_rad);
                 let mut runs: Vec<(i32, i32, i32)> = Vec::new();
                 for dr in -span..=span {
                     for dc in -span..=span {
@@ -103,7 +103,7 @@ impl Footprint {
                 runs
             })
             .collect();
-        let reach_m = half_len.hypot(outer);
+        let reach_m = half_len_m.hypot(outer_m);
         let mut footprint = Footprint {
             resolution_m,
             inflation_m,
@@ -229,18 +229,18 @@ impl LaneTable {
     /// The table of `field`'s lanes on `grid`.
     pub fn new(field: &crate::field::Field, grid: &Grid, footprint: &Footprint) -> LaneTable {
         let (_, rows) = grid.size();
-        let res = grid.resolution_m();
+        let resolution_m = grid.resolution_m();
         let blocked = field
             .lanes()
             .map(|lane| {
-                let x = field.lane_x_m(lane);
-                [PI / 2.0, -PI / 2.0].map(|yaw| {
+                let x_m = field.lane_x_m(lane);
+                [PI / 2.0, -PI / 2.0].map(|yaw_rad| {
                     let mut prefix = Vec::with_capacity(rows + 1);
                     prefix.push(0u32);
                     let mut n = 0;
                     for r in 0..rows {
-                        let y = grid.origin_m().1 + (r as f64 + 0.5) * res;
-                        n += u32::from(!footprint.clear(grid, x, y, yaw));
+                        let y_m = grid.origin_m().1 + (r as f64 + 0.5) * resolution_m;
+                        n += u32::from(!footprint.clear(grid, x_m, y_m, yaw_rad));
                         prefix.push(n);
                     }
                     prefix
@@ -264,8 +264,8 @@ impl LaneTable {
 type Quad = [(f64, f64); 4];
 
 /// The two wheel strips of the robot centred at the origin, turned to `yaw`.
-fn strips(robot: &Robot, yaw: f64) -> [Quad; 2] {
-    let pose = crate::robot::FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad: yaw };
+fn strips(robot: &Robot, yaw_rad: f64) -> [Quad; 2] {
+    let pose = crate::robot::FieldPose { x_m: 0.0, y_m: 0.0, yaw_rad };
     crate::robot::clearance::wheel_strips(robot, pose)
 }
 

@@ -73,9 +73,9 @@ pub enum GridError {
 /// Where a grid lies in the field frame: the outer edges of the edge lanes, the x bounds,
 /// the lower y bound, and its size in cells.
 struct Extent {
-    edges: (f64, f64),
-    x: (f64, f64),
-    y_lo: f64,
+    edges_m: (f64, f64),
+    x_m: (f64, f64),
+    y_lo_m: f64,
     cols: usize,
     rows: usize,
 }
@@ -95,16 +95,16 @@ impl Grid {
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
             return Err(GridError::Resolution { resolution_m });
         }
-        let spacing = field.row_spacing_m();
+        let spacing_m = field.row_spacing_m();
         let lanes = field.lanes();
-        let edges = (
-            field.lane_x_m(*lanes.start()) - spacing / 2.0,
-            field.lane_x_m(*lanes.end()) + spacing / 2.0,
+        let edges_m = (
+            field.lane_x_m(*lanes.start()) - spacing_m / 2.0,
+            field.lane_x_m(*lanes.end()) + spacing_m / 2.0,
         );
-        let x = (edges.0 - robot.track_m, edges.1 + robot.track_m);
-        let (y_lo, y_hi) = (-field.headland_m(), field.row_length_m() + field.headland_m());
-        let cols = ((x.1 - x.0) / resolution_m).ceil();
-        let rows = ((y_hi - y_lo) / resolution_m).ceil();
+        let x_m = (edges_m.0 - robot.track_m, edges_m.1 + robot.track_m);
+        let (y_lo_m, y_hi_m) = (-field.headland_m(), field.row_length_m() + field.headland_m());
+        let cols = ((x_m.1 - x_m.0) / resolution_m).ceil();
+        let rows = ((y_hi_m - y_lo_m) / resolution_m).ceil();
         let cells = cols * rows;
         if cells > MAX_CELLS as f64 {
             return Err(GridError::TooLarge {
@@ -114,19 +114,19 @@ impl Grid {
                 limit: MAX_CELLS,
             });
         }
-        Ok(Extent { edges, x, y_lo, cols: cols as usize, rows: rows as usize })
+        Ok(Extent { edges_m, x_m, y_lo_m, cols: cols as usize, rows: rows as usize })
     }
 
     /// Rasterizes `field` for `robot` at `resolution_m`.
     pub fn of(field: &Field, robot: &Robot, resolution_m: f64) -> Result<Grid, GridError> {
-        let Extent { edges: (edge_lo, edge_hi), x: (x_lo, x_hi), y_lo, cols, rows } =
+        let Extent { edges_m: (edge_lo_m, edge_hi_m), x_m: (x_lo_m, x_hi_m), y_lo_m, cols, rows } =
             Grid::extent(field, robot, resolution_m)?;
-        let spacing = field.row_spacing_m();
+        let spacing_m = field.row_spacing_m();
         let n = cols * rows;
         let mut grid = Grid {
             resolution_m,
-            x0_m: x_lo,
-            y0_m: y_lo,
+            x0_m: x_lo_m,
+            y0_m: y_lo_m,
             cols,
             rows,
             plants: FixedBitSet::with_capacity(n),
@@ -136,27 +136,28 @@ impl Grid {
             obstacle_boxes: Vec::new(),
             planted_rows: vec![false; rows],
         };
-        let half_band = field.row_width_m() / 2.0;
+        let half_band_m = field.row_width_m() / 2.0;
         let planted = field.planted_stretches();
         for (r, among) in grid.planted_rows.iter_mut().enumerate() {
-            let y = y_lo + (r as f64 + 0.5) * resolution_m;
-            *among = planted.iter().any(|&(a, b)| a <= y && y <= b);
+            let y_m = y_lo_m + (r as f64 + 0.5) * resolution_m;
+            *among = planted.iter().any(|&(a, b)| a <= y_m && y_m <= b);
         }
         for row in 1..=field.rows() {
-            let x = field.row_x_m(row);
+            let x_m = field.row_x_m(row);
             for &(y0, y1) in &planted {
-                grid.fill(Layer::Plants, (x - half_band, x + half_band), (y0, y1));
+                grid.fill(Layer::Plants, (x_m - half_band_m, x_m + half_band_m), (y0, y1));
             }
         }
         for &(y0, y1) in &planted {
             // Beside the edge lanes, among the rows: no lane for the centre to be in.
-            let cell = resolution_m / 2.0;
-            grid.fill(Layer::Blocks, (x_lo, edge_lo - cell), (y0, y1));
-            grid.fill(Layer::Blocks, (edge_hi + cell, x_hi), (y0, y1));
+            let cell_m = resolution_m / 2.0;
+            grid.fill(Layer::Blocks, (x_lo_m, edge_lo_m - cell_m), (y0, y1));
+            grid.fill(Layer::Blocks, (edge_hi_m + cell_m, x_hi_m), (y0, y1));
         }
         for b in field.blocked() {
-            let x = field.lane_x_m(b.lane);
-            let corridor = (x - spacing / 2.0 + half_band, x + spacing / 2.0 - half_band);
+            let x_m = field.lane_x_m(b.lane);
+            let corridor =
+                (x_m - spacing_m / 2.0 + half_band_m, x_m + spacing_m / 2.0 - half_band_m);
             grid.fill(Layer::Blocks, corridor, (b.from_y_m, b.to_y_m));
             // Where an alley crosses the block, its centre line stays passable, as on the
             // lane graph: the cell row that holds it.
@@ -175,13 +176,13 @@ impl Grid {
     fn fill_polygon(&mut self, polygon: &::geo::Polygon<f64>) {
         use ::geo::{BoundingRect, Intersects};
         let Some(b) = polygon.bounding_rect() else { return };
-        let res = self.resolution_m;
-        let col = |x: f64| ((x - self.x0_m) / res - 0.5).ceil() as isize;
-        let row = |y: f64| ((y - self.y0_m) / res - 0.5).ceil() as isize;
+        let resolution_m = self.resolution_m;
+        let col = |x: f64| ((x - self.x0_m) / resolution_m - 0.5).ceil() as isize;
+        let row = |y: f64| ((y - self.y0_m) / resolution_m - 0.5).ceil() as isize;
         let (c0, r0) = (col(b.min().x).max(0), row(b.min().y).max(0));
         let (c1, r1) = (
-            (col(b.max().x + res) - 1).min(self.cols as isize - 1),
-            (row(b.max().y + res) - 1).min(self.rows as isize - 1),
+            (col(b.max().x + resolution_m) - 1).min(self.cols as isize - 1),
+            (row(b.max().y + resolution_m) - 1).min(self.rows as isize - 1),
         );
         if c0 > c1 || r0 > r1 {
             return;
@@ -260,8 +261,11 @@ impl Grid {
 
     /// The field-frame centre of a cell.
     pub fn centre_m(&self, col: usize, row: usize) -> (f64, f64) {
-        let res = self.resolution_m;
-        (self.x0_m + (col as f64 + 0.5) * res, self.y0_m + (row as f64 + 0.5) * res)
+        let resolution_m = self.resolution_m;
+        (
+            self.x0_m + (col as f64 + 0.5) * resolution_m,
+            self.y0_m + (row as f64 + 0.5) * resolution_m,
+        )
     }
 
     /// Whether a cell is occupied in `layer`; every cell outside the grid is.
@@ -307,9 +311,9 @@ impl Grid {
     /// The first and last cell along one axis (cells of `len`, from `origin`) whose centres
     /// lie in `[a, b]`: cell k's centre is at `origin + (k + 0.5) res`.
     fn span(&self, a: f64, b: f64, origin: f64, len: usize) -> Option<(usize, usize)> {
-        let res = self.resolution_m;
-        let first = ((a - origin) / res - 0.5).ceil().max(0.0);
-        let last = ((b - origin) / res - 0.5).floor().min(len as f64 - 1.0);
+        let resolution_m = self.resolution_m;
+        let first = ((a - origin) / resolution_m - 0.5).ceil().max(0.0);
+        let last = ((b - origin) / resolution_m - 0.5).floor().min(len as f64 - 1.0);
         (first <= last).then_some((first as usize, last as usize))
     }
 

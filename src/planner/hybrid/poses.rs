@@ -18,32 +18,33 @@ pub fn densify(waypoints: &[FieldPose], step_m: f64, bin_rad: f64) -> Vec<FieldP
     let mut out: Vec<FieldPose> = waypoints.first().copied().into_iter().collect();
     for w in waypoints.windows(2) {
         let (a, b) = (w[0], w[1]);
-        let turn = angle(b.yaw_rad - a.yaw_rad);
-        let chord = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
-        let n = if chord < 1e-9 {
-            (turn.abs() / bin_rad).ceil().max(1.0) as usize
+        let turn_rad = angle(b.yaw_rad - a.yaw_rad);
+        let chord_m = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
+        let n = if chord_m < 1e-9 {
+            (turn_rad.abs() / bin_rad).ceil().max(1.0) as usize
         } else {
-            (chord / step_m).ceil().max(1.0) as usize
+            (chord_m / step_m).ceil().max(1.0) as usize
         };
         for i in 1..=n {
             let t = i as f64 / n as f64;
-            let p = if chord < 1e-9 || turn.abs() < 1e-12 {
+            let p = if chord_m < 1e-9 || turn_rad.abs() < 1e-12 {
                 FieldPose {
                     x_m: a.x_m + t * (b.x_m - a.x_m),
                     y_m: a.y_m + t * (b.y_m - a.y_m),
-                    yaw_rad: a.yaw_rad + t * turn,
+                    yaw_rad: a.yaw_rad + t * turn_rad,
                 }
             } else {
-                // Along the arc: the chord subtends `turn`; the arc's centre lies on the
+                // Along the arc: the chord subtends `turn_rad`; the arc's centre lies on the
                 // chord's perpendicular bisector.
-                let r = chord / (2.0 * (turn / 2.0).sin());
-                let heading = (b.y_m - a.y_m).atan2(b.x_m - a.x_m) - turn / 2.0;
-                let (cx, cy) = (a.x_m - r * heading.sin(), a.y_m + r * heading.cos());
-                let phi = heading - FRAC_PI_2 + t * turn;
+                let radius_m = chord_m / (2.0 * (turn_rad / 2.0).sin());
+                let heading_rad = (b.y_m - a.y_m).atan2(b.x_m - a.x_m) - turn_rad / 2.0;
+                let (cx_m, cy_m) =
+                    (a.x_m - radius_m * heading_rad.sin(), a.y_m + radius_m * heading_rad.cos());
+                let phi_rad = heading_rad - FRAC_PI_2 + t * turn_rad;
                 FieldPose {
-                    x_m: cx + r * phi.cos(),
-                    y_m: cy + r * phi.sin(),
-                    yaw_rad: a.yaw_rad + t * turn,
+                    x_m: cx_m + radius_m * phi_rad.cos(),
+                    y_m: cy_m + radius_m * phi_rad.sin(),
+                    yaw_rad: a.yaw_rad + t * turn_rad,
                 }
             };
             out.push(p);
@@ -66,7 +67,7 @@ pub fn check(
     poses: &[FieldPose],
     heading_tol_rad: f64,
 ) -> Result<(), String> {
-    let length = field.row_length_m();
+    let length_m = field.row_length_m();
     for (i, &p) in poses.iter().enumerate() {
         let exact = clearance::check(field, robot, p);
         if let Some(row) = exact.violated_row {
@@ -80,7 +81,7 @@ pub fn check(
         }
         let among = clearance::footprint(robot, p).iter().any(|c| {
             c.1 > 0.0
-                && c.1 < length
+                && c.1 < length_m
                 && !field.alleys().iter().any(|a| (c.1 - a.y_m).abs() < a.width_m / 2.0)
         });
         let off_rows = angle(p.yaw_rad - FRAC_PI_2).abs().min(angle(p.yaw_rad + FRAC_PI_2).abs());
@@ -97,8 +98,8 @@ pub fn check(
 /// alley, at its centre, where the lane graph changes lanes: the path may have turned
 /// anywhere in it). The path ends at the goal's y, `goal_y_m`.
 ///
-/// Where `obstructed(y, from, to)` says a headland obstacle is in the way of the plain row
-/// switch at row end `y`, the cross carries the path's own way instead, as corners: the
+/// Where `obstructed(y_m, from, to)` says a headland obstacle is in the way of the plain row
+/// switch at row end `y_m`, the cross carries the path's own way instead, as corners: the
 /// places where it turned in place, and the yaw it turned to. (A path that arcs there has no
 /// such form; its cross stays plain, and the validator refuses it.)
 pub fn project(
@@ -108,16 +109,16 @@ pub fn project(
     goal_y_m: f64,
     obstructed: impl Fn(f64, u32, u32) -> bool,
 ) -> Plan {
-    let spacing = field.row_spacing_m();
-    let length = field.row_length_m();
+    let spacing_m = field.row_spacing_m();
+    let length_m = field.row_length_m();
     let lanes = field.lanes();
-    let mut plan = PlanBuilder::new(start, spacing);
+    let mut plan = PlanBuilder::new(start, spacing_m);
     // The last pose in the current lane.
     let mut left_at = 0;
     for (i, p) in poses.iter().enumerate() {
         let along =
             angle(p.yaw_rad - FRAC_PI_2).abs() < 1e-6 || angle(p.yaw_rad + FRAC_PI_2).abs() < 1e-6;
-        let j = (p.x_m / spacing + 0.5).round();
+        let j = (p.x_m / spacing_m + 0.5).round();
         if !along || j < f64::from(*lanes.start()) || j > f64::from(*lanes.end()) {
             continue;
         }
@@ -129,13 +130,13 @@ pub fn project(
         }
         let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
         if (lane, heading) != (plan.lane(), plan.heading()) {
-            let y = plan.y();
-            if let Some(a) = field.alleys().iter().find(|a| (y - a.y_m).abs() < a.width_m / 2.0) {
+            let y_m = plan.y();
+            if let Some(a) = field.alleys().iter().find(|a| (y_m - a.y_m).abs() < a.width_m / 2.0) {
                 plan.drive(a.y_m);
             }
-            let y = plan.y();
-            let at_end = y == 0.0 || y == length;
-            let via = if at_end && obstructed(y, plan.lane(), lane) {
+            let y_m = plan.y();
+            let at_end = y_m == 0.0 || y_m == length_m;
+            let via = if at_end && obstructed(y_m, plan.lane(), lane) {
                 corners(&poses[left_at..=i]).unwrap_or_default()
             } else {
                 Vec::new()
@@ -143,7 +144,7 @@ pub fn project(
             plan.cross_via(lane, heading, via);
         }
         left_at = i;
-        plan.drive(p.y_m.clamp(0.0, length));
+        plan.drive(p.y_m.clamp(0.0, length_m));
     }
     plan.drive(goal_y_m);
     plan.finish()
@@ -155,10 +156,10 @@ fn corners(poses: &[FieldPose]) -> Option<Vec<Corner>> {
     let mut out: Vec<Corner> = Vec::new();
     for w in poses.windows(2) {
         let (a, b) = (w[0], w[1]);
-        let moved = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
-        let turned = angle(b.yaw_rad - a.yaw_rad).abs();
-        if moved < 1e-9 {
-            if turned < 1e-9 {
+        let moved_m = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
+        let turned_rad = angle(b.yaw_rad - a.yaw_rad).abs();
+        if moved_m < 1e-9 {
+            if turned_rad < 1e-9 {
                 continue;
             }
             // Along the rows exactly, as the lanes need.
@@ -173,7 +174,7 @@ fn corners(poses: &[FieldPose]) -> Option<Vec<Corner>> {
                 Some(c) if c.x_m == a.x_m && c.y_m == a.y_m => c.yaw_deg = yaw_deg,
                 _ => out.push(corner),
             }
-        } else if turned > 1e-9 {
+        } else if turned_rad > 1e-9 {
             return None;
         }
     }
@@ -205,8 +206,8 @@ mod tests {
     fn the_check_finds_wheels_on_plants_and_turns_between_rows() {
         let field = crate::field::resolve("paper-65").expect("shipped");
         let robot = Robot::AMIGA;
-        let x = field.lane_x_m(10);
-        let up = FieldPose { x_m: x, y_m: 50.0, yaw_rad: FRAC_PI_2 };
+        let x_m = field.lane_x_m(10);
+        let up = FieldPose { x_m, y_m: 50.0, yaw_rad: FRAC_PI_2 };
         assert_eq!(check(&field, &robot, &[up], 0.01), Ok(()));
         let on_row = FieldPose { x_m: field.row_x_m(10) + 0.75, ..up };
         assert!(check(&field, &robot, &[up, on_row], 0.01).unwrap_err().contains("pose 1"));

@@ -14,8 +14,12 @@ use crate::robot::FieldPose;
 impl<'a> Search<'a> {
     /// The search state of `p`: its cell of `state_m` and its heading bin.
     pub(super) fn key(&self, p: FieldPose) -> (i64, i64, usize) {
-        let s = self.options.state_m;
-        ((p.x_m / s).round() as i64, (p.y_m / s).round() as i64, self.footprint.bin(p.yaw_rad))
+        let state_m = self.options.state_m;
+        (
+            (p.x_m / state_m).round() as i64,
+            (p.y_m / state_m).round() as i64,
+            self.footprint.bin(p.yaw_rad),
+        )
     }
 
     /// Whether `p` is clear on the grid and, with its centre among the rows, on a lane's
@@ -38,9 +42,9 @@ impl<'a> Search<'a> {
     /// Whether `p` is at target `t`: at its lane centre and y within the goal tolerance, in
     /// the same heading bin.
     pub(super) fn at(&self, p: FieldPose, t: &Target) -> bool {
-        let tol = self.options.goal_tolerance_m + 1e-9;
-        (p.x_m - t.x_m).abs() <= tol
-            && (p.y_m - t.y_m).abs() <= tol
+        let tol_m = self.options.goal_tolerance_m + 1e-9;
+        (p.x_m - t.x_m).abs() <= tol_m
+            && (p.y_m - t.y_m).abs() <= tol_m
             && self.footprint.bin(p.yaw_rad) == self.footprint.bin(t.yaw_rad)
     }
 
@@ -49,17 +53,17 @@ impl<'a> Search<'a> {
         self.footprint.faces_along(self.footprint.bin(p.yaw_rad)) && self.inside_rows(p.y_m)
     }
 
-    /// Whether y lies among the planted stretches (between the row ends, outside alleys).
-    fn inside_rows(&self, y: f64) -> bool {
-        y > 0.0
-            && y < self.field.row_length_m()
-            && !self.field.alleys().iter().any(|a| (y - a.y_m).abs() < a.width_m / 2.0)
+    /// Whether `y_m` lies among the planted stretches (between the row ends, outside alleys).
+    fn inside_rows(&self, y_m: f64) -> bool {
+        y_m > 0.0
+            && y_m < self.field.row_length_m()
+            && !self.field.alleys().iter().any(|a| (y_m - a.y_m).abs() < a.width_m / 2.0)
     }
 
-    /// The lane whose centre is nearest to x.
-    pub(super) fn lane_at(&self, x: f64) -> u32 {
+    /// The lane whose centre is nearest to `x_m`.
+    pub(super) fn lane_at(&self, x_m: f64) -> u32 {
         let lanes = self.field.lanes();
-        let j = (x / self.field.row_spacing_m() + 0.5).round();
+        let j = (x_m / self.field.row_spacing_m() + 0.5).round();
         (j.max(f64::from(*lanes.start())) as u32).min(*lanes.end())
     }
 
@@ -80,8 +84,8 @@ impl<'a> Search<'a> {
                 return clear;
             }
         }
-        let d = (q.x_m - p.x_m).hypot(q.y_m - p.y_m);
-        let n = (d / self.grid.resolution_m()).ceil().max(1.0) as usize;
+        let d_m = (q.x_m - p.x_m).hypot(q.y_m - p.y_m);
+        let n = (d_m / self.grid.resolution_m()).ceil().max(1.0) as usize;
         (1..=n).all(|i| {
             let t = i as f64 / n as f64;
             self.clear(FieldPose {

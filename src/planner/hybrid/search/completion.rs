@@ -39,22 +39,22 @@ impl<'a> Search<'a> {
         targets: &[Target],
         below: f64,
     ) -> Option<(Vec<FieldPose>, f64, f64)> {
-        let margin = self.exit_margin_m();
-        let length = self.field.row_length_m();
+        let margin_m = self.exit_margin_m();
+        let length_m = self.field.row_length_m();
         // Where the turns may happen: here, if the robot may turn here; else out of the rows.
         let mut turn_at: Vec<f64> = Vec::new();
         if self.among_rows(p) || self.along_a_lane(p) {
-            turn_at.push(-margin);
-            turn_at.push(length + margin);
+            turn_at.push(-margin_m);
+            turn_at.push(length_m + margin_m);
             turn_at.extend(self.field.alleys().iter().map(|a| a.y_m));
             if self.grid.has_obstacles() {
                 // Deeper into the headland, behind an obstacle, half a metre at a time.
-                let deepest = self.field.headland_m() - self.footprint.reach_m();
-                let mut depth = margin + 0.5;
-                while depth <= deepest {
-                    turn_at.push(-depth);
-                    turn_at.push(length + depth);
-                    depth += 0.5;
+                let deepest_m = self.field.headland_m() - self.footprint.reach_m();
+                let mut depth_m = margin_m + 0.5;
+                while depth_m <= deepest_m {
+                    turn_at.push(-depth_m);
+                    turn_at.push(length_m + depth_m);
+                    depth_m += 0.5;
                 }
             }
         }
@@ -66,14 +66,16 @@ impl<'a> Search<'a> {
         let along = p.yaw_rad.cos().abs() <= 1e-6;
         let mut candidates: Vec<(f64, f64, &Target)> = turn_at
             .iter()
-            .flat_map(|&y| targets.iter().map(move |t| (y, t)))
+            .flat_map(|&y_m| targets.iter().map(move |t| (y_m, t)))
             // Getting to another y is a straight drive, so only when facing along the rows.
-            .filter(|&(y, _)| along || (y - p.y_m).abs() <= 1e-9)
-            .map(|(y, t)| ((y - p.y_m).abs() + (t.x_m - p.x_m).abs() + (t.y_m - y).abs(), y, t))
+            .filter(|&(y_m, _)| along || (y_m - p.y_m).abs() <= 1e-9)
+            .map(|(y_m, t)| {
+                ((y_m - p.y_m).abs() + (t.x_m - p.x_m).abs() + (t.y_m - y_m).abs(), y_m, t)
+            })
             .collect();
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
-        candidates.into_iter().take_while(|c| c.0 < below).find_map(|(metres, y, t)| {
-            let poses = self.shot_poses(p, y, t)?;
+        candidates.into_iter().take_while(|c| c.0 < below).find_map(|(metres, y_m, t)| {
+            let poses = self.shot_poses(p, y_m, t)?;
             let cost = metres + self.rotation_cost(p, &poses);
             (cost < below).then_some((poses, metres, cost))
         })
@@ -93,53 +95,54 @@ impl<'a> Search<'a> {
         if !(self.among_rows(p) || self.along_a_lane(p)) {
             return None;
         }
-        let length = self.field.row_length_m();
+        let length_m = self.field.row_length_m();
         let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
         // From the headland, back to the nearer row end first.
-        let y0 = p.y_m.clamp(0.0, length);
-        let plan =
-            routes.plan_to(LanePose { lane: self.lane_at(p.x_m), y_m: y0, heading }, dest).ok()?;
-        if plan.length_m + (p.y_m - y0).abs() >= below {
+        let y0_m = p.y_m.clamp(0.0, length_m);
+        let plan = routes
+            .plan_to(LanePose { lane: self.lane_at(p.x_m), y_m: y0_m, heading }, dest)
+            .ok()?;
+        if plan.length_m + (p.y_m - y0_m).abs() >= below {
             return None;
         }
-        let margin = self.exit_margin_m();
+        let margin_m = self.exit_margin_m();
         let mut poses = Vec::new();
         let mut at = p;
         let mut metres = 0.0;
-        // Straight along the lane to `y`, if clear.
-        let drive = |at: FieldPose, y: f64| {
-            let q = FieldPose { y_m: y, ..at };
+        // Straight along the lane to `y_m`, if clear.
+        let drive = |at: FieldPose, y_m: f64| {
+            let q = FieldPose { y_m, ..at };
             self.straight_clear(at, q).then_some(q)
         };
         let mut legs =
-            vec![crate::planner::Leg::Drive { lane: 0, from_y_m: p.y_m, to_y_m: y0, heading }];
+            vec![crate::planner::Leg::Drive { lane: 0, from_y_m: p.y_m, to_y_m: y0_m, heading }];
         legs.extend(plan.legs.iter().cloned());
         for leg in &legs {
             match *leg {
-                crate::planner::Leg::Drive { to_y_m: to_y, .. } => {
-                    if (to_y - at.y_m).abs() > 1e-9 {
-                        let q = drive(at, to_y)?;
-                        metres += (to_y - at.y_m).abs();
+                crate::planner::Leg::Drive { to_y_m, .. } => {
+                    if (to_y_m - at.y_m).abs() > 1e-9 {
+                        let q = drive(at, to_y_m)?;
+                        metres += (to_y_m - at.y_m).abs();
                         poses.push(q);
                         at = q;
                     }
                 }
-                crate::planner::Leg::Cross { y_m: y, to_lane, heading, .. } => {
-                    let turn_y = if y <= 0.0 {
-                        -margin
-                    } else if y >= length {
-                        length + margin
+                crate::planner::Leg::Cross { y_m, to_lane, heading, .. } => {
+                    let turn_y_m = if y_m <= 0.0 {
+                        -margin_m
+                    } else if y_m >= length_m {
+                        length_m + margin_m
                     } else {
-                        y
+                        y_m
                     };
                     let t = Target {
                         lane: to_lane,
                         x_m: self.field.lane_x_m(to_lane),
-                        y_m: y,
+                        y_m,
                         yaw_rad: yaw_of(heading),
                     };
-                    let way = self.shot_poses(at, turn_y, &t)?;
-                    metres += 2.0 * (turn_y - y).abs() + (t.x_m - at.x_m).abs();
+                    let way = self.shot_poses(at, turn_y_m, &t)?;
+                    metres += 2.0 * (turn_y_m - y_m).abs() + (t.x_m - at.x_m).abs();
                     at = *way.last()?;
                     poses.extend(way);
                 }
@@ -150,20 +153,20 @@ impl<'a> Search<'a> {
     }
 
     /// One row change of [`Search::shot`]: the poses after `p`, if every one is clear.
-    fn shot_poses(&self, p: FieldPose, y_turn: f64, t: &Target) -> Option<Vec<FieldPose>> {
+    fn shot_poses(&self, p: FieldPose, y_turn_m: f64, t: &Target) -> Option<Vec<FieldPose>> {
         let mut poses = Vec::new();
         let mut at = p;
         // Straight along the current heading (or its reverse) to the turning y.
-        if (y_turn - at.y_m).abs() > 1e-9 {
-            let q = FieldPose { y_m: y_turn, ..at };
+        if (y_turn_m - at.y_m).abs() > 1e-9 {
+            let q = FieldPose { y_m: y_turn_m, ..at };
             self.straight_clear(at, q).then_some(())?;
             poses.push(q);
             at = q;
         }
         if (t.x_m - at.x_m).abs() > 1e-9 {
-            let across = if t.x_m > at.x_m { 0.0 } else { std::f64::consts::PI };
-            self.rotate_clear(at, across, &mut poses).then_some(())?;
-            at = FieldPose { yaw_rad: across, ..at };
+            let across_rad = if t.x_m > at.x_m { 0.0 } else { std::f64::consts::PI };
+            self.rotate_clear(at, across_rad, &mut poses).then_some(())?;
+            at = FieldPose { yaw_rad: across_rad, ..at };
             let q = FieldPose { x_m: t.x_m, ..at };
             self.straight_clear(at, q).then_some(())?;
             poses.push(q);
@@ -196,15 +199,22 @@ impl<'a> Search<'a> {
 
     /// Turns in place from `p` to `yaw` the shorter way, pushing the pose at each bin, if
     /// every one is clear.
-    pub(super) fn rotate_clear(&self, p: FieldPose, yaw: f64, poses: &mut Vec<FieldPose>) -> bool {
+    pub(super) fn rotate_clear(
+        &self,
+        p: FieldPose,
+        yaw_rad: f64,
+        poses: &mut Vec<FieldPose>,
+    ) -> bool {
         let bins = self.footprint.bins();
-        let step = TAU / bins as f64;
-        let (from, to) = (self.footprint.bin(p.yaw_rad), self.footprint.bin(yaw));
+        let step_rad = TAU / bins as f64;
+        let (from, to) = (self.footprint.bin(p.yaw_rad), self.footprint.bin(yaw_rad));
         let ccw = (to + bins - from) % bins;
         let (side, turns) = if ccw <= bins / 2 { (1.0, ccw) } else { (-1.0, bins - ccw) };
         for k in 1..=turns {
-            let q =
-                FieldPose { yaw_rad: (p.yaw_rad + side * k as f64 * step).rem_euclid(TAU), ..p };
+            let q = FieldPose {
+                yaw_rad: (p.yaw_rad + side * k as f64 * step_rad).rem_euclid(TAU),
+                ..p
+            };
             if !self.clear(q) {
                 return false;
             }

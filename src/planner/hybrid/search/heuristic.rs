@@ -37,22 +37,22 @@ impl<'a> Search<'a> {
 
     /// The lane graph's heuristic (or, unguided, the straight line).
     fn h_lanes(&self, p: FieldPose, dest: Destination, targets: &[Target]) -> f64 {
-        let straight = targets
+        let straight_m = targets
             .iter()
             .map(|t| (p.x_m - t.x_m).hypot(p.y_m - t.y_m))
             .fold(f64::INFINITY, f64::min);
         if !self.options.guided {
-            return straight;
+            return straight_m;
         }
         // To turn at all the robot's centre must be this far beyond a row end; alleys are
         // wide open, so a crossing there needs no margin.
-        let margin = self.footprint.turn_margin_m();
+        let margin_m = self.footprint.turn_margin_m();
         let bin = self.footprint.bin(p.yaw_rad);
         if self.among_rows(p) {
             let heading = if p.yaw_rad.sin() > 0.0 { Heading::Up } else { Heading::Down };
             let pose = LanePose { lane: self.lane_at(p.x_m), y_m: p.y_m, heading };
             let Ok(plan) = self.astar.plan_to(pose, dest) else {
-                return straight;
+                return straight_m;
             };
             let straight_in = targets.iter().any(|t| {
                 t.lane == pose.lane
@@ -61,41 +61,44 @@ impl<'a> Search<'a> {
             });
             // Without alleys, any other way out of the lane is over a row end: out beyond
             // the margin, and back in.
-            let out_and_in =
-                if straight_in || !self.field.alleys().is_empty() { 0.0 } else { 2.0 * margin };
-            return (plan.length_m + out_and_in).max(straight);
+            let out_and_in_m =
+                if straight_in || !self.field.alleys().is_empty() { 0.0 } else { 2.0 * margin_m };
+            return (plan.length_m + out_and_in_m).max(straight_m);
         }
         // Open ground: into a goal lane at a crossing and along it. Over a row end, the last
         // turn is at least the margin beyond it; the lane's centre may be entered up to half a
         // spacing to its side (as far as the lane goes).
-        let half = self.field.row_spacing_m() / 2.0;
-        let length = self.field.row_length_m();
+        let half_m = self.field.row_spacing_m() / 2.0;
+        let length_m = self.field.row_length_m();
         let planted = &self.planted;
         let mut best = f64::INFINITY;
         for t in targets {
-            let lateral = ((p.x_m - t.x_m).abs() - half).max(0.0);
+            let lateral_m = ((p.x_m - t.x_m).abs() - half_m).max(0.0);
             // In the goal lane's corridor facing the arm's way: maybe straight in.
             if self.lane_at(p.x_m) == t.lane && self.footprint.bin(t.yaw_rad) == bin {
                 best = best.min((p.y_m - t.y_m).abs());
             }
-            for &yc in self.field.crossings_y_m() {
-                let beyond = if yc <= 0.0 {
-                    -margin
-                } else if yc >= length {
-                    length + margin
+            for &crossing_y_m in self.field.crossings_y_m() {
+                let beyond_m = if crossing_y_m <= 0.0 {
+                    -margin_m
+                } else if crossing_y_m >= length_m {
+                    length_m + margin_m
                 } else {
-                    yc
+                    crossing_y_m
                 };
                 // Through planted rows the robot only goes along them: lateral and along
                 // add up; on one headland or in one alley, the straight line.
-                let (lo, hi) = (p.y_m.min(beyond), p.y_m.max(beyond));
-                let through_rows = planted.iter().any(|&(a, b)| a < hi && b > lo);
-                let to_crossing =
-                    if through_rows { lateral + (hi - lo) } else { lateral.hypot(p.y_m - beyond) };
-                best = best.min(to_crossing + (beyond - t.y_m).abs());
+                let (lo_m, hi_m) = (p.y_m.min(beyond_m), p.y_m.max(beyond_m));
+                let through_rows = planted.iter().any(|&(a, b)| a < hi_m && b > lo_m);
+                let to_crossing_m = if through_rows {
+                    lateral_m + (hi_m - lo_m)
+                } else {
+                    lateral_m.hypot(p.y_m - beyond_m)
+                };
+                best = best.min(to_crossing_m + (beyond_m - t.y_m).abs());
             }
         }
         // Both are lower bounds, so the larger is.
-        best.max(straight)
+        best.max(straight_m)
     }
 }

@@ -65,34 +65,34 @@ impl<'a> Search<'a> {
     fn lane_moves(&self, p: FieldPose, targets: &[Target], out: &mut Vec<(FieldPose, f64, f64)>) {
         let o = self.options;
         let up = p.yaw_rad.sin() > 0.0;
-        let yaw = yaw_of(if up { Heading::Up } else { Heading::Down });
+        let yaw_rad = yaw_of(if up { Heading::Up } else { Heading::Down });
         let mut ends: Vec<f64> = vec![p.y_m + o.step_m, p.y_m - o.step_m];
         if o.guided {
             // Out of the rows far enough to turn: the footprint's reach beyond the row end
             // or alley edge.
-            let reach = self.exit_margin_m();
-            let length = self.field.row_length_m();
-            ends.push(-reach);
-            ends.push(length + reach);
+            let reach_m = self.exit_margin_m();
+            let length_m = self.field.row_length_m();
+            ends.push(-reach_m);
+            ends.push(length_m + reach_m);
             for a in self.field.alleys() {
                 ends.push(a.y_m);
             }
             for t in targets {
                 if (t.x_m - p.x_m).abs() < 1e-6
-                    && self.footprint.bin(t.yaw_rad) == self.footprint.bin(yaw)
+                    && self.footprint.bin(t.yaw_rad) == self.footprint.bin(yaw_rad)
                 {
                     ends.push(t.y_m);
                 }
             }
         }
-        for y in ends {
-            let dy = y - p.y_m;
-            if dy.abs() < 1e-9 {
+        for y_m in ends {
+            let dy_m = y_m - p.y_m;
+            if dy_m.abs() < 1e-9 {
                 continue;
             }
-            let q = FieldPose { x_m: p.x_m, y_m: y, yaw_rad: yaw };
+            let q = FieldPose { x_m: p.x_m, y_m, yaw_rad };
             if self.straight_clear(p, q) {
-                out.push((q, dy.abs(), 0.0));
+                out.push((q, dy_m.abs(), 0.0));
             }
         }
     }
@@ -100,14 +100,14 @@ impl<'a> Search<'a> {
     /// How far beyond a row end the robot's centre goes before it turns, so that it may
     /// face any way there: the masks' reach, rounded up to a state cell.
     pub(super) fn exit_margin_m(&self) -> f64 {
-        let s = self.options.state_m;
-        (self.footprint.clear_of_rows_m() / s).ceil() * s
+        let state_m = self.options.state_m;
+        (self.footprint.clear_of_rows_m() / state_m).ceil() * state_m
     }
 
     /// Whether p faces along the rows at a lane centre (on open ground, about to enter).
     pub(super) fn along_a_lane(&self, p: FieldPose) -> bool {
-        let x = self.field.lane_x_m(self.lane_at(p.x_m));
-        self.footprint.faces_along(self.footprint.bin(p.yaw_rad)) && (p.x_m - x).abs() < 1e-6
+        let x_m = self.field.lane_x_m(self.lane_at(p.x_m));
+        self.footprint.faces_along(self.footprint.bin(p.yaw_rad)) && (p.x_m - x_m).abs() < 1e-6
     }
 
     /// On open ground facing across the rows: straight to the nearest lane centre on either
@@ -118,21 +118,21 @@ impl<'a> Search<'a> {
         if !across.contains(&bin) {
             return;
         }
-        let s = self.field.row_spacing_m();
+        let spacing_m = self.field.row_spacing_m();
         let lanes = self.field.lanes();
-        let j = p.x_m / s + 0.5;
+        let j = p.x_m / spacing_m + 0.5;
         for lane in [j.floor(), j.ceil(), j.floor() - 1.0, j.ceil() + 1.0] {
             if lane < f64::from(*lanes.start()) || lane > f64::from(*lanes.end()) {
                 continue;
             }
-            let x = self.field.lane_x_m(lane as u32);
-            let dx = x - p.x_m;
-            if dx.abs() < 1e-9 {
+            let x_m = self.field.lane_x_m(lane as u32);
+            let dx_m = x_m - p.x_m;
+            if dx_m.abs() < 1e-9 {
                 continue;
             }
-            let q = FieldPose { x_m: x, ..p };
+            let q = FieldPose { x_m, ..p };
             if self.straight_clear(p, q) {
-                out.push((q, dx.abs(), 0.0));
+                out.push((q, dx_m.abs(), 0.0));
             }
         }
     }
@@ -141,14 +141,14 @@ impl<'a> Search<'a> {
     /// way clear (the turns a row change is made of, in one move instead of one bin each).
     fn turn_to_cardinals(&self, p: FieldPose, out: &mut Vec<(FieldPose, f64, f64)>) {
         let quarter = self.footprint.bins() / 4;
-        let step = TAU / self.footprint.bins() as f64;
+        let step_rad = TAU / self.footprint.bins() as f64;
         for k in 0..4 {
             let mut on_the_way = Vec::new();
-            let clear = self.rotate_clear(p, (k * quarter) as f64 * step, &mut on_the_way);
+            let clear = self.rotate_clear(p, (k * quarter) as f64 * step_rad, &mut on_the_way);
             // Itself, or the one-bin rotations the caller already made, are not new moves.
             if clear && let Some(&q) = on_the_way.last().filter(|_| on_the_way.len() > 1) {
-                let yaw = (k * quarter) as f64 * step;
-                out.push((FieldPose { yaw_rad: yaw, ..q }, 0.0, on_the_way.len() as f64));
+                let yaw_rad = (k * quarter) as f64 * step_rad;
+                out.push((FieldPose { yaw_rad, ..q }, 0.0, on_the_way.len() as f64));
             }
         }
     }
@@ -180,11 +180,11 @@ pub(super) fn advance(p: FieldPose, distance: f64, turn: f64) -> FieldPose {
         };
     }
     // Radius distance / turn; the chord from the arc's geometry.
-    let r = distance / turn;
-    let yaw = p.yaw_rad + turn;
+    let radius_m = distance / turn;
+    let yaw_rad = p.yaw_rad + turn;
     FieldPose {
-        x_m: p.x_m + r * (yaw.sin() - p.yaw_rad.sin()),
-        y_m: p.y_m - r * (yaw.cos() - p.yaw_rad.cos()),
-        yaw_rad: yaw,
+        x_m: p.x_m + radius_m * (yaw_rad.sin() - p.yaw_rad.sin()),
+        y_m: p.y_m - radius_m * (yaw_rad.cos() - p.yaw_rad.cos()),
+        yaw_rad,
     }
 }

@@ -8,15 +8,15 @@ use super::*;
 use crate::planner::Goal;
 use crate::robot::Robot;
 
-fn sample(row: u32, y: f64) -> Destination {
-    Destination::Sample(Goal { row, y_m: y })
+fn sample(row: u32, y_m: f64) -> Destination {
+    Destination::Sample(Goal { row, y_m })
 }
 
-fn setup(yaml: &str, res: f64) -> (Field, Grid, Footprint) {
+fn setup(yaml: &str, resolution_m: f64) -> (Field, Grid, Footprint) {
     let field = Field::from_yaml_str(yaml, "t").expect("valid");
     let robot = Robot::AMIGA;
-    let grid = Grid::of(&field, &robot, res).expect("grid");
-    let footprint = Footprint::new(&robot, res, super::super::footprint::HEADING_BINS);
+    let grid = Grid::of(&field, &robot, resolution_m).expect("grid");
+    let footprint = Footprint::new(&robot, resolution_m, super::super::footprint::HEADING_BINS);
     (field, grid, footprint)
 }
 
@@ -111,10 +111,10 @@ fn plans_on_a_small_field_are_astars_and_every_pose_passes_the_exact_check() {
         let plan =
             super::super::poses::project(&field, start, &found.poses, goal.y_m, |_, _, _| false);
         let dest = Destination::Sample(goal);
-        let length = crate::planner::validate_to(&field, &Robot::AMIGA, start, dest, &plan)
+        let length_m = crate::planner::validate_to(&field, &Robot::AMIGA, start, dest, &plan)
             .unwrap_or_else(|v| panic!("{start:?} -> {goal:?}: {v}\n{plan:?}"));
-        let best = astar.plan_to(start, dest).expect("astar").length_m;
-        assert!((length - best).abs() < 1e-6, "{start:?} -> {goal:?}: {length} vs {best}");
+        let best_m = astar.plan_to(start, dest).expect("astar").length_m;
+        assert!((length_m - best_m).abs() < 1e-6, "{start:?} -> {goal:?}: {length_m} vs {best_m}");
     }
 }
 
