@@ -2,8 +2,9 @@
 //! reads [`Snapshot`]s of a live run ([`crate::live`]) and answers keys with named
 //! [`Action`]s that become [`RunCommand`]s for the run; it never changes the run itself.
 //!
-//! State and update logic ([`app`]) live apart from drawing ([`view`], `impl Widget for
-//! &App`), so the logic is tested without a terminal and whole frames with ratatui's
+//! State and update logic ([`app`]) live apart from drawing ([`view`]: one widget per
+//! panel in its own area, laid out by [`view::layout`]; `impl Widget for &App` draws them
+//! all), so the logic is tested without a terminal and whole frames with ratatui's
 //! `TestBackend`. [`term`] is the terminal edge; [`headless`] is the same run without a
 //! terminal (progress lines for the caller to print), ending in the same [`term::UiOutcome`];
 //! both catch the signals of [`signals`] with its one watcher.
