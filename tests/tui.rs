@@ -6,9 +6,11 @@ use furrow::planner::Heading;
 use furrow::program::{self, Crossing, Direction, Phase};
 use furrow::robot::FieldPose;
 use furrow::sim::{self, SimConfig};
-use furrow::tui::{App, Snapshot, Target, UiEvent, Update};
+use furrow::tui::{App, Snapshot, Target, UiEvent, Update, view};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
+use ratatui::buffer::{Buffer, Cell};
+use ratatui::layout::Rect;
 
 use crate::support::mission;
 
@@ -464,4 +466,126 @@ fn a_replan_candidate_is_shown_against_the_plan_in_use_before_it_is_applied() {
         app.update(UiEvent::Key(KeyEvent::from(KeyCode::Char('y')))),
         vec![RunCommand::ReplanNextPlanner]
     );
+}
+
+/// The UI in the states the layout tells apart, by name: running, paused with a fault on a
+/// real robot, a replan candidate shown (and asked for), the help open, a real robot
+/// running, the event log full height with a candidate.
+fn layout_states() -> Vec<(&'static str, App)> {
+    use furrow::live::Candidate;
+    let mut paused = app();
+    press(&mut paused, KeyCode::Char(' '));
+    let mut help = app();
+    press(&mut help, KeyCode::Char('?'));
+    let mut asked = app();
+    press(&mut asked, KeyCode::Char('p'));
+    let mut candidate = asked.clone();
+    let mut snapshot = candidate.snapshot.clone();
+    snapshot.candidate = Some(Box::new(Candidate {
+        current: "astar".into(),
+        planner: "heuristic".into(),
+        time_s: 754.0,
+        replans: 1,
+        finished: 2,
+        samples: 7,
+        current_planned: 7,
+        planned: 7,
+        current_m: 601.0,
+        current_eta_s: 1313.0,
+        length_m: 1272.0,
+        eta_s: 2598.0,
+        refused: None,
+        compute_ms: 1.2,
+        path: vec![(13.0, 45.0), (13.0, 0.0), (20.0, 0.0), (20.0, 100.0)],
+    }));
+    candidate.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
+    let mut log_full = candidate.clone();
+    press(&mut log_full, KeyCode::Char('e'));
+    let mut robot = app().on_robot("amiga-north");
+    robot.state = furrow::tui::RunState::Running;
+    robot.overlay = furrow::tui::Overlay::None;
+    let mut snapshot = robot.snapshot.clone();
+    snapshot.link = Some(furrow::sim::LinkState {
+        robot: "amiga-north".into(),
+        connected: true,
+        estimate_age_s: Some(0.04),
+        ..Default::default()
+    });
+    robot.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot.clone()))));
+    let mut fault = robot.clone();
+    snapshot.paused = true;
+    snapshot.fault =
+        Some("the link to the canbus service is down (no answer to a twist within 200 ms)".into());
+    fault.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
+    let mut fault_replan = fault.clone();
+    press(&mut fault_replan, KeyCode::Char('p'));
+    vec![
+        ("running", app()),
+        ("paused", paused),
+        ("help", help),
+        ("replan asked", asked),
+        ("replan candidate", candidate),
+        ("events full height, replan candidate", log_full),
+        ("real robot", robot),
+        ("real robot paused with a fault", fault),
+        ("real robot paused with a fault, replan asked", fault_replan),
+    ]
+}
+
+/// `panel` of `app` drawn alone into a `width` x `height` buffer whose every cell was `¤`.
+fn alone(app: &App, panel: view::Panel, area: Rect, width: u16, height: u16) -> Buffer {
+    let mut terminal = Terminal::new(TestBackend::new(width, height)).expect("test terminal");
+    terminal
+        .draw(|f| {
+            let buf = f.buffer_mut();
+            for cell in &mut buf.content {
+                cell.set_symbol("¤");
+            }
+            view::draw(app, panel, area, buf);
+        })
+        .expect("draws");
+    terminal.backend().buffer().clone()
+}
+
+/// The replan box was drawn over the plan statistics and the current action, cutting their
+/// words: every panel draws inside its own area only, and no two panels' areas overlap
+/// (only a popup, the help or a question, is drawn over the others, within the screen).
+#[test]
+fn each_panel_draws_only_in_its_own_area_and_no_two_areas_overlap() {
+    for (state, app) in layout_states() {
+        for (w, h) in [(80, 24), (100, 30), (120, 40)] {
+            let screen = Rect::new(0, 0, w, h);
+            let panels = view::layout(&app, screen);
+            let names: Vec<view::Panel> = panels.iter().map(|(p, _)| *p).collect();
+            assert_eq!(
+                names.contains(&view::Panel::ReplanBox),
+                state.contains("replan"),
+                "{state} at {w}x{h}: {names:?}"
+            );
+            let tiles: Vec<&(view::Panel, Rect)> =
+                panels.iter().filter(|(p, _)| !p.is_popup()).collect();
+            for (i, (panel, area)) in tiles.iter().enumerate() {
+                for (other, other_area) in &tiles[i + 1..] {
+                    assert!(
+                        !area.intersects(*other_area),
+                        "{state} at {w}x{h}: {panel:?} {area:?} overlaps {other:?} {other_area:?}"
+                    );
+                }
+            }
+            for (panel, area) in &panels {
+                assert_eq!(screen.intersection(*area), *area, "{state}: {panel:?} {area:?}");
+                let buf = alone(&app, *panel, *area, w, h);
+                let untouched = Cell::default().set_symbol("¤").clone();
+                let outside: Vec<(u16, u16)> = screen
+                    .positions()
+                    .filter(|&p| !area.contains(p) && buf[p] != untouched)
+                    .map(|p| (p.x, p.y))
+                    .collect();
+                assert!(
+                    outside.is_empty(),
+                    "{state} at {w}x{h}: {panel:?} in {area:?} wrote at {outside:?}"
+                );
+            }
+        }
+    }
 }

@@ -6,11 +6,11 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Modifier, Style};
 use ratatui::text::Line;
-use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Clear, Paragraph, Widget};
 
 use super::app::{Candidate, REPLAN_LONGER_LIMIT, ReplanStep};
 use super::panel::panel;
-use super::text::{clock, signed_change};
+use super::text::{clock, signed_change, wrap};
 use crate::units::metres;
 
 /// The replan box's widget.
@@ -25,8 +25,21 @@ impl<'a> ReplanBox<'a> {
         ReplanBox { replan, planner }
     }
 
-    /// The box's title and lines.
-    fn text(&self) -> (&'static str, Vec<Line<'static>>) {
+    /// The box's title, and its lines word-wrapped at `width` columns (inside its borders),
+    /// each piece in its line's style.
+    fn text(&self, width: usize) -> (&'static str, Vec<Line<'static>>) {
+        let (title, lines) = self.unwrapped();
+        let wrapped = lines.into_iter().flat_map(|line| {
+            let text: String = line.spans.iter().map(|span| span.content.as_ref()).collect();
+            let style = line.style;
+            wrap(&text, width, 0).into_iter().map(move |piece| Line::styled(piece, style))
+        });
+        (title, wrapped.collect())
+    }
+
+    /// The box's title and lines, before wrapping: the question while the candidate is
+    /// planned, then the candidate.
+    fn unwrapped(&self) -> (&'static str, Vec<Line<'static>>) {
         match self.replan {
             ReplanStep::Shown(c) => ("replan? (+ on the map)", candidate_lines(c)),
             _ => (
@@ -41,17 +54,19 @@ impl<'a> ReplanBox<'a> {
         }
     }
 
-    /// The rows the box wants: its lines and its borders.
-    pub(super) fn rows(&self) -> u16 {
-        self.text().1.len() as u16 + 2
+    /// The rows the box wants at `width` columns (its borders included): its lines, wrapped,
+    /// and its borders.
+    pub(super) fn rows(&self, width: u16) -> u16 {
+        let lines = self.text(usize::from(width.saturating_sub(2))).1.len();
+        u16::try_from(lines).unwrap_or(u16::MAX).saturating_add(2)
     }
 }
 
 impl Widget for ReplanBox<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let (title, lines) = self.text();
+        let (title, lines) = self.text(usize::from(area.width.saturating_sub(2)));
         Clear.render(area, buf);
-        Paragraph::new(lines).block(panel(title)).wrap(Wrap { trim: false }).render(area, buf);
+        Paragraph::new(lines).block(panel(title)).render(area, buf);
     }
 }
 

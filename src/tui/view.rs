@@ -50,7 +50,8 @@ pub enum Panel {
     PlanStatistics,
     /// The event log, in its panel or over the whole screen.
     Events,
-    /// The replan preview (the `p` key).
+    /// The replan preview (the `p` key): a panel of its own beside the map, not drawn over
+    /// the others.
     ReplanBox,
     /// The keys and the map's symbols, over the panels.
     Help,
@@ -71,7 +72,7 @@ impl Panel {
 
 /// The panels of `app`'s frame in `area`, each with its area, in the order they are
 /// drawn: below [`MIN_SIZE`] only the "too small" message; else the header line, the
-/// panels below it, and an open popup last.
+/// panels below it (none drawn over another), and an open popup last.
 pub fn layout(app: &App, area: Rect) -> Vec<(Panel, Rect)> {
     if area.width < MIN_SIZE.0 || area.height < MIN_SIZE.1 {
         return vec![(Panel::TooSmall, area)];
@@ -81,10 +82,21 @@ pub fn layout(app: &App, area: Rect) -> Vec<(Panel, Rect)> {
         .constraints([Constraint::Length(1), Constraint::Min(8)])
         .areas(area);
     let mut panels = vec![(Panel::Header, header)];
+    let replan = (app.overlay == Overlay::Replan)
+        .then(|| ReplanBox::new(&app.replan, &app.snapshot.planner));
     if app.log_full {
-        panels.push((Panel::Events, rest));
+        // The replan box below the log, as tall as it wants (the log keeps three rows).
+        let replan_rows = replan.as_ref().map_or(0, |replan| replan.rows(rest.width));
+        let [log, replan_area] = Layout::default()
+            .direction(Direction::Vertical)
+            .constraints([Constraint::Min(3), Constraint::Length(replan_rows)])
+            .areas(rest);
+        panels.push((Panel::Events, log));
+        if replan.is_some() {
+            panels.push((Panel::ReplanBox, replan_area));
+        }
     } else {
-        panels.extend(tiles(app, area, rest));
+        panels.extend(tiles(app, area, rest, replan));
     }
     // Overlays keep the header in sight.
     panels.extend(popup(app, rest));
@@ -93,8 +105,9 @@ pub fn layout(app: &App, area: Rect) -> Vec<(Panel, Rect)> {
 
 /// The panels below the header, `rest` of the screen `area`: the map at the left; the row
 /// position, the current action, a real robot's link and the plan statistics at the
-/// right; the events below them (8 rows from 30 rows up, else 4).
-fn tiles(app: &App, area: Rect, rest: Rect) -> Vec<(Panel, Rect)> {
+/// right, and the replan box under them when it is open; the events below them (8 rows
+/// from 30 rows up, else 4).
+fn tiles(app: &App, area: Rect, rest: Rect, replan: Option<ReplanBox<'_>>) -> Vec<(Panel, Rect)> {
     let [body, log] = Layout::default()
         .direction(Direction::Vertical)
         .constraints([
@@ -112,15 +125,34 @@ fn tiles(app: &App, area: Rect, rest: Rect) -> Vec<(Panel, Rect)> {
         })
         .areas(body);
     let (action_rows, link_rows) = right_rows(app, right, wide, area.height >= 30);
-    let [position, action, link, statistics] = Layout::default()
-        .direction(Direction::Vertical)
-        .constraints([
-            Constraint::Length(if wide { 5 } else { 4 }),
-            Constraint::Length(action_rows),
-            Constraint::Length(link_rows),
-            Constraint::Min(3),
-        ])
-        .areas(right);
+    let position_rows = if wide { 5 } else { 4 };
+    let [position, action, link, statistics, replan_area] = match &replan {
+        None => {
+            let [position, action, link, statistics] = Layout::default()
+                .direction(Direction::Vertical)
+                .constraints([
+                    Constraint::Length(position_rows),
+                    Constraint::Length(action_rows),
+                    Constraint::Length(link_rows),
+                    Constraint::Min(3),
+                ])
+                .areas(right);
+            [position, action, link, statistics, Rect::default()]
+        }
+        Some(replan) => {
+            let free = right.height.saturating_sub(link_rows);
+            let wanted = replan.rows(right.width);
+            let [position_rows, action_rows, statistics_rows, replan_rows] =
+                make_room(free, wanted, position_rows, action_rows);
+            Layout::default()
+                .direction(Direction::Vertical)
+                .constraints(
+                    [position_rows, action_rows, link_rows, statistics_rows, replan_rows]
+                        .map(Constraint::Length),
+                )
+                .areas(right)
+        }
+    };
     let mut panels = vec![(Panel::Map, left)];
     if link_rows > 0 {
         panels.push((Panel::RobotLink, link));
@@ -131,7 +163,37 @@ fn tiles(app: &App, area: Rect, rest: Rect) -> Vec<(Panel, Rect)> {
         (Panel::PlanStatistics, statistics),
         (Panel::Events, log),
     ]);
+    if replan.is_some() {
+        panels.push((Panel::ReplanBox, replan_area));
+    }
+    // A panel given no rows (by the replan box) is not drawn.
+    panels.retain(|(_, area)| !area.is_empty());
     panels
+}
+
+/// The rows of the row position, the current action, the plan statistics and the replan
+/// box when the box is open, in the `free` rows a real robot's link leaves: the box as tall
+/// as it wants (`wanted`), its rows taken from the statistics first, then from the current
+/// action (`action_rows` without the box), then from the row position (`position_rows`).
+/// A panel left fewer than three rows (its borders and one line) gives them to the box, so
+/// the box asked for is as tall as the candidate that follows it and nothing moves when it
+/// comes.
+fn make_room(free: u16, wanted: u16, position_rows: u16, action_rows: u16) -> [u16; 4] {
+    let mut replan_rows = wanted.min(free);
+    let mut left = free - replan_rows;
+    let mut rows = [position_rows, action_rows, u16::MAX].map(|panel_rows| {
+        let got = panel_rows.min(left);
+        left -= got;
+        got
+    });
+    for got in &mut rows {
+        if *got < 3 {
+            replan_rows += *got;
+            *got = 0;
+        }
+    }
+    let [position_rows, action_rows, statistics_rows] = rows;
+    [position_rows, action_rows, statistics_rows, replan_rows]
 }
 
 /// The rows of the current action and of a real robot's link panel in the right column
@@ -167,20 +229,14 @@ fn popup(app: &App, rest: Rect) -> Option<(Panel, Rect)> {
     let area = rest;
     let fit = |rows: u16| rows.min(area.height);
     match app.overlay {
-        Overlay::None => None,
         Overlay::Help => {
             let width = 78.min(area.width);
             let lines = Help::lines(usize::from(width.saturating_sub(2))).len() as u16;
             Some((Panel::Help, centered(area, width, fit(lines + 2))))
         }
-        Overlay::Replan => {
-            let width = 58.min(area.width);
-            let height = fit(ReplanBox::new(&app.replan, &app.snapshot.planner).rows());
-            // Over the panels, beside the map, so the candidate's path (+) shows on the map.
-            let x = area.x + area.width.saturating_sub(width);
-            let y = area.y + area.height.saturating_sub(height) / 2;
-            Some((Panel::ReplanBox, Rect { x, y, width, height }))
-        }
+        // Not over the panels: a panel of its own (`tiles`), beside the map, so the
+        // candidate's path (+) shows on the map.
+        Overlay::None | Overlay::Replan => None,
         Overlay::Recap => {
             let height = fit(Recap::new(app.recap.as_deref().unwrap_or_default()).rows());
             let width = area.width.saturating_sub(4).min(100);
@@ -225,6 +281,33 @@ impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
         for (panel, panel_area) in layout(self, area) {
             draw(self, panel, panel_area, buf);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::make_room;
+
+    #[test]
+    fn the_replan_box_takes_its_rows_from_the_statistics_then_the_action_then_the_position() {
+        // 80x24: 19 rows at the right; the candidate's box (8) takes the statistics' rows.
+        assert_eq!(make_room(19, 8, 4, 7), [4, 7, 0, 8]);
+        // 120x40: room for every panel.
+        assert_eq!(make_room(31, 8, 5, 8), [5, 8, 10, 8]);
+        // The box asked for (6) gets the statistics' last two rows: as tall as a candidate.
+        assert_eq!(make_room(19, 6, 4, 7), [4, 7, 0, 8]);
+        // 60x16: the current action gives its rows, the row position keeps one line.
+        assert_eq!(make_room(11, 8, 4, 7), [3, 0, 0, 8]);
+        for free in 0..40 {
+            for wanted in 0..20 {
+                for (position, action) in [(4, 7), (5, 8), (4, 4), (5, 4)] {
+                    let rows = make_room(free, wanted, position, action);
+                    assert_eq!(rows.iter().sum::<u16>(), free, "{free} {wanted}: {rows:?}");
+                    assert!(rows[3] >= wanted.min(free), "{free} {wanted}: {rows:?}");
+                    assert!(rows[..3].iter().all(|&r| r == 0 || r >= 3), "{rows:?}");
+                }
+            }
         }
     }
 }
