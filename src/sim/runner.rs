@@ -278,9 +278,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 }
                 continue;
             }
-            let Some(step) = self.s.cursor.program.steps.get(self.s.cursor.next).cloned() else {
-                return None;
-            };
+            let step = self.s.cursor.program.steps.get(self.s.cursor.next).cloned()?;
             let index = step.sample + 1;
             let (status, taking, gave_up) = match &step.outcome {
                 Outcome::Planned(trip) => match self.trip(Some(index), trip) {
