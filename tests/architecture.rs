@@ -303,12 +303,19 @@ fn the_checker_finds_circles_tied_by_super() {
 /// Files of the library whose production code names any of `names`, outside `allowed`
 /// modules (and their children).
 fn naming(names: &[&str], allowed: &[&str]) -> Vec<String> {
-    let within = |module: &str, m: &str| module == m || module.starts_with(&format!("{m}::"));
+    naming_where(names, |module| !allowed.iter().any(|m| within(module, m)))
+}
+
+/// Whether `module` is `m` or one of its children.
+fn within(module: &str, m: &str) -> bool {
+    module == m || module.starts_with(&format!("{m}::"))
+}
+
+/// Files of the library whose production code names any of `names`, among the modules
+/// `checked` picks.
+fn naming_where(names: &[&str], checked: impl Fn(&str) -> bool) -> Vec<String> {
     let mut wrong = Vec::new();
-    for file in production() {
-        if allowed.iter().any(|m| within(&file.module, m)) {
-            continue;
-        }
+    for file in production().iter().filter(|f| checked(&f.module)) {
         for name in names {
             if file.code.contains(name) {
                 wrong.push(format!("{}: {name}", file.path.display()));
@@ -332,21 +339,8 @@ fn planners_the_program_and_the_runner_do_no_io_and_read_no_clock() {
         "SystemTime",
         "now_utc",
     ];
-    let mut wrong = Vec::new();
-    for file in production() {
-        let module = file.module.as_str();
-        let pure = ["planner", "program", "control", "sim::runner"]
-            .iter()
-            .any(|m| module == *m || module.starts_with(&format!("{m}::")));
-        if !pure {
-            continue;
-        }
-        for name in io_and_clocks {
-            if file.code.contains(name) {
-                wrong.push(format!("{}: {name}", file.path.display()));
-            }
-        }
-    }
+    let pure = ["planner", "program", "control", "sim::runner"];
+    let wrong = naming_where(&io_and_clocks, |module| pure.iter().any(|m| within(module, m)));
     assert!(wrong.is_empty(), "I/O or a clock where there must be none:\n{}", wrong.join("\n"));
 }
 
