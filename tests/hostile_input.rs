@@ -99,7 +99,7 @@ fn regression_yaml_span_lookup_rescans_the_file_per_node() {
     let [d] = checked.diagnostics.as_slice() else { panic!("{:?}", checked.diagnostics) };
     assert_eq!(
         d.kind,
-        MissionErrorKind::DuplicateSample { row: 1, y: 0.0, first_line: 5 },
+        MissionErrorKind::DuplicateSample { row: 1, y_m: 0.0, first_line: 5 },
         "the first sample of the list is on line 5"
     );
     assert_eq!(d.span.offset, yaml.rfind("{ row: 1, y_m: 0.000, label").expect("there"));

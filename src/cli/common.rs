@@ -86,13 +86,13 @@ pub(super) fn program_diagnostics(
         .iter()
         .filter_map(|step| {
             let span = map.samples.get(step.sample).copied().unwrap_or_default();
-            let (row, y, index) = (step.row, step.y_m, step.sample + 1);
+            let (row, y_m, index) = (step.row, step.y_m, step.sample + 1);
             let kind = match &step.outcome {
                 Outcome::Skipped { why } => {
-                    MissionErrorKind::Skipped { index, row, y, why: why.clone() }
+                    MissionErrorKind::Skipped { index, row, y_m, why: why.clone() }
                 }
                 Outcome::Failed { why } => {
-                    MissionErrorKind::Aborts { index, row, y, why: why.clone() }
+                    MissionErrorKind::Aborts { index, row, y_m, why: why.clone() }
                 }
                 Outcome::Planned(_) => return None,
             };

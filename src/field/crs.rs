@@ -9,7 +9,22 @@
 
 use serde_json::Value;
 
-use super::proj_log;
+use super::proj_log::{self, ProjSaid};
+
+/// Why PROJ could not describe a CRS or measure its grid. Each reads as the words the
+/// field's errors have always quoted.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CrsError {
+    /// PROJ refused the definition or a transform of it.
+    #[error(transparent)]
+    Proj(#[from] ProjSaid),
+    /// PROJ's PROJJSON of the CRS did not parse (PROJ or `proj`'s fault, not the user's).
+    #[error("{0}")]
+    Projjson(String),
+    /// The transform gave no finite grid at (`lon_deg`, `lat_deg`).
+    #[error("PROJ gives no grid there")]
+    NoGrid { lon_deg: f64, lat_deg: f64 },
+}
 
 /// A CRS as PROJ describes it.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,10 +63,13 @@ impl Crs {
 pub const MOST_SCALE_ERROR: f64 = 1e-3;
 
 /// What PROJ says of `definition` (`EPSG:2966`, a WKT).
-pub fn describe(definition: &str) -> Result<Crs, String> {
+pub fn describe(definition: &str) -> Result<Crs, CrsError> {
     let object = proj_log::new(definition)?;
-    let json = object.to_projjson(Some(false), None, None).map_err(|e| e.to_string())?;
-    let value: Value = serde_json::from_str(&json).map_err(|e| e.to_string())?;
+    let json = object
+        .to_projjson(Some(false), None, None)
+        .map_err(|e| CrsError::Projjson(e.to_string()))?;
+    let value: Value =
+        serde_json::from_str(&json).map_err(|e| CrsError::Projjson(e.to_string()))?;
     let text = |v: Option<&Value>| v.and_then(Value::as_str).unwrap_or_default().to_string();
     let code = value.get("id").and_then(|id| {
         let authority = id.get("authority")?.as_str()?;
@@ -83,7 +101,7 @@ pub fn describe(definition: &str) -> Result<Crs, String> {
 /// The grid's metres per metre of ground at (`lon_deg`, `lat_deg`) of the projected CRS
 /// `crs` (described by [`describe`]): along the meridian and along the parallel, the one
 /// farther from 1. A conformal projection (UTM, Lambert, state planes) scales both alike.
-pub fn scale_at(definition: &str, crs: &Crs, lon_deg: f64, lat_deg: f64) -> Result<f64, String> {
+pub fn scale_at(definition: &str, crs: &Crs, lon_deg: f64, lat_deg: f64) -> Result<f64, CrsError> {
     let to_grid = proj_log::between("EPSG:4326", definition)?;
     // 1e-4 degrees: about 11 m, where the ellipsoid's radii hold to a part in 10^12.
     let step_deg = 1e-4;
@@ -106,7 +124,7 @@ pub fn scale_at(definition: &str, crs: &Crs, lon_deg: f64, lat_deg: f64) -> Resu
     } else {
         scale_east
     };
-    if scale.is_finite() { Ok(scale) } else { Err("PROJ gives no grid there".into()) }
+    if scale.is_finite() { Ok(scale) } else { Err(CrsError::NoGrid { lon_deg, lat_deg }) }
 }
 
 /// A WGS84 UTM zone; it reads `EPSG:32616 (UTM zone 16N)`.

@@ -15,8 +15,8 @@ use std::rc::Rc;
 use nalgebra::{Isometry2, Point2, Vector2};
 use proj::Proj;
 
-use super::crs::{self, MOST_SCALE_ERROR};
-use super::proj_log;
+use super::crs::{self, CrsError, MOST_SCALE_ERROR};
+use super::proj_log::{self, ProjSaid};
 
 /// A field's geo-reference, as its file states it.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,7 +70,7 @@ impl GeoReference {
         use super::FieldErrorKind as K;
         let crs = self.crs.clone();
         let described = crs::describe(&self.crs)
-            .map_err(|message| K::UnknownCrs { crs: crs.clone(), message })?;
+            .map_err(|e| K::UnknownCrs { crs: crs.clone(), message: e.to_string() })?;
         match described.kind.as_str() {
             "ProjectedCRS" => Ok(()),
             "" => Err(K::UnknownCrs { crs, message: "PROJ cannot describe it".into() }),
@@ -91,7 +91,7 @@ impl GeoReference {
     /// Mercator's are 1/cos(latitude) of the ground's. The error names the origin's UTM zone.
     pub fn check_measures(&self) -> Result<(), super::FieldErrorKind> {
         use super::FieldErrorKind as K;
-        let unknown = |message: String| K::UnknownCrs { crs: self.crs.clone(), message };
+        let unknown = |e: CrsError| K::UnknownCrs { crs: self.crs.clone(), message: e.to_string() };
         let described = crs::describe(&self.crs).map_err(unknown)?;
         let (lon, lat) = self.origin_wgs84(&described).map_err(unknown)?;
         let scale = crs::scale_at(&self.crs, &described, lon, lat).map_err(unknown)?;
@@ -103,10 +103,12 @@ impl GeoReference {
     }
 
     /// The origin in WGS84 (longitude, latitude).
-    fn origin_wgs84(&self, described: &crs::Crs) -> Result<(f64, f64), String> {
+    fn origin_wgs84(&self, described: &crs::Crs) -> Result<(f64, f64), CrsError> {
         let to_wgs84 = proj_log::between(&self.crs, "EPSG:4326")?;
-        let f = described.metres_per_unit;
-        proj_log::convert(&to_wgs84, (self.origin_easting_m / f, self.origin_northing_m / f))
+        let metres_per_unit = described.metres_per_unit;
+        let origin_in_crs_units =
+            (self.origin_easting_m / metres_per_unit, self.origin_northing_m / metres_per_unit);
+        Ok(proj_log::convert(&to_wgs84, origin_in_crs_units)?)
     }
 
     /// The UTM zone of the origin, read in the CRS as (longitude, latitude): `EPSG:32615
@@ -150,10 +152,11 @@ impl GeoReference {
 
     /// Sets up the PROJ transforms between WGS84 and this field's CRS.
     pub fn geo(&self) -> Result<Geo, GeoError> {
-        let err = |message: String| GeoError { crs: self.crs.clone(), message };
+        let err = |e: CrsError| GeoError { crs: self.crs.clone(), message: e.to_string() };
+        let said = |e: ProjSaid| err(e.into());
         Ok(Geo {
-            to_crs: proj_log::between("EPSG:4326", &self.crs).map_err(err)?,
-            from_crs: proj_log::between(&self.crs, "EPSG:4326").map_err(err)?,
+            to_crs: proj_log::between("EPSG:4326", &self.crs).map_err(said)?,
+            from_crs: proj_log::between(&self.crs, "EPSG:4326").map_err(said)?,
             metres_per_unit: crs::describe(&self.crs).map_err(err)?.metres_per_unit,
             crs_from_field: self.crs_from_field(),
         })
@@ -163,11 +166,12 @@ impl GeoReference {
 /// WGS84 latitude/longitude to `crs`'s easting/northing in metres, for an origin a field
 /// file gives in degrees.
 pub fn crs_from_wgs84(crs: &str, lat_deg: f64, lon_deg: f64) -> Result<(f64, f64), GeoError> {
-    let err = |message: String| GeoError { crs: crs.to_string(), message };
-    let f = crs::describe(crs).map_err(err)?.metres_per_unit;
-    let to_crs = proj_log::between("EPSG:4326", crs).map_err(err)?;
-    let (e, n) = proj_log::convert(&to_crs, (lon_deg, lat_deg)).map_err(err)?;
-    Ok((e * f, n * f))
+    let err = |e: CrsError| GeoError { crs: crs.to_string(), message: e.to_string() };
+    let said = |e: ProjSaid| err(e.into());
+    let metres_per_unit = crs::describe(crs).map_err(err)?.metres_per_unit;
+    let to_crs = proj_log::between("EPSG:4326", crs).map_err(said)?;
+    let (easting, northing) = proj_log::convert(&to_crs, (lon_deg, lat_deg)).map_err(said)?;
+    Ok((easting * metres_per_unit, northing * metres_per_unit))
 }
 
 impl Geo {
@@ -180,9 +184,9 @@ impl Geo {
 
     /// The CRS's easting/northing (metres) to WGS84 latitude/longitude.
     pub fn wgs84_from_crs(&self, easting_m: f64, northing_m: f64) -> Result<(f64, f64), GeoError> {
-        let f = self.metres_per_unit;
-        let (lon, lat) =
-            self.from_crs.convert((easting_m / f, northing_m / f)).map_err(|e| self.error(e))?;
+        let metres_per_unit = self.metres_per_unit;
+        let in_crs_units = (easting_m / metres_per_unit, northing_m / metres_per_unit);
+        let (lon, lat) = self.from_crs.convert(in_crs_units).map_err(|e| self.error(e))?;
         Ok((lat, lon))
     }
 

@@ -75,13 +75,19 @@ fn taken() -> Option<String> {
     (!words.is_empty()).then(|| words.join("; "))
 }
 
+/// What PROJ said when a call failed: its logged words (`crs not found`), else the `proj`
+/// crate's. It reads as those words alone, as the messages that quote it always have.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ProjSaid(pub String);
+
 /// The error of a failed call: PROJ's logged words, else the crate's.
-fn error(e: impl std::fmt::Display) -> String {
-    taken().unwrap_or_else(|| e.to_string())
+fn error(e: impl std::fmt::Display) -> ProjSaid {
+    ProjSaid(taken().unwrap_or_else(|| e.to_string()))
 }
 
 /// `Proj::new`: a CRS or an operation from its definition (`EPSG:32615`, WKT, PROJ string).
-pub fn new(definition: &str) -> Result<Proj, String> {
+pub fn new(definition: &str) -> Result<Proj, ProjSaid> {
     hook::install();
     taken();
     Proj::new(definition).map_err(error)
@@ -89,14 +95,14 @@ pub fn new(definition: &str) -> Result<Proj, String> {
 
 /// `Proj::new_known_crs`: the transform `from` -> `to`, (x, y) in (longitude, latitude) and
 /// (easting, northing) order whatever the CRSs' axis order.
-pub fn between(from: &str, to: &str) -> Result<Proj, String> {
+pub fn between(from: &str, to: &str) -> Result<Proj, ProjSaid> {
     hook::install();
     taken();
     Proj::new_known_crs(from, to, None).map_err(error)
 }
 
 /// `proj.convert(point)`, with PROJ's words when it fails.
-pub fn convert(proj: &Proj, point: (f64, f64)) -> Result<(f64, f64), String> {
+pub fn convert(proj: &Proj, point: (f64, f64)) -> Result<(f64, f64), ProjSaid> {
     taken();
     proj.convert(point).map_err(error)
 }
@@ -108,10 +114,10 @@ mod tests {
     #[test]
     fn proj_s_log_becomes_the_error_and_is_not_printed() {
         // PROJ would print `proj_create: crs not found` on stderr; here it is the error.
-        let e = new("EPSG:99999999").expect_err("no such CRS");
+        let ProjSaid(e) = new("EPSG:99999999").expect_err("no such CRS");
         assert!(e.contains("crs not found"), "{e}");
         assert!(!e.contains("proj_create"), "{e}");
-        let e = between("EPSG:4326", "EPSG:99999999").expect_err("no such CRS");
+        let ProjSaid(e) = between("EPSG:4326", "EPSG:99999999").expect_err("no such CRS");
         assert!(e.contains("crs not found"), "{e}");
         // A later success does not carry the earlier words.
         assert!(new("EPSG:32615").is_ok());

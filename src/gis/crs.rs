@@ -56,7 +56,7 @@ pub fn source(layer: &Layer) -> Result<Source, ImportError> {
         crs: short(&definition),
         message,
     };
-    let described = field_crs::describe(&definition).map_err(unknown)?;
+    let described = field_crs::describe(&definition).map_err(|e| unknown(e.to_string()))?;
     let geographic = match described.kind.as_str() {
         "GeographicCRS" => true,
         "ProjectedCRS" => false,
@@ -121,7 +121,7 @@ pub fn check_coordinates(layer: &Layer, source: &Source) -> Result<(), ImportErr
 
 /// `from` to `to`, in (x, y) order: longitude first for geographic CRSs, as the files are.
 pub fn transform(from: &str, to: &str) -> Result<Proj, ProjError> {
-    proj_log::between(from, to).map_err(|said| ProjError::Transform {
+    proj_log::between(from, to).map_err(|proj_log::ProjSaid(said)| ProjError::Transform {
         from: from.to_string(),
         to: to.to_string(),
         said,
@@ -132,7 +132,7 @@ pub fn transform(from: &str, to: &str) -> Result<Proj, ProjError> {
 pub fn convert(proj: &Proj, point: [f64; 2]) -> Result<[f64; 2], ProjError> {
     proj_log::convert(proj, (point[0], point[1]))
         .map(|(x, y)| [x, y])
-        .map_err(|said| ProjError::Point { point, said })
+        .map_err(|proj_log::ProjSaid(said)| ProjError::Point { point, said })
 }
 
 /// Whether the projected `source` is `code` (a CRS without an identifier, as a .prj's

@@ -365,26 +365,26 @@ impl Analyzer<'_> {
         found
     }
 
-    fn y(&mut self, y: &Spanned<f64>, field: &Field) -> Option<f64> {
-        let ok = (0.0..=field.row_length_m()).contains(&y.value);
+    fn y_m(&mut self, y_m: &Spanned<f64>, field: &Field) -> Option<f64> {
+        let ok = (0.0..=field.row_length_m()).contains(&y_m.value);
         if !ok {
             self.error(
-                y.span,
+                y_m.span,
                 K::OutsideRows {
-                    y: y.value,
+                    y_m: y_m.value,
                     field: field.name().to_string(),
                     length_m: field.row_length_m(),
                 },
             );
         }
-        ok.then_some(y.value)
+        ok.then_some(y_m.value)
     }
 
     fn pose(&mut self, pose: &RawPose, field: &Field, what: &'static str) -> Option<LanePose> {
         let (pose, span) = match pose {
             RawPose::Lane { lane, y_m, heading } => {
                 let lane_no = self.lane(lane, field);
-                let y = self.y(y_m, field);
+                let checked_y_m = self.y_m(y_m, field);
                 let heading = match heading.value.as_str() {
                     "up" => Some(Heading::Up),
                     "down" => Some(Heading::Down),
@@ -401,38 +401,39 @@ impl Analyzer<'_> {
                         None
                     }
                 };
-                (LanePose { lane: lane_no?, y_m: y?, heading: heading? }, y_m.span)
+                (LanePose { lane: lane_no?, y_m: checked_y_m?, heading: heading? }, y_m.span)
             }
             RawPose::Gps { lat, lon, heading_deg } => {
-                let (x, y) = self.field_xy(lat, lon, field)?;
-                let s = field.row_spacing_m();
+                let (x_m, y_m) = self.field_xy(lat, lon, field)?;
+                let spacing_m = field.row_spacing_m();
                 let lanes = field.lanes();
-                let nearest =
-                    ((x / s + 0.5).round().max(0.0) as u32).clamp(*lanes.start(), *lanes.end());
-                let off_m = (x - field.lane_x_m(nearest)).abs();
+                let nearest = ((x_m / spacing_m + 0.5).round().max(0.0) as u32)
+                    .clamp(*lanes.start(), *lanes.end());
+                let off_m = (x_m - field.lane_x_m(nearest)).abs();
                 let span = lat.span.to(lon.span);
-                if off_m > s / 2.0 {
-                    let (nearest, outside_m) = (format!("lane {nearest}"), outside_m(field, x, y));
+                if off_m > spacing_m / 2.0 {
+                    let nearest = format!("lane {nearest}");
+                    let outside_m = outside_m(field, x_m, y_m);
                     let flipped = self.flipped(lat.value, lon.value, outside_m, field);
                     let kind = K::GpsFar { what, distance_m: off_m, nearest, outside_m, flipped };
                     self.error(span, kind);
                     return None;
                 }
-                let y = self.y_near_rows(y, span, field)?;
-                let azimuth = field.geo().map_or(0.0, |g| g.row_azimuth_deg);
-                let across = (heading_deg.value - azimuth).rem_euclid(360.0);
-                let heading = if !(90.0..=270.0).contains(&across) {
+                let y_m = self.y_near_rows(y_m, span, field)?;
+                let azimuth_deg = field.geo().map_or(0.0, |g| g.row_azimuth_deg);
+                let across_deg = (heading_deg.value - azimuth_deg).rem_euclid(360.0);
+                let heading = if !(90.0..=270.0).contains(&across_deg) {
                     Heading::Up
-                } else if across > 90.0 && across < 270.0 {
+                } else if across_deg > 90.0 && across_deg < 270.0 {
                     Heading::Down
                 } else {
                     self.error(
                         heading_deg.span,
-                        K::HeadingAcross { heading_deg: heading_deg.value, azimuth_deg: azimuth },
+                        K::HeadingAcross { heading_deg: heading_deg.value, azimuth_deg },
                     );
                     return None;
                 };
-                (LanePose { lane: nearest, y_m: y, heading }, span)
+                (LanePose { lane: nearest, y_m, heading }, span)
             }
         };
         if let Some(b) = field.block_at(pose.lane, pose.y_m) {
@@ -466,28 +467,31 @@ impl Analyzer<'_> {
             let (rows, y_span) = match &s.value.target {
                 RawTarget::Row { row, y_m } => {
                     let row = self.row(row, field);
-                    let y = self.y(y_m, field);
-                    let (Some(row), Some(y)) = (row, y) else { continue };
-                    (vec![(row, y)], y_m.span)
+                    let checked_y_m = self.y_m(y_m, field);
+                    let (Some(row), Some(checked_y_m)) = (row, checked_y_m) else { continue };
+                    (vec![(row, checked_y_m)], y_m.span)
                 }
                 RawTarget::Rows { first, last, span, y_m } => {
-                    let y = self.y(y_m, field);
+                    let checked_y_m = self.y_m(y_m, field);
                     if first.value > last.value {
                         self.error(*span, K::EmptyRange { first: first.value, last: last.value });
                         continue;
                     }
                     let (a, b) = (self.row(first, field), self.row(last, field));
-                    let (Some(a), Some(b), Some(y)) = (a, b, y) else { continue };
-                    ((a..=b).map(|r| (r, y)).collect(), y_m.span)
+                    let (Some(a), Some(b), Some(checked_y_m)) = (a, b, checked_y_m) else {
+                        continue;
+                    };
+                    ((a..=b).map(|r| (r, checked_y_m)).collect(), y_m.span)
                 }
                 RawTarget::Gps { lat, lon } => {
-                    let Some((x, y)) = self.field_xy(lat, lon, field) else { continue };
+                    let Some((x_m, y_m)) = self.field_xy(lat, lon, field) else { continue };
                     let span = lat.span.to(lon.span);
-                    let s = field.row_spacing_m();
-                    let row = ((x / s).round().max(0.0) as u32 + 1).clamp(1, field.rows());
-                    let snap_m = (x - field.row_x_m(row)).abs();
-                    if snap_m > GPS_ERROR_SHARE * s {
-                        let outside_m = outside_m(field, x, y);
+                    let spacing_m = field.row_spacing_m();
+                    let row =
+                        ((x_m / spacing_m).round().max(0.0) as u32 + 1).clamp(1, field.rows());
+                    let snap_m = (x_m - field.row_x_m(row)).abs();
+                    if snap_m > GPS_ERROR_SHARE * spacing_m {
+                        let outside_m = outside_m(field, x_m, y_m);
                         let flipped = self.flipped(lat.value, lon.value, outside_m, field);
                         self.error(
                             span,
@@ -501,32 +505,32 @@ impl Analyzer<'_> {
                         );
                         continue;
                     }
-                    let Some(y) = self.y_near_rows(y, span, field) else { continue };
+                    let Some(y_m) = self.y_near_rows(y_m, span, field) else { continue };
                     if snap_m > GPS_WARN_M {
                         self.error(span, K::GpsSnapped { row, distance_m: snap_m });
                     }
                     gps = Some(GpsPoint { lat_deg: lat.value, lon_deg: lon.value, snap_m });
-                    (vec![(row, y)], span)
+                    (vec![(row, y_m)], span)
                 }
             };
-            for (row, y) in rows {
-                let dest = Destination::Sample(Goal { row, y_m: y });
+            for (row, y_m) in rows {
+                let dest = Destination::Sample(Goal { row, y_m });
                 if let Some(PlanError::Unreachable { why, .. }) =
                     PlanError::unreachable_on_field(field, dest)
                 {
-                    self.error(y_span, K::SampleUnreachable { row, y, why });
+                    self.error(y_span, K::SampleUnreachable { row, y_m, why });
                     continue;
                 }
-                let key = sample_key(row, y);
+                let key = sample_key(row, y_m);
                 if let Some(&i) = key.and_then(|k| seen.get(&k)) {
                     let first_line = self.source.line_col(map.samples[i].offset).0;
-                    self.error(s.span, K::DuplicateSample { row, y, first_line });
+                    self.error(s.span, K::DuplicateSample { row, y_m, first_line });
                     continue;
                 }
                 if let Some(k) = key {
                     seen.insert(k, samples.len());
                 }
-                samples.push(Sample { row, y_m: y, label: label.clone(), planner, gps });
+                samples.push(Sample { row, y_m, label: label.clone(), planner, gps });
                 map.samples.push(s.span);
             }
         }

@@ -95,14 +95,14 @@ pub enum MissionErrorKind {
     NoSuchLane { lane: String, field: String, first: u32, last: u32 },
     #[error("row {row} does not exist in field {field}")]
     NoSuchRow { row: String, field: String, rows: u32 },
-    #[error("y {} m is outside the rows of field {field}, which run from 0 to {} m", mm(.y), mm(.length_m))]
-    OutsideRows { y: f64, field: String, length_m: f64 },
+    #[error("y {} m is outside the rows of field {field}, which run from 0 to {} m", mm(.y_m), mm(.length_m))]
+    OutsideRows { y_m: f64, field: String, length_m: f64 },
     #[error("the {what} is inside the blocked segment {from_y_m}..{to_y_m} m of lane {lane}")]
     InBlock { what: &'static str, lane: u32, from_y_m: f64, to_y_m: f64 },
-    #[error("row {row} at {} m cannot be sampled: {why}", mm(.y))]
-    SampleUnreachable { row: u32, y: f64, why: String },
-    #[error("row {row} at {} m is sampled twice", mm(.y))]
-    DuplicateSample { row: u32, y: f64, first_line: usize },
+    #[error("row {row} at {} m cannot be sampled: {why}", mm(.y_m))]
+    SampleUnreachable { row: u32, y_m: f64, why: String },
+    #[error("row {row} at {} m is sampled twice", mm(.y_m))]
+    DuplicateSample { row: u32, y_m: f64, first_line: usize },
     #[error("the range {first}..{last} has no rows")]
     EmptyRange { first: i64, last: i64 },
     #[error("GPS positions need a geo-referenced field, and field {field} has none")]
@@ -126,11 +126,11 @@ pub enum MissionErrorKind {
     #[error("{message}")]
     Geo { message: String },
     /// A warning: the sample is skipped (`on_unreachable: skip`).
-    #[error("sample {index} (row {row} at {y} m) is skipped: {why}")]
-    Skipped { index: usize, row: u32, y: f64, why: String },
+    #[error("sample {index} (row {row} at {y_m} m) is skipped: {why}")]
+    Skipped { index: usize, row: u32, y_m: f64, why: String },
     /// The mission aborts at this sample (`on_unreachable: abort`).
-    #[error("the mission aborts at sample {index} (row {row} at {y} m): {why}")]
-    Aborts { index: usize, row: u32, y: f64, why: String },
+    #[error("the mission aborts at sample {index} (row {row} at {y_m} m): {why}")]
+    Aborts { index: usize, row: u32, y_m: f64, why: String },
     #[error("no sample is labelled \"{label}\"")]
     UnknownLabel { label: String, suggestion: Option<String> },
     #[error("{count} samples are labelled \"{label}\"; a sequence names one sample")]

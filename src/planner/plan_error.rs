@@ -7,12 +7,12 @@ pub enum PlanError {
     NotFinite { what: &'static str, value: f64 },
     #[error("{what} lane {lane} does not exist; this field's lanes are {first}..={last}")]
     NoSuchLane { what: &'static str, lane: u32, first: u32, last: u32 },
-    #[error("{what} {y} m is outside the rows [0, {length_m}] m")]
-    OutsideRows { what: &'static str, y: f64, length_m: f64 },
+    #[error("{what} {y_m} m is outside the rows [0, {length_m}] m")]
+    OutsideRows { what: &'static str, y_m: f64, length_m: f64 },
     #[error(
-        "the {what} (lane {lane}, y {y} m) is inside the blocked segment {from_y_m}..{to_y_m} m"
+        "the {what} (lane {lane}, y {y_m} m) is inside the blocked segment {from_y_m}..{to_y_m} m"
     )]
-    InBlock { what: &'static str, lane: u32, y: f64, from_y_m: f64, to_y_m: f64 },
+    InBlock { what: &'static str, lane: u32, y_m: f64, from_y_m: f64, to_y_m: f64 },
     #[error("goal row {row} does not exist; this field has rows 1..={rows}")]
     NoSuchRow { row: u32, rows: u32 },
     #[error("{target} cannot be reached: {why}")]

@@ -120,7 +120,7 @@ impl Destination {
             Destination::Sample(_) => {}
         }
         if !(0.0..=length_m).contains(&y_m) {
-            return Err(PlanError::OutsideRows { what: "goal y", y: y_m, length_m });
+            return Err(PlanError::OutsideRows { what: "goal y", y_m, length_m });
         }
         Ok(())
     }
@@ -161,16 +161,10 @@ pub(crate) fn check_pose(
     }
     if !(0.0..=length_m).contains(&y_m) {
         let what = if what == "start" { "start y" } else { "end y" };
-        return Err(PlanError::OutsideRows { what, y: y_m, length_m });
+        return Err(PlanError::OutsideRows { what, y_m, length_m });
     }
     if let Some(b) = field.block_at(lane, y_m) {
-        return Err(PlanError::InBlock {
-            what,
-            lane,
-            y: y_m,
-            from_y_m: b.from_y_m,
-            to_y_m: b.to_y_m,
-        });
+        return Err(PlanError::InBlock { what, lane, y_m, from_y_m: b.from_y_m, to_y_m: b.to_y_m });
     }
     Ok(())
 }

@@ -83,29 +83,29 @@ impl Analyzer<'_> {
             if !(LATITUDE_DEG.admits(lat) && LONGITUDE_DEG.admits(lon)) {
                 return None;
             }
-            let (x, y) = geo.field_from_wgs84(lat, lon).ok()?;
-            (outside_m(field, x, y) <= reach_m).then_some(words)
+            let (x_m, y_m) = geo.field_from_wgs84(lat, lon).ok()?;
+            (outside_m(field, x_m, y_m) <= reach_m).then_some(words)
         })
     }
 
     /// A GPS y clamped onto the rows and rounded to the millimetre; an error when it lies beyond a row end by more than
     /// the GPS tolerance.
-    pub(super) fn y_near_rows(&mut self, y: f64, span: Span, field: &Field) -> Option<f64> {
+    pub(super) fn y_near_rows(&mut self, y_m: f64, span: Span, field: &Field) -> Option<f64> {
         let length_m = field.row_length_m();
-        let tolerance = GPS_ERROR_SHARE * field.row_spacing_m();
-        if y < -tolerance || y > length_m + tolerance {
-            self.error(span, K::OutsideRows { y, field: field.name().to_string(), length_m });
+        let tolerance_m = GPS_ERROR_SHARE * field.row_spacing_m();
+        if y_m < -tolerance_m || y_m > length_m + tolerance_m {
+            self.error(span, K::OutsideRows { y_m, field: field.name().to_string(), length_m });
             return None;
         }
         // GPS is good to about 2 cm; keep millimetres so plans do not show float noise.
-        Some(((y * 1000.0).round() / 1000.0).clamp(0.0, length_m))
+        Some(((y_m * 1000.0).round() / 1000.0).clamp(0.0, length_m))
     }
 }
 
 /// How far a point of the field frame lies outside the rectangle of the rows (0 inside).
-pub(super) fn outside_m(field: &Field, x: f64, y: f64) -> f64 {
-    let x_max = field.row_x_m(field.rows());
-    let dx = (-x).max(x - x_max).max(0.0);
-    let dy = (-y).max(y - field.row_length_m()).max(0.0);
-    dx.hypot(dy)
+pub(super) fn outside_m(field: &Field, x_m: f64, y_m: f64) -> f64 {
+    let last_row_x_m = field.row_x_m(field.rows());
+    let dx_m = (-x_m).max(x_m - last_row_x_m).max(0.0);
+    let dy_m = (-y_m).max(y_m - field.row_length_m()).max(0.0);
+    dx_m.hypot(dy_m)
 }
