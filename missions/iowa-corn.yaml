@@ -2,7 +2,7 @@
 mission: nitrate-v6
 field: iowa-corn
 planner: astar
-robot: { speed_mps: 1.0, reverse_speed_mps: 0.5, turn_s: 8.0, dwell_s: 30.0 }
+robot: { speed_mps: 1.0, reverse_speed_mps: 0.5, dwell_s: 30.0 }
 start: { lane: 4, y_m: 0.0, heading: up }
 order: as-listed
 on_unreachable: skip

@@ -55,5 +55,6 @@ pub mod session;
 pub mod sim;
 mod snippet;
 mod suggest;
+pub mod timing;
 pub mod tui;
 pub mod units;

@@ -54,8 +54,8 @@ pub trait Planner: Send + Sync {
 }
 
 /// What a plan is best in: the metres driven (the paper's measure, and `furrow plan`'s
-/// default) or the seconds the robot takes (a mission's default): forward and reverse
-/// speeds, and `turn_s` for every row switch or turn-around.
+/// default) or the seconds the robot takes (a mission's default), by the time model
+/// ([`crate::timing`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Cost {
     #[default]

@@ -18,7 +18,7 @@ mod tour;
 use serde::Serialize;
 
 use crate::field::Field;
-pub use budget::{OverBudget, over_budget};
+pub use budget::{OverBudget, near_budget, over_budget};
 pub use geojson::{GeoJsonError, to_geojson, trip_points};
 pub use replan::{FewerSamples, Replan, fewer_samples, lane_pose_at, next_planner};
 pub use text::render_text;
@@ -29,6 +29,7 @@ use crate::planner::{
     Corner, Cost, Destination, Goal, Heading, LanePose, Leg, Plan, PlanError, Planner, PlannerKind,
 };
 use crate::robot::Robot;
+use crate::timing::TimeModel;
 
 /// A compiled mission.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -387,7 +388,7 @@ fn nearest(
     let field = &mission.field;
     let per_metre = match mission.cost {
         Cost::Length => 1.0,
-        Cost::Time => 1.0 / mission.robot.speed_mps,
+        Cost::Time => 1.0 / mission.robot.speed_mps.max(mission.robot.reverse_speed_mps),
     };
     let mut order: Vec<(f64, usize)> = remaining
         .iter()
@@ -405,7 +406,7 @@ fn nearest(
         }
         match plan_sample(planners, mission, at, &mission.samples[remaining[pos]]) {
             Ok(plan) => {
-                let cost = plan_cost(mission, &plan);
+                let cost = plan_cost(mission, at, &plan);
                 if best
                     .as_ref()
                     .is_none_or(|(best_pos, b, _)| cost < *b || (cost == *b && pos < *best_pos))
@@ -427,11 +428,11 @@ fn nearest(
 }
 
 /// A plan's cost in the mission's terms: its metres, or the seconds the program estimates
-/// for it (the sample's dwell aside).
-pub fn plan_cost(mission: &Mission, plan: &Plan) -> f64 {
+/// for it from `at` (the sample's dwell aside).
+pub fn plan_cost(mission: &Mission, at: LanePose, plan: &Plan) -> f64 {
     match mission.cost {
         Cost::Length => plan.length_m,
-        Cost::Time => plan.time_s(&mission.robot, mission.field.row_spacing_m()),
+        Cost::Time => plan.time_s(&TimeModel::of(&mission.robot), &mission.field, at.heading),
     }
 }
 
@@ -445,8 +446,9 @@ pub fn lower_bound(field: &Field, at: LanePose, sample: &Sample) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Turns a plan into phases with lengths and estimated durations.
+/// Turns a plan into phases with lengths and estimated durations (the time model's).
 fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option<&Sample>) -> Trip {
+    let model = TimeModel::of(robot);
     let mut phases = Vec::with_capacity(plan.legs.len() + 1);
     let mut end = from;
     for leg in &plan.legs {
@@ -462,7 +464,7 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
                     heading,
                     direction,
                     length_m,
-                    duration_s: leg.time_s(robot, field.row_spacing_m()),
+                    duration_s: leg.time_s(&model, field, end.heading),
                 });
                 end = LanePose { lane, y_m: to_y_m, heading };
             }
@@ -475,7 +477,7 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
                     Crossing::Alley(y_m)
                 };
                 let length_m = leg.length_m(field.row_spacing_m());
-                let duration_s = leg.time_s(robot, field.row_spacing_m());
+                let duration_s = leg.time_s(&model, field, end.heading);
                 phases.push(Phase::SwitchLane {
                     at,
                     y_m,
@@ -495,9 +497,9 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
             row: s.row,
             y_m: s.y_m,
             label: s.label.clone(),
-            dwell_s: robot.dwell_s,
+            dwell_s: model.dwell_s(),
             length_m: 0.0,
-            duration_s: robot.dwell_s,
+            duration_s: model.dwell_s(),
         });
     }
     let duration_s = phases.iter().map(Phase::duration_s).sum();

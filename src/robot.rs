@@ -15,8 +15,6 @@ use serde::Serialize;
 pub struct Robot {
     pub speed_mps: f64,
     pub reverse_speed_mps: f64,
-    /// Time of the turning in one row switch (both 90 degree turns, or one turn-around).
-    pub turn_s: f64,
     /// Time standing at a sample.
     pub dwell_s: f64,
     /// Distance between the centres of the left and right wheels.
@@ -43,7 +41,6 @@ impl Robot {
     pub const AMIGA: Robot = Robot {
         speed_mps: 1.0,
         reverse_speed_mps: 0.5,
-        turn_s: 8.0,
         dwell_s: 30.0,
         track_m: 1.5,
         wheel_width_m: 0.15,

@@ -29,14 +29,18 @@ const MAY_IMPORT: &[(&str, &[&str])] = &[
     ("gis", &["field", "input"]),
     ("rl", &[]),
     ("control", &["robot"]),
-    ("planner", &["field", "robot", "rl"]),
+    ("timing", &["field", "robot", "control"]),
+    ("planner", &["field", "robot", "rl", "timing"]),
     ("batch", &["lines", "planner"]),
     ("bench", &["batch", "field", "planner", "robot"]),
     ("mission", &["field", "robot", "planner", "input", "snippet", "suggest"]),
-    ("program", &["field", "robot", "planner", "mission", "gis", "units"]),
+    ("program", &["field", "robot", "planner", "mission", "gis", "units", "timing"]),
     (
         "sim",
-        &["field", "robot", "control", "planner", "mission", "program", "lines", "units", "files"],
+        &[
+            "field", "robot", "control", "timing", "planner", "mission", "program", "lines",
+            "units", "files",
+        ],
     ),
     ("amiga", &["field", "robot", "control", "sim", "suggest"]),
     ("records", &["field", "mission", "program", "gis", "sim", "lines", "units"]),
@@ -339,7 +343,7 @@ fn planners_the_program_and_the_runner_do_no_io_and_read_no_clock() {
         "SystemTime",
         "now_utc",
     ];
-    let pure = ["planner", "program", "control", "sim::runner"];
+    let pure = ["timing", "planner", "program", "control", "sim::runner"];
     let wrong = naming_where(&io_and_clocks, |module| pure.iter().any(|m| within(module, m)));
     assert!(wrong.is_empty(), "I/O or a clock where there must be none:\n{}", wrong.join("\n"));
 }

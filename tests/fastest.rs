@@ -1,36 +1,26 @@
 //! `astar` built for time, on random fields with alleys, blocks and headland obstacles and
-//! random robot speeds: every plan valid, and as fast as an oracle's. The oracle is Dijkstra
-//! over an explicit graph of every (lane, y, heading) with a dense edge for every row switch
-//! (`turn_s` plus the lateral metres at forward speed), written here and sharing nothing
-//! with the planner's layered graph.
+//! random robots: every plan valid, and as fast as an oracle's by the same time model. The
+//! oracle is Dijkstra over an explicit graph of every (lane, y, heading) the robot can stand
+//! at, with a dense edge for every drive between two of them (from rest to rest) and for
+//! every row switch (timed whole by `TimeModel::cross_s`, the runner's own stages), written
+//! here and sharing nothing with the planner's layered graph.
 
 use furrow::field::Field;
-use furrow::planner::{Cost, Destination, Heading, LanePose, Leg, Plan, PlannerKind, validate_to};
+use furrow::planner::{Cost, Destination, Heading, LanePose, Plan, PlannerKind, validate_to};
 use furrow::robot::Robot;
+use furrow::timing::TimeModel;
 use proptest::prelude::*;
 
 use crate::properties::{Grid, blocks, cases, grid, shortest, switch_clear};
 
-/// Seconds a plan takes as the robot drives it: forward or reverse at the robot's speeds,
-/// `turn_s` and the lateral metres at forward speed for every row switch or turn-around.
-pub(crate) fn plan_time_s(plan: &Plan, robot: &Robot, spacing_m: f64) -> f64 {
-    plan.legs
-        .iter()
-        .map(|leg| match *leg {
-            Leg::Drive { from_y_m, to_y_m, heading, .. } => {
-                let forward = (to_y_m > from_y_m) == (heading == Heading::Up);
-                let speed = if forward { robot.speed_mps } else { robot.reverse_speed_mps };
-                (to_y_m - from_y_m).abs() / speed
-            }
-            Leg::Cross { from_lane, to_lane, .. } => {
-                robot.turn_s + f64::from(from_lane.abs_diff(to_lane)) * spacing_m / robot.speed_mps
-            }
-        })
-        .sum()
+/// Seconds a plan takes by the time model, from a start facing `heading`.
+pub(crate) fn plan_time_s(plan: &Plan, field: &Field, robot: &Robot, heading: Heading) -> f64 {
+    plan.time_s(&TimeModel::of(robot), field, heading)
 }
 
 /// The fastest time by brute force, or `None` when `dest` cannot be reached.
 fn oracle(field: &Field, robot: &Robot, start: LanePose, dest: Destination) -> Option<f64> {
+    let model = TimeModel::of(robot);
     let Grid { crossings, ys, lanes, blocks } = grid(field, start.y_m, dest.y());
     let (nl, ny) = (lanes.len(), ys.len());
     let clear = |y: f64, a: u32, b: u32| switch_clear(field, y, a, b);
@@ -38,17 +28,16 @@ fn oracle(field: &Field, robot: &Robot, start: LanePose, dest: Destination) -> O
     let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nl * ny * 2];
     for (li, &lane) in lanes.iter().enumerate() {
         for yi in 0..ny {
-            if yi + 1 < ny {
-                let (a, b) = (ys[yi], ys[yi + 1]);
+            for yj in 0..ny {
+                let (a, b) = (ys[yi].min(ys[yj]), ys[yi].max(ys[yj]));
                 let open = !blocks.iter().any(|&(l, from, to)| l == lane && a < to && b > from);
-                if open {
-                    // h = 0 faces up: driving up is forward, down is reverse.
-                    let (fwd, rev) = ((b - a) / robot.speed_mps, (b - a) / robot.reverse_speed_mps);
-                    edges[id(li, yi, 0)].push((id(li, yi + 1, 0), fwd));
-                    edges[id(li, yi + 1, 0)].push((id(li, yi, 0), rev));
-                    edges[id(li, yi, 1)].push((id(li, yi + 1, 1), rev));
-                    edges[id(li, yi + 1, 1)].push((id(li, yi, 1), fwd));
+                if yi == yj || !open {
+                    continue;
                 }
+                // h = 0 faces up: driving up is forward, down is reverse.
+                let up = ys[yj] > ys[yi];
+                edges[id(li, yi, 0)].push((id(li, yj, 0), model.lane_s(b - a, up)));
+                edges[id(li, yi, 1)].push((id(li, yj, 1), model.lane_s(b - a, !up)));
             }
             let y = ys[yi];
             if !crossings.contains(&y) {
@@ -58,11 +47,11 @@ fn oracle(field: &Field, robot: &Robot, start: LanePose, dest: Destination) -> O
                 if !clear(y, lane, other) {
                     continue;
                 }
-                let lateral = f64::from(lane.abs_diff(other)) * field.row_spacing_m();
-                let cost = robot.turn_s + lateral / robot.speed_mps;
                 for h in 0..2 {
                     for h2 in 0..2 {
                         if li != lj || h != h2 {
+                            let ways = (h == 0, h2 == 0);
+                            let cost = model.cross_s(field, y, (lane, other), ways, &[]);
                             edges[id(li, yi, h)].push((id(lj, yi, h2), cost));
                         }
                     }
@@ -84,14 +73,18 @@ fn oracle(field: &Field, robot: &Robot, start: LanePose, dest: Destination) -> O
     shortest(&edges, from, &goals)
 }
 
-/// A robot with the Amiga's size (the oracle's sweep) and random speeds and turn time.
+/// A robot with the Amiga's size (the oracle's sweep) and random speeds, acceleration and
+/// turn rate.
 fn robots() -> impl Strategy<Value = Robot> {
-    (0.3f64..1.5, 0.1f64..1.0, 0.0f64..20.0).prop_map(|(speed, reverse, turn_s)| Robot {
-        speed_mps: speed,
-        reverse_speed_mps: (reverse * speed).max(0.05),
-        turn_s,
-        ..Robot::AMIGA
-    })
+    (0.3f64..1.5, 0.1f64..1.0, 0.2f64..2.0, 10.0f64..90.0).prop_map(
+        |(speed, reverse, accel_mps2, yaw_rate_dps)| Robot {
+            speed_mps: speed,
+            reverse_speed_mps: (reverse * speed).max(0.05),
+            accel_mps2,
+            yaw_rate_dps,
+            ..Robot::AMIGA
+        },
+    )
 }
 
 proptest! {
@@ -119,11 +112,11 @@ proptest! {
             Ok(p) => {
                 validate_to(&field, &robot, q.start, dest, &p).map_err(|v| TestCaseError::fail(format!("{v}\n{p:#?}")))?;
                 let best = best.expect("astar found a plan, so the oracle must");
-                let t = plan_time_s(&p, &robot, field.row_spacing_m());
+                let t = plan_time_s(&p, &field, &robot, q.start.heading);
                 prop_assert!((t - best).abs() < 1e-6, "astar {t} s vs oracle {best} s\n{p:#?}");
                 // Never longer in time than the shortest plan, which is a plan too.
                 let shortest = PlannerKind::Astar.build(&field, &robot).plan_to(q.start, dest).expect("reachable");
-                prop_assert!(t <= plan_time_s(&shortest, &robot, field.row_spacing_m()) + 1e-6);
+                prop_assert!(t <= plan_time_s(&shortest, &field, &robot, q.start.heading) + 1e-6);
             }
             Err(e) => {
                 prop_assert!(matches!(e, furrow::planner::PlanError::Unreachable { .. }), "{e}");
@@ -149,13 +142,14 @@ fn a_missions_estimate_is_its_plans_time_and_cost_length_keeps_the_shortest() {
         assert_eq!(mission.cost, default, "{}", path.display());
         let mission = Mission { cost: Cost::Time, ..mission };
         let program = compile(&mission);
-        let spacing = mission.field.row_spacing_m();
+        let mut at = mission.start;
         for step in &program.steps {
             if let Outcome::Planned(trip) = &step.outcome {
+                let from = std::mem::replace(&mut at, trip.end);
                 if step.planner != PlannerKind::Astar {
                     continue;
                 }
-                let plan_s = plan_time_s(&trip.plan, &mission.robot, spacing);
+                let plan_s = plan_time_s(&trip.plan, &mission.field, &mission.robot, from.heading);
                 let expected = plan_s + mission.robot.dwell_s;
                 assert!(
                     (trip.duration_s - expected).abs() < 1e-6,

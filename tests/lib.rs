@@ -32,4 +32,5 @@ mod session;
 mod sim;
 mod support;
 mod terminal;
+mod timing;
 mod tui;

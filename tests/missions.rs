@@ -155,7 +155,7 @@ fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
             let s = &mission.samples[i];
             let planned = planner.plan_to(at, Destination::Sample(Goal { row: s.row, y_m: s.y_m }));
             if let Ok(plan) = planned {
-                let cost = furrow::program::plan_cost(mission, &plan);
+                let cost = furrow::program::plan_cost(mission, at, &plan);
                 if best.is_none_or(|(_, c, _)| cost < c) {
                     best = Some((pos, cost, plan_end(at, &plan)));
                 }

@@ -16,8 +16,8 @@ use furrow::planner::{Destination, Goal, Heading, PlannerKind, validate_to};
 use furrow::program::{self, Outcome, Program, Replan};
 use furrow::sim::journal::{Header, Journal};
 use furrow::sim::{
-    Detach, Directive, Event, Report, SampleStatus, SimConfig, SimVehicle, Status, Supervisor,
-    supervise,
+    Detach, Directive, Event, PhaseReport, Report, SampleStatus, SimConfig, SimVehicle, Status,
+    Supervisor, supervise,
 };
 
 use furrow::tui::{App, UiEvent};
@@ -92,15 +92,26 @@ fn validate_replans(m: &Mission, programs: &[(Replan, Program)]) {
     }
 }
 
-/// A tick 6 s into the demo mission's first lane drive (after the row switch at its start).
+/// A tick 6 s into the demo mission's first lane drive of 10 m or more, before its first
+/// sample (so tick n is command n: no dwell before it).
 pub(crate) fn mid_lane(m: &Mission) -> u64 {
+    first_phase_start(m, &|p| p.phase == "FollowLane" && p.planned_m >= 10.0) + 60
+}
+
+/// The tick `m`'s first phase that `is` says is starts at, before the first sample.
+pub(crate) fn first_phase_start(m: &Mission, is: &dyn Fn(&PhaseReport) -> bool) -> u64 {
     let mut script = Script::new(&[], &[]);
     operated(m, &mut script);
-    let switch_done = script.events.iter().find_map(|e| match e {
-        Event::PhaseDone { time_s, .. } => Some(*time_s),
-        _ => None,
-    });
-    (switch_done.expect("a first phase") / 0.1).round() as u64 + 60
+    let mut started_s = 0.0;
+    for e in &script.events {
+        if let Event::PhaseDone { time_s, phase } = e {
+            if is(phase) {
+                return (started_s / 0.1_f64).round() as u64;
+            }
+            started_s = *time_s;
+        }
+    }
+    panic!("no such phase before the first sample")
 }
 
 pub(crate) fn ok(report: &Report) -> usize {
@@ -163,10 +174,10 @@ fn skipping_gives_up_the_sample_and_replans_the_rest_from_where_the_robot_stoppe
     let (what, program) = &script.programs[0];
     assert_eq!(what.samples, vec![1, 2, 3]);
     assert_eq!(what.planner, None, "a skip keeps the mission's planners");
-    // The robot stopped in lane 3 facing up (the fastest way to the first sample switches at
-    // the row end straight into it), part way there.
-    assert_eq!((what.start.lane, what.start.heading), (3, Heading::Up));
-    assert!(what.start.y_m > 1.0 && what.start.y_m < 12.0, "{:?}", what.start);
+    // The robot stopped in lane 1 facing up (the fastest way to the first sample drives up
+    // it to the alley), part way there.
+    assert_eq!((what.start.lane, what.start.heading), (1, Heading::Up));
+    assert!(what.start.y_m > 1.0 && what.start.y_m < 15.0, "{:?}", what.start);
     assert_eq!(program.totals.planned, 3);
     validate_replans(&m, &script.programs);
     assert!(

@@ -17,7 +17,7 @@ use furrow::sim::{
 };
 use furrow::tui::{App, RunState, UiEvent};
 
-use crate::operate::{Script, header, mid_lane, ok, operated};
+use crate::operate::{Script, first_phase_start, header, mid_lane, ok, operated};
 use crate::support::mission;
 
 /// The operator's directives as the runner reports them: (tick, held, directive).
@@ -72,9 +72,11 @@ fn a_skip_while_paused_leaves_the_run_paused() {
 
 #[test]
 fn a_skip_while_paused_in_a_row_switch_waits_for_the_resume_and_the_switch_end() {
-    // The demo starts with a row switch: tick 5 is inside it.
+    // Half a second into the demo's first row switch.
     let m = mission("missions/demo.mission");
-    let mut script = Script::new(&[(5, Directive::Pause)], &[Directive::Skip, Directive::Resume]);
+    let tick = first_phase_start(&m, &|p| p.phase == "SwitchLane") + 5;
+    let mut script =
+        Script::new(&[(tick, Directive::Pause)], &[Directive::Skip, Directive::Resume]);
     let (report, _) = operated(&m, &mut script);
     let ops = operator_events(&script.events);
     assert_eq!(ops.len(), 3, "{ops:?}");

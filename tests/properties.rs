@@ -184,6 +184,12 @@ pub(crate) fn shortest(edges: &[Vec<(usize, f64)>], from: usize, goals: &[usize]
 /// A random field: 2-12 rows, up to 3 alleys, up to 6 blocks, up to 2 rectangular headland
 /// obstacles; lengths on a 1 m grid so that ties between routes (the hard cases) are common.
 pub(crate) fn fields() -> impl Strategy<Value = Field> {
+    fields_with_alleys(1.0)
+}
+
+/// As [`fields`], with alleys `alley_width_m` wide (a robot turns in place in an alley as
+/// wide as its turning circle).
+pub(crate) fn fields_with_alleys(alley_width_m: f64) -> impl Strategy<Value = Field> {
     (
         2u32..12,
         1u32..4,
@@ -195,7 +201,7 @@ pub(crate) fn fields() -> impl Strategy<Value = Field> {
     )
         .prop_filter_map(
             "valid field",
-            |(rows, spacing, length, outer, alleys, blocks, obstacles)| {
+            move |(rows, spacing, length, outer, alleys, blocks, obstacles)| {
                 let length = f64::from(length);
                 let mut alley_ys: Vec<f64> =
                     alleys.iter().map(|t| (1.0 + t * (length - 2.0)).round()).collect();
@@ -208,7 +214,7 @@ pub(crate) fn fields() -> impl Strategy<Value = Field> {
                     alleys: alley_ys
                         .into_iter()
                         .filter(|y| *y >= 1.0 && *y <= length - 1.0)
-                        .map(|y_m| RawAlley { y_m, width_m: 1.0 })
+                        .map(|y_m| RawAlley { y_m, width_m: alley_width_m })
                         .collect(),
                     blocked: blocks
                         .into_iter()

@@ -104,9 +104,13 @@ pub(super) fn program_diagnostics(
         let kind = MissionErrorKind::NothingReachable { samples };
         out.push(MissionError::new(map.mission, kind));
     }
+    let span = map.budget.unwrap_or_default();
     if let Some(over) = program::over_budget(mission, program) {
-        let span = map.budget.unwrap_or_default();
         out.push(MissionError::new(span, over_budget_kind(mission, &over)));
+    } else if let Some((needed_s, budget_s)) = program::near_budget(mission, program) {
+        let say = crate::units::duration;
+        let (needed, budget, margin) = (say(needed_s), say(budget_s), say(budget_s - needed_s));
+        out.push(MissionError::new(span, MissionErrorKind::NearBudget { needed, budget, margin }));
     }
     out
 }

@@ -399,10 +399,11 @@ fn render_query_plan(
         q.goal.row,
         q.goal.y_m
     );
-    let time_s = plan.time_s(&ROBOT_WITHOUT_MISSION, field.row_spacing_m());
+    let time_s =
+        plan.time_s(&crate::timing::TimeModel::of(&ROBOT_WITHOUT_MISSION), field, q.start.heading);
     let _ = writeln!(
         s,
-        "length {:.2} m, time {time_s:.1} s (the Amiga's speeds and turn time), planned for {} in \
+        "length {:.2} m, time {time_s:.1} s (the Amiga's, as its controllers drive), planned for {} in \
          {plan_us:.1} us",
         plan.length_m, cost
     );

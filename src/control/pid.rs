@@ -37,6 +37,9 @@ impl Default for PidConfig {
     }
 }
 
+/// A turn in place is done once within its tolerance and its yaw rate below this.
+pub const TURN_DONE_RPS: f64 = 0.05;
+
 /// A textbook PID on one error signal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pid {
@@ -165,6 +168,21 @@ impl Switch {
         self.stages.front()
     }
 
+    /// The stages left, the one being executed first.
+    pub fn stages(&self) -> impl Iterator<Item = &Stage> {
+        self.stages.iter()
+    }
+
+    /// Metres of the lines left.
+    pub fn lines_m(&self) -> f64 {
+        self.stages()
+            .map(|stage| match *stage {
+                Stage::Line { from, to, .. } => (to.0 - from.0).hypot(to.1 - from.1),
+                Stage::Turn { .. } => 0.0,
+            })
+            .sum()
+    }
+
     /// The next command, or `None` once every stage is done (and the robot has stopped).
     pub fn command(
         &mut self,
@@ -179,7 +197,8 @@ impl Switch {
             let wanted = match stage {
                 Stage::Turn { yaw_rad } => {
                     let error = wrap(yaw_rad - est.yaw_rad);
-                    if error.abs() <= config.pid.turn_tol_rad && previous.yaw_rate_rps.abs() < 0.05
+                    if error.abs() <= config.pid.turn_tol_rad
+                        && previous.yaw_rate_rps.abs() < TURN_DONE_RPS
                     {
                         None
                     } else {

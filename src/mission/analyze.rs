@@ -42,6 +42,10 @@ const HEADINGS: &[&str] = &["up", "down"];
 const ORDERS: &[&str] = &["as-listed", "nearest", "fastest"];
 const COSTS: &[&str] = &Cost::NAMES;
 
+/// Why a row switch's turn time is no setting any more, and what to set instead.
+const TURN_IGNORED: &str = "furrow times each row switch as the PID manoeuvre drives it, from the robot's `yaw_rate_dps` and `accel_mps2`";
+const TURN_HELP: &str = "remove it; for a robot that turns faster or slower, set its yaw rate (`yaw_rate_dps`, `yaw-rate` in a .mission)";
+
 struct Analyzer<'a> {
     source: &'a Source,
     syntax: Syntax,
@@ -291,24 +295,35 @@ impl Analyzer<'_> {
         }
     }
 
+    /// A robot setting as the mission's syntax writes it: `` `turn_s` ``, `` `turn` (in robot) ``.
+    fn key_name(&self, key: RobotKey) -> String {
+        match self.syntax {
+            Syntax::Yaml => format!("`{}`", key.yaml_key()),
+            Syntax::Dsl => format!("`{}` (in {})", key.dsl_word().0, key.dsl_word().1),
+        }
+    }
+
     fn robot(&mut self, settings: &[(RobotKey, Spanned<f64>)]) -> Option<Robot> {
         let mut robot = Robot::AMIGA;
         let mut ok = true;
         for (key, value) in settings {
+            if *key == RobotKey::TurnS {
+                let key = self.key_name(*key);
+                let kind = K::IgnoredSetting { key, why: TURN_IGNORED, help: TURN_HELP };
+                self.error(value.span, kind);
+                continue;
+            }
             let (range, why) = key.range();
             if !range.contains(&value.value) {
-                let key = match self.syntax {
-                    Syntax::Yaml => format!("`{}`", key.yaml_key()),
-                    Syntax::Dsl => format!("`{}` (in {})", key.dsl_word().0, key.dsl_word().1),
-                };
+                let key = self.key_name(*key);
                 self.error(value.span, K::OutOfRange { key, value: value.value, range, why });
                 ok = false;
                 continue;
             }
             let slot = match key {
+                RobotKey::TurnS => continue, // warned of above
                 RobotKey::SpeedMps => &mut robot.speed_mps,
                 RobotKey::ReverseSpeedMps => &mut robot.reverse_speed_mps,
-                RobotKey::TurnS => &mut robot.turn_s,
                 RobotKey::DwellS => &mut robot.dwell_s,
                 RobotKey::TrackM => &mut robot.track_m,
                 RobotKey::WheelWidthM => &mut robot.wheel_width_m,

@@ -155,6 +155,14 @@ pub enum MissionErrorKind {
         "the mission takes {needed}, over its budget of {budget}: {fit} of {samples} samples fit"
     )]
     OverBudget { needed: String, budget: String, fit: usize, samples: usize, leave_out: String },
+    /// A warning: the budget holds, but by less than the estimate's own tolerance.
+    #[error(
+        "the mission takes {needed}, within {margin} of its budget of {budget}: the estimate is good to about 3%"
+    )]
+    NearBudget { needed: String, budget: String, margin: String },
+    /// A warning: a robot setting an older furrow read, which means nothing now.
+    #[error("{key} is ignored: {why}")]
+    IgnoredSetting { key: String, why: &'static str, help: &'static str },
 }
 
 /// What a wrong value was: `not \`six\``, or that nothing was given (`samples: null`).
@@ -186,6 +194,8 @@ impl MissionErrorKind {
                 | MissionErrorKind::NoSamples
                 | MissionErrorKind::TourUnused
                 | MissionErrorKind::FieldUnits { .. }
+                | MissionErrorKind::NearBudget { .. }
+                | MissionErrorKind::IgnoredSetting { .. }
         )
     }
 
@@ -227,7 +237,8 @@ impl MissionErrorKind {
             K::TourUnused => "these settings",
             K::Limit { .. } => "this value",
             K::NoSamples | K::NothingReachable { .. } => "this mission",
-            K::OverBudget { .. } => "this budget",
+            K::OverBudget { .. } | K::NearBudget { .. } => "this budget",
+            K::IgnoredSetting { .. } => "ignored",
             K::Io { .. } | K::TooLarge { .. } => "",
         }
     }
@@ -323,6 +334,10 @@ impl MissionErrorKind {
             K::OverBudget { leave_out, .. } => {
                 format!("raise the budget, or leave out {leave_out}")
             }
+            K::NearBudget { .. } => {
+                "raise the budget by a few percent, or leave a sample out".to_string()
+            }
+            K::IgnoredSetting { help, .. } => help.to_string(),
             _ => return None,
         })
     }

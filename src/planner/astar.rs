@@ -28,10 +28,11 @@ use pathfinding::directed::astar::astar;
 use super::crossings::bracket;
 use super::headland::Headlands;
 use super::plan::PlanBuilder;
-use super::time_graph::TimeGraph;
+use super::time_graph::{Metric, TimeGraph};
 use super::{Cost, Destination, Heading, LanePose, Plan, PlanError, Planner, PlannerKind};
 use crate::field::Field;
 use crate::robot::Robot;
+use crate::timing::TimeModel;
 
 type Metres = OrderedFloat<f64>;
 
@@ -100,11 +101,13 @@ impl Astar {
         Astar { field: field.clone(), closed_runs, headlands, time: None }
     }
 
-    /// The planner for `field` and `robot` that minimises time: forward and reverse at the
-    /// robot's speeds, `turn_s` for every row switch and turn-around.
+    /// The planner for `field` and `robot` that minimises time, the time model's
+    /// ([`crate::timing`]): every drive from rest to rest, every row switch as the PID
+    /// manoeuvre drives it.
     pub fn fastest(field: &Field, robot: &Robot) -> Self {
         let mut astar = Astar::new(field, robot);
-        astar.time = Some(TimeGraph::new(&astar.field, astar.headlands.clone(), robot));
+        let metric = Metric::Time(Box::new(TimeModel::of(robot)));
+        astar.time = Some(TimeGraph::new(&astar.field, astar.headlands.clone(), metric));
         astar
     }
 

@@ -24,7 +24,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Heading, LanePose};
-use crate::robot::Robot;
+use crate::field::Field;
+use crate::timing::TimeModel;
 
 /// One leg of a plan. JSON: `{"kind":"drive",...}` or `{"kind":"cross",...}`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -85,21 +86,29 @@ impl Leg {
 }
 
 impl Leg {
-    /// Seconds `robot` takes on this leg: a drive at its forward or reverse speed, as heading
-    /// and direction have it; a row switch `turn_s` (a switch by corners, `turn_s` for every
-    /// two corners) plus its metres at forward speed. The one definition of a plan's time:
-    /// the time graph's costs and the program's estimates are this.
-    pub fn time_s(&self, robot: &Robot, spacing_m: f64) -> f64 {
-        let metres = self.length_m(spacing_m);
+    /// Seconds the robot takes on this leg of a plan on `field`, facing `from_heading` as it
+    /// starts it, by the time model: a drive from rest to rest, forward or reversing as
+    /// heading and direction have it; a row switch as the PID manoeuvre drives it (exit,
+    /// turns, the headland, entry; or its corners).
+    pub fn time_s(&self, model: &TimeModel, field: &Field, from_heading: Heading) -> f64 {
         match self {
             Leg::Drive { from_y_m, to_y_m, heading, .. } => {
                 let forward = (to_y_m > from_y_m) == (*heading == Heading::Up);
-                metres / if forward { robot.speed_mps } else { robot.reverse_speed_mps }
+                model.lane_s(to_y_m - from_y_m, forward)
             }
-            Leg::Cross { via, .. } => {
-                let turns = (via.len() as f64 / 2.0).max(1.0);
-                turns * robot.turn_s + metres / robot.speed_mps
+            Leg::Cross { y_m, from_lane, to_lane, heading, via } => {
+                let corners: Vec<(f64, f64, f64)> =
+                    via.iter().map(|k| (k.x_m, k.y_m, k.yaw_deg.to_radians())).collect();
+                let ways = (from_heading == Heading::Up, *heading == Heading::Up);
+                model.cross_s(field, *y_m, (*from_lane, *to_lane), ways, &corners)
             }
+        }
+    }
+
+    /// The heading the robot has after this leg.
+    pub fn heading(&self) -> Heading {
+        match *self {
+            Leg::Drive { heading, .. } | Leg::Cross { heading, .. } => heading,
         }
     }
 }
@@ -129,9 +138,16 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Seconds `robot` takes on the whole plan ([`Leg::time_s`]).
-    pub fn time_s(&self, robot: &Robot, spacing_m: f64) -> f64 {
-        self.legs.iter().map(|leg| leg.time_s(robot, spacing_m)).sum()
+    /// Seconds the robot takes on the whole plan from a start facing `start_heading`
+    /// ([`Leg::time_s`]).
+    pub fn time_s(&self, model: &TimeModel, field: &Field, start_heading: Heading) -> f64 {
+        let mut heading = start_heading;
+        let mut seconds = 0.0;
+        for leg in &self.legs {
+            seconds += leg.time_s(model, field, heading);
+            heading = leg.heading();
+        }
+        seconds
     }
 }
 

@@ -1,40 +1,62 @@
 //! The lane graph in time: what `astar` searches when a mission asks for the fastest plan,
 //! and what the tour's cost matrix reads (one search from a state gives its cost to every
-//! other state).
+//! other state). The same graph in metres gives the tour its matrix in length.
 //!
-//! In time the length graph's shortcut (only the nearest open lane on each side needs an
-//! edge) no longer holds: every row switch costs the robot's `turn_s`, so switching once
-//! across five lanes beats switching twice. So a crossing gets a layer of its own, the robot
-//! on the headland (or in the alley) beside a lane:
-//! - in a lane at a crossing, facing up or down: drive to the next crossing up or down
-//!   (forward at `speed_mps`, or in reverse at `reverse_speed_mps`, as the heading has it);
-//! - turn out of the lane onto the crossing (half of `turn_s`), where the lane is not sealed;
-//! - on the crossing, move to the next lane of its class (`row_spacing / speed_mps`);
-//! - turn into the lane, facing either way (the other half of `turn_s`).
+//! Its costs are the time model's ([`crate::timing`]), exactly: every drive of the runner is
+//! from rest to rest, and a row switch is exit, turn, the headland line, turn, entry, so the
+//! graph's nodes are where the robot stands still, and the pieces between them are costed
+//! whole:
+//! - standing in a lane at a crossing (a row end or an alley centre), facing up or down:
+//!   drive to any other crossing of the lane the blocks leave open, one drive however many
+//!   crossings it passes (`lane_s` of its length, forward or reversing as the heading has it);
+//!   or turn around in place (exit, 180 degrees, entry); or exit and turn 90 degrees onto the
+//!   crossing, towards either side;
+//! - turned onto the crossing beside a lane: drive the headland line to a lane of its class,
+//!   `switch_line_s` of its length. Lines of at least the cruise length cost a metre at top speed
+//!   for each metre more, so only the nearer lanes get an edge each, and from the cruise
+//!   length on the line runs on through a chain of nodes beside each lane;
+//! - stopped on the crossing beside a lane: turn 90 degrees into it, facing either way, and
+//!   enter.
 //!
-//! A row switch from lane a to lane b then costs `turn_s + |a - b|·s / speed_mps`, and a
-//! turn-around in place `turn_s`: exactly what the program's estimate charges for the plan's
-//! `cross` legs, so a plan's time and its estimated duration (less the dwell) agree. The graph
-//! is small (three nodes per lane and crossing), so a search is Dijkstra over all of it.
+//! A plan's time by the model ([`super::Plan::time_s`]) is then the graph's: the tour's
+//! matrix and `astar`'s fastest plans minimise what the program estimates. The graph is small
+//! (seven nodes per lane and crossing), so a search is Dijkstra over all of it.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use ordered_float::OrderedFloat;
 
-use super::crossings::bracket;
 use super::headland::Headlands;
 use super::plan::PlanBuilder;
 use super::{Heading, LanePose, Plan};
 use crate::field::Field;
-use crate::robot::Robot;
+use crate::timing::TimeModel;
 
-/// A node: in a lane at a crossing facing a way, or on the crossing beside a lane.
+/// What an edge costs.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Metric {
+    /// Metres, as a plan's length counts them: drives and the headland's lateral metres.
+    Length,
+    /// Seconds, by the time model.
+    Time(Box<TimeModel>),
+}
+
+/// A node: where the robot stands still, or runs on along a crossing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Node {
-    Lane { lane: u32, level: usize, heading: Heading },
-    Beside { lane: u32, level: usize },
+    /// In a lane at a crossing, facing up or down, at rest.
+    Rest { lane: u32, level: usize, heading: Heading },
+    /// Out of the lane and turned onto the crossing, facing east (+x) or west, at rest.
+    Out { lane: u32, level: usize, east: bool },
+    /// On a headland line past the lane, already at its cruise.
+    Along { lane: u32, level: usize, east: bool },
+    /// Stopped on the crossing beside the lane, about to turn in.
+    In { lane: u32, level: usize },
 }
+
+/// Nodes per lane and crossing.
+const KINDS: usize = 7;
 
 /// The graph of one field for one robot.
 #[derive(Debug, Clone)]
@@ -42,15 +64,30 @@ pub(crate) struct TimeGraph {
     /// The field as the lane graph sees it (obstacles' reach as blocked lane ends).
     field: Field,
     headlands: Headlands,
-    speed_mps: f64,
-    reverse_speed_mps: f64,
-    turn_s: f64,
+    costs: Costs,
     first_lane: u32,
     lanes: usize,
     levels: usize,
 }
 
-/// One search's result: the time to every node from a start, and how it was reached.
+/// The costs of the graph's pieces, worked out once.
+#[derive(Debug, Clone, PartialEq)]
+struct Costs {
+    metric: Metric,
+    /// A turn of 90 and of 180 degrees in place.
+    turn_90: f64,
+    turn_180: f64,
+    /// A straight out of a row end to where the switch turns, or back in: forward and
+    /// reversing (0 at an alley, where the robot turns at the crossing).
+    exit_forward: f64,
+    exit_reverse: f64,
+    /// Headland lines of this many lanes or more are at their cruise.
+    cruise_lanes: u32,
+    /// A lane's width more of a cruising headland line.
+    lane_on: f64,
+}
+
+/// One search's result: the cost to every node from a start, and how it was reached.
 #[derive(Debug, Clone)]
 pub(crate) struct Reach<'g> {
     graph: &'g TimeGraph,
@@ -62,17 +99,63 @@ pub(crate) struct Reach<'g> {
 
 const FROM_START: usize = usize::MAX;
 
+impl Costs {
+    fn new(metric: Metric, spacing_m: f64) -> Costs {
+        match &metric {
+            Metric::Length => Costs {
+                metric,
+                turn_90: 0.0,
+                turn_180: 0.0,
+                exit_forward: 0.0,
+                exit_reverse: 0.0,
+                cruise_lanes: 1,
+                lane_on: spacing_m,
+            },
+            Metric::Time(model) => {
+                let exit_m = model.robot().switch_exit_m();
+                // From this many lanes on, a lane more of headland line is a lane at top
+                // speed ([`TimeModel::cruise_m`]).
+                let cruise_lanes = (model.cruise_m(true) / spacing_m).ceil().clamp(1.0, 1e4) as u32;
+                let lane_on = spacing_m / model.robot().speed_mps;
+                Costs {
+                    turn_90: model.turn_90_s(),
+                    turn_180: model.turn_180_s(),
+                    exit_forward: model.switch_line_s(exit_m, true),
+                    exit_reverse: model.switch_line_s(exit_m, false),
+                    cruise_lanes,
+                    lane_on,
+                    metric,
+                }
+            }
+        }
+    }
+
+    /// A lane driven from rest to rest for `length_m`, forward or reversing.
+    fn lane(&self, length_m: f64, forward: bool) -> f64 {
+        match &self.metric {
+            Metric::Length => length_m.abs(),
+            Metric::Time(model) => model.lane_s(length_m, forward),
+        }
+    }
+
+    /// A row switch's line along the crossing, `length_m` forward.
+    fn headland(&self, length_m: f64) -> f64 {
+        match &self.metric {
+            Metric::Length => length_m.abs(),
+            Metric::Time(model) => model.switch_line_s(length_m, true),
+        }
+    }
+}
+
 impl TimeGraph {
-    /// `field` as the lane graph sees it for `robot` ([`super::headland::lane_graph_field`])
-    /// with its row ends' classes.
-    pub(crate) fn new(field: &Field, headlands: Headlands, robot: &Robot) -> TimeGraph {
+    /// `field` as the lane graph sees it ([`super::headland::lane_graph_field`]) with its
+    /// row ends' classes, costed in `metric`.
+    pub(crate) fn new(field: &Field, headlands: Headlands, metric: Metric) -> TimeGraph {
         let lanes = field.lanes();
         TimeGraph {
+            costs: Costs::new(metric, field.row_spacing_m()),
             field: field.clone(),
             headlands,
-            speed_mps: robot.speed_mps,
-            reverse_speed_mps: robot.reverse_speed_mps,
-            turn_s: robot.turn_s,
             first_lane: *lanes.start(),
             lanes: lanes.count(),
             levels: field.crossings_y_m().len(),
@@ -80,71 +163,126 @@ impl TimeGraph {
     }
 
     fn id(&self, node: Node) -> usize {
-        match node {
-            Node::Lane { lane, level, heading } => {
-                let li = (lane - self.first_lane) as usize;
-                ((li * self.levels + level) * 2) + usize::from(heading == Heading::Down)
+        let (lane, level, kind) = match node {
+            Node::Rest { lane, level, heading } => {
+                (lane, level, usize::from(heading == Heading::Down))
             }
-            Node::Beside { lane, level } => {
-                let li = (lane - self.first_lane) as usize;
-                self.lanes * self.levels * 2 + li * self.levels + level
-            }
-        }
+            Node::Out { lane, level, east } => (lane, level, 2 + usize::from(east)),
+            Node::Along { lane, level, east } => (lane, level, 4 + usize::from(east)),
+            Node::In { lane, level } => (lane, level, 6),
+        };
+        (((lane - self.first_lane) as usize * self.levels) + level) * KINDS + kind
     }
 
     fn node(&self, id: usize) -> Node {
-        let lane_nodes = self.lanes * self.levels * 2;
-        if id < lane_nodes {
-            let heading = if id % 2 == 1 { Heading::Down } else { Heading::Up };
-            let rest = id / 2;
-            let lane = self.first_lane + (rest / self.levels) as u32;
-            Node::Lane { lane, level: rest % self.levels, heading }
-        } else {
-            let rest = id - lane_nodes;
-            let lane = self.first_lane + (rest / self.levels) as u32;
-            Node::Beside { lane, level: rest % self.levels }
+        let (place, kind) = (id / KINDS, id % KINDS);
+        let lane = self.first_lane + (place / self.levels) as u32;
+        let level = place % self.levels;
+        match kind {
+            0 | 1 => Node::Rest { lane, level, heading: [Heading::Up, Heading::Down][kind] },
+            2 | 3 => Node::Out { lane, level, east: kind == 3 },
+            4 | 5 => Node::Along { lane, level, east: kind == 5 },
+            _ => Node::In { lane, level },
         }
     }
 
-    /// Seconds to drive along a lane from `from_y_m` to `to_y_m` facing `heading`.
-    pub(crate) fn drive_s(&self, heading: Heading, from_y_m: f64, to_y_m: f64) -> f64 {
-        let metres = (to_y_m - from_y_m).abs();
+    /// The cost of a lane drive from rest at `from_y_m` to rest at `to_y_m`, facing `heading`.
+    pub(crate) fn drive(&self, heading: Heading, from_y_m: f64, to_y_m: f64) -> f64 {
         let forward = (to_y_m > from_y_m) == (heading == Heading::Up);
-        metres / if forward { self.speed_mps } else { self.reverse_speed_mps }
+        self.costs.lane(to_y_m - from_y_m, forward)
     }
 
-    /// Every way on from `node`, with its seconds.
+    /// The straight out of the rows at crossing `level` (or back in), facing `heading`;
+    /// `out` for the way out, else the way in.
+    fn straight(&self, level: usize, heading: Heading, out: bool) -> f64 {
+        let crossings_y_m = self.field.crossings_y_m();
+        let y_m = crossings_y_m[level];
+        let out_up = if y_m == 0.0 {
+            false
+        } else if y_m == self.field.row_length_m() {
+            true
+        } else {
+            return 0.0;
+        };
+        let forward = ((heading == Heading::Up) == out_up) == out;
+        if forward { self.costs.exit_forward } else { self.costs.exit_reverse }
+    }
+
+    /// The drives from rest at `from_y_m` in `lane`, facing `heading`, to rest at each other
+    /// crossing of the lane up and down, until a block stops them.
+    fn drives_from(&self, lane: u32, from_y_m: f64, heading: Heading, out: &mut Vec<(Node, f64)>) {
+        let f = &self.field;
+        let crossings_y_m = f.crossings_y_m();
+        let above = crossings_y_m.partition_point(|&c| c <= from_y_m);
+        let below = crossings_y_m.partition_point(|&c| c < from_y_m);
+        let mut way = |level: usize| {
+            let y_m = crossings_y_m[level];
+            let open = !f.drive_blocked(lane, from_y_m, y_m);
+            if open {
+                out.push((Node::Rest { lane, level, heading }, self.drive(heading, from_y_m, y_m)));
+            }
+            open
+        };
+        let _ = (above..self.levels).all(&mut way);
+        let _ = (0..below).rev().all(&mut way);
+    }
+
+    /// Every way on from `node`, with its cost.
     fn edges(&self, node: Node, out: &mut Vec<(Node, f64)>) {
         let f = &self.field;
         let crossings_y_m = f.crossings_y_m();
         let lanes = f.lanes();
+        let c = &self.costs;
+        let neighbour = |lane: u32, east: bool, k: u32| {
+            if east { lane.checked_add(k) } else { lane.checked_sub(k) }
+                .filter(|l| lanes.contains(l))
+        };
         match node {
-            Node::Lane { lane, level, heading } => {
+            Node::Rest { lane, level, heading } => {
                 let y_m = crossings_y_m[level];
-                for to in [level.checked_sub(1), Some(level + 1).filter(|&l| l < self.levels)]
-                    .into_iter()
-                    .flatten()
-                {
-                    let y2_m = crossings_y_m[to];
-                    if !f.drive_blocked(lane, y_m.min(y2_m), y_m.max(y2_m)) {
-                        let next = Node::Lane { lane, level: to, heading };
-                        out.push((next, self.drive_s(heading, y_m, y2_m)));
-                    }
-                }
+                self.drives_from(lane, y_m, heading, out);
+                let exit = self.straight(level, heading, true);
                 if self.headlands.can_switch(f, y_m, lane, lane) {
-                    out.push((Node::Beside { lane, level }, self.turn_s / 2.0));
+                    let back = heading.flip();
+                    let cost = exit + c.turn_180 + self.straight(level, back, false);
+                    out.push((Node::Rest { lane, level, heading: back }, cost));
+                }
+                for east in [true, false] {
+                    let next = neighbour(lane, east, 1);
+                    if next.is_some_and(|b| self.headlands.can_switch(f, y_m, lane, b)) {
+                        out.push((Node::Out { lane, level, east }, exit + c.turn_90));
+                    }
                 }
             }
-            Node::Beside { lane, level } => {
+            Node::Out { lane, level, east } => {
                 let y_m = crossings_y_m[level];
-                for heading in [Heading::Up, Heading::Down] {
-                    out.push((Node::Lane { lane, level, heading }, self.turn_s / 2.0));
-                }
-                let step_s = f.row_spacing_m() / self.speed_mps;
-                for next in [lane.checked_sub(1), lane.checked_add(1)].into_iter().flatten() {
-                    if lanes.contains(&next) && self.headlands.can_switch(f, y_m, lane, next) {
-                        out.push((Node::Beside { lane: next, level }, step_s));
+                for k in 1..=c.cruise_lanes {
+                    let Some(b) = neighbour(lane, east, k) else { break };
+                    if !self.headlands.can_switch(f, y_m, lane, b) {
+                        break;
                     }
+                    let cost = c.headland(f64::from(k) * f.row_spacing_m());
+                    let to = if k < c.cruise_lanes {
+                        Node::In { lane: b, level }
+                    } else {
+                        Node::Along { lane: b, level, east }
+                    };
+                    out.push((to, cost));
+                }
+            }
+            Node::Along { lane, level, east } => {
+                let y_m = crossings_y_m[level];
+                out.push((Node::In { lane, level }, 0.0));
+                if let Some(b) = neighbour(lane, east, 1)
+                    && self.headlands.can_switch(f, y_m, lane, b)
+                {
+                    out.push((Node::Along { lane: b, level, east }, c.lane_on));
+                }
+            }
+            Node::In { lane, level } => {
+                for heading in [Heading::Up, Heading::Down] {
+                    let cost = c.turn_90 + self.straight(level, heading, false);
+                    out.push((Node::Rest { lane, level, heading }, cost));
                 }
             }
         }
@@ -152,28 +290,25 @@ impl TimeGraph {
 
     /// Dijkstra from `start` over the whole graph.
     pub(crate) fn reach(&self, start: LanePose) -> Reach<'_> {
-        let n = self.lanes * self.levels * 3;
+        let n = self.lanes * self.levels * KINDS;
         let mut time_s = vec![f64::INFINITY; n];
         let mut from = vec![FROM_START; n];
         let mut heap = BinaryHeap::new();
-        let crossings_y_m = self.field.crossings_y_m();
+        let mut out = Vec::with_capacity(8);
         if self.field.lanes().contains(&start.lane) {
-            let (below, above) = bracket(crossings_y_m, start.y_m);
-            for level in [below, above] {
-                let y_m = crossings_y_m[level];
-                let (lo_m, hi_m) = (y_m.min(start.y_m), y_m.max(start.y_m));
-                if !self.field.drive_blocked(start.lane, lo_m, hi_m) {
-                    let node = Node::Lane { lane: start.lane, level, heading: start.heading };
-                    let t_s = self.drive_s(start.heading, start.y_m, y_m);
-                    let id = self.id(node);
-                    if t_s < time_s[id] {
-                        time_s[id] = t_s;
-                        heap.push(Reverse((OrderedFloat(t_s), id)));
-                    }
+            let crossings_y_m = self.field.crossings_y_m();
+            if let Some(level) = crossings_y_m.iter().position(|&y_m| y_m == start.y_m) {
+                out.push((Node::Rest { lane: start.lane, level, heading: start.heading }, 0.0));
+            }
+            self.drives_from(start.lane, start.y_m, start.heading, &mut out);
+            for &(node, t_s) in &out {
+                let id = self.id(node);
+                if t_s < time_s[id] {
+                    time_s[id] = t_s;
+                    heap.push(Reverse((OrderedFloat(t_s), id)));
                 }
             }
         }
-        let mut out = Vec::with_capacity(4);
         while let Some(Reverse((OrderedFloat(t_s), id))) = heap.pop() {
             if t_s > time_s[id] {
                 continue;
@@ -194,30 +329,25 @@ impl TimeGraph {
 }
 
 impl Reach<'_> {
-    /// The fastest time to stand at `to` (in its lane at its y, facing its way), and the
-    /// crossing node it comes from (`None`: straight along the start's lane).
+    /// The least cost to stand at `to` (in its lane at its y, facing its way), and the
+    /// crossing it drives from (`None`: straight along the start's lane).
     fn best(&self, to: LanePose) -> Option<(f64, Option<usize>)> {
         let g = self.graph;
         let f = &g.field;
         if !f.lanes().contains(&to.lane) {
             return None;
         }
-        let crossings_y_m = f.crossings_y_m();
         let mut best: Option<(f64, Option<usize>)> = None;
         let s = self.start;
-        let (lo_m, hi_m) = (s.y_m.min(to.y_m), s.y_m.max(to.y_m));
-        if s.lane == to.lane && s.heading == to.heading && !f.drive_blocked(s.lane, lo_m, hi_m) {
-            best = Some((g.drive_s(s.heading, s.y_m, to.y_m), None));
+        if s.lane == to.lane && s.heading == to.heading && !f.drive_blocked(s.lane, s.y_m, to.y_m) {
+            best = Some((g.drive(s.heading, s.y_m, to.y_m), None));
         }
-        let (below, above) = bracket(crossings_y_m, to.y_m);
-        for level in [below, above] {
-            let y_m = crossings_y_m[level];
-            let id = g.id(Node::Lane { lane: to.lane, level, heading: to.heading });
-            let (lo_m, hi_m) = (y_m.min(to.y_m), y_m.max(to.y_m));
-            if !self.time_s[id].is_finite() || f.drive_blocked(to.lane, lo_m, hi_m) {
+        for (level, &y_m) in f.crossings_y_m().iter().enumerate() {
+            let id = g.id(Node::Rest { lane: to.lane, level, heading: to.heading });
+            if !self.time_s[id].is_finite() || f.drive_blocked(to.lane, y_m, to.y_m) {
                 continue;
             }
-            let t_s = self.time_s[id] + g.drive_s(to.heading, y_m, to.y_m);
+            let t_s = self.time_s[id] + g.drive(to.heading, y_m, to.y_m);
             if best.is_none_or(|(b, _)| t_s < b) {
                 best = Some((t_s, Some(id)));
             }
@@ -225,12 +355,12 @@ impl Reach<'_> {
         best
     }
 
-    /// The fastest time to `to`, if it can be reached.
+    /// The least cost to `to`, if it can be reached.
     pub(crate) fn time_s(&self, to: LanePose) -> Option<f64> {
         self.best(to).map(|(t_s, _)| t_s)
     }
 
-    /// The fastest plan to `to`, if it can be reached, and its time.
+    /// The cheapest plan to `to`, if it can be reached, and its cost.
     pub(crate) fn plan(&self, to: LanePose) -> Option<(Plan, f64)> {
         let (time_s, last) = self.best(to)?;
         let mut nodes = Vec::new();
@@ -243,7 +373,7 @@ impl Reach<'_> {
         let crossings_y_m = self.graph.field.crossings_y_m();
         let mut plan = PlanBuilder::new(self.start, self.graph.field.row_spacing_m());
         for node in nodes {
-            if let Node::Lane { lane, level, heading } = node {
+            if let Node::Rest { lane, level, heading } = node {
                 plan.cross(lane, heading);
                 plan.drive(crossings_y_m[level]);
             }

@@ -5,7 +5,7 @@
 //! salesman path; no maintained crate solves it (the Rust TSP crates are symmetric, one
 //! city a node), so it is written here:
 //! - [`Matrix::build`]: one Dijkstra over the lane graph from the start and from every state
-//!   ([`super::time_graph`]; length is the same graph with unit speeds and no turn time);
+//!   ([`super::time_graph`], costed by the time model; length is the same graph in metres);
 //! - [`solve`]: exact by dynamic programming over sample subsets up to [`EXACT_UP_TO`]
 //!   samples (proven optimal), above that a deterministic iterated local search
 //!   (`search.rs`, `moves.rs`): Or-opt, 2-opt and side flips, each evaluated in O(1) and
@@ -25,10 +25,11 @@ mod search;
 pub use precedence::Precedence;
 
 use super::headland::{Headlands, lane_graph_field};
-use super::time_graph::TimeGraph;
+use super::time_graph::{Metric, TimeGraph};
 use super::{Cost, LanePose};
 use crate::field::Field;
 use crate::robot::Robot;
+use crate::timing::TimeModel;
 
 /// Solved exactly (and proven optimal) up to this many samples.
 pub const EXACT_UP_TO: usize = 12;
@@ -78,13 +79,12 @@ pub struct Matrix {
 impl Matrix {
     /// The costs of `problem` on `field` for `robot`, in `cost`.
     pub fn build(field: &Field, robot: &Robot, cost: Cost, problem: &TourProblem) -> Matrix {
-        let graph_robot = match cost {
-            Cost::Time => *robot,
-            // Metres: the time graph with unit speeds and turns for free.
-            Cost::Length => Robot { speed_mps: 1.0, reverse_speed_mps: 1.0, turn_s: 0.0, ..*robot },
+        let metric = match cost {
+            Cost::Time => Metric::Time(Box::new(TimeModel::of(robot))),
+            Cost::Length => Metric::Length,
         };
         let lane_graph = lane_graph_field(field, robot);
-        let graph = TimeGraph::new(&lane_graph, Headlands::new(field, robot), &graph_robot);
+        let graph = TimeGraph::new(&lane_graph, Headlands::new(field, robot), metric);
         let mut states = vec![problem.start];
         let mut group_of = vec![usize::MAX];
         let mut nodes_of = Vec::with_capacity(problem.groups.len());
@@ -273,8 +273,10 @@ fn exact(m: &Matrix) -> Vec<usize> {
     let mut best = vec![f64::INFINITY; (full + 1) * n];
     let mut from = vec![0usize; (full + 1) * n];
     for node in 1..n {
-        if ready(m.group_of[node], 0) {
-            let mask = 1 << m.group_of[node];
+        // The states of a group left out are no start either (their mask lies beyond `full`).
+        let g = m.group_of[node];
+        if !m.nodes_of[g].is_empty() && ready(g, 0) {
+            let mask = 1 << g;
             best[mask * n + node] = m.c(0, node);
         }
     }

@@ -151,7 +151,9 @@ fn the_local_search_finds_the_optimum_of_small_tours_on_fields() {
             found += 1;
         }
     }
-    assert!(found >= 16, "the search found the optimum of {found} of 20");
+    // 16 of 20 on the matrix of the old estimate (lateral metres and a fixed turn time); 14
+    // on the time model's, whose fixed costs per drive and turn leave more near-ties.
+    assert!(found >= 14, "the search found the optimum of {found} of 20");
 }
 
 #[test]
@@ -188,7 +190,7 @@ fn the_matrix_is_the_fastest_planners_time_between_states() {
     let problem = TourProblem { start, groups, finish: Some(start), sequences: Vec::new() };
     let m = Matrix::build(&field, &robot, Cost::Time, &problem);
     let planner = PlannerKind::Astar.build_for(&field, &robot, Cost::Time);
-    let spacing = field.row_spacing_m();
+    let model = crate::timing::TimeModel::of(&robot);
     for a in 0..m.nodes() {
         for b in 1..m.nodes() {
             if a == b {
@@ -196,12 +198,16 @@ fn the_matrix_is_the_fastest_planners_time_between_states() {
             }
             let plan = planner.plan_to(m.states[a], Destination::Pose(m.states[b]));
             match plan {
-                Ok(p) => assert!((p.time_s(&robot, spacing) - m.c(a, b)).abs() < 1e-9),
+                Ok(p) => {
+                    let plan_s = p.time_s(&model, &field, m.states[a].heading);
+                    assert!((plan_s - m.c(a, b)).abs() < 1e-9, "{plan_s} vs {}", m.c(a, b));
+                }
                 Err(_) => assert_eq!(m.c(a, b), NO_WAY),
             }
         }
         let home = planner.plan_to(m.states[a], Destination::Pose(start)).expect("home");
-        assert!((home.time_s(&robot, spacing) - m.to_finish[a]).abs() < 1e-9);
+        let home_s = home.time_s(&model, &field, m.states[a].heading);
+        assert!((home_s - m.to_finish[a]).abs() < 1e-9, "{home_s} vs {}", m.to_finish[a]);
     }
     // In length, the metres of the shortest plans.
     let m = Matrix::build(&field, &robot, Cost::Length, &problem);
@@ -265,4 +271,17 @@ fn a_sequence_over_a_left_out_group_keeps_the_others_in_order() {
     let tour = solve(&m, &TourOptions::default(), &never);
     let groups = groups_of(&m, &tour);
     assert_eq!(&groups[..2], &[2, 0], "{groups:?}");
+}
+
+#[test]
+fn a_tour_leaves_out_an_unreachable_first_sample_and_visits_the_rest() {
+    // Group 0 no way reaches (its states cleared, as Matrix::build clears them): the exact
+    // solver starts from the others only (it indexed past its table before).
+    let mut m = random(&[1, 1], false, 3);
+    m.nodes_of[0].clear();
+    let visited = |g: usize| !m.nodes_of[g].is_empty();
+    m.order = Precedence::new(m.groups(), &[], &visited);
+    let tour = solve(&m, &TourOptions::default(), &never);
+    assert!(tour.proven_optimal);
+    assert_eq!(tour.visits.iter().map(|v| v.group).collect::<Vec<_>>(), vec![1]);
 }

@@ -5,6 +5,7 @@ use super::{Outcome, Program};
 use crate::mission::{Budget, Mission};
 use crate::planner::Cost;
 use crate::planner::tour::{self, Matrix, TourProblem};
+use crate::timing::ESTIMATE_TOLERANCE;
 
 /// A program over its mission's budget.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +32,16 @@ pub fn budget_words(mission: &Mission, program: &Program) -> Option<String> {
         format!("{} over", say(needed - limit))
     };
     Some(format!("budget {}, {left}", say(limit)))
+}
+
+/// Whether `program` keeps `mission`'s time budget by less than the estimate's own
+/// tolerance ([`ESTIMATE_TOLERANCE`]): what it takes and the budget, in seconds. A budget in
+/// metres is exact, and one the program is over is [`over_budget`]'s.
+pub fn near_budget(mission: &Mission, program: &Program) -> Option<(f64, f64)> {
+    let Some(Budget::DurationS(limit_s)) = mission.budget else { return None };
+    let needed_s = program.totals.duration_s;
+    (needed_s <= limit_s && needed_s > limit_s * (1.0 - ESTIMATE_TOLERANCE))
+        .then_some((needed_s, limit_s))
 }
 
 /// Whether `program` is over `mission`'s budget, and what fits: the planned samples, by

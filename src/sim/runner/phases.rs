@@ -3,16 +3,17 @@
 //! the runner's [`Runner::step`], stopping where a directive asks.
 
 use crate::control::mpc::LaneFollower;
-use crate::control::pid::{Switch, facing_yaw};
+use crate::control::pid::facing_yaw;
 use crate::control::{Command, wrap};
-use crate::planner::{Corner, Heading, corners_length_m};
-use crate::program::{Crossing, Phase, Trip};
+use crate::planner::{Corner, Heading};
+use crate::program::{Phase, Trip};
 use crate::robot::FieldPose;
 
 use super::measure::{PhaseStats, Problem};
 use super::watch::Following;
 use super::{Event, Runner, Supervisor, Vehicle};
 use crate::sim::SampleSite;
+use crate::timing::row_switch;
 
 impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// Lateral distance from the lane a phase ends in.
@@ -97,37 +98,22 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
 
     /// Switches rows by PID: the plain manoeuvre, or the corners of a switch around an
     /// obstacle. Finished before a skip or replan; a pause or detach stops it where it is.
+    /// The switch is [`row_switch`]'s, the stages the time model times.
     pub(super) fn switch_lane(
         &mut self,
-        at: Crossing,
-        y: f64,
-        (from_lane, to_lane): (u32, u32),
+        crossing_y_m: f64,
+        lanes: (u32, u32),
         up: bool,
         via: &[Corner],
         stats: &mut PhaseStats,
     ) {
         let c = self.config.control;
-        let field = &self.mission.field;
-        // Turning in place sweeps a circle of the footprint's half diagonal: all of it must
-        // be clear of the rows before the turn.
-        let robot = &self.mission.robot;
-        let clear = robot.switch_exit_m();
-        let exit_y = match at {
-            Crossing::Bottom => -clear,
-            Crossing::Top => field.row_length_m() + clear,
-            Crossing::Alley(alley_y) => alley_y,
-        };
-        let (from_x, to_x) = (field.lane_x_m(from_lane), field.lane_x_m(to_lane));
-        let (lateral, mut switch) = if via.is_empty() {
-            let lateral = (to_x - from_x).abs() + 2.0 * (exit_y - y).abs();
-            (lateral, Switch::plan(&c, from_x, to_x, y, exit_y, self.s.drive.facing_up, up))
-        } else {
-            let corners: Vec<(f64, f64, f64)> =
-                via.iter().map(|k| (k.x_m, k.y_m, k.yaw_deg.to_radians())).collect();
-            let lateral = corners_length_m((from_x, y), via, (to_x, y));
-            (lateral, Switch::by_corners(&c, from_x, to_x, y, self.s.drive.facing_up, &corners))
-        };
-        let budget = self.step_budget(lateral + 10.0);
+        let corners: Vec<(f64, f64, f64)> =
+            via.iter().map(|k| (k.x_m, k.y_m, k.yaw_deg.to_radians())).collect();
+        let (field, robot) = (&self.mission.field, &self.mission.robot);
+        let ways = (self.s.drive.facing_up, up);
+        let mut switch = row_switch(&c, field, robot, crossing_y_m, lanes, ways, &corners);
+        let budget = self.step_budget(switch.lines_m() + 10.0);
         for _ in 0..budget {
             let est = self.estimate();
             let Some(command) =

@@ -94,9 +94,9 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 self.follow_lane(*lane, *to_y_m, up, forward, stats);
                 None
             }
-            Phase::SwitchLane { at, y_m, from_lane, to_lane, heading, via, .. } => {
+            Phase::SwitchLane { y_m, from_lane, to_lane, heading, via, .. } => {
                 let lanes = (*from_lane, *to_lane);
-                self.switch_lane(*at, *y_m, lanes, *heading == Heading::Up, via, stats);
+                self.switch_lane(*y_m, lanes, *heading == Heading::Up, via, stats);
                 None
             }
             Phase::Sample { row, y_m, dwell_s, label, .. } => {
