@@ -193,6 +193,8 @@ struct Planners {
     built: Vec<(PlannerKind, Box<dyn Planner>)>,
     /// Replaces every planner the mission names (a replan with another planner).
     only: Option<PlannerKind>,
+    /// The mission robot's time model, worked out once for the compilation.
+    model: TimeModel,
 }
 
 impl Planners {
@@ -207,7 +209,7 @@ impl Planners {
         kinds.dedup();
         let built =
             kinds.into_iter().map(|k| (k, build(k, &mission.field, &mission.robot, mission.cost)));
-        Planners { built: built.collect(), only }
+        Planners { built: built.collect(), only, model: TimeModel::of(&mission.robot) }
     }
 
     /// The kind that plans `sample` (`None`: the finish trip).
@@ -279,7 +281,7 @@ pub fn compile_with(mission: &Mission, what: &Replan, build: BuildPlanner<'_>) -
         let planner = planners.kind(mission, Some(sample));
         let outcome = match result {
             Ok(plan) => {
-                let trip = trip(&mission.field, &mission.robot, at, plan, Some(sample));
+                let trip = trip(&mission.field, &planners.model, at, plan, Some(sample));
                 at = trip.end;
                 Outcome::Planned(trip)
             }
@@ -369,7 +371,7 @@ fn plan_state(
 fn finish_trip(planners: &Planners, mission: &Mission, at: LanePose, to: LanePose) -> Option<Trip> {
     let plan =
         planners.get(planners.kind(mission, None)).plan_to(at, Destination::Pose(to)).ok()?;
-    Some(trip(&mission.field, &mission.robot, at, plan, None))
+    Some(trip(&mission.field, &planners.model, at, plan, None))
 }
 
 /// Greedy nearest-next: of the remaining samples, the one with the cheapest plan from `at`
@@ -406,7 +408,7 @@ fn nearest(
         }
         match plan_sample(planners, mission, at, &mission.samples[remaining[pos]]) {
             Ok(plan) => {
-                let cost = plan_cost(mission, at, &plan);
+                let cost = plan_cost(mission, &planners.model, at, &plan);
                 if best
                     .as_ref()
                     .is_none_or(|(best_pos, b, _)| cost < *b || (cost == *b && pos < *best_pos))
@@ -428,11 +430,11 @@ fn nearest(
 }
 
 /// A plan's cost in the mission's terms: its metres, or the seconds the program estimates
-/// for it from `at` (the sample's dwell aside).
-pub fn plan_cost(mission: &Mission, at: LanePose, plan: &Plan) -> f64 {
+/// for it from `at` by `model`, the mission robot's (the sample's dwell aside).
+pub fn plan_cost(mission: &Mission, model: &TimeModel, at: LanePose, plan: &Plan) -> f64 {
     match mission.cost {
         Cost::Length => plan.length_m,
-        Cost::Time => plan.time_s(&TimeModel::of(&mission.robot), &mission.field, at.heading),
+        Cost::Time => plan.time_s(model, &mission.field, at.heading),
     }
 }
 
@@ -447,8 +449,13 @@ pub fn lower_bound(field: &Field, at: LanePose, sample: &Sample) -> f64 {
 }
 
 /// Turns a plan into phases with lengths and estimated durations (the time model's).
-fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option<&Sample>) -> Trip {
-    let model = TimeModel::of(robot);
+fn trip(
+    field: &Field,
+    model: &TimeModel,
+    from: LanePose,
+    plan: Plan,
+    sample: Option<&Sample>,
+) -> Trip {
     let mut phases = Vec::with_capacity(plan.legs.len() + 1);
     let mut end = from;
     for leg in &plan.legs {
@@ -464,7 +471,7 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
                     heading,
                     direction,
                     length_m,
-                    duration_s: leg.time_s(&model, field, end.heading),
+                    duration_s: leg.time_s(model, field, end.heading),
                 });
                 end = LanePose { lane, y_m: to_y_m, heading };
             }
@@ -477,7 +484,7 @@ fn trip(field: &Field, robot: &Robot, from: LanePose, plan: Plan, sample: Option
                     Crossing::Alley(y_m)
                 };
                 let length_m = leg.length_m(field.row_spacing_m());
-                let duration_s = leg.time_s(&model, field, end.heading);
+                let duration_s = leg.time_s(model, field, end.heading);
                 phases.push(Phase::SwitchLane {
                     at,
                     y_m,

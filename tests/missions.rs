@@ -146,6 +146,7 @@ fn plan_prints_the_program() {
 /// cheapest in the mission's cost, ties to the one listed first.
 fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
     let planner = mission.planner.build_for(&mission.field, &mission.robot, mission.cost);
+    let model = furrow::timing::TimeModel::of(&mission.robot);
     let mut at = mission.start;
     let mut remaining: Vec<usize> = (0..mission.samples.len()).collect();
     let mut order = Vec::new();
@@ -155,7 +156,7 @@ fn brute_force_nearest(mission: &Mission) -> Vec<usize> {
             let s = &mission.samples[i];
             let planned = planner.plan_to(at, Destination::Sample(Goal { row: s.row, y_m: s.y_m }));
             if let Ok(plan) = planned {
-                let cost = furrow::program::plan_cost(mission, at, &plan);
+                let cost = furrow::program::plan_cost(mission, &model, at, &plan);
                 if best.is_none_or(|(_, c, _)| cost < c) {
                     best = Some((pos, cost, plan_end(at, &plan)));
                 }
