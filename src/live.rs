@@ -22,7 +22,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 use crate::mission::Mission;
-use crate::program::{self, Phase, Replan};
+use crate::program::{self, BudgetLeft, Phase, Replan};
 use crate::robot::FieldPose;
 use crate::sim::journal::Journal;
 use crate::sim::{
@@ -31,7 +31,7 @@ use crate::sim::{
 };
 use crate::units::{duration, metres};
 
-pub use preview::Candidate;
+pub use preview::{Candidate, Fit};
 use supervisor::Live;
 pub use timing::PlanTally;
 use timing::{PlanStats, timed};
@@ -48,6 +48,9 @@ pub enum RunCommand {
     /// show it (in the next snapshot's [`Snapshot::candidate`]); changes nothing in the run.
     PreviewReplan,
     ReplanNextPlanner,
+    /// Leave out the remaining samples the mission's budget cannot hold (what a preview's
+    /// [`Candidate::fit`] shows) and plan the rest from where the robot stops.
+    FitBudget,
     /// Brake to rest and end the run (quit, hangup, terminate); the journal resumes it.
     Detach(Detach),
 }
@@ -109,6 +112,8 @@ pub struct Snapshot {
     pub planned_m: f64,
     pub driven_m: f64,
     pub remaining_m: f64,
+    /// The mission's budget against the finish the plan in use projects.
+    pub budget: Option<BudgetLeft>,
     /// The cross-track error while a lane is followed (none in a row switch or at a sample),
     /// and the largest so far: the largest "now" ever shown, and the report's figure.
     pub cross_track_m: Option<f64>,

@@ -84,6 +84,16 @@ pub enum Budget {
     LengthM(f64),
 }
 
+impl Budget {
+    /// The limit: seconds, or metres.
+    pub fn limit(self) -> f64 {
+        match self {
+            Budget::DurationS(s) => s,
+            Budget::LengthM(m) => m,
+        }
+    }
+}
+
 /// One sampling point, after ranges are expanded.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sample {

@@ -18,7 +18,10 @@ mod tour;
 use serde::Serialize;
 
 use crate::field::Field;
-pub use budget::{OverBudget, near_budget, over_budget};
+pub use budget::{
+    BudgetLeft, OverBudget, in_units, keep_budget, near_budget, over_budget, over_budget_from,
+    used_of,
+};
 pub use geojson::{GeoJsonError, to_geojson, trip_points};
 pub use replan::{FewerSamples, Replan, fewer_samples, lane_pose_at, next_planner};
 pub use text::render_text;

@@ -6,6 +6,7 @@ mod amiga_gps;
 mod amiga_run;
 mod architecture;
 mod batch;
+mod budget_live;
 mod cli;
 mod fastest;
 mod fields;

@@ -98,6 +98,7 @@ fn app() -> App {
         planned_m: 669.0,
         driven_m: 136.2,
         remaining_m: 608.0,
+        budget: None,
         cross_track_m: Some(0.004),
         cross_track_max_m: 0.012,
         min_clearance_m: Some(0.19),
@@ -452,6 +453,7 @@ fn a_replan_candidate_is_shown_against_the_plan_in_use_before_it_is_applied() {
         refused: None,
         compute_ms: 1.2,
         path: vec![(13.0, 45.0), (13.0, 0.0), (20.0, 0.0), (20.0, 100.0)],
+        fit: None,
     };
     let mut snapshot = app.snapshot.clone();
     snapshot.candidate = Some(Box::new(candidate));
@@ -497,6 +499,7 @@ fn layout_states() -> Vec<(&'static str, App)> {
         refused: None,
         compute_ms: 1.2,
         path: vec![(13.0, 45.0), (13.0, 0.0), (20.0, 0.0), (20.0, 100.0)],
+        fit: None,
     }));
     candidate.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
     let mut log_full = candidate.clone();
@@ -588,4 +591,59 @@ fn each_panel_draws_only_in_its_own_area_and_no_two_areas_overlap() {
             }
         }
     }
+}
+
+#[test]
+fn a_run_past_its_budget_is_shown_over_and_the_replan_box_offers_what_keeps_it() {
+    use furrow::live::{Candidate, Fit};
+    use furrow::mission::Budget;
+    use furrow::program::BudgetLeft;
+    let mut app = app();
+    let over = BudgetLeft { budget: Budget::DurationS(1500.0), used: 754.0, needed: 886.0 };
+    let mut snapshot = app.snapshot.clone();
+    snapshot.budget = Some(over);
+    app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot.clone()))));
+    let text = frame(&app, 120, 40);
+    // The header's ETA against the budget, and the statistics say by how much.
+    assert!(text.contains("ETA 00:27:20 OVER 00:25:00"), "{text}");
+    assert!(text.contains("OVER budget 25 min 00 s: ETA 27 min 20 s, 2 min 20 s over"), "{text}");
+    press(&mut app, KeyCode::Char('p'));
+    let fit = Fit {
+        left_out: vec![(7, Some("north".into())), (9, None)],
+        planned: 5,
+        length_m: 410.0,
+        eta_s: 1460.0,
+        budget: BudgetLeft { needed: 706.0, ..over },
+    };
+    snapshot.candidate = Some(Box::new(Candidate {
+        current: "astar".into(),
+        planner: "hybrid-astar".into(),
+        time_s: 754.0,
+        replans: 1,
+        finished: 2,
+        samples: 7,
+        current_planned: 7,
+        planned: 7,
+        current_m: 601.0,
+        current_eta_s: 1640.0,
+        length_m: 590.0,
+        eta_s: 1652.0,
+        refused: None,
+        compute_ms: 1.2,
+        path: vec![(13.0, 45.0), (13.0, 0.0), (20.0, 0.0), (20.0, 100.0)],
+        fit: Some(fit),
+    }));
+    app.update(UiEvent::Run(Update::Snapshot(Box::new(snapshot))));
+    let text = frame(&app, 120, 40);
+    insta::assert_snapshot!("replan_over_budget_120x40", text);
+    assert!(text.contains("astar passes its budget"), "{text}");
+    assert!(text.contains("b: leave out samples 7 (north), 9 and keep astar"), "{text}");
+    assert_eq!(
+        app.update(UiEvent::Key(KeyEvent::from(KeyCode::Char('b')))),
+        vec![furrow::live::RunCommand::FitBudget]
+    );
+    // Without a plan that keeps the budget on show, b does nothing (and says why).
+    assert!(app.update(UiEvent::Key(KeyEvent::from(KeyCode::Char('b')))).is_empty());
+    let (_, last) = app.log.last().expect("a log line");
+    assert!(last.starts_with("key b ignored: "), "{last}");
 }

@@ -2,10 +2,10 @@
 //! plan from where the runner would start the replan, against what is left of the plan in
 //! use, under the runner's own replan policy.
 
-use super::snapshot::{lane_at, map_x, path_of, phase_left, remaining};
+use super::snapshot::{budget_left, lane_at, map_x, path_of, phase_left, remaining};
 use crate::mission::Mission;
 use crate::planner::{Heading, LanePose, Leg};
-use crate::program::{self, Outcome, Phase, Replan};
+use crate::program::{self, BudgetLeft, Outcome, Phase, Replan};
 use crate::sim::Status;
 
 /// A replan computed to be shown, not applied (the `p` key's first press): what the next
@@ -36,6 +36,21 @@ pub struct Candidate {
     pub compute_ms: f64,
     /// Its path on the map, as [`Snapshot::path`].
     pub path: Vec<(f64, f64)>,
+    /// When the plan in use passes the mission's budget: the plan that keeps it.
+    pub fit: Option<Fit>,
+}
+
+/// The plan that keeps the budget, with the planner in use: the samples left out (as
+/// `furrow check` picks them, [`program::over_budget_from`]) and what the rest takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    /// The samples left out: the mission's number (from 1) and label.
+    pub left_out: Vec<(usize, Option<String>)>,
+    pub planned: usize,
+    pub length_m: f64,
+    pub eta_s: f64,
+    /// The budget against this plan's finish.
+    pub budget: BudgetLeft,
 }
 
 impl Candidate {
@@ -105,6 +120,11 @@ pub(super) fn candidate(mission: &Mission, status: &Status<'_>, replans: usize) 
         c.refused = Some("no sample is left to replan".to_string());
         return c;
     }
+    if budget_left(mission, status).is_some_and(|b| b.over()) {
+        let lead = (status.time_s + lead_s, status.driven_m + lead_m);
+        let what = Replan { start, samples: samples.clone(), planner: Some(current) };
+        c.fit = fit(mission, &what, lead).map(|f| Fit { length_m: lead_m + f.length_m, ..f });
+    }
     if asked == current {
         c.refused = Some(format!("no other planner can plan on field {}", field.name()));
         return c;
@@ -136,4 +156,23 @@ fn via_len(leg: &Leg) -> usize {
         Leg::Cross { via, .. } => via.len(),
         Leg::Drive { .. } => 0,
     }
+}
+
+/// The plan that keeps the budget from `what.start`, reached with `(seconds, metres)` of the
+/// run gone ([`program::keep_budget`], what the runner's [`crate::sim::Directive::Fit`]
+/// plans there). `None` when the rest fits as it is.
+fn fit(mission: &Mission, what: &Replan, (time_s, driven_m): (f64, f64)) -> Option<Fit> {
+    let rest = program::compile_part(mission, what);
+    let used = program::used_of(mission.budget?, time_s, driven_m);
+    let (left_out, kept) = program::keep_budget(mission, &rest, what, used, &mut |r| {
+        program::compile_part(mission, r)
+    })?;
+    let t = &kept.totals;
+    let budget = BudgetLeft::of(mission, (time_s, driven_m), (t.duration_s, t.length_m))?;
+    let left_out = left_out
+        .iter()
+        .map(|&i| (i + 1, mission.samples.get(i).and_then(|s| s.label.clone())))
+        .collect();
+    let eta_s = time_s + t.duration_s;
+    Some(Fit { left_out, planned: t.planned, length_m: t.length_m, eta_s, budget })
 }

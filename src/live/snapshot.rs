@@ -9,7 +9,7 @@ use crate::control::wrap;
 use crate::field::Field;
 use crate::mission::Mission;
 use crate::planner::{Heading, Leg};
-use crate::program::{Outcome, Phase, Trip};
+use crate::program::{BudgetLeft, Outcome, Phase, Trip};
 use crate::robot::FieldPose;
 use crate::sim::Status;
 
@@ -117,6 +117,12 @@ pub(super) fn remaining(status: &Status<'_>) -> (f64, f64) {
         seconds += t.duration_s;
     }
     (metres, seconds)
+}
+
+/// The mission's budget at `status`, against what is left of the program in use.
+pub(super) fn budget_left(mission: &Mission, status: &Status<'_>) -> Option<BudgetLeft> {
+    let (metres, seconds) = remaining(status);
+    BudgetLeft::of(mission, (status.time_s, status.driven_m), (seconds, metres))
 }
 
 /// The robot's track so far: corners in the field frame, kept few. A move goes on the
@@ -238,6 +244,7 @@ pub(super) fn snapshot(
         planned_m: status.planned_m,
         driven_m: status.driven_m,
         remaining_m,
+        budget: budget_left(mission, status),
         cross_track_m: following.then_some(status.cross_track_m),
         cross_track_max_m: seen.cross_track_max_m.max(status.max_cross_track_m),
         min_clearance_m: status.min_clearance_m,

@@ -9,11 +9,11 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::preview::candidate;
-use super::snapshot::{Seen, snapshot};
+use super::snapshot::{Seen, budget_left, snapshot};
 use super::timing::{PlanStats, timed};
 use super::{AfterReplay, Candidate, Finished, LiveOptions, RunCommand, Update};
 use crate::mission::Mission;
-use crate::program::{self, Program, Replan};
+use crate::program::{self, BudgetLeft, Program, Replan};
 use crate::sim::journal::{Journal, JournalError, OperatorLine};
 use crate::sim::{Detach, Directive, Event, Report, Status, Supervisor, event_line};
 
@@ -53,6 +53,9 @@ pub(super) struct Live<'m, W> {
     seen: Seen,
     /// A replan candidate computed, for the next snapshot.
     candidate: Option<Box<Candidate>>,
+    /// The projected finish has passed the budget and the operator was told, with the
+    /// replans by then (until it is back within it).
+    over_budget_told: Option<usize>,
 }
 
 impl<'m, W: FnMut(Update)> Live<'m, W> {
@@ -97,6 +100,7 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
             frame: Duration::from_secs_f64(1.0 / options.fps.clamp(0.1, 1000.0)),
             seen: Seen::default(),
             candidate: None,
+            over_budget_told: None,
         }
     }
 
@@ -116,6 +120,7 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
             }
             RunCommand::SkipSample => Directive::Skip,
             RunCommand::ReplanNextPlanner => Directive::Replan,
+            RunCommand::FitBudget => Directive::Fit,
             // `command`, `pace` and `wait` answer previews; no directive is taken for one.
             RunCommand::PreviewReplan => unreachable!("a preview is answered, not directed"),
             RunCommand::Detach(why) => Directive::Detach { why },
@@ -169,7 +174,36 @@ impl<'m, W: FnMut(Update)> Live<'m, W> {
         let stats = self.stats.lock().map(|s| s.clone()).unwrap_or_default();
         let mut snapshot = snapshot(self.mission, status, &stats, &self.seen);
         snapshot.candidate = self.candidate.take();
+        self.tell_budget(status.time_s, snapshot.budget.as_ref());
         (self.watch)(Update::Snapshot(Box::new(snapshot)));
+    }
+
+    /// Says so at once when the finish the plan in use projects passes the budget (once,
+    /// until it is back within it), and when a replan brings it back.
+    fn tell_budget(&mut self, time_s: f64, budget: Option<&BudgetLeft>) {
+        let Some(budget) = budget else { return };
+        match self.over_budget_told {
+            None if budget.over() => {
+                self.over_budget_told = Some(self.seen.replans);
+                let text = format!(
+                    "OVER BUDGET: {}; p shows a replan and the samples to leave out to keep it",
+                    budget.words()
+                );
+                (self.watch)(Update::Log(time_s, text));
+            }
+            // Back within it by a replan, or by 1 % (a finish on the budget's edge is not
+            // told again and again).
+            Some(replans)
+                if !budget.over()
+                    && (replans != self.seen.replans
+                        || budget.projected() < budget.limit() * 0.99) =>
+            {
+                self.over_budget_told = None;
+                let text = format!("within the budget again: {}", budget.words());
+                (self.watch)(Update::Log(time_s, text));
+            }
+            _ => {}
+        }
     }
 
     /// Answers a [`RunCommand::PreviewReplan`]: plans the candidate and sends it in a
@@ -232,7 +266,13 @@ impl<W: FnMut(Update)> Supervisor for Live<'_, W> {
         let new = self.recorded(recorded, status).unwrap_or(false);
         let routine = matches!(event, Event::PhaseDone { .. });
         if new {
-            let (time_s, text) = event_line(event, self.mission.samples.len());
+            let (time_s, mut text) = event_line(event, self.mission.samples.len());
+            // Each sample's line says where the run stands against the budget.
+            if matches!(event, Event::SampleDone { .. })
+                && let Some(budget) = budget_left(self.mission, status)
+            {
+                text.push_str(&format!("; {}", budget.words()));
+            }
             (self.watch)(if routine {
                 Update::Progress(time_s, text)
             } else {

@@ -174,6 +174,7 @@ pub fn event_line(event: &Event, total: usize) -> (f64, String) {
                 Directive::Speed { speed } => format!("speed {speed}x real time"),
                 Directive::Skip => "skip the current sample".to_string(),
                 Directive::Replan => "replan the remaining samples with the next planner".into(),
+                Directive::Fit => "leave out what the budget cannot hold".into(),
                 Directive::Detach { why } => format!("left the run: {}", why.name()),
             };
             (*time_s, format!("operator: {what}"))

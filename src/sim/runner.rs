@@ -270,7 +270,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             if self.s.op.pending.detach.is_some() {
                 return None;
             }
-            if self.s.op.pending.skip || self.s.op.pending.replan {
+            if self.s.op.pending.skip || self.s.op.pending.replan || self.s.op.pending.fit {
                 self.redirect();
                 // A skip or replan asked while paused leaves the run paused where it stands.
                 if std::mem::take(&mut self.s.op.hold_after) && self.s.op.pending.detach.is_none() {

@@ -9,7 +9,7 @@ pub use super::field_map::FieldMap;
 pub use super::keys::{Action, KEYS, action_for, key_name};
 pub use super::overlay::Overlay;
 pub use super::text::{clock, signed_change};
-pub use crate::live::{Candidate, Mark, PlanTally, RunCommand, Snapshot, Target, Update};
+pub use crate::live::{Candidate, Fit, Mark, PlanTally, RunCommand, Snapshot, Target, Update};
 use crate::mission::Mission;
 use crate::sim::{Detach, Report, render_recap};
 
@@ -333,6 +333,7 @@ impl App {
                 commands = self.replan_key(key, true);
             }
             Action::Cancel if self.overlay == Overlay::Replan => self.keep_plan(key),
+            Action::FitBudget if self.running() => commands = self.fit_key(key),
             Action::ToggleFollow => self.toggle_follow(key),
             Action::Pan { dx, dy } => self.pan(dx, dy, key),
             Action::ZoomIn | Action::ZoomOut => self.zoom_by(action == Action::ZoomIn, key),
@@ -347,7 +348,8 @@ impl App {
             | Action::Faster
             | Action::Slower
             | Action::SkipSample
-            | Action::ReplanNextPlanner => {
+            | Action::ReplanNextPlanner
+            | Action::FitBudget => {
                 let why = format!("the run has ended ({})", self.state.name().to_lowercase());
                 self.ignored(key, why);
             }

@@ -1,5 +1,6 @@
 //! The header line: the run's marking (REAL ROBOT on a real one), the mission, field and
-//! planner, the run's state, its clock, ETA and speed, and the help hint.
+//! planner, the run's state, its clock, ETA (against a time budget) and speed, and the help
+//! hint.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -9,6 +10,7 @@ use ratatui::widgets::{Paragraph, Widget};
 
 use super::app::{App, RunState};
 use super::text::clock;
+use crate::mission::Budget;
 
 /// The header line's widget, one row.
 pub(super) struct Header<'a> {
@@ -32,7 +34,16 @@ impl<'a> Header<'a> {
             (Some(_), RunState::Paused) => "[FAULT]".to_string(),
             _ => format!("[{}]", app.state.name()),
         };
-        let tail = format!(" {} ETA {eta} {speed}  ? help", clock(s.time_s));
+        // A time budget: the ETA against it, `OVER` once the ETA passes it.
+        let budget = match &s.budget {
+            Some(b) if matches!(b.budget, Budget::DurationS(_)) && s.eta_s.is_some() => {
+                let word = if b.over() { "OVER" } else { "of" };
+                format!(" {word} {}", clock(b.limit()))
+            }
+            _ => String::new(),
+        };
+        let (eta, help) = (format!(" {} ETA {eta}", clock(s.time_s)), format!(" {speed}  ? help"));
+        let tail = format!("{eta}{budget}{help}");
         let width = usize::from(width);
         // A real robot's marking is never left out, whatever the width.
         let real = app.real_robot.is_some();
@@ -73,7 +84,14 @@ impl<'a> Header<'a> {
         }
         spans.push(Span::raw(names));
         spans.push(Span::styled(state, Style::default().add_modifier(Modifier::BOLD)));
-        spans.push(Span::raw(tail));
+        spans.push(Span::raw(eta));
+        if s.budget.as_ref().is_some_and(|b| b.over()) {
+            let loud = Style::default().add_modifier(Modifier::BOLD | Modifier::REVERSED);
+            spans.push(Span::styled(budget, loud));
+        } else {
+            spans.push(Span::raw(budget));
+        }
+        spans.push(Span::raw(help));
         Line::from(spans)
     }
 }

@@ -57,11 +57,12 @@ pub fn start(session: Session, options: UiOptions) -> (Headless, io::Result<()>)
                 "resume" => RunCommand::Resume,
                 "skip" => RunCommand::SkipSample,
                 "replan" => RunCommand::ReplanNextPlanner,
+                "fit" => RunCommand::FitBudget,
                 "quit" => RunCommand::Detach(Detach::Quit),
                 other => {
                     let shown: String = other.chars().take(40).collect();
                     let text = format!(
-                        "input `{}` is no command (pause, resume, skip, replan, quit)",
+                        "input `{}` is no command (pause, resume, skip, replan, fit, quit)",
                         shown.escape_debug()
                     );
                     let _ = to_log.send(Update::Log(0.0, text));

@@ -13,6 +13,8 @@ pub enum Action {
     Slower,
     SkipSample,
     ReplanNextPlanner,
+    /// Leave out the samples the budget cannot hold, as the replan box shows.
+    FitBudget,
     ToggleFollow,
     Pan {
         dx: i8,
@@ -59,6 +61,7 @@ pub fn action_for(key: KeyEvent, overlay: Overlay) -> Option<Action> {
         match key.code {
             KeyCode::Char('p') | KeyCode::Enter => return Some(Action::ReplanNextPlanner),
             KeyCode::Char('y') => return Some(Action::Confirm),
+            KeyCode::Char('b') => return Some(Action::FitBudget),
             KeyCode::Char('n') | KeyCode::Esc => return Some(Action::Cancel),
             _ => {}
         }
@@ -94,6 +97,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("n", "skip the current sample"),
     ("p", "replan with the next planner: shows it; p or Enter applies it"),
     ("y", "apply a shown replan that is much longer"),
+    ("b", "keep the budget (in the replan box): leave samples out"),
     ("f", "follow the robot / show the whole field"),
     ("arrows, hjkl", "pan the map"),
     ("z / Z", "zoom in / out"),
@@ -134,6 +138,7 @@ impl Action {
             Action::Slower => "-",
             Action::SkipSample => "n",
             Action::ReplanNextPlanner => "p",
+            Action::FitBudget => "b",
             Action::ToggleFollow => "f",
             Action::Pan { .. } => "arrow",
             Action::ZoomIn => "z",

@@ -1,9 +1,10 @@
 //! The plan statistics panel: the planner in use (and all planners, when others planned
-//! too), planning times, the samples, the metres planned, driven and to go, the
-//! cross-track error and the crop clearance.
+//! too), planning times, the samples, the mission's budget against the projected finish,
+//! the metres planned, driven and to go, the cross-track error and the crop clearance.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
+use ratatui::style::{Modifier, Style};
 use ratatui::text::Line;
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
@@ -36,7 +37,7 @@ impl<'a> PlanStatistics<'a> {
             None => "- now (not in a lane)".to_string(),
         };
         let clearance = s.min_clearance_m.map_or("-".to_string(), |c_m| format!("{c_m:.2} m"));
-        [
+        let mut lines: Vec<Line<'static>> = [
             self.plans(&current, width),
             plan_times(&current),
             samples,
@@ -49,7 +50,17 @@ impl<'a> PlanStatistics<'a> {
         ]
         .into_iter()
         .map(Line::raw)
-        .collect()
+        .collect();
+        // The budget after the samples; over it, first and bold.
+        if let Some(b) = &s.budget {
+            if b.over() {
+                let bold = Style::default().add_modifier(Modifier::BOLD);
+                lines.insert(0, Line::styled(format!("OVER {}", b.words()), bold));
+            } else {
+                lines.insert(3, Line::raw(b.words()));
+            }
+        }
+        lines
     }
 
     /// The planner in use's plans and how many succeeded; when other planners planned too

@@ -1,6 +1,7 @@
 //! The replan box (the `p` key): what a replan with the next planner would do, asked for and
-//! not yet come, or the candidate against the plan in use and the keys that answer it. Its
-//! path is on the map (`+`) meanwhile.
+//! not yet come, or the candidate against the plan in use and the keys that answer it, and
+//! when the plan in use passes the mission's budget, the plan that keeps it (`b`). Its path
+//! is on the map (`+`) meanwhile.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -8,7 +9,7 @@ use ratatui::style::{Modifier, Style};
 use ratatui::text::Line;
 use ratatui::widgets::{Clear, Paragraph, Widget};
 
-use super::app::{Candidate, REPLAN_LONGER_LIMIT, ReplanStep};
+use super::app::{Candidate, Fit, REPLAN_LONGER_LIMIT, ReplanStep};
 use super::panel::panel;
 use super::text::{clock, signed_change, wrap};
 use crate::units::metres;
@@ -106,7 +107,44 @@ fn candidate_lines(c: &Candidate) -> Vec<Line<'static>> {
             lines.extend(answer_lines(c));
         }
     }
+    if let Some(fit) = &c.fit {
+        lines.extend(fit_lines(c, fit));
+    }
     lines
+}
+
+/// The plan that keeps the budget, when the plan in use passes it, and the key that takes
+/// it.
+fn fit_lines(c: &Candidate, fit: &Fit) -> Vec<Line<'static>> {
+    const NAMED: usize = 6;
+    let mut names: Vec<String> = fit
+        .left_out
+        .iter()
+        .take(NAMED)
+        .map(|(index, label)| match label {
+            Some(label) => format!("{index} ({label})"),
+            None => index.to_string(),
+        })
+        .collect();
+    if fit.left_out.len() > NAMED {
+        names.push(format!("{} more", fit.left_out.len() - NAMED));
+    }
+    let samples = if fit.left_out.len() == 1 { "sample" } else { "samples" };
+    let bold = Style::default().add_modifier(Modifier::BOLD);
+    vec![
+        Line::raw(""),
+        Line::styled(format!("{} passes its budget", c.current), bold),
+        Line::raw(format!(
+            "b: leave out {samples} {} and keep {}: {} of {} samples, {}, ETA {}, {}",
+            names.join(", "),
+            c.current,
+            fit.planned,
+            c.samples,
+            metres(fit.length_m),
+            clock(fit.eta_s),
+            fit.budget.margin()
+        )),
+    ]
 }
 
 /// The keys that answer a candidate: a much longer one is applied only with `y`.

@@ -1,7 +1,7 @@
 //! The operator's directives: taken at a tick, a pause held at rest, and a skip or replan
 //! carried out where the robot stands (the replan policy is the program's).
 
-use crate::program::{self, Outcome, Replan};
+use crate::program::{self, Outcome, Program, Replan};
 
 use super::protocol::{Directive, Event, ReplanReport};
 use super::{Runner, SampleStatus, Supervisor, Taking, Vehicle};
@@ -17,9 +17,10 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             Directive::Pause => pending.pause = true,
             Directive::Resume | Directive::Speed { .. } => {}
             // On the way to the finish there is no sample left to skip or replan.
-            Directive::Skip | Directive::Replan if self.s.cursor.on_finish => {}
+            Directive::Skip | Directive::Replan | Directive::Fit if self.s.cursor.on_finish => {}
             Directive::Skip => pending.skip = true,
             Directive::Replan => pending.replan = true,
+            Directive::Fit => pending.fit = true,
             Directive::Detach { why } => pending.detach = Some(why),
         }
     }
@@ -39,10 +40,11 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             match directive {
                 Directive::Pause | Directive::Speed { .. } => {}
                 // Nothing to skip or replan on the way to the finish: still paused.
-                Directive::Skip | Directive::Replan if self.s.cursor.on_finish => {}
+                Directive::Skip | Directive::Replan | Directive::Fit if self.s.cursor.on_finish => {
+                }
                 // Still paused while it is carried out (what the operator is shown), and held
                 // again after it.
-                Directive::Skip | Directive::Replan => {
+                Directive::Skip | Directive::Replan | Directive::Fit => {
                     self.s.op.hold_after = true;
                     self.s.op.pending.pause = false;
                     return;
@@ -71,11 +73,11 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         }
     }
 
-    /// Carries out a pending skip or replan: the robot is at rest at `State::at`.
+    /// Carries out a pending skip, replan or fit: the robot is at rest at `State::at`.
     pub(super) fn redirect(&mut self) {
-        let (skip, replan) = (self.s.op.pending.skip, self.s.op.pending.replan);
-        self.s.op.pending.skip = false;
-        self.s.op.pending.replan = false;
+        let pending = &mut self.s.op.pending;
+        let (skip, replan, fit) = (pending.skip, pending.replan, pending.fit);
+        (pending.skip, pending.replan, pending.fit) = (false, false, false);
         if skip && let Some(step) = self.s.cursor.program.steps.get(self.s.cursor.next).cloned() {
             self.finish_sample(
                 &step,
@@ -94,6 +96,8 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 "the operator asked for the next planner",
                 Some(program::next_planner(current, &self.mission.field, &self.mission.robot)),
             )
+        } else if fit {
+            ("the operator asked to keep the budget", self.s.op.planner)
         } else {
             ("the operator skipped a sample", self.s.op.planner)
         };
@@ -105,9 +109,17 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             && let Some(fewer) = program::fewer_samples(&program, program.planner, current, before)
         {
             refused = Some(format!("{fewer}; keeping {current}"));
-            program = self.sup.replan(self.mission, &Replan { planner: self.s.op.planner, ..what });
+            program = self
+                .sup
+                .replan(self.mission, &Replan { planner: self.s.op.planner, ..what.clone() });
         } else if replan {
             self.s.op.planner = asked;
+        }
+        if fit {
+            match self.leave_out_for_budget(&program, &what) {
+                Some(kept) => program = kept,
+                None => refused = Some("the plan keeps the budget; nothing left out".into()),
+            }
         }
         let replan = ReplanReport {
             reason,
@@ -123,5 +135,29 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         self.s.measure.replans += 1;
         let time_s = self.vehicle.time_s();
         self.emit(Event::Replanned { time_s, replan });
+    }
+
+    /// The rest of the run within the mission's budget ([`program::keep_budget`]): the
+    /// samples of `planned` (the rest, planned from here as `what`) that what is left of it
+    /// cannot hold are finished as skipped, and the others planned again; `None` when the
+    /// budget holds them all.
+    fn leave_out_for_budget(&mut self, planned: &Program, what: &Replan) -> Option<Program> {
+        let budget = self.mission.budget?;
+        let used = program::used_of(budget, self.vehicle.time_s(), self.s.measure.driven_m);
+        let (mission, sup) = (self.mission, &mut self.sup);
+        let (left_out, kept) =
+            program::keep_budget(mission, planned, what, used, &mut |r| sup.replan(mission, r))?;
+        let why =
+            format!("left out to keep the budget of {}", program::in_units(budget, budget.limit()));
+        for sample in left_out {
+            if let Some(step) = planned.steps.iter().find(|s| s.sample == sample).cloned() {
+                self.finish_sample(
+                    &step,
+                    SampleStatus::Skipped { why: why.clone() },
+                    Taking::default(),
+                );
+            }
+        }
+        Some(kept)
     }
 }

@@ -90,6 +90,10 @@ pub enum Directive {
     Skip,
     /// Plan the remaining samples again with the next planner, from where the robot stops.
     Replan,
+    /// Keep the mission's budget: leave out the remaining samples it cannot hold (as
+    /// `furrow check` picks them, [`crate::program::over_budget_from`]) and plan the rest
+    /// from where the robot stops.
+    Fit,
     /// Brake to rest and end the run here; its journal can resume it.
     Detach {
         why: Detach,
@@ -227,13 +231,14 @@ pub(super) struct Pending {
     pub pause: bool,
     pub skip: bool,
     pub replan: bool,
+    pub fit: bool,
     pub detach: Option<Detach>,
 }
 
 impl Pending {
     /// The current trip must end where the robot stops.
     pub fn leaves_trip(&self) -> bool {
-        self.skip || self.replan || self.detach.is_some()
+        self.skip || self.replan || self.fit || self.detach.is_some()
     }
 }
 
@@ -249,6 +254,7 @@ mod tests {
             (Directive::Speed { speed: 4.0 }, r#"{"command":"speed","speed":4.0}"#),
             (Directive::Skip, r#"{"command":"skip"}"#),
             (Directive::Replan, r#"{"command":"replan"}"#),
+            (Directive::Fit, r#"{"command":"fit"}"#),
             (Directive::Detach { why: Detach::Hangup }, r#"{"command":"detach","why":"hangup"}"#),
         ];
         for (directive, json) in all {
@@ -265,6 +271,7 @@ mod tests {
         assert!(!Pending { pause: true, ..none }.leaves_trip());
         assert!(Pending { skip: true, ..none }.leaves_trip());
         assert!(Pending { replan: true, ..none }.leaves_trip());
+        assert!(Pending { fit: true, ..none }.leaves_trip());
         assert!(Pending { detach: Some(Detach::Quit), ..none }.leaves_trip());
     }
 

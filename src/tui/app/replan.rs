@@ -118,6 +118,32 @@ impl App {
         }
     }
 
+    /// `b` with the replan box open: take the plan that keeps the budget, if it shows one.
+    pub(super) fn fit_key(&mut self, key: &str) -> Vec<RunCommand> {
+        let fit = match &self.replan {
+            ReplanStep::Shown(c) if self.overlay == Overlay::Replan => c.fit.as_ref(),
+            _ => None,
+        };
+        let Some(fit) = fit else {
+            self.ignored(key, "the replan box (p) shows no plan that keeps the budget");
+            return Vec::new();
+        };
+        let samples: Vec<String> = fit.left_out.iter().map(|(i, _)| i.to_string()).collect();
+        let how = if self.state == RunState::Paused {
+            "carried out at rest; the run stays paused until space"
+        } else {
+            "the robot stops first"
+        };
+        let text = format!("keep the budget: leave out samples {} ({how})", samples.join(", "));
+        self.note_key(key, text);
+        self.replan = ReplanStep::Applying {
+            planner: self.snapshot.planner.clone(),
+            replans: self.snapshot.replans,
+        };
+        self.overlay = Overlay::None;
+        vec![RunCommand::FitBudget]
+    }
+
     /// Esc or `n` with the replan box open: the plan in use stays.
     pub(super) fn keep_plan(&mut self, key: &str) {
         let what = match &self.replan {
