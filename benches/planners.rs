@@ -1,6 +1,6 @@
 //! One query of each planner on the paper's field (hybrid-astar also around the yard's
-//! trailer), astar on a wide field with alleys and blocks, and one forward pass of the DQN's
-//! network. Each iteration checks its result so the work cannot be optimised away.
+//! trailer), astar on a wide field with alleys and blocks, astar's fastest plans (`cost
+//! time`: building its time graph, and a query), and one forward pass of the DQN's network. Each iteration checks its result so the work cannot be optimised away.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -8,7 +8,7 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use furrow::bench::{random_queries, scaled_field};
 use furrow::field::Field;
-use furrow::planner::{Goal, Heading, LanePose, PlannerKind, Query, Shipped};
+use furrow::planner::{Cost, Goal, Heading, LanePose, PlannerKind, Query, Shipped};
 use furrow::rl::dqn::Agent;
 use furrow::rl::{CropRowEnv, EnvConfig};
 use furrow::robot::Robot;
@@ -122,5 +122,27 @@ fn random_batch(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, one_query, random_batch, hybrid, dqn_forward);
+/// `astar` with `cost time` (the time graph): built for the paper's field with the Amiga's
+/// time model, and one random query of 256 (the fastest plan's time checked).
+fn fastest(c: &mut Criterion) {
+    let field = paper_field();
+    c.bench_function("astar-fastest/paper-65/build", |b| {
+        b.iter(|| PlannerKind::Astar.build_for(black_box(&field), &Robot::AMIGA, Cost::Time))
+    });
+    let queries = random_queries(&field, 256, 7);
+    let astar = PlannerKind::Astar.build_for(&field, &Robot::AMIGA, Cost::Time);
+    let expected: Vec<f64> =
+        queries.iter().map(|q| astar.plan(q).expect("plans").length_m).collect();
+    let mut i = 0;
+    c.bench_function("astar-fastest/paper-65/random-query", |b| {
+        b.iter(|| {
+            i = (i + 1) % queries.len();
+            let plan = astar.plan(black_box(&queries[i])).expect("plans");
+            assert_eq!(plan.length_m, expected[i]);
+            plan
+        })
+    });
+}
+
+criterion_group!(benches, one_query, random_batch, fastest, hybrid, dqn_forward);
 criterion_main!(benches);
