@@ -89,7 +89,8 @@ impl Session {
             request.mission_file,
             request.mission_text,
             request.seed,
-        );
+        )
+        .planned_with(&mission.robot, journal::SIMULATOR);
         let earlier = Earlier::read(request.records.resume.as_deref(), on_robot, &header)?;
         let files = RunFiles::name(request.mission_file, &request.records);
         files.check(request.inputs, mission.field.geo().is_some(), request.force)?;
@@ -146,11 +147,14 @@ impl Prepared {
         mission: Mission,
         say: &mut dyn FnMut(&str),
     ) -> Result<Session, SessionError> {
-        let Prepared { seed, header, earlier, files, force, robot_file } = self;
+        let Prepared { seed, mut header, earlier, files, force, robot_file } = self;
         let connected = match &robot_file {
             Some(file) => Some(robot::connect(file, &mission, earlier.continued(), say)?),
             None => None,
         };
+        if let Some(c) = &connected {
+            header.vehicle = Some(c.vehicle_line.robot.clone());
+        }
         let on_robot = connected.is_some();
         let mut made = Provisional::default();
         let mut journal = files.journal(earlier, &header, &mut made, say)?;

@@ -19,6 +19,8 @@
 
 use std::f64::consts::PI;
 
+use serde::{Deserialize, Serialize};
+
 use crate::control::pid::{Pid, Stage, Switch, TURN_DONE_RPS, facing_yaw};
 use crate::control::{Command, ControlConfig, Limits, approach_speed, time_to_brake, wrap};
 use crate::field::Field;
@@ -141,22 +143,27 @@ impl TimeModel {
     }
 
     /// Seconds of the stages of a row switch, the robot starting them at rest facing
-    /// `from_yaw_rad`.
+    /// `from_yaw_rad`: the time of its [`switch_pieces`].
     pub fn switch_s(&self, switch: &Switch, from_yaw_rad: f64) -> f64 {
-        let mut yaw_rad = from_yaw_rad;
-        let mut seconds = 0.0;
-        for stage in switch.stages() {
-            match *stage {
-                Stage::Line { from, to, forward } => {
-                    seconds += self.switch_line_s((to.0 - from.0).hypot(to.1 - from.1), forward);
-                }
-                Stage::Turn { yaw_rad: to_rad } => {
-                    seconds += self.turn_s(to_rad - yaw_rad);
-                    yaw_rad = to_rad;
-                }
-            }
+        self.pieces_s(&switch_pieces(switch, from_yaw_rad))
+    }
+
+    /// Seconds of one piece of a phase.
+    pub fn piece_s(&self, piece: &Piece) -> f64 {
+        match *piece {
+            Piece::Lane { lane_m, forward } => self.lane_s(lane_m, forward),
+            Piece::Line { line_m, forward } => self.switch_line_s(line_m, forward),
+            Piece::Turn { turn_deg } => self.turn_s(turn_deg.to_radians()),
+            Piece::Dwell { .. } => self.dwell_s(),
         }
-        seconds
+    }
+
+    /// Seconds of a phase made of `pieces`, one after another from rest to rest: the one
+    /// sum every phase's estimate is ([`Phase::duration_s`](crate::program::Phase) of a
+    /// lane, a row switch and a sample alike), and what `furrow calibrate` fits the robot's
+    /// settings to.
+    pub fn pieces_s(&self, pieces: &[Piece]) -> f64 {
+        pieces.iter().map(|p| self.piece_s(p)).sum()
     }
 
     fn straight_s(&self, length_m: f64, forward: bool, kind: Straight) -> f64 {
@@ -272,6 +279,48 @@ impl TimeModel {
     fn most_periods(&self, nominal_s: f64) -> usize {
         ((5.0 * nominal_s + 120.0) / self.control.dt_s).min(1e7) as usize
     }
+}
+
+/// One piece of a phase as the time model times it, from rest to rest, as a run's journal
+/// keeps it (`{"lane_m":12.3,"forward":true}`, `{"turn_deg":90}`): a lane followed by MPC, a
+/// straight line of a row switch, a turn in place (either way), or a sample's dwell. A
+/// dwell's time is the model's robot's ([`TimeModel::dwell_s`]); `dwell_s` is the dwell the
+/// run planned with, kept for the reader.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Piece {
+    Lane { lane_m: f64, forward: bool },
+    Line { line_m: f64, forward: bool },
+    Turn { turn_deg: f64 },
+    Dwell { dwell_s: f64 },
+}
+
+impl Piece {
+    /// Whether the piece drives in reverse.
+    pub fn reversing(&self) -> bool {
+        matches!(*self, Piece::Lane { forward: false, .. } | Piece::Line { forward: false, .. })
+    }
+}
+
+/// The pieces of a row switch's stages, the robot starting them at rest facing
+/// `from_yaw_rad`: each line's length, and each turn from the yaw before it to its own
+/// (wrapped: the way the heading PID turns).
+pub fn switch_pieces(switch: &Switch, from_yaw_rad: f64) -> Vec<Piece> {
+    let mut yaw_rad = from_yaw_rad;
+    let mut pieces = Vec::new();
+    for stage in switch.stages() {
+        match *stage {
+            Stage::Line { from, to, forward } => {
+                let line_m = (to.0 - from.0).hypot(to.1 - from.1);
+                pieces.push(Piece::Line { line_m, forward });
+            }
+            Stage::Turn { yaw_rad: to_rad } => {
+                pieces.push(Piece::Turn { turn_deg: wrap(to_rad - yaw_rad).to_degrees() });
+                yaw_rad = to_rad;
+            }
+        }
+    }
+    pieces
 }
 
 /// `command` within the limits from `previous`, for a line driven facing its way (speeds of

@@ -14,6 +14,7 @@ mod format;
 mod gis;
 mod gis_crs;
 mod hostile_input;
+mod journal_pieces;
 mod learning;
 mod missions;
 mod obstacles;

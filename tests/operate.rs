@@ -251,7 +251,7 @@ fn detaching_ends_the_run_at_rest() {
 
 /// A live run of the demo mission as fast as possible, journaled at `journal`, with
 /// `answer` turning the run's updates into commands (taken at the run's next tick).
-fn live(
+pub(crate) fn live(
     journal: Journal,
     answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
 ) -> (Report, Vec<Update>) {
@@ -293,7 +293,7 @@ fn live_at(
 
 /// Operator commands answering the run: pause and resume after sample 1, skip on the way to
 /// sample 3, and (when `leave`) pause and detach on the way to sample 4.
-fn operator(leave: bool) -> impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static {
+pub(crate) fn operator(leave: bool) -> impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static {
     // Each pause is answered once, at the first snapshot that shows the run paused.
     let (mut pauses, mut answered) = (0, 0);
     move |update| match update {
@@ -325,7 +325,7 @@ pub(crate) fn header() -> Header {
     Header { started_utc, ..Header::new("demo", path, &text, 1) }
 }
 
-fn lines(path: &Path) -> Vec<String> {
+pub(crate) fn lines(path: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).expect("journal");
     text.lines().filter(|l| !l.contains("\"command\":\"detach\"")).map(String::from).collect()
 }

@@ -15,7 +15,7 @@ use furrow::planner::{Cost, Heading, LanePose, PlannerKind};
 use furrow::program::{Outcome, Phase, Program, compile};
 use furrow::robot::Robot;
 use furrow::sim::{Noise, Report, SimConfig, simulate};
-use furrow::timing::ESTIMATE_TOLERANCE;
+use furrow::timing::{ESTIMATE_TOLERANCE, Piece, TimeModel};
 use proptest::prelude::*;
 
 use crate::properties::fields_with_alleys;
@@ -69,6 +69,7 @@ fn every_bundled_missions_estimate_is_within_3_percent_of_its_simulated_run() {
         let report = simulate(&mission, &program, &SimConfig::default(), |_| {});
         let (share, wrong) = misses(&program, &report);
         table.push(format!("{}: {:+.2} %", path.display(), 100.0 * share));
+        journaled_pieces_are_the_estimate(&mission.robot, &program, &report);
         assert!(
             share.abs() <= ESTIMATE_TOLERANCE && wrong.is_empty(),
             "{}: estimate {:.1} s, simulated {:.1} s ({:+.2} %)\n{}",
@@ -80,6 +81,24 @@ fn every_bundled_missions_estimate_is_within_3_percent_of_its_simulated_run() {
         );
     }
     assert!(table.len() >= 6, "{table:?}");
+}
+
+/// What a run journals of each phase is what the program estimated: its `planned_s` is
+/// the phase's `duration_s`, and the time model's time of its journaled pieces (as the
+/// journal holds them, through JSON) is that again, so `furrow calibrate` fits the very sum
+/// the estimate is. A clean run interrupts nothing.
+fn journaled_pieces_are_the_estimate(robot: &Robot, program: &Program, report: &Report) {
+    let model = TimeModel::of(robot);
+    let planned = phases(program);
+    assert_eq!(planned.len(), report.phases.len());
+    for (phase, run) in planned.iter().zip(&report.phases) {
+        assert_eq!(run.planned_s, phase.duration_s(), "{}", run.words);
+        assert!(!run.pieces.is_empty() && !run.interrupted, "{}: {:?}", run.words, run.pieces);
+        let text = serde_json::to_string(&run.pieces).expect("pieces are JSON");
+        let pieces: Vec<Piece> = serde_json::from_str(&text).expect("and read back");
+        let model_s = model.pieces_s(&pieces);
+        assert!((model_s - run.planned_s).abs() < 1e-9, "{}: {text}: {model_s} s", run.words);
+    }
 }
 
 /// A robot within the settings' ranges an Amiga-class robot has in the field: speeds of

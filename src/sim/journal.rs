@@ -25,7 +25,7 @@ mod robot;
 pub use robot::{Alignment, Continued, VehicleLine};
 
 /// The first line of a journal: what run it belongs to.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Header {
     pub kind: String,
     pub version: u32,
@@ -38,6 +38,54 @@ pub struct Header {
     /// here. Not part of what makes a run the same (journals from before have none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub started_utc: Option<String>,
+    /// The robot's timing settings the run planned with (journals from before `furrow
+    /// calibrate` have none). Not part of what makes a run the same: the mission's hash is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<Timing>,
+    /// What drove the run: [`SIMULATOR`], or the real robot's name (its robot file's
+    /// `name`). Journals from before `furrow calibrate` have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<String>,
+}
+
+/// What a journal's header names as the vehicle of a simulated run.
+pub const SIMULATOR: &str = "simulator";
+
+/// A robot's settings the time model reads, as a journal's header and a robot file's
+/// `timing:` section hold them (the mission's `robot:` keys).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    pub speed_mps: f64,
+    pub reverse_speed_mps: f64,
+    pub accel_mps2: f64,
+    pub yaw_rate_dps: f64,
+    pub dwell_s: f64,
+}
+
+impl Timing {
+    /// The timing settings of `robot`.
+    pub fn of(robot: &crate::robot::Robot) -> Timing {
+        Timing {
+            speed_mps: robot.speed_mps,
+            reverse_speed_mps: robot.reverse_speed_mps,
+            accel_mps2: robot.accel_mps2,
+            yaw_rate_dps: robot.yaw_rate_dps,
+            dwell_s: robot.dwell_s,
+        }
+    }
+
+    /// `robot` with these settings.
+    pub fn on(&self, robot: &crate::robot::Robot) -> crate::robot::Robot {
+        crate::robot::Robot {
+            speed_mps: self.speed_mps,
+            reverse_speed_mps: self.reverse_speed_mps,
+            accel_mps2: self.accel_mps2,
+            yaw_rate_dps: self.yaw_rate_dps,
+            dwell_s: self.dwell_s,
+            ..*robot
+        }
+    }
 }
 
 impl Header {
@@ -52,7 +100,15 @@ impl Header {
             mission_sha256: format!("{:x}", Sha256::digest(text.as_bytes())),
             seed,
             started_utc: Some(super::clock::now_utc()),
+            timing: None,
+            vehicle: None,
         }
+    }
+
+    /// This header, saying the run planned with `robot`'s timing and was driven by
+    /// `vehicle` ([`SIMULATOR`] or the real robot's name).
+    pub fn planned_with(self, robot: &crate::robot::Robot, vehicle: &str) -> Header {
+        Header { timing: Some(Timing::of(robot)), vehicle: Some(vehicle.to_string()), ..self }
     }
 
     /// Whether a journal with this header records the run `other` describes: the same
@@ -180,6 +236,35 @@ pub fn line(event: &Event) -> String {
         }
     };
     serde_json::to_string(&line).unwrap_or_default()
+}
+
+/// What a phase line holds that an older furrow's did not: a replay of a journal of before
+/// these matches its lines without them.
+const NEWER_PHASE_KEYS: [&str; 3] = ["planned_s", "pieces", "interrupted"];
+
+/// Whether the journal's line `expected` is the replayed line `replayed`: the same text, or
+/// a phase line of an older furrow (without what newer ones add, [`NEWER_PHASE_KEYS`]) that
+/// says all the replayed one says of the rest.
+fn same_line(expected: &str, replayed: &str) -> bool {
+    if expected == replayed {
+        return true;
+    }
+    if !expected.starts_with("{\"kind\":\"phase\"") {
+        return false;
+    }
+    let (Ok(serde_json::Value::Object(old)), Ok(serde_json::Value::Object(mut new))) = (
+        serde_json::from_str::<serde_json::Value>(expected),
+        serde_json::from_str::<serde_json::Value>(replayed),
+    ) else {
+        return false;
+    };
+    if NEWER_PHASE_KEYS.iter().any(|k| old.contains_key(*k)) {
+        return false;
+    }
+    for key in NEWER_PHASE_KEYS {
+        new.remove(key);
+    }
+    old == new
 }
 
 /// The operator line a journal line holds, if it is one.
@@ -428,7 +513,7 @@ impl Journal {
             self.next_line += 1;
         }
         if let Some(expected) = self.expected.pop_front() {
-            if expected != text {
+            if !same_line(&expected, &text) {
                 self.diverged = Some(self.next_line);
             } else {
                 self.log_sample(event)?;

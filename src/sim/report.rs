@@ -6,6 +6,7 @@ use std::fmt::Write;
 use serde::{Deserialize, Serialize};
 
 use super::{Directive, Event};
+use crate::timing::Piece;
 use crate::units::{duration, metres};
 
 /// Everything a run measured.
@@ -82,6 +83,17 @@ pub struct PhaseReport {
     pub end_lateral_m: f64,
     /// Heading error against the phase's heading, at its end.
     pub end_heading_deg: f64,
+    /// The program's estimate of the phase ([`crate::program::Phase::duration_s`]). Journals
+    /// of furrow before `furrow calibrate` have none.
+    pub planned_s: f64,
+    /// The phase as the time model times it, as it was driven: `planned_s` is the model's
+    /// time of these ([`crate::timing::TimeModel::pieces_s`]).
+    pub pieces: Vec<Piece>,
+    /// The phase's time holds more than driving it: an operator's directive or a fault came
+    /// during it (a pause, a skip, a replan, leaving the run), or its sample was tried again.
+    /// A fit of the time model leaves it out.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub interrupted: bool,
 }
 
 /// Where and why something went wrong.

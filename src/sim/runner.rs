@@ -171,6 +171,9 @@ struct Operator {
     /// A skip or replan was asked while paused: once it is carried out, the run holds
     /// again (only a resume drives on).
     hold_after: bool,
+    /// Directives (other than a new pace) and faults so far: a phase during which this
+    /// grows was interrupted, its time more than its drive.
+    disturbances: u64,
 }
 
 impl State {
@@ -346,6 +349,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             None => None,
         };
         let Some(why) = fault else { return false };
+        self.s.op.disturbances += 1;
         if self.s.op.fault.is_none() {
             self.s.op.fault = Some(why.clone());
             let (tick, time_s) = (self.s.cursor.tick, self.vehicle.time_s());

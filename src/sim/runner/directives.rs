@@ -12,6 +12,10 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         let time_s = self.vehicle.time_s();
         let held = self.s.op.paused;
         self.emit(Event::Operator { tick: self.s.cursor.tick, time_s, held, directive });
+        // A new pace changes no time of the run's own; anything else may stop or redirect it.
+        if !matches!(directive, Directive::Speed { .. }) {
+            self.s.op.disturbances += 1;
+        }
         let pending = &mut self.s.op.pending;
         match directive {
             Directive::Pause => pending.pause = true,

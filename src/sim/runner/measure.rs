@@ -4,6 +4,7 @@
 
 use super::super::report::{Failure, PhaseReport, SampleReport, SampleStatus, Totals};
 use crate::robot::FieldPose;
+use crate::timing::Piece;
 
 /// The first problem of a phase: the row whose plants were touched (if that was it), why,
 /// and when and where it happened.
@@ -25,6 +26,10 @@ pub(super) struct PhaseStats {
     max_heading_rad: f64,
     min_clearance_m: Option<f64>,
     problem: Option<Problem>,
+    /// The phase as the time model times it, as driven.
+    pub pieces: Vec<Piece>,
+    /// Its time holds more than the drive (see [`PhaseReport::interrupted`]).
+    pub interrupted: bool,
 }
 
 impl PhaseStats {
@@ -80,6 +85,9 @@ impl PhaseStats {
             min_clearance_m: self.min_clearance_m,
             end_lateral_m,
             end_heading_deg: end_heading_rad.to_degrees(),
+            planned_s: phase.planned_s,
+            pieces: self.pieces.clone(),
+            interrupted: self.interrupted,
         }
     }
 }
@@ -92,6 +100,7 @@ pub(super) struct PhaseHead {
     pub controller: &'static str,
     pub words: String,
     pub planned_m: f64,
+    pub planned_s: f64,
 }
 
 /// Measurements of the whole run, and what it reports phase by phase.
@@ -216,6 +225,7 @@ mod tests {
             controller: "MPC",
             words: "drove lane 3 to 12.0 m".into(),
             planned_m: 12.0,
+            planned_s: 16.2,
         };
         let r = stats.report(head.clone(), 14.0, 0.004, 0.0);
         assert_eq!(

@@ -13,7 +13,7 @@ use super::measure::{PhaseStats, Problem};
 use super::watch::Following;
 use super::{Event, Runner, Supervisor, Vehicle};
 use crate::sim::SampleSite;
-use crate::timing::row_switch;
+use crate::timing::{row_switch, switch_pieces};
 
 impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
     /// Lateral distance from the lane a phase ends in.
@@ -113,6 +113,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         let (field, robot) = (&self.mission.field, &self.mission.robot);
         let ways = (self.s.drive.facing_up, up);
         let mut switch = row_switch(&c, field, robot, crossing_y_m, lanes, ways, &corners);
+        stats.pieces = switch_pieces(&switch, facing_yaw(self.s.drive.facing_up));
         let budget = self.step_budget(switch.lines_m() + 10.0);
         for _ in 0..budget {
             let est = self.estimate();

@@ -9,6 +9,7 @@ use crate::planner::{Heading, LanePose};
 use crate::program::{self, Direction, Phase, Trip};
 use crate::robot::FieldPose;
 use crate::sim::report::{Failure, SampleStatus};
+use crate::timing::Piece;
 
 pub(super) enum TripEnd {
     Done(Done),
@@ -43,8 +44,10 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             self.s.cursor.phase = Some(n);
             self.s.cursor.phase_driven_m = 0.0;
             let started_s = self.vehicle.time_s();
+            let disturbances = self.s.op.disturbances;
             let mut stats = PhaseStats::default();
             let status = self.drive_phase(sample, trip, phase, &mut stats, &mut progress);
+            stats.interrupted |= self.s.op.disturbances != disturbances;
             let name = format!("phase {} ({})", n + 1, phase_name(phase));
             if let Some(problem) = stats.take_problem()
                 && progress.first_problem.is_none()
@@ -91,6 +94,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
         match phase {
             Phase::FollowLane { lane, to_y_m, heading, direction, .. } => {
                 let (up, forward) = (*heading == Heading::Up, *direction == Direction::Forward);
+                stats.pieces = vec![Piece::Lane { lane_m: phase.length_m(), forward }];
                 self.follow_lane(*lane, *to_y_m, up, forward, stats);
                 None
             }
@@ -103,7 +107,10 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
                 let index = sample.unwrap_or(0);
                 let (row, y_m, dwell_s, label) = (*row, *y_m, *dwell_s, label.as_deref());
                 let at = SampleAt { index, label, row, y_m, dwell_s };
+                stats.pieces = vec![Piece::Dwell { dwell_s }];
                 let (result, attempts) = self.sample(trip, at, stats);
+                // Tried again: the drives back and the dwells before are in its time.
+                stats.interrupted |= attempts > 1;
                 progress.taking.attempts = attempts;
                 progress.taking.stop_in_field = Some(self.vehicle.true_pose());
                 // A detach at the sample is no failure of the sample's.
@@ -129,6 +136,7 @@ impl<V: Vehicle + ?Sized, S: Supervisor> Runner<'_, V, S> {
             controller: phase.controller(),
             words: program::text::phase_done(phase),
             planned_m: phase.length_m(),
+            planned_s: phase.duration_s(),
         };
         let time_s = self.vehicle.time_s() - started_s;
         let (lateral_m, heading_rad) = (self.lateral_error(phase, end), self.heading_error(end));
