@@ -24,6 +24,7 @@ macro_rules! err_text {
 }
 
 pub mod bench;
+pub mod calibrate;
 pub mod check;
 mod common;
 pub mod convert;
@@ -123,6 +124,14 @@ pub enum Command {
         after_help = "Exit codes:\n  0  written\n  1  the journal, its telemetry or its mission cannot be read\n  4  the output could not be written (it exists: --force replaces it)\n  64 bad command line"
     )]
     Export(export::ExportArgs),
+    /// Fit the robot's timing settings (speed, reverse speed, acceleration, yaw rate,
+    /// dwell) to what its journaled runs took; print them before and after with their
+    /// spreads, the estimate's error before and after, and a `robot:` block for a mission;
+    /// --write puts them in a robot file's `timing:` section.
+    #[command(
+        after_help = "Exit codes:\n  0  fitted\n  1  a journal cannot be read or used (another furrow's, another robot's, too few clean phases), or the mission has errors\n  4  the robot file could not be written\n  64 bad command line"
+    )]
+    Calibrate(calibrate::CalibrateArgs),
     /// Print a mission in the other syntax.
     #[command(after_help = EXIT_CODES)]
     Convert(convert::ConvertArgs),

@@ -37,6 +37,7 @@
 pub mod amiga;
 pub mod batch;
 pub mod bench;
+pub mod calibrate;
 pub mod cli;
 pub mod control;
 pub mod field;

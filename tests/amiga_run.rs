@@ -20,7 +20,7 @@ const MISSION: &str = "mission \"two\" on field \"demo-8\"\nrobot dwell 0.2 s\ns
 
 /// A fake Amiga standing at the mission's start, in a world frame offset and turned from
 /// the field's (the start calibration ties them).
-fn fake_at_start() -> (FakeAmiga, FieldPose) {
+pub(crate) fn fake_at_start() -> (FakeAmiga, FieldPose) {
     let start_in_world = FieldPose { x_m: -41.0, y_m: 7.5, yaw_rad: 2.0 };
     let limits = Limits::of(&furrow::robot::Robot::AMIGA);
     // The filter's output, not raw GPS: a centimetre of noise (RTK, filtered).
@@ -33,7 +33,7 @@ fn fake_at_start() -> (FakeAmiga, FieldPose) {
 
 /// A mission, a robot file for `fake` and a sample script (appending its arguments to
 /// `samples.txt`) in a fresh directory.
-fn setup(fake: &FakeAmiga) -> (tempfile::TempDir, PathBuf, PathBuf) {
+pub(crate) fn setup(fake: &FakeAmiga) -> (tempfile::TempDir, PathBuf, PathBuf) {
     let port: u16 =
         fake.endpoint().rsplit(':').next().and_then(|p| p.parse().ok()).expect("a port");
     setup_ports(port, port)

@@ -42,6 +42,7 @@ const MAY_IMPORT: &[(&str, &[&str])] = &[
             "units", "files",
         ],
     ),
+    ("calibrate", &["robot", "timing", "sim", "lines"]),
     ("amiga", &["field", "robot", "control", "sim", "suggest"]),
     ("records", &["field", "mission", "program", "gis", "sim", "lines", "units"]),
     ("live", &["field", "robot", "control", "planner", "mission", "program", "sim", "units"]),

@@ -6,6 +6,7 @@ mod amiga_gps;
 mod amiga_run;
 mod architecture;
 mod batch;
+mod calibrate;
 mod cli;
 mod fastest;
 mod fields;

@@ -19,6 +19,9 @@
 //!   antenna: { forward_m: 0.0, left_m: 0.0 }   # the antenna on the robot, as measured
 //!   max_sigma_m: 0.03        # optional: these are the defaults
 //!   max_start_offset_m: 0.3
+//! timing:                  # optional: the robot's own timing, as `furrow calibrate --write`
+//!   speed_mps: 0.93        # fits it; a run on this robot plans, estimates and drives with
+//!   accel_mps2: 0.42       # these instead of the mission's, and says so (`timing.rs`)
 //! ```
 
 use std::net::{IpAddr, Ipv6Addr, SocketAddr, ToSocketAddrs};
@@ -34,6 +37,9 @@ use super::vehicle::Gate;
 use crate::field::limits::{code_point, unprintable};
 use crate::suggest::did_you_mean;
 
+mod timing;
+pub use timing::{RobotTiming, TIMING_KEYS, with_timing_section};
+
 /// A robot file, read and checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotFile {
@@ -47,6 +53,9 @@ pub struct RobotFile {
     pub sampler: Option<Sampler>,
     /// The GPS, for a geo-referenced field's alignment; `None`: the start-pose calibration.
     pub gps: Option<GpsConfig>,
+    /// The robot's own timing settings (`timing:`), replacing the mission's; none: the
+    /// mission's.
+    pub timing: RobotTiming,
 }
 
 /// The robot file's `gps` section.
@@ -77,6 +86,8 @@ struct Raw {
     sample: Option<RawSample>,
     #[serde(default)]
     gps: Option<RawGps>,
+    #[serde(default)]
+    timing: Option<timing::RawTiming>,
 }
 
 #[derive(Deserialize)]
@@ -220,7 +231,8 @@ impl RobotFile {
                 Some(Sampler::new(program, args, Duration::from_secs_f64(s.timeout_s))?)
             }
         };
-        Ok(RobotFile { name, host, endpoints, gate, sampler, gps })
+        let timing = raw.timing.as_ref().map(timing::checked).transpose()?.unwrap_or_default();
+        Ok(RobotFile { name, host, endpoints, gate, sampler, gps, timing })
     }
 
     /// The addresses of the robot's host, by the system's resolver (`/etc/hosts`, DNS): a
@@ -280,8 +292,9 @@ fn gps_config(raw: &RawGps) -> Result<GpsConfig, String> {
 }
 
 /// The keys of each section of a robot file, for did-you-mean.
-const KEYS: [&[&str]; 6] = [
-    &["name", "amiga", "localisation", "sample", "gps"],
+const KEYS: [&[&str]; 7] = [
+    &["name", "amiga", "localisation", "sample", "gps", "timing"],
+    &TIMING_KEYS,
     &["host", "canbus_port", "filter_port"],
     &["max_sigma_m", "max_estimate_age_s"],
     &["command", "timeout_s"],

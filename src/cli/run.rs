@@ -6,12 +6,17 @@ use std::io::{self, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use super::CliError;
+use super::calibrate::tidy;
 use super::common::{
     Force, compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
 };
-use crate::mission::Severity;
+use crate::amiga::config::RobotFile;
+use crate::calibrate::Setting;
+use crate::mission::raw::RobotKey;
+use crate::mission::{Mission, Severity};
 use crate::session::{RecordPaths, Records, RunRequest, Session, SessionError};
 use crate::sim::Detach;
+use crate::sim::journal::Timing;
 use crate::tui::headless;
 use crate::tui::term::{UiOptions, UiOutcome};
 
@@ -155,7 +160,16 @@ fn start(
     if !valid {
         return Err(CliError::Usage("--speed must be 0 or more and --fps more than 0".into()));
     }
-    let (checked, mission, program) = compile_file(path)?;
+    let (checked, mut mission, mut program) = compile_file(path)?;
+    if let Some(file) = robot_file {
+        let notes = with_robot_timing(&mut mission, file)?;
+        if !notes.is_empty() {
+            program = crate::program::compile(&mission);
+        }
+        for note in notes {
+            say(&format!("note: {note}"));
+        }
+    }
     // The field file is an input too; known once the mission is checked, before the run.
     let inputs = inputs_of(path, &checked);
     let extra = program_diagnostics(&mission, &program, &checked.map);
@@ -190,6 +204,42 @@ fn start(
     };
     let ended = Ended { paths, elapsed_s: started.elapsed().as_secs_f64() };
     conclude(outcome, &ended, path, &inputs, how.force, robot_file)
+}
+
+/// `mission` with the timing settings of the robot file at `robot_file` (its `timing:`
+/// section, as `furrow calibrate --write` fits them) in place of the mission's: the run
+/// plans, estimates and drives with them. A note for each setting replaced, naming the file.
+/// A setting outside the range a mission may give it is refused.
+fn with_robot_timing(mission: &mut Mission, robot_file: &Path) -> Result<Vec<String>, CliError> {
+    let file = RobotFile::load(robot_file).map_err(|e| CliError::Run(e.to_string()))?;
+    let mut timing = Timing::of(&mission.robot);
+    let mut notes = Vec::new();
+    for (key, value) in file.timing.settings {
+        let Some(setting) = Setting::ALL.into_iter().find(|s| s.key() == key) else { continue };
+        let Some(robot_key) = RobotKey::ALL.into_iter().find(|k| k.yaml_key() == key) else {
+            continue;
+        };
+        let (range, why) = robot_key.range();
+        if !range.contains(&value) {
+            return Err(CliError::Run(format!(
+                "{}: timing.{key} is {value}; {why} (fit it again with furrow calibrate, or remove it)",
+                robot_file.display()
+            )));
+        }
+        let (before, unit) = (setting.get(&timing), setting.unit());
+        if before != value {
+            setting.set(&mut timing, value);
+            notes.push(format!(
+                "robot file {} sets {} {} {unit} (the mission says {} {unit})",
+                robot_file.display(),
+                setting.name(),
+                tidy(value),
+                tidy(before)
+            ));
+        }
+    }
+    mission.robot = timing.on(&mission.robot);
+    Ok(notes)
 }
 
 /// A run that could not be made, as the CLI reports it (the exit code of its kind).

@@ -51,7 +51,7 @@ pub fn connect(
     continued: Option<&Continued>,
     say: &mut dyn FnMut(&str),
 ) -> Result<Connected, SessionError> {
-    let RobotFile { name, host, endpoints, gate, sampler, gps } = checked(robot_file)?;
+    let RobotFile { name, host, endpoints, gate, sampler, gps, .. } = checked(robot_file)?;
     let (link, in_world) = link_up(robot_file, &name, &host, endpoints, &gate, say)?;
     let gps = gps_for(mission, gps, robot_file, say);
     let start_limit_m = gps.as_ref().map_or(f64::INFINITY, |(_, c)| c.max_start_offset_m);
