@@ -30,3 +30,12 @@ localisation:
 #   antenna: { forward_m: 0.0, left_m: 0.0 }
 #   max_sigma_m: 0.03
 #   max_start_offset_m: 0.3
+# The robot's own timing, as `furrow calibrate JOURNAL... --write robots/amiga.yaml` fits it
+# from this robot's journals (the section is replaced or appended; the rest of this file is
+# kept as written). A run with --vehicle on this file plans, estimates and drives with these
+# instead of the mission's settings, and says so for each one it replaces. Any of the keys
+# speed_mps, reverse_speed_mps, accel_mps2, yaw_rate_dps, dwell_s; without the section the
+# mission's settings are used.
+# timing:
+#   speed_mps: 0.93
+#   accel_mps2: 0.42
