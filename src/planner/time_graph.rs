@@ -83,6 +83,10 @@ struct Costs {
     exit_reverse: f64,
     /// Headland lines of this many lanes or more are at their cruise.
     cruise_lanes: u32,
+    /// A headland line from rest to rest of k lanes, for k from 1 to `cruise_lanes` (at
+    /// `[k - 1]`): worked out once, since a short line's time is simulated tick by tick and
+    /// a search asks for them at every node it leaves the rows from.
+    headland: Vec<f64>,
     /// A lane's width more of a cruising headland line.
     lane_on: f64,
 }
@@ -109,6 +113,7 @@ impl Costs {
                 exit_forward: 0.0,
                 exit_reverse: 0.0,
                 cruise_lanes: 1,
+                headland: vec![spacing_m],
                 lane_on: spacing_m,
             },
             Metric::Time(model) => {
@@ -117,12 +122,16 @@ impl Costs {
                 // speed ([`TimeModel::cruise_m`]).
                 let cruise_lanes = (model.cruise_m(true) / spacing_m).ceil().clamp(1.0, 1e4) as u32;
                 let lane_on = spacing_m / model.robot().speed_mps;
+                let headland = (1..=cruise_lanes)
+                    .map(|k| model.switch_line_s(f64::from(k) * spacing_m, true))
+                    .collect();
                 Costs {
                     turn_90: model.turn_90_s(),
                     turn_180: model.turn_180_s(),
                     exit_forward: model.switch_line_s(exit_m, true),
                     exit_reverse: model.switch_line_s(exit_m, false),
                     cruise_lanes,
+                    headland,
                     lane_on,
                     metric,
                 }
@@ -138,12 +147,9 @@ impl Costs {
         }
     }
 
-    /// A row switch's line along the crossing, `length_m` forward.
-    fn headland(&self, length_m: f64) -> f64 {
-        match &self.metric {
-            Metric::Length => length_m.abs(),
-            Metric::Time(model) => model.switch_line_s(length_m, true),
-        }
+    /// A row switch's line along the crossing, `lanes` lanes forward (1 to `cruise_lanes`).
+    fn headland(&self, lanes: u32) -> f64 {
+        self.headland[lanes as usize - 1]
     }
 }
 
@@ -261,7 +267,7 @@ impl TimeGraph {
                     if !self.headlands.can_switch(f, y_m, lane, b) {
                         break;
                     }
-                    let cost = c.headland(f64::from(k) * f.row_spacing_m());
+                    let cost = c.headland(k);
                     let to = if k < c.cruise_lanes {
                         Node::In { lane: b, level }
                     } else {
