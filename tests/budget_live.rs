@@ -233,3 +233,21 @@ fn a_fit_when_the_plan_keeps_the_budget_leaves_nothing_out() {
         "{replanned:?}"
     );
 }
+
+#[test]
+fn headless_the_input_line_fit_keeps_the_budget() {
+    // `fit` on standard input is the UI's `b`: journaled, carried out where the robot stops
+    // (here nothing is left out: the demo keeps 10 min).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string("missions/demo.mission").expect("demo");
+    let path = dir.path().join("demo.mission");
+    std::fs::write(&path, format!("{text}budget 10 min\n")).expect("written");
+    let file = path.to_str().expect("utf-8");
+    let out = crate::support::furrow(&["run", file, "--headless", "--speed", "50"], "fit\n");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("operator: leave out what the budget cannot hold"), "{stdout}");
+    assert!(stdout.contains("; the plan keeps the budget; nothing left out"), "{stdout}");
+    let journal = std::fs::read_to_string(dir.path().join("runs/demo.journal.jsonl"));
+    assert!(journal.expect("journal").contains("\"command\":\"fit\""));
+}
