@@ -3,16 +3,14 @@
 //! the replan box and taken (`b`, `fit` headless) as one journaled directive that a resume
 //! replays.
 
-use std::path::Path;
-use std::sync::{Arc, Mutex, mpsc};
-
-use furrow::live::{AfterReplay, Candidate, Drive, LiveOptions, LiveRun, RunCommand, Update};
+use furrow::live::{Candidate, RunCommand, Update};
 use furrow::mission::{Budget, Mission};
 use furrow::program;
-use furrow::sim::journal::{Header, Journal};
-use furrow::sim::{Report, SampleStatus, SimConfig};
+use furrow::sim::journal::Journal;
+use furrow::sim::{Report, SampleStatus};
 use furrow::timing::ESTIMATE_TOLERANCE;
 
+use crate::operate::header;
 use crate::support::mission;
 
 /// The demo mission with a time budget of `budget_s`.
@@ -20,44 +18,13 @@ fn demo(budget_s: f64) -> Mission {
     Mission { budget: Some(Budget::DurationS(budget_s)), ..mission("missions/demo.mission") }
 }
 
-fn header() -> Header {
-    let path = Path::new("missions/demo.mission");
-    let text = std::fs::read_to_string(path).expect("mission text");
-    Header {
-        started_utc: Some("2026-06-01T12:00:00Z".into()),
-        ..Header::new("demo", path, &text, 1)
-    }
-}
-
-/// A live run of `m` as fast as it goes, journaled at `journal`, `answer` turning updates
-/// into commands (taken at the run's next tick).
+/// A live run of `m` as fast as it goes (see [`crate::operate::live_with`]).
 fn live(
     m: Mission,
     journal: Journal,
-    mut answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
+    answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
 ) -> (Report, Vec<Update>) {
-    let (tx, rx) = mpsc::channel();
-    let updates = Arc::new(Mutex::new(Vec::new()));
-    let (seen, commands) = (updates.clone(), tx.clone());
-    let watch = move |update: Update| {
-        for command in answer(&update) {
-            let _ = commands.send(command);
-        }
-        seen.lock().expect("updates").push(update);
-    };
-    let options = LiveOptions { speed: 0.0, fps: 10.0, after_replay: AfterReplay::Go };
-    let run = LiveRun::start(
-        (tx, rx),
-        m,
-        SimConfig::default(),
-        journal,
-        options,
-        Drive::Simulator,
-        watch,
-    );
-    let report = run.join().expect("the run ends");
-    let updates = updates.lock().expect("updates").clone();
-    (report, updates)
+    crate::operate::live_with(m, 10.0, journal, answer)
 }
 
 /// Seconds in a duration as furrow writes it: `5 min 37 s`, `1 h 02 min`, `40 s`.
@@ -206,11 +173,8 @@ fn a_run_over_its_budget_says_so_at_once_and_the_plan_that_keeps_it_is_shown_and
     let (journal, _) = Journal::resume(&path("left.jsonl"), &header()).expect("resumes");
     let (resumed, _) = live(demo(budget_s), journal, |_| Vec::new());
     assert_eq!(resumed, report);
-    let lines = |name: &str| -> Vec<String> {
-        let text = std::fs::read_to_string(path(name)).expect("journal");
-        text.lines().filter(|l| !l.contains("\"command\":\"detach\"")).map(String::from).collect()
-    };
-    assert_eq!(lines("left.jsonl"), lines("kept.jsonl"));
+    let journal_lines = crate::operate::lines;
+    assert_eq!(journal_lines(&path("left.jsonl")), journal_lines(&path("kept.jsonl")));
 }
 
 #[test]

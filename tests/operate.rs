@@ -264,7 +264,17 @@ fn live_at(
     journal: Journal,
     answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
 ) -> (Report, Vec<Update>) {
-    let m = mission("missions/demo.mission");
+    live_with(mission("missions/demo.mission"), fps, journal, answer)
+}
+
+/// A live run of `m` as fast as possible, with `fps` snapshots a second at most, journaled
+/// at `journal`, `answer` turning the run's updates into commands.
+pub(crate) fn live_with(
+    m: Mission,
+    fps: f64,
+    journal: Journal,
+    answer: impl FnMut(&Update) -> Vec<RunCommand> + Send + 'static,
+) -> (Report, Vec<Update>) {
     let (tx, rx) = mpsc::channel();
     let updates = Arc::new(Mutex::new(Vec::new()));
     let seen = updates.clone();

@@ -12,7 +12,7 @@ use serde::Deserialize;
 
 use super::Observed;
 use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
-use crate::sim::journal::{Header, SIMULATOR, Timing, VehicleLine};
+use crate::sim::journal::{Header, SIMULATOR, Timing, VehicleLine, is_vehicle};
 use crate::timing::Piece;
 
 /// What a fit reads of one journal.
@@ -102,23 +102,7 @@ pub fn read_journal(path: &Path) -> Result<Journaled, CalibrateError> {
             RawLine::TooLong => return Err(bad("is longer than 1 MiB".into())),
         };
         let text = String::from_utf8(bytes).map_err(|_| bad("is not UTF-8 text".into()))?;
-        if text.starts_with("{\"kind\":\"vehicle\"") {
-            let v: VehicleLine =
-                serde_json::from_str(&text).map_err(|_| bad("is not a vehicle line".into()))?;
-            robot_line.get_or_insert(v.robot);
-        } else if text.starts_with("{\"kind\":\"phase\"") {
-            let phase: PhaseLine = serde_json::from_str(&text)
-                .map_err(|e| bad(format!("is not a phase line: {e}")))?;
-            let Some(pieces) = phase.pieces else {
-                return Err(CalibrateError::NoPieces { path: shown.clone() });
-            };
-            check_phase(phase.time_s, &pieces).map_err(bad)?;
-            if phase.interrupted {
-                journaled.interrupted += 1;
-            } else {
-                journaled.phases.push(Observed { pieces, time_s: phase.time_s });
-            }
-        }
+        journaled.take(&text, &mut robot_line, &shown).map_err(|e| e.or_bad(bad))?;
     }
     // A real robot's journal names it in its vehicle line (and, from this furrow on, in its
     // header too).
@@ -126,6 +110,52 @@ pub fn read_journal(path: &Path) -> Result<Journaled, CalibrateError> {
         journaled.vehicle = robot;
     }
     Ok(journaled)
+}
+
+/// Why a line cannot be read: the line's own fault (said of it), or the journal's.
+enum LineError {
+    Bad(String),
+    Journal(CalibrateError),
+}
+
+impl LineError {
+    fn or_bad(self, bad: impl FnOnce(String) -> CalibrateError) -> CalibrateError {
+        match self {
+            LineError::Bad(why) => bad(why),
+            LineError::Journal(e) => e,
+        }
+    }
+}
+
+impl Journaled {
+    /// Takes one line after the header: a vehicle line names the robot (the first one,
+    /// into `robot_line`), a phase line is a clean phase or an interrupted one; the others
+    /// a fit does not read.
+    fn take(
+        &mut self,
+        text: &str,
+        robot_line: &mut Option<String>,
+        path: &str,
+    ) -> Result<(), LineError> {
+        if is_vehicle(text) {
+            let v: VehicleLine = serde_json::from_str(text)
+                .map_err(|_| LineError::Bad("is not a vehicle line".into()))?;
+            robot_line.get_or_insert(v.robot);
+        } else if text.starts_with("{\"kind\":\"phase\"") {
+            let phase: PhaseLine = serde_json::from_str(text)
+                .map_err(|e| LineError::Bad(format!("is not a phase line: {e}")))?;
+            let Some(pieces) = phase.pieces else {
+                return Err(LineError::Journal(CalibrateError::NoPieces { path: path.into() }));
+            };
+            check_phase(phase.time_s, &pieces).map_err(LineError::Bad)?;
+            if phase.interrupted {
+                self.interrupted += 1;
+            } else {
+                self.phases.push(Observed { pieces, time_s: phase.time_s });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The header of a journal whose first line is `first`, checked for a fit: this furrow's

@@ -21,8 +21,9 @@ use super::{
 };
 use crate::lines::{BoundedLines, MAX_LINE_BYTES, RawLine};
 
+mod compat;
 mod robot;
-pub use robot::{Alignment, Continued, VehicleLine};
+pub use robot::{Alignment, Continued, VehicleLine, is_vehicle};
 
 /// The first line of a journal: what run it belongs to.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -236,35 +237,6 @@ pub fn line(event: &Event) -> String {
         }
     };
     serde_json::to_string(&line).unwrap_or_default()
-}
-
-/// What a phase line holds that an older furrow's did not: a replay of a journal of before
-/// these matches its lines without them.
-const NEWER_PHASE_KEYS: [&str; 3] = ["planned_s", "pieces", "interrupted"];
-
-/// Whether the journal's line `expected` is the replayed line `replayed`: the same text, or
-/// a phase line of an older furrow (without what newer ones add, [`NEWER_PHASE_KEYS`]) that
-/// says all the replayed one says of the rest.
-fn same_line(expected: &str, replayed: &str) -> bool {
-    if expected == replayed {
-        return true;
-    }
-    if !expected.starts_with("{\"kind\":\"phase\"") {
-        return false;
-    }
-    let (Ok(serde_json::Value::Object(old)), Ok(serde_json::Value::Object(mut new))) = (
-        serde_json::from_str::<serde_json::Value>(expected),
-        serde_json::from_str::<serde_json::Value>(replayed),
-    ) else {
-        return false;
-    };
-    if NEWER_PHASE_KEYS.iter().any(|k| old.contains_key(*k)) {
-        return false;
-    }
-    for key in NEWER_PHASE_KEYS {
-        new.remove(key);
-    }
-    old == new
 }
 
 /// The operator line a journal line holds, if it is one.
@@ -513,7 +485,7 @@ impl Journal {
             self.next_line += 1;
         }
         if let Some(expected) = self.expected.pop_front() {
-            if !same_line(&expected, &text) {
+            if !compat::same_line(&expected, &text) {
                 self.diverged = Some(self.next_line);
             } else {
                 self.log_sample(event)?;

@@ -54,7 +54,7 @@ pub struct Continued {
 }
 
 /// Whether a journal line is a robot's `vehicle` line.
-pub(super) fn is_vehicle(line: &str) -> bool {
+pub fn is_vehicle(line: &str) -> bool {
     line.starts_with("{\"kind\":\"vehicle\"")
 }
 
