@@ -32,6 +32,7 @@ pub mod export;
 pub mod field;
 pub mod fmt;
 pub mod plan;
+mod robot_timing;
 pub mod run;
 pub mod train;
 

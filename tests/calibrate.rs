@@ -301,3 +301,102 @@ fn a_run_on_a_robot_file_with_timing_plans_with_it_and_says_so() {
     });
     assert_eq!(phase["planned_s"].as_f64(), Some(model.lane_s(2.0, true)), "{phase}");
 }
+
+/// A mission on demo-8 with `budget` (e.g. `budget 40 s`) or none.
+fn two_samples(dir: &Path, budget: &str) -> PathBuf {
+    let mission = dir.join("two.mission");
+    let text = format!(
+        "mission \"two\" on field \"demo-8\"\nrobot dwell 0.2 s\nstart at lane 3, 10 m, heading up\nsample row 3 at 12 m\nsample row 5 at 16 m\n{budget}\n"
+    );
+    std::fs::write(&mission, text).expect("mission written");
+    mission
+}
+
+/// The estimate `furrow plan --json` prints for `mission`, with `more` arguments.
+fn estimate_s(mission: &Path, more: &[&str]) -> f64 {
+    let out = furrow(&[&["plan", arg(mission), "--json"][..], more].concat(), "");
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let plan: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    plan["totals"]["duration_s"].as_f64().expect("a duration")
+}
+
+/// `check`, `plan` and `sim` take `--robot ROBOT_FILE` as `run --vehicle` does: the
+/// estimate, the budget check and the dry run are the robot file's robot's, each replaced
+/// setting is said (on standard error, out of `plan --json`), and a dry run made so resumes
+/// only with the same timing.
+#[test]
+fn check_plan_and_sim_estimate_and_drive_with_a_robot_files_timing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let robot = dir.path().join("slow.yaml");
+    std::fs::write(
+        &robot,
+        "name: slow\namiga:\n  host: 127.0.0.1\n  canbus_port: 6001\n  filter_port: 20001\ntiming:\n  speed_mps: 0.4\n  accel_mps2: 0.2\n",
+    )
+    .expect("robot file");
+    let mission = two_samples(dir.path(), "");
+    let mission_s = estimate_s(&mission, &[]);
+    let robot_s = estimate_s(&mission, &["--robot", arg(&robot)]);
+    // The program the robot file's settings compile to, exactly.
+    let text = std::fs::read_to_string(&mission).expect("mission");
+    let checked = furrow::mission::check(furrow::mission::Source::new("two.mission", text));
+    let mut m = checked.mission.expect("checks");
+    m.robot = furrow::robot::Robot { speed_mps: 0.4, accel_mps2: 0.2, ..m.robot };
+    assert_eq!(robot_s, furrow::program::compile(&m).totals.duration_s);
+    assert!(robot_s > mission_s + 5.0, "{robot_s} s against {mission_s} s");
+    let out = furrow(&["plan", arg(&mission), "--robot", arg(&robot)], "");
+    let note =
+        format!("note: robot file {} sets speed 0.4 m/s (the mission says 1 m/s)", arg(&robot));
+    assert!(stderr(&out).contains(&note), "{}", stderr(&out));
+
+    // A budget the mission's robot keeps and the robot file's does not.
+    let budget = format!("budget {} s", ((mission_s + robot_s) / 2.0).round());
+    let mission = two_samples(dir.path(), &budget);
+    let out = furrow(&["check", arg(&mission)], "");
+    assert_eq!(out.status.code(), Some(0), "{}{}", stdout(&out), stderr(&out));
+    let out = furrow(&["check", arg(&mission), "--robot", arg(&robot)], "");
+    assert_ne!(out.status.code(), Some(0), "{}", stdout(&out));
+    assert!(stderr(&out).contains("over its budget"), "{}", stderr(&out));
+
+    // The dry run drives the robot file's robot: it takes what the estimate says.
+    let mission = two_samples(dir.path(), "");
+    let (journal, report) = (dir.path().join("j.jsonl"), dir.path().join("r.json"));
+    let sim = ["sim", arg(&mission), "--robot", arg(&robot), "--journal", arg(&journal)];
+    let out = furrow(&[&sim[..], &["--json", arg(&report)]].concat(), "");
+    assert_eq!(out.status.code(), Some(0), "{}{}", stdout(&out), stderr(&out));
+    assert!(stdout(&out).contains(&note), "{}", stdout(&out));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("JSON");
+    let sim_s = report["totals"]["sim_time_s"].as_f64().expect("a time");
+    assert!((sim_s - robot_s).abs() <= 0.03 * sim_s, "simulated {sim_s} s, estimated {robot_s} s");
+    // Resumed without the robot file, the replay would be another run: refused, the
+    // journal as it was.
+    let before = std::fs::read(&journal).expect("journal");
+    let out = furrow(&["sim", arg(&mission), "--resume", arg(&journal)], "");
+    assert_ne!(out.status.code(), Some(0), "{}", stdout(&out));
+    let said = stderr(&out);
+    assert!(
+        said.contains("other timing settings (speed_mps 0.4 (now 1), accel_mps2 0.2 (now 0.5))"),
+        "{said}"
+    );
+    assert!(said.contains("--robot ROBOT_FILE"), "{said}");
+    assert_eq!(std::fs::read(&journal).expect("journal"), before);
+    let out =
+        furrow(&["sim", arg(&mission), "--resume", arg(&journal), "--robot", arg(&robot)], "");
+    assert_eq!(out.status.code(), Some(0), "{}{}", stdout(&out), stderr(&out));
+    // Queries on a field have no mission for the file's timing to replace.
+    let out = furrow(
+        &[
+            "plan",
+            "--field",
+            "demo-8",
+            "--from",
+            "lane=1,y=0,heading=up",
+            "--to",
+            "row=2,y=3",
+            "--robot",
+            arg(&robot),
+        ],
+        "",
+    );
+    assert_eq!(out.status.code(), Some(64), "{}", stderr(&out));
+}

@@ -4,7 +4,8 @@
 use std::path::PathBuf;
 
 use super::CliError;
-use super::common::{compile_file, print_diagnostics, program_diagnostics, verdict};
+use super::common::{print_diagnostics, program_diagnostics, verdict};
+use super::robot_timing::{RobotArg, compile_for, to_stderr};
 
 /// The arguments of `furrow check`.
 #[derive(clap::Args, Debug)]
@@ -15,13 +16,16 @@ pub struct CheckArgs {
     /// Print only problems: no line for a mission that checks.
     #[arg(long, short)]
     quiet: bool,
+    #[command(flatten)]
+    robot: RobotArg,
 }
 
 /// Checks every mission; the worst of their verdicts (errors over warnings) is the exit.
 pub fn check(args: CheckArgs) -> Result<(), CliError> {
     let mut worst = Ok(());
     for path in &args.missions {
-        let result = compile_file(path).and_then(|(checked, mission, program)| {
+        let compiled = compile_for(path, args.robot.robot.as_deref(), &mut to_stderr);
+        let result = compiled.and_then(|(checked, mission, program)| {
             let extra = program_diagnostics(&mission, &program, &checked.map);
             print_diagnostics(&checked, &extra);
             let verdict = verdict(&checked, &extra);

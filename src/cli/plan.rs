@@ -9,9 +9,10 @@ use serde::Serialize;
 
 use super::CliError;
 use super::common::{
-    Force, ROBOT_WITHOUT_MISSION, check_file, compile_file, inputs_of, open, output_error,
-    output_failure, print_diagnostics, program_diagnostics, verdict, write_json_files,
+    Force, ROBOT_WITHOUT_MISSION, inputs_of, open, output_error, output_failure, print_diagnostics,
+    program_diagnostics, verdict, write_json_files,
 };
+use super::robot_timing::{RobotArg, check_for, compile_for, to_stderr};
 use crate::batch::{self, Answer};
 use crate::field::{self, Field};
 use crate::files::Named;
@@ -66,15 +67,29 @@ pub struct PlanArgs {
     #[arg(long, requires = "mission")]
     matrix: Option<PathBuf>,
     #[command(flatten)]
+    robot: RobotArg,
+    #[command(flatten)]
     force: Force,
 }
 
 /// A mission's program, one query with its pose path, or one query or a batch.
 pub fn plan(args: PlanArgs) -> Result<(), CliError> {
+    if args.robot.robot.is_some() && args.mission.is_none() {
+        return Err(CliError::Usage(
+            "--robot gives a mission's program the robot file's timing; queries on a --field plan for the Amiga profile".into(),
+        ));
+    }
     match args {
         PlanArgs {
-            mission: Some(mission), json, geojson, matrix, force: Force { force }, ..
+            mission: Some(mission),
+            json,
+            geojson,
+            matrix,
+            robot: RobotArg { robot },
+            force: Force { force },
+            ..
         } => {
+            let robot = robot.as_deref();
             if let Some(out) = matrix {
                 // Each output a file of its own: the matrix is not one of the GeoJSON layers.
                 let mut outputs = vec![Named::new("--matrix", &out)];
@@ -84,9 +99,9 @@ pub fn plan(args: PlanArgs) -> Result<(), CliError> {
                     outputs.extend(layers.iter().map(|l| Named::new("a --geojson layer", l)));
                 }
                 crate::files::check_distinct(&outputs, &[]).map_err(output_failure)?;
-                write_matrix(&mission, &out, force)?;
+                write_matrix(&mission, robot, &out, force)?;
             }
-            plan_mission(&mission, json, geojson.as_deref().map(|g| (g, force)))
+            plan_mission(&mission, robot, json, geojson.as_deref().map(|g| (g, force)))
         }
         PlanArgs { field, planner, from, to, json, poses: true, .. } => {
             plan_poses(field.as_deref().unwrap_or_default(), planner, from.zip(to), json)
@@ -119,14 +134,19 @@ fn layers_beside(points: &Path) -> Option<[PathBuf; 3]> {
 }
 
 /// A mission's program, as text or JSON, and with `--geojson` its start, samples and path.
-fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Result<(), CliError> {
+fn plan_mission(
+    path: &Path,
+    robot_file: Option<&Path>,
+    json: bool,
+    geojson: Option<(&Path, bool)>,
+) -> Result<(), CliError> {
     let geojson = geojson.map(|(out, force)| (out, layers_beside(out), force));
     if let Some((out, layers, force)) = &geojson {
         for file in std::iter::once(*out).chain(layers.iter().flatten().map(PathBuf::as_path)) {
             crate::files::check_output(file, &[path], *force).map_err(output_failure)?;
         }
     }
-    let (checked, mission, program) = compile_file(path)?;
+    let (checked, mission, program) = compile_for(path, robot_file, &mut to_stderr)?;
     let inputs = inputs_of(path, &checked);
     if let Some((out, layer_files, force)) = &geojson {
         let unplanned = |e: &dyn std::fmt::Display| CliError::Unplanned(e.to_string());
@@ -157,11 +177,17 @@ fn plan_mission(path: &Path, json: bool, geojson: Option<(&Path, bool)>) -> Resu
 }
 
 /// The tour problem of the mission at `path` and furrow's tour of it, timed, as JSON to `out`.
-fn write_matrix(path: &Path, out: &Path, force: bool) -> Result<(), CliError> {
+fn write_matrix(
+    path: &Path,
+    robot_file: Option<&Path>,
+    out: &Path,
+    force: bool,
+) -> Result<(), CliError> {
     use crate::planner::tour::{self, Matrix};
     crate::files::check_output(out, &[path], force).map_err(output_failure)?;
     // Only checked: the tour is solved once, here, where it is timed.
-    let (checked, mission) = check_file(path)?;
+    // The robot file's notes are said once, by the program that follows.
+    let (checked, mission) = check_for(path, robot_file, &mut |_| {})?;
     let problem = program::tour_problem(&mission, &program::Replan::all(&mission));
     let started = std::time::Instant::now();
     let matrix = Matrix::build(&mission.field, &mission.robot, mission.cost, &problem);

@@ -6,17 +6,13 @@ use std::io::{self, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use super::CliError;
-use super::calibrate::tidy;
 use super::common::{
-    Force, compile_file, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
+    Force, inputs_of, output_failure, print_diagnostics, program_diagnostics, say,
 };
-use crate::amiga::config::RobotFile;
-use crate::calibrate::Setting;
-use crate::mission::raw::RobotKey;
-use crate::mission::{Mission, Severity};
+use super::robot_timing::{RobotArg, compile_for};
+use crate::mission::Severity;
 use crate::session::{RecordPaths, Records, RunRequest, Session, SessionError};
 use crate::sim::Detach;
-use crate::sim::journal::Timing;
 use crate::tui::headless;
 use crate::tui::term::{UiOptions, UiOutcome};
 
@@ -69,6 +65,8 @@ pub struct SimArgs {
     force: Force,
     #[command(flatten)]
     records: RecordArgs,
+    #[command(flatten)]
+    robot: RobotArg,
 }
 
 /// The arguments of `furrow run`.
@@ -97,24 +95,27 @@ pub struct RunArgs {
     force: Force,
     /// Drive the real robot this robot file names (robots/NAME.yaml) instead of the
     /// simulated one; the UI asks before the first motion.
-    #[arg(long, value_name = "ROBOT_FILE")]
+    #[arg(long, value_name = "ROBOT_FILE", conflicts_with = "robot")]
     vehicle: Option<PathBuf>,
     /// With --vehicle and --headless: start moving without asking (there is no UI to ask).
     #[arg(long, requires = "vehicle")]
     go: bool,
+    #[command(flatten)]
+    robot: RobotArg,
 }
 
 /// `furrow sim`: headless, as fast as possible unless `--speed` says otherwise.
 pub fn sim(args: SimArgs) -> Result<(), CliError> {
-    let SimArgs { mission, speed, seed, json, force: Force { force }, records } = args;
+    let SimArgs { mission, speed, seed, json, force: Force { force }, records, robot } = args;
     let how = RunHow { speed: speed.unwrap_or(0.0), seed, fps: 10.0, ui: false, force };
-    start(&mission, how, records.with_json(json), None)
+    start(&mission, how, records.with_json(json), Robot::Simulated(robot.robot.as_deref()))
 }
 
 /// `furrow run`: the terminal UI when both stdin and stdout are a terminal (the keys come
 /// in, the screen goes out), else headless.
 pub fn run(args: RunArgs) -> Result<(), CliError> {
-    let RunArgs { mission, speed, seed, records, headless, fps, json, force, vehicle, go } = args;
+    let RunArgs { mission, speed, seed, records, headless, fps, json, force, vehicle, go, robot } =
+        args;
     let ui = !headless && io::stdout().is_terminal() && io::stdin().is_terminal();
     if vehicle.is_some() {
         if speed != 1.0 {
@@ -131,7 +132,19 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
     }
     let how = RunHow { speed, seed, fps, ui, force: force.force };
-    start(&mission, how, records.with_json(json), vehicle.as_deref())
+    let robot = match &vehicle {
+        Some(file) => Robot::Real(file),
+        None => Robot::Simulated(robot.robot.as_deref()),
+    };
+    start(&mission, how, records.with_json(json), robot)
+}
+
+/// What a run drives: the simulator, with a robot file's timing or the mission's, or the
+/// real robot of a robot file (with its timing).
+#[derive(Debug, Clone, Copy)]
+enum Robot<'a> {
+    Simulated(Option<&'a Path>),
+    Real(&'a Path),
 }
 
 /// How `furrow sim` and `furrow run` run a mission.
@@ -147,29 +160,18 @@ struct RunHow {
     force: bool,
 }
 
-/// The run of the mission at `path` with `records`, on the simulator or the robot of
-/// `robot_file`: checked, made into a [`Session`], driven by the UI or headless, and its
-/// outcome reported.
-fn start(
-    path: &Path,
-    how: RunHow,
-    records: Records,
-    robot_file: Option<&Path>,
-) -> Result<(), CliError> {
+/// The run of the mission at `path` with `records`, on the simulator or the real robot:
+/// checked, made into a [`Session`], driven by the UI or headless, and its outcome reported.
+fn start(path: &Path, how: RunHow, records: Records, robot: Robot<'_>) -> Result<(), CliError> {
+    let (timing_file, robot_file) = match robot {
+        Robot::Simulated(timing) => (timing, None),
+        Robot::Real(file) => (Some(file), Some(file)),
+    };
     let valid = how.speed >= 0.0 && how.speed.is_finite() && how.fps > 0.0 && how.fps.is_finite();
     if !valid {
         return Err(CliError::Usage("--speed must be 0 or more and --fps more than 0".into()));
     }
-    let (checked, mut mission, mut program) = compile_file(path)?;
-    if let Some(file) = robot_file {
-        let notes = with_robot_timing(&mut mission, file)?;
-        if !notes.is_empty() {
-            program = crate::program::compile(&mission);
-        }
-        for note in notes {
-            say(&format!("note: {note}"));
-        }
-    }
+    let (checked, mission, program) = compile_for(path, timing_file, &mut say)?;
     // The field file is an input too; known once the mission is checked, before the run.
     let inputs = inputs_of(path, &checked);
     let extra = program_diagnostics(&mission, &program, &checked.map);
@@ -204,42 +206,6 @@ fn start(
     };
     let ended = Ended { paths, elapsed_s: started.elapsed().as_secs_f64() };
     conclude(outcome, &ended, path, &inputs, how.force, robot_file)
-}
-
-/// `mission` with the timing settings of the robot file at `robot_file` (its `timing:`
-/// section, as `furrow calibrate --write` fits them) in place of the mission's: the run
-/// plans, estimates and drives with them. A note for each setting replaced, naming the file.
-/// A setting outside the range a mission may give it is refused.
-fn with_robot_timing(mission: &mut Mission, robot_file: &Path) -> Result<Vec<String>, CliError> {
-    let file = RobotFile::load(robot_file).map_err(|e| CliError::Run(e.to_string()))?;
-    let mut timing = Timing::of(&mission.robot);
-    let mut notes = Vec::new();
-    for (key, value) in file.timing.settings {
-        let Some(setting) = Setting::ALL.into_iter().find(|s| s.key() == key) else { continue };
-        let Some(robot_key) = RobotKey::ALL.into_iter().find(|k| k.yaml_key() == key) else {
-            continue;
-        };
-        let (range, why) = robot_key.range();
-        if !range.contains(&value) {
-            return Err(CliError::Run(format!(
-                "{}: timing.{key} is {value}; {why} (fit it again with furrow calibrate, or remove it)",
-                robot_file.display()
-            )));
-        }
-        let (before, unit) = (setting.get(&timing), setting.unit());
-        if before != value {
-            setting.set(&mut timing, value);
-            notes.push(format!(
-                "robot file {} sets {} {} {unit} (the mission says {} {unit})",
-                robot_file.display(),
-                setting.name(),
-                tidy(value),
-                tidy(before)
-            ));
-        }
-    }
-    mission.robot = timing.on(&mission.robot);
-    Ok(notes)
 }
 
 /// A run that could not be made, as the CLI reports it (the exit code of its kind).

@@ -114,12 +114,20 @@ impl Astar {
     /// The fastest plan from `start` to `dest` and its seconds, over the time graph; the
     /// checks are [`Planner::plan_to`]'s.
     fn plan_fastest(&self, graph: &TimeGraph, start: LanePose, dest: Destination) -> Option<Plan> {
-        let reach = graph.reach(start);
         let y_m = dest.y();
-        dest.end_states(&self.field)
+        let targets: Vec<LanePose> = dest
+            .end_states(&self.field)
             .into_iter()
             .flatten()
-            .filter_map(|(lane, heading)| reach.plan(LanePose { lane, y_m, heading }))
+            .map(|(lane, heading)| LanePose { lane, y_m, heading })
+            .collect();
+        if targets.is_empty() {
+            return None;
+        }
+        let reach = graph.reach_to(start, &targets);
+        targets
+            .into_iter()
+            .filter_map(|to| reach.plan(to))
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(plan, _)| plan)
     }

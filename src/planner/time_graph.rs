@@ -20,16 +20,13 @@
 //!
 //! A plan's time by the model ([`super::Plan::time_s`]) is then the graph's: the tour's
 //! matrix and `astar`'s fastest plans minimise what the program estimates. The graph is small
-//! (seven nodes per lane and crossing), so a search is Dijkstra over all of it.
+//! (seven nodes per lane and crossing), and its edges are worked out once, when it is built:
+//! a search ([`reach`]) only adds up costs.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+mod reach;
 
-use ordered_float::OrderedFloat;
-
+use super::Heading;
 use super::headland::Headlands;
-use super::plan::PlanBuilder;
-use super::{Heading, LanePose, Plan};
 use crate::field::Field;
 use crate::timing::TimeModel;
 
@@ -68,7 +65,16 @@ pub(crate) struct TimeGraph {
     first_lane: u32,
     lanes: usize,
     levels: usize,
+    /// Every node's edges: node `i`'s are `edges[starts[i]..starts[i + 1]]`. Built once: a
+    /// search then reads two arrays, where working each edge out again took three times as
+    /// long (the `astar-fastest` and `tour` benches).
+    starts: Vec<u32>,
+    edges: Vec<Edge>,
 }
+
+/// An edge of the search: the node it leads to, and its pieces' costs to add in turn (at
+/// most three: out of the lane and turned, the headland line, turned and in; 0 for none).
+type Edge = (u32, [f64; 3]);
 
 /// The costs of the graph's pieces, worked out once.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,19 +95,11 @@ struct Costs {
     headland: Vec<f64>,
     /// A lane's width more of a cruising headland line.
     lane_on: f64,
+    /// No edge costs less than this for each metre it covers (along a lane or across
+    /// lanes): the A* search's bound. In time, 90 % of a metre at the top speed, forward or
+    /// reversing, since a straight that stops a hair short of its end is a hair quicker.
+    bound_per_m: f64,
 }
-
-/// One search's result: the cost to every node from a start, and how it was reached.
-#[derive(Debug, Clone)]
-pub(crate) struct Reach<'g> {
-    graph: &'g TimeGraph,
-    start: LanePose,
-    time_s: Vec<f64>,
-    /// The node each was reached from (`usize::MAX`: from the start).
-    from: Vec<usize>,
-}
-
-const FROM_START: usize = usize::MAX;
 
 impl Costs {
     fn new(metric: Metric, spacing_m: f64) -> Costs {
@@ -115,6 +113,7 @@ impl Costs {
                 cruise_lanes: 1,
                 headland: vec![spacing_m],
                 lane_on: spacing_m,
+                bound_per_m: 1.0,
             },
             Metric::Time(model) => {
                 let exit_m = model.robot().switch_exit_m();
@@ -133,6 +132,7 @@ impl Costs {
                     cruise_lanes,
                     headland,
                     lane_on,
+                    bound_per_m: 0.9 / model.robot().speed_mps.max(model.robot().reverse_speed_mps),
                     metric,
                 }
             }
@@ -158,14 +158,60 @@ impl TimeGraph {
     /// row ends' classes, costed in `metric`.
     pub(crate) fn new(field: &Field, headlands: Headlands, metric: Metric) -> TimeGraph {
         let lanes = field.lanes();
-        TimeGraph {
+        let mut graph = TimeGraph {
             costs: Costs::new(metric, field.row_spacing_m()),
             field: field.clone(),
             headlands,
             first_lane: *lanes.start(),
             lanes: lanes.count(),
             levels: field.crossings_y_m().len(),
+            starts: Vec::new(),
+            edges: Vec::new(),
+        };
+        let nodes = graph.nodes();
+        let mut starts = Vec::with_capacity(nodes + 1);
+        let mut edges = Vec::with_capacity(nodes * 4);
+        let (mut walks, mut out) = (Vec::new(), Vec::new());
+        for id in 0..nodes {
+            starts.push(edges.len() as u32);
+            let node = graph.node(id);
+            if !matches!(node, Node::Rest { .. } | Node::Along { .. }) {
+                continue;
+            }
+            // From `node` on to where the robot stands still in a lane or runs on along a
+            // crossing, through the nodes it only passes (out onto the crossing, stopped
+            // beside a lane), with each piece's cost: a search adds them one after another,
+            // as it would walking through those nodes, so the costs come out to the bit and
+            // the search takes half the nodes off its heap.
+            walks.push((node, [0.0; 3], 0));
+            while let Some((at, parts, used)) = walks.pop() {
+                out.clear();
+                graph.edges_of(at, &mut out);
+                for &(next, cost) in out.iter().rev() {
+                    let mut parts: [f64; 3] = parts;
+                    parts[used] = cost;
+                    match next {
+                        Node::Out { .. } | Node::In { .. } => walks.push((next, parts, used + 1)),
+                        Node::Rest { .. } | Node::Along { .. } => {
+                            edges.push((graph.id(next) as u32, parts));
+                        }
+                    }
+                }
+            }
         }
+        starts.push(edges.len() as u32);
+        (graph.starts, graph.edges) = (starts, edges);
+        graph
+    }
+
+    /// How many nodes the graph has.
+    fn nodes(&self) -> usize {
+        self.lanes * self.levels * KINDS
+    }
+
+    /// The edges out of node `id`.
+    fn edges(&self, id: usize) -> &[Edge] {
+        &self.edges[self.starts[id] as usize..self.starts[id + 1] as usize]
     }
 
     fn id(&self, node: Node) -> usize {
@@ -234,7 +280,7 @@ impl TimeGraph {
     }
 
     /// Every way on from `node`, with its cost.
-    fn edges(&self, node: Node, out: &mut Vec<(Node, f64)>) {
+    fn edges_of(&self, node: Node, out: &mut Vec<(Node, f64)>) {
         let f = &self.field;
         let crossings_y_m = f.crossings_y_m();
         let lanes = f.lanes();
@@ -292,100 +338,5 @@ impl TimeGraph {
                 }
             }
         }
-    }
-
-    /// Dijkstra from `start` over the whole graph.
-    pub(crate) fn reach(&self, start: LanePose) -> Reach<'_> {
-        let n = self.lanes * self.levels * KINDS;
-        let mut time_s = vec![f64::INFINITY; n];
-        let mut from = vec![FROM_START; n];
-        let mut heap = BinaryHeap::new();
-        let mut out = Vec::with_capacity(8);
-        if self.field.lanes().contains(&start.lane) {
-            let crossings_y_m = self.field.crossings_y_m();
-            if let Some(level) = crossings_y_m.iter().position(|&y_m| y_m == start.y_m) {
-                out.push((Node::Rest { lane: start.lane, level, heading: start.heading }, 0.0));
-            }
-            self.drives_from(start.lane, start.y_m, start.heading, &mut out);
-            for &(node, t_s) in &out {
-                let id = self.id(node);
-                if t_s < time_s[id] {
-                    time_s[id] = t_s;
-                    heap.push(Reverse((OrderedFloat(t_s), id)));
-                }
-            }
-        }
-        while let Some(Reverse((OrderedFloat(t_s), id))) = heap.pop() {
-            if t_s > time_s[id] {
-                continue;
-            }
-            out.clear();
-            self.edges(self.node(id), &mut out);
-            for &(next, dt_s) in &out {
-                let next = self.id(next);
-                if t_s + dt_s < time_s[next] {
-                    time_s[next] = t_s + dt_s;
-                    from[next] = id;
-                    heap.push(Reverse((OrderedFloat(t_s + dt_s), next)));
-                }
-            }
-        }
-        Reach { graph: self, start, time_s, from }
-    }
-}
-
-impl Reach<'_> {
-    /// The least cost to stand at `to` (in its lane at its y, facing its way), and the
-    /// crossing it drives from (`None`: straight along the start's lane).
-    fn best(&self, to: LanePose) -> Option<(f64, Option<usize>)> {
-        let g = self.graph;
-        let f = &g.field;
-        if !f.lanes().contains(&to.lane) {
-            return None;
-        }
-        let mut best: Option<(f64, Option<usize>)> = None;
-        let s = self.start;
-        if s.lane == to.lane && s.heading == to.heading && !f.drive_blocked(s.lane, s.y_m, to.y_m) {
-            best = Some((g.drive(s.heading, s.y_m, to.y_m), None));
-        }
-        for (level, &y_m) in f.crossings_y_m().iter().enumerate() {
-            let id = g.id(Node::Rest { lane: to.lane, level, heading: to.heading });
-            if !self.time_s[id].is_finite() || f.drive_blocked(to.lane, y_m, to.y_m) {
-                continue;
-            }
-            let t_s = self.time_s[id] + g.drive(to.heading, y_m, to.y_m);
-            if best.is_none_or(|(b, _)| t_s < b) {
-                best = Some((t_s, Some(id)));
-            }
-        }
-        best
-    }
-
-    /// The least cost to `to`, if it can be reached.
-    pub(crate) fn time_s(&self, to: LanePose) -> Option<f64> {
-        self.best(to).map(|(t_s, _)| t_s)
-    }
-
-    /// The cheapest plan to `to`, if it can be reached, and its cost.
-    pub(crate) fn plan(&self, to: LanePose) -> Option<(Plan, f64)> {
-        let (time_s, last) = self.best(to)?;
-        let mut nodes = Vec::new();
-        let mut at = last;
-        while let Some(id) = at {
-            nodes.push(self.graph.node(id));
-            at = Some(self.from[id]).filter(|&f| f != FROM_START);
-        }
-        nodes.reverse();
-        let crossings_y_m = self.graph.field.crossings_y_m();
-        let mut plan = PlanBuilder::new(self.start, self.graph.field.row_spacing_m());
-        for node in nodes {
-            if let Node::Rest { lane, level, heading } = node {
-                plan.cross(lane, heading);
-                plan.drive(crossings_y_m[level]);
-            }
-        }
-        plan.cross(to.lane, to.heading);
-        plan.drive(to.y_m);
-        Some((plan.finish(), time_s))
     }
 }

@@ -100,14 +100,16 @@ impl Matrix {
         let n = states.len();
         let mut matrix = vec![NO_WAY; n * n];
         let mut to_finish = vec![0.0; n];
+        let arrivals: Vec<_> = states.iter().map(|&pose| graph.arrival(pose)).collect();
+        let finish = problem.finish.map(|pose| graph.arrival(pose));
         for (from, &pose) in states.iter().enumerate() {
             let reach = graph.reach(pose);
-            for (to, &target) in states.iter().enumerate().skip(1) {
+            for (to, target) in arrivals.iter().enumerate().skip(1) {
                 if to != from {
                     matrix[from * n + to] = reach.time_s(target).unwrap_or(NO_WAY);
                 }
             }
-            if let Some(finish) = problem.finish {
+            if let Some(finish) = &finish {
                 to_finish[from] = reach.time_s(finish).unwrap_or(NO_WAY);
             }
         }

@@ -74,7 +74,7 @@ impl Journal {
         path: &Path,
         header: &Header,
     ) -> Result<(Journal, Continued), JournalError> {
-        let Read { lines, offset, torn } = read(path, header)?;
+        let Read { lines, offset, torn, .. } = read(path, header)?;
         let name = || path.display().to_string();
         let mut vehicle = None;
         let mut done = Vec::new();
