@@ -23,6 +23,7 @@ macro_rules! err_text {
     }};
 }
 
+pub mod amiga_sim;
 pub mod bench;
 pub mod calibrate;
 pub mod check;
@@ -136,6 +137,14 @@ pub enum Command {
     /// Print a mission in the other syntax.
     #[command(after_help = EXIT_CODES)]
     Convert(convert::ConvertArgs),
+    /// Serve farm-ng's canbus and filter services over a simulated Amiga standing at a
+    /// mission's start, to rehearse `furrow run --vehicle` without a robot; faults as lines
+    /// on standard input.
+    #[command(
+        name = "amiga-sim",
+        after_help = "Exit codes:\n  0  the input ended\n  1  a mission with errors, or a port in use or refused\n  3  a bad field or start\n  64 bad command line"
+    )]
+    AmigaSim(amiga_sim::AmigaSimArgs),
     /// Run every planner on the same queries and print a table like the paper's Table 1
     /// (for the Amiga profile a mission starts from).
     #[command(after_help = EXIT_CODES)]

@@ -32,6 +32,7 @@ fn main() -> ExitCode {
         Command::Export(args) => cli::export::export(args),
         Command::Field(args) => cli::field::field(args),
         Command::Bench(args) => cli::bench::bench(args),
+        Command::AmigaSim(args) => cli::amiga_sim::amiga_sim(args),
         Command::Calibrate(args) => cli::calibrate::calibrate(args),
     };
     match result {

@@ -31,6 +31,7 @@ pub use dqn::{Dqn, Model, ModelError, PolicyFailure, Shipped};
 pub use heuristic::Heuristic;
 pub use plan::{Action, Corner, Leg, Plan, corners_length_m};
 pub use plan_error::PlanError;
+pub(crate) use query::check_pose;
 pub use query::{Destination, Goal, Heading, LanePose, ParseQueryError, Query};
 pub use validate::{Violation, validate, validate_to};
 

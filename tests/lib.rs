@@ -4,6 +4,7 @@ mod amiga;
 mod amiga_faults;
 mod amiga_gps;
 mod amiga_run;
+mod amiga_sim;
 mod architecture;
 mod batch;
 mod budget_live;
