@@ -127,10 +127,8 @@ fn a_mission_is_rehearsed_on_amiga_sim_with_the_shipped_robot_file() {
     for sample in samples {
         assert_eq!(sample["status"], "ok", "{sample}");
     }
-    // The truth: it stands at the last sample, half a row spacing from row 5, at 16 m. Not
-    // within furrow's 5 cm: the field frame is tied to the filter's at the start from one
-    // estimate, whose 0.5 degree of yaw noise is 5 cm across 6 m (issue 29 asks for 5 cm by
-    // the truth; until the tie averages, 15 cm: the wrong lane is 76 cm off).
+    // The truth: it stands at the last sample, half a row spacing from row 5, at 16 m,
+    // within 5 cm (the field frame tied to a second of the filter's estimates at rest).
     sim.tell("status");
     let status = sim.said("true pose in the field");
     let number = |key: &str| -> f64 {
@@ -139,8 +137,8 @@ fn a_mission_is_rehearsed_on_amiga_sim_with_the_shipped_robot_file() {
     };
     let field = furrow::field::resolve("demo-8").expect("demo-8");
     let from_row_m = (number("x ") - field.row_x_m(5)).abs();
-    assert!((from_row_m - field.row_spacing_m() / 2.0).abs() < 0.15, "{status}");
-    assert!((number(", y ") - 16.0).abs() < 0.15, "{status}");
+    assert!((from_row_m - field.row_spacing_m() / 2.0).abs() < 0.05, "{status}");
+    assert!((number(", y ") - 16.0).abs() < 0.05, "{status}");
 }
 
 #[test]

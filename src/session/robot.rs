@@ -13,7 +13,7 @@ use nalgebra::{Isometry2, Vector2};
 use super::SessionError;
 use crate::amiga::align::{Aligner, PLACEMENT_SIGMA_RAD};
 use crate::amiga::config::{GpsConfig, RobotFile};
-use crate::amiga::estimate::world_pose;
+use crate::amiga::estimate::{mean_pose, world_pose};
 use crate::amiga::link::{Endpoints, Link};
 use crate::amiga::probe::{self, Service};
 use crate::amiga::vehicle::{AmigaVehicle, Calibration, Gate, ready};
@@ -29,6 +29,9 @@ use crate::sim::{SampleReport, SampleStatus, start_pose};
 /// How long the robot has to answer and localise before a run: the filter needs a few
 /// of its periods, a link that is coming up a few backoffs.
 const READY_WITHIN: Duration = Duration::from_secs(10);
+
+/// How long a new run reads the filter at rest before it ties the field frame to it.
+const SETTLE: Duration = Duration::from_secs(1);
 /// How many GPS fixes put the robot in the field before a run (a second or so of them).
 const FIXES_BEFORE: u64 = 5;
 
@@ -127,10 +130,15 @@ fn link_up(
             what_answered(Service::Filter, &filter_endpoint)
         ))
     })?;
-    let Some(in_world) = world_pose(&estimate) else {
+    let Some(first) = world_pose(&estimate) else {
         return Err(SessionError::Robot(format!("{name}'s filter sends no pose")));
     };
-    Ok((link, in_world))
+    // Where the robot stands, from a second of estimates at rest rather than one: the field
+    // frame is tied to it, and one estimate's yaw noise (half a degree) is 5 cm across 6 m
+    // of lane (measured on `furrow amiga-sim`: a sample's truth 3.6 to 8.4 cm off).
+    std::thread::sleep(SETTLE);
+    let poses: Vec<FieldPose> = link.estimates().iter().filter_map(world_pose).collect();
+    Ok((link, mean_pose(&poses).unwrap_or(first)))
 }
 
 /// The GPS to align with: the robot file's, on a geo-referenced field; said why not when
