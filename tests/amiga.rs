@@ -630,3 +630,29 @@ fn latency_is_driven_through_and_a_lost_link_is_a_fault() {
         }
     }
 }
+
+/// `furrow amiga-sim`'s e-stop and lost link, on the fake: with the e-stop down the twists
+/// are answered and the robot stays at rest; released, it drives; a silenced link answers
+/// no twist in time and the robot stops as without commands.
+#[test]
+fn the_estop_holds_the_robot_and_a_silenced_link_answers_nothing() {
+    let fake = fake(FakeOptions::default());
+    let link = link_to(&fake);
+    assert!(wait_until(5.0, || link.estimate().is_some()), "{:?}", link.stats());
+    let forward = Twist { speed_mps: 0.5, yaw_rate_rps: 0.0 };
+    fake.set_estop(true);
+    drive(&link, forward, 1.0);
+    let held = fake.true_pose().expect("a pose").y_m - 5.0;
+    assert!(held.abs() < 0.02, "moved {held} m with the e-stop down");
+    assert!(link.command_now(forward, Duration::from_millis(500)).is_ok(), "answered");
+    fake.set_estop(false);
+    drive(&link, forward, 1.0);
+    let moved = fake.true_pose().expect("a pose").y_m - 5.0;
+    assert!(moved > 0.2, "moved {moved} m once released");
+    fake.silence(Duration::from_secs(2));
+    assert!(link.command_now(forward, Duration::from_millis(300)).is_err(), "no answer");
+    let at = fake.true_pose().expect("a pose").y_m;
+    std::thread::sleep(Duration::from_millis(1500));
+    let coasted = fake.true_pose().expect("a pose").y_m - at;
+    assert!(coasted < 0.5, "went on {coasted} m with its twists unanswered");
+}

@@ -96,6 +96,12 @@ impl Drop for AmigaSim {
     }
 }
 
+/// The field x of a `status` line.
+fn field_x(status: &str) -> f64 {
+    let rest = status.split("field x ").nth(1).expect(status);
+    rest.split_whitespace().next().and_then(|n| n.parse().ok()).expect(status)
+}
+
 /// The shipped robots/amiga-sim.yaml with its ports replaced by `canbus` and `filter`.
 fn robot_file(dir: &Path, canbus: u16, filter: u16) -> std::path::PathBuf {
     let shipped = std::fs::read_to_string("robots/amiga-sim.yaml").expect("shipped");
@@ -171,7 +177,25 @@ fn faults_come_from_the_input_and_bad_lines_are_answered() {
     sim.tell("sigma 0.3");
     sim.said("the filter's position sigma is 0.3 m");
     sim.tell("dance 3");
-    sim.said("`dance 3` is not a fault: diverge S, sigma M, stall S, die, revive or status");
+    sim.said("`dance 3` is not a fault: diverge S, sigma M, stall S, link S, push M, slip P, estop, clear, die, revive or status");
+    sim.tell("link 0.5");
+    sim.said("twists go unanswered for 0.5 s");
+    sim.tell("slip 0.1");
+    sim.said("the wheels slip by 0.1 of their speed");
+    sim.tell("slip 2");
+    sim.said("`slip 2`: a slip is a share, 0 to 1");
+    sim.tell("estop");
+    sim.said("the e-stop is down");
+    sim.tell("clear");
+    sim.said("the e-stop is released");
+    // Shoved 0.3 m to its left, facing up the rows: 0.3 m less x in the field.
+    sim.tell("status");
+    let before = field_x(&sim.said("true pose in the field"));
+    sim.tell("push 0.3");
+    sim.said("the robot was shoved 0.3 m to its left");
+    sim.tell("status");
+    let after = field_x(&sim.said("true pose in the field"));
+    assert!((before - after - 0.3).abs() < 0.002, "{before} -> {after}");
     sim.tell("stall -1");
     sim.said("`stall -1` needs seconds (a number from 0 to 1000000)");
     sim.tell("die");

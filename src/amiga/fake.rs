@@ -120,6 +120,10 @@ struct Robot {
     /// Whether the filter publishes its state.
     streaming: bool,
     gps: Option<FakeGps>,
+    /// The e-stop is down: twists are answered but the motors do nothing.
+    estop: bool,
+    /// Twists go unanswered (and undone) until then: a lost link.
+    silent_until: Option<Instant>,
 }
 
 /// Which of the robot's services one port serves.
@@ -193,6 +197,8 @@ impl FakeAmiga {
             frozen: None,
             streaming: true,
             gps,
+            estop: false,
+            silent_until: None,
         };
         let mut fake = FakeAmiga {
             runtime: None,
@@ -256,6 +262,33 @@ impl FakeAmiga {
     pub fn set_streaming(&self, on: bool) {
         if let Ok(mut r) = self.robot.lock() {
             r.streaming = on;
+        }
+    }
+
+    /// Whether the e-stop is down from now on: while it is, twists are answered and the
+    /// robot stays at rest, as the dashboard's e-stop holds it.
+    pub fn set_estop(&self, down: bool) {
+        self.with_robot(|r| r.estop = down);
+    }
+
+    /// Leaves every twist unanswered, and undone, for `silence` from now.
+    pub fn silence(&self, silence: Duration) {
+        self.with_robot(|r| r.silent_until = Some(Instant::now() + silence));
+    }
+
+    /// Shoves the robot `left_m` to its left (negative: right).
+    pub fn shove(&self, left_m: f64) {
+        self.with_robot(|r| r.vehicle.shove(left_m));
+    }
+
+    /// The wheels' slip from now on ([`crate::sim::Noise::slip`]).
+    pub fn set_slip(&self, slip: f64) {
+        self.with_robot(|r| r.vehicle.set_slip(slip));
+    }
+
+    fn with_robot(&self, change: impl FnOnce(&mut Robot)) {
+        if let Ok(mut r) = self.robot.lock() {
+            change(&mut r);
         }
     }
 
@@ -342,7 +375,8 @@ async fn simulate(
         tick.tick().await;
         let reply = {
             let Ok(mut r) = robot.lock() else { return };
-            let fresh = r.twist_at.is_some_and(|at| at.elapsed() <= options.command_timeout);
+            let fresh =
+                r.twist_at.is_some_and(|at| at.elapsed() <= options.command_timeout) && !r.estop;
             let command = if fresh {
                 Command {
                     speed_mps: f64::from(r.twist.linear_velocity_x),
@@ -556,8 +590,18 @@ impl EventService for Service {
         if uri.path != "/twist" || uri::payload_name(&uri) != Some(TWIST.name) {
             return Err(Status::not_found(format!("no request {} of {}", uri.path, uri.query)));
         }
-        let twist = Twist2d::decode(request.payload.as_slice())
-            .map_err(|e| Status::invalid_argument(format!("not a Twist2d: {e}")))?;
+        let Ok(twist) = Twist2d::decode(request.payload.as_slice()) else {
+            // A malformed command stops the robot, as no command does, and is answered so.
+            if let Ok(mut r) = self.robot.lock() {
+                r.twist = Twist2d::default();
+            }
+            return Err(Status::invalid_argument("not a Twist2d: the robot is stopped"));
+        };
+        let silent_until = self.robot.lock().ok().and_then(|r| r.silent_until);
+        if let Some(until) = silent_until.filter(|&u| u > Instant::now()) {
+            tokio::time::sleep_until(until.into()).await;
+            return Err(Status::unavailable("the link was lost"));
+        }
         if !self.options.latency.is_zero() {
             tokio::time::sleep(self.options.latency).await;
         }

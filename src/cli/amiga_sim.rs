@@ -209,6 +209,10 @@ fn free(host: IpAddr, port: u16, option: &str) -> Result<SocketAddr, CliError> {
     }
 }
 
+/// The input lines it takes.
+const FAULTS: &str =
+    "diverge S, sigma M, stall S, link S, push M, slip P, estop, clear, die, revive or status";
+
 /// A fault asked for on the input.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Fault {
@@ -218,6 +222,16 @@ enum Fault {
     Sigma(f64),
     /// No `/state` for this many seconds.
     Stall(f64),
+    /// Twists unanswered, and undone, for this many seconds.
+    Link(f64),
+    /// The robot shoved this many metres to its left (negative: right).
+    Push(f64),
+    /// The wheels' slip from now on (0.02: as the simulator's).
+    Slip(f64),
+    /// The e-stop down: twists answered, the robot held at rest until `clear`.
+    Estop,
+    /// The e-stop released.
+    Clear,
     /// The services exit (the robot stops, as without twists) until `revive`.
     Die,
     /// The services come back on the same ports, the robot where it stands.
@@ -244,14 +258,30 @@ fn fault(line: &str) -> Result<Option<Fault>, String> {
         Some("diverge") => Fault::Diverge(number(words.get(1), "seconds")?),
         Some("sigma") => Fault::Sigma(number(words.get(1), "metres")?),
         Some("stall") => Fault::Stall(number(words.get(1), "seconds")?),
+        Some("link") => Fault::Link(number(words.get(1), "seconds")?),
+        Some("push") => {
+            let metres = words.get(1).and_then(|w| w.parse::<f64>().ok());
+            Fault::Push(metres.filter(|m| m.is_finite() && m.abs() <= 10.0).ok_or_else(|| {
+                format!(
+                    "`{}` needs metres to the left (negative: right), at most 10",
+                    line.trim().escape_debug()
+                )
+            })?)
+        }
+        Some("slip") => {
+            let slip = number(words.get(1), "a share of the speed")?;
+            if slip > 1.0 {
+                return Err(format!("`{}`: a slip is a share, 0 to 1", line.trim().escape_debug()));
+            }
+            Fault::Slip(slip)
+        }
+        Some("estop") => Fault::Estop,
+        Some("clear") => Fault::Clear,
         Some("die") => Fault::Die,
         Some("revive") => Fault::Revive,
         Some("status") => Fault::Status,
         Some(_) => {
-            return Err(format!(
-                "`{}` is not a fault: diverge S, sigma M, stall S, die, revive or status",
-                line.trim().escape_debug()
-            ));
+            return Err(format!("`{}` is not a fault: {FAULTS}", line.trim().escape_debug()));
         }
     }))
 }
@@ -310,6 +340,30 @@ fn apply(
             timed.streaming_at = Some(until(s));
             fake.set_streaming(false);
             format!("no /state for {s} s")
+        }
+        Fault::Link(s) => {
+            fake.silence(Duration::from_secs_f64(s));
+            format!("twists go unanswered for {s} s")
+        }
+        Fault::Push(m) => {
+            fake.shove(m);
+            format!(
+                "the robot was shoved {} m to its {}",
+                m.abs(),
+                if m < 0.0 { "right" } else { "left" }
+            )
+        }
+        Fault::Slip(p) => {
+            fake.set_slip(p);
+            format!("the wheels slip by {p} of their speed")
+        }
+        Fault::Estop => {
+            fake.set_estop(true);
+            "the e-stop is down: twists are answered, the robot stays at rest until `clear`".into()
+        }
+        Fault::Clear => {
+            fake.set_estop(false);
+            "the e-stop is released".into()
         }
         Fault::Die => {
             fake.kill();

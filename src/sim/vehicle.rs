@@ -168,6 +168,18 @@ impl SimVehicle {
         }
     }
 
+    /// Shoves the robot `left_m` sideways (to its left; negative: right), as a wheel sliding
+    /// into a furrow would: its true pose moves, what it was told does not.
+    pub fn shove(&mut self, left_m: f64) {
+        self.pose.x_m -= left_m * self.pose.yaw_rad.sin();
+        self.pose.y_m += left_m * self.pose.yaw_rad.cos();
+    }
+
+    /// The wheels' slip from now on: the relative spread of the speed and yaw rate achieved.
+    pub fn set_slip(&mut self, slip: f64) {
+        self.noise.slip = slip;
+    }
+
     /// The robot standing at the mission's start pose, at rest, at time 0.
     pub fn at_start(mission: &crate::mission::Mission, noise: Noise, seed: u64) -> SimVehicle {
         SimVehicle::new(start_pose(mission), Limits::of(&mission.robot), noise, seed)
