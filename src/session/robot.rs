@@ -32,6 +32,7 @@ const READY_WITHIN: Duration = Duration::from_secs(10);
 
 /// How long a new run reads the filter at rest before it ties the field frame to it.
 const SETTLE: Duration = Duration::from_secs(1);
+
 /// How many GPS fixes put the robot in the field before a run (a second or so of them).
 const FIXES_BEFORE: u64 = 5;
 
